@@ -1,0 +1,319 @@
+"""The ``sinergy`` command line: solve, program, validate, demo.
+
+Exit status: 0 when the printed plan reaches every goal (or, for ``validate``, the plan is
+valid), 1 when no solution was found within the budget (or the plan is invalid), 2 on bad
+input — one line naming the file, the line and what is wrong, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .domains import BUILTIN as BUILTIN_DOMAINS
+from .domains import load_domain
+from .encoding import Encoding
+from .errors import InputError
+from .evolution import SELECTION, GenerationStats, Result, Run, Settings
+from .instances import BUILTIN as BUILTIN_INSTANCES
+from .instances import load_instance
+from .plan import Action, format_plan, read_plan
+from .simulator import WORST, Simulator
+from .task import Task, compile_task
+from .validate import validate_plan
+
+__all__ = ["main"]
+
+
+def _fmt(x: float) -> str:
+    if x == WORST:
+        return "inf"
+    return str(int(x)) if float(x).is_integer() else f"{x:.4g}"
+
+
+def _load(domain_arg: str, problem_arg: str) -> tuple[Task, Encoding]:
+    domain = load_domain(domain_arg)
+    problem = load_instance(problem_arg, domain)
+    task = compile_task(domain, problem)
+    return task, Encoding(task)
+
+
+def _settings(args: argparse.Namespace) -> Settings:
+    try:
+        return Settings(
+            population=args.population,
+            generations=args.generations,
+            max_size=args.max_size,
+            max_depth=args.max_depth,
+            selection=args.selection,
+            tournament_size=args.tournament_size,
+            crossover_rate=args.crossover_rate,
+            mutation_rate=args.mutation_rate,
+            elitism=args.elitism,
+            seed=args.seed,
+            time_limit=args.time_limit,
+            stop_at_first=args.stop_at_first,
+        )
+    except ValueError as error:
+        raise InputError(f"bad settings: {error}") from None
+
+
+class Progress:
+    """A live progress display on stderr (tqdm): generation, best fitness, length, evals/s."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.bar: Any = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, file=sys.stderr, unit="gen", dynamic_ncols=True, leave=False)
+        self._last = 0
+
+    def __call__(self, stats: GenerationStats) -> None:
+        if self.bar is None:
+            return
+        self.bar.update(stats.generation - self._last)
+        self._last = stats.generation
+        rate = stats.evaluations / stats.seconds if stats.seconds > 0 else 0.0
+        self.bar.set_postfix_str(
+            f"best {_fmt(stats.best_fitness)}{' solved' if stats.best_solved else ''}"
+            f" len {stats.best_length} {rate:,.0f} evals/s",
+            refresh=False,
+        )
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _plan_actions(encoding: Encoding, simulator: Simulator, program: Sequence[int]) -> list[Action]:
+    names = encoding.task.names
+    return [
+        (encoding.operators[code].name, tuple(names[o] for o in objects)) for code, objects in simulator.plan(program)
+    ]
+
+
+def solve(
+    task: Task, encoding: Encoding, settings: Settings, *, progress: bool
+) -> tuple[Result, list[Action], bool, str | None]:
+    """Run GP, then re-simulate the best plan from the initial state on the reference world.
+
+    Returns the result, the plan, whether it is a confirmed solution, and why not if not.
+    """
+    simulator = Simulator(encoding)
+    bar = Progress(settings.generations, progress)
+    run = Run(encoding, settings, simulator=simulator, on_generation=bar)
+    try:
+        result = run.run()
+    except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
+        result = run.result("interrupted")
+    finally:
+        bar.close()
+    plan = _plan_actions(encoding, simulator, result.program) if result.program else []
+    check = validate_plan(task, plan)
+    confirmed = check.valid
+    why = None if confirmed else check.reason
+    if result.solved and not confirmed:
+        why = f"the plan found did not survive re-simulation from the initial state: {why}"
+    return result, plan, confirmed, why
+
+
+def _summary(result: Result, plan: list[Action], confirmed: bool, why: str | None) -> str:
+    tail = (
+        f"{result.evaluations:,} evaluations, {result.generations} generations, {result.seconds:.2f} s"
+        f" (stopped: {result.stopped})"
+    )
+    if confirmed:
+        return (
+            f"solved: first solution at generation {result.first_solution_generation}"
+            f" (length {result.first_solution_length}), best plan length {len(plan)}; {tail}"
+        )
+    return f"not solved: best fitness {_fmt(result.evaluation.fitness)}, plan length {len(plan)}; {tail}" + (
+        f"; {why}" if why and result.solved else ""
+    )
+
+
+def _plan_text(plan: list[Action], confirmed: bool, result: Result) -> str:
+    text = format_plan(plan)
+    if not confirmed:
+        text = f"; not a solution: best fitness {_fmt(result.evaluation.fitness)} (goals not all reached)\n" + text
+    return text
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    settings = _settings(args)
+    task, encoding = _load(args.domain, args.problem)
+    return _solve_and_print(task, encoding, settings, args, label=(args.domain, args.problem))
+
+
+def _solve_and_print(
+    task: Task, encoding: Encoding, settings: Settings, args: argparse.Namespace, *, label: tuple[str, str]
+) -> int:
+    progress = not args.no_progress and sys.stderr.isatty()
+    result, plan, confirmed, why = solve(task, encoding, settings, progress=progress)
+    text = _plan_text(plan, confirmed, result)
+    sys.stdout.write(text)
+    sys.stdout.flush()
+    if args.plan_file:
+        Path(args.plan_file).write_text(text)
+    print(_summary(result, plan, confirmed, why), file=sys.stderr)
+    if args.json:
+        payload = {
+            "domain": label[0],
+            "problem": label[1],
+            "settings": dataclasses.asdict(settings),
+            "validated": confirmed,
+            "plan": ["(" + " ".join((n, *a)) + ")" for n, a in plan],
+            **result.to_json(),
+            "solved": confirmed,
+        }
+        Path(args.json).write_text(json.dumps(payload, indent=1) + "\n")
+    return 0 if confirmed else 1
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    print(
+        "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
+    )
+    task, encoding = _load("briefcase", "demo")
+    settings = Settings(generations=args.generations, seed=args.seed)
+    ns = argparse.Namespace(no_progress=False, plan_file=None, json=None)
+    return _solve_and_print(task, encoding, settings, ns, label=("briefcase", "demo"))
+
+
+def cmd_program(args: argparse.Namespace) -> int:
+    task, encoding = _load(args.domain, args.problem)
+    program = encoding.parse_program(args.program)
+    simulator = Simulator(encoding)
+    trace = simulator.trace(program)
+
+    def call_text(code: int, values: tuple[int, ...]) -> str:
+        return "(" + " ".join((encoding.operators[code].name, *(f"t{v + 1}" for v in values))) + ")"
+
+    calls = [call_text(c, v) for c, v in trace.calls]
+    steps = [{"action": encoding.action_text(s.code, s.objects), "applied": s.applied} for s in trace.steps]
+    plan = [s["action"] for s in steps if s["applied"]]
+    fitness = trace.evaluation.fitness
+    if args.json:
+        out: dict[str, Any] = {
+            "calls": calls,
+            "steps": steps,
+            "plan": plan,
+            "fitness": None if fitness == WORST else (int(fitness) if float(fitness).is_integer() else fitness),
+            "solved": trace.evaluation.solved,
+        }
+        if trace.error:
+            out["error"] = trace.error
+        print(json.dumps(out))
+    else:
+        print(f"program: {encoding.program_text(program)}")
+        print("functions executed during plan simulation:")
+        for i, c in enumerate(calls, 1):
+            print(f"  {i}: {c}")
+        print("linear plan:")
+        for i, s in enumerate(steps, 1):
+            print(f"  {i}: {s['action']}  {'applied' if s['applied'] else 'skipped (preconditions fail)'}")
+        if trace.error:
+            print(f"error: {trace.error}")
+        print(f"fitness: {_fmt(fitness)}{' (every goal holds)' if trace.evaluation.solved else ''}")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    domain = load_domain(args.domain)
+    problem = load_instance(args.problem, domain)
+    task = compile_task(domain, problem)
+    path = Path(args.plan)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise InputError(f"cannot read plan: {error.strerror}", file=str(path)) from None
+    plan = read_plan(text, file=str(path))
+    check = validate_plan(task, plan)
+    if check.valid:
+        print(f"valid: {len(plan)} step(s), every goal holds")
+        return 0
+    print(f"invalid: {check.reason}")
+    return 1
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    d = Settings()
+    p.add_argument("--seed", type=int, default=d.seed, help="random seed (default %(default)s)")
+    p.add_argument("--population", type=int, default=d.population, help="individuals (default %(default)s)")
+    p.add_argument("--generations", type=int, default=d.generations, help="generations (default %(default)s)")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop after S seconds")
+    p.add_argument("--stop-at-first", action="store_true", help="stop at the first solution")
+    p.add_argument("--max-size", type=int, default=d.max_size, help="max program size in nodes (default %(default)s)")
+    p.add_argument("--max-depth", type=int, default=d.max_depth, help="max program depth (default %(default)s)")
+    p.add_argument("--selection", choices=list(SELECTION), default=d.selection, help="selection (default %(default)s)")
+    p.add_argument("--tournament-size", type=int, default=d.tournament_size, help="(default %(default)s)")
+    p.add_argument("--crossover-rate", type=float, default=d.crossover_rate, help="(default %(default)s)")
+    p.add_argument("--mutation-rate", type=float, default=d.mutation_rate, help="(default %(default)s)")
+    p.add_argument("--elitism", type=int, default=d.elitism, help="best individuals kept (default %(default)s)")
+    p.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
+    p.add_argument("--json", metavar="PATH", help="write the result and per-generation statistics as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no live progress display")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    domains = ", ".join(sorted(BUILTIN_DOMAINS))
+    instances = ", ".join(BUILTIN_INSTANCES)
+    parser = argparse.ArgumentParser(
+        prog="sinergy", description="A linear planner based on genetic programming (Muslea, SINERGY)."
+    )
+    parser.add_argument("--version", action="version", version=f"sinergy {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    domain_help = f"built-in domain ({domains}) or a Python domain file"
+    problem_help = f"PDDL problem file or built-in instance ({instances})"
+
+    p = sub.add_parser("solve", help="solve a problem with GP and print the plan")
+    p.add_argument("domain", help=domain_help)
+    p.add_argument("problem", help=problem_help)
+    _add_run_options(p)
+    p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("program", help="run one GP program and show its calls, steps and fitness")
+    p.add_argument("domain", help=domain_help)
+    p.add_argument("problem", help=problem_help)
+    p.add_argument("program", help="e.g. '(move-briefcase (put-in t1 t2) t2)'")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_program)
+
+    p = sub.add_parser("validate", help="check a plan: which step fails and why")
+    p.add_argument("domain", help=domain_help)
+    p.add_argument("problem", help=problem_help)
+    p.add_argument("plan", help="plan file in IPC format")
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("demo", help="solve a built-in briefcase instance")
+    p.add_argument("--seed", type=int, default=1, help=argparse.SUPPRESS)
+    p.add_argument("--generations", type=int, default=300, help=argparse.SUPPRESS)
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        return func(args)
+    except InputError as error:
+        print(f"sinergy: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sinergy: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,423 @@
+"""The evolution engine: a population of flat post-order programs bred by GP.
+
+* **Initialisation**: ramped half-and-half over depths ``init_min_depth … init_max_depth``.
+* **Selection** biased to fitness, from the :data:`SELECTION` registry: tournament (default)
+  or fitness-proportionate (the paper's).
+* **Breeding**: subtree crossover (two children), reproduction, optional subtree mutation
+  (rate 0 reproduces the paper), elitism. A child over ``max_size`` nodes or ``max_depth``
+  levels is replaced by its parent.
+* **Ranking**: goal fitness first; among programs whose plan reaches every goal, the shorter
+  executed plan (length pressure only once a program solves).
+* The initial population is generation 1, as in the paper. The generation of the first
+  solution is recorded and the run goes on shortening the plan until its budget ends
+  (generations or ``time_limit`` seconds), or stops there with ``stop_at_first``.
+
+One ``random.Random(seed)`` drives a run: the same seed and settings give the identical run.
+"""
+
+from __future__ import annotations
+
+import bisect
+import random
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from .encoding import Encoding
+from .simulator import WORST, Evaluation, Simulator
+
+__all__ = [
+    "SELECTION",
+    "GenerationStats",
+    "Result",
+    "Run",
+    "Settings",
+    "depth",
+    "random_program",
+    "subtree_start",
+]
+
+Program = list[int]
+Key = tuple[int, float, int]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Settings:
+    """Parameters of a run (the paper's defaults: 200 individuals, 1000 generations)."""
+
+    population: int = 200
+    generations: int = 1000
+    max_size: int = 1000
+    max_depth: int = 17
+    init_min_depth: int = 2
+    init_max_depth: int = 6
+    selection: str = "tournament"
+    tournament_size: int = 7
+    crossover_rate: float = 0.9
+    mutation_rate: float = 0.0
+    internal_bias: float = 0.9
+    elitism: int = 1
+    seed: int = 0
+    time_limit: float | None = None
+    stop_at_first: bool = False
+    cache_size: int = 100_000
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.population >= 2, "population must be at least 2"),
+            (self.generations >= 1, "generations must be at least 1"),
+            (self.max_size >= 1, "max size must be at least 1"),
+            (1 <= self.init_min_depth <= self.init_max_depth, "need 1 <= init min depth <= init max depth"),
+            (self.init_max_depth <= self.max_depth, "init max depth must not exceed max depth"),
+            (self.selection in SELECTION, f"selection must be one of {', '.join(SELECTION)}"),
+            (self.tournament_size >= 1, "tournament size must be at least 1"),
+            (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
+            (self.crossover_rate + self.mutation_rate <= 1, "crossover + mutation rate must not exceed 1"),
+            (0 <= self.elitism < self.population, "elitism must be in [0, population)"),
+            (self.time_limit is None or self.time_limit > 0, "time limit must be positive"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(message)
+
+
+# -- genomes ---------------------------------------------------------------------------
+def subtree_start(program: Sequence[int], end: int, n_ops: int, arity: Sequence[int]) -> int:
+    """Index of the first node of the subtree whose root is ``program[end]``.
+
+    Codes ``>= n_ops`` are terminals; ``arity[c]`` is the arity of operator ``c``.
+    """
+    need = 1
+    i = end + 1
+    while need:
+        i -= 1
+        c = program[i]
+        need += (arity[c] if c < n_ops else 0) - 1
+    return i
+
+
+def depth(program: Sequence[int], n_ops: int, arity: Sequence[int]) -> int:
+    """Depth of a post-order program (a single terminal has depth 1)."""
+    stack: list[int] = []
+    push = stack.append
+    for c in program:
+        k = arity[c] if c < n_ops else 0
+        if k == 0:
+            push(1)
+        elif k == 1:
+            stack[-1] += 1
+        else:
+            d = max(stack[len(stack) - k :]) + 1
+            del stack[len(stack) - k :]
+            push(d)
+    return stack[-1]
+
+
+def random_program(rng: random.Random, enc: Encoding, max_depth: int, *, full: bool) -> Program:
+    """A random program of depth ≤ ``max_depth`` (exactly, along every branch, when ``full``)."""
+    functions = enc.functions
+    leaves = len(enc.op_terminals) + (1 if enc.n_terminals else 0)
+    out: Program = []
+
+    def leaf() -> None:
+        j = rng.randrange(leaves)
+        if j < len(enc.op_terminals):
+            out.append(enc.op_terminals[j])
+        else:
+            out.append(enc.terminal(rng.randrange(enc.n_terminals)))
+
+    def grow(d: int) -> None:
+        if d <= 1 or not functions:
+            leaf()
+            return
+        if not full and rng.randrange(len(functions) + leaves) >= len(functions):
+            leaf()
+            return
+        code = functions[rng.randrange(len(functions))]
+        for _ in range(enc.arity[code]):
+            grow(d - 1)
+        out.append(code)
+
+    grow(max_depth)
+    return out
+
+
+# -- selection -------------------------------------------------------------------------
+def tournament(rng: random.Random, keys: Sequence[Key], settings: Settings, _weights: Any) -> int:
+    """The best of ``tournament_size`` individuals drawn uniformly (with replacement)."""
+    n = len(keys)
+    best = rng.randrange(n)
+    for _ in range(settings.tournament_size - 1):
+        j = rng.randrange(n)
+        if keys[j] < keys[best]:
+            best = j
+    return best
+
+
+def proportionate(rng: random.Random, keys: Sequence[Key], settings: Settings, cumulative: Any) -> int:
+    """Fitness-proportionate (roulette) on adjusted fitness ``1/(1+f)``; a solving program
+    weighs ``1 + 1/(1+length)``, more than any program that does not solve."""
+    x = rng.random() * cumulative[-1]
+    return min(bisect.bisect_right(cumulative, x), len(keys) - 1)
+
+
+def _cumulative_weights(keys: Sequence[Key]) -> list[float]:
+    total = 0.0
+    out = []
+    for unsolved, fitness, length in keys:
+        w = 1.0 / (1.0 + fitness) if unsolved else 1.0 + 1.0 / (1.0 + length)
+        total += w if fitness != WORST else 0.0
+        out.append(total)
+    if total == 0.0:  # every program raised: uniform
+        out = [float(i + 1) for i in range(len(keys))]
+    return out
+
+
+SELECTION: dict[str, Callable[[random.Random, Sequence[Key], Settings, Any], int]] = {
+    "tournament": tournament,
+    "proportionate": proportionate,
+}
+
+
+# -- a run -----------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class GenerationStats:
+    generation: int
+    best_fitness: float
+    mean_fitness: float
+    best_length: int
+    best_solved: bool
+    solved_count: int
+    mean_size: float
+    evaluations: int
+    seconds: float
+
+
+@dataclass(slots=True)
+class Result:
+    """What a run found. ``plan_length`` and ``program`` are those of the best program."""
+
+    solved: bool
+    program: Program
+    evaluation: Evaluation
+    first_solution_generation: int | None
+    first_solution_length: int | None
+    generations: int
+    evaluations: int
+    seconds: float
+    stopped: str  # "generations", "time-limit", "first-solution", "interrupted"
+    history: list[GenerationStats] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "solved": self.solved,
+            "fitness": self.evaluation.fitness if self.evaluation.fitness != WORST else None,
+            "plan_length": self.evaluation.length,
+            "program_size": len(self.program),
+            "first_solution_generation": self.first_solution_generation,
+            "first_solution_length": self.first_solution_length,
+            "generations": self.generations,
+            "evaluations": self.evaluations,
+            "seconds": round(self.seconds, 6),
+            "stopped": self.stopped,
+            "history": [asdict(s) for s in self.history],
+        }
+
+
+def key_of(ev: Evaluation) -> Key:
+    """Sort key, lower is better: solving first, then fitness, then (solving only) plan length."""
+    return (0, 0.0, ev.length) if ev.solved else (1, ev.fitness, 0)
+
+
+class Run:
+    """One GP run on an encoding. ``run()`` evolves until the budget ends."""
+
+    def __init__(
+        self,
+        encoding: Encoding,
+        settings: Settings,
+        *,
+        simulator: Simulator | None = None,
+        on_generation: Callable[[GenerationStats], None] | None = None,
+    ) -> None:
+        self.encoding = encoding
+        self.settings = settings
+        self.simulator = simulator or Simulator(encoding)
+        self.on_generation = on_generation
+        self.rng = random.Random(settings.seed)
+        self.evaluations = 0
+        self.generation = 0
+        self.history: list[GenerationStats] = []
+        self.best: tuple[Key, Program, Evaluation] | None = None
+        self.first_solution_generation: int | None = None
+        self.first_solution_length: int | None = None
+        self._cache: dict[tuple[int, ...], Evaluation] = {}
+        self._n_ops = encoding.n_ops
+        self._arity = encoding.arity
+        self._start = 0.0
+        self._deadline: float | None = None
+
+    # -- evaluation ------------------------------------------------------------------
+    def evaluate(self, program: Program) -> Evaluation:
+        key = tuple(program)
+        ev = self._cache.get(key)
+        if ev is None:
+            ev = self.simulator.evaluate(program)
+            self.evaluations += 1
+            if len(self._cache) >= self.settings.cache_size:
+                self._cache.clear()
+            self._cache[key] = ev
+        k = key_of(ev)
+        if self.best is None or k < self.best[0]:
+            self.best = (k, program, ev)
+            if ev.solved and self.first_solution_generation is None:
+                self.first_solution_generation = self.generation
+                self.first_solution_length = ev.length
+        return ev
+
+    def _out_of_time(self) -> bool:
+        return self._deadline is not None and time.perf_counter() >= self._deadline
+
+    # -- breeding --------------------------------------------------------------------
+    def _initial(self) -> list[Program]:
+        s = self.settings
+        depths = list(range(s.init_min_depth, s.init_max_depth + 1))
+        out = []
+        for i in range(s.population):
+            d = depths[i % len(depths)]
+            prog = random_program(self.rng, self.encoding, d, full=(i // len(depths)) % 2 == 0)
+            if len(prog) > s.max_size:
+                prog = random_program(self.rng, self.encoding, s.init_min_depth, full=False)
+            out.append(prog)
+        return out
+
+    def _point(self, program: Program) -> int:
+        """A crossover point: an internal node with probability ``internal_bias``, else a leaf."""
+        n_ops, arity = self._n_ops, self._arity
+        internal = self.rng.random() < self.settings.internal_bias
+        points = [i for i, c in enumerate(program) if (c < n_ops and arity[c] > 0) == internal]
+        if not points:
+            return self.rng.randrange(len(program))
+        return points[self.rng.randrange(len(points))]
+
+    def _fits(self, program: Program) -> bool:
+        s = self.settings
+        return len(program) <= s.max_size and depth(program, self._n_ops, self._arity) <= s.max_depth
+
+    def crossover(self, a: Program, b: Program) -> tuple[Program, Program]:
+        """Swap a random subtree of ``a`` with one of ``b``; an oversized child is its parent."""
+        ea = self._point(a)
+        sa = subtree_start(a, ea, self._n_ops, self._arity)
+        eb = self._point(b)
+        sb = subtree_start(b, eb, self._n_ops, self._arity)
+        c1 = a[:sa] + b[sb : eb + 1] + a[ea + 1 :]
+        c2 = b[:sb] + a[sa : ea + 1] + b[eb + 1 :]
+        return (c1 if self._fits(c1) else a), (c2 if self._fits(c2) else b)
+
+    def mutate(self, a: Program) -> Program:
+        """Replace a random subtree by a random one grown to depth ≤ 4."""
+        ea = self._point(a)
+        sa = subtree_start(a, ea, self._n_ops, self._arity)
+        child = a[:sa] + random_program(self.rng, self.encoding, 4, full=False) + a[ea + 1 :]
+        return child if self._fits(child) else a
+
+    # -- the loop --------------------------------------------------------------------
+    def _record(self, population: list[Program], evals: list[Evaluation]) -> GenerationStats:
+        finite = [e.fitness for e in evals if e.fitness != WORST]
+        assert self.best is not None
+        _, prog, ev = self.best
+        stats = GenerationStats(
+            generation=self.generation,
+            best_fitness=ev.fitness,
+            mean_fitness=sum(finite) / len(finite) if finite else WORST,
+            best_length=ev.length,
+            best_solved=ev.solved,
+            solved_count=sum(1 for e in evals if e.solved),
+            mean_size=sum(len(p) for p in population) / len(population),
+            evaluations=self.evaluations,
+            seconds=time.perf_counter() - self._start,
+        )
+        self.history.append(stats)
+        if self.on_generation is not None:
+            self.on_generation(stats)
+        return stats
+
+    def run(self) -> Result:
+        """Evolve until the budget ends; a ``KeyboardInterrupt`` ends the run with the best so far."""
+        s = self.settings
+        self._start = time.perf_counter()
+        self._deadline = None if s.time_limit is None else self._start + s.time_limit
+        stopped = "generations"
+        select = SELECTION[s.selection]
+        try:
+            self.generation = 1
+            population = self._initial()
+            evals = [self.evaluate(p) for p in population]
+            self._record(population, evals)
+            while True:
+                if s.stop_at_first and self.first_solution_generation is not None:
+                    stopped = "first-solution"
+                    break
+                if self.generation >= s.generations:
+                    break
+                if self._out_of_time():
+                    stopped = "time-limit"
+                    break
+                self.generation += 1
+                population, evals = self._breed(population, evals, select)
+                if population is None:
+                    stopped = "time-limit"
+                    break
+                self._record(population, evals)
+        except KeyboardInterrupt:
+            stopped = "interrupted"
+        return self.result(stopped)
+
+    def _breed(self, population: list[Program], evals: list[Evaluation], select: Callable[..., int]) -> tuple[Any, Any]:
+        s = self.settings
+        rng = self.rng
+        keys = [key_of(e) for e in evals]
+        weights = _cumulative_weights(keys) if s.selection == "proportionate" else None
+        order = sorted(range(len(population)), key=keys.__getitem__)
+        new_pop: list[Program] = [population[i] for i in order[: s.elitism]]
+        new_evals: list[Evaluation] = [evals[i] for i in order[: s.elitism]]
+        while len(new_pop) < s.population:
+            r = rng.random()
+            if r < s.crossover_rate:
+                a = population[select(rng, keys, s, weights)]
+                b = population[select(rng, keys, s, weights)]
+                children = self.crossover(a, b)
+                for child in children[: s.population - len(new_pop)]:
+                    new_pop.append(child)
+                    new_evals.append(self.evaluate(child))
+            elif r < s.crossover_rate + s.mutation_rate:
+                child = self.mutate(population[select(rng, keys, s, weights)])
+                new_pop.append(child)
+                new_evals.append(self.evaluate(child))
+            else:
+                i = select(rng, keys, s, weights)
+                new_pop.append(population[i])
+                new_evals.append(evals[i])
+            if self._deadline is not None and len(new_pop) % 32 == 0 and self._out_of_time():
+                return None, None
+        return new_pop, new_evals
+
+    def result(self, stopped: str = "interrupted") -> Result:
+        """The best found so far (also usable after an interrupt)."""
+        if self.best is None:
+            empty = Evaluation(WORST, False, 0)
+            return Result(False, [], empty, None, None, self.generation, self.evaluations, 0.0, stopped, self.history)
+        _, prog, ev = self.best
+        return Result(
+            solved=ev.solved,
+            program=list(prog),
+            evaluation=ev,
+            first_solution_generation=self.first_solution_generation,
+            first_solution_length=self.first_solution_length,
+            generations=self.generation,
+            evaluations=self.evaluations,
+            seconds=time.perf_counter() - self._start,
+            stopped=stopped,
+            history=self.history,
+        )

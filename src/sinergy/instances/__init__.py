@@ -1,0 +1,108 @@
+"""Built-in problem instances, by name.
+
+``fig3`` (the paper's Fig. 3) and ``demo`` ship with the package. The paper's benchmark
+instances (``BP-1`` … ``BP-7``, Table 6) are read from the shared benchmark folder
+``shared/benchmarks/paper/`` beside the repository — found through ``$SINERGY_SHARED``, or
+by looking for a ``shared`` folder next to the working directory, the package, or one of
+their parents.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import InputError
+from ..language import Domain
+from ..problem import Problem
+
+__all__ = ["BUILTIN", "find_shared", "instance_path", "load_instance", "load_problem"]
+
+_HERE = Path(__file__).parent
+
+
+@dataclass(frozen=True, slots=True)
+class Instance:
+    name: str
+    domain: str
+    packaged: str | None = None  # file name in this package
+    shared: str | None = None  # path under shared/benchmarks/
+    description: str = ""
+
+
+_BP_SIZES = {
+    1: "4 objects, 5 locations, 1 briefcase",
+    2: "5 objects, 5 locations, 1 briefcase",
+    3: "5 objects, 5 locations, 5 briefcases",
+    4: "10 objects, 10 locations, 1 briefcase",
+    5: "10 objects, 10 locations, 2 briefcases",
+    6: "10 objects, 10 locations, 5 briefcases",
+    7: "10 objects, 10 locations, 10 briefcases",
+}
+
+BUILTIN: dict[str, Instance] = {
+    "fig3": Instance("fig3", "briefcase", packaged="fig3.pddl", description="the paper's Fig. 3"),
+    "demo": Instance("demo", "briefcase", packaged="demo.pddl", description="6 objects, 6 locations, 2 briefcases"),
+    **{
+        f"BP-{i}": Instance(f"BP-{i}", "briefcase", shared=f"paper/bp-adl/bp-{i}.pddl", description=d)
+        for i, d in _BP_SIZES.items()
+    },
+}
+
+
+def _lookup(name: str) -> Instance | None:
+    folded = {k.lower(): v for k, v in BUILTIN.items()}
+    return folded.get(name.lower())
+
+
+def find_shared() -> Path | None:
+    """The shared ``benchmarks`` folder, or ``None`` if it cannot be found."""
+    env = os.environ.get("SINERGY_SHARED")
+    if env:
+        p = Path(env)
+        return p / "benchmarks" if (p / "benchmarks").is_dir() else p
+    for start in (Path.cwd(), _HERE):
+        for folder in (start, *start.parents):
+            candidate = folder / "shared" / "benchmarks"
+            if (candidate / "paper").is_dir():
+                return candidate
+    return None
+
+
+def instance_path(name: str) -> Path | None:
+    """The file of a built-in instance, or ``None`` if ``name`` is not one."""
+    inst = _lookup(name)
+    if inst is None:
+        return None
+    if inst.packaged is not None:
+        return _HERE / inst.packaged
+    assert inst.shared is not None
+    shared = find_shared()
+    if shared is None:
+        raise InputError(
+            f"instance {inst.name} is read from shared/benchmarks/{inst.shared}, but no shared folder was found:"
+            " set SINERGY_SHARED to the folder that holds benchmarks/"
+        )
+    path = shared / inst.shared
+    if not path.is_file():
+        raise InputError(f"instance {inst.name}: {path} does not exist")
+    return path
+
+
+def load_problem(path: Path, domain: Domain) -> Problem:
+    """Read a PDDL problem file for ``domain``."""
+    from ..pddl import read_problem
+
+    return read_problem(path, domain)
+
+
+def load_instance(name_or_path: str, domain: Domain) -> Problem:
+    """A built-in instance by name, or a PDDL problem file."""
+    path = instance_path(name_or_path)
+    if path is None:
+        path = Path(name_or_path)
+        if not path.exists():
+            names = ", ".join(BUILTIN)
+            raise InputError(f"unknown problem {name_or_path!r}: give a PDDL file or a built-in instance ({names})")
+    return load_problem(path, domain)

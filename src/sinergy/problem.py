@@ -1,0 +1,117 @@
+"""Problems: the instances of each concept, the initial state and the goal.
+
+A :class:`Problem` is what a PDDL problem file says, by name; :func:`check_problem` checks it
+against a domain (every name known, every argument of the right type) and reports the first
+inconsistency as an :class:`~sinergy.errors.InputError` naming the file and line.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+from .errors import InputError
+from .goals import And, Atom, Exists, ForAll, Formula, Not, Or
+from .language import ROOT_TYPE, Domain
+
+__all__ = ["Fact", "Problem", "check_problem"]
+
+
+@dataclass(frozen=True, slots=True)
+class Fact:
+    """A ground fact ``(predicate args...)`` by name, with the line it was written on."""
+
+    predicate: str
+    args: tuple[str, ...]
+    line: int | None = None
+
+    def __str__(self) -> str:
+        return "(" + " ".join((self.predicate, *self.args)) + ")"
+
+
+@dataclass(frozen=True, slots=True)
+class Problem:
+    name: str
+    domain_name: str
+    objects: tuple[tuple[str, str], ...]  # (name, type) in declaration order
+    init: tuple[Fact, ...]
+    goal: Formula
+    source: str | None = None
+    object_lines: tuple[int | None, ...] = ()
+    domain_line: int | None = None
+    metric: str | None = None  # "minimize (total-cost)" where given
+
+
+def check_problem(domain: Domain, problem: Problem, *, warn: bool = True) -> None:
+    """Check names and types of ``problem`` against ``domain``; raise the first error found.
+
+    A domain name that differs from the domain's only warns (on stderr): most PDDL files
+    name their domain variants (``briefcase-adl``) and the built-in domain reads them as is.
+    """
+    src = problem.source
+
+    def fail(message: str, line: int | None) -> InputError:
+        return InputError(message, file=src, line=line)
+
+    if warn and problem.domain_name and problem.domain_name != domain.name:
+        where = f"{src}:{problem.domain_line}: " if src else ""
+        print(
+            f"{where}warning: problem is for domain {problem.domain_name}, solving it with domain {domain.name}",
+            file=sys.stderr,
+        )
+    object_type: dict[str, str] = dict(domain.constants)
+    for i, (name, type_name) in enumerate(problem.objects):
+        line = problem.object_lines[i] if i < len(problem.object_lines) else None
+        if type_name not in domain.types:
+            known = ", ".join(t for t in domain.types if t != ROOT_TYPE)
+            raise fail(f"object {name} has unknown type {type_name} (domain {domain.name} has: {known})", line)
+        if name in object_type:
+            raise fail(f"object {name} is declared twice", line)
+        object_type[name] = type_name
+
+    def check_atom(predicate: str, args: tuple[str, ...], line: int | None, scope: dict[str, str]) -> None:
+        p = domain.predicates.get(predicate)
+        if p is None:
+            raise fail(f"undefined predicate {predicate}", line)
+        if len(args) != p.arity:
+            raise fail(
+                f"predicate {predicate} takes {p.arity} argument(s), got {len(args)}: ({predicate} {' '.join(args)})",
+                line,
+            )
+        for arg, want in zip(args, p.params):
+            if arg.startswith("?"):
+                if arg not in scope:
+                    raise fail(f"unbound variable {arg} in ({predicate} {' '.join(args)})", line)
+                have = scope[arg]
+            elif arg in object_type:
+                have = object_type[arg]
+            else:
+                raise fail(f"undefined object {arg} in ({predicate} {' '.join(args)})", line)
+            if not domain.is_subtype(have, want):
+                raise fail(
+                    f"object {arg} is of type {have}, but predicate {predicate} wants a {want} there:"
+                    f" ({predicate} {' '.join(args)})",
+                    line,
+                )
+
+    for fact in problem.init:
+        check_atom(fact.predicate, fact.args, fact.line, {})
+
+    def check_formula(formula: Formula, scope: dict[str, str]) -> None:
+        match formula:
+            case Atom(predicate, args, line):
+                check_atom(predicate, args, line, scope)
+            case Not(body):
+                check_formula(body, scope)
+            case And(parts) | Or(parts):
+                for part in parts:
+                    check_formula(part, scope)
+            case Exists(variables, body, line) | ForAll(variables, body, line):
+                inner = dict(scope)
+                for var, type_name in variables:
+                    if type_name not in domain.types:
+                        raise fail(f"variable {var} has unknown type {type_name}", line)
+                    inner[var] = type_name
+                check_formula(body, inner)
+
+    check_formula(problem.goal, {})

@@ -1,0 +1,242 @@
+"""Simulation: run a program from the initial state and measure the final state.
+
+A program runs post-order (innermost first); each operator call is one plan step whose
+arguments are the values its children returned, converted by ``convert_to`` to objects of the
+operator's parameter types. An operator whose preconditions fail changes nothing and is not
+part of the plan. Fitness is the sum over goal predicates of ``weight × fitness function`` on
+the final state (lower is better; 0 when every goal holds).
+
+The hot loop is a value stack over the flat program: no strings, no node objects.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from .encoding import Encoding
+from .errors import DomainError
+from .task import FastWorld, GoalSet, goal_counter
+
+__all__ = ["Simulator", "Evaluation", "Step", "Trace", "OperatorError", "GoalEvaluator"]
+
+WORST = float("inf")
+
+
+class OperatorError(DomainError):
+    """An operator broke the domain contract (returned a non-bool, or changed the world and
+    then reported that its preconditions failed)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Evaluation:
+    """The outcome of one program: fitness, whether every goal holds, applied steps."""
+
+    fitness: float
+    solved: bool
+    length: int
+    raised: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    code: int
+    objects: tuple[int, ...]
+    applied: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Trace:
+    """What running one program did, call by call."""
+
+    calls: list[tuple[int, tuple[int, ...]]]  # (operator code, terminal values)
+    steps: list[Step]
+    evaluation: Evaluation
+    error: str | None = None
+
+
+class GoalEvaluator:
+    """Fitness and goal test of a compiled goal on a world."""
+
+    def __init__(self, goal: GoalSet) -> None:
+        self._default: list[tuple[float, Callable[[bytearray], int]]] = []
+        self._custom: list[tuple[float, Callable[..., float], list[tuple[int, ...]], Callable[[bytearray], int]]] = []
+        for p, args, fids in goal.groups:
+            counter = goal_counter(fids)
+            if p.fitness is None:
+                self._default.append((p.weight, counter))
+            else:
+                self._custom.append((p.weight, p.fitness, args, counter))
+        self._negative = [(p.weight, fid) for p, fid in goal.negative]
+        self._choices = [[GoalEvaluator(alt) for alt in choice] for choice in goal.choices]
+        self._false = goal.constant_false
+        self.simple = not (self._custom or self._negative or self._choices or self._false)
+
+    def evaluate(self, world: FastWorld) -> tuple[float, bool]:
+        facts = world.facts
+        fitness = 0.0
+        solved = self._false == 0
+        fitness += self._false
+        for weight, counter in self._default:
+            missing = counter(facts)
+            if missing:
+                solved = False
+                fitness += weight * missing
+        for weight, function, args, counter in self._custom:
+            if counter(facts):
+                solved = False
+            fitness += weight * function(world, args)
+        for weight, fid in self._negative:
+            if facts[fid]:
+                solved = False
+                fitness += weight
+        for choice in self._choices:
+            best = WORST
+            any_solved = False
+            for alt in choice:
+                f, s = alt.evaluate(world)
+                any_solved = any_solved or s
+                best = min(best, f)
+            if not any_solved:
+                solved = False
+            fitness += best if choice else 1.0
+        return fitness, solved
+
+
+class Simulator:
+    """Runs programs of one encoding on its task."""
+
+    def __init__(self, encoding: Encoding) -> None:
+        self.encoding = encoding
+        self.task = encoding.task
+        self.world = self.task.world()
+        self.goal = GoalEvaluator(self.task.goal)
+        self._calls = [self._make_call(c) for c in range(encoding.n_ops)]
+        self.errors = 0  # programs whose simulation raised
+        self.first_error: str | None = None
+
+    def _make_call(self, code: int) -> Callable[..., Any]:
+        body = self.encoding.operators[code].body
+        world = self.world
+        ranges = self.encoding.param_ranges[code]
+        k = len(ranges)
+        if k == 0:
+            return lambda: body(world)
+        if k == 1:
+            ((lo0, n0),) = ranges
+            return lambda a: body(world, lo0 + a % n0)
+        if k == 2:
+            (lo0, n0), (lo1, n1) = ranges
+            return lambda a, b: body(world, lo0 + a % n0, lo1 + b % n1)
+        if k == 3:
+            (lo0, n0), (lo1, n1), (lo2, n2) = ranges
+            return lambda a, b, c: body(world, lo0 + a % n0, lo1 + b % n1, lo2 + c % n2)
+        return lambda *vs: body(world, *(lo + v % n for (lo, n), v in zip(ranges, vs)))
+
+    def evaluate(self, program: Sequence[int]) -> Evaluation:
+        """Run ``program`` from the initial state; the fast path, without a trace."""
+        world = self.world
+        world.reset()
+        n_ops = self.encoding.n_ops
+        arity = self.encoding.arity
+        calls = self._calls
+        stack: list[int] = []
+        push = stack.append
+        pop = stack.pop
+        length = 0
+        changes = 0
+        try:
+            for c in program:
+                if c >= n_ops:
+                    push(c - n_ops)
+                    continue
+                k = arity[c]
+                if k == 2:
+                    b = pop()
+                    r = calls[c](stack[-1], b)
+                elif k == 1:
+                    r = calls[c](stack[-1])
+                elif k == 0:
+                    r = calls[c]()
+                    push(0)
+                else:
+                    args = stack[len(stack) - k :]
+                    del stack[len(stack) - k + 1 :]
+                    r = calls[c](*args)
+                if r is True:
+                    length += 1
+                    changes = world.changes
+                elif r is not False or world.changes != changes:
+                    raise self._contract_error(program)
+        except OperatorError:
+            raise
+        except Exception:
+            return self._raised(program)
+        fitness, solved = self.goal.evaluate(world)
+        return Evaluation(fitness, solved, length)
+
+    def _contract_error(self, program: Sequence[int]) -> OperatorError:
+        trace = self.trace(program)
+        return OperatorError(trace.error or "operator broke the domain contract")
+
+    def _raised(self, program: Sequence[int]) -> Evaluation:
+        self.errors += 1
+        if self.first_error is None:
+            self.first_error = self.trace(program).error
+            print(
+                f"warning: {self.first_error}; programs whose simulation raises get the worst fitness",
+                file=sys.stderr,
+            )
+        return Evaluation(WORST, False, 0, raised=True)
+
+    def trace(self, program: Sequence[int]) -> Trace:
+        """Run ``program`` recording every call and step (the slow path, for output)."""
+        enc = self.encoding
+        world = self.world
+        world.reset()
+        stack: list[int] = []
+        calls: list[tuple[int, tuple[int, ...]]] = []
+        steps: list[Step] = []
+        length = 0
+        for c in program:
+            k = enc.code_arity(c)
+            if c >= enc.n_ops:
+                stack.append(c - enc.n_ops)
+                continue
+            values = tuple(stack[len(stack) - k :])
+            del stack[len(stack) - k :]
+            stack.append(values[0] if values else 0)
+            objects = enc.arguments(c, values)
+            calls.append((c, values))
+            before = world.changes
+            text = enc.action_text(c, objects)
+            op = enc.operators[c]
+            try:
+                r = op.body(world, *objects)
+            except Exception as error:
+                where = f" ({op.source})" if op.source else ""
+                message = f"operator {text}{where} raised {type(error).__name__}: {error}"
+                return Trace(calls, steps, Evaluation(WORST, False, length, raised=True), message)
+            if r is True:
+                length += 1
+                steps.append(Step(c, objects, True))
+            elif r is False:
+                if world.changes != before:
+                    raise OperatorError(
+                        f"operator {text}{f' ({op.source})' if op.source else ''} changed the world but returned"
+                        " False; an operator whose preconditions fail must change nothing"
+                    )
+                steps.append(Step(c, objects, False))
+            else:
+                raise OperatorError(
+                    f"operator {op.name}{f' ({op.source})' if op.source else ''} returned {r!r}:"
+                    " it must return True when it applied and False when its preconditions failed"
+                )
+        fitness, solved = self.goal.evaluate(world)
+        return Trace(calls, steps, Evaluation(fitness, solved, length))
+
+    def plan(self, program: Sequence[int]) -> list[tuple[int, tuple[int, ...]]]:
+        """The linear plan of ``program``: its applied steps as (operator code, objects)."""
+        return [(s.code, s.objects) for s in self.trace(program).steps if s.applied]

@@ -1,0 +1,377 @@
+"""Compile a domain and a problem into an integer-coded task, built once per run.
+
+* **Objects** are numbered so that the instances of every concept (its subconcepts'
+  included) form one contiguous range ``[lo, hi)``: concepts are visited depth-first, each
+  one's own objects in declaration order before its subconcepts'.
+* **Facts** are numbered per predicate in mixed radix over the argument concepts' ranges:
+  ``fid = base + Σ args[i] * stride[i]`` with plain object ids, so a fact id is a few integer
+  operations. The state is a ``bytearray`` with one byte per fact of the predicates that
+  can change; static predicates live in a read-only set. Nothing is grounded: the size of
+  the state is the number of possible facts, never the number of ground actions.
+"""
+
+from __future__ import annotations
+
+import operator as _operator
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from .errors import DomainError, InputError
+from .goals import And, Atom, Exists, ForAll, Formula, Not, Or
+from .language import ROOT_TYPE, Domain, Object, Predicate, World
+from .problem import Problem, check_problem
+
+__all__ = ["Task", "FastWorld", "GoalSet", "compile_task", "MAX_STATE_BYTES"]
+
+MAX_STATE_BYTES = 1 << 28
+"""A task whose changeable facts need more bytes than this is refused at compile time."""
+
+
+def _fid_function(base: int, strides: Sequence[int]) -> Callable[..., int]:
+    k = len(strides)
+    if k == 0:
+        return lambda: base
+    if k == 1:
+        return lambda a: base + a
+    if k == 2:
+        s0 = strides[0]
+        return lambda a, b: base + a * s0 + b
+    if k == 3:
+        s0, s1 = strides[0], strides[1]
+        return lambda a, b, c: base + a * s0 + b * s1 + c
+    ss = tuple(strides)
+    return lambda *args: base + sum(a * s for a, s in zip(args, ss, strict=True))
+
+
+@dataclass(frozen=True, slots=True)
+class Layout:
+    """Where the facts of one predicate live: ``fid(args) = base + Σ args[i]*strides[i]``."""
+
+    predicate: Predicate
+    base: int
+    strides: tuple[int, ...]
+    offset: int  # first fid of this predicate
+    size: int  # number of possible facts
+    ranges: tuple[tuple[int, int], ...]  # (lo, count) of each argument concept
+    fid: Callable[..., int]
+
+
+@dataclass(slots=True)
+class GoalSet:
+    """A conjunction of goals, compiled.
+
+    ``groups``: per predicate, the goal facts' argument tuples and fact ids (positive goals);
+    ``negative``: facts that must not hold; ``choices``: disjunctions (``exists``/``or``),
+    each a list of alternative :class:`GoalSet`; ``constant_false``: a goal on a static fact
+    that does not hold (never satisfiable).
+    """
+
+    groups: list[tuple[Predicate, list[tuple[int, ...]], list[int]]]
+    negative: list[tuple[Predicate, int]]
+    choices: list[list[GoalSet]]
+    constant_false: int = 0
+
+    def size(self) -> int:
+        return sum(len(g[1]) for g in self.groups) + len(self.negative) + len(self.choices) + self.constant_false
+
+
+class Task:
+    """A domain and a problem, integer-coded. Built by :func:`compile_task`."""
+
+    def __init__(self, domain: Domain, problem: Problem) -> None:
+        self.domain = domain
+        self.problem = problem
+        self.names: list[str] = []
+        self.object_type: list[str] = []
+        self.type_range: dict[str, tuple[int, int]] = {}
+        self._number_objects()
+        self.object_id: dict[str, int] = {n: i for i, n in enumerate(self.names)}
+        self.layouts: list[Layout] = []
+        self.n_facts = 0
+        self._static_offset = 0
+        self._lay_out_facts()
+        init = bytearray(self.n_facts)
+        static: set[int] = set()
+        for fact in problem.init:
+            p = domain.predicates[fact.predicate]
+            fid = self.fact_id(p, tuple(self.object_id[a] for a in fact.args))
+            if p.static:
+                static.add(fid)
+            else:
+                init[fid] = 1
+        self.init = bytes(init)
+        self.static_facts = frozenset(static)
+        self.static_values = self._index_static()
+        self.goal = self._compile_goal(problem.goal)
+        self.operators = list(domain.operators.values())
+
+    # -- objects ----------------------------------------------------------------------
+    def _number_objects(self) -> None:
+        children: dict[str, list[str]] = {t: [] for t in self.domain.types}
+        for t in self.domain.types.values():
+            if t.parent is not None:
+                children[t.parent].append(t.name)
+        own: dict[str, list[str]] = {t: [] for t in self.domain.types}
+        for name, type_name in (*self.domain.constants.items(), *self.problem.objects):
+            own[type_name].append(name)
+
+        def visit(type_name: str) -> None:
+            lo = len(self.names)
+            for name in own[type_name]:
+                self.names.append(name)
+                self.object_type.append(type_name)
+            for child in children[type_name]:
+                visit(child)
+            self.type_range[type_name] = (lo, len(self.names))
+
+        visit(ROOT_TYPE)
+
+    def objects(self, concept: type[Object] | str) -> range:
+        """The ids of a concept's instances."""
+        lo, hi = self.type_range[self.domain.type_name(concept)]
+        return range(lo, hi)
+
+    def count(self, type_name: str) -> int:
+        lo, hi = self.type_range[type_name]
+        return hi - lo
+
+    # -- facts ------------------------------------------------------------------------
+    def _lay_out_facts(self) -> None:
+        dynamic_next = 0
+        static_next = 0
+        for p in self.domain.predicates.values():
+            ranges = tuple((self.type_range[t][0], self.count(t)) for t in p.params)
+            strides = [1] * len(ranges)
+            for i in range(len(ranges) - 2, -1, -1):
+                strides[i] = strides[i + 1] * ranges[i + 1][1]
+            size = 1
+            for _, n in ranges:
+                size *= n
+            offset = static_next if p.static else dynamic_next
+            base = offset - sum(lo * s for (lo, _), s in zip(ranges, strides))
+            self.layouts.append(Layout(p, base, tuple(strides), offset, size, ranges, _fid_function(base, strides)))
+            if p.static:
+                static_next += size
+            else:
+                dynamic_next += size
+        if dynamic_next > MAX_STATE_BYTES:
+            big = max((lay for lay in self.layouts if not lay.predicate.static), key=lambda lay: lay.size)
+            raise InputError(
+                f"the state would need {dynamic_next} facts ({big.predicate.name} alone {big.size}); "
+                "declare predicates that operators never change as static"
+            )
+        self.n_facts = dynamic_next
+
+    def fact_id(self, predicate: Predicate, args: Sequence[int]) -> int:
+        lay = self.layouts[predicate.index]
+        return lay.base + sum(a * s for a, s in zip(args, lay.strides))
+
+    def fact_args(self, predicate: Predicate, fid: int) -> tuple[int, ...]:
+        lay = self.layouts[predicate.index]
+        rest = fid - lay.offset
+        args = []
+        for (lo, _), s in zip(lay.ranges, lay.strides):
+            q, rest = divmod(rest, s)
+            args.append(lo + q)
+        return tuple(args)
+
+    def _index_static(self) -> dict[tuple[int, tuple[int, ...]], list[int]]:
+        index: dict[tuple[int, tuple[int, ...]], list[int]] = {}
+        for lay in self.layouts:
+            if not lay.predicate.static or not lay.ranges:
+                continue
+            p = lay.predicate
+            for fid in sorted(f for f in self.static_facts if lay.offset <= f < lay.offset + lay.size):
+                args = self.fact_args(p, fid)
+                index.setdefault((p.index, args[:-1]), []).append(args[-1])
+        return index
+
+    def fact_text(self, predicate: Predicate, args: Sequence[int]) -> str:
+        return "(" + " ".join((predicate.name, *(self.names[a] for a in args))) + ")"
+
+    # -- goals ------------------------------------------------------------------------
+    def _compile_goal(self, formula: Formula) -> GoalSet:
+        return self._conjunction(_nnf(formula, True), {})
+
+    def _conjunction(self, formula: Formula, env: dict[str, int]) -> GoalSet:
+        goal = GoalSet([], [], [])
+        by_predicate: dict[int, tuple[Predicate, list[tuple[int, ...]], list[int]]] = {}
+
+        def add(f: Formula, env: dict[str, int]) -> None:
+            match f:
+                case And(parts):
+                    for part in parts:
+                        add(part, env)
+                case ForAll(variables, body):
+                    for binding in self._bindings(variables):
+                        add(body, {**env, **binding})
+                case Atom(predicate, args):
+                    p = self.domain.predicates[predicate]
+                    ids = tuple(env[a] if a.startswith("?") else self.object_id[a] for a in args)
+                    fid = self.fact_id(p, ids)
+                    if p.static:
+                        goal.constant_false += fid not in self.static_facts
+                        return
+                    entry = by_predicate.setdefault(p.index, (p, [], []))
+                    entry[1].append(ids)
+                    entry[2].append(fid)
+                case Not(Atom(predicate, args)):
+                    p = self.domain.predicates[predicate]
+                    ids = tuple(env[a] if a.startswith("?") else self.object_id[a] for a in args)
+                    fid = self.fact_id(p, ids)
+                    if p.static:
+                        goal.constant_false += fid in self.static_facts
+                        return
+                    goal.negative.append((p, fid))
+                case Or(parts):
+                    goal.choices.append([self._conjunction(part, env) for part in parts])
+                case Exists(variables, body):
+                    goal.choices.append(
+                        [self._conjunction(body, {**env, **binding}) for binding in self._bindings(variables)]
+                    )
+                case _:  # pragma: no cover - _nnf leaves no other shape
+                    raise AssertionError(f"unexpected goal formula {f!r}")
+
+        add(formula, env)
+        goal.groups = [by_predicate[k] for k in sorted(by_predicate)]
+        return goal
+
+    def _bindings(self, variables: tuple[tuple[str, str], ...]) -> list[dict[str, int]]:
+        result: list[dict[str, int]] = [{}]
+        for var, type_name in variables:
+            result = [{**b, var: o} for b in result for o in self.objects(type_name)]
+        return result
+
+    def world(self) -> FastWorld:
+        """A fresh world over this task, in the initial state."""
+        return FastWorld(self)
+
+
+def _nnf(formula: Formula, positive: bool) -> Formula:
+    """Negation normal form: negations only directly on atoms."""
+    match formula:
+        case Atom():
+            return formula if positive else Not(formula, formula.line)
+        case Not(body):
+            return _nnf(body, not positive)
+        case And(parts, line):
+            inner = tuple(_nnf(p, positive) for p in parts)
+            return And(inner, line) if positive else Or(inner, line)
+        case Or(parts, line):
+            inner = tuple(_nnf(p, positive) for p in parts)
+            return Or(inner, line) if positive else And(inner, line)
+        case Exists(variables, body, line):
+            return Exists(variables, _nnf(body, True), line) if positive else ForAll(variables, _nnf(body, False), line)
+        case ForAll(variables, body, line):
+            return ForAll(variables, _nnf(body, True), line) if positive else Exists(variables, _nnf(body, False), line)
+    raise AssertionError(f"unexpected goal formula {formula!r}")  # pragma: no cover
+
+
+class FastWorld(World):
+    """The integer-coded world: one ``bytearray`` of changeable facts, reused across runs.
+
+    ``changes`` counts the facts written since the last :meth:`reset`; the simulator uses it
+    to catch an operator that changed the world and then reported its preconditions failed.
+    """
+
+    __slots__ = ("facts", "changes", "task", "_fid", "_static", "_lo_last", "_n_last", "_first", "_static_values")
+
+    def __init__(self, task: Task) -> None:
+        self.task = task
+        self.facts = bytearray(task.init)
+        self.changes = 0
+        self._fid = [lay.fid for lay in task.layouts]
+        self._static = [lay.predicate.static for lay in task.layouts]
+        self._lo_last = [lay.ranges[-1][0] if lay.ranges else 0 for lay in task.layouts]
+        self._n_last = [lay.ranges[-1][1] if lay.ranges else 0 for lay in task.layouts]
+        self._first = [
+            (lay.ranges[0][0], lay.ranges[0][1], lay.strides[0]) if lay.ranges else (0, 0, 0) for lay in task.layouts
+        ]
+        self._static_values = task.static_values
+
+    def reset(self, state: bytes | bytearray | None = None) -> None:
+        """Back to the initial state (or to ``state``)."""
+        self.facts[:] = self.task.init if state is None else state
+        self.changes = 0
+
+    def is_fact(self, predicate: Predicate, *args: int) -> bool:
+        i = predicate.index
+        if self._static[i]:
+            return self._fid[i](*args) in self.task.static_facts
+        return self.facts[self._fid[i](*args)] == 1
+
+    def add_fact(self, predicate: Predicate, *args: int) -> None:
+        i = predicate.index
+        if self._static[i]:
+            raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
+        self.facts[self._fid[i](*args)] = 1
+        self.changes += 1
+
+    def delete_fact(self, predicate: Predicate, *args: int) -> None:
+        i = predicate.index
+        if self._static[i]:
+            raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
+        self.facts[self._fid[i](*args)] = 0
+        self.changes += 1
+
+    def value(self, predicate: Predicate, *args: int) -> int | None:
+        i = predicate.index
+        if self._static[i]:
+            found = self._static_values.get((i, args))
+            return found[0] if found else None
+        lo = self._lo_last[i]
+        start = self._fid[i](*args, lo)
+        j = self.facts.find(1, start, start + self._n_last[i])
+        return None if j < 0 else j - start + lo
+
+    def values(self, predicate: Predicate, *args: int) -> list[int]:
+        i = predicate.index
+        if self._static[i]:
+            return list(self._static_values.get((i, args), ()))
+        lo = self._lo_last[i]
+        start = self._fid[i](*args, lo)
+        row = self.facts[start : start + self._n_last[i]]
+        return [lo + k for k, b in enumerate(row) if b]
+
+    def subjects(self, predicate: Predicate, *rest: int) -> list[int]:
+        i = predicate.index
+        lo, n, stride = self._first[i]
+        if self._static[i]:
+            fid = self._fid[i]
+            facts = self.task.static_facts
+            return [x for x in range(lo, lo + n) if fid(x, *rest) in facts]
+        start = self._fid[i](lo, *rest)
+        column = self.facts[start : start + n * stride : stride]
+        out = []
+        k = column.find(1)
+        while k >= 0:
+            out.append(lo + k)
+            k = column.find(1, k + 1)
+        return out
+
+    def objects(self, concept: type[Object] | str) -> range:
+        return self.task.objects(concept)
+
+    def name(self, obj: int) -> str:
+        return self.task.names[obj]
+
+
+def goal_counter(fids: Sequence[int]) -> Callable[[bytearray], int]:
+    """A function counting how many of ``fids`` are not set in a state (C-speed)."""
+    if not fids:
+        return lambda facts: 0
+    if len(fids) == 1:
+        f0 = fids[0]
+        return lambda facts: 1 - facts[f0]
+    getter: Any = _operator.itemgetter(*fids)
+    n = len(fids)
+    return lambda facts: n - sum(getter(facts))
+
+
+def compile_task(domain: Domain, problem: Problem, *, check: bool = True) -> Task:
+    """Check ``problem`` against ``domain`` and compile both into a :class:`Task`."""
+    domain.validate()
+    if check:
+        check_problem(domain, problem)
+    return Task(domain, problem)

@@ -1,0 +1,160 @@
+"""Plan validation on a plain reference world, without the GP machinery.
+
+The state is a set of fact tuples ``(predicate, name, ...)``; every world call checks the
+predicate's arity and argument types. A plan is a list of ``(operator, object names)``; it is
+valid when every step's preconditions hold in turn from the initial state and the goal holds
+at the end. Every plan sinergy prints as a solution has passed :func:`validate_plan`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from .errors import DomainError
+from .goals import And, Atom, Exists, ForAll, Formula, Not, Or
+from .language import Domain, Object, Predicate, World
+from .problem import Problem
+from .task import Task
+
+__all__ = ["ReferenceWorld", "PlanCheck", "validate_plan", "goal_holds"]
+
+FactTuple = tuple[str, ...]
+
+
+class ReferenceWorld(World):
+    """Facts as a set of tuples of names; type-checked; no caching."""
+
+    __slots__ = ("task", "facts", "static", "_static_names")
+
+    def __init__(self, task: Task) -> None:
+        self.task = task
+        self.facts: set[FactTuple] = set()
+        self.static: set[FactTuple] = set()
+        for f in task.problem.init:
+            target = self.static if task.domain.predicates[f.predicate].static else self.facts
+            target.add((f.predicate, *f.args))
+
+    def _fact(self, predicate: Predicate, args: Sequence[int]) -> FactTuple:
+        task = self.task
+        if task.domain.predicates.get(predicate.name) is not predicate:
+            raise DomainError(f"{predicate.name} is not a predicate of domain {task.domain.name}")
+        if len(args) != predicate.arity:
+            raise DomainError(f"predicate {predicate.name} takes {predicate.arity} argument(s), got {len(args)}")
+        for a, t in zip(args, predicate.params):
+            lo, hi = task.type_range[t]
+            if not (isinstance(a, int) and lo <= a < hi):
+                what = task.names[a] if isinstance(a, int) and 0 <= a < len(task.names) else repr(a)
+                raise DomainError(f"({predicate.name} ...): argument {what} is not a {t}")
+        return (predicate.name, *(task.names[a] for a in args))
+
+    def is_fact(self, predicate: Predicate, *args: int) -> bool:
+        fact = self._fact(predicate, args)
+        return fact in (self.static if predicate.static else self.facts)
+
+    def add_fact(self, predicate: Predicate, *args: int) -> None:
+        if predicate.static:
+            raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
+        self.facts.add(self._fact(predicate, args))
+
+    def delete_fact(self, predicate: Predicate, *args: int) -> None:
+        if predicate.static:
+            raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
+        self.facts.discard(self._fact(predicate, args))
+
+    def values(self, predicate: Predicate, *args: int) -> list[int]:
+        if predicate.arity != len(args) + 1:
+            raise DomainError(f"value of {predicate.name}: give {predicate.arity - 1} argument(s), got {len(args)}")
+        last = predicate.params[-1]
+        return [v for v in self.task.objects(last) if self.is_fact(predicate, *args, v)]
+
+    def value(self, predicate: Predicate, *args: int) -> int | None:
+        found = self.values(predicate, *args)
+        return found[0] if found else None
+
+    def subjects(self, predicate: Predicate, *rest: int) -> list[int]:
+        if predicate.arity != len(rest) + 1:
+            raise DomainError(f"subjects of {predicate.name}: give {predicate.arity - 1} argument(s), got {len(rest)}")
+        return [x for x in self.task.objects(predicate.params[0]) if self.is_fact(predicate, x, *rest)]
+
+    def objects(self, concept: type[Object] | str) -> range:
+        return self.task.objects(concept)
+
+    def name(self, obj: int) -> str:
+        return self.task.names[obj]
+
+
+def goal_holds(domain: Domain, problem: Problem, facts: set[FactTuple], static: set[FactTuple], task: Task) -> bool:
+    """Whether ``problem``'s goal formula holds in a reference state."""
+
+    def holds(f: Formula, env: dict[str, str]) -> bool:
+        match f:
+            case Atom(predicate, args):
+                fact = (predicate, *(env.get(a, a) for a in args))
+                return fact in (static if domain.predicates[predicate].static else facts)
+            case Not(body):
+                return not holds(body, env)
+            case And(parts):
+                return all(holds(p, env) for p in parts)
+            case Or(parts):
+                return any(holds(p, env) for p in parts)
+            case Exists(variables, body):
+                return any(holds(body, {**env, **b}) for b in _bindings(variables, task))
+            case ForAll(variables, body):
+                return all(holds(body, {**env, **b}) for b in _bindings(variables, task))
+        raise AssertionError(f"unexpected goal formula {f!r}")  # pragma: no cover
+
+    return holds(problem.goal, {})
+
+
+def _bindings(variables: tuple[tuple[str, str], ...], task: Task) -> list[dict[str, str]]:
+    result: list[dict[str, str]] = [{}]
+    for var, type_name in variables:
+        result = [{**b, var: task.names[o]} for b in result for o in task.objects(type_name)]
+    return result
+
+
+@dataclass(frozen=True, slots=True)
+class PlanCheck:
+    """The verdict on a plan: ``valid``, and where it fails (step index from 1) and why."""
+
+    valid: bool
+    failed_step: int | None = None
+    reason: str | None = None
+    goals_hold: bool = False
+
+
+def validate_plan(task: Task, plan: Sequence[tuple[str, Sequence[str]]]) -> PlanCheck:
+    """Simulate ``plan`` (operator name, argument names) from the initial state on a
+    :class:`ReferenceWorld` and check every step applies and the goal holds at the end."""
+    domain = task.domain
+    world = ReferenceWorld(task)
+    for i, (name, args) in enumerate(plan, start=1):
+        text = "(" + " ".join((name, *args)) + ")"
+        op = domain.operators.get(name)
+        if op is None:
+            return PlanCheck(False, i, f"step {i} {text}: unknown operator {name}")
+        if len(args) != op.arity:
+            return PlanCheck(False, i, f"step {i} {text}: {name} takes {op.arity} argument(s), got {len(args)}")
+        objects = []
+        for a, t in zip(args, op.params):
+            o = task.object_id.get(a)
+            if o is None:
+                return PlanCheck(False, i, f"step {i} {text}: unknown object {a}")
+            if not domain.is_subtype(task.object_type[o], t):
+                return PlanCheck(False, i, f"step {i} {text}: {a} is a {task.object_type[o]}, not a {t}")
+            objects.append(o)
+        before = set(world.facts)
+        try:
+            applied = op.body(world, *objects)
+        except DomainError as error:
+            return PlanCheck(False, i, f"step {i} {text}: {error}")
+        except Exception as error:
+            return PlanCheck(False, i, f"step {i} {text}: operator raised {type(error).__name__}: {error}")
+        if applied is not True:
+            if world.facts != before:
+                return PlanCheck(False, i, f"step {i} {text}: operator changed the world but reported failure")
+            return PlanCheck(False, i, f"step {i} {text}: preconditions do not hold")
+    if not goal_holds(domain, task.problem, world.facts, world.static, task):
+        return PlanCheck(False, None, "the plan ends with some goal not achieved")
+    return PlanCheck(True, None, None, True)
