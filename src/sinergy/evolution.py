@@ -3,8 +3,9 @@
 * **Initialisation**: ramped half-and-half over depths ``init_min_depth … init_max_depth``.
 * **Selection** biased to fitness, from the :data:`SELECTION` registry: tournament (default)
   or fitness-proportionate (the paper's).
-* **Breeding**: subtree crossover (two children), reproduction, optional subtree mutation
-  (rate 0 reproduces the paper), elitism. A child over ``max_size`` nodes or ``max_depth``
+* **Breeding**: each offspring is a subtree mutation with probability ``mutation_rate``
+  (0 reproduces the paper), else a crossover child with probability ``crossover_rate`` (two
+  children a crossover), else a reproduced parent; the best ``elitism`` individuals are kept. A child over ``max_size`` nodes or ``max_depth``
   levels is replaced by its parent.
 * **Ranking**: goal fitness first; among programs whose plan reaches every goal, the shorter
   executed plan (length pressure only once a program solves).
@@ -25,7 +26,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from .encoding import Encoding
-from .simulator import WORST, Evaluation, Simulator
+from .simulator import WORST, Checkpoint, Evaluation, Simulator
 
 __all__ = [
     "SELECTION",
@@ -73,7 +74,6 @@ class Settings:
             (self.selection in SELECTION, f"selection must be one of {', '.join(SELECTION)}"),
             (self.tournament_size >= 1, "tournament size must be at least 1"),
             (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
-            (self.crossover_rate + self.mutation_rate <= 1, "crossover + mutation rate must not exceed 1"),
             (0 <= self.elitism < self.population, "elitism must be in [0, population)"),
             (self.time_limit is None or self.time_limit > 0, "time limit must be positive"),
         ]
@@ -259,11 +259,27 @@ class Run:
         self._deadline: float | None = None
 
     # -- evaluation ------------------------------------------------------------------
-    def evaluate(self, program: Program) -> Evaluation:
+    def evaluate(
+        self, program: Program, parent: list[Checkpoint] | None = None, shared: int = 0
+    ) -> tuple[Evaluation, list[Checkpoint] | None]:
+        """Evaluate ``program`` (once: identical programs come from a cache).
+
+        ``parent``: the checkpoints of a program whose first ``shared`` codes equal this one's;
+        the simulation resumes from the last of them at or before ``shared``. Returns the
+        evaluation and this program's checkpoints (``None`` for a cache hit).
+        """
         key = tuple(program)
         ev = self._cache.get(key)
+        checkpoints: list[Checkpoint] | None = None
         if ev is None:
-            ev = self.simulator.evaluate(program)
+            resume = None
+            checkpoints = []
+            if parent:
+                i = min(shared // self.simulator.checkpoint_every, len(parent)) - 1
+                if i >= 0:
+                    resume = parent[i]
+                    checkpoints = parent[: i + 1]
+            ev = self.simulator.evaluate(program, resume=resume, checkpoints=checkpoints)
             self.evaluations += 1
             if len(self._cache) >= self.settings.cache_size:
                 self._cache.clear()
@@ -274,7 +290,7 @@ class Run:
             if ev.solved and self.first_solution_generation is None:
                 self.first_solution_generation = self.generation
                 self.first_solution_length = ev.length
-        return ev
+        return ev, checkpoints
 
     def _out_of_time(self) -> bool:
         return self._deadline is not None and time.perf_counter() >= self._deadline
@@ -305,22 +321,27 @@ class Run:
         s = self.settings
         return len(program) <= s.max_size and depth(program, self._n_ops, self._arity) <= s.max_depth
 
-    def crossover(self, a: Program, b: Program) -> tuple[Program, Program]:
-        """Swap a random subtree of ``a`` with one of ``b``; an oversized child is its parent."""
+    def crossover(self, a: Program, b: Program) -> tuple[tuple[Program, int], tuple[Program, int]]:
+        """Swap a random subtree of ``a`` with one of ``b``.
+
+        Returns each child with the length of the prefix it shares with its first parent
+        (``a`` for the first child, ``b`` for the second); an oversized child is that parent
+        itself, with the whole of it shared.
+        """
         ea = self._point(a)
         sa = subtree_start(a, ea, self._n_ops, self._arity)
         eb = self._point(b)
         sb = subtree_start(b, eb, self._n_ops, self._arity)
         c1 = a[:sa] + b[sb : eb + 1] + a[ea + 1 :]
         c2 = b[:sb] + a[sa : ea + 1] + b[eb + 1 :]
-        return (c1 if self._fits(c1) else a), (c2 if self._fits(c2) else b)
+        return ((c1, sa) if self._fits(c1) else (a, len(a))), ((c2, sb) if self._fits(c2) else (b, len(b)))
 
-    def mutate(self, a: Program) -> Program:
-        """Replace a random subtree by a random one grown to depth ≤ 4."""
+    def mutate(self, a: Program) -> tuple[Program, int]:
+        """Replace a random subtree by a random one grown to depth ≤ 4 (with the shared prefix)."""
         ea = self._point(a)
         sa = subtree_start(a, ea, self._n_ops, self._arity)
         child = a[:sa] + random_program(self.rng, self.encoding, 4, full=False) + a[ea + 1 :]
-        return child if self._fits(child) else a
+        return (child, sa) if self._fits(child) else (a, len(a))
 
     # -- the loop --------------------------------------------------------------------
     def _record(self, population: list[Program], evals: list[Evaluation]) -> GenerationStats:
@@ -353,7 +374,9 @@ class Run:
         try:
             self.generation = 1
             population = self._initial()
-            evals = [self.evaluate(p) for p in population]
+            evaluated = [self.evaluate(p) for p in population]
+            evals = [e for e, _ in evaluated]
+            checkpoints = [c for _, c in evaluated]
             self._record(population, evals)
             while True:
                 if s.stop_at_first and self.first_solution_generation is not None:
@@ -365,16 +388,23 @@ class Run:
                     stopped = "time-limit"
                     break
                 self.generation += 1
-                population, evals = self._breed(population, evals, select)
-                if population is None:
+                bred = self._breed(population, evals, checkpoints, select)
+                if bred is None:
                     stopped = "time-limit"
                     break
+                population, evals, checkpoints = bred
                 self._record(population, evals)
         except KeyboardInterrupt:
             stopped = "interrupted"
         return self.result(stopped)
 
-    def _breed(self, population: list[Program], evals: list[Evaluation], select: Callable[..., int]) -> tuple[Any, Any]:
+    def _breed(
+        self,
+        population: list[Program],
+        evals: list[Evaluation],
+        checkpoints: list[list[Checkpoint] | None],
+        select: Callable[..., int],
+    ) -> tuple[list[Program], list[Evaluation], list[list[Checkpoint] | None]] | None:
         s = self.settings
         rng = self.rng
         keys = [key_of(e) for e in evals]
@@ -382,26 +412,35 @@ class Run:
         order = sorted(range(len(population)), key=keys.__getitem__)
         new_pop: list[Program] = [population[i] for i in order[: s.elitism]]
         new_evals: list[Evaluation] = [evals[i] for i in order[: s.elitism]]
+        new_cps: list[list[Checkpoint] | None] = [checkpoints[i] for i in order[: s.elitism]]
+
+        def add(child: Program, parent: int, shared: int) -> None:
+            if child is population[parent]:
+                ev, cps = evals[parent], checkpoints[parent]
+            else:
+                ev, cps = self.evaluate(child, checkpoints[parent], shared)
+            new_pop.append(child)
+            new_evals.append(ev)
+            new_cps.append(cps)
+
         while len(new_pop) < s.population:
-            r = rng.random()
-            if r < s.crossover_rate:
-                a = population[select(rng, keys, s, weights)]
-                b = population[select(rng, keys, s, weights)]
-                children = self.crossover(a, b)
-                for child in children[: s.population - len(new_pop)]:
-                    new_pop.append(child)
-                    new_evals.append(self.evaluate(child))
-            elif r < s.crossover_rate + s.mutation_rate:
-                child = self.mutate(population[select(rng, keys, s, weights)])
-                new_pop.append(child)
-                new_evals.append(self.evaluate(child))
+            if s.mutation_rate and rng.random() < s.mutation_rate:
+                i = select(rng, keys, s, weights)
+                child, shared = self.mutate(population[i])
+                add(child, i, shared)
+            elif rng.random() < s.crossover_rate:
+                i = select(rng, keys, s, weights)
+                j = select(rng, keys, s, weights)
+                (c1, s1), (c2, s2) = self.crossover(population[i], population[j])
+                add(c1, i, s1)
+                if len(new_pop) < s.population:
+                    add(c2, j, s2)
             else:
                 i = select(rng, keys, s, weights)
-                new_pop.append(population[i])
-                new_evals.append(evals[i])
+                add(population[i], i, len(population[i]))
             if self._deadline is not None and len(new_pop) % 32 == 0 and self._out_of_time():
-                return None, None
-        return new_pop, new_evals
+                return None
+        return new_pop, new_evals, new_cps
 
     def result(self, stopped: str = "interrupted") -> Result:
         """The best found so far (also usable after an interrupt)."""

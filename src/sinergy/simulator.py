@@ -20,9 +20,12 @@ from .encoding import Encoding
 from .errors import DomainError
 from .task import FastWorld, GoalSet, goal_counter
 
-__all__ = ["Simulator", "Evaluation", "Step", "Trace", "OperatorError", "GoalEvaluator"]
+__all__ = ["Checkpoint", "Simulator", "Evaluation", "Step", "Trace", "OperatorError", "GoalEvaluator"]
 
 WORST = float("inf")
+
+Checkpoint = tuple[int, bytes, tuple[int, ...], int]
+"""The simulation state before code ``position``: (position, facts, value stack, applied steps)."""
 
 
 class OperatorError(DomainError):
@@ -114,6 +117,9 @@ class Simulator:
         self.world = self.task.world()
         self.goal = GoalEvaluator(self.task.goal)
         self._calls = [self._make_call(c) for c in range(encoding.n_ops)]
+        # a checkpoint every K codes, K growing with the state so that a population's
+        # checkpoints stay small (about 64 state copies' worth per program of K*64 codes)
+        self.checkpoint_every = max(16, len(self.task.init) // 64)
         self.errors = 0  # programs whose simulation raised
         self.first_error: str | None = None
 
@@ -135,41 +141,66 @@ class Simulator:
             return lambda a, b, c: body(world, lo0 + a % n0, lo1 + b % n1, lo2 + c % n2)
         return lambda *vs: body(world, *(lo + v % n for (lo, n), v in zip(ranges, vs)))
 
-    def evaluate(self, program: Sequence[int]) -> Evaluation:
-        """Run ``program`` from the initial state; the fast path, without a trace."""
+    def evaluate(
+        self,
+        program: Sequence[int],
+        *,
+        resume: Checkpoint | None = None,
+        checkpoints: list[Checkpoint] | None = None,
+    ) -> Evaluation:
+        """Run ``program`` from the initial state; the fast path, without a trace.
+
+        Incremental evaluation: with ``checkpoints`` (a list), the state before every
+        ``checkpoint_every``-th code is appended to it as ``(position, facts, stack, length)``;
+        ``resume`` starts from such a checkpoint of a program with the same prefix (a crossover
+        child shares its parent's codes before the replaced subtree).
+        """
         world = self.world
-        world.reset()
+        if resume is None:
+            world.reset()
+            pos = 0
+            stack: list[int] = []
+            length = 0
+        else:
+            pos, facts, saved, length = resume
+            world.reset(facts)
+            stack = list(saved)
         n_ops = self.encoding.n_ops
         arity = self.encoding.arity
         calls = self._calls
-        stack: list[int] = []
         push = stack.append
         pop = stack.pop
-        length = 0
         changes = 0
+        n = len(program)
+        every = self.checkpoint_every if checkpoints is not None else n
         try:
-            for c in program:
-                if c >= n_ops:
-                    push(c - n_ops)
-                    continue
-                k = arity[c]
-                if k == 2:
-                    b = pop()
-                    r = calls[c](stack[-1], b)
-                elif k == 1:
-                    r = calls[c](stack[-1])
-                elif k == 0:
-                    r = calls[c]()
-                    push(0)
-                else:
-                    args = stack[len(stack) - k :]
-                    del stack[len(stack) - k + 1 :]
-                    r = calls[c](*args)
-                if r is True:
-                    length += 1
-                    changes = world.changes
-                elif r is not False or world.changes != changes:
-                    raise self._contract_error(program)
+            while pos < n:
+                end = min(pos + every, n)
+                for c in program[pos:end] if pos or end < n else program:
+                    if c >= n_ops:
+                        push(c - n_ops)
+                        continue
+                    k = arity[c]
+                    if k == 2:
+                        b = pop()
+                        r = calls[c](stack[-1], b)
+                    elif k == 1:
+                        r = calls[c](stack[-1])
+                    elif k == 0:
+                        r = calls[c]()
+                        push(0)
+                    else:
+                        args = stack[len(stack) - k :]
+                        del stack[len(stack) - k + 1 :]
+                        r = calls[c](*args)
+                    if r is True:
+                        length += 1
+                        changes = world.changes
+                    elif r is not False or world.changes != changes:
+                        raise self._contract_error(program)
+                pos = end
+                if checkpoints is not None and pos < n:
+                    checkpoints.append((pos, bytes(world.facts), tuple(stack), length))
         except OperatorError:
             raise
         except Exception:
