@@ -5,8 +5,8 @@
   or fitness-proportionate (the paper's).
 * **Breeding**: each offspring is a subtree mutation with probability ``mutation_rate``
   (0 reproduces the paper), else a crossover child with probability ``crossover_rate`` (two
-  children a crossover), else a reproduced parent; the best ``elitism`` individuals are kept. A child over ``max_size`` nodes or ``max_depth``
-  levels is replaced by its parent.
+  children a crossover), else a reproduced parent; the best ``elitism`` individuals are kept.
+  A child over ``max_size`` nodes or ``max_depth`` levels is replaced by its parent.
 * **Ranking**: goal fitness first; among programs whose plan reaches every goal, the shorter
   executed plan (length pressure only once a program solves).
 * The initial population is generation 1, as in the paper. The generation of the first
