@@ -218,4 +218,35 @@ def test_console_script_demo_runs_from_a_fresh_process():
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
     assert lines[-1].startswith("; cost = ")
-    assert "solved" in proc.stderr
+    assert "solved: first solution at generation" in proc.stderr
+
+
+def test_an_interrupted_run_prints_the_best_plan_so_far(tmp_path):
+    import signal
+    import time
+
+    plan_file = tmp_path / "plan.txt"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "sinergy",
+            "solve",
+            "briefcase",
+            str(shared_path("paper/bp-adl/bp-7.pddl")),
+            "--generations",
+            "100000",
+            "--plan-file",
+            str(plan_file),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(3)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode in (0, 1), err
+    assert "stopped: interrupted" in err
+    assert out.strip().splitlines()[-1].startswith("; cost = ")
+    assert plan_file.read_text() == out

@@ -182,7 +182,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
     )
     task, encoding = _load("briefcase", "demo")
-    settings = Settings(generations=args.generations, seed=args.seed)
+    settings = Settings(generations=args.generations, seed=args.seed, time_limit=args.time_limit)
     ns = argparse.Namespace(no_progress=False, plan_file=None, json=None)
     return _solve_and_print(task, encoding, settings, ns, label=("briefcase", "demo"))
 
@@ -293,8 +293,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_validate)
 
     p = sub.add_parser("demo", help="solve a built-in briefcase instance")
-    p.add_argument("--seed", type=int, default=1, help=argparse.SUPPRESS)
-    p.add_argument("--generations", type=int, default=300, help=argparse.SUPPRESS)
+    p.add_argument("--seed", type=int, default=1, help="random seed (default %(default)s)")
+    p.add_argument("--generations", type=int, default=300, help="generations (default %(default)s)")
+    p.add_argument(
+        "--time-limit", type=float, default=10.0, metavar="S", help="stop after S seconds (default %(default)s)"
+    )
     p.set_defaults(func=cmd_demo)
     return parser
 

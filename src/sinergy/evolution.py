@@ -45,18 +45,25 @@ Key = tuple[int, float, int]
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Settings:
-    """Parameters of a run (the paper's defaults: 200 individuals, 1000 generations)."""
+    """Parameters of a run: the paper's 200 individuals × 1000 generations, and GP settings
+    measured on the paper's briefcase instances (BP-4 … BP-6 solved at generations 33–247 over
+    two seeds each, where Koza's depth limit 17, ramped depths 2–6, tournaments of 7 and no
+    mutation left BP-4 unsolved after 400 generations): deep random initial programs (depths
+    4–10), a size cap of 1000 nodes and no practical depth cap (a plan is a deep chain of
+    operators), tournaments of 3 (7 converged within ~30 generations), subtree mutation 0.1.
+    The paper's own set-up: ``selection="proportionate", mutation_rate=0``.
+    """
 
     population: int = 200
     generations: int = 1000
     max_size: int = 1000
-    max_depth: int = 17
-    init_min_depth: int = 2
-    init_max_depth: int = 6
+    max_depth: int = 1000
+    init_min_depth: int = 4
+    init_max_depth: int = 10
     selection: str = "tournament"
-    tournament_size: int = 7
+    tournament_size: int = 3
     crossover_rate: float = 0.9
-    mutation_rate: float = 0.0
+    mutation_rate: float = 0.1
     internal_bias: float = 0.9
     elitism: int = 1
     seed: int = 0
