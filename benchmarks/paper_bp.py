@@ -22,11 +22,10 @@ from pathlib import Path
 
 from sinergy.domains import load_domain
 from sinergy.encoding import Encoding
-from sinergy.evolution import Run, Settings
+from sinergy.evolution import Settings
 from sinergy.instances import find_shared, load_instance
-from sinergy.simulator import Simulator
+from sinergy.planner import solve
 from sinergy.task import compile_task
-from sinergy.validate import validate_plan
 
 PAPER_GENERATION = {"BP-1": 59, "BP-2": 42, "BP-3": 42, "BP-4": 66, "BP-5": 68, "BP-6": 136, "BP-7": None}
 
@@ -34,13 +33,10 @@ PAPER_GENERATION = {"BP-1": 59, "BP-2": 42, "BP-3": 42, "BP-4": 66, "BP-5": 68, 
 def one_run(instance: str, seed: int, settings: dict) -> dict:
     domain = load_domain("briefcase")
     task = compile_task(domain, load_instance(instance, domain))
-    enc = Encoding(task)
-    sim = Simulator(enc)
     start = time.perf_counter()
-    result = Run(enc, Settings(seed=seed, **settings), simulator=sim).run()
+    solution = solve(Encoding(task), Settings(seed=seed, **settings))
     seconds = time.perf_counter() - start
-    plan = [(enc.operators[c].name, tuple(task.names[o] for o in objs)) for c, objs in sim.plan(result.program)]
-    valid = validate_plan(task, plan).valid
+    result, plan, valid = solution.result, solution.plan, solution.confirmed
     return {
         "instance": instance,
         "seed": seed,

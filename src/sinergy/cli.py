@@ -20,10 +20,11 @@ from .domains import BUILTIN as BUILTIN_DOMAINS
 from .domains import load_domain
 from .encoding import Encoding
 from .errors import InputError
-from .evolution import SELECTION, GenerationStats, Result, Run, Settings
+from .evolution import SELECTION, GenerationStats, Result, Settings
 from .instances import BUILTIN as BUILTIN_INSTANCES
 from .instances import load_instance
 from .plan import Action, format_plan, read_plan
+from .planner import solve
 from .simulator import WORST, Simulator
 from .task import Task, compile_task
 from .validate import validate_plan
@@ -92,38 +93,6 @@ class Progress:
             self.bar.close()
 
 
-def _plan_actions(encoding: Encoding, simulator: Simulator, program: Sequence[int]) -> list[Action]:
-    names = encoding.task.names
-    return [
-        (encoding.operators[code].name, tuple(names[o] for o in objects)) for code, objects in simulator.plan(program)
-    ]
-
-
-def solve(
-    task: Task, encoding: Encoding, settings: Settings, *, progress: bool
-) -> tuple[Result, list[Action], bool, str | None]:
-    """Run GP, then re-simulate the best plan from the initial state on the reference world.
-
-    Returns the result, the plan, whether it is a confirmed solution, and why not if not.
-    """
-    simulator = Simulator(encoding)
-    bar = Progress(settings.generations, progress)
-    run = Run(encoding, settings, simulator=simulator, on_generation=bar)
-    try:
-        result = run.run()
-    except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
-        result = run.result("interrupted")
-    finally:
-        bar.close()
-    plan = _plan_actions(encoding, simulator, result.program) if result.program else []
-    check = validate_plan(task, plan)
-    confirmed = check.valid
-    why = None if confirmed else check.reason
-    if result.solved and not confirmed:
-        why = f"the plan found did not survive re-simulation from the initial state: {why}"
-    return result, plan, confirmed, why
-
-
 def _summary(result: Result, plan: list[Action], confirmed: bool, why: str | None) -> str:
     tail = (
         f"{result.evaluations:,} evaluations, {result.generations} generations, {result.seconds:.2f} s"
@@ -155,8 +124,12 @@ def cmd_solve(args: argparse.Namespace) -> int:
 def _solve_and_print(
     task: Task, encoding: Encoding, settings: Settings, args: argparse.Namespace, *, label: tuple[str, str]
 ) -> int:
-    progress = not args.no_progress and sys.stderr.isatty()
-    result, plan, confirmed, why = solve(task, encoding, settings, progress=progress)
+    bar = Progress(settings.generations, not args.no_progress and sys.stderr.isatty())
+    try:
+        solution = solve(encoding, settings, on_generation=bar)
+    finally:
+        bar.close()
+    result, plan, confirmed, why = solution.result, solution.plan, solution.confirmed, solution.reason
     text = _plan_text(plan, confirmed, result)
     sys.stdout.write(text)
     sys.stdout.flush()

@@ -271,3 +271,8 @@ class Simulator:
     def plan(self, program: Sequence[int]) -> list[tuple[int, tuple[int, ...]]]:
         """The linear plan of ``program``: its applied steps as (operator code, objects)."""
         return [(s.code, s.objects) for s in self.trace(program).steps if s.applied]
+
+    def actions(self, program: Sequence[int]) -> list[tuple[str, tuple[str, ...]]]:
+        """The linear plan of ``program`` by name: ``[("put-in", ("o1", "b1")), ...]``."""
+        names = self.task.names
+        return [(self.encoding.operators[c].name, tuple(names[o] for o in objs)) for c, objs in self.plan(program)]

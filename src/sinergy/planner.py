@@ -1,0 +1,49 @@
+"""Solving: run GP on a task, then confirm the best plan on the reference world.
+
+A plan is reported as a solution only after :func:`~sinergy.validate.validate_plan` has
+re-simulated it from the initial state, without the GP machinery, and found every goal reached.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .encoding import Encoding
+from .evolution import GenerationStats, Result, Run, Settings
+from .plan import Action
+from .simulator import Simulator
+from .validate import validate_plan
+
+__all__ = ["Solution", "solve"]
+
+
+@dataclass(frozen=True, slots=True)
+class Solution:
+    """The outcome of :func:`solve`: the GP result, the best plan, and whether it is confirmed."""
+
+    result: Result
+    plan: list[Action]
+    confirmed: bool  # re-simulated from the initial state: every step applies, every goal holds
+    reason: str | None  # why the plan is not a solution, when it is not
+
+
+def solve(
+    encoding: Encoding,
+    settings: Settings,
+    *,
+    on_generation: Callable[[GenerationStats], None] | None = None,
+) -> Solution:
+    """Evolve plans for ``encoding``'s task; an interrupt ends the run with the best so far."""
+    simulator = Simulator(encoding)
+    run = Run(encoding, settings, simulator=simulator, on_generation=on_generation)
+    try:
+        result = run.run()
+    except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
+        result = run.result("interrupted")
+    plan = simulator.actions(result.program) if result.program else []
+    check = validate_plan(encoding.task, plan)
+    reason = check.reason
+    if result.solved and not check.valid:
+        reason = f"the plan found did not survive re-simulation from the initial state: {reason}"
+    return Solution(result, plan, check.valid, reason)
