@@ -284,3 +284,41 @@ def test_an_object_of_the_wrong_type_is_refused(briefcase):
     message = r"p.pddl:4: object b1 is of type briefcase, but predicate at wants a location"
     with pytest.raises(InputError, match=message):
         compile_task(briefcase, p)
+
+
+def test_prog2_connective_sequences_zero_ary_operators_and_is_no_step():
+    d = Domain("counter")
+
+    @d.concept
+    class Lamp(Object): ...
+
+    lit = d.predicate("lit", Lamp)
+
+    @d.operator("light-all")
+    def light_all(w: World) -> bool:
+        if all(w.is_fact(lit, x) for x in w.objects(Lamp)):
+            return False
+        for x in w.objects(Lamp):
+            w.add_fact(lit, x)
+        return True
+
+    @d.operator("dark-all")
+    def dark_all(w: World) -> bool:
+        if not any(w.is_fact(lit, x) for x in w.objects(Lamp)):
+            return False
+        for x in w.objects(Lamp):
+            w.delete_fact(lit, x)
+        return True
+
+    p = Problem("p", "counter", (("a", "lamp"),), (), Atom("lit", ("a",)))
+    enc = Encoding(compile_task(d, p), connectives=("prog2",))
+    assert enc.n_terminals == 0 and [enc.operators[c].name for c in enc.functions] == ["prog2"]
+    sim = Simulator(enc)
+    prog = enc.parse_program("(prog2 (prog2 (light-all) (dark-all)) (light-all))")
+    ev = sim.evaluate(prog)
+    assert ev.solved and ev.length == 3
+    trace = sim.trace(prog)
+    assert [enc.operators[c].name for c, _ in trace.calls] == ["light-all", "dark-all", "light-all"]
+    assert enc.program_text(prog) == "(prog2 (prog2 (light-all) (dark-all)) (light-all))"
+    with pytest.raises(InputError, match="unknown connective"):
+        Encoding(compile_task(d, p), connectives=("progn",))

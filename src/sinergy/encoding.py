@@ -8,9 +8,12 @@
   no table of that size is ever built, and a terminal's value is its index ``i - 1``.
 * Every operator returns the value of its first argument; an operator of arity 0 returns
   the value of ``t1``.
+* Optional **connectives** (:data:`CONNECTIVES`) are GP functions that are not operators:
+  ``prog2`` runs its two arguments in order and returns the first one's value; it is no plan
+  step. They let 0-ary operators (the robot domains' moves) form programs of many steps.
 
-Programs are flat post-order lists of codes: ``0 … n_ops-1`` are the operators, ``n_ops + v``
-is the terminal ``t(v+1)``. A subtree is a contiguous slice ending at its root.
+Programs are flat post-order lists of codes: ``0 … n_ops-1`` are the operators (connectives
+last), ``n_ops + v`` is the terminal ``t(v+1)``. A subtree is a contiguous slice ending at its root.
 
 >>> from sinergy.domains import load_domain
 >>> from sinergy.instances import load_instance
@@ -32,13 +35,21 @@ from .errors import InputError
 from .language import Operator
 from .task import Task, compile_task
 
-__all__ = ["Encoding", "compile_task"]
+__all__ = ["CONNECTIVES", "Encoding", "compile_task"]
+
+
+def _connective(w: object, *values: int) -> bool:
+    return False  # never a plan step: changes nothing
+
+
+CONNECTIVES: dict[str, int] = {"prog2": 2, "prog3": 3}
+"""Structural GP functions by name, with their arity."""
 
 
 class Encoding:
     """Functions, terminals and ``convert_to`` of one task."""
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, *, connectives: Sequence[str] = ()) -> None:
         self.task = task
         usable: list[Operator] = []
         for op in task.operators:
@@ -52,22 +63,33 @@ class Encoding:
             usable.append(op)
         if not usable:
             raise InputError(f"no operator of domain {task.domain.name} can be applied to problem {task.problem.name}")
+        for name in connectives:
+            if name not in CONNECTIVES:
+                raise InputError(f"unknown connective {name} (known: {', '.join(CONNECTIVES)})")
+        self.n_real_ops = len(usable)
+        usable += [
+            Operator(name, ("object",) * CONNECTIVES[name], _connective, len(usable) + i)
+            for i, name in enumerate(connectives)
+        ]
         self.operators: list[Operator] = usable
         self.n_ops = len(usable)
         self.arity: list[int] = [op.arity for op in usable]
         self.functions: list[int] = [c for c, op in enumerate(usable) if op.arity > 0]
         self.op_terminals: list[int] = [c for c, op in enumerate(usable) if op.arity == 0]
-        counts = sorted({task.count(t) for op in usable for t in op.params})
+        counts = sorted({task.count(t) for op in usable[: self.n_real_ops] for t in op.params})
         self.n_terminals: int = math.lcm(*counts) if counts else 0
         self.param_ranges: list[tuple[tuple[int, int], ...]] = [
-            tuple(task.type_range[t][:1] + (task.count(t),) for t in op.params) for op in usable
-        ]
+            tuple(task.type_range[t][:1] + (task.count(t),) for t in op.params) for op in usable[: self.n_real_ops]
+        ] + [((0, 1),) * op.arity for op in usable[self.n_real_ops :]]
         self.code_of: dict[str, int] = {op.name: c for c, op in enumerate(usable)}
 
     def convert_to(self, value: int, type_name: str) -> int:
         """The object (id) that terminal value ``value`` (``t{value+1}``) stands for in ``type_name``."""
         lo, hi = self.task.type_range[type_name]
         return lo + value % (hi - lo)
+
+    def is_connective(self, code: int) -> bool:
+        return self.n_real_ops <= code < self.n_ops
 
     def is_terminal(self, code: int) -> bool:
         return code >= self.n_ops or self.arity[code] == 0

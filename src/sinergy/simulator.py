@@ -124,6 +124,8 @@ class Simulator:
         self.first_error: str | None = None
 
     def _make_call(self, code: int) -> Callable[..., Any]:
+        if self.encoding.is_connective(code):
+            return lambda *values: False  # runs nothing itself; never a plan step
         body = self.encoding.operators[code].body
         world = self.world
         ranges = self.encoding.param_ranges[code]
@@ -239,6 +241,8 @@ class Simulator:
             values = tuple(stack[len(stack) - k :])
             del stack[len(stack) - k :]
             stack.append(values[0] if values else 0)
+            if enc.is_connective(c):
+                continue
             objects = enc.arguments(c, values)
             calls.append((c, values))
             before = world.changes
