@@ -42,7 +42,7 @@ def _load(domain_arg: str, problem_arg: str) -> tuple[Task, Encoding]:
     domain = load_domain(domain_arg)
     problem = load_instance(problem_arg, domain)
     task = compile_task(domain, problem)
-    return task, Encoding(task)
+    return task, Encoding(task, connectives=domain.connectives)
 
 
 def _settings(args: argparse.Namespace) -> Settings:

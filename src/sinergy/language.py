@@ -221,6 +221,8 @@ class Domain:
     operators: dict[str, Operator] = field(default_factory=dict)
     constants: dict[str, str] = field(default_factory=dict)  # PDDL constants: name -> type
     source: str | None = None
+    connectives: tuple[str, ...] = ()  # structural GP functions its programs use (e.g. prog2)
+    map_problems: bool = False  # reads its problems from text maps (sinergy.maps) too
     _classes: dict[type, str] = field(default_factory=dict, repr=False)
 
     # -- concepts ---------------------------------------------------------------------

@@ -21,6 +21,7 @@ __all__ = ["BUILTIN", "load_domain", "load_domain_file"]
 
 BUILTIN: dict[str, str] = {
     "briefcase": "sinergy.domains.briefcase",
+    "robot": "sinergy.domains.robot",
 }
 
 

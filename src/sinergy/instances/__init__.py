@@ -48,6 +48,7 @@ BUILTIN: dict[str, Instance] = {
         f"BP-{i}": Instance(f"BP-{i}", "briefcase", shared=f"paper/bp-adl/bp-{i}.pddl", description=d)
         for i, d in _BP_SIZES.items()
     },
+    **{f"RNP-{i}": Instance(f"RNP-{i}", "robot", shared=f"paper/maps/rnp-{i}.map") for i in range(1, 9)},
 }
 
 
@@ -91,7 +92,12 @@ def instance_path(name: str) -> Path | None:
 
 
 def load_problem(path: Path, domain: Domain) -> Problem:
-    """Read a PDDL problem file for ``domain``."""
+    """Read a problem file for ``domain``: a text map for grid domains, else PDDL."""
+    if domain.map_problems and path.suffix == ".map":
+        from ..domains.grid import grid_problem
+        from ..maps import read_map
+
+        return grid_problem(read_map(path), domain.name)
     from ..pddl import read_problem
 
     return read_problem(path, domain)

@@ -1,0 +1,145 @@
+"""Grid mechanics shared by the robot-navigation domains (the paper's RNP and 2RNP).
+
+A map becomes a problem: cells ``c{x}-{y}`` (x the column from the west edge, y the row from
+the south edge, as in ``benchmarks/paper/rnp/*.pddl``), numbered row by row from the south-west
+corner; static neighbour facts ``(north c c')`` … and coordinates ``(x-of c nX)``,
+``(y-of c nY)``; ``(block c)`` for every block and ``(at robot c)`` for every robot.
+
+Moves and pushes (``direction`` one of the four static neighbour predicates):
+
+* move: into the neighbouring cell if it exists and holds neither a block nor a robot;
+* push: the neighbouring cell X holds a block and the cell Y right behind X exists and holds
+  neither a block nor a robot: the block moves to Y and the robot into X. Robots are never
+  pushed; a push into an edge, a block or a robot is refused.
+
+Fitness of ``at`` goals: the Manhattan distance between each robot and its destination.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from ..goals import And, Atom
+from ..language import Domain, Object, Predicate, World
+from ..problem import Fact, Problem
+
+__all__ = ["GridPredicates", "declare_grid", "grid_problem", "move", "push"]
+
+
+class GridPredicates:
+    """The predicates of a grid domain (one instance per domain)."""
+
+    def __init__(self, domain: Domain, robot: type[Object], cell: type[Object], coord: type[Object]) -> None:
+        self.robot, self.cell, self.coord = robot, cell, coord
+
+        def manhattan(w: World, goals: Sequence[tuple[int, ...]]) -> float:
+            total = 0
+            x_of, y_of = self.x_of, self.y_of
+            for r, goal in goals:
+                here = w.value(self.at, r)
+                if here is None:
+                    continue
+                total += abs(_n(w, w.value(x_of, here)) - _n(w, w.value(x_of, goal)))
+                total += abs(_n(w, w.value(y_of, here)) - _n(w, w.value(y_of, goal)))
+            return float(total)
+
+        self.at = domain.predicate("at", robot, cell, fitness=manhattan)
+        self.block = domain.predicate("block", cell)
+        self.north = domain.predicate("north", cell, cell, static=True)
+        self.south = domain.predicate("south", cell, cell, static=True)
+        self.east = domain.predicate("east", cell, cell, static=True)
+        self.west = domain.predicate("west", cell, cell, static=True)
+        self.x_of = domain.predicate("x-of", cell, coord, static=True)
+        self.y_of = domain.predicate("y-of", cell, coord, static=True)
+
+
+def _n(w: World, coordinate: int | None) -> int:
+    assert coordinate is not None
+    return coordinate - w.objects("coord")[0]
+
+
+def declare_grid(domain: Domain) -> GridPredicates:
+    """Declare the concepts ``robot``, ``cell``, ``coord`` and the grid predicates."""
+
+    @domain.concept
+    class Robot(Object):
+        """A robot."""
+
+    @domain.concept
+    class Cell(Object):
+        """A grid cell."""
+
+    @domain.concept
+    class Coord(Object):
+        """A coordinate value (n0, n1, ...)."""
+
+    return GridPredicates(domain, Robot, Cell, Coord)
+
+
+def _occupied(w: World, g: GridPredicates, cell: int) -> bool:
+    return w.is_fact(g.block, cell) or bool(w.subjects(g.at, cell))
+
+
+def move(w: World, g: GridPredicates, robot: int, direction: Predicate) -> bool:
+    """Move ``robot`` one cell in ``direction`` if that cell exists and is free."""
+    here = w.value(g.at, robot)
+    if here is None:
+        return False
+    there = w.value(direction, here)
+    if there is None or _occupied(w, g, there):
+        return False
+    w.delete_fact(g.at, robot, here)
+    w.add_fact(g.at, robot, there)
+    return True
+
+
+def push(w: World, g: GridPredicates, robot: int, direction: Predicate) -> bool:
+    """Push the block in the neighbouring cell X into the free cell behind it; the robot enters X."""
+    here = w.value(g.at, robot)
+    if here is None:
+        return False
+    x = w.value(direction, here)
+    if x is None or not w.is_fact(g.block, x):
+        return False
+    y = w.value(direction, x)
+    if y is None or _occupied(w, g, y):
+        return False
+    w.delete_fact(g.block, x)
+    w.add_fact(g.block, y)
+    w.delete_fact(g.at, robot, here)
+    w.add_fact(g.at, robot, x)
+    return True
+
+
+ROBOT_NAMES = ("r", "s")
+
+
+def grid_problem(grid: Any, domain_name: str) -> Problem:
+    """The problem of a grid map (``sinergy.maps.GridMap``): one robot per start, R then S."""
+    w, h = grid.width, grid.height
+
+    def cell(x: int, y: int) -> str:
+        return f"c{x}-{y}"
+
+    objects: list[tuple[str, str]] = [(ROBOT_NAMES[i], "robot") for i in range(len(grid.starts))]
+    objects += [(cell(x, y), "cell") for y in range(h) for x in range(w)]
+    objects += [(f"n{i}", "coord") for i in range(max(w, h))]
+    init: list[Fact] = []
+    for y in range(h):
+        for x in range(w):
+            c = cell(x, y)
+            init.append(Fact("x-of", (c, f"n{x}")))
+            init.append(Fact("y-of", (c, f"n{y}")))
+            if y + 1 < h:
+                init.append(Fact("north", (c, cell(x, y + 1))))
+            if y > 0:
+                init.append(Fact("south", (c, cell(x, y - 1))))
+            if x + 1 < w:
+                init.append(Fact("east", (c, cell(x + 1, y))))
+            if x > 0:
+                init.append(Fact("west", (c, cell(x - 1, y))))
+    init += [Fact("block", (cell(x, y),)) for x, y in sorted(grid.blocks)]
+    init += [Fact("at", (ROBOT_NAMES[i], cell(*p))) for i, p in enumerate(grid.starts)]
+    goal = And(tuple(Atom("at", (ROBOT_NAMES[i], cell(*p))) for i, p in enumerate(grid.goals)))
+    return Problem(grid.name, domain_name, tuple(objects), tuple(init), goal, source=grid.source)
