@@ -11,8 +11,10 @@ are terminals, ``prog2`` runs its two arguments in order.
 
 from __future__ import annotations
 
-from sinergy import Domain, World
-from sinergy.domains.grid import declare_grid, move, push
+from collections.abc import Callable
+
+from sinergy import Domain, Predicate, World
+from sinergy.domains.grid import GridPredicates, declare_grid, move, push
 
 domain = Domain("robot", connectives=("prog2",), map_problems=True)
 grid = declare_grid(domain)
@@ -22,41 +24,15 @@ def _robot(w: World) -> int:
     return w.objects(grid.robot)[0]
 
 
-@domain.operator("move-north")
-def move_north(w: World) -> bool:
-    return move(w, grid, _robot(w), grid.north)
+def _operator(
+    act: Callable[[World, GridPredicates, int, Predicate], bool], direction: Predicate
+) -> Callable[[World], bool]:
+    def body(w: World) -> bool:
+        return act(w, grid, _robot(w), direction)
+
+    return body
 
 
-@domain.operator("move-south")
-def move_south(w: World) -> bool:
-    return move(w, grid, _robot(w), grid.south)
-
-
-@domain.operator("move-east")
-def move_east(w: World) -> bool:
-    return move(w, grid, _robot(w), grid.east)
-
-
-@domain.operator("move-west")
-def move_west(w: World) -> bool:
-    return move(w, grid, _robot(w), grid.west)
-
-
-@domain.operator("push-north")
-def push_north(w: World) -> bool:
-    return push(w, grid, _robot(w), grid.north)
-
-
-@domain.operator("push-south")
-def push_south(w: World) -> bool:
-    return push(w, grid, _robot(w), grid.south)
-
-
-@domain.operator("push-east")
-def push_east(w: World) -> bool:
-    return push(w, grid, _robot(w), grid.east)
-
-
-@domain.operator("push-west")
-def push_west(w: World) -> bool:
-    return push(w, grid, _robot(w), grid.west)
+for _act in (move, push):
+    for _direction in (grid.north, grid.south, grid.east, grid.west):
+        domain.add_operator(f"{_act.__name__}-{_direction.name}", (), _operator(_act, _direction), source=__file__)
