@@ -117,12 +117,12 @@ def _plan_text(plan: list[Action], confirmed: bool, result: Result) -> str:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     settings = _settings(args)
-    task, encoding = _load(args.domain, args.problem)
-    return _solve_and_print(task, encoding, settings, args, label=(args.domain, args.problem))
+    _, encoding = _load(args.domain, args.problem)
+    return _solve_and_print(encoding, settings, args, label=(args.domain, args.problem))
 
 
 def _solve_and_print(
-    task: Task, encoding: Encoding, settings: Settings, args: argparse.Namespace, *, label: tuple[str, str]
+    encoding: Encoding, settings: Settings, args: argparse.Namespace, *, label: tuple[str, str]
 ) -> int:
     bar = Progress(settings.generations, not args.no_progress and sys.stderr.isatty())
     try:
@@ -154,10 +154,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(
         "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
     )
-    task, encoding = _load("briefcase", "demo")
+    _, encoding = _load("briefcase", "demo")
     settings = Settings(generations=args.generations, seed=args.seed, time_limit=args.time_limit)
     ns = argparse.Namespace(no_progress=False, plan_file=None, json=None)
-    return _solve_and_print(task, encoding, settings, ns, label=("briefcase", "demo"))
+    return _solve_and_print(encoding, settings, ns, label=("briefcase", "demo"))
 
 
 def cmd_program(args: argparse.Namespace) -> int:

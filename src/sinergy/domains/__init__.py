@@ -59,10 +59,11 @@ def load_domain_file(path: Path) -> Domain:
         for frame in traceback.extract_tb(error.__traceback__):
             if frame.filename and str(Path(frame.filename).resolve()) == resolved:
                 line = frame.lineno
-        message = error.message if isinstance(error, InputError) else f"{type(error).__name__}: {error}"
-        raise InputError(
-            f"domain file raised {message}" if not isinstance(error, InputError) else message, file=file, line=line
-        ) from None
+        if isinstance(error, InputError):  # a domain-language error, e.g. an unknown concept
+            message = error.message
+        else:
+            message = f"domain file raised {type(error).__name__}: {error}"
+        raise InputError(message, file=file, line=line) from None
     finally:
         sys.modules.pop(module_name, None)
     return _domain_of(module, file)
