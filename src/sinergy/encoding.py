@@ -38,8 +38,9 @@ from .task import Task, compile_task
 __all__ = ["CONNECTIVES", "Encoding", "compile_task"]
 
 
-def _connective(w: object, *values: int) -> bool:
-    return False  # never a plan step: changes nothing
+def _connective(*values: int) -> bool:
+    """A connective's call: its arguments have run already; it changes nothing and is no step."""
+    return False
 
 
 CONNECTIVES: dict[str, int] = {"prog2": 2, "prog3": 3}
@@ -80,7 +81,7 @@ class Encoding:
         self.n_terminals: int = math.lcm(*counts) if counts else 0
         self.param_ranges: list[tuple[tuple[int, int], ...]] = [
             tuple(task.type_range[t][:1] + (task.count(t),) for t in op.params) for op in usable[: self.n_real_ops]
-        ] + [((0, 1),) * op.arity for op in usable[self.n_real_ops :]]
+        ] + [() for _ in usable[self.n_real_ops :]]  # connectives convert nothing
         self.code_of: dict[str, int] = {op.name: c for c, op in enumerate(usable)}
 
     def convert_to(self, value: int, type_name: str) -> int:

@@ -124,9 +124,9 @@ class Simulator:
         self.first_error: str | None = None
 
     def _make_call(self, code: int) -> Callable[..., Any]:
-        if self.encoding.is_connective(code):
-            return lambda *values: False  # runs nothing itself; never a plan step
         body = self.encoding.operators[code].body
+        if self.encoding.is_connective(code):
+            return body  # called with the argument values alone: no world, no conversion
         world = self.world
         ranges = self.encoding.param_ranges[code]
         k = len(ranges)
