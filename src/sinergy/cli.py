@@ -1,4 +1,4 @@
-"""The ``sinergy`` command line: solve, program, validate, demo.
+"""The ``sinergy`` command line: solve, program, validate, experiments, demo.
 
 Exit status: 0 when the printed plan reaches every goal (or, for ``validate``, the plan is
 valid), 1 when no solution was found within the budget (or the plan is invalid), 2 on bad
@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -18,7 +20,7 @@ from typing import Any
 from . import __version__
 from .domains import BUILTIN as BUILTIN_DOMAINS
 from .domains import load_domain
-from .encoding import Encoding
+from .encoding import Encoding, make_encoding
 from .errors import InputError
 from .evolution import SELECTION, GenerationStats, Result, Settings
 from .instances import BUILTIN as BUILTIN_INSTANCES
@@ -38,11 +40,11 @@ def _fmt(x: float) -> str:
     return str(int(x)) if float(x).is_integer() else f"{x:.4g}"
 
 
-def _load(domain_arg: str, problem_arg: str) -> tuple[Task, Encoding]:
+def _load(domain_arg: str, problem_arg: str, encoding: str | None = None) -> tuple[Task, Encoding]:
     domain = load_domain(domain_arg)
     problem = load_instance(problem_arg, domain)
     task = compile_task(domain, problem)
-    return task, Encoding(task, connectives=domain.connectives)
+    return task, make_encoding(task, encoding)
 
 
 def _settings(args: argparse.Namespace) -> Settings:
@@ -117,13 +119,31 @@ def _plan_text(plan: list[Action], confirmed: bool, result: Result) -> str:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     settings = _settings(args)
-    _, encoding = _load(args.domain, args.problem)
-    return _solve_and_print(encoding, settings, args, label=(args.domain, args.problem))
+    task, encoding = _load(args.domain, args.problem, args.encoding)
+    grid = _grid_map(task, args.problem) if args.draw else None
+    code, plan = _solve_and_print(encoding, settings, args, label=(args.domain, args.problem))
+    if grid is not None:
+        from .draw import draw_actions
+
+        draw_actions(grid, plan, args.draw)
+        print(f"drawn: {args.draw}", file=sys.stderr)
+    return code
+
+
+def _grid_map(task: Task, problem_arg: str) -> Any:
+    """The text map a grid problem was read from (for ``--draw``)."""
+    from .maps import read_map
+
+    source = task.problem.source
+    if not task.domain.map_problems or not source or not source.endswith(".map"):
+        raise InputError(f"--draw needs a grid map problem (a .map file or a built-in RNP/2RNP), not {problem_arg}")
+    return read_map(Path(source))
 
 
 def _solve_and_print(
     encoding: Encoding, settings: Settings, args: argparse.Namespace, *, label: tuple[str, str]
-) -> int:
+) -> tuple[int, list[Action]]:
+    """Solve, print the plan and the summary, write the files asked for; the exit status and the plan."""
     bar = Progress(settings.generations, not args.no_progress and sys.stderr.isatty())
     try:
         solution = solve(encoding, settings, on_generation=bar)
@@ -147,7 +167,7 @@ def _solve_and_print(
             "solved": confirmed,
         }
         Path(args.json).write_text(json.dumps(payload, indent=1) + "\n")
-    return 0 if confirmed else 1
+    return (0 if confirmed else 1), plan
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -157,17 +177,20 @@ def cmd_demo(args: argparse.Namespace) -> int:
     _, encoding = _load("briefcase", "demo")
     settings = Settings(generations=args.generations, seed=args.seed, time_limit=args.time_limit)
     ns = argparse.Namespace(no_progress=False, plan_file=None, json=None)
-    return _solve_and_print(encoding, settings, ns, label=("briefcase", "demo"))
+    return _solve_and_print(encoding, settings, ns, label=("briefcase", "demo"))[0]
 
 
 def cmd_program(args: argparse.Namespace) -> int:
-    task, encoding = _load(args.domain, args.problem)
+    task, encoding = _load(args.domain, args.problem, args.encoding)
     program = encoding.parse_program(args.program)
     simulator = Simulator(encoding)
     trace = simulator.trace(program)
 
-    def call_text(code: int, values: tuple[int, ...]) -> str:
-        return "(" + " ".join((encoding.operators[code].name, *(f"t{v + 1}" for v in values))) + ")"
+    def value_text(v: Any) -> str:  # a terminal, or a typed record of one object per type
+        return f"t{v + 1}" if isinstance(v, int) else "{" + " ".join(task.names[o] for o in v) + "}"
+
+    def call_text(code: int, values: tuple[Any, ...]) -> str:
+        return "(" + " ".join((encoding.operators[code].name, *map(value_text, values))) + ")"
 
     calls = [call_text(c, v) for c, v in trace.calls]
     steps = [{"action": encoding.action_text(s.code, s.objects), "applied": s.applied} for s in trace.steps]
@@ -216,6 +239,56 @@ def cmd_validate(args: argparse.Namespace) -> int:
     return 1
 
 
+def cmd_experiments(args: argparse.Namespace) -> int:
+    from . import experiments as ex
+
+    rows = ex.table_rows(args.table)
+    if args.instances:
+        wanted = {name.lower() for name in args.instances}
+        rows = [(t, r) for t, r in rows if r.instance.lower() in wanted]
+        if not rows:
+            raise InputError(f"none of the instances {', '.join(args.instances)} is in table {args.table}")
+    if args.seeds < 1 or args.workers < 1:
+        raise InputError("--seeds and --workers must be at least 1")
+    settings = {
+        "population": args.population,
+        "generations": args.generations,
+        "time_limit": args.time_limit,
+        "stop_at_first": args.stop_at_first,
+    }
+    Settings(**settings)  # bad values fail here, before any run
+    encodings = args.encodings.split(",") if args.encodings else None
+    jobs = [(t, r, e, seed) for t, r in rows for e in ex.encodings_for(r, encodings) for seed in range(args.seeds)]
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise InputError(f"cannot create the output folder: {error.strerror}", file=str(out)) from None
+    print(
+        f"sinergy experiments: {len(jobs)} runs ({len(rows)} instance(s), {args.seeds} seed(s)),"
+        f" {args.population} x {args.generations}, {args.workers} worker(s) -> {out}",
+        file=sys.stderr,
+    )
+    done, close = ex.progress_printer(sys.stderr.isatty() and not args.no_progress)
+    start = time.perf_counter()
+    try:
+        records, complete = ex.run_experiments(jobs, settings, workers=args.workers, on_done=done)
+    finally:
+        close()
+    wall = time.perf_counter() - start
+    ex.write_results(records, out)
+    peers = ex.Peers.load(r for _, r in rows)
+    text = ex.write_report(jobs, records, settings, peers, out, wall=wall, complete=complete)
+    if records:
+        ex.write_convergence(jobs, records, out)
+    sys.stdout.write(text)
+    print(f"wrote {out / 'results.csv'}, {out / 'report.md'}, {out / 'convergence.png'}", file=sys.stderr)
+    if not complete:
+        print("sinergy: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     d = Settings()
     p.add_argument("--seed", type=int, default=d.seed, help="random seed (default %(default)s)")
@@ -233,6 +306,16 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
     p.add_argument("--json", metavar="PATH", help="write the result and per-generation statistics as JSON")
     p.add_argument("--no-progress", action="store_true", help="no live progress display")
+    p.add_argument("--draw", metavar="PNG", help="grid domains: draw the grid, the blocks and the robots' paths")
+
+
+def _add_encoding_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--encoding",
+        metavar="NAME",
+        help="how plans are encoded as programs; the domain's first is the default"
+        " (briefcase: paper|typed; robot: prog2|chain|binary; two-robots: paper|argument)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -243,6 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"sinergy {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    d = Settings()
     domain_help = f"built-in domain ({domains}) or a Python domain file"
     problem_help = f"PDDL problem file or built-in instance ({instances})"
 
@@ -250,6 +334,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("domain", help=domain_help)
     p.add_argument("problem", help=problem_help)
     _add_run_options(p)
+    _add_encoding_option(p)
     p.set_defaults(func=cmd_solve)
 
     p = sub.add_parser("program", help="run one GP program and show its calls, steps and fitness")
@@ -257,6 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("problem", help=problem_help)
     p.add_argument("program", help="e.g. '(move-briefcase (put-in t1 t2) t2)'")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_encoding_option(p)
     p.set_defaults(func=cmd_program)
 
     p = sub.add_parser("validate", help="check a plan: which step fails and why")
@@ -264,6 +350,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("problem", help=problem_help)
     p.add_argument("plan", help="plan file in IPC format")
     p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("experiments", help="regenerate the paper's Tables 4-6 (report.md, ...)")
+    p.add_argument("--table", default="all", choices=["4", "5", "6", "all"], help="4 RNP, 5 2RNP, 6 BP (default all)")
+    p.add_argument("--seeds", type=int, default=10, help="runs per instance, seeds 0..N-1 (default %(default)s)")
+    p.add_argument("--population", type=int, default=d.population, help="individuals (default %(default)s)")
+    p.add_argument("--generations", type=int, default=d.generations, help="generations (default %(default)s)")
+    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs (default: all cores)")
+    p.add_argument("--out", default="experiments", metavar="DIR", help="output folder (default %(default)s)")
+    p.add_argument("--instances", nargs="+", metavar="NAME", help="only these instances of the table(s)")
+    p.add_argument(
+        "--encodings",
+        metavar="LIST",
+        help="comma-separated encodings, or 'all' (default: every encoding for 2RNP and BP, the default for RNP)",
+    )
+    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop each run after S seconds")
+    p.add_argument("--stop-at-first", action="store_true", help="stop each run at its first solution")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per run instead)")
+    p.set_defaults(func=cmd_experiments)
 
     p = sub.add_parser("demo", help="solve a built-in briefcase instance")
     p.add_argument("--seed", type=int, default=1, help="random seed (default %(default)s)")

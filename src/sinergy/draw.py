@@ -7,10 +7,13 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 from .maps import Cell, GridMap
 
-__all__ = ["draw_plan"]
+_ROBOTS = {"r": 0, "s": 1}
+
+__all__ = ["draw_actions", "draw_plan", "grid_steps"]
 
 #: One colour per robot (R, S).
 ROBOT_COLOURS = ("tab:blue", "tab:red")
@@ -162,3 +165,30 @@ def draw_plan(
         fig.savefig(out, format="png", dpi=150, bbox_inches="tight")
     finally:
         plt.close(fig)
+
+
+def grid_steps(actions: Iterable[tuple[str, Sequence[str]]]) -> list[Any]:
+    """A robot-domain plan (``("move-north", ())``, ``("push-west", ("s",))``) as
+    :class:`sinergy.gridsearch.Step` s. Raises :class:`ValueError` on another operator."""
+    from .gridsearch import DIRECTIONS, Step
+
+    steps = []
+    for name, args in actions:
+        kind, _, direction = name.partition("-")
+        if kind not in ("move", "push") or direction not in DIRECTIONS or len(args) > 1:
+            raise ValueError(f"({' '.join((name, *args))}) is not a robot-navigation step")
+        robot = _ROBOTS.get(args[0], -1) if args else 0
+        if robot < 0:
+            raise ValueError(f"({' '.join((name, *args))}): unknown robot {args[0]}")
+        steps.append(Step(robot, direction, kind == "push"))
+    return steps
+
+
+def draw_actions(m: GridMap, actions: Iterable[tuple[str, Sequence[str]]], out: str | Path) -> None:
+    """Draw a robot-domain plan on ``m``: replays it (:func:`sinergy.gridsearch.replay`), then
+    :func:`draw_plan` with the paths and the blocks at the end, titled with the plan's length."""
+    from .gridsearch import replay
+
+    steps = grid_steps(actions)
+    paths, blocks = replay(m, steps)
+    draw_plan(m, paths, blocks, out, title=f"{m.name} ({m.width}x{m.height}): plan of {len(steps)} steps")

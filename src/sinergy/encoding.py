@@ -30,12 +30,13 @@ from __future__ import annotations
 import math
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 from .errors import InputError
 from .language import Operator
 from .task import Task, compile_task
 
-__all__ = ["CONNECTIVES", "Encoding", "compile_task"]
+__all__ = ["COMPOSE", "CONNECTIVES", "Encoding", "compile_task", "make_encoding"]
 
 
 def _connective(*values: int) -> bool:
@@ -47,11 +48,46 @@ CONNECTIVES: dict[str, int] = {"prog2": 2, "prog3": 3}
 """Structural GP functions by name, with their arity."""
 
 
-class Encoding:
-    """Functions, terminals and ``convert_to`` of one task."""
+COMPOSE = ("leaves", "chain", "binary")
+"""How operators without GP arguments (0-ary, or 0-ary once the turn binds their robot) compose:
 
-    def __init__(self, task: Task, *, connectives: Sequence[str] = ()) -> None:
+* ``leaves``: they are GP terminals; the domain's connectives (``prog2``) build longer programs;
+* ``chain``: each takes one argument it only runs first and passes on (the paper's closure with
+  a value carried through), so a program is a chain ``(move-east (move-north t1))``;
+* ``binary``: each is both a terminal and a function of two arguments that runs both, then itself.
+"""
+
+
+class Encoding:
+    """Functions, terminals and ``convert_to`` of one task.
+
+    Options (a domain names its combinations in :attr:`sinergy.Domain.encodings`):
+
+    * ``connectives``: structural functions (:data:`CONNECTIVES`);
+    * ``compose``: see :data:`COMPOSE`;
+    * ``turns``: a concept whose objects take turns — an operator whose first parameter is of
+      that concept gets it from the turn, not from a GP argument: the i-th call (counted from 0
+      in execution order, applied or refused) of such an operator is made by object
+      ``i mod count`` (the paper's 2RNP: even calls by robot 1, odd calls by robot 2);
+    * ``typed``: a subtree's value is one object per parameter type — its first argument's value
+      with the types of its own parameters replaced by the objects it acted on — so that in
+      ``(move-briefcase (put-in t3 t5) t7)`` the briefcase moved is the one just loaded (b5), not
+      ``convert_to(t3, briefcase)`` as in the paper. A terminal still stands for an object of
+      every type.
+    """
+
+    def __init__(
+        self,
+        task: Task,
+        *,
+        connectives: Sequence[str] = (),
+        compose: str = "leaves",
+        turns: str | None = None,
+        typed: bool = False,
+    ) -> None:
         self.task = task
+        if compose not in COMPOSE:
+            raise InputError(f"unknown composition {compose!r} (known: {', '.join(COMPOSE)})")
         usable: list[Operator] = []
         for op in task.operators:
             empty = [t for t in op.params if task.count(t) == 0]
@@ -67,22 +103,78 @@ class Encoding:
         for name in connectives:
             if name not in CONNECTIVES:
                 raise InputError(f"unknown connective {name} (known: {', '.join(CONNECTIVES)})")
-        self.n_real_ops = len(usable)
-        usable += [
-            Operator(name, ("object",) * CONNECTIVES[name], _connective, len(usable) + i)
+        self.turns = turns
+        self.turn_range: tuple[int, int] = (0, 0)
+        if turns is not None:
+            if turns not in task.type_range:
+                raise InputError(f"turns: domain {task.domain.name} has no concept {turns}")
+            self.turn_range = (task.type_range[turns][0], task.count(turns))
+        # one entry per code: (operator, GP arity, first parameter bound by the turn)
+        entries: list[tuple[Operator, int, bool]] = []
+        for op in usable:
+            turn = turns is not None and bool(op.params) and op.params[0] == turns
+            k = op.arity - turn
+            entries.append((op, 1 if k == 0 and compose == "chain" else k, turn))
+        if compose == "binary":
+            entries += [(op, 2, turn) for op, k, turn in entries if k == 0]
+        self.n_real_ops = len(entries)
+        entries += [
+            (Operator(name, ("object",) * CONNECTIVES[name], _connective, len(entries) + i), CONNECTIVES[name], False)
             for i, name in enumerate(connectives)
         ]
-        self.operators: list[Operator] = usable
-        self.n_ops = len(usable)
-        self.arity: list[int] = [op.arity for op in usable]
-        self.functions: list[int] = [c for c, op in enumerate(usable) if op.arity > 0]
-        self.op_terminals: list[int] = [c for c, op in enumerate(usable) if op.arity == 0]
-        counts = sorted({task.count(t) for op in usable[: self.n_real_ops] for t in op.params})
+        self.operators: list[Operator] = [op for op, _, _ in entries]
+        self.n_ops = len(entries)
+        self.arity: list[int] = [k for _, k, _ in entries]
+        self.turn_bound: list[bool] = [turn for _, _, turn in entries]
+        self.functions: list[int] = [c for c, k in enumerate(self.arity) if k > 0]
+        self.op_terminals: list[int] = [c for c, k in enumerate(self.arity) if k == 0]
+        # the parameters that take their object from a GP argument, per code
+        self.bound_params: list[tuple[str, ...]] = [
+            op.params[turn:] if c < self.n_real_ops else () for c, (op, _, turn) in enumerate(entries)
+        ]
+        counts = sorted({task.count(t) for params in self.bound_params for t in params})
         self.n_terminals: int = math.lcm(*counts) if counts else 0
+        if not self.n_terminals and any(k for k in self.arity[: self.n_real_ops]):
+            self.n_terminals = 1  # chained operators need a leaf to start from
         self.param_ranges: list[tuple[tuple[int, int], ...]] = [
-            tuple(task.type_range[t][:1] + (task.count(t),) for t in op.params) for op in usable[: self.n_real_ops]
-        ] + [() for _ in usable[self.n_real_ops :]]  # connectives convert nothing
-        self.code_of: dict[str, int] = {op.name: c for c, op in enumerate(usable)}
+            tuple(task.type_range[t][:1] + (task.count(t),) for t in params) for params in self.bound_params
+        ]
+        self.typed = typed
+        self.value_types: tuple[str, ...] = tuple(sorted({t for params in self.bound_params for t in params}))
+        slot = {t: i for i, t in enumerate(self.value_types)}
+        self.slots: list[tuple[int, ...]] = [tuple(slot[t] for t in params) for params in self.bound_params]
+        self._value_ranges = [task.type_range[t][:1] + (task.count(t),) for t in self.value_types]
+        self.code_of: dict[str, int] = {}
+        self._codes_of: dict[str, list[int]] = {}
+        for c, op in enumerate(self.operators):
+            self.code_of.setdefault(op.name, c)
+            self._codes_of.setdefault(op.name, []).append(c)
+
+    # -- semantics, shared by the slow trace and the compiled calls -------------------
+    def bind(self, code: int, values: Sequence[Any], turn: int = 0) -> tuple[int, ...]:
+        """The objects an operator call acts on: its GP argument values converted to its
+        parameter types (``convert_to``), after the turn's object when the turn binds one."""
+        out = [self.turn_range[0] + turn % self.turn_range[1]] if self.turn_bound[code] else []
+        for (lo, n), s, v in zip(self.param_ranges[code], self.slots[code], values):
+            out.append(v[s] if isinstance(v, tuple) else lo + v % n)
+        return tuple(out)
+
+    def node_value(self, code: int, values: Sequence[Any], objects: Sequence[int]) -> Any:
+        """The value a call returns: its first argument's (``t1`` without arguments); when
+        typed, with the slots of its own parameter types set to the objects it acted on."""
+        first = values[0] if values else 0
+        if not self.typed or code >= self.n_real_ops or not self.slots[code]:
+            return first
+        record = list(self.typed_value(first))
+        for s, o in zip(self.slots[code], objects[self.turn_bound[code] :]):
+            record[s] = o
+        return tuple(record)
+
+    def typed_value(self, value: Any) -> tuple[int, ...]:
+        """A value as one object per type: a terminal ``t(v+1)`` converted to each type."""
+        if isinstance(value, tuple):
+            return value
+        return tuple(lo + value % n for lo, n in self._value_ranges)
 
     def convert_to(self, value: int, type_name: str) -> int:
         """The object (id) that terminal value ``value`` (``t{value+1}``) stands for in ``type_name``."""
@@ -106,10 +198,6 @@ class Encoding:
         if code >= self.n_ops:
             return f"t{code - self.n_ops + 1}"
         return self.operators[code].name
-
-    def arguments(self, code: int, values: Sequence[int]) -> tuple[int, ...]:
-        """The objects an operator call with terminal ``values`` acts on."""
-        return tuple(lo + v % n for (lo, n), v in zip(self.param_ranges[code], values))
 
     def action_text(self, code: int, objects: Sequence[int]) -> str:
         names = self.task.names
@@ -164,13 +252,15 @@ class Encoding:
             body = [c for c in args if c != -1]
             if head.startswith("t") and head[1:].isdigit() and n_args == 0:
                 return [self._leaf(head)]
-            code = self.code_of.get(head)
-            if code is None:
-                known = ", ".join(op.name for op in self.operators)
+            codes = self._codes_of.get(head)
+            if codes is None:
+                known = ", ".join(dict.fromkeys(op.name for op in self.operators))
                 raise fail(f"unknown operator {head} (operators: {known})")
-            if n_args != self.arity[code]:
-                raise fail(f"{head} takes {self.arity[code]} argument(s), got {n_args}")
-            return [*body, code]
+            for code in codes:
+                if n_args == self.arity[code]:
+                    return [*body, code]
+            takes = " or ".join(str(self.arity[c]) for c in codes)
+            raise fail(f"{head} takes {takes} argument(s), got {n_args}")
 
         program = read()
         if pos != len(tokens):
@@ -184,7 +274,12 @@ class Encoding:
             if not 1 <= i <= self.n_terminals:
                 raise InputError(f"program: terminal {tok} is out of range t1..t{self.n_terminals}")
             return self.terminal(i - 1)
-        code = self.code_of.get(tok)
-        if code is not None and self.arity[code] == 0:
-            return code
+        for code in self._codes_of.get(tok, ()):
+            if self.arity[code] == 0:
+                return code
         raise InputError(f"program: unknown terminal {token}")
+
+
+def make_encoding(task: Task, name: str | None = None) -> Encoding:
+    """The encoding ``name`` (None: the default) the task's domain declares."""
+    return Encoding(task, **task.domain.encoding_options(name))

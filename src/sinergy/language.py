@@ -45,7 +45,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeVar, overload
 
-from .errors import DomainError
+from .errors import DomainError, InputError
 
 __all__ = [
     "ROOT_TYPE",
@@ -223,7 +223,27 @@ class Domain:
     source: str | None = None
     connectives: tuple[str, ...] = ()  # structural GP functions its programs use (e.g. prog2)
     map_problems: bool = False  # reads its problems from text maps (sinergy.maps) too
+    map_robots: int = 0  # robots its maps must have (0: any)
+    # named encodings: name -> options of sinergy.encoding.Encoding; the first is the default.
+    # Empty: "paper" (the paper's encoding) and "typed" (typed subtree values), both with
+    # ``connectives``.
+    encodings: dict[str, dict[str, Any]] = field(default_factory=dict)
     _classes: dict[type, str] = field(default_factory=dict, repr=False)
+
+    def encoding_options(self, name: str | None = None) -> dict[str, Any]:
+        """The :class:`~sinergy.encoding.Encoding` options of encoding ``name`` (None: the default)."""
+        known = self.encodings or {
+            "paper": {"connectives": self.connectives},
+            "typed": {"connectives": self.connectives, "typed": True},
+        }
+        if name is None:
+            return dict(next(iter(known.values())))
+        if name not in known:
+            raise InputError(f"domain {self.name} has no encoding {name!r} (encodings: {', '.join(known)})")
+        return dict(known[name])
+
+    def encoding_names(self) -> list[str]:
+        return list(self.encodings) if self.encodings else ["paper", "typed"]
 
     # -- concepts ---------------------------------------------------------------------
     @overload

@@ -54,7 +54,7 @@ class Step:
 class Trace:
     """What running one program did, call by call."""
 
-    calls: list[tuple[int, tuple[int, ...]]]  # (operator code, terminal values)
+    calls: list[tuple[int, tuple[Any, ...]]]  # (operator code, argument values: terminals or typed records)
     steps: list[Step]
     evaluation: Evaluation
     error: str | None = None
@@ -116,32 +116,64 @@ class Simulator:
         self.task = encoding.task
         self.world = self.task.world()
         self.goal = GoalEvaluator(self.task.goal)
+        self._stack: list[Any] = []  # the value stack (the typed calls write their node's value)
+        self._turn = [0]  # calls made so far by turn-bound operators
         self._calls = [self._make_call(c) for c in range(encoding.n_ops)]
         # a checkpoint every K codes, K growing with the state so that a population's
         # checkpoints stay small (about 64 state copies' worth per program of K*64 codes)
         self.checkpoint_every = max(16, len(self.task.init) // 64)
+        self.n_real_ops = encoding.n_real_ops
         self.errors = 0  # programs whose simulation raised
         self.first_error: str | None = None
 
     def _make_call(self, code: int) -> Callable[..., Any]:
-        body = self.encoding.operators[code].body
-        if self.encoding.is_connective(code):
+        """The compiled call of ``code``: takes its GP argument values, binds the operator's
+        parameters (:meth:`Encoding.bind`), runs it and returns its verdict."""
+        enc = self.encoding
+        body = enc.operators[code].body
+        if enc.is_connective(code):
             return body  # called with the argument values alone: no world, no conversion
         world = self.world
-        ranges = self.encoding.param_ranges[code]
+        ranges = enc.param_ranges[code]
+        if enc.typed and ranges:
+            return self._typed_call(code, body)
+        if enc.turn_bound[code]:
+            turn = self._turn
+            tlo, tn = enc.turn_range
+
+            def turn_call(*values: int) -> Any:
+                i = turn[0]
+                turn[0] = i + 1
+                return body(world, tlo + i % tn, *(lo + v % n for (lo, n), v in zip(ranges, values)))
+
+            return turn_call
         k = len(ranges)
         if k == 0:
-            return lambda: body(world)
-        if k == 1:
+            return lambda *_: body(world)
+        if k == 1 and enc.arity[code] == 1:
             ((lo0, n0),) = ranges
             return lambda a: body(world, lo0 + a % n0)
-        if k == 2:
+        if k == 2 and enc.arity[code] == 2:
             (lo0, n0), (lo1, n1) = ranges
             return lambda a, b: body(world, lo0 + a % n0, lo1 + b % n1)
-        if k == 3:
+        if k == 3 and enc.arity[code] == 3:
             (lo0, n0), (lo1, n1), (lo2, n2) = ranges
             return lambda a, b, c: body(world, lo0 + a % n0, lo1 + b % n1, lo2 + c % n2)
         return lambda *vs: body(world, *(lo + v % n for (lo, n), v in zip(ranges, vs)))
+
+    def _typed_call(self, code: int, body: Callable[..., Any]) -> Callable[..., Any]:
+        """A call in the typed encoding: it also replaces its node's value on the stack."""
+        enc, world, stack, turn = self.encoding, self.world, self._stack, self._turn
+        bound = enc.turn_bound[code]
+
+        def call(*values: Any) -> Any:
+            objects = enc.bind(code, values, turn[0])
+            turn[0] += bound
+            r = body(world, *objects)
+            stack[-1] = enc.node_value(code, values, objects)
+            return r
+
+        return call
 
     def evaluate(
         self,
@@ -158,15 +190,20 @@ class Simulator:
         child shares its parent's codes before the replaced subtree).
         """
         world = self.world
+        stack = self._stack
         if resume is None:
             world.reset()
             pos = 0
-            stack: list[int] = []
+            stack.clear()
             length = 0
+            self._turn[0] = 0
         else:
             pos, facts, saved, length = resume
             world.reset(facts)
-            stack = list(saved)
+            stack[:] = saved
+            if self.encoding.turns is not None:
+                bound = self.encoding.turn_bound
+                self._turn[0] = sum(1 for c in program[:pos] if c < self.n_real_ops and bound[c])
         n_ops = self.encoding.n_ops
         arity = self.encoding.arity
         calls = self._calls
@@ -229,10 +266,11 @@ class Simulator:
         enc = self.encoding
         world = self.world
         world.reset()
-        stack: list[int] = []
-        calls: list[tuple[int, tuple[int, ...]]] = []
+        stack: list[Any] = []
+        calls: list[tuple[int, tuple[Any, ...]]] = []
         steps: list[Step] = []
         length = 0
+        turn = 0
         for c in program:
             k = enc.code_arity(c)
             if c >= enc.n_ops:
@@ -240,10 +278,12 @@ class Simulator:
                 continue
             values = tuple(stack[len(stack) - k :])
             del stack[len(stack) - k :]
-            stack.append(values[0] if values else 0)
             if enc.is_connective(c):
+                stack.append(values[0])
                 continue
-            objects = enc.arguments(c, values)
+            objects = enc.bind(c, values, turn)
+            turn += enc.turn_bound[c]
+            stack.append(enc.node_value(c, values, objects))
             calls.append((c, values))
             before = world.changes
             text = enc.action_text(c, objects)

@@ -25,15 +25,30 @@ FactTuple = tuple[str, ...]
 class ReferenceWorld(World):
     """Facts as a set of tuples of names; type-checked; no caching."""
 
-    __slots__ = ("task", "facts", "static", "_static_names")
+    __slots__ = ("task", "facts", "static", "_last", "_first")
 
     def __init__(self, task: Task) -> None:
         self.task = task
         self.facts: set[FactTuple] = set()
         self.static: set[FactTuple] = set()
+        # plain lookups by name for value()/subjects(): (predicate, all args but the last) ->
+        # last args, and (predicate, all args but the first) -> first args
+        self._last: dict[FactTuple, set[str]] = {}
+        self._first: dict[FactTuple, set[str]] = {}
         for f in task.problem.init:
             target = self.static if task.domain.predicates[f.predicate].static else self.facts
-            target.add((f.predicate, *f.args))
+            fact = (f.predicate, *f.args)
+            if fact not in target:
+                target.add(fact)
+                self._index(fact)
+
+    def _index(self, fact: FactTuple) -> None:
+        self._last.setdefault(fact[:-1], set()).add(fact[-1])
+        self._first.setdefault((fact[0], *fact[2:]), set()).add(fact[1])
+
+    def _unindex(self, fact: FactTuple) -> None:
+        self._last[fact[:-1]].discard(fact[-1])
+        self._first[(fact[0], *fact[2:])].discard(fact[1])
 
     def _fact(self, predicate: Predicate, args: Sequence[int]) -> FactTuple:
         task = self.task
@@ -55,18 +70,27 @@ class ReferenceWorld(World):
     def add_fact(self, predicate: Predicate, *args: int) -> None:
         if predicate.static:
             raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
-        self.facts.add(self._fact(predicate, args))
+        fact = self._fact(predicate, args)
+        if fact not in self.facts:
+            self.facts.add(fact)
+            self._index(fact)
 
     def delete_fact(self, predicate: Predicate, *args: int) -> None:
         if predicate.static:
             raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
-        self.facts.discard(self._fact(predicate, args))
+        fact = self._fact(predicate, args)
+        if fact in self.facts:
+            self.facts.remove(fact)
+            self._unindex(fact)
 
     def values(self, predicate: Predicate, *args: int) -> list[int]:
         if predicate.arity != len(args) + 1:
             raise DomainError(f"value of {predicate.name}: give {predicate.arity - 1} argument(s), got {len(args)}")
-        last = predicate.params[-1]
-        return [v for v in self.task.objects(last) if self.is_fact(predicate, *args, v)]
+        candidates = self.task.objects(predicate.params[-1])
+        if not candidates:
+            return []
+        key = self._fact(predicate, (*args, candidates[0]))[:-1]
+        return self._ids(self._last.get(key, ()), predicate.params[-1])
 
     def value(self, predicate: Predicate, *args: int) -> int | None:
         found = self.values(predicate, *args)
@@ -75,7 +99,17 @@ class ReferenceWorld(World):
     def subjects(self, predicate: Predicate, *rest: int) -> list[int]:
         if predicate.arity != len(rest) + 1:
             raise DomainError(f"subjects of {predicate.name}: give {predicate.arity - 1} argument(s), got {len(rest)}")
-        return [x for x in self.task.objects(predicate.params[0]) if self.is_fact(predicate, x, *rest)]
+        candidates = self.task.objects(predicate.params[0])
+        if not candidates:
+            return []
+        fact = self._fact(predicate, (candidates[0], *rest))
+        return self._ids(self._first.get((fact[0], *fact[2:]), ()), predicate.params[0])
+
+    def _ids(self, names: set[str] | tuple[()], type_name: str) -> list[int]:
+        """Object ids of ``names`` that are of ``type_name``, in id order."""
+        lo, hi = self.task.type_range[type_name]
+        ids = (self.task.object_id[n] for n in names)
+        return sorted(i for i in ids if lo <= i < hi)
 
     def objects(self, concept: type[Object] | str) -> range:
         return self.task.objects(concept)

@@ -22,6 +22,7 @@ __all__ = ["BUILTIN", "load_domain", "load_domain_file"]
 BUILTIN: dict[str, str] = {
     "briefcase": "sinergy.domains.briefcase",
     "robot": "sinergy.domains.robot",
+    "two-robots": "sinergy.domains.two_robots",
 }
 
 

@@ -17,14 +17,14 @@ Fitness of ``at`` goals: the Manhattan distance between each robot and its desti
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from ..goals import And, Atom
 from ..language import Domain, Object, Predicate, World
 from ..problem import Fact, Problem
 
-__all__ = ["GridPredicates", "declare_grid", "grid_problem", "move", "push"]
+__all__ = ["GridPredicates", "declare_grid", "grid_operators", "grid_problem", "move", "push"]
 
 
 class GridPredicates:
@@ -110,6 +110,31 @@ def push(w: World, g: GridPredicates, robot: int, direction: Predicate) -> bool:
     w.delete_fact(g.at, robot, here)
     w.add_fact(g.at, robot, x)
     return True
+
+
+def grid_operators(domain: Domain, g: GridPredicates, robot: Callable[[World], int] | None = None) -> None:
+    """Add the eight operators ``move-north`` … ``push-west``: with a ``robot`` parameter, or,
+    given ``robot`` (a function of the world), without parameters acting on that robot."""
+    for act in (move, push):
+        for direction in (g.north, g.south, g.east, g.west):
+            name = f"{act.__name__}-{direction.name}"
+            if robot is None:
+                domain.add_operator(name, ("robot",), _with_robot(act, g, direction), source=__file__)
+            else:
+                domain.add_operator(name, (), _without_robot(act, g, direction, robot), source=__file__)
+
+
+Act = Callable[[World, GridPredicates, int, Predicate], bool]
+
+
+def _with_robot(act: Act, g: GridPredicates, direction: Predicate) -> Callable[[World, int], bool]:
+    return lambda w, r: act(w, g, r, direction)
+
+
+def _without_robot(
+    act: Act, g: GridPredicates, direction: Predicate, robot: Callable[[World], int]
+) -> Callable[[World], bool]:
+    return lambda w: act(w, g, robot(w), direction)
 
 
 ROBOT_NAMES = ("r", "s")

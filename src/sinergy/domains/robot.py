@@ -5,18 +5,28 @@ cell, and ``push-north|south|east|west`` a block in the neighbouring cell into t
 right behind it, the robot moving into the block's cell (see :mod:`sinergy.domains.grid`).
 Fitness: the Manhattan distance from the robot to its destination. Problems are text maps.
 
-With no argument to carry, programs are built with the ``prog2`` connective: the operators
-are terminals, ``prog2`` runs its two arguments in order.
+With no argument to carry, how programs compose the operators is a choice (``--encoding``):
+
+* ``prog2`` (default): the operators are terminals, ``prog2`` runs its two arguments in order;
+* ``chain``: each operator takes one argument it runs first, ``(move-east (move-north t1))``;
+* ``binary``: each operator is a terminal and also a function of two arguments run first.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from sinergy import Domain, World
+from sinergy.domains.grid import declare_grid, grid_operators
 
-from sinergy import Domain, Predicate, World
-from sinergy.domains.grid import GridPredicates, declare_grid, move, push
-
-domain = Domain("robot", connectives=("prog2",), map_problems=True)
+domain = Domain(
+    "robot",
+    map_problems=True,
+    map_robots=1,
+    encodings={
+        "prog2": {"connectives": ("prog2",)},
+        "chain": {"compose": "chain"},
+        "binary": {"compose": "binary"},
+    },
+)
 grid = declare_grid(domain)
 
 
@@ -24,15 +34,4 @@ def _robot(w: World) -> int:
     return w.objects(grid.robot)[0]
 
 
-def _operator(
-    act: Callable[[World, GridPredicates, int, Predicate], bool], direction: Predicate
-) -> Callable[[World], bool]:
-    def body(w: World) -> bool:
-        return act(w, grid, _robot(w), direction)
-
-    return body
-
-
-for _act in (move, push):
-    for _direction in (grid.north, grid.south, grid.east, grid.west):
-        domain.add_operator(f"{_act.__name__}-{_direction.name}", (), _operator(_act, _direction), source=__file__)
+grid_operators(domain, grid, robot=_robot)

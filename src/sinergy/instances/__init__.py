@@ -1,7 +1,8 @@
 """Built-in problem instances, by name.
 
 ``fig3`` (the paper's Fig. 3) and ``demo`` ship with the package. The paper's benchmark
-instances (``BP-1`` … ``BP-7``, Table 6) are read from the shared benchmark folder
+instances (``RNP-1`` … ``RNP-8``, ``2RNP-1`` … ``2RNP-5`` and ``BP-1`` … ``BP-7``, Tables
+4–6) are read from the shared benchmark folder
 ``shared/benchmarks/paper/`` beside the repository — found through ``$SINERGY_SHARED``, or
 by looking for a ``shared`` folder next to the working directory, the package, or one of
 their parents.
@@ -49,6 +50,7 @@ BUILTIN: dict[str, Instance] = {
         for i, d in _BP_SIZES.items()
     },
     **{f"RNP-{i}": Instance(f"RNP-{i}", "robot", shared=f"paper/maps/rnp-{i}.map") for i in range(1, 9)},
+    **{f"2RNP-{i}": Instance(f"2RNP-{i}", "two-robots", shared=f"paper/maps/2rnp-{i}.map") for i in range(1, 6)},
 }
 
 
@@ -97,7 +99,12 @@ def load_problem(path: Path, domain: Domain) -> Problem:
         from ..domains.grid import grid_problem
         from ..maps import read_map
 
-        return grid_problem(read_map(path), domain.name)
+        grid = read_map(path)
+        if domain.map_robots and grid.robots != domain.map_robots:
+            want = "one robot (R, G)" if domain.map_robots == 1 else f"{domain.map_robots} robots (R, G and S, H)"
+            other = " (use the two-robots domain)" if grid.robots == 2 else ""
+            raise InputError(f"domain {domain.name} plans for {want}, the map has {grid.robots}{other}", file=str(path))
+        return grid_problem(grid, domain.name)
     from ..pddl import read_problem
 
     return read_problem(path, domain)

@@ -1,0 +1,35 @@
+"""Two robots on a grid with blocks (the paper's 2RNP): each robot has its destination.
+
+The operators of :mod:`sinergy.domains.robot` — ``move-north|south|east|west`` and
+``push-north|south|east|west`` — with the robot that acts as their parameter: plans read
+``(move-north r)``, ``(push-west s)``. Robots are obstacles to each other (a move or a push into
+the other robot is refused) and never push each other. Fitness: the sum of both robots'
+Manhattan distances to their destinations. Problems are text maps with ``R``/``S`` the starts
+and ``G``/``H`` the destinations (R goes to G, S to H).
+
+Encodings (``--encoding``):
+
+* ``paper`` (default): the paper's — the GP operators take no argument (terminals joined by
+  ``prog2``) and the robot is bound by turn: counting every operator call of the program from
+  0 in execution order, applied or refused, even calls are made by robot 1 (``r``) and odd
+  calls by robot 2 (``s``). A refused call still uses its turn, so a robot can wait.
+* ``argument``: each operator takes the robot as its argument (``t1`` → r, ``t2`` → s), so
+  crossover keeps every step with its robot; ``prog2`` joins steps.
+"""
+
+from __future__ import annotations
+
+from sinergy import Domain
+from sinergy.domains.grid import declare_grid, grid_operators
+
+domain = Domain(
+    "two-robots",
+    map_problems=True,
+    map_robots=2,
+    encodings={
+        "paper": {"connectives": ("prog2",), "turns": "robot"},
+        "argument": {"connectives": ("prog2",)},
+    },
+)
+grid = declare_grid(domain)
+grid_operators(domain, grid)
