@@ -6,7 +6,7 @@ import pytest
 
 from sinergy.domains import load_domain
 from sinergy.domains.grid import grid_problem
-from sinergy.encoding import Encoding
+from sinergy.encoding import make_encoding
 from sinergy.maps import parse_map
 from sinergy.simulator import Simulator
 from sinergy.task import compile_task
@@ -15,7 +15,7 @@ from sinergy.task import compile_task
 def run(map_text: str, program: str):
     domain = load_domain("robot")
     task = compile_task(domain, grid_problem(parse_map(map_text, name="t"), "robot"))
-    enc = Encoding(task, connectives=domain.connectives)
+    enc = make_encoding(task)
     sim = Simulator(enc)
     trace = sim.trace(enc.parse_program(program))
     world = sim.world
@@ -71,11 +71,11 @@ def test_moves_and_pushes_into_the_other_robot_are_refused():
     domain = load_domain("robot")
     # a second robot is a robot too, even in the one-robot domain's grid mechanics
     task = compile_task(domain, grid_problem(parse_map("RS#.\nGH..\n", name="t"), "robot"))
-    enc = Encoding(task, connectives=domain.connectives)
+    enc = make_encoding(task)
     sim = Simulator(enc)
     assert [s.applied for s in sim.trace(enc.parse_program("(move-east)")).steps] == [False]
     task2 = compile_task(domain, grid_problem(parse_map("R#S\nG.H\n", name="t"), "robot"))
-    enc2 = Encoding(task2, connectives=domain.connectives)
+    enc2 = make_encoding(task2)
     assert [s.applied for s in Simulator(enc2).trace(enc2.parse_program("(push-east)")).steps] == [False]
 
 

@@ -275,7 +275,18 @@ class FastWorld(World):
     to catch an operator that changed the world and then reported its preconditions failed.
     """
 
-    __slots__ = ("facts", "changes", "task", "_fid", "_static", "_lo_last", "_n_last", "_first", "_static_values")
+    __slots__ = (
+        "facts",
+        "changes",
+        "task",
+        "_fid",
+        "_static",
+        "_lo_last",
+        "_n_last",
+        "_first",
+        "_static_values",
+        "_objects",
+    )
 
     def __init__(self, task: Task) -> None:
         self.task = task
@@ -289,6 +300,7 @@ class FastWorld(World):
             (lay.ranges[0][0], lay.ranges[0][1], lay.strides[0]) if lay.ranges else (0, 0, 0) for lay in task.layouts
         ]
         self._static_values = task.static_values
+        self._objects: dict[type[Object] | str, range] = {}
 
     def reset(self, state: bytes | bytearray | None = None) -> None:
         """Back to the initial state (or to ``state``)."""
@@ -342,7 +354,10 @@ class FastWorld(World):
             facts = self.task.static_facts
             return [x for x in range(lo, lo + n) if fid(x, *rest) in facts]
         start = self._fid[i](lo, *rest)
-        column = self.facts[start : start + n * stride : stride]
+        facts = self.facts
+        if n <= 8:  # few candidates (the robots of a grid): look at each
+            return [lo + k for k in range(n) if facts[start + k * stride]]
+        column = facts[start : start + n * stride : stride]
         out = []
         k = column.find(1)
         while k >= 0:
@@ -351,7 +366,10 @@ class FastWorld(World):
         return out
 
     def objects(self, concept: type[Object] | str) -> range:
-        return self.task.objects(concept)
+        found = self._objects.get(concept)
+        if found is None:
+            found = self._objects[concept] = self.task.objects(concept)
+        return found
 
     def name(self, obj: int) -> str:
         return self.task.names[obj]
