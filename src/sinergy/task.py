@@ -354,10 +354,10 @@ class FastWorld(World):
             facts = self.task.static_facts
             return [x for x in range(lo, lo + n) if fid(x, *rest) in facts]
         start = self._fid[i](lo, *rest)
-        facts = self.facts
+        state = self.facts
         if n <= 8:  # few candidates (the robots of a grid): look at each
-            return [lo + k for k in range(n) if facts[start + k * stride]]
-        column = facts[start : start + n * stride : stride]
+            return [lo + k for k in range(n) if state[start + k * stride]]
+        column = state[start : start + n * stride : stride]
         out = []
         k = column.find(1)
         while k >= 0:
