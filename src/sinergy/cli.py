@@ -255,8 +255,12 @@ def cmd_experiments(args: argparse.Namespace) -> int:
         "generations": args.generations,
         "time_limit": args.time_limit,
         "stop_at_first": args.stop_at_first,
+        "tournament_size": args.tournament_size,
     }
-    Settings(**settings)  # bad values fail here, before any run
+    try:
+        Settings(**settings)  # bad values fail here, before any run
+    except ValueError as error:
+        raise InputError(f"bad settings: {error}") from None
     encodings = args.encodings.split(",") if args.encodings else None
     jobs = [(t, r, e, seed) for t, r in rows for e in ex.encodings_for(r, encodings) for seed in range(args.seeds)]
     out = Path(args.out)
@@ -366,6 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop each run after S seconds")
     p.add_argument("--stop-at-first", action="store_true", help="stop each run at its first solution")
+    p.add_argument("--tournament-size", type=int, default=d.tournament_size, help="(default %(default)s)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per run instead)")
     p.set_defaults(func=cmd_experiments)
 

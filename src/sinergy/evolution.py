@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 Program = list[int]
-Key = tuple[int, float, int]
+Key = tuple[int, float, int, int]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -172,7 +172,7 @@ def proportionate(rng: random.Random, keys: Sequence[Key], settings: Settings, c
 def _cumulative_weights(keys: Sequence[Key]) -> list[float]:
     total = 0.0
     out = []
-    for unsolved, fitness, length in keys:
+    for unsolved, fitness, length, _ in keys:
         w = 1.0 / (1.0 + fitness) if unsolved else 1.0 + 1.0 / (1.0 + length)
         total += w if fitness != WORST else 0.0
         out.append(total)
@@ -232,9 +232,12 @@ class Result:
         }
 
 
-def key_of(ev: Evaluation) -> Key:
-    """Sort key, lower is better: solving first, then fitness, then (solving only) plan length."""
-    return (0, 0.0, ev.length) if ev.solved else (1, ev.fitness, 0)
+def key_of(ev: Evaluation, size: int = 0) -> Key:
+    """Sort key, lower is better: solving first, then fitness, then — among solving programs
+    only — plan length, then program size (parsimony once solved: a shorter program with the
+    same plan is cheaper to run and to breed; unsolved programs get no size pressure, which
+    stalls the search before the first solution)."""
+    return (0, 0.0, ev.length, size) if ev.solved else (1, ev.fitness, 0, 0)
 
 
 class Run:
@@ -291,7 +294,7 @@ class Run:
             if len(self._cache) >= self.settings.cache_size:
                 self._cache.clear()
             self._cache[key] = ev
-        k = key_of(ev)
+        k = key_of(ev, len(program))
         if self.best is None or k < self.best[0]:
             self.best = (k, program, ev)
             if ev.solved and self.first_solution_generation is None:
@@ -414,7 +417,7 @@ class Run:
     ) -> tuple[list[Program], list[Evaluation], list[list[Checkpoint] | None]] | None:
         s = self.settings
         rng = self.rng
-        keys = [key_of(e) for e in evals]
+        keys = [key_of(e, len(p)) for e, p in zip(evals, population)]
         weights = _cumulative_weights(keys) if s.selection == "proportionate" else None
         order = sorted(range(len(population)), key=keys.__getitem__)
         new_pop: list[Program] = [population[i] for i in order[: s.elitism]]

@@ -363,6 +363,7 @@ def write_report(
         "# SINERGY's Section 6 experiments, regenerated",
         "",
         f"{settings['population']} individuals × {settings['generations']} generations"
+        + (f", tournament {settings['tournament_size']}" if settings.get("tournament_size") else "")
         + (f", at most {settings['time_limit']:g} s per run" if settings.get("time_limit") else "")
         + (", each run stopped at its first solution" if settings.get("stop_at_first") else "")
         + f"; {len(records)} runs in {wall:.0f} s wall"
