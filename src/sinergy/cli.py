@@ -47,23 +47,35 @@ def _load(domain_arg: str, problem_arg: str, encoding: str | None = None) -> tup
     return task, make_encoding(task, encoding)
 
 
-def _settings(args: argparse.Namespace) -> Settings:
+_GP_FLAGS = (
+    "population",
+    "generations",
+    "max_size",
+    "max_depth",
+    "selection",
+    "tournament_size",
+    "crossover_rate",
+    "mutation_rate",
+    "elitism",
+)
+"""GP settings a domain may recommend (``Domain.settings``); a flag given on the command line wins."""
+
+
+def _given(args: argparse.Namespace) -> dict[str, Any]:
+    """The GP settings given on the command line (the flags default to None)."""
+    return {k: getattr(args, k) for k in _GP_FLAGS if getattr(args, k, None) is not None}
+
+
+def _settings(args: argparse.Namespace, domain: Any) -> Settings:
+    """Settings: the defaults, then the domain's recommendations, then the flags given."""
     try:
         return Settings(
-            population=args.population,
-            generations=args.generations,
-            max_size=args.max_size,
-            max_depth=args.max_depth,
-            selection=args.selection,
-            tournament_size=args.tournament_size,
-            crossover_rate=args.crossover_rate,
-            mutation_rate=args.mutation_rate,
-            elitism=args.elitism,
+            **{**domain.settings, **_given(args)},
             seed=args.seed,
             time_limit=args.time_limit,
             stop_at_first=args.stop_at_first,
         )
-    except ValueError as error:
+    except (TypeError, ValueError) as error:
         raise InputError(f"bad settings: {error}") from None
 
 
@@ -118,8 +130,8 @@ def _plan_text(plan: list[Action], confirmed: bool, result: Result) -> str:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    settings = _settings(args)
     task, encoding = _load(args.domain, args.problem, args.encoding)
+    settings = _settings(args, task.domain)
     grid = _grid_map(task, args.problem) if args.draw else None
     code, plan = _solve_and_print(encoding, settings, args, label=(args.domain, args.problem))
     if grid is not None:
@@ -250,16 +262,10 @@ def cmd_experiments(args: argparse.Namespace) -> int:
             raise InputError(f"none of the instances {', '.join(args.instances)} is in table {args.table}")
     if args.seeds < 1 or args.workers < 1:
         raise InputError("--seeds and --workers must be at least 1")
-    settings = {
-        "population": args.population,
-        "generations": args.generations,
-        "time_limit": args.time_limit,
-        "stop_at_first": args.stop_at_first,
-        "tournament_size": args.tournament_size,
-    }
+    settings = {**_given(args), "time_limit": args.time_limit, "stop_at_first": args.stop_at_first}
     try:
         Settings(**settings)  # bad values fail here, before any run
-    except ValueError as error:
+    except (TypeError, ValueError) as error:
         raise InputError(f"bad settings: {error}") from None
     encodings = args.encodings.split(",") if args.encodings else None
     jobs = [(t, r, e, seed) for t, r in rows for e in ex.encodings_for(r, encodings) for seed in range(args.seeds)]
@@ -270,7 +276,7 @@ def cmd_experiments(args: argparse.Namespace) -> int:
         raise InputError(f"cannot create the output folder: {error.strerror}", file=str(out)) from None
     print(
         f"sinergy experiments: {len(jobs)} runs ({len(rows)} instance(s), {args.seeds} seed(s)),"
-        f" {args.population} x {args.generations}, {args.workers} worker(s) -> {out}",
+        f" {ex.describe(settings)}, {args.workers} worker(s) -> {out}",
         file=sys.stderr,
     )
     done, close = ex.progress_printer(sys.stderr.isatty() and not args.no_progress)
@@ -296,21 +302,39 @@ def cmd_experiments(args: argparse.Namespace) -> int:
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     d = Settings()
     p.add_argument("--seed", type=int, default=d.seed, help="random seed (default %(default)s)")
-    p.add_argument("--population", type=int, default=d.population, help="individuals (default %(default)s)")
-    p.add_argument("--generations", type=int, default=d.generations, help="generations (default %(default)s)")
     p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop after S seconds")
     p.add_argument("--stop-at-first", action="store_true", help="stop at the first solution")
-    p.add_argument("--max-size", type=int, default=d.max_size, help="max program size in nodes (default %(default)s)")
-    p.add_argument("--max-depth", type=int, default=d.max_depth, help="max program depth (default %(default)s)")
-    p.add_argument("--selection", choices=list(SELECTION), default=d.selection, help="selection (default %(default)s)")
-    p.add_argument("--tournament-size", type=int, default=d.tournament_size, help="(default %(default)s)")
-    p.add_argument("--crossover-rate", type=float, default=d.crossover_rate, help="(default %(default)s)")
-    p.add_argument("--mutation-rate", type=float, default=d.mutation_rate, help="(default %(default)s)")
-    p.add_argument("--elitism", type=int, default=d.elitism, help="best individuals kept (default %(default)s)")
+    _add_gp_options(p, "population", "generations")
+    _add_gp_options(p, *_GP_FLAGS[2:])
     p.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
     p.add_argument("--json", metavar="PATH", help="write the result and per-generation statistics as JSON")
     p.add_argument("--no-progress", action="store_true", help="no live progress display")
     p.add_argument("--draw", metavar="PNG", help="grid domains: draw the grid, the blocks and the robots' paths")
+
+
+def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
+    """GP flags; each defaults to the domain's recommendation, else to :class:`Settings`'."""
+    d = Settings()
+    helps = {
+        "population": ("individuals", int),
+        "generations": ("generations", int),
+        "max_size": ("max program size in nodes", int),
+        "max_depth": ("max program depth", int),
+        "selection": ("selection", str),
+        "tournament_size": ("tournament size", int),
+        "crossover_rate": ("crossover probability", float),
+        "mutation_rate": ("mutation probability", float),
+        "elitism": ("best individuals kept", int),
+    }
+    for name in names:
+        what, kind = helps[name]
+        extra: dict[str, Any] = {"choices": list(SELECTION)} if name == "selection" else {"type": kind}
+        p.add_argument(
+            "--" + name.replace("_", "-"),
+            default=None,
+            help=f"{what} (default {getattr(d, name)}, or the domain's recommendation)",
+            **extra,
+        )
 
 
 def _add_encoding_option(p: argparse.ArgumentParser) -> None:
@@ -330,7 +354,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"sinergy {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    d = Settings()
     domain_help = f"built-in domain ({domains}) or a Python domain file"
     problem_help = f"PDDL problem file or built-in instance ({instances})"
 
@@ -358,8 +381,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("experiments", help="regenerate the paper's Tables 4-6 (report.md, ...)")
     p.add_argument("--table", default="all", choices=["4", "5", "6", "all"], help="4 RNP, 5 2RNP, 6 BP (default all)")
     p.add_argument("--seeds", type=int, default=10, help="runs per instance, seeds 0..N-1 (default %(default)s)")
-    p.add_argument("--population", type=int, default=d.population, help="individuals (default %(default)s)")
-    p.add_argument("--generations", type=int, default=d.generations, help="generations (default %(default)s)")
+    _add_gp_options(p, "population", "generations")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs (default: all cores)")
     p.add_argument("--out", default="experiments", metavar="DIR", help="output folder (default %(default)s)")
     p.add_argument("--instances", nargs="+", metavar="NAME", help="only these instances of the table(s)")
@@ -370,7 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop each run after S seconds")
     p.add_argument("--stop-at-first", action="store_true", help="stop each run at its first solution")
-    p.add_argument("--tournament-size", type=int, default=d.tournament_size, help="(default %(default)s)")
+    _add_gp_options(p, *_GP_FLAGS[2:])
     p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per run instead)")
     p.set_defaults(func=cmd_experiments)
 

@@ -163,7 +163,7 @@ def run_one(instance: str, domain_name: str, encoding_name: str, seed: int, sett
         task = compile_task(domain, load_instance(instance, domain))
         encoding = make_encoding(task, encoding_name)
         start = time.perf_counter()
-        solution = solve(encoding, Settings(seed=seed, **settings))
+        solution = solve(encoding, Settings(**{**domain.settings, **settings, "seed": seed}))
         seconds = time.perf_counter() - start
     result = solution.result
     solved = bool(result.solved and solution.confirmed)
@@ -359,13 +359,20 @@ def write_report(
     complete: bool,
 ) -> str:
     """Write ``report.md`` and return its text."""
+    from .domains import load_domain
+
+    recommended = {
+        row.domain: load_domain(row.domain).settings for _, row, _, _ in jobs if load_domain(row.domain).settings
+    }
     lines = [
         "# SINERGY's Section 6 experiments, regenerated",
         "",
-        f"{settings['population']} individuals × {settings['generations']} generations"
-        + (f", tournament {settings['tournament_size']}" if settings.get("tournament_size") else "")
-        + (f", at most {settings['time_limit']:g} s per run" if settings.get("time_limit") else "")
-        + (", each run stopped at its first solution" if settings.get("stop_at_first") else "")
+        describe(settings)
+        + "".join(
+            f"; {name}: {', '.join(f'{k} {v}' for k, v in rec.items() if k not in settings)}"
+            for name, rec in recommended.items()
+            if any(k not in settings for k in rec)
+        )
         + f"; {len(records)} runs in {wall:.0f} s wall"
         + ("" if complete else " — INTERRUPTED: only the runs that finished are counted")
         + ".",
@@ -394,6 +401,24 @@ def write_report(
         )
     text = "\n".join(lines) + "\n"
     (out / "report.md").write_text(text)
+    return text
+
+
+def describe(settings: dict[str, Any]) -> str:
+    """The run settings in words: population × generations and what else was given."""
+    from .evolution import Settings
+
+    d = Settings()
+    text = f"{settings.get('population', d.population)} individuals × {settings.get('generations', d.generations)}"
+    text += " generations"
+    for key, value in settings.items():
+        if key in ("population", "generations", "time_limit", "stop_at_first") or value is None:
+            continue
+        text += f", {key.replace('_', ' ')} {value}"
+    if settings.get("time_limit"):
+        text += f", at most {settings['time_limit']:g} s per run"
+    if settings.get("stop_at_first"):
+        text += ", each run stopped at its first solution"
     return text
 
 

@@ -228,6 +228,9 @@ class Domain:
     # Empty: "paper" (the paper's encoding) and "typed" (typed subtree values), both with
     # ``connectives``.
     encodings: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # GP settings its problems run best with (fields of sinergy.evolution.Settings, e.g.
+    # {"tournament_size": 7}); command-line flags override them
+    settings: dict[str, Any] = field(default_factory=dict)
     _classes: dict[type, str] = field(default_factory=dict, repr=False)
 
     def encoding_options(self, name: str | None = None) -> dict[str, Any]:
