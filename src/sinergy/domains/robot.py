@@ -20,6 +20,7 @@ from sinergy.domains.grid import declare_grid, grid_operators
 domain = Domain(
     "robot",
     map_problems=True,
+    settings={"tournament_size": 7},  # measured on RNP-8: see benchmarks/results/rnp_encodings.md
     map_robots=1,
     encodings={
         "prog2": {"connectives": ("prog2",)},

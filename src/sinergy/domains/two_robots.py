@@ -25,6 +25,7 @@ from sinergy.domains.grid import declare_grid, grid_operators
 domain = Domain(
     "two-robots",
     map_problems=True,
+    settings={"tournament_size": 7},  # measured on RNP-8: see benchmarks/results/rnp_encodings.md
     map_robots=2,
     encodings={
         "paper": {"connectives": ("prog2",), "turns": "robot"},
