@@ -117,3 +117,25 @@ def test_convergence_is_the_median_over_runs_that_are_still_going():
 
     series = experiments.convergence([rec([5, 3, 1]), rec([7, 5]), rec([9, float("inf"), 0])], "best_fitness")
     assert series == [7, 4, 0.5]
+
+
+def test_interrupted_experiments_write_the_runs_that_finished(run_cli, tmp_path, monkeypatch):
+    real = experiments.run_one
+    calls = []
+
+    def interrupt_on_the_second(*args, **kwargs):
+        calls.append(args)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(experiments, "run_one", interrupt_on_the_second)
+    out = tmp_path / "ex"
+    code, stdout, _ = run_cli(
+        "experiments", "--table", "4", "--instances", "RNP-1", "--seeds", "3", "--generations", "2",
+        "--population", "10", "--workers", "1", "--out", str(out),
+    )  # fmt: skip
+    assert code == 130
+    with (out / "results.csv").open() as f:
+        assert [r["seed"] for r in csv.DictReader(f)] == ["0"]
+    assert "INTERRUPTED" in stdout and "/1 |" in stdout  # one run counted

@@ -364,15 +364,16 @@ def write_report(
     recommended = {
         row.domain: load_domain(row.domain).settings for _, row, _, _ in jobs if load_domain(row.domain).settings
     }
+    extra = ""
+    for name, rec in recommended.items():
+        own = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in rec.items() if k not in settings)
+        if own:
+            extra += f"; {name}: {own} (the domain's recommendation)"
     lines = [
         "# SINERGY's Section 6 experiments, regenerated",
         "",
         describe(settings)
-        + "".join(
-            f"; {name}: {', '.join(f'{k} {v}' for k, v in rec.items() if k not in settings)}"
-            for name, rec in recommended.items()
-            if any(k not in settings for k in rec)
-        )
+        + extra
         + f"; {len(records)} runs in {wall:.0f} s wall"
         + ("" if complete else " — INTERRUPTED: only the runs that finished are counted")
         + ".",
