@@ -57,7 +57,7 @@ def _rnp_rows() -> list[Row]:
     descriptions = [
         "4x4, 6 blocks",
         "4x4, 6 blocks",
-        "8x8, 18 blocks (at least 6 pushes)",
+        "8x8, 18 blocks, at least 6 pushes",
         "50x50, no blocks",
         "100x100, no blocks",
         "100x100, RNP-1's blocks",
