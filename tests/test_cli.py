@@ -59,6 +59,7 @@ def test_stop_at_first(run_cli, tmp_path):
     data = json.loads(json_file.read_text())
     assert data["stopped"] == "first-solution"
     assert data["generations"] == data["first_solution_generation"]
+    assert 0 <= data["first_solution_seconds"] <= data["seconds"]
 
 
 def test_validate_command(run_cli, tmp_path):

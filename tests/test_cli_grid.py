@@ -91,6 +91,7 @@ def test_experiments_on_a_tiny_budget_write_results_report_and_convergence(run_c
         assert int(r["evaluations"]) > 0 and int(r["generations"]) == 3
         if r["solved"] == "True":
             assert int(r["best_length"]) <= int(r["first_length"])
+            assert 0 <= float(r["first_solution_seconds"]) <= float(r["seconds"])
     report = (out / "report.md").read_text()
     assert report == stdout
     assert "| RNP-1 (4x4, 6 blocks) | prog2 |" in report and "| 6 |" in report  # the A* optimum

@@ -215,6 +215,7 @@ class Result:
     seconds: float
     stopped: str  # "generations", "time-limit", "first-solution", "interrupted"
     history: list[GenerationStats] = field(default_factory=list)
+    first_solution_seconds: float | None = None  # since the run started, when it was evaluated
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -224,6 +225,9 @@ class Result:
             "program_size": len(self.program),
             "first_solution_generation": self.first_solution_generation,
             "first_solution_length": self.first_solution_length,
+            "first_solution_seconds": (
+                None if self.first_solution_seconds is None else round(self.first_solution_seconds, 6)
+            ),
             "generations": self.generations,
             "evaluations": self.evaluations,
             "seconds": round(self.seconds, 6),
@@ -262,6 +266,7 @@ class Run:
         self.best: tuple[Key, Program, Evaluation] | None = None
         self.first_solution_generation: int | None = None
         self.first_solution_length: int | None = None
+        self.first_solution_seconds: float | None = None
         self._cache: dict[tuple[int, ...], Evaluation] = {}
         self._n_ops = encoding.n_ops
         self._arity = encoding.arity
@@ -300,6 +305,7 @@ class Run:
             if ev.solved and self.first_solution_generation is None:
                 self.first_solution_generation = self.generation
                 self.first_solution_length = ev.length
+                self.first_solution_seconds = time.perf_counter() - self._start
         return ev, checkpoints
 
     def _out_of_time(self) -> bool:
@@ -469,4 +475,5 @@ class Run:
             seconds=time.perf_counter() - self._start,
             stopped=stopped,
             history=self.history,
+            first_solution_seconds=self.first_solution_seconds,
         )

@@ -177,7 +177,7 @@ def run_one(instance: str, domain_name: str, encoding_name: str, seed: int, sett
         best_length=len(solution.plan) if solved else None,
         evaluations=result.evaluations,
         seconds=seconds,
-        first_solution_seconds=next((h.seconds for h in result.history if h.best_solved), None) if solved else None,
+        first_solution_seconds=result.first_solution_seconds if solved else None,
         generations=result.generations,
         best_fitness=[h.best_fitness for h in result.history],
         mean_fitness=[h.mean_fitness for h in result.history],
