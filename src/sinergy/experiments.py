@@ -38,7 +38,7 @@ from .errors import InputError
 
 __all__ = ["TABLES", "Row", "RunRecord", "Peers", "run_experiments", "write_report"]
 
-SEARCH_LIMIT = 300_000
+SEARCH_LIMIT = 50_000  # enough for every paper map but 2RNP-5 (~1 s, ~100 MB there before giving up)
 
 
 @dataclass(frozen=True, slots=True)
