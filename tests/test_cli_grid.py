@@ -140,3 +140,51 @@ def test_interrupted_experiments_write_the_runs_that_finished(run_cli, tmp_path,
     with (out / "results.csv").open() as f:
         assert [r["seed"] for r in csv.DictReader(f)] == ["0"]
     assert "INTERRUPTED" in stdout and "/1 |" in stdout  # one run counted
+
+
+def test_a_run_cut_short_by_ctrl_c_is_not_counted(run_cli, tmp_path, monkeypatch):
+    real = experiments.run_one
+
+    def interrupted_second(*args, **kwargs):
+        record = real(*args, **kwargs)
+        if args[3] == 1:  # seed 1: as if Ctrl-C reached the run inside solve()
+            record.stopped = "interrupted"
+        return record
+
+    monkeypatch.setattr(experiments, "run_one", interrupted_second)
+    out = tmp_path / "ex"
+    (out).mkdir()
+    (out / "convergence.csv").write_text("an earlier invocation's curves\n")
+    code, _, _ = run_cli(
+        "experiments", "--table", "4", "--instances", "RNP-1", "--seeds", "3", "--generations", "2",
+        "--population", "10", "--workers", "1", "--out", str(out),
+    )  # fmt: skip
+    assert code == 130
+    with (out / "results.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [r["seed"] for r in rows] == ["0"] and rows[0]["stopped"] == "generations"
+    assert "earlier" not in (out / "convergence.csv").read_text()
+
+
+def test_a_failing_run_keeps_the_runs_done_and_exits_2(run_cli, tmp_path, monkeypatch):
+    real = experiments.run_one
+
+    def fail_on_seed_1(*args, **kwargs):
+        if args[3] == 1:
+            raise experiments.InputError("instance vanished", file="x.map")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(experiments, "run_one", fail_on_seed_1)
+    out = tmp_path / "ex"
+    code, _, err = run_cli(
+        "experiments", "--table", "4", "--instances", "RNP-1", "--seeds", "3", "--generations", "2",
+        "--population", "10", "--workers", "1", "--out", str(out),
+    )  # fmt: skip
+    assert code == 2 and "x.map: instance vanished" in err
+    with (out / "results.csv").open() as f:
+        assert [r["seed"] for r in csv.DictReader(f)] == ["0"]
+
+
+def test_unknown_encodings_are_refused(run_cli, tmp_path):
+    code, _, err = run_cli("experiments", "--table", "6", "--encodings", "paper, typd", "--out", str(tmp_path))
+    assert code == 2 and "unknown encoding(s) typd" in err

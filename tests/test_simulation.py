@@ -322,3 +322,28 @@ def test_prog2_connective_sequences_zero_ary_operators_and_is_no_step():
     assert enc.program_text(prog) == "(prog2 (prog2 (light-all) (dark-all)) (light-all))"
     with pytest.raises(InputError, match="unknown connective"):
         Encoding(compile_task(d, p), connectives=("progn",))
+
+
+def test_validation_handles_predicates_without_arguments():
+    d = Domain("flags")
+
+    @d.concept
+    class Thing(Object):
+        pass
+
+    flag = d.predicate("flag")
+    done = d.predicate("done", Thing)
+
+    @d.operator("mark")
+    def mark(w: World, t: Thing) -> bool:
+        if not w.is_fact(flag) or w.is_fact(done, t):
+            return False
+        w.delete_fact(flag)
+        w.add_fact(done, t)
+        return True
+
+    problem = Problem("f1", "flags", (("a", "thing"),), (Fact("flag", ()),), Atom("done", ("a",)))
+    task = compile_task(d, problem)
+    assert validate_plan(task, [("mark", ("a",))]).valid
+    check = validate_plan(task, [("mark", ("a",)), ("mark", ("a",))])
+    assert not check.valid and check.failed_step == 2

@@ -267,7 +267,9 @@ def cmd_experiments(args: argparse.Namespace) -> int:
         Settings(**settings)  # bad values fail here, before any run
     except (TypeError, ValueError) as error:
         raise InputError(f"bad settings: {error}") from None
-    encodings = args.encodings.split(",") if args.encodings else None
+    encodings = [e.strip() for e in args.encodings.split(",") if e.strip()] if args.encodings else None
+    if encodings is not None:
+        ex.check_encodings((r for _, r in rows), encodings)
     jobs = [(t, r, e, seed) for t, r in rows for e in ex.encodings_for(r, encodings) for seed in range(args.seeds)]
     out = Path(args.out)
     try:
@@ -282,17 +284,25 @@ def cmd_experiments(args: argparse.Namespace) -> int:
     done, close = ex.progress_printer(sys.stderr.isatty() and not args.no_progress)
     start = time.perf_counter()
     try:
-        records, complete = ex.run_experiments(jobs, settings, workers=args.workers, on_done=done)
+        records, complete, failure = ex.run_experiments(jobs, settings, workers=args.workers, on_done=done)
     finally:
         close()
     wall = time.perf_counter() - start
     ex.write_results(records, out)
     peers = ex.Peers.load(r for _, r in rows)
     text = ex.write_report(jobs, records, settings, peers, out, wall=wall, complete=complete)
+    written = [out / "results.csv", out / "report.md"]
+    for old in (out / "convergence.csv", out / "convergence.png"):
+        old.unlink(missing_ok=True)  # never leave an earlier invocation's curves beside these results
     if records:
         ex.write_convergence(jobs, records, out)
+        written += [out / "convergence.csv", out / "convergence.png"]
     sys.stdout.write(text)
-    print(f"wrote {out / 'results.csv'}, {out / 'report.md'}, {out / 'convergence.png'}", file=sys.stderr)
+    print(f"wrote {', '.join(map(str, written))}", file=sys.stderr)
+    if failure is not None:
+        if isinstance(failure, InputError):
+            raise failure
+        raise InputError(f"a run failed ({type(failure).__name__}: {failure}); the runs done are written")
     if not complete:
         print("sinergy: interrupted", file=sys.stderr)
         return 130

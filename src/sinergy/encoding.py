@@ -70,7 +70,8 @@ class Encoding:
       in execution order, applied or refused) of such an operator is made by object
       ``i mod count`` (the paper's 2RNP: even calls by robot 1, odd calls by robot 2);
     * ``typed``: a subtree's value is one object per parameter type — its first argument's value
-      with the types of its own parameters replaced by the objects it acted on — so that in
+      with the types of its own parameters replaced by the objects it was called with (applied
+      or refused) — so that in
       ``(move-briefcase (put-in t3 t5) t7)`` the briefcase moved is the one just loaded (b5), not
       ``convert_to(t3, briefcase)`` as in the paper. A terminal still stands for an object of
       every type.
@@ -135,7 +136,7 @@ class Encoding:
         counts = sorted({task.count(t) for params in self.bound_params for t in params})
         self.n_terminals: int = math.lcm(*counts) if counts else 0
         if not self.n_terminals and any(k for k in self.arity[: self.n_real_ops]):
-            self.n_terminals = 1  # chained operators need a leaf to start from
+            self.n_terminals = 1  # a leaf to start from (chain); under binary, t1 is a no-op leaf, a wait
         self.param_ranges: list[tuple[tuple[int, int], ...]] = [
             tuple(task.type_range[t][:1] + (task.count(t),) for t in params) for params in self.bound_params
         ]

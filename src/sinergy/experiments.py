@@ -125,6 +125,7 @@ class RunRecord:
     best_fitness: list[float] = field(default_factory=list, repr=False)  # per generation
     mean_fitness: list[float] = field(default_factory=list, repr=False)
     warnings: list[str] = field(default_factory=list, repr=False)  # what the run printed on stderr
+    stopped: str = ""  # why the run ended: generations, time-limit, first-solution (interrupted: not counted)
 
     CSV_FIELDS = (
         "instance",
@@ -138,6 +139,7 @@ class RunRecord:
         "seconds",
         "first_solution_seconds",
         "generations",
+        "stopped",
     )
 
     def csv_row(self) -> dict[str, Any]:
@@ -182,6 +184,7 @@ def run_one(instance: str, domain_name: str, encoding_name: str, seed: int, sett
         best_fitness=[h.best_fitness for h in result.history],
         mean_fitness=[h.mean_fitness for h in result.history],
         warnings=captured.getvalue().splitlines(),
+        stopped=result.stopped,
     )
 
 
@@ -260,9 +263,19 @@ def _peer_cell(cell: str) -> str:
 Job = tuple[str, Row, str, int]  # (table, row, encoding, seed)
 
 
+def check_encodings(rows: Iterable[Row], wanted: Sequence[str]) -> None:
+    """Every name in ``wanted`` must be an encoding of at least one of the rows' domains."""
+    from .domains import load_domain
+
+    known = {n for d in {row.domain for row in rows} for n in load_domain(d).encoding_names()}
+    unknown = [n for n in wanted if n != "all" and n not in known]
+    if unknown:
+        raise InputError(f"unknown encoding(s) {', '.join(unknown)} (these tables have: {', '.join(sorted(known))})")
+
+
 def encodings_for(row: Row, wanted: Sequence[str] | None) -> list[str]:
-    """The encodings to run for ``row``: ``wanted`` (those the domain has), else its defaults
-    (every encoding for 2RNP and BP, which the report compares; the default one for RNP)."""
+    """The encodings to run for ``row``: those of ``wanted`` its domain has (else its default),
+    or by default every encoding for 2RNP and BP, which the report compares, and RNP's default."""
     from .domains import load_domain
 
     names = load_domain(row.domain).encoding_names()
@@ -280,36 +293,52 @@ def run_experiments(
     *,
     workers: int,
     on_done: Callable[[int, int, RunRecord], None] | None = None,
-) -> tuple[list[RunRecord], bool]:
-    """Run every job; ``(records in job order, whether all finished)``. An interrupt (Ctrl-C)
-    stops the runs still waiting and returns the ones done."""
+) -> tuple[list[RunRecord], bool, BaseException | None]:
+    """Run every job: ``(records in job order, whether all finished, the error that stopped
+    them)``. An interrupt (Ctrl-C) stops the runs; a run it cut short is not counted. A run
+    that fails (bad input, a crashed worker) stops the rest; the runs done are kept."""
     records: dict[int, RunRecord] = {}
     complete = True
+    failure: BaseException | None = None
+
+    def keep(i: int, record: RunRecord) -> bool:
+        """Record a finished run; False when the interrupt cut it short."""
+        if record.stopped == "interrupted":
+            return False
+        records[i] = record
+        if on_done:
+            on_done(len(records), len(jobs), record)
+        return True
+
     if workers <= 1:
         try:
             for i, (_, row, enc, seed) in enumerate(jobs):
-                records[i] = run_one(row.instance, row.domain, enc, seed, settings)
-                if on_done:
-                    on_done(len(records), len(jobs), records[i])
+                if not keep(i, run_one(row.instance, row.domain, enc, seed, settings)):
+                    complete = False
+                    break
         except KeyboardInterrupt:
             complete = False
-        return [records[i] for i in sorted(records)], complete
+        except Exception as error:  # reported by the caller, after writing what finished
+            complete, failure = False, error
+        return [records[i] for i in sorted(records)], complete, failure
     pool = ProcessPoolExecutor(max_workers=workers)
     futures: dict[Future[RunRecord], int] = {}
     try:
         for i, (_, row, enc, seed) in enumerate(jobs):
             futures[pool.submit(run_one, row.instance, row.domain, enc, seed, settings)] = i
         for fut in as_completed(futures):
-            records[futures[fut]] = fut.result()
-            if on_done:
-                on_done(len(records), len(jobs), records[futures[fut]])
+            if not keep(futures[fut], fut.result()):
+                raise KeyboardInterrupt
     except KeyboardInterrupt:
         complete = False
-        for fut in futures:
-            fut.cancel()
+    except Exception as error:  # likewise
+        complete, failure = False, error
     finally:
+        if not complete:
+            for fut in futures:
+                fut.cancel()
         pool.shutdown(wait=complete, cancel_futures=True)
-    return [records[i] for i in sorted(records)], complete
+    return [records[i] for i in sorted(records)], complete, failure
 
 
 # -- writing ----------------------------------------------------------------------------

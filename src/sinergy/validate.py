@@ -43,12 +43,14 @@ class ReferenceWorld(World):
                 self._index(fact)
 
     def _index(self, fact: FactTuple) -> None:
-        self._last.setdefault(fact[:-1], set()).add(fact[-1])
-        self._first.setdefault((fact[0], *fact[2:]), set()).add(fact[1])
+        if len(fact) > 1:  # a 0-ary predicate has neither values nor subjects
+            self._last.setdefault(fact[:-1], set()).add(fact[-1])
+            self._first.setdefault((fact[0], *fact[2:]), set()).add(fact[1])
 
     def _unindex(self, fact: FactTuple) -> None:
-        self._last[fact[:-1]].discard(fact[-1])
-        self._first[(fact[0], *fact[2:])].discard(fact[1])
+        if len(fact) > 1:
+            self._last[fact[:-1]].discard(fact[-1])
+            self._first[(fact[0], *fact[2:])].discard(fact[1])
 
     def _fact(self, predicate: Predicate, args: Sequence[int]) -> FactTuple:
         task = self.task
