@@ -120,6 +120,14 @@ def test_convergence_is_the_median_over_runs_that_are_still_going():
     assert series == [7, 4, 0.5]
 
 
+def tiny_rnp1_experiments(run_cli, out):
+    """RNP-1, seeds 0-2, 10 individuals x 2 generations, in-process (one worker), into ``out``."""
+    return run_cli(
+        "experiments", "--table", "4", "--instances", "RNP-1", "--seeds", "3", "--generations", "2",
+        "--population", "10", "--workers", "1", "--out", str(out),
+    )  # fmt: skip
+
+
 def test_interrupted_experiments_write_the_runs_that_finished(run_cli, tmp_path, monkeypatch):
     real = experiments.run_one
     calls = []
@@ -132,10 +140,7 @@ def test_interrupted_experiments_write_the_runs_that_finished(run_cli, tmp_path,
 
     monkeypatch.setattr(experiments, "run_one", interrupt_on_the_second)
     out = tmp_path / "ex"
-    code, stdout, _ = run_cli(
-        "experiments", "--table", "4", "--instances", "RNP-1", "--seeds", "3", "--generations", "2",
-        "--population", "10", "--workers", "1", "--out", str(out),
-    )  # fmt: skip
+    code, stdout, _ = tiny_rnp1_experiments(run_cli, out)
     assert code == 130
     with (out / "results.csv").open() as f:
         assert [r["seed"] for r in csv.DictReader(f)] == ["0"]
@@ -153,12 +158,9 @@ def test_a_run_cut_short_by_ctrl_c_is_not_counted(run_cli, tmp_path, monkeypatch
 
     monkeypatch.setattr(experiments, "run_one", interrupted_second)
     out = tmp_path / "ex"
-    (out).mkdir()
+    out.mkdir()
     (out / "convergence.csv").write_text("an earlier invocation's curves\n")
-    code, _, _ = run_cli(
-        "experiments", "--table", "4", "--instances", "RNP-1", "--seeds", "3", "--generations", "2",
-        "--population", "10", "--workers", "1", "--out", str(out),
-    )  # fmt: skip
+    code, _, _ = tiny_rnp1_experiments(run_cli, out)
     assert code == 130
     with (out / "results.csv").open() as f:
         rows = list(csv.DictReader(f))
@@ -176,10 +178,7 @@ def test_a_failing_run_keeps_the_runs_done_and_exits_2(run_cli, tmp_path, monkey
 
     monkeypatch.setattr(experiments, "run_one", fail_on_seed_1)
     out = tmp_path / "ex"
-    code, _, err = run_cli(
-        "experiments", "--table", "4", "--instances", "RNP-1", "--seeds", "3", "--generations", "2",
-        "--population", "10", "--workers", "1", "--out", str(out),
-    )  # fmt: skip
+    code, _, err = tiny_rnp1_experiments(run_cli, out)
     assert code == 2 and "x.map: instance vanished" in err
     with (out / "results.csv").open() as f:
         assert [r["seed"] for r in csv.DictReader(f)] == ["0"]
