@@ -24,7 +24,7 @@ from ..goals import And, Atom
 from ..language import Domain, Object, Predicate, World
 from ..problem import Fact, Problem
 
-__all__ = ["GridPredicates", "declare_grid", "grid_operators", "grid_problem", "move", "push"]
+__all__ = ["GridPredicates", "declare_grid", "grid_domain", "grid_operators", "grid_problem", "move", "push"]
 
 
 class GridPredicates:
@@ -75,6 +75,19 @@ def declare_grid(domain: Domain) -> GridPredicates:
         """A coordinate value (n0, n1, ...)."""
 
     return GridPredicates(domain, Robot, Cell, Coord)
+
+
+def grid_domain(name: str, robots: int, encodings: dict[str, dict[str, Any]]) -> tuple[Domain, GridPredicates]:
+    """A grid domain whose problems are maps of ``robots`` robots, with the grid's concepts and
+    predicates declared (its operators are added with :func:`grid_operators`)."""
+    domain = Domain(
+        name,
+        map_problems=True,
+        map_robots=robots,
+        encodings=encodings,
+        settings={"tournament_size": 7},  # measured on RNP-8: see benchmarks/results/rnp_encodings.md
+    )
+    return domain, declare_grid(domain)
 
 
 def _occupied(w: World, g: GridPredicates, cell: int) -> bool:

@@ -14,21 +14,18 @@ With no argument to carry, how programs compose the operators is a choice (``--e
 
 from __future__ import annotations
 
-from sinergy import Domain, World
-from sinergy.domains.grid import declare_grid, grid_operators
+from sinergy import World
+from sinergy.domains.grid import grid_domain, grid_operators
 
-domain = Domain(
+domain, grid = grid_domain(
     "robot",
-    map_problems=True,
-    settings={"tournament_size": 7},  # measured on RNP-8: see benchmarks/results/rnp_encodings.md
-    map_robots=1,
+    robots=1,
     encodings={
         "prog2": {"connectives": ("prog2",)},
         "chain": {"compose": "chain"},
         "binary": {"compose": "binary"},
     },
 )
-grid = declare_grid(domain)
 
 
 def _robot(w: World) -> int:

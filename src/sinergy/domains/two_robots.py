@@ -19,18 +19,14 @@ Encodings (``--encoding``):
 
 from __future__ import annotations
 
-from sinergy import Domain
-from sinergy.domains.grid import declare_grid, grid_operators
+from sinergy.domains.grid import grid_domain, grid_operators
 
-domain = Domain(
+domain, grid = grid_domain(
     "two-robots",
-    map_problems=True,
-    settings={"tournament_size": 7},  # measured on RNP-8: see benchmarks/results/rnp_encodings.md
-    map_robots=2,
+    robots=2,
     encodings={
         "paper": {"connectives": ("prog2",), "turns": "robot"},
         "argument": {"connectives": ("prog2",)},
     },
 )
-grid = declare_grid(domain)
 grid_operators(domain, grid)
