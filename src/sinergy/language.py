@@ -233,12 +233,16 @@ class Domain:
     settings: dict[str, Any] = field(default_factory=dict)
     _classes: dict[type, str] = field(default_factory=dict, repr=False)
 
-    def encoding_options(self, name: str | None = None) -> dict[str, Any]:
-        """The :class:`~sinergy.encoding.Encoding` options of encoding ``name`` (None: the default)."""
-        known = self.encodings or {
+    def _known_encodings(self) -> dict[str, dict[str, Any]]:
+        """The declared encodings, or by default ``paper`` and ``typed`` with the connectives."""
+        return self.encodings or {
             "paper": {"connectives": self.connectives},
             "typed": {"connectives": self.connectives, "typed": True},
         }
+
+    def encoding_options(self, name: str | None = None) -> dict[str, Any]:
+        """The :class:`~sinergy.encoding.Encoding` options of encoding ``name`` (None: the default)."""
+        known = self._known_encodings()
         if name is None:
             return dict(next(iter(known.values())))
         if name not in known:
@@ -246,7 +250,7 @@ class Domain:
         return dict(known[name])
 
     def encoding_names(self) -> list[str]:
-        return list(self.encodings) if self.encodings else ["paper", "typed"]
+        return list(self._known_encodings())
 
     # -- concepts ---------------------------------------------------------------------
     @overload
