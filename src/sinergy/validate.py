@@ -23,7 +23,8 @@ FactTuple = tuple[str, ...]
 
 
 class ReferenceWorld(World):
-    """Facts as a set of tuples of names; type-checked; no caching."""
+    """Facts as a set of tuples of names; type-checked; no caching (``value``/``subjects``
+    read plain look-up tables of the same facts by name, kept with every add and delete)."""
 
     __slots__ = ("task", "facts", "static", "_last", "_first")
 
@@ -42,15 +43,22 @@ class ReferenceWorld(World):
                 target.add(fact)
                 self._index(fact)
 
+    @staticmethod
+    def _keys(fact: FactTuple) -> tuple[FactTuple, FactTuple]:
+        """The look-up keys of a fact: without its last argument, without its first."""
+        return fact[:-1], (fact[0], *fact[2:])
+
     def _index(self, fact: FactTuple) -> None:
         if len(fact) > 1:  # a 0-ary predicate has neither values nor subjects
-            self._last.setdefault(fact[:-1], set()).add(fact[-1])
-            self._first.setdefault((fact[0], *fact[2:]), set()).add(fact[1])
+            last, first = self._keys(fact)
+            self._last.setdefault(last, set()).add(fact[-1])
+            self._first.setdefault(first, set()).add(fact[1])
 
     def _unindex(self, fact: FactTuple) -> None:
         if len(fact) > 1:
-            self._last[fact[:-1]].discard(fact[-1])
-            self._first[(fact[0], *fact[2:])].discard(fact[1])
+            last, first = self._keys(fact)
+            self._last[last].discard(fact[-1])
+            self._first[first].discard(fact[1])
 
     def _fact(self, predicate: Predicate, args: Sequence[int]) -> FactTuple:
         task = self.task
@@ -91,8 +99,8 @@ class ReferenceWorld(World):
         candidates = self.task.objects(predicate.params[-1])
         if not candidates:
             return []
-        key = self._fact(predicate, (*args, candidates[0]))[:-1]
-        return self._ids(self._last.get(key, ()), predicate.params[-1])
+        last, _ = self._keys(self._fact(predicate, (*args, candidates[0])))  # type-checks args
+        return self._ids(self._last.get(last, ()), predicate.params[-1])
 
     def value(self, predicate: Predicate, *args: int) -> int | None:
         found = self.values(predicate, *args)
@@ -104,8 +112,8 @@ class ReferenceWorld(World):
         candidates = self.task.objects(predicate.params[0])
         if not candidates:
             return []
-        fact = self._fact(predicate, (candidates[0], *rest))
-        return self._ids(self._first.get((fact[0], *fact[2:]), ()), predicate.params[0])
+        _, first = self._keys(self._fact(predicate, (candidates[0], *rest)))  # type-checks rest
+        return self._ids(self._first.get(first, ()), predicate.params[0])
 
     def _ids(self, names: set[str] | tuple[()], type_name: str) -> list[int]:
         """Object ids of ``names`` that are of ``type_name``, in id order."""
