@@ -390,9 +390,8 @@ def write_report(
     """Write ``report.md`` and return its text."""
     from .domains import load_domain
 
-    recommended = {
-        row.domain: load_domain(row.domain).settings for _, row, _, _ in jobs if load_domain(row.domain).settings
-    }
+    domains = dict.fromkeys(row.domain for _, row, _, _ in jobs)  # each once, in job order
+    recommended = {name: load_domain(name).settings for name in domains}
     extra = ""
     for name, rec in recommended.items():
         own = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in rec.items() if k not in settings)
