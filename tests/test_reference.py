@@ -1,0 +1,90 @@
+"""The fast simulator against the plain reference simulator (property tests).
+
+The fast path — integer-coded state, compiled operators (PDDL schemas and the Python domains'
+own ``compile``), checkpoints resumed by crossover children, the evaluation cache — must give
+the plan and fitness the reference gives from scratch, on any program.
+"""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sinergy.domains import load_domain
+from sinergy.encoding import make_encoding
+from sinergy.evolution import Run, Settings, random_program
+from sinergy.instances import load_instance
+from sinergy.pddl import read_domain
+from sinergy.reference import ReferenceSimulator
+from sinergy.simulator import Simulator
+from sinergy.task import compile_task
+
+from .conftest import shared_path
+
+CASES = [
+    ("briefcase", "BP-4", "paper"),
+    ("briefcase", "BP-7", "typed"),
+    ("robot", "RNP-3", "prog2"),
+    ("robot", "RNP-8", "chain"),
+    ("robot", "RNP-2", "binary"),
+    ("two-robots", "2RNP-4", "paper"),
+    ("two-robots", "2RNP-5", "argument"),
+    ("ipc/gripper/domain.pddl", "ipc/gripper/prob01.pddl", None),
+    ("ipc/miconic-fulladl/domain.pddl", "ipc/miconic-fulladl/f2-0.pddl", None),
+    ("paper/domains/bp-adl.pddl", "paper/bp-adl/bp-4.pddl", None),
+]
+
+_ENCODINGS: dict[tuple[str, str, str | None], object] = {}
+
+
+def encoding_of(case):
+    if case not in _ENCODINGS:
+        domain_name, problem, enc = case
+        if domain_name.endswith(".pddl"):
+            domain = read_domain(shared_path(domain_name))
+            problem = str(shared_path(problem))
+        else:
+            domain = load_domain(domain_name)
+        _ENCODINGS[case] = make_encoding(compile_task(domain, load_instance(problem, domain)), enc)
+    return _ENCODINGS[case]
+
+
+def _ids(case):
+    return f"{case[0].split('/')[-2] if '/' in case[0] else case[0]}-{case[1].split('/')[-1]}-{case[2]}"
+
+
+@pytest.mark.parametrize("case", CASES, ids=_ids)
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**32 - 1), depth=st.integers(1, 9), full=st.booleans())
+def test_fast_and_reference_simulation_agree_on_random_programs(case, seed, depth, full):
+    enc = encoding_of(case)
+    program = random_program(random.Random(seed), enc, depth, full=full)
+    fast, ref = Simulator(enc), ReferenceSimulator(enc)
+    evaluation, plan, _ = ref.run(program)
+    assert fast.evaluate(program) == evaluation
+    assert fast.plan(program) == plan
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if "RNP-8" not in c[1] and "2RNP-5" not in c[1]], ids=_ids)
+def test_evolved_populations_agree_with_the_reference_from_scratch(case):
+    """Crossover children resumed from their parents' checkpoints and cache hits give what
+    the reference computes for each program from the initial state."""
+    enc = encoding_of(case)
+    ref = ReferenceSimulator(enc)
+    seen = []
+    run = Run(enc, Settings(population=30, generations=6, seed=5, max_size=400))
+    original = run.evaluate
+
+    def spy(program, parent=None, shared=0):
+        ev, cps = original(program, parent, shared)
+        seen.append((list(program), ev, parent is not None and shared > 0))
+        return ev, cps
+
+    run.evaluate = spy  # type: ignore[method-assign]
+    run.run()
+    assert any(resumed for *_, resumed in seen), "no child resumed from its parent"
+    for program, ev, _ in seen:
+        assert ref.evaluate(program) == ev
