@@ -222,7 +222,8 @@ def test_console_script_demo_runs_from_a_fresh_process():
     assert "solved: first solution at generation" in proc.stderr
 
 
-def test_an_interrupted_run_prints_the_best_plan_so_far(tmp_path):
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_an_interrupted_run_prints_the_best_plan_so_far(tmp_path, workers):
     import signal
     import time
 
@@ -237,6 +238,8 @@ def test_an_interrupted_run_prints_the_best_plan_so_far(tmp_path):
             str(shared_path("paper/bp-adl/bp-7.pddl")),
             "--generations",
             "100000",
+            "--workers",
+            workers,
             "--plan-file",
             str(plan_file),
         ],

@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -26,6 +25,7 @@ from .evolution import SELECTION, GenerationStats, Result, Settings
 from .heuristics import FITNESS
 from .instances import BUILTIN as BUILTIN_INSTANCES
 from .instances import load_instance
+from .islands import BACKENDS, Source, default_workers
 from .plan import Action, format_plan, read_plan
 from .planner import solve
 from .simulator import WORST, Simulator
@@ -70,12 +70,18 @@ def _given(args: argparse.Namespace) -> dict[str, Any]:
 
 def _settings(args: argparse.Namespace, domain: Any) -> Settings:
     """Settings: the defaults, then the domain's recommendations, then the flags given."""
+    islands = {
+        "islands": args.islands or args.workers,
+        "migration_interval": args.migration_interval,
+        "migrants": args.migrants,
+    }
     try:
         return Settings(
             **{**domain.settings, **_given(args)},
             seed=args.seed,
             time_limit=args.time_limit,
             stop_at_first=args.stop_at_first,
+            **islands,
         )
     except (TypeError, ValueError) as error:
         raise InputError(f"bad settings: {error}") from None
@@ -160,8 +166,17 @@ def _solve_and_print(
 ) -> tuple[int, list[Action]]:
     """Solve, print the plan and the summary, write the files asked for; the exit status and the plan."""
     bar = Progress(settings.generations, not args.no_progress and sys.stderr.isatty())
+    source = Source.of(*label, getattr(args, "encoding", None)) if args.backend == "ray" else None
     try:
-        solution = solve(encoding, settings, on_generation=bar)
+        solution = solve(
+            encoding,
+            settings,
+            on_generation=bar,
+            workers=args.workers,
+            backend=args.backend,
+            address=args.address,
+            source=source,
+        )
     finally:
         bar.close()
     result, plan, confirmed, why = solution.result, solution.plan, solution.confirmed, solution.reason
@@ -192,8 +207,11 @@ def cmd_demo(args: argparse.Namespace) -> int:
         "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
     )
     _, encoding = _load("briefcase", "demo")
-    settings = Settings(generations=args.generations, seed=args.seed, time_limit=args.time_limit)
-    ns = argparse.Namespace(no_progress=False, plan_file=None, json=None)
+    workers = default_workers()
+    settings = Settings(generations=args.generations, seed=args.seed, time_limit=args.time_limit, islands=workers)
+    ns = argparse.Namespace(
+        no_progress=False, plan_file=None, json=None, workers=workers, backend="process", address=None
+    )
     return _solve_and_print(encoding, settings, ns, label=("briefcase", "demo"))[0]
 
 
@@ -326,6 +344,47 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", metavar="PATH", help="write the result and per-generation statistics as JSON")
     p.add_argument("--no-progress", action="store_true", help="no live progress display")
     p.add_argument("--draw", metavar="PNG", help="grid domains: draw the grid, the blocks and the robots' paths")
+    _add_island_options(p)
+
+
+def _add_island_options(p: argparse.ArgumentParser) -> None:
+    d = Settings()
+    cores = default_workers()
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=cores,
+        help=f"processes (or Ray actors) running the islands (default: all cores, {cores})",
+    )
+    p.add_argument(
+        "--islands",
+        type=int,
+        default=None,
+        help="sub-populations of --population each, evolving in parallel with migration (default: --workers);"
+        " the run depends on the islands, not on the workers",
+    )
+    p.add_argument(
+        "--migration-interval",
+        type=int,
+        default=d.migration_interval,
+        metavar="G",
+        help="generations between migrations (default %(default)s)",
+    )
+    p.add_argument(
+        "--migrants",
+        type=int,
+        default=d.migrants,
+        help="best programs each island sends to the next, replacing its worst (default %(default)s)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=list(BACKENDS),
+        default="process",
+        help="process: forked processes on this machine; ray: Ray actors, here or on a cluster (default %(default)s)",
+    )
+    p.add_argument(
+        "--address", metavar="ADDR", help="with --backend ray: the Ray cluster to join (e.g. 10.0.0.1:6379, or auto)"
+    )
 
 
 def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
@@ -400,7 +459,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--table", default="all", choices=["4", "5", "6", "all"], help="4 RNP, 5 2RNP, 6 BP (default all)")
     p.add_argument("--seeds", type=int, default=10, help="runs per instance, seeds 0..N-1 (default %(default)s)")
     _add_gp_options(p, "population", "generations")
-    p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="parallel runs (default: all cores)")
+    p.add_argument("--workers", type=int, default=default_workers(), help="parallel runs (default: all cores)")
     p.add_argument("--out", default="experiments", metavar="DIR", help="output folder (default %(default)s)")
     p.add_argument("--instances", nargs="+", metavar="NAME", help="only these instances of the table(s)")
     p.add_argument(

@@ -72,7 +72,15 @@ class Settings:
     time_limit: float | None = None
     stop_at_first: bool = False
     cache_size: int = 100_000  # programs remembered as evaluated, at most ...
-    cache_megabytes: int = 32  # ... and at most this much of their packed codes
+    cache_megabytes: int = 32  # ... and at most this much of their packed codes (cache_size 0: no cache)
+    incremental: bool = True  # a child resumes from its parent's state before the replaced subtree
+    # islands (sinergy.islands): sub-populations of ``population`` each, in a ring; every
+    # ``migration_interval`` generations each sends copies of its ``migrants`` best programs to
+    # the next, where they replace the worst. The run depends on these, not on how many
+    # processes (workers) run the islands.
+    islands: int = 1
+    migration_interval: int = 10
+    migrants: int = 2
     # fitness of PDDL problems: "goals" (unsatisfied goal atoms), "hadd" or "hff" (relaxed-plan
     # estimates, sinergy.heuristics); Python domains use their predicates' fitness functions
     fitness: str = "goals"
@@ -89,6 +97,10 @@ class Settings:
             (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
             (0 <= self.elitism < self.population, "elitism must be in [0, population)"),
             (self.time_limit is None or self.time_limit > 0, "time limit must be positive"),
+            (self.cache_size >= 0 and self.cache_megabytes >= 0, "cache sizes must not be negative"),
+            (self.islands >= 1, "islands must be at least 1"),
+            (self.migration_interval >= 1, "migration interval must be at least 1"),
+            (0 <= self.migrants < self.population, "migrants must be in [0, population)"),
             (self.fitness in ("goals", "hadd", "hff"), "fitness must be one of goals, hadd, hff"),
         ]
         for ok, message in checks:
@@ -297,6 +309,9 @@ class Run:
         self._arity = encoding.arity
         self._start = 0.0
         self._deadline: float | None = None
+        self.population: list[Program] = []
+        self.evals: list[Evaluation] = []
+        self.checkpoints: list[list[Checkpoint] | None] = []
 
     # -- evaluation ------------------------------------------------------------------
     def evaluate(
@@ -309,23 +324,24 @@ class Run:
         evaluation and this program's checkpoints (``None`` for a cache hit).
         """
         key = array(self._code_type, program).tobytes()
-        ev = self._cache.get(key)
+        ev = self._cache.get(key) if self.settings.cache_size else None
         checkpoints: list[Checkpoint] | None = None
         if ev is None:
             resume = None
-            checkpoints = []
-            if parent:
+            checkpoints = [] if self.settings.incremental else None
+            if parent and checkpoints is not None:
                 i = min(shared // self.simulator.checkpoint_every, len(parent)) - 1
                 if i >= 0:
                     resume = parent[i]
                     checkpoints = parent[: i + 1]
             ev = self.simulator.evaluate(program, resume=resume, checkpoints=checkpoints)
             self.evaluations += 1
-            if len(self._cache) >= self.settings.cache_size or self._cache_bytes > self._cache_budget:
-                self._cache.clear()
-                self._cache_bytes = 0
-            self._cache[key] = ev
-            self._cache_bytes += len(key)
+            if self.settings.cache_size:
+                if len(self._cache) >= self.settings.cache_size or self._cache_bytes > self._cache_budget:
+                    self._cache.clear()
+                    self._cache_bytes = 0
+                self._cache[key] = ev
+                self._cache_bytes += len(key)
         k = key_of(ev, len(program))
         if self.best is None or k < self.best[0]:
             self.best = (k, program, ev)
@@ -360,9 +376,17 @@ class Run:
         return out
 
     def _point(self, program: Program) -> int:
-        """A crossover point: an internal node with probability ``internal_bias``, else a leaf."""
-        n_ops, arity = self._n_ops, self._arity
-        internal = self.rng.random() < self.settings.internal_bias
+        """A crossover point: an internal node with probability ``internal_bias``, else a leaf
+        (uniform among them: drawn at random until one is of the kind wanted, which takes a
+        few draws, instead of listing them all)."""
+        n_ops, arity, rng = self._n_ops, self._arity, self.rng
+        internal = rng.random() < self.settings.internal_bias
+        n = len(program)
+        for _ in range(16):
+            i = rng.randrange(n)
+            c = program[i]
+            if (c < n_ops and arity[c] > 0) == internal:
+                return i
         points = [i for i, c in enumerate(program) if (c < n_ops and arity[c] > 0) == internal]
         if not points:
             return self.rng.randrange(len(program))
@@ -370,7 +394,10 @@ class Run:
 
     def _fits(self, program: Program) -> bool:
         s = self.settings
-        return len(program) <= s.max_size and depth(program, self._n_ops, self._arity) <= s.max_depth
+        if len(program) > s.max_size:
+            return False
+        # a program is no deeper than it is long: the depth needs computing only past that
+        return len(program) <= s.max_depth or depth(program, self._n_ops, self._arity) <= s.max_depth
 
     def crossover(self, a: Program, b: Program) -> tuple[tuple[Program, int], tuple[Program, int]]:
         """Swap a random subtree of ``a`` with one of ``b``.
@@ -417,37 +444,67 @@ class Run:
 
     def run(self) -> Result:
         """Evolve until the budget ends; a ``KeyboardInterrupt`` ends the run with the best so far."""
+        try:
+            self.start()
+            stopped = self.advance(self.settings.generations)
+        except KeyboardInterrupt:
+            stopped = "interrupted"
+        return self.result(stopped or "generations")
+
+    def start(self) -> None:
+        """Generation 1: the initial population, evaluated (the run's clock starts here)."""
         s = self.settings
         self._start = time.perf_counter()
         self._deadline = None if s.time_limit is None else self._start + s.time_limit
-        stopped = "generations"
+        self.generation = 1
+        self.population = self._initial()
+        evaluated = [self.evaluate(p) for p in self.population]
+        self.evals = [e for e, _ in evaluated]
+        self.checkpoints = [c for _, c in evaluated]
+        self._record(self.population, self.evals)
+
+    def advance(self, until: int, stop: Callable[[], bool] | None = None) -> str | None:
+        """Breed generations up to generation ``until``. Returns why the run ended — the
+        generation budget, the time limit, the first solution with ``stop_at_first``, or
+        ``stop()`` returning true (``"interrupted"``, checked between generations) — or None
+        when it reached ``until`` with budget left."""
+        s = self.settings
         select = SELECTION[s.selection]
-        try:
-            self.generation = 1
-            population = self._initial()
-            evaluated = [self.evaluate(p) for p in population]
-            evals = [e for e, _ in evaluated]
-            checkpoints = [c for _, c in evaluated]
-            self._record(population, evals)
-            while True:
-                if s.stop_at_first and self.first_solution_generation is not None:
-                    stopped = "first-solution"
-                    break
-                if self.generation >= s.generations:
-                    break
-                if self._out_of_time():
-                    stopped = "time-limit"
-                    break
-                self.generation += 1
-                bred = self._breed(population, evals, checkpoints, select)
-                if bred is None:
-                    stopped = "time-limit"
-                    break
-                population, evals, checkpoints = bred
-                self._record(population, evals)
-        except KeyboardInterrupt:
-            stopped = "interrupted"
-        return self.result(stopped)
+        while True:
+            if s.stop_at_first and self.first_solution_generation is not None:
+                return "first-solution"
+            if self.generation >= s.generations:
+                return "generations"
+            if self._out_of_time():
+                return "time-limit"
+            if stop is not None and stop():
+                return "interrupted"
+            if self.generation >= until:
+                return None
+            self.generation += 1
+            bred = self._breed(self.population, self.evals, self.checkpoints, select)
+            if bred is None:
+                return "time-limit"
+            self.population, self.evals, self.checkpoints = bred
+            self._record(self.population, self.evals)
+
+    def emigrants(self, count: int) -> list[Program]:
+        """Copies of the ``count`` best programs of the population (best first)."""
+        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
+        order = sorted(range(len(self.population)), key=keys.__getitem__)
+        return [list(self.population[i]) for i in order[:count]]
+
+    def immigrate(self, programs: Sequence[Program]) -> None:
+        """Replace the worst programs of the population by ``programs`` (evaluated here)."""
+        if not programs:
+            return
+        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
+        order = sorted(range(len(self.population)), key=keys.__getitem__, reverse=True)
+        for i, program in zip(order, programs):
+            ev, cps = self.evaluate(list(program))
+            self.population[i] = list(program)
+            self.evals[i] = ev
+            self.checkpoints[i] = cps
 
     def _breed(
         self,

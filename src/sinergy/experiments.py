@@ -23,7 +23,6 @@ import csv
 import io
 import json
 import math
-import os
 import re
 import statistics
 import sys
@@ -498,10 +497,6 @@ def write_convergence(jobs: Sequence[Job], records: Sequence[RunRecord], out: Pa
     fig.tight_layout()
     fig.savefig(out / "convergence.png", dpi=110)
     plt.close(fig)
-
-
-def default_workers() -> int:
-    return os.cpu_count() or 1
 
 
 def progress_printer(enabled_bar: bool) -> tuple[Callable[[int, int, RunRecord], None], Callable[[], None]]:

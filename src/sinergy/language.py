@@ -119,8 +119,8 @@ class Operator:
     body: Callable[..., bool]
     index: int
     source: str | None = None  # "file:line" of the definition, for messages
-    # compile(task) -> a faster body for that task's integer-coded world (PDDL schemas);
-    # None: ``body`` runs everywhere
+    # compile(task) -> a faster body for that task's integer-coded world (PDDL schemas, a Python
+    # domain's own); None: ``body`` runs everywhere
     compile: Callable[[Any], Callable[..., bool]] | None = None
     # explain(world, *objects) -> why the step does not apply, in words (for validation)
     explain: Callable[..., str] | None = None
@@ -363,13 +363,23 @@ class Domain:
     def operator(self, name_or_function: F) -> F: ...
 
     @overload
-    def operator(self, name_or_function: str | None = None) -> Callable[[F], F]: ...
+    def operator(
+        self, name_or_function: str | None = None, *, compile: Callable[[Any], Callable[..., bool]] | None = None
+    ) -> Callable[[F], F]: ...
 
-    def operator(self, name_or_function: Any = None) -> Any:
+    def operator(
+        self, name_or_function: Any = None, *, compile: Callable[[Any], Callable[..., bool]] | None = None
+    ) -> Any:
         """Declare a planning operator from a function ``f(world, arg: Concept, ...) -> bool``.
 
         The parameters' concepts come from the annotations; the name is the function's with
         ``_`` as ``-`` unless given: ``@domain.operator("put-in")``.
+
+        ``compile``: optionally, ``compile(task)`` returns a faster body with the same
+        behaviour for one compiled task (its :class:`~sinergy.task.FastWorld`: integer fact ids,
+        ``world.facts`` a bytearray; see ``task.layout(predicate)``). The simulator runs the
+        compiled body; validation and the reference simulator run ``f`` itself, and
+        ``tests/test_reference.py`` checks the two agree.
         """
 
         def register(function: F, name: str | None) -> F:
@@ -384,7 +394,7 @@ class Domain:
                 if annotation is None:
                     raise DomainError(f"operator {op_name}: parameter {parameter.name} has no concept annotation")
                 types.append(self._concept_of_annotation(op_name, parameter.name, annotation, function))
-            self.add_operator(op_name, tuple(types), function, source=_where(function))
+            self.add_operator(op_name, tuple(types), function, source=_where(function), compile=compile)
             return function
 
         if callable(name_or_function):

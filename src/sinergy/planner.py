@@ -10,7 +10,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from .encoding import Encoding
-from .evolution import GenerationStats, Result, Run, Settings
+from .evolution import GenerationStats, Result, Settings
+from .islands import Source, evolve
 from .plan import Action
 from .simulator import Simulator
 from .validate import validate_plan
@@ -34,14 +35,24 @@ def solve(
     settings: Settings,
     *,
     on_generation: Callable[[GenerationStats], None] | None = None,
+    workers: int = 1,
+    backend: str = "process",
+    address: str | None = None,
+    source: Source | None = None,
 ) -> Solution:
-    """Evolve plans for ``encoding``'s task; an interrupt ends the run with the best so far."""
+    """Evolve plans for ``encoding``'s task on ``settings.islands`` islands run by ``workers``
+    processes or Ray actors (:func:`sinergy.islands.evolve`; ``source`` rebuilds the task in
+    Ray actors); an interrupt ends the run with the best so far."""
+    result = evolve(
+        encoding,
+        settings,
+        workers=workers,
+        backend=backend,
+        address=address,
+        source=source,
+        on_generation=on_generation,
+    )
     simulator = Simulator(encoding, fitness=settings.fitness)
-    run = Run(encoding, settings, simulator=simulator, on_generation=on_generation)
-    try:
-        result = run.run()
-    except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
-        result = run.result("interrupted")
     plan = simulator.actions(result.program) if result.program else []
     check = validate_plan(encoding.task, plan)
     reason = check.reason

@@ -14,6 +14,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import Any
 
 from .encoding import Encoding
@@ -113,10 +114,13 @@ class GoalEvaluator:
 class Simulator:
     """Runs programs of one encoding on its task."""
 
-    def __init__(self, encoding: Encoding, *, fitness: str = "goals") -> None:
+    def __init__(self, encoding: Encoding, *, fitness: str = "goals", compiled: bool = True) -> None:
         """``fitness``: ``goals`` (the predicates' fitness functions; by default unsatisfied goal
-        atoms), or ``hadd`` / ``hff`` (PDDL domains: :mod:`sinergy.heuristics`)."""
+        atoms), or ``hadd`` / ``hff`` (PDDL domains: :mod:`sinergy.heuristics`). ``compiled``:
+        run the operators' compiled bodies (PDDL schemas, a Python domain's ``compile``), else
+        their plain bodies on the same integer-coded world (to measure what compiling gains)."""
         self.encoding = encoding
+        self.compiled = compiled
         self.task = encoding.task
         self.world = self.task.world()
         exact = GoalEvaluator(self.task.goal)
@@ -132,6 +136,13 @@ class Simulator:
         # checkpoints stay small (about 64 state copies' worth per program of K*64 codes)
         self.checkpoint_every = max(16, len(self.task.init) // 64)
         self.n_real_ops = encoding.n_real_ops
+        # value-free encodings (no operator takes an object from a GP argument: the robot
+        # domains) need no value stack: a program is its operator calls in order, one entry
+        # per code, None for connectives and terminals
+        self._plain_calls: list[Callable[[], Any] | None] | None = None
+        if not encoding.typed and not any(encoding.bound_params[: encoding.n_real_ops]):
+            self._plain_calls = [self._calls[c] if c < encoding.n_real_ops else None for c in range(encoding.n_ops)]
+            self._plain_calls += [None] * encoding.n_terminals
         self.errors = 0  # programs whose simulation raised
         self.first_error: str | None = None
 
@@ -139,7 +150,8 @@ class Simulator:
         """The compiled call of ``code``: takes its GP argument values, binds the operator's
         parameters (:meth:`Encoding.bind`), runs it and returns its verdict."""
         enc = self.encoding
-        body = self.task.body(enc.operators[code])
+        op = enc.operators[code]
+        body = self.task.body(op) if self.compiled else op.body
         if enc.is_connective(code):
             return body  # called with the argument values alone: no world, no conversion
         world = self.world
@@ -149,6 +161,14 @@ class Simulator:
         if enc.turn_bound[code]:
             turn = self._turn
             tlo, tn = enc.turn_range
+            if not ranges:
+
+                def turn_only(*_: int) -> Any:
+                    i = turn[0]
+                    turn[0] = i + 1
+                    return body(world, tlo + i % tn)
+
+                return turn_only
 
             def turn_call(*values: int) -> Any:
                 i = turn[0]
@@ -158,7 +178,8 @@ class Simulator:
             return turn_call
         k = len(ranges)
         if k == 0:
-            return lambda *_: body(world)
+            # the arguments (binary and chain compositions) ran before: nothing to bind
+            return partial(body, world) if enc.arity[code] == 0 else lambda *_: body(world)
         if k == 1 and enc.arity[code] == 1:
             ((lo0, n0),) = ranges
             return lambda a: body(world, lo0 + a % n0)
@@ -214,6 +235,7 @@ class Simulator:
                 bound = self.encoding.turn_bound
                 self._turn[0] = sum(1 for c in program[:pos] if c < self.n_real_ops and bound[c])
         n_ops = self.encoding.n_ops
+        n_real = self.n_real_ops
         arity = self.encoding.arity
         calls = self._calls
         push = stack.append
@@ -221,6 +243,8 @@ class Simulator:
         changes = 0
         n = len(program)
         every = self.checkpoint_every if checkpoints is not None else n
+        if self._plain_calls is not None:
+            return self._evaluate_plain(program, pos, length, every, checkpoints)
         try:
             while pos < n:
                 end = min(pos + every, n)
@@ -229,6 +253,9 @@ class Simulator:
                         push(c - n_ops)
                         continue
                     k = arity[c]
+                    if c >= n_real:  # a connective: its arguments ran, its value is the first's
+                        del stack[len(stack) - k + 1 :]
+                        continue
                     if k == 2:
                         b = pop()
                         r = calls[c](stack[-1], b)
@@ -249,6 +276,38 @@ class Simulator:
                 pos = end
                 if checkpoints is not None and pos < n:
                     checkpoints.append((pos, bytes(world.facts), tuple(stack), length, world.cost))
+        except OperatorError:
+            raise
+        except Exception:
+            return self._raised(program)
+        fitness, solved = self.goal.evaluate(world)
+        return Evaluation(fitness, solved, length, cost=world.cost if self.task.has_costs else length)
+
+    def _evaluate_plain(
+        self, program: Sequence[int], pos: int, length: int, every: int, checkpoints: list[Checkpoint] | None
+    ) -> Evaluation:
+        """:meth:`evaluate` for a value-free encoding: the calls in program order, no stack."""
+        world = self.world
+        calls = self._plain_calls
+        assert calls is not None
+        changes = world.changes
+        n = len(program)
+        try:
+            while pos < n:
+                end = min(pos + every, n)
+                for c in program[pos:end] if pos or end < n else program:
+                    call = calls[c]
+                    if call is None:
+                        continue
+                    r = call()
+                    if r is True:
+                        length += 1
+                        changes = world.changes
+                    elif r is not False or world.changes != changes:
+                        raise self._contract_error(program)
+                pos = end
+                if checkpoints is not None and pos < n:
+                    checkpoints.append((pos, bytes(world.facts), (), length, world.cost))
         except OperatorError:
             raise
         except Exception:

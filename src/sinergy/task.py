@@ -177,6 +177,12 @@ class Task:
             )
         self.n_facts = dynamic_next
 
+    def layout(self, predicate: Predicate) -> Layout:
+        """Where ``predicate``'s facts live in the state (dynamic) or the static table: fact
+        ``(p a1 … ak)`` has id ``base + Σ ai·strides[i]``, so the facts of a fixed ``a1 … ak-1``
+        are the contiguous ids from ``fid(a1, …, ak-1, lo)`` (``lo`` the last type's first id)."""
+        return self.layouts[predicate.index]
+
     def fact_id(self, predicate: Predicate, args: Sequence[int]) -> int:
         lay = self.layouts[predicate.index]
         return lay.base + sum(a * s for a, s in zip(args, lay.strides))

@@ -14,7 +14,10 @@ each predicate.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from sinergy import Domain, Object, World
+from sinergy.task import FastWorld, Task
 
 domain = Domain("briefcase")
 
@@ -65,8 +68,97 @@ def do_move(w: World, o: int, b: int, to: int) -> bool:
     return False
 
 
+# -- compiled forms: the same operators over a task's integer-coded state ---------------
+class _Layout:
+    """Rows of the state: the ``at`` facts of a thing over all locations, and the ``in`` facts
+    of an object over all briefcases, are contiguous fact ids."""
+
+    def __init__(self, task: Task) -> None:
+        locations, briefcases, objs = task.objects(Location), task.objects(Briefcase), task.objects(Obj)
+        self.l0, self.nl = locations.start, len(locations)
+        self.b0, self.nb = briefcases.start, len(briefcases)
+        self.o0, self.no = objs.start, len(objs)
+        a, i = task.layout(at), task.layout(inside)
+        self.at = a.fid(0, self.l0)  # row of thing t: at + t * at_stride
+        self.at_stride = a.strides[0]
+        self.inside = i.fid(0, self.b0)  # row of object o: inside + o * in_stride
+        self.in_stride = i.strides[0]
+
+
+def _compile_move_briefcase(task: Task) -> Callable[..., bool]:
+    lay = _Layout(task)
+    at0, ats, nl, l0 = lay.at, lay.at_stride, lay.nl, lay.l0
+    in_column, ins, n_objs, o0 = lay.inside + lay.o0 * lay.in_stride - lay.b0, lay.in_stride, lay.no, lay.o0
+
+    def move_briefcase(world: FastWorld, b: int, l: int) -> bool:
+        f = world.facts
+        row = at0 + b * ats
+        to = l - l0
+        if f[row + to]:
+            return False
+        column = in_column + b  # (in o0 b), then the next objects' every in_stride
+        carried = f[column : column + n_objs * ins : ins]
+        k = carried.find(1)
+        while k >= 0:
+            orow = at0 + (o0 + k) * ats
+            old = f.find(1, orow, orow + nl)
+            if old >= 0:
+                f[old] = 0
+            f[orow + to] = 1
+            world.changes += 2
+            k = carried.find(1, k + 1)
+        old = f.find(1, row, row + nl)
+        if old >= 0:
+            f[old] = 0
+        f[row + to] = 1
+        world.changes += 2
+        return True
+
+    return move_briefcase
+
+
+def _compile_put_in(task: Task) -> Callable[..., bool]:
+    lay = _Layout(task)
+    at0, ats, nl, in0, ins, nb, b0 = lay.at, lay.at_stride, lay.nl, lay.inside, lay.in_stride, lay.nb, lay.b0
+
+    def put_in(world: FastWorld, o: int, b: int) -> bool:
+        f = world.facts
+        orow = at0 + o * ats
+        where = f.find(1, orow, orow + nl)
+        if where < 0:
+            return False
+        brow = at0 + b * ats
+        if f.find(1, brow, brow + nl) - brow != where - orow:
+            return False
+        irow = in0 + o * ins
+        if f.find(1, irow, irow + nb) >= 0:
+            return False
+        f[irow + b - b0] = 1
+        world.changes += 1
+        return True
+
+    return put_in
+
+
+def _compile_take_out(task: Task) -> Callable[..., bool]:
+    lay = _Layout(task)
+    in0, ins, nb = lay.inside, lay.in_stride, lay.nb
+
+    def take_out(world: FastWorld, o: int) -> bool:
+        f = world.facts
+        irow = in0 + o * ins
+        j = f.find(1, irow, irow + nb)
+        if j < 0:
+            return False
+        f[j] = 0
+        world.changes += 1
+        return True
+
+    return take_out
+
+
 # -- planning operators ----------------------------------------------------------------
-@domain.operator("move-briefcase")
+@domain.operator("move-briefcase", compile=_compile_move_briefcase)
 def move_briefcase(w: World, b: Briefcase, l: Location) -> bool:
     if w.is_fact(at, b, l):
         return False
@@ -81,7 +173,7 @@ def move_briefcase(w: World, b: Briefcase, l: Location) -> bool:
     return True
 
 
-@domain.operator("put-in")
+@domain.operator("put-in", compile=_compile_put_in)
 def put_in(w: World, o: Obj, b: Briefcase) -> bool:
     where = get_location(w, o)
     if where is None or where != get_location(w, b) or get_briefcase(w, o) is not None:
@@ -90,7 +182,7 @@ def put_in(w: World, o: Obj, b: Briefcase) -> bool:
     return True
 
 
-@domain.operator("take-out")
+@domain.operator("take-out", compile=_compile_take_out)
 def take_out(w: World, o: Obj) -> bool:
     b = get_briefcase(w, o)
     if b is None:

@@ -23,8 +23,18 @@ from typing import Any
 from ..goals import And, Atom
 from ..language import Domain, Object, Predicate, World
 from ..problem import Fact, Problem
+from ..task import FastWorld, Task
 
-__all__ = ["GridPredicates", "declare_grid", "grid_domain", "grid_operators", "grid_problem", "move", "push"]
+__all__ = [
+    "GridPredicates",
+    "compile_grid_operator",
+    "declare_grid",
+    "grid_domain",
+    "grid_operators",
+    "grid_problem",
+    "move",
+    "push",
+]
 
 
 class GridPredicates:
@@ -127,14 +137,18 @@ def push(w: World, g: GridPredicates, robot: int, direction: Predicate) -> bool:
 
 def grid_operators(domain: Domain, g: GridPredicates, robot: Callable[[World], int] | None = None) -> None:
     """Add the eight operators ``move-north`` … ``push-west``: with a ``robot`` parameter, or,
-    given ``robot`` (a function of the world), without parameters acting on that robot."""
+    given ``robot`` (a function of the world), without parameters acting on that robot (the
+    first robot of the problem, in the compiled bodies). Each has a compiled body as well
+    (:func:`compile_grid_operator`)."""
     for act in (move, push):
         for direction in (g.north, g.south, g.east, g.west):
             name = f"{act.__name__}-{direction.name}"
+            compiled = _compiler(g, direction, pushes=act is push)
             if robot is None:
-                domain.add_operator(name, ("robot",), _with_robot(act, g, direction), source=__file__)
+                domain.add_operator(name, ("robot",), _with_robot(act, g, direction), source=__file__, compile=compiled)
             else:
-                domain.add_operator(name, (), _without_robot(act, g, direction, robot), source=__file__)
+                body = _without_robot(act, g, direction, robot)
+                domain.add_operator(name, (), body, source=__file__, compile=compiled)
 
 
 Act = Callable[[World, GridPredicates, int, Predicate], bool]
@@ -148,6 +162,89 @@ def _without_robot(
     act: Act, g: GridPredicates, direction: Predicate, robot: Callable[[World], int]
 ) -> Callable[[World], bool]:
     return lambda w: act(w, g, robot(w), direction)
+
+
+def _compiler(g: GridPredicates, direction: Predicate, *, pushes: bool) -> Callable[[Task], Callable[..., bool]]:
+    return lambda task: compile_grid_operator(task, g, direction, pushes=pushes)
+
+
+def compile_grid_operator(task: Task, g: GridPredicates, direction: Predicate, *, pushes: bool) -> Callable[..., bool]:
+    """:func:`move` or :func:`push` for one task, over its integer-coded state: the robot's
+    cell is the one set byte of its row of ``at`` facts, the neighbour in ``direction`` comes
+    from a table built once, blocks and robots are bytes at fixed offsets. Same behaviour as
+    the plain operator, call for call (``tests/test_reference.py``). Called
+    ``body(world, robot)``, or ``body(world)`` for the problem's first robot."""
+    cells, robots = task.objects(g.cell), task.objects(g.robot)
+    lo, n = cells.start, len(cells)
+    step = [-1] * n  # the neighbour's cell index, -1 off the grid
+    for c in cells:
+        found = task.static_values.get((direction.index, (c,)))
+        if found:
+            step[c - lo] = found[0] - lo
+    at, block = task.layout(g.at), task.layout(g.block)
+    rows = tuple(at.fid(r, lo) for r in robots)  # each robot's row of (at robot c) facts
+    block0 = block.fid(lo)
+    first = robots.start
+
+    def move_robot(world: FastWorld, r: int = first) -> bool:
+        f = world.facts
+        row = rows[r - first]
+        here = f.find(1, row, row + n)
+        if here < 0:
+            return False
+        there = step[here - row]
+        if there < 0 or f[block0 + there]:
+            return False
+        for other in rows:
+            if f[other + there]:
+                return False
+        f[here] = 0
+        f[row + there] = 1
+        world.changes += 2
+        return True
+
+    def push_block(world: FastWorld, r: int = first) -> bool:
+        f = world.facts
+        row = rows[r - first]
+        here = f.find(1, row, row + n)
+        if here < 0:
+            return False
+        x = step[here - row]
+        if x < 0 or not f[block0 + x]:
+            return False
+        y = step[x]
+        if y < 0 or f[block0 + y]:
+            return False
+        for other in rows:
+            if f[other + y]:
+                return False
+        f[block0 + x] = 0
+        f[block0 + y] = 1
+        f[here] = 0
+        f[row + x] = 1
+        world.changes += 4
+        return True
+
+    if len(rows) == 1:  # one robot: it is the only one that could stand in the way
+        row, end = rows[0], rows[0] + n
+
+        def move_alone(world: FastWorld, r: int = first) -> bool:
+            f = world.facts
+            here = f.find(1, row, end)
+            if here < 0:
+                return False
+            there = step[here - row]
+            if there < 0 or f[block0 + there] or f[row + there]:
+                return False
+            f[here] = 0
+            f[row + there] = 1
+            world.changes += 2
+            return True
+
+        if not pushes:
+            return move_alone
+    # without a robot parameter, the call body(world) moves the first robot
+    return push_block if pushes else move_robot
 
 
 ROBOT_NAMES = ("r", "s")
