@@ -1,7 +1,8 @@
 """Simulation speed: executed steps per second per core, evaluations per second, and what each
 optimisation gains on its own, side by side in one run.
 
-    python benchmarks/speed.py [--repeats 5] [--generations 20] [--instances BP-7 RNP-8 ...] [--out FILE.md]
+    python benchmarks/speed.py [--repeats 5] [--generations 20] [--instances BP-7 RNP-8 ...]
+        [--parallel-seconds 60] [--out FILE.md]
 
 Per instance, one process, one core:
 
@@ -19,6 +20,8 @@ Per instance, one process, one core:
   evaluation cache (``cache_size=0``), incremental evaluation (``incremental=False``), compiled
   operators (``compiled=False``). Each configuration runs the identical search (same seed, same
   programs), so the times compare the same work.
+* **workers**: two islands for ``--parallel-seconds`` (default 60) run by one process, then by
+  two (``sinergy.islands.evolve``): evaluations per second of each, and their ratio.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from sinergy.domains import load_domain
 from sinergy.encoding import Encoding, make_encoding
 from sinergy.evolution import Run, Settings
 from sinergy.instances import find_shared, load_instance
+from sinergy.islands import evolve
 from sinergy.pddl import read_domain
 from sinergy.reference import ReferenceSimulator
 from sinergy.simulator import Simulator
@@ -100,6 +104,17 @@ def gp_run(enc: Encoding, settings: Settings, compiled: bool = True) -> tuple[fl
     return time.perf_counter() - t, result.evaluations, result.generations
 
 
+def parallel(enc: Encoding, settings: Settings, seconds: float) -> str:
+    """Evaluations per second of two islands on one worker, then on two, for ``seconds`` each."""
+    two = replace(settings, islands=2, generations=10**9, time_limit=seconds)
+    rates = []
+    for workers in (1, 2):
+        t = time.perf_counter()
+        result = evolve(enc, two, workers=workers)
+        rates.append(result.evaluations / (time.perf_counter() - t))
+    return f"{rates[0]:,.0f} | {rates[1]:,.0f} | {rates[1] / rates[0]:.2f}×"
+
+
 def median(xs: list[float]) -> float:
     return statistics.median(xs)
 
@@ -110,9 +125,11 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--generations", type=int, default=20)
     ap.add_argument("--reference-seconds", type=float, default=5.0)
+    ap.add_argument("--parallel-seconds", type=float, default=60.0, help="0: skip the workers comparison")
+    ap.add_argument("--parallel-instances", nargs="+", default=["BP-7", "RNP-8"], choices=list(INSTANCES))
     ap.add_argument("--out", type=Path, help="also write the tables to this markdown file")
     args = ap.parse_args()
-    sim_rows, gp_rows = [], []
+    sim_rows, gp_rows, par_rows = [], [], []
     for name in args.instances:
         enc, settings = load(name)
         programs = sample(enc, settings)
@@ -155,6 +172,10 @@ def main() -> None:
             cells.append(f"{median(times[label]) / base:.2f}×")
         gp_rows.append(f"| {name} | " + " | ".join(cells) + " |")
         print(gp_rows[-1], flush=True)
+    for name in args.parallel_instances if args.parallel_seconds else []:
+        enc, settings = load(name)
+        par_rows.append(f"| {name} | {settings.population} | {parallel(enc, settings, args.parallel_seconds)} |")
+        print(par_rows[-1], flush=True)
     text = "\n".join(
         [
             f"`python benchmarks/speed.py --repeats {args.repeats} --generations {args.generations}`"
@@ -175,6 +196,12 @@ def main() -> None:
             " | with plain operator bodies |",
             "|---|---|---|---|---|",
             *gp_rows,
+            "",
+            f"## Two islands for {args.parallel_seconds:g} s, run by one worker process and by two",
+            "",
+            "| instance | individuals per island | 1 worker: evals/s | 2 workers: evals/s | ratio |",
+            "|---|---|---|---|---|",
+            *par_rows,
             "",
         ]
     )

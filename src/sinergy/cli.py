@@ -286,7 +286,10 @@ def cmd_experiments(args: argparse.Namespace) -> int:
             raise InputError(f"none of the instances {', '.join(args.instances)} is in table {args.table}")
     if args.seeds < 1 or args.workers < 1:
         raise InputError("--seeds and --workers must be at least 1")
-    settings = {**_given(args), "time_limit": args.time_limit, "stop_at_first": args.stop_at_first}
+    # the paper's set-up by default: 200 individuals (the domains' recommended populations are
+    # for solving quickly, not for reproducing the tables), one island per run
+    paper = {"population": Settings().population}
+    settings = {**paper, **_given(args), "time_limit": args.time_limit, "stop_at_first": args.stop_at_first}
     try:
         Settings(**settings)  # bad values fail here, before any run
     except (TypeError, ValueError) as error:

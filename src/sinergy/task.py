@@ -93,16 +93,23 @@ class Task:
         self._lay_out_facts()
         init = bytearray(self.n_facts)
         static: set[int] = set()
+        static_args: set[tuple[int, tuple[int, ...]]] = set()
         for fact in problem.init:
             p = domain.predicates[fact.predicate]
-            fid = self.fact_id(p, tuple(self.object_id[a] for a in fact.args))
+            ids = tuple(self.object_id[a] for a in fact.args)
+            fid = self.fact_id(p, ids)
             if p.static:
                 static.add(fid)
+                if ids:
+                    static_args.add((p.index, ids))
             else:
                 init[fid] = 1
         self.init = bytes(init)
         self.static_facts = frozenset(static)
-        self.static_values = self._index_static()
+        # (predicate, all arguments but the last) -> the last arguments, in id order
+        self.static_values: dict[tuple[int, tuple[int, ...]], list[int]] = {}
+        for index, ids in sorted(static_args):
+            self.static_values.setdefault((index, ids[:-1]), []).append(ids[-1])
         self.goal = self._compile_goal(problem.goal)
         self.operators = list(domain.operators.values())
         # static numeric function values, by function: argument ids -> value
@@ -195,17 +202,6 @@ class Task:
             q, rest = divmod(rest, s)
             args.append(lo + q)
         return tuple(args)
-
-    def _index_static(self) -> dict[tuple[int, tuple[int, ...]], list[int]]:
-        index: dict[tuple[int, tuple[int, ...]], list[int]] = {}
-        for lay in self.layouts:
-            if not lay.predicate.static or not lay.ranges:
-                continue
-            p = lay.predicate
-            for fid in sorted(f for f in self.static_facts if lay.offset <= f < lay.offset + lay.size):
-                args = self.fact_args(p, fid)
-                index.setdefault((p.index, args[:-1]), []).append(args[-1])
-        return index
 
     def fact_text(self, predicate: Predicate, args: Sequence[int]) -> str:
         return "(" + " ".join((predicate.name, *(self.names[a] for a in args))) + ")"

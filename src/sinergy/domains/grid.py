@@ -87,15 +87,19 @@ def declare_grid(domain: Domain) -> GridPredicates:
     return GridPredicates(domain, Robot, Cell, Coord)
 
 
-def grid_domain(name: str, robots: int, encodings: dict[str, dict[str, Any]]) -> tuple[Domain, GridPredicates]:
+def grid_domain(
+    name: str, robots: int, encodings: dict[str, dict[str, Any]], population: int
+) -> tuple[Domain, GridPredicates]:
     """A grid domain whose problems are maps of ``robots`` robots, with the grid's concepts and
-    predicates declared (its operators are added with :func:`grid_operators`)."""
+    predicates declared (its operators are added with :func:`grid_operators`), recommending
+    tournaments of 7 (measured on RNP-8: ``benchmarks/results/rnp_encodings.md``) and
+    ``population`` individuals per island."""
     domain = Domain(
         name,
         map_problems=True,
         map_robots=robots,
         encodings=encodings,
-        settings={"tournament_size": 7},  # measured on RNP-8: see benchmarks/results/rnp_encodings.md
+        settings={"tournament_size": 7, "population": population},
     )
     return domain, declare_grid(domain)
 

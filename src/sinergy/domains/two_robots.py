@@ -21,6 +21,10 @@ from __future__ import annotations
 
 from sinergy.domains.grid import grid_domain, grid_operators
 
+# 50 individuals per island (the paper: 200): on 2RNP-5 (paper encoding, no generation cap, stop
+# at first, 6 seeds, 30 s) one island of 50 solved 4/6, median 9.0 s over the solved, of 100 5/6
+# with 16.2 s; two islands of 50 on two cores solved 6/6, median 6.5 s. The 8x8 instances take
+# under 0.2 s with 50 (paper encoding).
 domain, grid = grid_domain(
     "two-robots",
     robots=2,
@@ -28,5 +32,6 @@ domain, grid = grid_domain(
         "paper": {"connectives": ("prog2",), "turns": "robot"},
         "argument": {"connectives": ("prog2",)},
     },
+    population=50,
 )
 grid_operators(domain, grid)
