@@ -90,10 +90,32 @@ def test_epochs_follow_the_migration_interval_and_carry_the_migrants(rnp3, monke
     monkeypatch.setattr(Island, "epoch", spy)
     evolve(rnp3, replace(SETTINGS, generations=17, migration_interval=4, migrants=3), workers=1)
     assert sorted({until for _, until, _ in calls}) == [5, 9, 13, 17]
-    assert {n for *_, n in calls} == {3}
+    # epoch k takes in what the neighbour had after epoch k-2: nothing in the first epoch
+    assert {(until, n) for _, until, n in calls} == {(5, 0), (9, 3), (13, 3), (17, 3)}
     assert len(calls) == 4 * SETTINGS.islands
     # without migrants the islands evolve apart: a different run
     assert fingerprint(evolve(rnp3, replace(SETTINGS, migrants=0))) != fingerprint(evolve(rnp3, SETTINGS))
+
+
+def test_an_island_takes_in_its_neighbours_best_of_two_epochs_before(rnp3, monkeypatch):
+    reports, received = {}, {}
+    original_epoch, original_report = Island.epoch, Island._report
+
+    def report(self, stopped):
+        r = original_report(self, stopped)
+        reports[(self.index, self.run.generation)] = r.emigrants
+        return r
+
+    def epoch(self, until, immigrants):
+        received[(self.index, until)] = immigrants
+        return original_epoch(self, until, immigrants)
+
+    monkeypatch.setattr(Island, "_report", report)
+    monkeypatch.setattr(Island, "epoch", epoch)
+    evolve(rnp3, replace(SETTINGS, generations=21), workers=1)
+    for (i, until), immigrants in received.items():
+        if until > 6:  # epoch k >= 2 ends at generation until = 1 + 5k: the neighbour's epoch k-2
+            assert immigrants == reports[((i - 1) % 3, until - 10)]
 
 
 def test_the_cli_runs_islands_in_processes(run_cli, tmp_path):

@@ -1,9 +1,11 @@
 """Islands: sub-populations evolving side by side, with migration, in processes or Ray actors.
 
-``Settings.islands`` sub-populations of ``Settings.population`` programs each evolve in
-lockstep epochs of ``migration_interval`` generations. After each epoch, island ``i`` receives
-copies of the ``migrants`` best programs of island ``i-1`` (a ring), which replace its worst.
-Island 0 has the run's seed; island ``i`` a seed derived from it (:func:`island_seed`).
+``Settings.islands`` sub-populations of ``Settings.population`` programs each evolve in epochs
+of ``migration_interval`` generations. Island ``i`` starts its epoch ``k`` by taking in copies
+of the ``migrants`` best programs island ``i-1`` (a ring) had after its epoch ``k-2``; they
+replace its worst. (One epoch of slack: neighbours may run an epoch apart rather than wait for
+each other at every migration.) Island 0 has the run's seed; island ``i`` a seed derived from it
+(:func:`island_seed`).
 
 What a run computes depends on the settings alone: the islands, their seeds, the epochs and the
 migrations are the same whatever runs them —
@@ -15,9 +17,9 @@ migrations are the same whatever runs them —
 
 — so the same seed and settings give the identical run with 1, 2 or 8 workers and either
 backend (the time limit aside: it stops islands at whatever generation they have reached).
-The run stops at the end of the first epoch in which an island's budget ended (generations,
-time limit, or its first solution with ``stop_at_first``). Ctrl-C asks every island to stop at
-its next generation and keeps the best program found so far.
+The run ends at the first epoch at which an island's budget ended (generations, time limit, or
+its first solution with ``stop_at_first``), every island read at that epoch. Ctrl-C asks every
+island to stop at its next generation and keeps the best program found so far.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ import signal
 import tempfile
 import time
 import traceback
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection
@@ -116,19 +119,35 @@ class Island:
 
 
 # -- where the islands run ---------------------------------------------------------------
+# A runner takes commands for single islands — ("start"), ("epoch", until, immigrants) — and
+# hands back their reports as they finish (next()); interrupt() makes every island stop at its
+# next generation and returns the reports still owed.
+
+
+def _execute(island: Island, command: str, until: int, immigrants: Sequence[Program]) -> Report:
+    if command == "start":
+        return island.start()
+    if command == "epoch":
+        return island.epoch(until, immigrants)
+    return island.interrupted()
+
+
 class _Serial:
-    """The islands in turn, in this process."""
+    """The islands in turn, in this process (commands run when their report is asked for)."""
 
     def __init__(self, islands: list[Island]) -> None:
         self.islands = islands
+        self.queue: deque[tuple[int, str, int, Sequence[Program]]] = deque()
 
-    def start(self) -> list[Report]:
-        return [island.start() for island in self.islands]
+    def submit(self, index: int, command: str, until: int = 0, immigrants: Sequence[Program] = ()) -> None:
+        self.queue.append((index, command, until, immigrants))
 
-    def epoch(self, until: int, immigrants: dict[int, list[Program]]) -> list[Report]:
-        return [island.epoch(until, immigrants[island.index]) for island in self.islands]
+    def next(self) -> Report:
+        index, command, until, immigrants = self.queue.popleft()
+        return _execute(self.islands[index], command, until, immigrants)
 
     def interrupt(self) -> list[Report]:
+        self.queue.clear()
         return [island.interrupted() for island in self.islands]
 
     def close(self) -> None:
@@ -140,25 +159,20 @@ def _deal(n_islands: int, workers: int) -> list[list[int]]:
     return [list(range(w, n_islands, workers)) for w in range(min(workers, n_islands))]
 
 
-def _serve(connection: Connection, islands: list[Island], stop: Any) -> None:
-    """A worker process: run commands on its islands until told to close."""
+def _serve(connection: Connection, islands: dict[int, Island], stop: Any) -> None:
+    """A worker process: run its islands' commands in order until told to close."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the coordinator decides what Ctrl-C means
-    for island in islands:
+    for island in islands.values():
         island.stop = stop.is_set
     while True:
         try:
-            command, until, immigrants = connection.recv()
+            index, command, until, immigrants = connection.recv()
         except EOFError:
             return
         if command == "close":
             return
         try:
-            if command == "start":
-                reply: Any = [island.start() for island in islands]
-            elif command == "epoch":
-                reply = [island.epoch(until, immigrants[island.index]) for island in islands]
-            else:  # "report"
-                reply = [island.interrupted() for island in islands]
+            reply: Any = _execute(islands[index], command, until, immigrants)
         except BaseException:
             reply = ("error", traceback.format_exc())
         connection.send(reply)
@@ -171,50 +185,45 @@ class _Processes:
         context = multiprocessing.get_context("fork")
         self.stop = context.Event()
         self.workers: list[tuple[Any, Connection]] = []
-        for indexes in _deal(len(islands), workers):
+        self.owner: dict[int, int] = {}
+        for w, indexes in enumerate(_deal(len(islands), workers)):
             parent, child = context.Pipe()
-            mine = [islands[i] for i in indexes]
+            mine = {i: islands[i] for i in indexes}
             process = context.Process(target=_serve, args=(child, mine, self.stop), daemon=True)
             process.start()
             child.close()
             self.workers.append((process, parent))
-        self.pending: set[int] = set()
+            self.owner.update({i: w for i in indexes})
+        self.pending = [0] * len(self.workers)
 
-    def _ask(self, command: str, until: int = 0, immigrants: dict[int, list[Program]] | None = None) -> list[Report]:
-        for w, (_, connection) in enumerate(self.workers):
-            connection.send((command, until, immigrants or {}))
-            self.pending.add(w)
-        return self._collect()
+    def submit(self, index: int, command: str, until: int = 0, immigrants: Sequence[Program] = ()) -> None:
+        w = self.owner[index]
+        self.workers[w][1].send((index, command, until, list(immigrants)))
+        self.pending[w] += 1
 
-    def _collect(self) -> list[Report]:
-        reports: list[Report] = []
-        for w, (_, connection) in enumerate(self.workers):
-            if w not in self.pending:
-                continue
-            reply = connection.recv()
-            self.pending.discard(w)
-            if isinstance(reply, tuple):
-                raise RuntimeError(f"an island's worker process failed:\n{reply[1]}")
-            reports.extend(reply)
-        return sorted(reports, key=lambda r: r.index)
-
-    def start(self) -> list[Report]:
-        return self._ask("start")
-
-    def epoch(self, until: int, immigrants: dict[int, list[Program]]) -> list[Report]:
-        return self._ask("epoch", until, immigrants)
+    def next(self) -> Report:
+        waiting = {self.workers[w][1]: w for w in range(len(self.workers)) if self.pending[w]}
+        ready = multiprocessing.connection.wait(list(waiting))
+        connection = ready[0]
+        assert isinstance(connection, Connection)
+        reply = connection.recv()
+        self.pending[waiting[connection]] -= 1
+        if isinstance(reply, tuple):
+            raise RuntimeError(f"an island's worker process failed:\n{reply[1]}")
+        report: Report = reply
+        return report
 
     def interrupt(self) -> list[Report]:
-        """Ask every island to stop at its next generation; what they had by then."""
         self.stop.set()
-        if self.pending:
-            return self._collect()
-        return self._ask("report")
+        owed = []
+        while any(self.pending):
+            owed.append(self.next())
+        return owed
 
     def close(self) -> None:
         for process, connection in self.workers:
             with contextlib.suppress(BrokenPipeError, OSError):
-                connection.send(("close", 0, None))
+                connection.send((0, "close", 0, None))
             process.join(timeout=5)
             if process.is_alive():
                 process.terminate()
@@ -257,26 +266,21 @@ class Source:
 
 
 class _RayIslands:
-    """A Ray actor holding some islands (made a Ray actor class when the backend starts)."""
+    """Some islands in a Ray actor (made a Ray actor class when the backend starts: commands run
+    in order in its default concurrency group, ``stop`` in a group of its own, mid-epoch)."""
 
     def __init__(self, source: Source, settings: Settings, indexes: list[int]) -> None:
         encoding = source.load()
         self.stopped = False
-        self.islands = [Island(encoding, settings, i) for i in indexes]
-        for island in self.islands:
+        self.islands = {i: Island(encoding, settings, i) for i in indexes}
+        for island in self.islands.values():
             island.stop = lambda: self.stopped
 
-    def start(self) -> list[Report]:
-        return [island.start() for island in self.islands]
-
-    def epoch(self, until: int, immigrants: dict[int, list[Program]]) -> list[Report]:
-        return [island.epoch(until, immigrants[island.index]) for island in self.islands]
+    def execute(self, index: int, command: str, until: int, immigrants: Sequence[Program]) -> Report:
+        return _execute(self.islands[index], command, until, immigrants)
 
     def stop(self) -> None:
         self.stopped = True
-
-    def report(self) -> list[Report]:
-        return [island.interrupted() for island in self.islands]
 
 
 class _Ray:
@@ -293,28 +297,32 @@ class _Ray:
                 ray.init(address=address, logging_level=logging.ERROR, log_to_driver=False)
             else:
                 ray.init(include_dashboard=False, logging_level=logging.ERROR, log_to_driver=False)
-        # a second thread per actor takes stop() while an epoch runs
-        actor = ray.remote(max_concurrency=2)(_RayIslands)  # type: ignore[call-overload]
-        self.actors = [actor.remote(source, settings, indexes) for indexes in _deal(settings.islands, workers)]
-        self.pending: list[Any] = []
+        controlled = type(
+            "RayIslands", (_RayIslands,), {"stop": ray.method(concurrency_group="control")(_RayIslands.stop)}
+        )
+        actor: Any = ray.remote(concurrency_groups={"control": 1})(controlled)  # type: ignore[call-overload]
+        self.actors = []
+        self.owner: dict[int, Any] = {}
+        for indexes in _deal(settings.islands, workers):
+            a = actor.remote(source, settings, indexes)
+            self.actors.append(a)
+            self.owner.update({i: a for i in indexes})
+        self.futures: list[Any] = []
 
-    def _wait(self, futures: list[Any]) -> list[Report]:
-        self.pending = futures
-        replies = self.ray.get(futures)
-        self.pending = []
-        return sorted((r for reply in replies for r in reply), key=lambda r: r.index)
+    def submit(self, index: int, command: str, until: int = 0, immigrants: Sequence[Program] = ()) -> None:
+        self.futures.append(self.owner[index].execute.remote(index, command, until, list(immigrants)))
 
-    def start(self) -> list[Report]:
-        return self._wait([a.start.remote() for a in self.actors])
-
-    def epoch(self, until: int, immigrants: dict[int, list[Program]]) -> list[Report]:
-        return self._wait([a.epoch.remote(until, immigrants) for a in self.actors])
+    def next(self) -> Report:
+        ready, self.futures = self.ray.wait(self.futures, num_returns=1)
+        report: Report = self.ray.get(ready[0])
+        return report
 
     def interrupt(self) -> list[Report]:
         self.ray.get([a.stop.remote() for a in self.actors])
-        if self.pending:
-            return self._wait(self.pending)
-        return self._wait([a.report.remote() for a in self.actors])
+        owed = []
+        while self.futures:
+            owed.append(self.next())
+        return owed
 
     def close(self) -> None:
         for a in self.actors:
@@ -349,53 +357,122 @@ def evolve(
     else:
         islands = [Island(encoding, settings, i) for i in range(settings.islands)]
         runner = _Serial(islands) if workers == 1 else _Processes(islands, workers)
-    merged = _Merge(settings.islands, t0, on_generation)
-    stopped: str | None = None
+    merged = _Merge(settings.islands, on_generation)
+    schedule = _Schedule(settings.islands, settings.migration_interval)
     try:
-        started = time.perf_counter() - t0
-        reports = runner.start()
-        merged.add(reports, started)
-        stopped = merged.stopped(reports)
-        until = 1
-        while stopped is None:
-            until += settings.migration_interval
-            n = len(reports)
-            immigrants = {r.index: reports[(k - 1) % n].emigrants for k, r in enumerate(reports)}
-            reports = runner.epoch(until, immigrants)
-            merged.add(reports)
-            stopped = merged.stopped(reports)
+        merged.offset = time.perf_counter() - t0
+        for i in range(settings.islands):
+            runner.submit(i, "start")
+        while schedule.busy:
+            report = runner.next()
+            epoch = schedule.done(report)
+            merged.add(report, epoch, schedule.ready_generation())
+            for i, until, immigrants in schedule.next_epochs():
+                runner.submit(i, "epoch", until, immigrants)
+        final = schedule.final_reports()
+        stopped = _Merge.stopped(final)
+        merged.finish(schedule.final)
     except KeyboardInterrupt:
         stopped = "interrupted"
-        with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: keep what the last epoch reported
-            merged.add(runner.interrupt())
+        with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: keep what had come in
+            for report in runner.interrupt():
+                schedule.latest[report.index] = report
+        final = list(schedule.latest.values())
+        merged.finish(None)
     finally:
         runner.close()
-    return merged.result(stopped or "generations", time.perf_counter() - t0)
+    return merged.result(final, stopped or "generations", time.perf_counter() - t0)
+
+
+class _Schedule:
+    """Which island runs which epoch when. Epoch 0 is the start (generation 1), epoch k breeds up
+    to generation ``1 + k * interval``; island i's epoch k takes in the emigrants island i-1 had
+    after epoch k-2. That one epoch of slack lets neighbours run an epoch apart instead of
+    waiting for each other, and leaves the run independent of who finishes first. The run ends
+    at the smallest epoch at which an island stopped; islands that ran past it are read at it."""
+
+    def __init__(self, n: int, interval: int) -> None:
+        self.n = n
+        self.interval = interval
+        self.completed = [-1] * n
+        self.running = [True] * n  # every island starts
+        self.reports: list[dict[int, Report]] = [{} for _ in range(n)]
+        self.latest: dict[int, Report] = {}
+        self.final: int | None = None
+
+    @property
+    def busy(self) -> bool:
+        return any(self.running)
+
+    def done(self, report: Report) -> int:
+        i = report.index
+        self.running[i] = False
+        self.completed[i] += 1
+        k = self.completed[i]
+        self.reports[i][k] = report
+        self.latest[i] = report
+        if report.stopped is not None:
+            self.final = k if self.final is None else min(self.final, k)
+        oldest = min(self.completed) - 2
+        for reports in self.reports:
+            for old in [e for e in reports if e < oldest]:
+                del reports[old]
+        return k
+
+    def next_epochs(self) -> list[tuple[int, int, list[Program]]]:
+        out = []
+        for i in range(self.n):
+            k = self.completed[i] + 1
+            if self.running[i] or (self.final is not None and k > self.final):
+                continue
+            if self.reports[i][k - 1].stopped is not None:
+                continue
+            before = (i - 1) % self.n
+            if k >= 2 and self.completed[before] < k - 2:
+                continue  # the neighbour's emigrants of epoch k-2 are not in yet
+            immigrants = self.reports[before][k - 2].emigrants if k >= 2 else []
+            self.running[i] = True
+            out.append((i, 1 + k * self.interval, immigrants))
+        return out
+
+    def ready_generation(self) -> int:
+        """Every island has reported up to this generation."""
+        return min(self.latest[i].generation if i in self.latest else 0 for i in range(self.n))
+
+    def final_reports(self) -> list[Report]:
+        assert self.final is not None
+        return [self.reports[i][self.final] for i in range(self.n)]
 
 
 class _Merge:
     """The islands' reports, merged into one run's statistics and result."""
 
-    def __init__(self, n: int, t0: float, on_generation: Callable[[GenerationStats], None] | None) -> None:
+    def __init__(self, n: int, on_generation: Callable[[GenerationStats], None] | None) -> None:
         self.n = n
-        self.t0 = t0
         self.offset = 0.0  # when the islands started, on the coordinator's clock
-        self.latest: dict[int, Report] = {}
+        self.pending: dict[int, list[tuple[int, int, GenerationStats]]] = {}  # generation -> (island, epoch, stats)
         self.history: list[GenerationStats] = []
         self.on_generation = on_generation
 
-    def add(self, reports: list[Report], offset: float | None = None) -> None:
-        if offset is not None:
-            self.offset = offset
-        by_generation: dict[int, list[GenerationStats]] = {}
-        for r in reports:
-            self.latest[r.index] = r
-            for stats in r.history:
-                by_generation.setdefault(stats.generation, []).append(stats)
-        for g in sorted(by_generation):
-            self.history.append(self._combined(g, by_generation[g]))
-            if self.on_generation is not None:
-                self.on_generation(self.history[-1])
+    def add(self, report: Report, epoch: int, ready: int) -> None:
+        for stats in report.history:
+            self.pending.setdefault(stats.generation, []).append((report.index, epoch, stats))
+        self._emit(ready, None)
+
+    def finish(self, final: int | None) -> None:
+        """Emit what is left (but what islands ran past the final epoch)."""
+        self._emit(max(self.pending, default=0), final)
+
+    def _emit(self, upto: int, final: int | None) -> None:
+        for g in sorted(self.pending):
+            if g > upto:
+                break
+            # in island order, whatever order they came in (float sums and ties depend on it)
+            stats = [s for _, e, s in sorted(self.pending.pop(g), key=lambda x: x[0]) if final is None or e <= final]
+            if stats:
+                self.history.append(self._combined(g, stats))
+                if self.on_generation is not None:
+                    self.on_generation(self.history[-1])
 
     def _combined(self, generation: int, stats: list[GenerationStats]) -> GenerationStats:
         best = min(stats, key=lambda s: (not s.best_solved, s.best_fitness, s.best_length))
@@ -417,8 +494,8 @@ class _Merge:
         reasons = {r.stopped for r in reports if r.stopped is not None}
         return next((s for s in _STOP_ORDER if s in reasons), None)
 
-    def result(self, stopped: str, seconds: float) -> Result:
-        reports = [self.latest[i] for i in sorted(self.latest)]
+    def result(self, reports: list[Report], stopped: str, seconds: float) -> Result:
+        reports = sorted(reports, key=lambda r: r.index)
         bests = [(r.best[0], r.index, r.best) for r in reports if r.best is not None]
         firsts = [(r.first_solution, r.index) for r in reports if r.first_solution is not None]
         # the earliest generation, the lowest island among equals (not the clock: deterministic)
