@@ -1,0 +1,677 @@
+"""Shared code of ``benchmarks/peers.py`` and ``benchmarks/scale.py``.
+
+* :func:`run_measured`: one command in a fresh process group, under a wall-clock limit (the whole
+  group is killed at the limit), with its wall time and peak RSS. The peak is the larger of
+  ``/usr/bin/time -v``'s "Maximum resident set size" (GNU time, when present) and the largest single
+  process RSS seen by polling the process tree with psutil every 0.1 s (when installed; the only
+  figure left for a run killed at its limit); ``os.wait4``'s ``ru_maxrss`` only when neither is there
+  (it counts the forked copy of the calling Python before the exec). It is the peak of the largest
+  single process, as ``time -v`` reports it; the polled peak of the whole tree's summed RSS is given
+  too (it differs for multi-process runs such as ``--workers 2``). The wall time is taken when the
+  process exits (``waitid`` with ``WNOWAIT``), not at the next poll.
+* :func:`run_sinergy`, :func:`run_fd` (Fast Downward ``--alias lama-first``), :func:`run_pyperplan`
+  (``-s gbf -H hff``): one run each, as a row for ``runs.csv``. The peers are GPL and optional
+  (``pip install -e '.[peers]'``); they are only ever run as subprocesses, never imported.
+* Instance generators in the exact formats of ``shared/benchmarks/paper``: briefcase problems in the
+  ``bp-adl`` and ``bp-strips`` encodings (the shared generator: ``random.Random(seed)``, the objects'
+  starts a sample of distinct locations, their destinations another sample redrawn until no object
+  starts at its destination, each briefcase at a random location; seeds 5000 + n for the n/n/1
+  series and 6000 + n for n/n/5 give back ``bp-sN`` / ``bp-mN`` byte for byte), grid maps and
+  ``rnp`` problems (empty, or RNP-3's two pockets moved to the corners as in ``maps/rnp-pN.map``).
+* :class:`RunLog`: ``runs.csv``, appended row by row, read back by ``--resume``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import importlib.metadata
+import importlib.util
+import json
+import os
+import random
+import re
+import resource
+import shlex
+import signal
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+try:  # optional (the [peers] extra): polls the process tree, the only peak of a run killed at its limit
+    import psutil
+except ImportError:  # pragma: no cover
+    psutil = None
+
+GNU_TIME = "/usr/bin/time"
+POLL_SECONDS = 0.1
+
+
+# ---------------------------------------------------------------- measured subprocesses
+
+
+@dataclass
+class Measured:
+    timed_out: bool
+    returncode: int | None  # None when killed at the limit
+    wall: float  # seconds, start to reaped exit (or kill)
+    peak_kb: int  # largest single-process RSS, 0 if unknown
+    tree_kb: int  # largest summed RSS of the process tree seen by polling, 0 without psutil
+    stdout: str
+    stderr: str
+
+
+_gnu_time: bool | None = None
+
+
+def have_gnu_time() -> bool:
+    global _gnu_time
+    if _gnu_time is None:
+        try:
+            done = subprocess.run(
+                [GNU_TIME, "-v", "-o", os.devnull, "true"], capture_output=True, timeout=10, check=False
+            )
+            _gnu_time = done.returncode == 0
+        except (OSError, subprocess.TimeoutExpired):
+            _gnu_time = False
+    return _gnu_time
+
+
+def _limits(memory_mb: int) -> Any:
+    def set_limits() -> None:
+        if memory_mb > 0:
+            resource.setrlimit(resource.RLIMIT_AS, (memory_mb * 1024 * 1024, memory_mb * 1024 * 1024))
+
+    return set_limits
+
+
+def _sample(root: Any, seen: dict[int, Any]) -> tuple[int, int]:
+    """(largest single RSS, summed RSS) of the tree under ``root``, in KB; remembers every descendant."""
+    try:
+        procs = [root, *root.children(recursive=True)]
+    except psutil.Error:
+        return 0, 0
+    top = total = 0
+    for p in procs:
+        seen.setdefault(p.pid, p)
+        try:
+            rss = p.memory_info().rss // 1024
+        except psutil.Error:
+            continue
+        top, total = max(top, rss), total + rss
+    return top, total
+
+
+def _kill_leftovers(seen: dict[int, Any]) -> None:
+    """Kill descendants that outlived the run (by pid; psutil refuses a pid that was reused)."""
+    for p in seen.values():
+        try:
+            if p.is_running():
+                p.kill()
+        except psutil.Error:
+            pass
+
+
+def run_measured(cmd: Sequence[str], limit: float, cwd: Path, memory_mb: int = 0) -> Measured:
+    """Run ``cmd`` in ``cwd`` in its own session; kill its process group after ``limit`` seconds."""
+    use_time = have_gnu_time()
+    time_file = cwd / ".time-v.txt"
+    full = [GNU_TIME, "-v", "-o", str(time_file), *cmd] if use_time else list(cmd)
+    out_path, err_path = cwd / ".stdout.txt", cwd / ".stderr.txt"
+    seen: dict[int, Any] = {}
+    peaks = [0, 0]  # largest single RSS, largest summed RSS (KB), from polling
+    timed_out = threading.Event()
+    exited = False
+    lock = threading.Lock()
+    with out_path.open("wb") as out, err_path.open("wb") as err:
+        start = time.perf_counter()
+        proc = subprocess.Popen(
+            full,
+            cwd=cwd,
+            stdin=subprocess.DEVNULL,
+            stdout=out,
+            stderr=err,
+            start_new_session=True,
+            preexec_fn=_limits(memory_mb) if memory_mb > 0 else None,
+        )
+        stop = threading.Event()
+
+        def watch() -> None:
+            """Poll the tree's RSS; at the deadline kill the process group (while its leader is not reaped)."""
+            root = None
+            if psutil is not None:
+                with contextlib.suppress(psutil.Error):
+                    root = psutil.Process(proc.pid)
+            deadline = start + limit
+            while True:
+                if root is not None:
+                    top, total = _sample(root, seen)
+                    peaks[0], peaks[1] = max(peaks[0], top), max(peaks[1], total)
+                left = deadline - time.perf_counter()
+                if left <= 0:
+                    with lock:
+                        if not exited:
+                            timed_out.set()
+                            with contextlib.suppress(ProcessLookupError):
+                                os.killpg(proc.pid, signal.SIGKILL)
+                            if psutil is not None:
+                                _kill_leftovers(seen)
+                    return
+                if stop.wait(min(POLL_SECONDS, left)):
+                    return
+
+        watcher = threading.Thread(target=watch, daemon=True)
+        watcher.start()
+        # wait for the exit without reaping (the pid stays ours, so the watcher's kill cannot hit another
+        # process), take the time, stop the watcher, then reap with wait4 for the rusage
+        os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOWAIT)
+        wall = time.perf_counter() - start
+        with lock:
+            exited = True
+        stop.set()
+        watcher.join()
+        _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)  # reaped by wait4: Popen must not wait again
+    if psutil is not None and not timed_out.is_set():
+        _kill_leftovers({p: q for p, q in seen.items() if p != proc.pid})
+    polled, tree = peaks
+    peak = polled
+    m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", time_file.read_text()) if use_time else None
+    if m:
+        peak = max(peak, int(m.group(1)))
+    elif not peak:
+        # the last resort: wait4's ru_maxrss (KB on Linux) also counts the forked child's copy of this
+        # process before its exec, so it is never below this process's own RSS at the fork
+        peak = usage.ru_maxrss
+    return Measured(
+        timed_out.is_set(),
+        None if timed_out.is_set() else proc.returncode,
+        wall,
+        peak,
+        tree,
+        out_path.read_text(errors="replace"),
+        err_path.read_text(errors="replace"),
+    )
+
+
+def _mb(kb: int) -> float | None:
+    return round(kb / 1024, 1) if kb else None
+
+
+def _last_line(text: str) -> str:
+    lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
+    return lines[-1][:200] if lines else ""
+
+
+def load_average() -> float:
+    try:
+        return round(os.getloadavg()[0], 2)
+    except OSError:
+        return -1.0
+
+
+# ---------------------------------------------------------------- sinergy
+
+
+_workers_flag: bool | None = None
+
+
+def sinergy_has_workers() -> bool:
+    """Whether this sinergy's ``solve`` takes ``--workers`` (asked once, from its ``--help``)."""
+    global _workers_flag
+    if _workers_flag is None:
+        done = subprocess.run(
+            [sys.executable, "-m", "sinergy", "solve", "--help"], capture_output=True, text=True, check=False
+        )
+        _workers_flag = "--workers" in done.stdout
+    return _workers_flag
+
+
+def sinergy_extra_args(user_args: str) -> list[str]:
+    """The extra ``solve`` arguments: the user's, and ``--workers 1`` unless they set it (when supported)."""
+    extra = shlex.split(user_args)
+    if sinergy_has_workers() and not any(a == "--workers" or a.startswith("--workers=") for a in extra):
+        extra = ["--workers", "1", *extra]
+    return extra
+
+
+def run_sinergy(
+    domain: str, problem: Path, seed: int, limit: float, extra: list[str], grace: float, memory_mb: int
+) -> dict[str, Any]:
+    """One ``sinergy solve --stop-at-first`` run; its time is the JSON's ``first_solution_seconds``."""
+    with tempfile.TemporaryDirectory(prefix="sinergy-run-") as tmp:
+        out = Path(tmp) / "run.json"
+        cmd = [
+            sys.executable,
+            "-m",
+            "sinergy",
+            "solve",
+            domain,
+            str(problem),
+            "--seed",
+            str(seed),
+            "--time-limit",
+            f"{limit:g}",
+            "--stop-at-first",
+            "--no-progress",
+            "--json",
+            str(out),
+            *extra,
+        ]
+        m = run_measured(cmd, limit + grace, Path(tmp), memory_mb)
+        data = json.loads(out.read_text()) if out.exists() and not m.timed_out else None
+    row: dict[str, Any] = {
+        "wall": round(m.wall, 3),
+        "peak_mb": _mb(m.peak_kb),
+        "tree_mb": _mb(m.tree_kb),
+    }
+    if m.timed_out:
+        return {**row, "status": "timeout", "seconds": round(m.wall, 3), "note": f"killed at {limit + grace:g} s wall"}
+    if data is None or m.returncode not in (0, 1):
+        why = _last_line(m.stderr) or f"exit {m.returncode}"
+        return {**row, "status": "failed", "seconds": round(m.wall, 3), "note": f"exit {m.returncode}: {why}"}
+    solved = bool(data.get("solved")) and m.returncode == 0
+    first = data.get("first_solution_seconds")
+    return {
+        **row,
+        "status": "solved" if solved else "unsolved",
+        "seconds": round(first if solved and first is not None else data.get("seconds", m.wall), 4),
+        "length": data.get("first_solution_length") if solved else None,
+        "plan_length": len(data.get("plan", [])) if solved else None,
+        "evaluations": data.get("evaluations"),
+        "generations": data.get("generations"),
+        "note": "" if solved else f"best fitness {data.get('fitness')}",
+    }
+
+
+FACTS_CHILD = r"""
+import sys
+from sinergy.domains import load_domain
+from sinergy.instances import load_instance
+from sinergy.task import compile_task
+domain = load_domain(sys.argv[1])
+task = compile_task(domain, load_instance(sys.argv[2], domain))
+print(len(task.init))
+"""
+
+
+def sinergy_facts(domain: str, problem: Path, limit: float = 120.0) -> int | None:
+    """The number of possible dynamic facts of sinergy's task (``len(task.init)``), in a fresh process."""
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", FACTS_CHILD, domain, str(problem)],
+            capture_output=True,
+            text=True,
+            timeout=limit,
+            check=False,
+        )
+    except subprocess.TimeoutExpired:
+        return None
+    lines = done.stdout.strip().splitlines()
+    return int(lines[-1]) if done.returncode == 0 and lines and lines[-1].isdigit() else None
+
+
+# ---------------------------------------------------------------- peers
+
+
+def fd_driver() -> Path | None:
+    """``fast-downward.py`` of the up-fast-downward wheel (``$FAST_DOWNWARD`` overrides), without importing it.
+
+    The wheel ships Fast Downward as package data: ``up_fast_downward/downward/fast-downward.py`` (the
+    driver), ``downward/builds/release/bin/downward`` (the search binary); the translator is the
+    ``fast-downward.translate`` distribution the wheel depends on. The driver runs both itself.
+    """
+    env = os.environ.get("FAST_DOWNWARD")
+    if env:
+        return Path(env) if Path(env).is_file() else None
+    spec = importlib.util.find_spec("up_fast_downward")
+    for folder in (spec.submodule_search_locations or []) if spec is not None else []:
+        driver = Path(folder) / "downward" / "fast-downward.py"
+        if driver.is_file():
+            return driver
+    return None
+
+
+def have_pyperplan() -> bool:
+    return importlib.util.find_spec("pyperplan") is not None
+
+
+def versions() -> dict[str, str]:
+    out = {}
+    for name, dist in (("sinergy", "sinergy"), ("fd", "up-fast-downward"), ("pyperplan", "pyperplan")):
+        try:
+            out[name] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    try:
+        rev = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            capture_output=True,
+            text=True,
+            cwd=Path(__file__).parent,
+            check=False,
+        ).stdout.strip()
+        if rev:
+            out["sinergy"] += f" (git {rev})"
+    except OSError:
+        pass
+    return out
+
+
+def plan_length(path: Path) -> int:
+    """Action lines of an IPC plan file (``(...)``; comments such as ``; cost = 14`` are not counted)."""
+    return sum(1 for line in path.read_text().splitlines() if line.strip().startswith("("))
+
+
+def validate(domain: Path, problem: Path, plan: Path, limit: float) -> str:
+    """``sinergy validate`` on a peer's plan: "valid", "invalid: ...", or "" when it could not say."""
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "sinergy", "validate", str(domain), str(problem), str(plan)],
+            capture_output=True,
+            text=True,
+            timeout=limit,
+            check=False,
+        )
+    except subprocess.TimeoutExpired:
+        return ""
+    if done.returncode == 0:
+        return "valid"
+    if done.returncode == 1:
+        return "invalid: " + (_last_line(done.stdout) or _last_line(done.stderr))
+    return ""
+
+
+def _peer_row(m: Measured) -> dict[str, Any]:
+    return {"wall": round(m.wall, 3), "seconds": round(m.wall, 3), "peak_mb": _mb(m.peak_kb), "tree_mb": _mb(m.tree_kb)}
+
+
+def run_fd(domain: Path, problem: Path, limit: float, memory_mb: int, check: bool) -> dict[str, Any]:
+    """Fast Downward lama-first on one problem, its plan file in a temporary folder; time = wall time."""
+    driver = fd_driver()
+    if driver is None:
+        return {"status": "failed", "note": "up-fast-downward not installed"}
+    with tempfile.TemporaryDirectory(prefix="fd-run-") as tmp:
+        plan = Path(tmp) / "plan"
+        cmd = [
+            sys.executable,
+            str(driver),
+            "--plan-file",
+            str(plan),
+            "--alias",
+            "lama-first",
+            str(domain),
+            str(problem),
+        ]
+        m = run_measured(cmd, limit, Path(tmp), memory_mb)
+        row = _peer_row(m)
+        ops = re.search(r"Translator operators: (\d+)", m.stdout)
+        row["operators"] = int(ops.group(1)) if ops else None
+        reported = [int(k) for k in re.findall(r"(?:Translator peak memory|^Peak memory): (\d+) KB", m.stdout, re.M)]
+        if reported and max(reported) > m.peak_kb:  # as RESULTS.md: the larger of time -v and FD's own report
+            row["peak_mb"] = _mb(max(reported))
+        plans = sorted(Path(tmp).glob("plan*"), key=lambda p: (len(p.name), p.name))
+        if m.timed_out:
+            return {**row, "status": "timeout"}
+        if m.returncode != 0 or not plans:
+            return {**row, "status": "failed", "note": f"exit {m.returncode}: {_last_line(m.stdout)}"}
+        n = plan_length(plans[-1])
+        said = re.search(r"Plan length: (\d+) step", m.stdout)
+        note = f"FD says {said.group(1)} steps" if said and int(said.group(1)) != n else ""
+        valid = validate(domain, problem, plans[-1], max(30.0, limit)) if check else ""
+    return {**row, "status": "solved", "length": n, "plan_length": n, "valid": valid, "note": note}
+
+
+def run_pyperplan(domain: Path, problem: Path, limit: float, memory_mb: int, check: bool) -> dict[str, Any]:
+    """pyperplan gbf + hFF; run on links in a temporary folder, since it writes ``PROBLEM.soln`` beside PROBLEM."""
+    if not have_pyperplan():
+        return {"status": "failed", "note": "pyperplan not installed"}
+    with tempfile.TemporaryDirectory(prefix="pyperplan-run-") as tmp:
+        dom, prob = Path(tmp) / "domain.pddl", Path(tmp) / "problem.pddl"
+        dom.symlink_to(domain.resolve())
+        prob.symlink_to(problem.resolve())
+        cmd = [sys.executable, "-m", "pyperplan", "-s", "gbf", "-H", "hff", dom.name, prob.name]
+        m = run_measured(cmd, limit, Path(tmp), memory_mb)
+        row = _peer_row(m)
+        soln = Path(tmp) / "problem.pddl.soln"
+        if m.timed_out:
+            log = m.stdout + m.stderr
+            stage = "in grounding" if "Grounding start" in log and "Grounding end" not in log else ""
+            return {**row, "status": "timeout", "note": stage}
+        if m.returncode != 0 or not soln.exists():
+            why = _last_line(m.stderr) or _last_line(m.stdout)
+            return {**row, "status": "failed", "note": f"exit {m.returncode}: {why}"}
+        n = plan_length(soln)
+        valid = validate(domain, problem, soln, max(30.0, limit)) if check else ""
+    return {**row, "status": "solved", "length": n, "plan_length": n, "valid": valid, "note": ""}
+
+
+PEERS = {"fd": run_fd, "pyperplan": run_pyperplan}
+PEER_LABELS = {"fd": "FD lama-first", "pyperplan": "pyperplan gbf+hFF"}
+
+
+def available_peers(wanted: Iterable[str]) -> list[str]:
+    out = []
+    for peer in wanted:
+        if peer == "fd" and fd_driver() is None:
+            print("# fd: up-fast-downward not installed (pip install -e '.[peers]'); not run", file=sys.stderr)
+        elif peer == "pyperplan" and not have_pyperplan():
+            print("# pyperplan: not installed (pip install -e '.[peers]'); not run", file=sys.stderr)
+        else:
+            out.append(peer)
+    return out
+
+
+# ---------------------------------------------------------------- instance generators
+
+
+def bp_layout(n_objects: int, n_locations: int, n_briefcases: int, seed: int) -> tuple[list[int], list[int], list[int]]:
+    """Objects' start and destination locations and the briefcases' locations, as the shared generator draws them."""
+    rng = random.Random(seed)
+    starts = rng.sample(range(n_locations), n_objects)
+    while True:
+        dests = rng.sample(range(n_locations), n_objects)
+        if all(s != d for s, d in zip(starts, dests)):
+            break
+    return starts, dests, [rng.randrange(n_locations) for _ in range(n_briefcases)]
+
+
+def bp_problem(
+    name: str, encoding: str, n_locations: int, starts: list[int], dests: list[int], briefcases: list[int]
+) -> str:
+    """A briefcase problem in the format of ``shared/benchmarks/paper/bp-adl`` or ``bp-strips``."""
+    assert encoding in ("adl", "strips")
+    locs = [f"l{i}" for i in range(n_locations)]
+    bcs = [f"b{i + 1}" for i in range(len(briefcases))]
+    objs = [f"o{i + 1}" for i in range(len(starts))]
+    init = [f"(at {b} l{at})" for b, at in zip(bcs, briefcases)] + [f"(at {o} l{at})" for o, at in zip(objs, starts)]
+    if encoding == "strips":
+        init += [f"(different {a} {b})" for a in locs for b in locs if a != b]
+    goal = " ".join(f"(at {o} l{d})" for o, d in zip(objs, dests))
+    lines = [
+        f"(define (problem {name})",
+        f"  (:domain briefcase-{encoding})",
+        f"  (:objects {' '.join(locs)} - location",
+        f"            {' '.join(bcs)} - briefcase",
+        f"            {' '.join(objs)} - obj)",
+        "  (:init",
+        *(f"    {fact}" for fact in init),
+    ]
+    lines[-1] += ")"
+    lines.append(f"  (:goal (and {goal})))")
+    return "\n".join(lines) + "\n"
+
+
+# RNP-3 (shared/benchmarks/paper/maps/rnp-3.map), 8x8, (x, y) with y = 0 the south edge: a pocket of 8
+# blocks around the robot's start at the south-west corner and one of 10 around the destination (7, 7)
+RNP3_BLOCKS = (
+    (1, 0), (0, 1), (1, 1), (2, 1), (3, 1), (0, 2), (1, 2), (0, 3),
+    (5, 4), (6, 4), (7, 4), (5, 5), (6, 5), (7, 5), (4, 5), (4, 6), (4, 7), (5, 7),
+)  # fmt: skip
+
+
+def grid_blocks(n: int, layout: str) -> list[tuple[int, int]]:
+    """Blocks of an n x n grid: ``empty``, or ``pockets`` as ``maps/rnp-pN.map``: RNP-3's south-west pocket
+    stays at the south-west corner, its north-east pocket (x, y >= 4) moves by n - 8 to the north-east corner."""
+    if layout == "empty":
+        return []
+    if n < 8:
+        raise ValueError(f"the RNP-3 pockets need a grid of at least 8x8, not {n}x{n}")
+    blocks = [(x, y) if x < 4 and y < 4 else (x + n - 8, y + n - 8) for x, y in RNP3_BLOCKS]
+    return sorted(blocks, key=lambda c: (c[1], c[0]))
+
+
+def grid_map(
+    name: str, n: int, blocks: list[tuple[int, int]], start: tuple[int, int], goal: tuple[int, int], optimal: Any
+) -> str:
+    """A one-robot text map as ``shared/benchmarks/paper/maps/rnp-*.map``."""
+    cells = [["."] * n for _ in range(n)]
+    for x, y in blocks:
+        cells[y][x] = "#"
+    cells[start[1]][start[0]] = "R"
+    trailer = []
+    if goal == start:
+        trailer.append(f"G {goal[0]} {goal[1]}")
+    else:
+        cells[goal[1]][goal[0]] = "G"
+    rows = ["".join(cells[y]) for y in range(n - 1, -1, -1)]
+    header = f"; {name}: {n}x{n}, {len(blocks)} blocks; optimal length {optimal}"
+    return "\n".join([header, *rows, *trailer]) + "\n"
+
+
+def parse_map(text: str) -> tuple[int, list[tuple[int, int]], tuple[int, int], tuple[int, int]]:
+    """(n, blocks, start, goal) of a square one-robot map."""
+    rows, extra = [], {}
+    for line in text.splitlines():
+        line = line.rstrip()
+        if not line or line.startswith(";"):
+            continue
+        parts = line.split()
+        if len(parts) == 3 and parts[0] in ("G", "H"):
+            extra[parts[0]] = (int(parts[1]), int(parts[2]))
+        else:
+            rows.append(line)
+    n = len(rows)
+    if any(len(r) != n for r in rows):
+        raise ValueError("not a square map")
+    blocks, start, goal = [], None, extra.get("G")
+    for i, row in enumerate(rows):
+        y = n - 1 - i
+        for x, ch in enumerate(row):
+            if ch == "#":
+                blocks.append((x, y))
+            elif ch == "R":
+                start = (x, y)
+            elif ch == "G":
+                goal = (x, y)
+    if start is None or goal is None:
+        raise ValueError("a one-robot map needs R and G")
+    return n, sorted(blocks, key=lambda c: (c[1], c[0])), start, goal
+
+
+def rnp_problem(name: str, n: int, blocks: list[tuple[int, int]], start: tuple[int, int], goal: tuple[int, int]) -> str:
+    """A problem of ``domains/rnp.pddl`` in the format of ``shared/benchmarks/paper/rnp/``."""
+    blocked = set(blocks)
+    cells = [(x, y) for y in range(n) for x in range(n)]
+    init = []
+    for x, y in cells:
+        if (x, y) == start:
+            init.append(f"(robot-at c{x}-{y})")
+        init.append(f"({'block' if (x, y) in blocked else 'clear'} c{x}-{y})")
+    for x, y in cells:
+        for direction, (dx, dy) in (("north", (0, 1)), ("south", (0, -1)), ("east", (1, 0)), ("west", (-1, 0))):
+            if 0 <= x + dx < n and 0 <= y + dy < n:
+                init.append(f"({direction} c{x}-{y} c{x + dx}-{y + dy})")
+    lines = [
+        f"(define (problem {name})",
+        "  (:domain robot-navigation)",
+        f"  (:objects {' '.join(f'c{x}-{y}' for x, y in cells)} - cell)",
+        "  (:init",
+        *(f"    {fact}" for fact in init),
+    ]
+    lines[-1] += ")"
+    lines.append(f"  (:goal (robot-at c{goal[0]}-{goal[1]})))")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------- runs.csv and the tables
+
+
+class RunLog:
+    """``runs.csv``: one row per run, appended and flushed as each ends; ``--resume`` reads it back."""
+
+    def __init__(self, path: Path, fields: list[str], resume: bool) -> None:
+        self.path, self.fields = path, fields
+        self.rows: list[dict[str, str]] = []
+        path.parent.mkdir(parents=True, exist_ok=True)
+        keep = resume and path.exists()
+        if keep:
+            with path.open(newline="") as f:
+                self.rows = list(csv.DictReader(f))
+        self._file = path.open("a" if keep else "w", newline="")
+        self._writer = csv.DictWriter(self._file, fieldnames=fields, extrasaction="ignore")
+        if not keep:
+            self._writer.writeheader()
+
+    def add(self, row: dict[str, Any]) -> dict[str, str]:
+        text = {k: "" if row.get(k) is None else str(row[k]) for k in self.fields}
+        self._writer.writerow(text)
+        self._file.flush()
+        self.rows.append(text)
+        return text
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def num(x: str | None) -> float | None:
+    return float(x) if x not in (None, "", "None") else None
+
+
+def fmt_s(x: float | None) -> str:
+    if x is None:
+        return "-"
+    return f"{x:.2f}s" if x < 10 else (f"{x:.1f}s" if x < 100 else f"{x:.0f}s")
+
+
+def fmt_mb(x: float | None) -> str:
+    return "-" if x is None else f"{x:.0f} MB"
+
+
+def median(xs: list[float]) -> float | None:
+    return statistics.median(xs) if xs else None
+
+
+def peer_cell(row: dict[str, str] | None) -> str:
+    """A peer's cell as in RESULTS.md: ``wall time / plan length, peak RSS``, or why there is none."""
+    if row is None:
+        return "-"
+    status, peak = row["status"], fmt_mb(num(row.get("peak_mb")))
+    if status == "solved":
+        bad = " (INVALID)" if row.get("valid", "").startswith("invalid") else ""
+        return f"{fmt_s(num(row['seconds']))} / {row['length']}{bad}, {peak}"
+    if status == "timeout":
+        note = f" {row['note']}" if row.get("note") else ""
+        return f"timeout{note}, {peak}"
+    if status == "skipped":
+        return "skipped (smaller one failed)"
+    if status == "n/a":
+        return f"n/a ({row.get('note', '')})"
+    return f"failed ({row.get('note', '')[:60]}), {peak}"
+
+
+def failed_before(rows: list[dict[str, str]], planner: str, earlier: set[str], key: str = "instance") -> bool:
+    """Whether ``planner`` has runs on one of the ``earlier`` instances of a series and solved none of them
+    on some instance (every one of its runs there failed, timed out or was skipped)."""
+    by: dict[str, list[str]] = {}
+    for r in rows:
+        if r["planner"] == planner and r[key] in earlier:
+            by.setdefault(r[key], []).append(r["status"])
+    return any(all(s != "solved" for s in statuses) for statuses in by.values())

@@ -1,0 +1,398 @@
+"""Time to the first plan and peak memory against instance size: sinergy, Fast Downward lama-first, pyperplan.
+
+    python benchmarks/scale.py [--bp-sizes 10 20 30 40 50 75 100 150 200] [--grid-sizes 10 20 50 100 200 300 500]
+        [--families bp-s bp-m rnp-e rnp-p] [--time-limit 120] [--seeds 1] [--peers fd pyperplan]
+        [--sinergy-args "--workers 2"] [--out benchmarks/results/scale] [--resume] [--instances-dir DIR]
+
+Families, generated (into a temporary folder, or ``--instances-dir``) in the formats of ``shared/benchmarks/paper``:
+
+* ``bp-s``: briefcase, n objects, n locations, 1 briefcase; ``bp-m``: the same with 5 briefcases. Drawn as the
+  shared generator does (``random.Random(5000 + n)`` resp. ``6000 + n``: every object starts at another location
+  and has a destination other than its start, the briefcases start at random locations), so the sizes the shared
+  folder has (bp-s5..s50, bp-m5..m30) are its files byte for byte. sinergy runs its Python ``briefcase`` domain on
+  the ``bp-adl`` problem file, FD lama-first the ``bp-adl`` domain on it, pyperplan (STRIPS only) ``bp-strips``.
+* ``rnp-e``: an empty n x n grid; ``rnp-p``: RNP-3's two pockets of blocks moved to the corners as in
+  ``maps/rnp-pN.map`` (the south-west pocket of 8 blocks around the start stays, the north-east one of 10 blocks
+  around the destination moves by n - 8). Start at the south-west corner, destination at the north-east one.
+  sinergy runs ``robot`` on the text map; FD and pyperplan ``domains/rnp.pddl`` on the matching problem.
+
+Each run is a fresh process under a wall limit (``--time-limit``; sinergy gets it as ``--time-limit`` and is killed
+``--grace`` seconds later, peers are killed at it), recording solved, seconds to the first plan (sinergy: the JSON's
+``first_solution_seconds``; peers: wall time), plan length and peak RSS (``benchmarks/_peers.py``). Also recorded:
+sinergy's number of state facts (``len(task.init)``, the possible dynamic facts, in a separate process) and FD's
+ground operators ("Translator operators"). A planner is skipped on a family once it solved no run of a smaller
+size (``--no-skip`` runs everything).
+
+Writes ``OUT/runs.csv`` (a row per run, appended as each ends; ``--resume`` keeps its rows and runs the others),
+``OUT/scale.md`` (a table per family) and ``OUT/scale.png`` (per family: time to the first plan and peak memory
+against n, log scales; hollow markers are runs that found no plan, drawn at the limit resp. at their peak).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shlex
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import _peers as P  # benchmarks/_peers.py: the script's folder is on sys.path
+
+from sinergy.instances import find_shared
+
+FIELDS = [
+    "family",
+    "n",
+    "instance",
+    "planner",
+    "seed",
+    "status",
+    "seconds",
+    "wall",
+    "length",
+    "plan_length",
+    "peak_mb",
+    "tree_mb",
+    "facts",
+    "operators",
+    "evaluations",
+    "generations",
+    "valid",
+    "time_limit",
+    "args",
+    "load",
+    "note",
+]
+PLANNERS = {"sinergy": "sinergy", **P.PEER_LABELS}
+COLOURS = {"sinergy": "tab:blue", "fd": "tab:orange", "pyperplan": "tab:green"}
+
+
+@dataclass(frozen=True)
+class Family:
+    key: str
+    title: str
+    kind: str  # "bp" or "grid"
+    briefcases: int = 0
+    seed_base: int = 0
+    layout: str = ""
+
+
+FAMILIES = {
+    f.key: f
+    for f in (
+        Family("bp-s", "BP: n objects, n locations, 1 briefcase", "bp", briefcases=1, seed_base=5000),
+        Family("bp-m", "BP: n objects, n locations, 5 briefcases", "bp", briefcases=5, seed_base=6000),
+        Family("rnp-e", "grid n x n, empty", "grid", layout="empty"),
+        Family("rnp-p", "grid n x n, RNP-3 pockets at the south-west and north-east corners", "grid", layout="pockets"),
+    )
+}
+
+
+class Generated:
+    """The instances of a family, written to ``folder`` the first time they are asked for."""
+
+    def __init__(self, folder: Path, paper: Path, meta: dict) -> None:
+        self.folder, self.paper, self.meta = folder, paper, meta
+        self._written: set[Path] = set()
+
+    def _write(self, path: Path, make: Callable[[], str]) -> Path:
+        if path not in self._written:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(make())
+            self._written.add(path)
+        return path
+
+    def _bp(self, fam: Family, n: int) -> tuple[list[int], list[int], list[int]]:
+        return P.bp_layout(n, n, fam.briefcases, fam.seed_base + n)
+
+    def _grid(self, fam: Family, n: int) -> tuple[list[tuple[int, int]], tuple[int, int], tuple[int, int]]:
+        return P.grid_blocks(n, fam.layout), (0, 0), (n - 1, n - 1)
+
+    def optimal(self, fam: Family, n: int) -> str:
+        m = self.meta.get(f"{'bp' if fam.kind == 'bp' else 'rnp'}/{fam.key}{n}")
+        if fam.kind == "bp":
+            same = m is not None and m.get("seed") == fam.seed_base + n and m.get("briefcases") == fam.briefcases
+            return str(m["opt_adl"]) if same and m.get("opt_adl") is not None else "?"
+        if fam.layout == "empty":
+            return str(2 * (n - 1))
+        return str(m["opt"]) if m is not None and m.get("opt") is not None else f">= {2 * (n - 1)}"
+
+    def size(self, fam: Family, n: int) -> str:
+        if fam.kind == "bp":
+            return f"{n} obj / {n} loc / {fam.briefcases} bc"
+        return f"{n}x{n}, {len(self._grid(fam, n)[0])} blocks"
+
+    def sinergy(self, fam: Family, n: int) -> tuple[str, Path]:
+        name = f"{fam.key}{n}"
+        if fam.kind == "bp":
+            return "briefcase", self._bp_file(fam, n, "adl")
+        blocks, start, goal = self._grid(fam, n)
+        opt = self.optimal(fam, n)
+        path = self.folder / "maps" / f"{name}.map"
+        return "robot", self._write(path, lambda: P.grid_map(name, n, blocks, start, goal, opt))
+
+    def _bp_file(self, fam: Family, n: int, encoding: str) -> Path:
+        name = f"{fam.key}{n}"
+        starts, dests, bcs = self._bp(fam, n)
+        path = self.folder / f"bp-{encoding}" / f"{name}.pddl"
+        return self._write(path, lambda: P.bp_problem(name, encoding, n, starts, dests, bcs))
+
+    def peer(self, fam: Family, n: int, peer: str) -> tuple[Path, Path]:
+        domains = self.paper / "domains"
+        if fam.kind == "bp":
+            encoding = "adl" if peer == "fd" else "strips"
+            return domains / f"bp-{encoding}.pddl", self._bp_file(fam, n, encoding)
+        name = f"{fam.key}{n}"
+        blocks, start, goal = self._grid(fam, n)
+        path = self.folder / "rnp" / f"{name}.pddl"
+        return domains / "rnp.pddl", self._write(path, lambda: P.rnp_problem(name, n, blocks, start, goal))
+
+
+def size_cap(fam: Family, n: int, extra: list[str]) -> list[str]:
+    """Grids past 100x100: a program-size cap of 10 nodes per cell of the side (a plan from corner
+    to corner has 2(n-1) moves; with prog2 and about half the calls refused, that takes ~8n nodes),
+    unless ``--sinergy-args`` sets one."""
+    if fam.kind == "grid" and n > 100 and "--max-size" not in extra:
+        return ["--max-size", str(10 * n)]
+    return []
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bp-sizes", type=int, nargs="+", default=[10, 20, 30, 40, 50, 75, 100, 150, 200])
+    ap.add_argument("--grid-sizes", type=int, nargs="+", default=[10, 20, 50, 100, 200, 300, 500])
+    ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    ap.add_argument("--time-limit", type=float, default=120.0, help="seconds per run (default 120)")
+    ap.add_argument("--seeds", type=int, default=1, help="sinergy seeds 0..N-1 (default 1)")
+    ap.add_argument("--peers", nargs="*", default=["fd", "pyperplan"], choices=sorted(P.PEERS))
+    ap.add_argument("--sinergy-args", default="", help='extra arguments of sinergy solve, e.g. "--workers 2"')
+    ap.add_argument("--grace", type=float, default=30.0, help="sinergy is killed this long after its time limit")
+    ap.add_argument("--memory-limit", type=int, default=16000, metavar="MB", help="address-space cap per run (0: none)")
+    ap.add_argument("--no-validate", action="store_true", help="do not check the peers' plans with sinergy validate")
+    ap.add_argument("--no-skip", action="store_true", help="run a planner on every size, even after it failed")
+    ap.add_argument("--out", default="benchmarks/results/scale", metavar="DIR")
+    ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
+    ap.add_argument("--instances-dir", metavar="DIR", help="write the generated instances here (default: a temp dir)")
+    args = ap.parse_args()
+    shared = find_shared()
+    if shared is None:
+        print("shared/benchmarks not found (set SINERGY_SHARED)", file=sys.stderr)
+        return 2
+    paper = shared / "paper"
+    meta = json.loads((paper / "meta.json").read_text())
+    out = Path(args.out)
+    peers = P.available_peers(args.peers)
+    extra = P.sinergy_extra_args(args.sinergy_args)
+    plan: list[tuple[Family, int]] = []
+    for key in args.families:
+        fam = FAMILIES[key]
+        sizes = sorted(set(args.bp_sizes if fam.kind == "bp" else args.grid_sizes))
+        for n in sizes:
+            if n < 2 or (fam.layout == "pockets" and n < 8):
+                print(f"# {fam.key}: size {n} is too small, left out", file=sys.stderr)
+            else:
+                plan.append((fam, n))
+    log = P.RunLog(out / "runs.csv", FIELDS, args.resume)
+    done = {(r["instance"], r["planner"], r["seed"]) for r in log.rows}
+    n_runs = len(plan) * (args.seeds + len(peers))
+    print(
+        f"# {len(plan)} instances, sinergy x {args.seeds} seeds + {' '.join(peers) or 'no peers'},"
+        f" {args.time_limit:g} s each at most; sinergy args: {' '.join(extra) or '-'}",
+        file=sys.stderr,
+    )
+    start, i = time.time(), 0
+    with tempfile.TemporaryDirectory(prefix="scale-instances-") as tmp:
+        gen = Generated(Path(args.instances_dir) if args.instances_dir else Path(tmp), paper, meta)
+        for fam, n in plan:
+            name = f"{fam.key}{n}"
+            earlier = {f"{fam.key}{m}" for f, m in plan if f == fam and m < n}
+            base = {"family": fam.key, "n": n, "instance": name, "time_limit": args.time_limit}
+            skip_sinergy = not args.no_skip and P.failed_before(log.rows, "sinergy", earlier)
+            facts: int | None = None
+            for seed in range(args.seeds):
+                i += 1
+                if (name, "sinergy", str(seed)) in done:
+                    continue
+                mine = extra + size_cap(fam, n, extra)
+                row = {**base, "planner": "sinergy", "seed": seed, "load": P.load_average(), "args": " ".join(mine)}
+                if skip_sinergy:
+                    row.update(status="skipped", note="no plan on a smaller size")
+                else:
+                    domain, problem = gen.sinergy(fam, n)
+                    if facts is None:
+                        facts = P.sinergy_facts(domain, problem, max(60.0, args.time_limit))
+                    row.update(
+                        P.run_sinergy(domain, problem, seed, args.time_limit, mine, args.grace, args.memory_limit)
+                    )
+                    row["facts"] = facts
+                log.add(row)
+                print(f"[{i}/{n_runs}] {name} sinergy seed {seed}: {_said(row)}", file=sys.stderr, flush=True)
+            for peer in peers:
+                i += 1
+                if (name, peer, "0") in done:
+                    continue
+                row = {**base, "planner": peer, "seed": 0, "load": P.load_average()}
+                if not args.no_skip and P.failed_before(log.rows, peer, earlier):
+                    row.update(status="skipped", note="no plan on a smaller size")
+                else:
+                    domain_file, problem_file = gen.peer(fam, n, peer)
+                    check = not args.no_validate
+                    row.update(P.PEERS[peer](domain_file, problem_file, args.time_limit, args.memory_limit, check))
+                log.add(row)
+                print(f"[{i}/{n_runs}] {name} {peer}: {_said(row)}", file=sys.stderr, flush=True)
+        took = time.time() - start
+        text = report(args, plan, log.rows, gen, ["sinergy", *peers], took)
+    log.close()
+    (out / "scale.md").write_text(text)
+    figure(plan, log.rows, ["sinergy", *peers], args.time_limit, out / "scale.png")
+    print(text)
+    return 0
+
+
+def _said(row: dict) -> str:
+    s = row.get("status")
+    if s == "solved":
+        return (
+            f"solved {row['seconds']:.3g} s, length {row.get('length')}, {row.get('peak_mb')} MB {row.get('valid', '')}"
+        )
+    return f"{s} {row.get('note', '')}"
+
+
+def _rows(rows: list[dict[str, str]], fam: Family, n: int, planner: str) -> list[dict[str, str]]:
+    return [r for r in rows if r["family"] == fam.key and r["n"] == str(n) and r["planner"] == planner]
+
+
+def summary(rs: list[dict[str, str]]) -> tuple[bool, float | None, float | None]:
+    """(solved by some run, median seconds to the first plan over solved runs, median peak over all runs)."""
+    ok = [r for r in rs if r["status"] == "solved"]
+    peak = P.median([float(r["peak_mb"]) for r in rs if r["peak_mb"]])
+    return bool(ok), P.median([float(r["seconds"]) for r in ok]), peak
+
+
+def report(
+    args: argparse.Namespace,
+    plan: list[tuple[Family, int]],
+    rows: list[dict[str, str]],
+    gen: Generated,
+    planners: list[str],
+    took: float,
+) -> str:
+    versions = P.versions()
+    cmd = "python benchmarks/scale.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    peers = [p for p in planners if p != "sinergy"]
+    lines = [
+        f"`{cmd}` — {took:.0f} s",
+        "",
+        f"Machine: {os.cpu_count()} cores, {platform.system()} {platform.machine()},"
+        f" Python {platform.python_version()}. sinergy {versions['sinergy']}, up-fast-downward {versions['fd']},"
+        f" pyperplan {versions['pyperplan']}. Limit {args.time_limit:g} s per run, runs sequential.",
+        "",
+        "* sinergy: solved seeds / seeds, median over the solved seeds of the seconds to the first plan (JSON"
+        " `first_solution_seconds`, from the start of the evolution) and of its length (`first_solution_length`),"
+        " median wall time of the whole process, median peak RSS; state facts: `len(task.init)`.",
+        "* Peers: `wall time / plan length, peak RSS` (the whole process); FD on `bp-adl` / `rnp`, pyperplan on"
+        " `bp-strips` / `rnp`. `skipped`: no plan on a smaller size of the family.",
+        "* Optimal: BP from `meta.json` where the instance is a shared one; empty grids 2(n-1) (closed form);"
+        " pocket grids `meta.json`'s A* optimum where the shared folder has that size, else Manhattan as a bound.",
+        "",
+        "![time and peak memory against size](scale.png)",
+    ]
+    for fam in dict.fromkeys(f for f, _ in plan):
+        heads = ["n", "size", "optimal", "state facts", "sinergy solved", "median s to first", "median first length"]
+        heads += ["median wall", "sinergy peak", *(P.PEER_LABELS[p] for p in peers)]
+        heads += ["FD operators"] if "fd" in peers else []
+        lines += ["", f"## {fam.key}: {fam.title}", "", "| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
+        for f, n in plan:
+            if f != fam:
+                continue
+            mine = _rows(rows, fam, n, "sinergy")
+            ok = [r for r in mine if r["status"] == "solved"]
+            _, first, peak = summary(mine)
+            length = P.median([float(r["length"]) for r in ok if r["length"]])
+            wall = P.median([float(r["wall"]) for r in ok])
+            facts = next((r["facts"] for r in mine if r.get("facts")), "")
+            cells = [
+                str(n),
+                gen.size(fam, n),
+                gen.optimal(fam, n),
+                f"{int(facts):,}" if facts else "-",
+                f"{len(ok)}/{len(mine)}" if mine else "-",
+                P.fmt_s(first),
+                "-" if length is None else f"{length:g}",
+                P.fmt_s(wall),
+                P.fmt_mb(peak),
+            ]
+            last = {p: (_rows(rows, fam, n, p) or [None])[-1] for p in peers}
+            cells += [P.peer_cell(last[p]) for p in peers]
+            if "fd" in peers:
+                fd = last["fd"]
+                cells.append(f"{int(float(fd['operators'])):,}" if fd and fd.get("operators") else "-")
+            lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def figure(
+    plan: list[tuple[Family, int]], rows: list[dict[str, str]], planners: list[str], limit: float, path: Path
+) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import ticker
+
+    plain = ticker.FuncFormatter(lambda v, _: f"{v:g}")
+
+    families = list(dict.fromkeys(f for f, _ in plan))
+    if not families:
+        return
+    fig, axes = plt.subplots(len(families), 2, figsize=(11, 3.4 * len(families)), squeeze=False)
+    for (ax_t, ax_m), fam in zip(axes, families):
+        sizes = [n for f, n in plan if f == fam]
+        for planner in planners:
+            colour = COLOURS.get(planner)
+            points = []
+            for n in sizes:
+                rs = [r for r in _rows(rows, fam, n, planner) if r["status"] != "skipped"]
+                if rs:
+                    solved, first, peak = summary(rs)
+                    points.append((n, solved, first, peak))
+            if not points:
+                continue
+            good = [(n, t, m) for n, ok, t, m in points if ok]
+            bad = [(n, m) for n, ok, _, m in points if not ok]
+            label = PLANNERS[planner]
+            if good:
+                ax_t.plot([n for n, _, _ in good], [t for _, t, _ in good], "o-", color=colour, label=label)
+                ax_m.plot([n for n, _, m in good if m], [m for _, _, m in good if m], "o-", color=colour, label=label)
+            if bad:
+                unsolved = f"{label}: no plan"
+                ax_t.plot([n for n, _ in bad], [limit] * len(bad), "o", mfc="none", color=colour, label=unsolved)
+                ax_m.plot([n for n, m in bad if m], [m for _, m in bad if m], "o", mfc="none", color=colour)
+        ax_t.axhline(limit, color="grey", lw=0.8, ls="--")
+        for ax, what in ((ax_t, "s to first plan"), (ax_m, "peak RSS, MB")):
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xticks(sizes)
+            ax.xaxis.set_major_formatter(plain)
+            ax.xaxis.set_minor_formatter(ticker.NullFormatter())
+            ax.yaxis.set_minor_locator(ticker.LogLocator(subs=(2.0, 5.0)))
+            ax.yaxis.set_major_formatter(plain)
+            ax.yaxis.set_minor_formatter(plain)
+            ax.set_xlabel("n")
+            ax.set_ylabel(what)
+            ax.set_title(f"{fam.key}: {fam.title}", fontsize=9)
+            ax.grid(True, which="both", alpha=0.3)
+        ax_t.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
