@@ -242,6 +242,15 @@ def sinergy_extra_args(user_args: str) -> list[str]:
     return extra
 
 
+def grid_size_cap(side: int, extra: list[str]) -> list[str]:
+    """Grids past 100x100: a program-size cap of 10 nodes per cell of the side (a plan from corner
+    to corner has 2(side-1) moves; with prog2 and about half the calls refused, that takes ~8 nodes
+    per cell of the side), unless ``extra`` sets one."""
+    if side > 100 and "--max-size" not in extra:
+        return ["--max-size", str(10 * side)]
+    return []
+
+
 def run_sinergy(
     domain: str, problem: Path, seed: int, limit: float, extra: list[str], grace: float, memory_mb: int
 ) -> dict[str, Any]:

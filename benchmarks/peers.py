@@ -193,9 +193,12 @@ def main() -> int:
             if (inst.name, "sinergy", str(seed)) in done:
                 continue
             load = P.load_average()
-            row = P.run_sinergy(inst.domain, inst.problem, seed, args.time_limit, extra, args.grace, args.memory_limit)
+            mine = extra
+            if inst.domain in ("robot", "two-robots"):
+                mine = extra + P.grid_size_cap(P.parse_map(inst.problem.read_text())[0], extra)
+            row = P.run_sinergy(inst.domain, inst.problem, seed, args.time_limit, mine, args.grace, args.memory_limit)
             row.update(instance=inst.name, series=inst.series, planner="sinergy", seed=seed, load=load)
-            row.update(time_limit=args.time_limit, args=" ".join(extra))
+            row.update(time_limit=args.time_limit, args=" ".join(mine))
             log.add(row)
             print(f"[{i}/{n_runs}] {inst.name} sinergy seed {seed}: {_said(row)}", file=sys.stderr, flush=True)
         earlier = {x.name for x in every if x.series == inst.series and order[x.name] < order[inst.name]}

@@ -154,15 +154,6 @@ class Generated:
         return domains / "rnp.pddl", self._write(path, lambda: P.rnp_problem(name, n, blocks, start, goal))
 
 
-def size_cap(fam: Family, n: int, extra: list[str]) -> list[str]:
-    """Grids past 100x100: a program-size cap of 10 nodes per cell of the side (a plan from corner
-    to corner has 2(n-1) moves; with prog2 and about half the calls refused, that takes ~8n nodes),
-    unless ``--sinergy-args`` sets one."""
-    if fam.kind == "grid" and n > 100 and "--max-size" not in extra:
-        return ["--max-size", str(10 * n)]
-    return []
-
-
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bp-sizes", type=int, nargs="+", default=[10, 20, 30, 40, 50, 75, 100, 150, 200])
@@ -219,7 +210,7 @@ def main() -> int:
                 i += 1
                 if (name, "sinergy", str(seed)) in done:
                     continue
-                mine = extra + size_cap(fam, n, extra)
+                mine = extra + (P.grid_size_cap(n, extra) if fam.kind == "grid" else [])
                 row = {**base, "planner": "sinergy", "seed": seed, "load": P.load_average(), "args": " ".join(mine)}
                 if skip_sinergy:
                     row.update(status="skipped", note="no plan on a smaller size")
