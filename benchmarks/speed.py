@@ -49,7 +49,7 @@ INSTANCES = {
     "RNP-8": ("robot", "RNP-8"),
     "2RNP-5": ("two-robots", "2RNP-5"),
     "gripper-prob05": ("ipc/gripper/domain.pddl", "ipc/gripper/prob05.pddl"),
-    "miconic-fulladl-f10-0": ("ipc/miconic-fulladl/domain.pddl", "ipc/miconic-fulladl/f10-0.pddl"),
+    "schedule-3-2": ("ipc/schedule/domain.pddl", "ipc/schedule/probschedule-3-2.pddl"),
 }
 
 
