@@ -242,6 +242,19 @@ def sinergy_extra_args(user_args: str) -> list[str]:
     return extra
 
 
+def add_run_options(ap: Any, *, seeds: int, out: str) -> None:
+    """The options peers.py and scale.py share: budget, seeds, planners, limits, output."""
+    ap.add_argument("--time-limit", type=float, default=120.0, help="seconds per run (default 120)")
+    ap.add_argument("--seeds", type=int, default=seeds, help=f"sinergy seeds 0..N-1 (default {seeds})")
+    ap.add_argument("--peers", nargs="*", default=["fd", "pyperplan"], choices=sorted(PEERS))
+    ap.add_argument("--sinergy-args", default="", help='extra arguments of sinergy solve, e.g. "--workers 2"')
+    ap.add_argument("--grace", type=float, default=30.0, help="sinergy is killed this long after its time limit")
+    ap.add_argument("--memory-limit", type=int, default=16000, metavar="MB", help="address-space cap per run (0: none)")
+    ap.add_argument("--no-validate", action="store_true", help="do not check the peers' plans with sinergy validate")
+    ap.add_argument("--out", default=out, metavar="DIR")
+    ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
+
+
 def grid_size_cap(side: int, extra: list[str]) -> list[str]:
     """Grids past 100x100: a program-size cap of 10 nodes per cell of the side (a plan from corner
     to corner has 2(side-1) moves; with prog2 and about half the calls refused, that takes ~8 nodes

@@ -150,16 +150,8 @@ def optimal(meta: dict, inst: Instance) -> str:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--time-limit", type=float, default=120.0, help="seconds per run (default 120)")
-    ap.add_argument("--seeds", type=int, default=5, help="sinergy seeds 0..N-1 (default 5)")
+    P.add_run_options(ap, seeds=5, out="benchmarks/results/peers")
     ap.add_argument("--instances", nargs="+", metavar="NAME", help="names or globs (default: all)")
-    ap.add_argument("--peers", nargs="*", default=["fd", "pyperplan"], choices=sorted(P.PEERS))
-    ap.add_argument("--sinergy-args", default="", help='extra arguments of sinergy solve, e.g. "--workers 2"')
-    ap.add_argument("--grace", type=float, default=30.0, help="sinergy is killed this long after its time limit")
-    ap.add_argument("--memory-limit", type=int, default=16000, metavar="MB", help="address-space cap per run (0: none)")
-    ap.add_argument("--no-validate", action="store_true", help="do not check the peers' plans with sinergy validate")
-    ap.add_argument("--out", default="benchmarks/results/peers", metavar="DIR")
-    ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
     ap.add_argument("--list", action="store_true", help="list the instances and exit")
     args = ap.parse_args()
     shared = find_shared()

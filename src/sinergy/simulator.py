@@ -280,8 +280,7 @@ class Simulator:
             raise
         except Exception:
             return self._raised(program)
-        fitness, solved = self.goal.evaluate(world)
-        return Evaluation(fitness, solved, length, cost=world.cost if self.task.has_costs else length)
+        return self._measure(length)
 
     def _evaluate_plain(
         self, program: Sequence[int], pos: int, length: int, every: int, checkpoints: list[Checkpoint] | None
@@ -312,6 +311,11 @@ class Simulator:
             raise
         except Exception:
             return self._raised(program)
+        return self._measure(length)
+
+    def _measure(self, length: int) -> Evaluation:
+        """The evaluation of the world as a program of ``length`` applied steps left it."""
+        world = self.world
         fitness, solved = self.goal.evaluate(world)
         return Evaluation(fitness, solved, length, cost=world.cost if self.task.has_costs else length)
 
