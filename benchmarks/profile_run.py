@@ -1,9 +1,9 @@
 """cProfile of a GP run: where the time goes (the note's "before" and "after" tables).
 
-    python benchmarks/profile_run.py robot RNP-8 [--generations 20] [--encoding NAME] [--top 14]
+    python benchmarks/profile_run.py robot RNP-8 [--generations 20] [--population N] [--encoding NAME] [--top 14]
 
-One island, seed 0, the domain's settings; prints the run's time and evaluations, then the
-profile's top entries by own time.
+One island, seed 0, the domain's settings (``--population`` overrides its recommendation);
+prints the run's time and evaluations, then the profile's top entries by own time.
 """
 
 from __future__ import annotations
@@ -25,9 +25,12 @@ def main() -> None:
     ap.add_argument("--encoding")
     ap.add_argument("--generations", type=int, default=20)
     ap.add_argument("--top", type=int, default=14)
+    ap.add_argument("--population", type=int)
     args = ap.parse_args()
     task, encoding = _load(args.domain, args.problem, args.encoding)
     settings = replace(Settings(**task.domain.settings), seed=0, generations=args.generations)
+    if args.population:
+        settings = replace(settings, population=args.population)
     run = Run(encoding, settings)
     profile = cProfile.Profile()
     t = time.perf_counter()
