@@ -159,7 +159,7 @@ def main() -> int:
         print("shared/benchmarks not found (set SINERGY_SHARED)", file=sys.stderr)
         return 2
     paper = shared / "paper"
-    out = Path(args.out)
+    out = Path(args.out).resolve()  # the peers run in temp folders: generated problems need absolute paths
     every = instances(paper, out)
     if args.list:
         for inst in every:

@@ -191,7 +191,7 @@ def main() -> int:
     )
     start, i = time.time(), 0
     with tempfile.TemporaryDirectory(prefix="scale-instances-") as tmp:
-        gen = Generated(Path(args.instances_dir) if args.instances_dir else Path(tmp), paper, meta)
+        gen = Generated(Path(args.instances_dir).resolve() if args.instances_dir else Path(tmp), paper, meta)
         for fam, n in plan:
             name = f"{fam.key}{n}"
             earlier = {f"{fam.key}{m}" for f, m in plan if f == fam and m < n}
