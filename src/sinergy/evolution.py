@@ -100,7 +100,8 @@ class Settings:
             (self.cache_size >= 0 and self.cache_megabytes >= 0, "cache sizes must not be negative"),
             (self.islands >= 1, "islands must be at least 1"),
             (self.migration_interval >= 1, "migration interval must be at least 1"),
-            (0 <= self.migrants < self.population, "migrants must be in [0, population)"),
+            (self.migrants >= 0, "migrants must not be negative"),
+            (self.islands == 1 or self.migrants < self.population, "migrants must be fewer than the population"),
             (self.fitness in ("goals", "hadd", "hff"), "fitness must be one of goals, hadd, hff"),
         ]
         for ok, message in checks:
