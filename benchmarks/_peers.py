@@ -29,6 +29,7 @@ import importlib.metadata
 import importlib.util
 import json
 import os
+import platform
 import random
 import re
 import resource
@@ -253,6 +254,28 @@ def add_run_options(ap: Any, *, seeds: int, out: str) -> None:
     ap.add_argument("--no-validate", action="store_true", help="do not check the peers' plans with sinergy validate")
     ap.add_argument("--out", default=out, metavar="DIR")
     ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
+
+
+def said(row: dict) -> str:
+    """One run's outcome in a progress line."""
+    s = row.get("status")
+    if s == "solved":
+        return (
+            f"solved {row['seconds']:.3g} s, length {row.get('length')}, {row.get('peak_mb')} MB {row.get('valid', '')}"
+        )
+    return f"{s} {row.get('note', '')}"
+
+
+def report_head(script: str, took: float) -> tuple[str, str]:
+    """A report's first lines: the command that made it with its duration, and the machine and versions."""
+    found = versions()
+    cmd = f"python benchmarks/{script} " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    machine = (
+        f"Machine: {os.cpu_count()} cores, {platform.system()} {platform.machine()},"
+        f" Python {platform.python_version()}. sinergy {found['sinergy']}, up-fast-downward {found['fd']},"
+        f" pyperplan {found['pyperplan']}."
+    )
+    return f"`{cmd}` — {took:.0f} s", machine
 
 
 def grid_size_cap(side: int, extra: list[str]) -> list[str]:

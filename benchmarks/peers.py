@@ -32,10 +32,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
-import os
-import platform
 import re
-import shlex
 import sys
 import time
 from dataclasses import dataclass, field
@@ -192,7 +189,7 @@ def main() -> int:
             row.update(instance=inst.name, series=inst.series, planner="sinergy", seed=seed, load=load)
             row.update(time_limit=args.time_limit, args=" ".join(mine))
             log.add(row)
-            print(f"[{i}/{n_runs}] {inst.name} sinergy seed {seed}: {_said(row)}", file=sys.stderr, flush=True)
+            print(f"[{i}/{n_runs}] {inst.name} sinergy seed {seed}: {P.said(row)}", file=sys.stderr, flush=True)
         earlier = {x.name for x in every if x.series == inst.series and order[x.name] < order[inst.name]}
         for peer in peers:
             i += 1
@@ -212,21 +209,12 @@ def main() -> int:
                     P.PEERS[peer](domain_file, problem_file, args.time_limit, args.memory_limit, not args.no_validate)
                 )
             log.add(row)
-            print(f"[{i}/{n_runs}] {inst.name} {peer}: {_said(row)}", file=sys.stderr, flush=True)
+            print(f"[{i}/{n_runs}] {inst.name} {peer}: {P.said(row)}", file=sys.stderr, flush=True)
     log.close()
     text = table(args, todo, log.rows, meta, peers, time.time() - start)
     (out / "peers.md").write_text(text)
     print(text)
     return 0
-
-
-def _said(row: dict) -> str:
-    s = row.get("status")
-    if s == "solved":
-        return (
-            f"solved {row['seconds']:.3g} s, length {row.get('length')}, {row.get('peak_mb')} MB {row.get('valid', '')}"
-        )
-    return f"{s} {row.get('note', '')}"
 
 
 def table(
@@ -238,14 +226,11 @@ def table(
     took: float,
 ) -> str:
     limit = args.time_limit
-    versions = P.versions()
-    cmd = "python benchmarks/peers.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    command, machine = P.report_head("peers.py", took)
     lines = [
-        f"`{cmd}` — {took:.0f} s",
+        command,
         "",
-        f"Machine: {os.cpu_count()} cores, {platform.system()} {platform.machine()},"
-        f" Python {platform.python_version()}."
-        f" sinergy {versions['sinergy']}, up-fast-downward {versions['fd']}, pyperplan {versions['pyperplan']}.",
+        machine,
         f"Limit {limit:g} s per run; sinergy: seeds 0..{args.seeds - 1}, `--stop-at-first`"
         + (f", `{args.sinergy_args}`" if args.sinergy_args else "")
         + ". Runs were sequential, one process at a time.",

@@ -32,9 +32,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
-import shlex
 import sys
 import tempfile
 import time
@@ -215,7 +212,7 @@ def main() -> int:
                     )
                     row["facts"] = facts
                 log.add(row)
-                print(f"[{i}/{n_runs}] {name} sinergy seed {seed}: {_said(row)}", file=sys.stderr, flush=True)
+                print(f"[{i}/{n_runs}] {name} sinergy seed {seed}: {P.said(row)}", file=sys.stderr, flush=True)
             for peer in peers:
                 i += 1
                 if (name, peer, "0") in done:
@@ -228,7 +225,7 @@ def main() -> int:
                     check = not args.no_validate
                     row.update(P.PEERS[peer](domain_file, problem_file, args.time_limit, args.memory_limit, check))
                 log.add(row)
-                print(f"[{i}/{n_runs}] {name} {peer}: {_said(row)}", file=sys.stderr, flush=True)
+                print(f"[{i}/{n_runs}] {name} {peer}: {P.said(row)}", file=sys.stderr, flush=True)
         took = time.time() - start
         text = report(args, plan, log.rows, gen, ["sinergy", *peers], took)
     log.close()
@@ -236,15 +233,6 @@ def main() -> int:
     figure(plan, log.rows, ["sinergy", *peers], args.time_limit, out / "scale.png")
     print(text)
     return 0
-
-
-def _said(row: dict) -> str:
-    s = row.get("status")
-    if s == "solved":
-        return (
-            f"solved {row['seconds']:.3g} s, length {row.get('length')}, {row.get('peak_mb')} MB {row.get('valid', '')}"
-        )
-    return f"{s} {row.get('note', '')}"
 
 
 def _rows(rows: list[dict[str, str]], fam: Family, n: int, planner: str) -> list[dict[str, str]]:
@@ -266,15 +254,12 @@ def report(
     planners: list[str],
     took: float,
 ) -> str:
-    versions = P.versions()
-    cmd = "python benchmarks/scale.py " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    command, machine = P.report_head("scale.py", took)
     peers = [p for p in planners if p != "sinergy"]
     lines = [
-        f"`{cmd}` — {took:.0f} s",
+        command,
         "",
-        f"Machine: {os.cpu_count()} cores, {platform.system()} {platform.machine()},"
-        f" Python {platform.python_version()}. sinergy {versions['sinergy']}, up-fast-downward {versions['fd']},"
-        f" pyperplan {versions['pyperplan']}. Limit {args.time_limit:g} s per run, runs sequential.",
+        f"{machine} Limit {args.time_limit:g} s per run, runs sequential.",
         "",
         "* sinergy: solved seeds / seeds, median over the solved seeds of the seconds to the first plan (JSON"
         " `first_solution_seconds`, from the start of the evolution) and of its length (`first_solution_length`),"
