@@ -347,7 +347,11 @@ def evolve(
     if workers < 1:
         raise InputError("--workers must be at least 1")
     if settings.islands == 1 and backend == "process":
-        return Run(encoding, settings, on_generation=on_generation).run()
+        run = Run(encoding, settings, on_generation=on_generation)
+        try:
+            return run.run()
+        except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
+            return run.result("interrupted")
     t0 = time.perf_counter()
     runner: Any
     if backend == "ray":

@@ -52,8 +52,8 @@ def solve(
         source=source,
         on_generation=on_generation,
     )
-    simulator = Simulator(encoding, fitness=settings.fitness)
-    plan = simulator.actions(result.program) if result.program else []
+    # the plan is the program's applied steps, whatever the fitness: no relaxed task to build again
+    plan = Simulator(encoding).actions(result.program) if result.program else []
     check = validate_plan(encoding.task, plan)
     reason = check.reason
     if result.solved and not check.valid:
