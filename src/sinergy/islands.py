@@ -125,11 +125,8 @@ class Island:
 
 
 def _execute(island: Island, command: str, until: int, immigrants: Sequence[Program]) -> Report:
-    if command == "start":
-        return island.start()
-    if command == "epoch":
-        return island.epoch(until, immigrants)
-    return island.interrupted()
+    """Run a command ("start" or "epoch") on one island."""
+    return island.start() if command == "start" else island.epoch(until, immigrants)
 
 
 class _Serial:
