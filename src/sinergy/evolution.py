@@ -324,8 +324,8 @@ class Run:
         the simulation resumes from the last of them at or before ``shared``. Returns the
         evaluation and this program's checkpoints (``None`` for a cache hit).
         """
-        key = array(self._code_type, program).tobytes()
-        ev = self._cache.get(key) if self.settings.cache_size else None
+        key = array(self._code_type, program).tobytes() if self.settings.cache_size else b""
+        ev = self._cache.get(key) if key else None
         checkpoints: list[Checkpoint] | None = None
         if ev is None:
             resume = None
@@ -337,7 +337,7 @@ class Run:
                     checkpoints = parent[: i + 1]
             ev = self.simulator.evaluate(program, resume=resume, checkpoints=checkpoints)
             self.evaluations += 1
-            if self.settings.cache_size:
+            if key:  # the cache is on
                 if len(self._cache) >= self.settings.cache_size or self._cache_bytes > self._cache_budget:
                     self._cache.clear()
                     self._cache_bytes = 0
