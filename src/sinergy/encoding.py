@@ -74,7 +74,9 @@ class Encoding:
       or refused) — so that in
       ``(move-briefcase (put-in t3 t5) t7)`` the briefcase moved is the one just loaded (b5), not
       ``convert_to(t3, briefcase)`` as in the paper. A terminal still stands for an object of
-      every type.
+      every type;
+    * ``operators``: only these operators of the domain (by name; default all) — e.g. the
+      navigation operators that solve a refined goal of a hierarchical domain.
     """
 
     def __init__(
@@ -85,12 +87,19 @@ class Encoding:
         compose: str = "leaves",
         turns: str | None = None,
         typed: bool = False,
+        operators: Sequence[str] | None = None,
     ) -> None:
         self.task = task
         if compose not in COMPOSE:
             raise InputError(f"unknown composition {compose!r} (known: {', '.join(COMPOSE)})")
+        if operators is not None:
+            unknown = sorted(set(operators) - {op.name for op in task.operators})
+            if unknown:
+                raise InputError(f"domain {task.domain.name} has no operator {', '.join(unknown)}")
         usable: list[Operator] = []
         for op in task.operators:
+            if operators is not None and op.name not in operators:
+                continue
             empty = [t for t in op.params if task.count(t) == 0]
             if empty:
                 print(

@@ -71,6 +71,12 @@ class Settings:
     seed: int = 0
     time_limit: float | None = None
     stop_at_first: bool = False
+    # more budgets: stop once the run has made ``evaluations`` program evaluations (checked
+    # between generations; with islands, each island stops at its share, ``evaluations //
+    # islands``), and ``after_first`` generations after the first solution (the anytime
+    # shortening, bounded; 0 is ``stop_at_first``)
+    evaluations: int | None = None
+    after_first: int | None = None
     cache_size: int = 100_000  # programs remembered as evaluated, at most ...
     cache_megabytes: int = 32  # ... and at most this much of their packed codes (cache_size 0: no cache)
     incremental: bool = True  # a child resumes from its parent's state before the replaced subtree
@@ -97,6 +103,8 @@ class Settings:
             (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
             (0 <= self.elitism < self.population, "elitism must be in [0, population)"),
             (self.time_limit is None or self.time_limit > 0, "time limit must be positive"),
+            (self.evaluations is None or self.evaluations >= 1, "evaluations must be at least 1"),
+            (self.after_first is None or self.after_first >= 0, "after-first generations must not be negative"),
             (self.cache_size >= 0 and self.cache_megabytes >= 0, "cache sizes must not be negative"),
             (self.islands >= 1, "islands must be at least 1"),
             (self.migration_interval >= 1, "migration interval must be at least 1"),
@@ -244,7 +252,7 @@ class Result:
     generations: int
     evaluations: int
     seconds: float
-    stopped: str  # "generations", "time-limit", "first-solution", "interrupted"
+    stopped: str  # "generations", "evaluations", "time-limit", "first-solution", "interrupted"
     history: list[GenerationStats] = field(default_factory=list)
     first_solution_seconds: float | None = None  # since the run started, when it was evaluated
 
@@ -468,14 +476,21 @@ class Run:
         """Breed generations up to generation ``until``. Returns why the run ended — the
         generation budget, the time limit, the first solution with ``stop_at_first``, or
         ``stop()`` returning true (``"interrupted"``, checked between generations) — or None
-        when it reached ``until`` with budget left."""
+        when it reached ``until`` with budget left (the evaluation budget and ``after_first`` end
+        it too, as ``"evaluations"`` and ``"first-solution"``)."""
         s = self.settings
         select = SELECTION[s.selection]
+        budget = None if s.evaluations is None else max(1, s.evaluations // s.islands)
         while True:
-            if s.stop_at_first and self.first_solution_generation is not None:
+            first = self.first_solution_generation
+            if first is not None and (
+                s.stop_at_first or (s.after_first is not None and self.generation >= first + s.after_first)
+            ):
                 return "first-solution"
             if self.generation >= s.generations:
                 return "generations"
+            if budget is not None and self.evaluations >= budget:
+                return "evaluations"
             if self._out_of_time():
                 return "time-limit"
             if stop is not None and stop():

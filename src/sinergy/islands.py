@@ -48,7 +48,7 @@ __all__ = ["BACKENDS", "Island", "Report", "Source", "evolve", "island_seed"]
 
 BACKENDS = ("process", "ray")
 
-_STOP_ORDER = ("interrupted", "first-solution", "time-limit", "generations")
+_STOP_ORDER = ("interrupted", "first-solution", "time-limit", "evaluations", "generations")
 
 
 def island_seed(seed: int, index: int) -> int:

@@ -241,6 +241,10 @@ class Domain:
     connectives: tuple[str, ...] = ()  # structural GP functions its programs use (e.g. prog2)
     map_problems: bool = False  # reads its problems from text maps (sinergy.maps) too
     map_robots: int = 0  # robots its maps must have (0: any)
+    # problem readers for its own file formats: suffix (".brnp") -> read(path, domain) -> Problem
+    readers: dict[str, Callable[[Any, Domain], Any]] = field(default_factory=dict)
+    # levels of abstraction above this domain (a sinergy.hierarchy.Hierarchy), or None
+    hierarchy: Any = None
     # named encodings: name -> options of sinergy.encoding.Encoding; the first is the default.
     # Empty: "paper" (the paper's encoding) and "typed" (typed subtree values), both with
     # ``connectives``.

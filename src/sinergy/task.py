@@ -12,6 +12,8 @@
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import operator as _operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -20,7 +22,7 @@ from typing import Any
 from .errors import DomainError, InputError
 from .goals import And, Atom, Exists, ForAll, Formula, Not, Or
 from .language import ROOT_TYPE, Domain, Object, Operator, Predicate, World
-from .problem import Problem, check_problem
+from .problem import Fact, Problem, check_problem
 
 __all__ = ["Task", "FastWorld", "GoalSet", "compile_task", "nnf", "MAX_STATE_BYTES"]
 
@@ -120,6 +122,35 @@ class Task:
         self.has_costs = domain.costs
         # the operator bodies over this task's FastWorld: compiled where the domain says how
         self.bodies: list[Callable[..., bool]] = [op.compile(self) if op.compile else op.body for op in self.operators]
+
+    def derive(self, state: bytes | bytearray, goal: Formula, name: str | None = None) -> Task:
+        """This task from another state and towards another goal (a refined goal of a
+        hierarchical domain): the objects, static facts and compiled operator bodies are
+        shared, nothing is compiled again. ``state`` is a state of this task (``world.facts``);
+        ``goal`` a formula over its objects (checked like a problem's goal)."""
+        names = self.names
+        static = [f for f in self.problem.init if self.domain.predicates[f.predicate].static]
+        init = tuple(static) + tuple(Fact(p.name, tuple(names[a] for a in args)) for p, args in self.state_facts(state))
+        problem = dataclasses.replace(self.problem, name=name or self.problem.name, goal=goal, init=init)
+        check_problem(self.domain, dataclasses.replace(problem, init=()), warn=False)  # the goal
+        task = copy.copy(self)
+        task.problem = problem
+        task.init = bytes(state)
+        task.goal = task._compile_goal(goal)
+        return task
+
+    def state_facts(self, state: bytes | bytearray) -> list[tuple[Predicate, tuple[int, ...]]]:
+        """The changeable facts that hold in ``state``, as (predicate, object ids)."""
+        out = []
+        for lay in self.layouts:
+            if lay.predicate.static:
+                continue
+            start = lay.offset
+            k = state.find(1, start, start + lay.size)
+            while k >= 0:
+                out.append((lay.predicate, self.fact_args(lay.predicate, k)))
+                k = state.find(1, k + 1, start + lay.size)
+        return out
 
     def body(self, op: Operator) -> Callable[..., bool]:
         """The body of ``op`` to run on this task's :class:`FastWorld` (compiled for PDDL)."""

@@ -21,6 +21,7 @@ __all__ = ["BUILTIN", "load_domain", "load_domain_file"]
 
 BUILTIN: dict[str, str] = {
     "briefcase": "sinergy.domains.briefcase",
+    "brnp": "sinergy.domains.brnp",
     "robot": "sinergy.domains.robot",
     "two-robots": "sinergy.domains.two_robots",
 }

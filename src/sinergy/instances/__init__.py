@@ -1,6 +1,7 @@
 """Built-in problem instances, by name.
 
-``fig3`` (the paper's Fig. 3) and ``demo`` ship with the package. The paper's benchmark
+``fig3`` (the paper's Fig. 3), ``demo`` and the hierarchical BRNP instances ``BRNP-small``,
+``BRNP-medium`` and ``BRNP-large`` (:mod:`sinergy.domains.brnp`) ship with the package. The paper's benchmark
 instances (``RNP-1`` … ``RNP-8``, ``2RNP-1`` … ``2RNP-5`` and ``BP-1`` … ``BP-7``, Tables
 4–6) are read from the shared benchmark folder
 ``shared/benchmarks/paper/`` beside the repository — found through ``$SINERGY_SHARED``, or
@@ -51,6 +52,14 @@ BUILTIN: dict[str, Instance] = {
     },
     **{f"RNP-{i}": Instance(f"RNP-{i}", "robot", shared=f"paper/maps/rnp-{i}.map") for i in range(1, 9)},
     **{f"2RNP-{i}": Instance(f"2RNP-{i}", "two-robots", shared=f"paper/maps/2rnp-{i}.map") for i in range(1, 6)},
+    **{
+        f"BRNP-{size}": Instance(f"BRNP-{size}", "brnp", packaged=f"brnp-{size}.brnp", description=d)
+        for size, d in (
+            ("small", "8x8, 6 blocks, 3 objects"),
+            ("medium", "20x20, 60 blocks, 5 objects"),
+            ("large", "100x100, RNP-8's 18 blocks, 10 objects"),
+        )
+    },
 }
 
 
@@ -94,7 +103,11 @@ def instance_path(name: str) -> Path | None:
 
 
 def load_problem(path: Path, domain: Domain) -> Problem:
-    """Read a problem file for ``domain``: a text map for grid domains, else PDDL."""
+    """Read a problem file for ``domain``: its own format (``domain.readers``), a text map for
+    grid domains, else PDDL."""
+    reader = domain.readers.get(path.suffix.lower())
+    if reader is not None:
+        return reader(path, domain)
     if domain.map_problems and path.suffix == ".map":
         from ..domains.grid import grid_problem
         from ..maps import read_map

@@ -1,0 +1,440 @@
+"""BRNP: the briefcase problem on a robot-navigation grid, with two levels of abstraction (the
+paper's Section 7).
+
+The world (the lowest level, ``navigation``): the grid of :mod:`sinergy.domains.grid` with its
+blocks and one robot ``r`` carrying the briefcase, and objects lying in cells. Operators:
+
+* ``move-north|south|east|west`` and ``push-north|south|east|west``: the RNP moves (a carried
+  object travels with the robot; objects lying in cells never stand in the way, and a block may
+  be pushed over one);
+* ``(put-in o)``: the object ``o`` lies in the robot's cell: it goes into the briefcase;
+* ``(take-out o)``: ``o`` is in the briefcase: it is left in the robot's cell.
+
+Goals are ``(obj-at o c)``: object ``o`` lies (out of the briefcase) in cell ``c``. The flat
+fitness (for plain GP on this level, ``--flat``) adds, for every object not delivered, 1 for
+each put-in/take-out it still needs and the Manhattan distance from where it is (the robot's
+cell when carried) to its destination, plus the robot's distance to the nearest object still to
+fetch or to deliver.
+
+The level above (``delivery``) is the briefcase problem: places (the cells where objects lie,
+their destinations, and the robot's cell), ``(move-to r p)``, ``(put-in o r)``,
+``(take-out o r)``; a move costs the Manhattan distance between the places, put-in and take-out
+1, so that GP, after a first plan, prefers short tours. Refinement: ``(move-to r c3-4)``
+becomes the goal ``(at r c3-4)``, solved by GP with the eight navigation operators from the
+state the earlier steps left; ``(put-in o r)`` and ``(take-out o r)`` are the same steps below.
+
+Problems are ``.brnp`` files: a text map (``.`` free, ``#`` block, ``R`` the robot), then one
+line per object, ``NAME at X Y to X Y`` (its cell and its destination; ``x`` the column from
+the west edge, ``y`` the row from the south edge, as in :mod:`sinergy.maps`); ``;`` starts a
+comment line::
+
+    ; a 4x3 corridor
+    ....
+    .##.
+    R...
+    o1 at 3 0 to 0 2
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from sinergy import Domain, Object, World
+from sinergy.domains.grid import grid_domain, grid_operators, grid_problem
+from sinergy.errors import InputError
+from sinergy.goals import And, Atom
+from sinergy.hierarchy import Goal, Hierarchy, Steps
+from sinergy.maps import GridMap
+from sinergy.problem import Fact, Problem
+from sinergy.task import FastWorld, Task
+
+__all__ = ["BriefcaseMap", "domain", "delivery", "format_brnp", "hierarchy", "parse_brnp", "read_brnp"]
+
+Cell = tuple[int, int]
+
+# -- the world: the lowest level ---------------------------------------------------------
+domain, grid = grid_domain("brnp", robots=1, encodings={"prog2": {"connectives": ("prog2",)}}, population=200)
+
+
+@domain.concept("obj")
+class Item(Object):
+    """An object to carry."""
+
+
+def _xy(w: World, cell: int) -> tuple[int, int]:
+    first = w.objects(grid.coord)[0]
+    x, y = w.value(grid.x_of, cell), w.value(grid.y_of, cell)
+    assert x is not None and y is not None
+    return x - first, y - first
+
+
+def _distance(w: World, a: int, b: int) -> int:
+    (ax, ay), (bx, by) = _xy(w, a), _xy(w, b)
+    return abs(ax - bx) + abs(ay - by)
+
+
+def flat_fitness(w: World, goals: Sequence[tuple[int, ...]]) -> float:
+    """How far the world is from delivering every object (see the module docstring)."""
+    robot = w.value(grid.at, w.objects(grid.robot)[0])
+    if robot is None:
+        return float(sum(3 for _ in goals))
+    total = 0
+    nearest: int | None = None
+    for o, dest in goals:
+        if w.is_fact(carried, o):
+            where, need, target = robot, 1, dest
+        else:
+            here = w.value(obj_at, o)
+            if here == dest:
+                continue
+            assert here is not None
+            where, need, target = here, 2, here
+        total += need + _distance(w, where, dest)
+        d = _distance(w, robot, target)
+        nearest = d if nearest is None else min(nearest, d)
+    return float(total + (nearest or 0))
+
+
+obj_at = domain.predicate("obj-at", Item, grid.cell, fitness=flat_fitness)
+carried = domain.predicate("carried", Item)
+
+
+def _robot(w: World) -> int:
+    return w.objects(grid.robot)[0]
+
+
+grid_operators(domain, grid, robot=_robot)
+NAVIGATION = tuple(f"{act}-{d}" for act in ("move", "push") for d in ("north", "south", "east", "west"))
+
+
+def _compile_put_in(task: Task) -> object:
+    cells, items = task.objects(grid.cell), task.objects(Item)
+    lo, n = cells.start, len(cells)
+    row = task.layout(grid.at).fid(task.objects(grid.robot)[0], lo)
+    lay = task.layout(obj_at)
+    rows = [lay.fid(o, lo) for o in items]
+    held = task.layout(carried).fid(items.start)
+    first = items.start
+
+    def put_in_fast(world: FastWorld, o: int) -> bool:
+        f = world.facts
+        here = f.find(1, row, row + n)
+        if here < 0:
+            return False
+        fid = rows[o - first] + here - row
+        if not f[fid]:
+            return False
+        f[fid] = 0
+        f[held + o - first] = 1
+        world.changes += 2
+        return True
+
+    return put_in_fast
+
+
+def _compile_take_out(task: Task) -> object:
+    cells, items = task.objects(grid.cell), task.objects(Item)
+    lo, n = cells.start, len(cells)
+    row = task.layout(grid.at).fid(task.objects(grid.robot)[0], lo)
+    lay = task.layout(obj_at)
+    rows = [lay.fid(o, lo) for o in items]
+    held = task.layout(carried).fid(items.start)
+    first = items.start
+
+    def take_out_fast(world: FastWorld, o: int) -> bool:
+        f = world.facts
+        if not f[held + o - first]:
+            return False
+        here = f.find(1, row, row + n)
+        if here < 0:
+            return False
+        f[held + o - first] = 0
+        f[rows[o - first] + here - row] = 1
+        world.changes += 2
+        return True
+
+    return take_out_fast
+
+
+@domain.operator("put-in", compile=_compile_put_in)  # type: ignore[arg-type]
+def put_in(w: World, o: Item) -> bool:
+    here = w.value(grid.at, _robot(w))
+    if here is None or not w.is_fact(obj_at, o, here):
+        return False
+    w.delete_fact(obj_at, o, here)
+    w.add_fact(carried, o)
+    return True
+
+
+@domain.operator("take-out", compile=_compile_take_out)  # type: ignore[arg-type]
+def take_out(w: World, o: Item) -> bool:
+    here = w.value(grid.at, _robot(w))
+    if here is None or not w.is_fact(carried, o):
+        return False
+    w.delete_fact(carried, o)
+    w.add_fact(obj_at, o, here)
+    return True
+
+
+# -- the level above: delivery --------------------------------------------------------------
+delivery = Domain("brnp-delivery", functions={"distance": ("place", "place")}, costs=True)
+
+
+@delivery.concept("robot")
+class Agent(Object):
+    """The robot with the briefcase."""
+
+
+@delivery.concept("place")
+class Place(Object):
+    """A cell where an object lies or must go, or where the robot is."""
+
+
+@delivery.concept("obj")
+class Thing(Object):
+    """An object to carry."""
+
+
+def _steps_left(w: World, goals: Sequence[tuple[int, ...]]) -> float:
+    """Delivery fitness: for each goal (obj-at o p) not reached, 1 if o is in the briefcase
+    (a take-out to go), 2 if it lies elsewhere (a put-in and a take-out)."""
+    total = 0
+    for o, p in goals:
+        if not w.is_fact(lies_at, o, p):
+            total += 1 if w.subjects(inside, o) or w.values(inside, o) else 2
+    return float(total)
+
+
+robot_at = delivery.predicate("robot-at", Agent, Place)
+lies_at = delivery.predicate("obj-at", Thing, Place, fitness=_steps_left)
+inside = delivery.predicate("carried", Thing, Agent)
+
+
+@delivery.operator("move-to")
+def move_to(w: World, r: Agent, p: Place) -> bool:
+    here = w.value(robot_at, r)
+    if here is None or here == p:
+        return False
+    w.delete_fact(robot_at, r, here)
+    w.add_fact(robot_at, r, p)
+    w.add_cost(w.number("distance", here, p) or 0.0)
+    return True
+
+
+@delivery.operator("put-in")
+def put_in_briefcase(w: World, o: Thing, r: Agent) -> bool:
+    here = w.value(robot_at, r)
+    if here is None or not w.is_fact(lies_at, o, here):
+        return False
+    w.delete_fact(lies_at, o, here)
+    w.add_fact(inside, o, r)
+    w.add_cost(1.0)
+    return True
+
+
+@delivery.operator("take-out")
+def take_out_of_briefcase(w: World, o: Thing, r: Agent) -> bool:
+    here = w.value(robot_at, r)
+    if here is None or not w.is_fact(inside, o, r):
+        return False
+    w.delete_fact(inside, o, r)
+    w.add_fact(lies_at, o, here)
+    w.add_cost(1.0)
+    return True
+
+
+def delivery_problem(w: World, problem: Problem) -> Problem:
+    """The delivery problem of a BRNP world in its current state: the places are the robot's
+    cell, the cells where objects lie and the destinations of the goals."""
+    robots = list(w.objects(grid.robot))
+    where = {r: w.value(grid.at, r) for r in robots}
+    destinations: list[tuple[str, str]] = []
+    for atom in _atoms(problem.goal):
+        if atom.predicate != "obj-at":
+            raise InputError(f"BRNP goals are (obj-at OBJECT CELL), not ({' '.join((atom.predicate, *atom.args))})")
+        destinations.append((atom.args[0], atom.args[1]))
+    init: list[Fact] = []
+    places: set[int] = {c for c in where.values() if c is not None}
+    for r, c in where.items():
+        if c is not None:
+            init.append(Fact("robot-at", (w.name(r), w.name(c))))
+    for o in w.objects(Item):
+        if w.is_fact(carried, o):
+            init.append(Fact("carried", (w.name(o), w.name(robots[0]))))
+            continue
+        c = w.value(obj_at, o)
+        if c is not None:
+            places.add(c)
+            init.append(Fact("obj-at", (w.name(o), w.name(c))))
+    places |= {w.object_named(d) for _, d in destinations}
+    ordered = sorted(places)
+    numbers = tuple(
+        ("distance", (w.name(a), w.name(b)), float(_distance(w, a, b))) for a in ordered for b in ordered if a != b
+    )
+    objects = (
+        tuple((w.name(r), "robot") for r in robots)
+        + tuple((w.name(c), "place") for c in ordered)
+        + tuple((w.name(o), "obj") for o in w.objects(Item))
+    )
+    goal = And(tuple(Atom("obj-at", (o, d)) for o, d in destinations))
+    return Problem(f"{problem.name}-delivery", delivery.name, objects, tuple(init), goal, numbers=numbers)
+
+
+def _atoms(formula: object) -> list[Atom]:
+    if isinstance(formula, Atom):
+        return [formula]
+    if isinstance(formula, And):
+        return [a for part in formula.parts for a in _atoms(part)]
+    raise InputError("BRNP goals are a conjunction of (obj-at OBJECT CELL) atoms")
+
+
+# GP settings of each level. Delivery (a briefcase problem of up to 2n+1 places for n objects):
+# 200 individuals, 100 generations of shortening the tour after the first plan (BRNP-large, 3
+# seeds: first plans at generations 158-702 with 200, 225-1000+ with 100); navigation: the robot
+# domain's 25 individuals and tournaments of 7, and 100 generations of shortening (BRNP-medium, 3
+# seeds: median plan 155 steps, against 380 with 30).
+hierarchy = Hierarchy(
+    domain,
+    "navigation",
+    operators=NAVIGATION,
+    settings={"population": 25, "tournament_size": 7, "generations": 1000, "after_first": 100},
+)
+top = hierarchy.level(
+    "delivery",
+    delivery,
+    abstract=delivery_problem,
+    settings={"population": 200, "generations": 1000, "after_first": 100},
+)
+
+
+@top.refine("move-to")
+def _refine_move_to(w: World, robot: str, place: str) -> Goal:
+    return Goal(("at", robot, place))
+
+
+@top.refine("put-in")
+def _refine_put_in(w: World, obj: str, robot: str) -> Steps:
+    return Steps(("put-in", obj))
+
+
+@top.refine("take-out")
+def _refine_take_out(w: World, obj: str, robot: str) -> Steps:
+    return Steps(("take-out", obj))
+
+
+# -- problem files ---------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class BriefcaseMap:
+    """A BRNP instance: the grid (its goal is unused: the robot has none) and the objects, each
+    ``(name, cell, destination)``."""
+
+    grid: GridMap
+    objects: tuple[tuple[str, Cell, Cell], ...]
+
+
+_OBJECT = re.compile(r"^([a-z][a-z0-9_-]*)\s+at\s+(\d+)\s+(\d+)\s+to\s+(\d+)\s+(\d+)$")
+
+
+def parse_brnp(text: str, *, file: str | None = None, name: str | None = None) -> BriefcaseMap:
+    """Read a ``.brnp`` text (see the module docstring); errors name the file and line."""
+    if name is None:
+        name = Path(file).stem if file is not None else "brnp"
+    rows: list[tuple[int, str]] = []
+    objects: list[tuple[str, Cell, Cell, int]] = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith(";"):
+            continue
+        if " " not in line and "\t" not in line:
+            if objects:
+                raise InputError("grid row after the object lines", file=file, line=number)
+            bad = next((i for i, ch in enumerate(line) if ch not in ".#R"), None)
+            if bad is not None:
+                raise InputError(
+                    f"unknown character {line[bad]!r} in column {bad + 1} (expected . # R)",
+                    file=file,
+                    line=number,
+                    column=bad + 1,
+                )
+            if rows and len(line) != len(rows[0][1]):
+                raise InputError(
+                    f"row of width {len(line)}, but the first row (line {rows[0][0]}) has width {len(rows[0][1])}",
+                    file=file,
+                    line=number,
+                )
+            rows.append((number, line))
+            continue
+        match = _OBJECT.match(line)
+        if match is None:
+            raise InputError(f"malformed object line {line!r} (expected 'NAME at X Y to X Y')", file=file, line=number)
+        obj, x, y, dx, dy = match.group(1), *map(int, match.groups()[1:])
+        if any(obj == o[0] for o in objects):
+            raise InputError(f"object {obj} is given twice", file=file, line=number)
+        objects.append((obj, (x, y), (dx, dy), number))
+    if not rows:
+        raise InputError("empty BRNP file: no grid rows", file=file, line=1)
+    width, height = len(rows[0][1]), len(rows)
+    blocks = frozenset((x, height - 1 - r) for r, (_, row) in enumerate(rows) for x, ch in enumerate(row) if ch == "#")
+    starts = [(x, height - 1 - r, n) for r, (n, row) in enumerate(rows) for x, ch in enumerate(row) if ch == "R"]
+    if len(starts) != 1:
+        at = starts[1][2] if starts else rows[0][0]
+        raise InputError(f"a BRNP map has one robot 'R', this one has {len(starts)}", file=file, line=at)
+    robot = (starts[0][0], starts[0][1])
+    if not objects:
+        raise InputError("no object lines ('NAME at X Y to X Y')", file=file, line=rows[-1][0])
+    for obj, cell, dest, number in objects:
+        for what, (x, y) in (("cell", cell), ("destination", dest)):
+            if not (0 <= x < width and 0 <= y < height):
+                raise InputError(
+                    f"object {obj}: {what} ({x}, {y}) outside the {width}x{height} grid", file=file, line=number
+                )
+            if (x, y) in blocks:
+                raise InputError(f"object {obj}: {what} ({x}, {y}) is on a block", file=file, line=number)
+    grid_map = GridMap(name, width, height, blocks, (robot,), (robot,), source=file)
+    return BriefcaseMap(grid_map, tuple((o, c, d) for o, c, d, _ in objects))
+
+
+def read_brnp(path: str | Path) -> BriefcaseMap:
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
+        raise InputError(f"cannot read the BRNP file: {reason}", file=str(path)) from error
+    return parse_brnp(text, file=str(path))
+
+
+def format_brnp(m: BriefcaseMap, comment: str | None = None) -> str:
+    """The text of a BRNP instance (``parse_brnp(format_brnp(m))`` gives ``m`` back)."""
+    g = m.grid
+    rows = [["."] * g.width for _ in range(g.height)]
+    for x, y in g.blocks:
+        rows[g.height - 1 - y][x] = "#"
+    rx, ry = g.starts[0]
+    rows[g.height - 1 - ry][rx] = "R"
+    head = comment or f"{g.name}: {g.width}x{g.height}, {len(g.blocks)} blocks, {len(m.objects)} objects"
+    lines = [f"; {head}", *("".join(r) for r in rows)]
+    lines += [f"{o} at {c[0]} {c[1]} to {d[0]} {d[1]}" for o, c, d in m.objects]
+    return "\n".join(lines) + "\n"
+
+
+def brnp_problem(m: BriefcaseMap) -> Problem:
+    """The lowest-level problem of a BRNP instance."""
+    base = grid_problem(m.grid, domain.name)
+
+    def cell(c: Cell) -> str:
+        return f"c{c[0]}-{c[1]}"
+
+    objects = base.objects + tuple((o, "obj") for o, _, _ in m.objects)
+    init = base.init + tuple(Fact("obj-at", (o, cell(c))) for o, c, _ in m.objects)
+    goal = And(tuple(Atom("obj-at", (o, cell(d))) for o, _, d in m.objects))
+    return Problem(m.grid.name, domain.name, objects, init, goal, source=m.grid.source)
+
+
+def _read_problem(path: Path, _: Domain) -> Problem:
+    return brnp_problem(read_brnp(path))
+
+
+domain.readers[".brnp"] = _read_problem
