@@ -91,6 +91,8 @@ class Encoding:
             raise InputError(f"unknown composition {compose!r} (known: {', '.join(COMPOSE)})")
         usable: list[Operator] = []
         for op in task.operators:
+            if op.needs is not None and task.count(op.needs) == 0:
+                continue  # the operator does not exist for this problem (e.g. wait without mobile blocks)
             empty = [t for t in op.params if task.count(t) == 0]
             if empty:
                 print(

@@ -28,6 +28,16 @@ A domain is one ordinary Python file (the paper's Fig. 2, made pythonic and type
         w.add_fact(inside, o, b)          # effects
         return True
 
+A domain may also declare **processes**, changes of the world that happen after every applied
+plan step whatever the plan does (e.g. blocks that move along their routes)::
+
+    @domain.process("drift", compile=make_fast_drift)   # compile is optional
+    def drift(w: World) -> None:
+        ...                               # change facts with w.add_fact / w.delete_fact
+
+and operators that exist only on problems with instances of a concept
+(``@domain.operator("wait", needs=Mobile)``).
+
 Objects are integers typed by their concept (a concept class subclasses ``int``); an
 operator receives objects of its parameters' concepts and returns ``True`` when it applied,
 ``False`` when its preconditions failed (it must then have changed nothing). Operators,
@@ -54,6 +64,7 @@ __all__ = [
     "Object",
     "Operator",
     "Predicate",
+    "Process",
     "Type",
     "World",
     "unsatisfied_goals",
@@ -124,6 +135,9 @@ class Operator:
     compile: Callable[[Any], Callable[..., bool]] | None = None
     # explain(world, *objects) -> why the step does not apply, in words (for validation)
     explain: Callable[..., str] | None = None
+    # a concept the operator needs instances of: on problems without any, it does not exist
+    # (the encoding leaves it out silently), e.g. the grid domains' ``wait`` needs ``mobile``
+    needs: str | None = None
 
     @property
     def arity(self) -> int:
@@ -131,6 +145,33 @@ class Operator:
 
     def __repr__(self) -> str:
         return f"Operator({self.name}/{self.arity})"
+
+
+ProcessBody = Callable[[Any], None]
+"""``f(world) -> None``: what a process does to the world after one applied plan step (a
+:class:`World`; a compiled body may take the task's :class:`~sinergy.task.FastWorld` only)."""
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Process:
+    """A process: something that changes the world after every applied plan step, whatever
+    the plan does (the grid domains' mobile blocks).
+
+    ``body(world)`` runs on any :class:`World`. ``compile(task)``, if given, returns a faster
+    body for that task's :class:`~sinergy.task.FastWorld`, or ``None``: the process does nothing
+    on that task (then no operator body is wrapped, so problems without the dynamics run
+    exactly as before). Processes run in declaration order, after every operator call that
+    returned ``True``; plans hold only applied steps, so time is counted in plan steps.
+    """
+
+    name: str
+    body: ProcessBody
+    index: int
+    source: str | None = None
+    compile: Callable[[Any], ProcessBody | None] | None = None
+
+    def __repr__(self) -> str:
+        return f"Process({self.name})"
 
 
 class World(ABC):
@@ -236,6 +277,8 @@ class Domain:
     types: dict[str, Type] = field(default_factory=lambda: {ROOT_TYPE: Type(ROOT_TYPE, None)})
     predicates: dict[str, Predicate] = field(default_factory=dict)
     operators: dict[str, Operator] = field(default_factory=dict)
+    # processes (:class:`Process`) in declaration order: they run after every applied step
+    processes: dict[str, Process] = field(default_factory=dict)
     constants: dict[str, str] = field(default_factory=dict)  # PDDL constants: name -> type
     source: str | None = None
     connectives: tuple[str, ...] = ()  # structural GP functions its programs use (e.g. prog2)
@@ -364,11 +407,19 @@ class Domain:
 
     @overload
     def operator(
-        self, name_or_function: str | None = None, *, compile: Callable[[Any], Callable[..., bool]] | None = None
+        self,
+        name_or_function: str | None = None,
+        *,
+        compile: Callable[[Any], Callable[..., bool]] | None = None,
+        needs: type[Object] | str | None = None,
     ) -> Callable[[F], F]: ...
 
     def operator(
-        self, name_or_function: Any = None, *, compile: Callable[[Any], Callable[..., bool]] | None = None
+        self,
+        name_or_function: Any = None,
+        *,
+        compile: Callable[[Any], Callable[..., bool]] | None = None,
+        needs: type[Object] | str | None = None,
     ) -> Any:
         """Declare a planning operator from a function ``f(world, arg: Concept, ...) -> bool``.
 
@@ -380,6 +431,8 @@ class Domain:
         ``world.facts`` a bytearray; see ``task.layout(predicate)``). The simulator runs the
         compiled body; validation and the reference simulator run ``f`` itself, and
         ``tests/test_reference.py`` checks the two agree.
+
+        ``needs``: a concept; the operator exists only for problems with instances of it.
         """
 
         def register(function: F, name: str | None) -> F:
@@ -394,7 +447,7 @@ class Domain:
                 if annotation is None:
                     raise DomainError(f"operator {op_name}: parameter {parameter.name} has no concept annotation")
                 types.append(self._concept_of_annotation(op_name, parameter.name, annotation, function))
-            self.add_operator(op_name, tuple(types), function, source=_where(function), compile=compile)
+            self.add_operator(op_name, tuple(types), function, source=_where(function), compile=compile, needs=needs)
             return function
 
         if callable(name_or_function):
@@ -430,8 +483,11 @@ class Domain:
         source: str | None = None,
         compile: Callable[[Any], Callable[..., bool]] | None = None,
         explain: Callable[..., str] | None = None,
+        needs: type[Object] | str | None = None,
     ) -> Operator:
-        """Declare an operator by name and parameter types (what :meth:`operator` uses)."""
+        """Declare an operator by name and parameter types (what :meth:`operator` uses).
+
+        ``needs``: a concept the operator needs instances of (see :attr:`Operator.needs`)."""
         if not _NAME.match(name):
             raise DomainError(f"operator name {name!r} is not a valid name")
         if name in self.operators:
@@ -439,9 +495,42 @@ class Domain:
         for t in params:
             if t not in self.types:
                 raise DomainError(f"operator {name}: unknown concept {t}")
-        op = Operator(name, params, body, len(self.operators), source, compile, explain)
+        needed = None if needs is None else self.type_name(needs)
+        op = Operator(name, params, body, len(self.operators), source, compile, explain, needed)
         self.operators[name] = op
         return op
+
+    # -- processes --------------------------------------------------------------------
+    def process(
+        self, name: str, *, compile: Callable[[Any], ProcessBody | None] | None = None
+    ) -> Callable[[ProcessBody], ProcessBody]:
+        """Declare a process from a function ``f(world) -> None`` run after every applied
+        plan step (see :class:`Process`): ``@domain.process("drift", compile=make)``."""
+
+        def register(function: ProcessBody) -> ProcessBody:
+            self.add_process(name, function, source=_where(function), compile=compile)
+            return function
+
+        return register
+
+    def add_process(
+        self,
+        name: str,
+        body: ProcessBody,
+        *,
+        source: str | None = None,
+        compile: Callable[[Any], ProcessBody | None] | None = None,
+    ) -> Process:
+        """Declare a process by name (what :meth:`process` uses)."""
+        if not _NAME.match(name):
+            raise DomainError(f"process name {name!r} is not a valid name")
+        if name in self.processes:
+            raise DomainError(f"process {name} is declared twice")
+        if not callable(body):
+            raise DomainError(f"process {name}: its body must be a function f(world) -> None")
+        p = Process(name, body, len(self.processes), source, compile)
+        self.processes[name] = p
+        return p
 
     def validate(self) -> None:
         """Check that the domain can plan: at least one operator."""

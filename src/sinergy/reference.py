@@ -2,7 +2,8 @@
 
 Every program runs from the initial state on a :class:`~sinergy.validate.ReferenceWorld` (a set
 of fact tuples by name, type-checked at every call), with the domain's own operator bodies (for
-PDDL domains, the formula interpreter), arguments bound by :meth:`Encoding.bind` call by call,
+PDDL domains, the formula interpreter) followed by the plain bodies of the task's processes after
+every applied step, arguments bound by :meth:`Encoding.bind` call by call,
 no compiled operator, no checkpoint and no cache; fitness is computed from the goal's atoms on
 that world. The fast :class:`~sinergy.simulator.Simulator` must agree with it on every program
 (``tests/test_reference.py``), and ``benchmarks/speed.py`` measures the fast one against it.
@@ -52,7 +53,7 @@ class ReferenceSimulator:
             stack.append(enc.node_value(c, values, objects))
             self.calls += 1
             try:
-                applied = enc.operators[c].body(world, *objects)
+                applied = task.plain_body(enc.operators[c])(world, *objects)
             except Exception:
                 return Evaluation(WORST, False, len(plan), raised=True), plan, world
             if applied is True:

@@ -118,7 +118,8 @@ class Simulator:
         """``fitness``: ``goals`` (the predicates' fitness functions; by default unsatisfied goal
         atoms), or ``hadd`` / ``hff`` (PDDL domains: :mod:`sinergy.heuristics`). ``compiled``:
         run the operators' compiled bodies (PDDL schemas, a Python domain's ``compile``), else
-        their plain bodies on the same integer-coded world (to measure what compiling gains)."""
+        their plain bodies on the same integer-coded world (to measure what compiling gains);
+        either way the task's processes run after every applied step (compiled or plain)."""
         self.encoding = encoding
         self.compiled = compiled
         self.task = encoding.task
@@ -151,7 +152,7 @@ class Simulator:
         parameters (:meth:`Encoding.bind`), runs it and returns its verdict."""
         enc = self.encoding
         op = enc.operators[code]
-        body = self.task.body(op) if self.compiled else op.body
+        body = self.task.body(op) if self.compiled else self.task.plain_body(op)
         if enc.is_connective(code):
             return body  # called with the argument values alone: no world, no conversion
         world = self.world

@@ -19,10 +19,10 @@ from typing import Any
 
 from .errors import DomainError, InputError
 from .goals import And, Atom, Exists, ForAll, Formula, Not, Or
-from .language import ROOT_TYPE, Domain, Object, Operator, Predicate, World
+from .language import ROOT_TYPE, Domain, Object, Operator, Predicate, Process, World
 from .problem import Problem, check_problem
 
-__all__ = ["Task", "FastWorld", "GoalSet", "compile_task", "nnf", "MAX_STATE_BYTES"]
+__all__ = ["Task", "FastWorld", "GoalSet", "compile_task", "nnf", "with_processes", "MAX_STATE_BYTES"]
 
 MAX_STATE_BYTES = 1 << 28
 """A task whose changeable facts need more bytes than this is refused at compile time."""
@@ -118,13 +118,35 @@ class Task:
             if name in self.numbers:
                 self.numbers[name][tuple(self.object_id[a] for a in args)] = value
         self.has_costs = domain.costs
-        # the operator bodies over this task's FastWorld: compiled where the domain says how
-        self.bodies: list[Callable[..., bool]] = [op.compile(self) if op.compile else op.body for op in self.operators]
+        # the processes active on this task, in declaration order: (process, its fast body);
+        # a process whose compile gives None does nothing here and is left out
+        self.processes: list[tuple[Process, Callable[[Any], None]]] = []
+        for process in domain.processes.values():
+            fast = process.compile(self) if process.compile else process.body
+            if fast is not None:
+                self.processes.append((process, fast))
+        # the operator bodies over this task's FastWorld: compiled where the domain says how,
+        # followed by the active processes after every applied step
+        fast_runs = [fast for _, fast in self.processes]
+        plain_runs = [process.body for process, _ in self.processes]
+        self.bodies: list[Callable[..., bool]] = [
+            with_processes(op.compile(self) if op.compile else op.body, fast_runs) for op in self.operators
+        ]
+        # the plain bodies (for validation, the reference simulator and plain simulation)
+        self.plain_bodies: list[Callable[..., bool]] = [with_processes(op.body, plain_runs) for op in self.operators]
 
     def body(self, op: Operator) -> Callable[..., bool]:
-        """The body of ``op`` to run on this task's :class:`FastWorld` (compiled for PDDL)."""
+        """The body of ``op`` to run on this task's :class:`FastWorld` (compiled for PDDL),
+        with the task's active processes after an applied step."""
         if op.index < len(self.operators) and self.operators[op.index] is op:
             return self.bodies[op.index]
+        return op.body
+
+    def plain_body(self, op: Operator) -> Callable[..., bool]:
+        """The plain body of ``op`` (runs on any :class:`World`), with the plain bodies of the
+        task's active processes after an applied step."""
+        if op.index < len(self.operators) and self.operators[op.index] is op:
+            return self.plain_bodies[op.index]
         return op.body
 
     # -- objects ----------------------------------------------------------------------
@@ -407,6 +429,34 @@ class FastWorld(World):
 
     def add_cost(self, amount: float) -> None:
         self.cost += amount
+
+
+def with_processes(body: Callable[..., bool], processes: Sequence[Callable[[Any], None]]) -> Callable[..., bool]:
+    """``body`` followed, when it returns ``True`` (applied), by ``processes`` in order; its
+    return value is passed on untouched (so the simulator still sees a non-bool or a ``False``
+    that changed the world). Without processes, ``body`` itself."""
+    if not processes:
+        return body
+    if len(processes) == 1:
+        (only,) = processes
+
+        def then_one(world: Any, *args: Any) -> Any:
+            r = body(world, *args)
+            if r is True:
+                only(world)
+            return r
+
+        return then_one
+    runs = tuple(processes)
+
+    def then_all(world: Any, *args: Any) -> Any:
+        r = body(world, *args)
+        if r is True:
+            for run in runs:
+                run(world)
+        return r
+
+    return then_all
 
 
 def goal_counter(fids: Sequence[int]) -> Callable[[bytearray], int]:

@@ -3,7 +3,9 @@
 The state is a set of fact tuples ``(predicate, name, ...)``; every world call checks the
 predicate's arity and argument types. A plan is a list of ``(operator, object names)``; it is
 valid when every step's preconditions hold in turn from the initial state and the goal holds
-at the end. Every plan sinergy prints as a solution has passed :func:`validate_plan`.
+at the end. After every applied step the domain's processes run (their plain bodies), so a plan is
+checked in the dynamic world it will execute in.
+Every plan sinergy prints as a solution has passed :func:`validate_plan`.
 """
 
 from __future__ import annotations
@@ -218,7 +220,7 @@ def validate_plan(task: Task, plan: Sequence[tuple[str, Sequence[str]]]) -> Plan
             objects.append(o)
         before = set(world.facts)
         try:
-            applied = op.body(world, *objects)
+            applied = task.plain_body(op)(world, *objects)
         except DomainError as error:
             return PlanCheck(False, i, f"step {i} {text}: {error}")
         except Exception as error:
