@@ -14,7 +14,8 @@ from sinergy import experiments
     "text, line, what",
     [
         ("R..\n.#\n..G\n", 2, "row of width 2"),  # ragged rows
-        ("R.x\n..G\n", 1, "unknown character 'x' in column 3"),
+        ("R.X\n..G\n", 1, "unknown character 'X' in column 3"),  # lowercase letters are mobile blocks now
+        ("R.x\n..G\n", 1, "mobile block 'x' in column 3 has no trajectory line"),
         ("...\n..G\n", 1, "no robot start 'R'"),
         ("R.R\n..G\n", 1, "duplicate 'R' in column 3"),
         ("R..\n...\n", 1, "no destination 'G'"),

@@ -8,6 +8,7 @@ the plan and fitness the reference gives from scratch, on any program.
 from __future__ import annotations
 
 import random
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -32,6 +33,10 @@ CASES = [
     ("robot", "RNP-2", "binary"),
     ("two-robots", "2RNP-4", "paper"),
     ("two-robots", "2RNP-5", "argument"),
+    ("robot", "DRNP-3", "prog2"),  # mobile blocks: the compiled process and bodies against the plain ones
+    ("robot", "DRNP-corridor", "chain"),
+    ("two-robots", "data/d2rnp.map", "paper"),
+    ("two-robots", "data/d2rnp.map", "argument"),
     ("ipc/gripper/domain.pddl", "ipc/gripper/prob01.pddl", None),
     ("ipc/miconic-fulladl/domain.pddl", "ipc/miconic-fulladl/f2-0.pddl", None),
     ("paper/domains/bp-adl.pddl", "paper/bp-adl/bp-4.pddl", None),
@@ -48,6 +53,8 @@ def encoding_of(case):
             problem = str(shared_path(problem))
         else:
             domain = load_domain(domain_name)
+            if problem.startswith("data/"):  # a map of the tests' own
+                problem = str(Path(__file__).parent / problem)
         _ENCODINGS[case] = make_encoding(compile_task(domain, load_instance(problem, domain)), enc)
     return _ENCODINGS[case]
 
@@ -68,7 +75,10 @@ def test_fast_and_reference_simulation_agree_on_random_programs(case, seed, dept
     assert fast.plan(program) == plan
 
 
-@pytest.mark.parametrize("case", [c for c in CASES if "RNP-8" not in c[1] and "2RNP-5" not in c[1]], ids=_ids)
+# (the corridor's programs stay too short for checkpoints to be resumed)
+@pytest.mark.parametrize(
+    "case", [c for c in CASES if "RNP-8" not in c[1] and "2RNP-5" not in c[1] and "corridor" not in c[1]], ids=_ids
+)
 def test_evolved_populations_agree_with_the_reference_from_scratch(case):
     """Crossover children resumed from their parents' checkpoints and cache hits give what
     the reference computes for each program from the initial state."""

@@ -7,7 +7,16 @@ push each other; a block cannot be pushed off the grid, into another block or in
 plan step moves exactly one robot (either one, with two robots), so a plan's length is its number
 of steps; a map is solved when every robot stands on its own destination (blocks anywhere).
 
-The search is A* over states (robot positions, block set) with the sum of the robots' Manhattan
+**Mobile blocks** (:mod:`sinergy.maps`, semantics in :mod:`sinergy.domains.grid`, implemented
+here again independently of the domain code): a state also holds each mobile block's phase (its
+index on its route; its cell is that route cell). After every step, each mobile block in name order
+goes to the next cell of its route if no block, mobile block or robot holds it, else stays with
+its phase unchanged (a route cell equal to the current one is a pause that always advances). A
+robot cannot move into a mobile block's cell, a block cannot be pushed into one, a mobile block
+cannot be pushed; the step ``wait`` (any robot) moves nothing but lets the mobile blocks move,
+and exists only on maps with mobile blocks.
+
+The search is A* over states (robot positions, phases, block set) with the sum of the robots' Manhattan
 distances to their destinations as the heuristic: admissible and consistent (a step moves one
 robot by one cell), so the first goal taken from the open list is optimal. Ties on ``f`` go to the
 deeper node, then to the one reached with fewer pushes, then to the newest.
@@ -36,6 +45,7 @@ from .maps import Cell, GridMap
 
 __all__ = [
     "DIRECTIONS",
+    "WAIT",
     "SearchResult",
     "State",
     "Step",
@@ -46,6 +56,7 @@ __all__ = [
     "replay",
     "search",
     "solves",
+    "states",
     "successors",
 ]
 
@@ -57,7 +68,8 @@ _ROBOT_NAMES = "RS"
 
 @dataclass(frozen=True, slots=True)
 class Step:
-    """One plan step: robot ``robot`` (0 for R, 1 for S) goes one cell in ``direction``.
+    """One plan step: robot ``robot`` (0 for R, 1 for S) goes one cell in ``direction``, or
+    waits when ``direction`` is ``"wait"`` (maps with mobile blocks only).
 
     ``push`` says whether it pushes a block (the block moves one cell further the same way).
     """
@@ -70,12 +82,37 @@ class Step:
         return f"{_ROBOT_NAMES[self.robot]} {self.direction}" + (" (push)" if self.push else "")
 
 
+WAIT = "wait"
+
+
 @dataclass(frozen=True, slots=True)
 class State:
-    """Where the robots (in robot order) and the blocks are."""
+    """Where the robots (in robot order) and the blocks are, and each mobile block's phase
+    (in the map's order; empty without mobile blocks)."""
 
     robots: tuple[Cell, ...]
     blocks: frozenset[Cell]
+    phases: tuple[int, ...] = ()
+
+    def mobile_cells(self, m: GridMap) -> tuple[Cell, ...]:
+        """The cell of each mobile block of ``m`` in this state."""
+        return tuple(mobile.route[k] for mobile, k in zip(m.mobiles, self.phases))
+
+
+def _advance(m: GridMap, robots: tuple[Cell, ...], blocks: frozenset[Cell], phases: tuple[int, ...]) -> tuple[int, ...]:
+    """The phases after one step: each mobile block in order goes on if its next cell is free."""
+    if not phases:
+        return phases
+    new = list(phases)
+    cells = [mobile.route[k] for mobile, k in zip(m.mobiles, phases)]
+    for i, mobile in enumerate(m.mobiles):
+        k = (new[i] + 1) % len(mobile.route)
+        there = mobile.route[k]
+        if there != cells[i] and (there in blocks or there in robots or there in cells):
+            continue
+        new[i] = k
+        cells[i] = there
+    return tuple(new)
 
 
 @dataclass(frozen=True, slots=True)
@@ -98,8 +135,8 @@ class SearchResult:
 
 
 def initial_state(m: GridMap) -> State:
-    """The state at the start of ``m``."""
-    return State(m.starts, m.blocks)
+    """The state at the start of ``m`` (every mobile block at phase 0)."""
+    return State(m.starts, m.blocks, (0,) * len(m.mobiles))
 
 
 def is_goal(m: GridMap, state: State) -> bool:
@@ -110,26 +147,42 @@ def is_goal(m: GridMap, state: State) -> bool:
 def apply_step(m: GridMap, state: State, step: Step) -> State | None:
     """The state after ``step``, or ``None`` when it is not applicable.
 
-    Not applicable: the target cell is off the grid or holds the other robot; it holds a block
-    that cannot be pushed (the cell behind is off the grid, a block or a robot); or ``step.push``
-    disagrees with whether the target cell holds a block.
+    Not applicable: the target cell is off the grid or holds the other robot or a mobile block;
+    it holds a block that cannot be pushed (the cell behind is off the grid, a block, a robot or a
+    mobile block); ``step.push`` disagrees with whether the target cell holds a block; a wait on a
+    map without mobile blocks, or a wait that pushes. The mobile blocks then move (see the module
+    docstring).
     """
+    if not 0 <= step.robot < len(state.robots):
+        return None
+    if step.direction == WAIT:
+        if not m.mobiles or step.push:
+            return None
+        return State(state.robots, state.blocks, _advance(m, state.robots, state.blocks, state.phases))
     dx, dy = DIRECTIONS[step.direction]
     x, y = state.robots[step.robot]
     target = (x + dx, y + dy)
-    if not m.in_bounds(*target) or target in state.robots:
+    mobiles = state.mobile_cells(m)
+    if not m.in_bounds(*target) or target in state.robots or target in mobiles:
         return None
     robots = state.robots[: step.robot] + (target,) + state.robots[step.robot + 1 :]
-    if target not in state.blocks:
-        return None if step.push else State(robots, state.blocks)
-    behind = (target[0] + dx, target[1] + dy)
-    if not step.push or not m.in_bounds(*behind) or behind in state.blocks or behind in state.robots:
-        return None
-    return State(robots, (state.blocks - {target}) | {behind})
+    blocks = state.blocks
+    if target not in blocks:
+        if step.push:
+            return None
+    else:
+        behind = (target[0] + dx, target[1] + dy)
+        if not step.push or not m.in_bounds(*behind) or behind in blocks or behind in state.robots:
+            return None
+        if behind in mobiles:
+            return None
+        blocks = (blocks - {target}) | {behind}
+    return State(robots, blocks, _advance(m, robots, blocks, state.phases))
 
 
 def successors(m: GridMap, state: State) -> list[tuple[Step, State]]:
-    """Every applicable step from ``state`` with the state it leads to (robot order, then N, S, E, W)."""
+    """Every applicable step from ``state`` with the state it leads to (robot order, then N, S, E, W;
+    then, with mobile blocks, R's wait — every robot's wait leads to the same state)."""
     result = []
     for robot in range(len(state.robots)):
         for direction in _NAMES:
@@ -137,12 +190,31 @@ def successors(m: GridMap, state: State) -> list[tuple[Step, State]]:
                 after = apply_step(m, state, Step(robot, direction, push))
                 if after is not None:
                     result.append((Step(robot, direction, push), after))
+    if m.mobiles:
+        after = apply_step(m, state, Step(0, WAIT))
+        assert after is not None
+        result.append((Step(0, WAIT), after))
     return result
+
+
+def states(m: GridMap, steps: Iterable[Step]) -> list[State]:
+    """The state at the start of ``m`` and after each of ``steps`` (for pictures of a plan).
+    Raises :class:`ValueError` at an inapplicable step."""
+    state = initial_state(m)
+    out = [state]
+    for number, step in enumerate(steps, start=1):
+        after = apply_step(m, state, step)
+        if after is None:
+            raise ValueError(f"step {number} ({step}) is not applicable")
+        state = after
+        out.append(state)
+    return out
 
 
 def replay(m: GridMap, steps: Iterable[Step]) -> tuple[tuple[tuple[Cell, ...], ...], frozenset[Cell]]:
     """Run ``steps`` from the start of ``m``: each robot's path (its start, then a cell per move of
-    that robot) and the blocks at the end. Raises :class:`ValueError` at an inapplicable step."""
+    that robot; a wait adds none) and the blocks at the end. Raises :class:`ValueError` at an
+    inapplicable step."""
     state = initial_state(m)
     paths: list[list[Cell]] = [[cell] for cell in m.starts]
     for number, step in enumerate(steps, start=1):
@@ -150,14 +222,18 @@ def replay(m: GridMap, steps: Iterable[Step]) -> tuple[tuple[tuple[Cell, ...], .
         if after is None:
             raise ValueError(f"step {number} ({step}) is not applicable")
         state = after
-        paths[step.robot].append(state.robots[step.robot])
+        if step.direction != WAIT:
+            paths[step.robot].append(state.robots[step.robot])
     return tuple(tuple(path) for path in paths), state.blocks
 
 
 def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
     """A* from the start of ``m`` to its goal (see the module docstring); at most ``max_expansions``
     states are expanded. Memory grows with the states reached, about 600 bytes each: the default
-    limit reaches about 6 million states (3.5 GB, some 90 s) on the 100x100 two-robot 2RNP-5."""
+    limit reaches about 6 million states (3.5 GB, some 90 s) on the 100x100 two-robot 2RNP-5.
+    With mobile blocks, the states hold their phases too (:func:`_search_dynamic`)."""
+    if m.mobiles:
+        return _search_dynamic(m, max_expansions)
     started = time.perf_counter()
     width, height, k = m.width, m.height, m.robots
     size = width * height
@@ -231,6 +307,124 @@ def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
             _, parent, code = seen[node]
             if parent is not None:
                 steps.append(Step(code // 8, _NAMES[code % 8 // 2], bool(code % 2)))
+            node = parent
+        steps.reverse()
+    return SearchResult(
+        status,
+        len(steps) if found is not None else None,
+        tuple(steps),
+        expanded,
+        len(seen),
+        time.perf_counter() - started,
+    )
+
+
+def _search_dynamic(m: GridMap, max_expansions: int) -> SearchResult:
+    """:func:`search` on a map with mobile blocks: a state is the flat tuple (robot cells…,
+    phases…, sorted block cells…); a step moves or pushes as without them, or waits, and then
+    the mobile blocks move (:func:`_advance`, on cell numbers). Same ordering of the open list."""
+    started = time.perf_counter()
+    width, height, k = m.width, m.height, m.robots
+    size = width * height
+    deltas = list(DIRECTIONS.values())
+    neighbours = [
+        [(y + dy) * width + (x + dx) if 0 <= x + dx < width and 0 <= y + dy < height else -1 for dx, dy in deltas]
+        for y in range(height)
+        for x in range(width)
+    ]
+    goals = [gy * width + gx for gx, gy in m.goals]
+    distance = [[abs(c % width - g % width) + abs(c // width - g // width) for c in range(size)] for g in goals]
+    goal_key = tuple(goals)
+    routes = [tuple(y * width + x for x, y in mobile.route) for mobile in m.mobiles]
+    n_mob = len(routes)
+    wait_code = 8 * k
+
+    def advance(robots: tuple[int, ...], blocks: Iterable[int], phases: tuple[int, ...]) -> tuple[int, ...]:
+        taken = set(blocks)
+        taken.update(robots)
+        cells = [route[p] for route, p in zip(routes, phases)]
+        new = list(phases)
+        for i, route in enumerate(routes):
+            j = (new[i] + 1) % len(route)
+            there = route[j]
+            if there != cells[i] and (there in taken or there in cells):
+                continue
+            new[i] = j
+            cells[i] = there
+        return tuple(new)
+
+    start = (
+        tuple(sy * width + sx for sx, sy in m.starts)
+        + (0,) * n_mob
+        + tuple(sorted(by * width + bx for bx, by in m.blocks))
+    )
+    h0 = sum(distance[i][start[i]] for i in range(k))
+    seen: dict[tuple[int, ...], tuple[int, tuple[int, ...] | None, int]] = {start: (0, None, -1)}
+    counter = 0
+    open_list: list[tuple[int, int, int, int, tuple[int, ...]]] = [(h0, 0, 0, 0, start)]
+    expanded = 0
+    status: Literal["solved", "unreachable", "limit"] = "unreachable"
+    found: tuple[int, ...] | None = None
+    while open_list:
+        f, minus_g, pushes, _, state = heapq.heappop(open_list)
+        g = -minus_g
+        if seen[state][0] < g:
+            continue
+        robots = state[:k]
+        if robots == goal_key:
+            status, found = "solved", state
+            break
+        if expanded >= max_expansions:
+            status = "limit"
+            break
+        expanded += 1
+        phases = state[k : k + n_mob]
+        blocks = state[k + n_mob :]
+        block_set = set(blocks)
+        mobile_cells = {route[p] for route, p in zip(routes, phases)}
+        h = f - g
+        g1 = g + 1
+        children: list[tuple[tuple[int, ...], int, int]] = []  # (child, code, h of the child)
+        for i in range(k):
+            p = robots[i]
+            around = neighbours[p]
+            dist = distance[i]
+            for d in range(4):
+                q = around[d]
+                if q < 0 or q in robots or q in mobile_cells:
+                    continue
+                if q in block_set:
+                    r = neighbours[q][d]
+                    if r < 0 or r in block_set or r in robots or r in mobile_cells:
+                        continue
+                    new_blocks = tuple(sorted([r if b == q else b for b in blocks]))
+                    code = i * 8 + d * 2 + 1
+                else:
+                    new_blocks = blocks
+                    code = i * 8 + d * 2
+                new_robots = robots[:i] + (q,) + robots[i + 1 :]
+                children.append(
+                    (new_robots + advance(new_robots, new_blocks, phases) + new_blocks, code, h - dist[p] + dist[q])
+                )
+        children.append((robots + advance(robots, blocks, phases) + blocks, wait_code, h))
+        for child, code, h1 in children:
+            known = seen.get(child)
+            if known is not None and known[0] <= g1:
+                continue
+            seen[child] = (g1, state, code)
+            counter -= 1
+            heapq.heappush(open_list, (g1 + h1, -g1, pushes + (code < wait_code and code & 1), counter, child))
+
+    steps: list[Step] = []
+    if found is not None:
+        node: tuple[int, ...] | None = found
+        while node is not None:
+            _, parent, code = seen[node]
+            if parent is not None:
+                if code == wait_code:
+                    steps.append(Step(0, WAIT))
+                else:
+                    steps.append(Step(code // 8, _NAMES[code % 8 // 2], bool(code % 2)))
             node = parent
         steps.reverse()
     return SearchResult(

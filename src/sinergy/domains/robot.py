@@ -15,7 +15,7 @@ With no argument to carry, how programs compose the operators is a choice (``--e
 from __future__ import annotations
 
 from sinergy import World
-from sinergy.domains.grid import grid_domain, grid_operators
+from sinergy.domains.grid import grid_domain, grid_dynamics, grid_operators
 
 # 25 individuals (the paper: 200). The generation of the first solution depends little on the
 # population (RNP-5, 5 seeds: median 58 with 200, 69-71 with 50-100, 95 with 25), so small ones
@@ -38,3 +38,4 @@ def _robot(w: World) -> int:
 
 
 grid_operators(domain, grid, robot=_robot)
+grid_dynamics(domain, grid, robot=_robot)  # mobile blocks: (wait) and their moves, only on maps that have them

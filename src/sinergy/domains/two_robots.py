@@ -19,7 +19,7 @@ Encodings (``--encoding``):
 
 from __future__ import annotations
 
-from sinergy.domains.grid import grid_domain, grid_operators
+from sinergy.domains.grid import grid_domain, grid_dynamics, grid_operators
 
 # 50 individuals per island (the paper: 200): on 2RNP-5 (paper encoding, no generation cap, stop
 # at first, 6 seeds, 30 s) one island of 50 solved 4/6, median 9.0 s over the solved, of 100 5/6
@@ -35,3 +35,4 @@ domain, grid = grid_domain(
     population=50,
 )
 grid_operators(domain, grid)
+grid_dynamics(domain, grid)  # mobile blocks: (wait r) and their moves, only on maps that have them

@@ -1,6 +1,8 @@
 """Built-in problem instances, by name.
 
-``fig3`` (the paper's Fig. 3) and ``demo`` ship with the package. The paper's benchmark
+``fig3`` (the paper's Fig. 3) and ``demo`` ship with the package, and so do the dynamic
+robot maps with mobile blocks ``DRNP-3``, ``DRNP-8`` and ``DRNP-corridor`` (generated from the
+shared RNP maps by ``benchmarks/make_dynamic_maps.py``). The paper's benchmark
 instances (``RNP-1`` … ``RNP-8``, ``2RNP-1`` … ``2RNP-5`` and ``BP-1`` … ``BP-7``, Tables
 4–6) are read from the shared benchmark folder
 ``shared/benchmarks/paper/`` beside the repository — found through ``$SINERGY_SHARED``, or
@@ -51,6 +53,12 @@ BUILTIN: dict[str, Instance] = {
     },
     **{f"RNP-{i}": Instance(f"RNP-{i}", "robot", shared=f"paper/maps/rnp-{i}.map") for i in range(1, 9)},
     **{f"2RNP-{i}": Instance(f"2RNP-{i}", "two-robots", shared=f"paper/maps/2rnp-{i}.map") for i in range(1, 6)},
+    # dynamic environments (mobile blocks), made by benchmarks/make_dynamic_maps.py
+    "DRNP-3": Instance("DRNP-3", "robot", packaged="drnp-3.map", description="RNP-3 with 3 mobile blocks"),
+    "DRNP-8": Instance("DRNP-8", "robot", packaged="drnp-8.map", description="RNP-8 with 5 mobile blocks"),
+    "DRNP-corridor": Instance(
+        "DRNP-corridor", "robot", packaged="drnp-corridor.map", description="a corridor crossed by 2 mobile blocks"
+    ),
 }
 
 
