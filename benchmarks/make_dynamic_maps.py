@@ -9,8 +9,9 @@ Writes, reproducibly (no randomness: the mobile blocks are placed by hand, below
   destination crosses it), ``b`` circles a 2x2 square in the open south-east area, ``c`` patrols
   column 2 in the north-west area;
 * ``drnp-8.map``: the shared RNP-8 (100x100, optimal 198) with five mobile blocks patrolling across
-  the diagonal band that shortest paths use: two along rows, two along columns, one around a square
-  in the middle;
+  every shortest path (a shortest path crosses every row and column between start and destination):
+  two along whole rows (30 and 60), two along whole columns (30 and 70), one around a 10x10 square in
+  the middle of the diagonal band;
 * ``drnp-corridor.map``: a corridor 15 cells long between walls that cannot be pushed, crossed by two
   mobile blocks patrolling the two openings of the walls with different periods: the direct walk of 14
   steps collides with ``a`` at its 7th step, so the robot must wait (or step back) — timing matters.
@@ -58,10 +59,10 @@ def drnp_3() -> GridMap:
 def drnp_8() -> GridMap:
     base = read_map(instance_path("RNP-8") or "")
     mobiles = (
-        Mobile("a", line_route((10, 30), (60, 30))),
-        Mobile("b", line_route((70, 40), (70, 90))),
-        Mobile("c", line_route((40, 60), (95, 60))),
-        Mobile("d", line_route((30, 50), (30, 95))),
+        Mobile("a", line_route((0, 30), (99, 30))),
+        Mobile("b", line_route((70, 99), (70, 0))),
+        Mobile("c", line_route((99, 60), (0, 60))),
+        Mobile("d", line_route((30, 0), (30, 99))),
         Mobile("e", _cycle((45, 45), [(55, 45), (55, 55), (45, 55)])),
     )
     return GridMap("drnp-8", base.width, base.height, base.blocks, base.starts, base.goals, mobiles=mobiles)

@@ -346,7 +346,12 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
     p.add_argument("--json", metavar="PATH", help="write the result and per-generation statistics as JSON")
     p.add_argument("--no-progress", action="store_true", help="no live progress display")
-    p.add_argument("--draw", metavar="PNG", help="grid domains: draw the grid, the blocks and the robots' paths")
+    p.add_argument(
+        "--draw",
+        metavar="PNG|GIF",
+        help="grid domains: draw the grid, the blocks and the robots' paths; OUT.gif: an animation of the plan"
+        " (mobile blocks moving); a map with mobile blocks and OUT.png: a strip of frames",
+    )
     _add_island_options(p)
 
 
