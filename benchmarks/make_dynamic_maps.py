@@ -6,8 +6,8 @@ Writes, reproducibly (no randomness: the mobile blocks are placed by hand, below
 
 * ``drnp-3.map``: the shared RNP-3 (8x8, optimal 14) with three mobile blocks across the robot's
   shortest paths: ``a`` patrols row 3 (every monotone path from the south-west start to the north-east
-  destination crosses it), ``b`` circles a 2x2 square in the open south-east area, ``c`` patrols
-  column 2 in the north-west area;
+  destination crosses it), ``b`` column 3 (which A*'s shortest path walks up; ``a`` and ``b`` cross at
+  (3, 3) and wait for each other), ``c`` column 2 in the north-west area;
 * ``drnp-8.map``: the shared RNP-8 (100x100, optimal 198) with five mobile blocks patrolling across
   every shortest path (a shortest path crosses every row and column between start and destination):
   two along whole rows (30 and 60), two along whole columns (30 and 70), one around a 10x10 square in
@@ -49,8 +49,8 @@ def _cycle(start: tuple[int, int], corners: list[tuple[int, int]]) -> tuple[tupl
 def drnp_3() -> GridMap:
     base = read_map(instance_path("RNP-3") or "")
     mobiles = (
-        Mobile("a", line_route((1, 3), (6, 3))),
-        Mobile("b", _cycle((5, 1), [(6, 1), (6, 2), (5, 2)])),
+        Mobile("a", line_route((1, 3), (7, 3))),
+        Mobile("b", line_route((3, 4), (3, 1))),
         Mobile("c", line_route((2, 7), (2, 4))),
     )
     return GridMap("drnp-3", base.width, base.height, base.blocks, base.starts, base.goals, mobiles=mobiles)
