@@ -3,7 +3,8 @@
 Eight operators without arguments: ``move-north|south|east|west`` into a free neighbouring
 cell, and ``push-north|south|east|west`` a block in the neighbouring cell into the free cell
 right behind it, the robot moving into the block's cell (see :mod:`sinergy.domains.grid`).
-Fitness: the Manhattan distance from the robot to its destination. Problems are text maps.
+Fitness: the Manhattan distance from the robot to its destination. Problems are text maps. On a
+map with mobile blocks (:mod:`sinergy.domains.grid`) there is a ninth operator, ``wait``.
 
 With no argument to carry, how programs compose the operators is a choice (``--encoding``):
 

@@ -5,7 +5,8 @@ The operators of :mod:`sinergy.domains.robot` — ``move-north|south|east|west``
 ``(move-north r)``, ``(push-west s)``. Robots are obstacles to each other (a move or a push into
 the other robot is refused) and never push each other. Fitness: the sum of both robots'
 Manhattan distances to their destinations. Problems are text maps with ``R``/``S`` the starts
-and ``G``/``H`` the destinations (R goes to G, S to H).
+and ``G``/``H`` the destinations (R goes to G, S to H). On a map with mobile blocks
+(:mod:`sinergy.domains.grid`) there is ``(wait r)`` / ``(wait s)`` as well.
 
 Encodings (``--encoding``):
 
