@@ -100,6 +100,8 @@ class Encoding:
         for op in task.operators:
             if operators is not None and op.name not in operators:
                 continue
+            if op.needs is not None and task.count(op.needs) == 0:
+                continue  # the operator does not exist for this problem (e.g. wait without mobile blocks)
             empty = [t for t in op.params if task.count(t) == 0]
             if empty:
                 print(

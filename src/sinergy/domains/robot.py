@@ -3,7 +3,8 @@
 Eight operators without arguments: ``move-north|south|east|west`` into a free neighbouring
 cell, and ``push-north|south|east|west`` a block in the neighbouring cell into the free cell
 right behind it, the robot moving into the block's cell (see :mod:`sinergy.domains.grid`).
-Fitness: the Manhattan distance from the robot to its destination. Problems are text maps.
+Fitness: the Manhattan distance from the robot to its destination. Problems are text maps. On a
+map with mobile blocks (:mod:`sinergy.domains.grid`) there is a ninth operator, ``wait``.
 
 With no argument to carry, how programs compose the operators is a choice (``--encoding``):
 
@@ -15,7 +16,7 @@ With no argument to carry, how programs compose the operators is a choice (``--e
 from __future__ import annotations
 
 from sinergy import World
-from sinergy.domains.grid import grid_domain, grid_operators
+from sinergy.domains.grid import grid_domain, grid_dynamics, grid_operators
 
 # 25 individuals (the paper: 200). The generation of the first solution depends little on the
 # population (RNP-5, 5 seeds: median 58 with 200, 69-71 with 50-100, 95 with 25), so small ones
@@ -38,3 +39,4 @@ def _robot(w: World) -> int:
 
 
 grid_operators(domain, grid, robot=_robot)
+grid_dynamics(domain, grid, robot=_robot)  # mobile blocks: (wait) and their moves, only on maps that have them

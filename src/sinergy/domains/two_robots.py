@@ -5,7 +5,8 @@ The operators of :mod:`sinergy.domains.robot` — ``move-north|south|east|west``
 ``(move-north r)``, ``(push-west s)``. Robots are obstacles to each other (a move or a push into
 the other robot is refused) and never push each other. Fitness: the sum of both robots'
 Manhattan distances to their destinations. Problems are text maps with ``R``/``S`` the starts
-and ``G``/``H`` the destinations (R goes to G, S to H).
+and ``G``/``H`` the destinations (R goes to G, S to H). On a map with mobile blocks
+(:mod:`sinergy.domains.grid`) there is ``(wait r)`` / ``(wait s)`` as well.
 
 Encodings (``--encoding``):
 
@@ -19,7 +20,7 @@ Encodings (``--encoding``):
 
 from __future__ import annotations
 
-from sinergy.domains.grid import grid_domain, grid_operators
+from sinergy.domains.grid import grid_domain, grid_dynamics, grid_operators
 
 # 50 individuals per island (the paper: 200): on 2RNP-5 (paper encoding, no generation cap, stop
 # at first, 6 seeds, 30 s) one island of 50 solved 4/6, median 9.0 s over the solved, of 100 5/6
@@ -35,3 +36,4 @@ domain, grid = grid_domain(
     population=50,
 )
 grid_operators(domain, grid)
+grid_dynamics(domain, grid)  # mobile blocks: (wait r) and their moves, only on maps that have them

@@ -1,7 +1,10 @@
 """Built-in problem instances, by name.
 
-``fig3`` (the paper's Fig. 3), ``demo`` and the hierarchical BRNP instances ``BRNP-small``,
-``BRNP-medium`` and ``BRNP-large`` (:mod:`sinergy.domains.brnp`) ship with the package. The paper's benchmark
+``fig3`` (the paper's Fig. 3) and ``demo`` ship with the package, and so do the hierarchical
+BRNP instances ``BRNP-small``, ``BRNP-medium`` and ``BRNP-large`` (:mod:`sinergy.domains.brnp`,
+written by ``benchmarks/make_brnp.py``) and the dynamic robot maps with mobile blocks ``DRNP-3``,
+``DRNP-8`` and ``DRNP-corridor`` (generated from the shared RNP maps by
+``benchmarks/make_dynamic_maps.py``). The paper's benchmark
 instances (``RNP-1`` … ``RNP-8``, ``2RNP-1`` … ``2RNP-5`` and ``BP-1`` … ``BP-7``, Tables
 4–6) are read from the shared benchmark folder
 ``shared/benchmarks/paper/`` beside the repository — found through ``$SINERGY_SHARED``, or
@@ -60,6 +63,12 @@ BUILTIN: dict[str, Instance] = {
             ("large", "100x100, RNP-8's 18 blocks, 10 objects"),
         )
     },
+    # dynamic environments (mobile blocks), made by benchmarks/make_dynamic_maps.py
+    "DRNP-3": Instance("DRNP-3", "robot", packaged="drnp-3.map", description="RNP-3 with 3 mobile blocks"),
+    "DRNP-8": Instance("DRNP-8", "robot", packaged="drnp-8.map", description="RNP-8 with 5 mobile blocks"),
+    "DRNP-corridor": Instance(
+        "DRNP-corridor", "robot", packaged="drnp-corridor.map", description="a corridor crossed by 2 mobile blocks"
+    ),
 }
 
 
