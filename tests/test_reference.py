@@ -37,6 +37,8 @@ CASES = [
     ("robot", "DRNP-corridor", "chain"),
     ("two-robots", "data/d2rnp.map", "paper"),
     ("two-robots", "data/d2rnp.map", "argument"),
+    ("brnp", "BRNP-small", "prog2"),  # hierarchical BRNP: its lowest level, compiled put-in/take-out
+    ("brnp-delivery", "BRNP-medium", "paper"),  # and its delivery level (costs), abstracted from the start
     ("ipc/gripper/domain.pddl", "ipc/gripper/prob01.pddl", None),
     ("ipc/miconic-fulladl/domain.pddl", "ipc/miconic-fulladl/f2-0.pddl", None),
     ("paper/domains/bp-adl.pddl", "paper/bp-adl/bp-4.pddl", None),
@@ -48,6 +50,13 @@ _ENCODINGS: dict[tuple[str, str, str | None], object] = {}
 def encoding_of(case):
     if case not in _ENCODINGS:
         domain_name, problem, enc = case
+        if domain_name == "brnp-delivery":
+            from sinergy.domains import brnp
+
+            base = compile_task(brnp.domain, load_instance(problem, brnp.domain))
+            top = brnp.delivery_problem(base.world(), base.problem)
+            _ENCODINGS[case] = make_encoding(compile_task(brnp.delivery, top, infer_types=False), enc)
+            return _ENCODINGS[case]
         if domain_name.endswith(".pddl"):
             domain = read_domain(shared_path(domain_name))
             problem = str(shared_path(problem))

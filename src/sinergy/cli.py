@@ -81,6 +81,8 @@ def _settings(args: argparse.Namespace, domain: Any) -> Settings:
             seed=args.seed,
             time_limit=args.time_limit,
             stop_at_first=args.stop_at_first,
+            evaluations=args.evaluations,
+            **({} if args.after_first is None else {"after_first": args.after_first}),
             **islands,
         )
     except (TypeError, ValueError) as error:
@@ -139,6 +141,12 @@ def _plan_text(plan: list[Action], confirmed: bool, result: Result, cost: float 
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    domain = load_domain(args.domain)
+    if domain.hierarchy is not None and not args.flat:
+        return _solve_levels(domain, args)
+    if args.show_levels:
+        why = "--flat plans at the lowest level only" if args.flat else f"domain {domain.name} has no levels"
+        raise InputError(f"--show-levels: {why}")
     task, encoding = _load(args.domain, args.problem, args.encoding)
     settings = _settings(args, task.domain)
     grid = _grid_map(task, args.problem) if args.draw else None
@@ -200,6 +208,109 @@ def _solve_and_print(
         }
         Path(args.json).write_text(json.dumps(payload, indent=1) + "\n")
     return (0 if confirmed else 1), plan
+
+
+def _solve_levels(domain: Any, args: argparse.Namespace) -> int:
+    """``solve`` on a hierarchical domain: level by level (:mod:`sinergy.hierarchy`)."""
+    from .hierarchy import solve_hierarchy
+
+    if args.backend != "process":
+        raise InputError("hierarchical solving runs its GP runs on this machine: use --backend process (or --flat)")
+    if args.draw:
+        raise InputError(f"--draw is for the robot-navigation maps, not for domain {domain.name}")
+    task = compile_task(domain, load_instance(args.problem, domain))
+    overrides = _given(args)
+    if args.encoding is not None:
+        raise InputError("--encoding: the levels of a hierarchical domain have their own encodings (or use --flat)")
+    if args.after_first is not None:
+        overrides["after_first"] = args.after_first
+    if args.islands:
+        overrides["islands"] = args.islands
+    if args.stop_at_first:
+        overrides["stop_at_first"] = True
+    for key in ("migration_interval", "migrants"):
+        overrides[key] = getattr(args, key)
+    runs = [0]
+    verbose = not args.no_progress and sys.stderr.isatty()
+
+    def on_run(level: str, result: Result) -> None:
+        runs[0] += 1
+        if verbose:
+            state = "reached" if result.solved else "not reached"
+            print(
+                f"\r\x1b[K  GP run {runs[0]} at level {level}: goal {state} in {result.generations} generations,"
+                f" {result.evaluations:,} evaluations",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    solution = solve_hierarchy(
+        task,
+        settings=overrides,
+        seed=args.seed,
+        evaluations=args.evaluations,
+        time_limit=args.time_limit,
+        max_replans=args.max_replans,
+        workers=args.workers,
+        on_run=on_run,
+    )
+    if verbose:
+        print("\r\x1b[K", end="", file=sys.stderr)
+    plan, confirmed = solution.plan, solution.confirmed
+    cost = solution.cost if task.has_costs else None
+    text = format_plan(plan, cost)
+    if not confirmed:
+        text = f"; not a solution: {solution.reason} (stopped: {solution.stopped})\n" + text
+    if args.show_levels:
+        text = _levels_text(solution) + text
+    sys.stdout.write(text)
+    sys.stdout.flush()
+    if args.plan_file:
+        Path(args.plan_file).write_text(text)
+    names = " > ".join(solution.levels)
+    tail = (
+        f"{solution.runs} GP runs, {solution.replans} re-plan{'s' * (solution.replans != 1)},"
+        f" {solution.failures} failed refinement{'s' * (solution.failures != 1)};"
+        f" {solution.evaluations:,} evaluations, {solution.seconds:.2f} s (stopped: {solution.stopped})"
+    )
+    if confirmed:
+        print(f"solved level by level ({names}): plan length {len(plan)}; {tail}", file=sys.stderr)
+    else:
+        print(f"not solved level by level ({names}): plan so far {len(plan)} steps; {tail}", file=sys.stderr)
+    if args.json:
+        payload = {
+            "domain": args.domain,
+            "problem": args.problem,
+            "settings": overrides | {"seed": args.seed, "evaluations": args.evaluations, "time_limit": args.time_limit},
+            "validated": confirmed,
+            "solved": confirmed,
+            "plan": ["(" + " ".join((n, *a)) + ")" for n, a in plan],
+            "plan_cost": solution.cost,
+            "hierarchy": solution.to_json(),
+        }
+        Path(args.json).write_text(json.dumps(payload, indent=1) + "\n")
+    return 0 if confirmed else 1
+
+
+def _levels_text(solution: Any) -> str:
+    """``--show-levels``: every plan made above the lowest level, and which lowest-level steps
+    refine which step, as IPC comment lines (the output stays a valid plan file)."""
+    names = solution.levels
+    lines = [f"; levels: {' > '.join(names)} (the plan below is at level {names[-1]})"]
+    for p in solution.plans:
+        again = "" if p.attempt == 0 else f", re-planned from step {p.at + 1}"
+        lines.append(f"; {names[p.level]} plan {p.attempt + 1}{again}: {len(p.actions)} steps")
+        lines += [f";   {i}. {a}" for i, a in enumerate(p.actions, 1)]
+    lines.append(f"; which {names[-1]} steps refine which step:")
+    width = max((len(s.step) + 2 * s.level for s in solution.segments), default=0)
+    for s in solution.segments:
+        span = f"step {s.start + 1}" if s.end == s.start + 1 else f"steps {s.start + 1}-{s.end}"
+        if s.end == s.start:
+            span = "no step"
+        label = ("  " * s.level + s.step).ljust(width)
+        lines.append(f";   {label}  {names[s.level]} plan {s.attempt + 1}: {span}{'' if s.done else ' (failed)'}")
+    return "\n".join(lines) + "\n"
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -341,8 +452,29 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=d.seed, help="random seed (default %(default)s)")
     p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop after S seconds")
     p.add_argument("--stop-at-first", action="store_true", help="stop at the first solution")
+    p.add_argument(
+        "--after-first", type=int, default=None, metavar="G", help="stop G generations after the first solution"
+    )
+    p.add_argument(
+        "--evaluations", type=int, default=None, metavar="N", help="stop after N program evaluations (in all)"
+    )
     _add_gp_options(p, "population", "generations")
     _add_gp_options(p, *_GP_FLAGS[2:])
+    p.add_argument(
+        "--flat", action="store_true", help="hierarchical domains: plain GP at the lowest level, without the levels"
+    )
+    p.add_argument(
+        "--show-levels",
+        action="store_true",
+        help="hierarchical domains: also print each level's plans and which steps refine which (as ; comments)",
+    )
+    p.add_argument(
+        "--max-replans",
+        type=int,
+        default=5,
+        metavar="K",
+        help="hierarchical domains: re-plans per level and goal after failed refinements (default %(default)s)",
+    )
     p.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
     p.add_argument("--json", metavar="PATH", help="write the result and per-generation statistics as JSON")
     p.add_argument("--no-progress", action="store_true", help="no live progress display")

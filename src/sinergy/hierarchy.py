@@ -7,9 +7,10 @@ concepts, predicates and operators, in the same Python language) plus two kinds 
 * ``abstract(world, problem) -> Problem``: this level's problem in the situation the level
   below is in: ``world`` is the level below in its current state (the :class:`~sinergy.World`
   API), ``problem`` the level below's problem (its objects and its goal, by name).
-* one ``refine`` per operator, ``refine(world, *args) -> refinement(s)``: how one fully
-  instantiated step of this level (its arguments by name) becomes work for the level below, in
-  the state the previous steps left (``world``, read only): a :class:`Goal` that GP solves at
+* one ``refine`` per operator, ``refine(world, problem, *args) -> refinement(s)``: how one
+  fully instantiated step of this level (its arguments by name) becomes work for the level
+  below, in the state the previous steps left (``world``, read only; ``problem``, the level
+  below's problem, for its goal): a :class:`Goal` that GP solves at
   the level below (with only some of its operators, if given), or :class:`Steps` of the level
   below run as they are, or a list of these, in order.
 
@@ -19,11 +20,11 @@ The paper's BRNP (:mod:`sinergy.domains.brnp`)::
     delivery = hierarchy.level("delivery", delivery_domain, abstract=delivery_problem)
 
     @delivery.refine("move-to")
-    def _(world, robot, place):            # (move-to r c3-4) -> the goal (at r c3-4)
+    def _(world, problem, robot, place):   # (move-to r c3-4) -> the goal (at r c3-4)
         return Goal(("at", robot, place))   # solved with the navigation operators
 
     @delivery.refine("put-in")
-    def _(world, obj, robot):
+    def _(world, problem, obj, robot):
         return Steps(("put-in", obj))
 
 Solving (:func:`solve_hierarchy`) keeps one world, the lowest level's, and a lowest-level plan
@@ -59,7 +60,7 @@ from typing import Any
 from .encoding import Encoding
 from .errors import DomainError, InputError
 from .evolution import Settings
-from .goals import And, Atom, Formula
+from .goals import And, Atom, Formula, Not
 from .islands import evolve, island_seed
 from .language import Domain, World
 from .plan import Action
@@ -85,23 +86,39 @@ __all__ = [
 class Goal:
     """A refinement: reach these atoms at the level below, by GP.
 
-    ``Goal(("at", "r", "c3-4"))``; several atoms are a conjunction. ``operators``: the level
-    below's operators that may solve it (default: the level's own operator set)."""
+    ``Goal(("at", "r", "c3-4"))``; several atoms are a conjunction, and ``("not", "block",
+    "c5-5")`` asks that a fact does not hold. ``operators``: the level below's operators that
+    may solve it (default: the level's own operator set). ``prefer``: operators to try alone
+    first, in a shorter run (a fifth of the level's generations, at least 50 if it has as many), e.g. moves
+    without pushes that cannot wall anything in; if that run does not reach the goal,
+    ``operators`` are used."""
 
     atoms: tuple[tuple[str, ...], ...]
     operators: tuple[str, ...] | None
+    prefer: tuple[str, ...] | None
 
-    def __init__(self, *atoms: Sequence[str], operators: Iterable[str] | None = None) -> None:
+    def __init__(
+        self, *atoms: Sequence[str], operators: Iterable[str] | None = None, prefer: Iterable[str] | None = None
+    ) -> None:
         if not atoms:
             raise DomainError("a refined Goal needs at least one atom")
         object.__setattr__(self, "atoms", tuple(tuple(a) for a in atoms))
         object.__setattr__(self, "operators", None if operators is None else tuple(operators))
+        object.__setattr__(self, "prefer", None if prefer is None else tuple(prefer))
 
     def formula(self) -> Formula:
-        return And(tuple(Atom(a[0], tuple(a[1:])) for a in self.atoms))
+        parts: list[Formula] = []
+        for a in self.atoms:
+            if a[0] == "not":
+                parts.append(Not(Atom(a[1], tuple(a[2:]))))
+            else:
+                parts.append(Atom(a[0], tuple(a[1:])))
+        return And(tuple(parts))
 
     def __str__(self) -> str:
-        return " ".join("(" + " ".join(a) + ")" for a in self.atoms)
+        return " ".join(
+            "(not (" + " ".join(a[1:]) + "))" if a[0] == "not" else "(" + " ".join(a) + ")" for a in self.atoms
+        )
 
 
 @dataclass(frozen=True, slots=True, init=False)
@@ -133,7 +150,7 @@ class Level:
     encoding: str | None = None
 
     def refine(self, operator: str) -> Callable[[Refiner], Refiner]:
-        """Decorator: ``@level.refine("move-to")`` on ``f(world, *args) -> refinement(s)``."""
+        """Decorator: ``@level.refine("move-to")`` on ``f(world, problem, *args) -> refinement(s)``."""
         if operator not in self.domain.operators:
             raise DomainError(f"level {self.name}: domain {self.domain.name} has no operator {operator}")
 
@@ -347,7 +364,14 @@ class _Solver:
                 task, _ = self.view(j)
                 if goal is not None:
                     task = task.derive(task.init, goal.formula(), name=f"{task.problem.name}:{goal}")
-            start_fitness, holds = GoalEvaluator(task.goal).evaluate(task.world())
+            try:
+                start_fitness, holds = GoalEvaluator(task.goal).evaluate(task.world())
+            except DomainError:
+                raise
+            except Exception as error:
+                raise DomainError(
+                    f"level {self.levels[j].name}: a fitness function raised {type(error).__name__}: {error}"
+                ) from error
             if holds:
                 return
             if tries > self.max_replans:
@@ -356,7 +380,11 @@ class _Solver:
                 self.replans += 1
             tries += 1
             operators = goal.operators if goal is not None and goal.operators is not None else self.levels[j].operators
-            actions, solved, fitness = self.gp(j, task, operators)
+            solved = False
+            if goal is not None and goal.prefer is not None and tries == 1:
+                actions, solved, fitness = self.gp(j, task, goal.prefer, short=True)
+            if not solved:
+                actions, solved, fitness = self.gp(j, task, operators)
             if not solved:
                 self.failures += 1
                 if j == self.lowest and fitness < start_fitness:
@@ -386,9 +414,9 @@ class _Solver:
         level = self.levels[j]
         refine = level.refinements[action[0]]
         start = len(self.plan)
-        _, below = self.view(j + 1)
+        below_task, below = self.view(j + 1)
         try:
-            refined = refine(below, *action[1])
+            refined = refine(below, below_task.problem, *action[1])
         except DomainError:
             raise
         except Exception as error:
@@ -431,8 +459,11 @@ class _Solver:
             raise _Failure(f"{_text(action)} does not apply")
         self.plan.append((name, tuple(args)))
 
-    def gp(self, j: int, task: Task, operators: Sequence[str] | None) -> tuple[list[Action], bool, float]:
-        """One GP run at level ``j``: its plan, whether it reaches the goal, its fitness."""
+    def gp(
+        self, j: int, task: Task, operators: Sequence[str] | None, *, short: bool = False
+    ) -> tuple[list[Action], bool, float]:
+        """One GP run at level ``j``: its plan, whether it reaches the goal, its fitness
+        (``short``: a fifth of the level's generations, at least 50)."""
         level = self.levels[j]
         left = None if self.budget is None else self.budget - self.evaluations
         now = time.perf_counter()
@@ -448,6 +479,9 @@ class _Solver:
         values["time_limit"] = None if self.deadline is None else self.deadline - now
         values["seed"] = island_seed(self.seed, self.runs)
         values.setdefault("islands", 1)
+        if short:
+            generations = values.get("generations", Settings().generations)
+            values["generations"] = min(generations, max(50, generations // 5))
         try:
             settings = Settings(**values)
         except (TypeError, ValueError) as error:

@@ -204,7 +204,7 @@ def _steps_left(w: World, goals: Sequence[tuple[int, ...]]) -> float:
     total = 0
     for o, p in goals:
         if not w.is_fact(lies_at, o, p):
-            total += 1 if w.subjects(inside, o) or w.values(inside, o) else 2
+            total += 1 if w.values(inside, o) else 2
     return float(total)
 
 
@@ -213,7 +213,87 @@ lies_at = delivery.predicate("obj-at", Thing, Place, fitness=_steps_left)
 inside = delivery.predicate("carried", Thing, Agent)
 
 
-@delivery.operator("move-to")
+class _Delivery:
+    """The delivery task's fact layout, for the compiled operators below."""
+
+    def __init__(self, task: Task) -> None:
+        places, self.robots, self.items = task.objects(Place), task.objects(Agent), task.objects(Thing)
+        self.plo, self.n = places.start, len(places)
+        at, lies, held = task.layout(robot_at), task.layout(lies_at), task.layout(inside)
+        self.robot_rows = [at.fid(r, self.plo) for r in self.robots]
+        self.item_rows = [lies.fid(o, self.plo) for o in self.items]
+        self.held = {(o, r): held.fid(o, r) for o in self.items for r in self.robots}
+        table = task.numbers.get("distance", {})
+        self.distance = [[table.get((a, b), 0.0) for b in places] for a in places]
+
+
+def _compile_move_to(task: Task) -> object:
+    d = _Delivery(task)
+    rows, first, n, plo, distance = d.robot_rows, d.robots.start, d.n, d.plo, d.distance
+
+    def move_to_fast(world: FastWorld, r: int, p: int) -> bool:
+        f = world.facts
+        row = rows[r - first]
+        here = f.find(1, row, row + n)
+        there = p - plo
+        if here < 0 or here - row == there:
+            return False
+        f[here] = 0
+        f[row + there] = 1
+        world.changes += 2
+        world.cost += distance[here - row][there]
+        return True
+
+    return move_to_fast
+
+
+def _compile_put_in_briefcase(task: Task) -> object:
+    d = _Delivery(task)
+    rows, items, first, n, held = d.robot_rows, d.item_rows, d.robots.start, d.n, d.held
+    ofirst = d.items.start
+
+    def put_in_briefcase_fast(world: FastWorld, o: int, r: int) -> bool:
+        f = world.facts
+        row = rows[r - first]
+        here = f.find(1, row, row + n)
+        if here < 0:
+            return False
+        fid = items[o - ofirst] + here - row
+        if not f[fid]:
+            return False
+        f[fid] = 0
+        f[held[o, r]] = 1
+        world.changes += 2
+        world.cost += 1.0
+        return True
+
+    return put_in_briefcase_fast
+
+
+def _compile_take_out_of_briefcase(task: Task) -> object:
+    d = _Delivery(task)
+    rows, items, first, n, held = d.robot_rows, d.item_rows, d.robots.start, d.n, d.held
+    ofirst = d.items.start
+
+    def take_out_of_briefcase_fast(world: FastWorld, o: int, r: int) -> bool:
+        f = world.facts
+        fid = held[o, r]
+        if not f[fid]:
+            return False
+        row = rows[r - first]
+        here = f.find(1, row, row + n)
+        if here < 0:
+            return False
+        f[fid] = 0
+        f[items[o - ofirst] + here - row] = 1
+        world.changes += 2
+        world.cost += 1.0
+        return True
+
+    return take_out_of_briefcase_fast
+
+
+@delivery.operator("move-to", compile=_compile_move_to)  # type: ignore[arg-type]
 def move_to(w: World, r: Agent, p: Place) -> bool:
     here = w.value(robot_at, r)
     if here is None or here == p:
@@ -224,7 +304,7 @@ def move_to(w: World, r: Agent, p: Place) -> bool:
     return True
 
 
-@delivery.operator("put-in")
+@delivery.operator("put-in", compile=_compile_put_in_briefcase)  # type: ignore[arg-type]
 def put_in_briefcase(w: World, o: Thing, r: Agent) -> bool:
     here = w.value(robot_at, r)
     if here is None or not w.is_fact(lies_at, o, here):
@@ -235,7 +315,7 @@ def put_in_briefcase(w: World, o: Thing, r: Agent) -> bool:
     return True
 
 
-@delivery.operator("take-out")
+@delivery.operator("take-out", compile=_compile_take_out_of_briefcase)  # type: ignore[arg-type]
 def take_out_of_briefcase(w: World, o: Thing, r: Agent) -> bool:
     here = w.value(robot_at, r)
     if here is None or not w.is_fact(inside, o, r):
@@ -310,18 +390,28 @@ top = hierarchy.level(
 )
 
 
+MOVES = NAVIGATION[:4]
+
+
 @top.refine("move-to")
-def _refine_move_to(w: World, robot: str, place: str) -> Goal:
-    return Goal(("at", robot, place))
+def _refine_move_to(w: World, problem: Problem, robot: str, place: str) -> Goal:
+    """``(at robot place)``, keeping blocks off the cells where objects lie and are to go (a
+    block pushed there, in a corner, would never come off again); moves alone first, which
+    cannot wall anything in, then moves and pushes."""
+    keep = {w.name(c) for o in w.objects(Item) for c in w.values(obj_at, o)}
+    keep |= {atom.args[1] for atom in _atoms(problem.goal)}
+    keep.discard(place)
+    avoid = [("not", "block", c) for c in sorted(keep)]
+    return Goal(("at", robot, place), *avoid, prefer=MOVES)
 
 
 @top.refine("put-in")
-def _refine_put_in(w: World, obj: str, robot: str) -> Steps:
+def _refine_put_in(w: World, problem: Problem, obj: str, robot: str) -> Steps:
     return Steps(("put-in", obj))
 
 
 @top.refine("take-out")
-def _refine_take_out(w: World, obj: str, robot: str) -> Steps:
+def _refine_take_out(w: World, problem: Problem, obj: str, robot: str) -> Steps:
     return Steps(("take-out", obj))
 
 
