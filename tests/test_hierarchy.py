@@ -207,3 +207,24 @@ def test_cli_flat_and_refusals(tmp_path: Path, capsys) -> None:
     assert main(["solve", "robot", "RNP-1", "--show-levels", "--no-progress"]) == 2
     assert "has no levels" in capsys.readouterr().err
     assert main(["solve", "brnp", str(path), "--encoding", "prog2", "--no-progress"]) == 2
+
+
+def test_a_level_without_a_refinement_or_a_raising_refinement_is_reported(tmp_path: Path, monkeypatch, capsys) -> None:
+    from sinergy.domains.brnp import top
+
+    path = tmp_path / "c.brnp"
+    path.write_text(CORRIDOR)
+    refine = top.refinements.pop("take-out")
+    try:
+        assert main(["solve", "brnp", str(path), "--no-progress", "--workers", "1"]) == 2
+        assert "level delivery: no refinement for operator(s) take-out" in capsys.readouterr().err
+    finally:
+        top.refinements["take-out"] = refine
+
+    def broken(world, problem, obj, robot):
+        raise KeyError(obj)
+
+    monkeypatch.setitem(top.refinements, "put-in", broken)
+    assert main(["solve", "brnp", str(path), "--no-progress", "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "refinement of (put-in o1 r) raised KeyError" in err and "Traceback" not in err

@@ -41,8 +41,8 @@ def _fmt(x: float) -> str:
     return str(int(x)) if float(x).is_integer() else f"{x:.4g}"
 
 
-def _load(domain_arg: str, problem_arg: str, encoding: str | None = None) -> tuple[Task, Encoding]:
-    domain = load_domain(domain_arg)
+def _load(domain_arg: str, problem_arg: str, encoding: str | None = None, domain: Any = None) -> tuple[Task, Encoding]:
+    domain = domain or load_domain(domain_arg)
     problem = load_instance(problem_arg, domain)
     task = compile_task(domain, problem)
     return task, make_encoding(task, encoding)
@@ -147,7 +147,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if args.show_levels:
         why = "--flat plans at the lowest level only" if args.flat else f"domain {domain.name} has no levels"
         raise InputError(f"--show-levels: {why}")
-    task, encoding = _load(args.domain, args.problem, args.encoding)
+    task, encoding = _load(args.domain, args.problem, args.encoding, domain)
     settings = _settings(args, task.domain)
     grid = _grid_map(task, args.problem) if args.draw else None
     code, plan = _solve_and_print(encoding, settings, args, label=(args.domain, args.problem))

@@ -227,6 +227,22 @@ def replay(m: GridMap, steps: Iterable[Step]) -> tuple[tuple[tuple[Cell, ...], .
     return tuple(tuple(path) for path in paths), state.blocks
 
 
+def _tables(m: GridMap) -> tuple[list[list[int]], list[int], list[list[int]]]:
+    """Cells numbered ``y * width + x``: ``neighbours[c][d]`` the cell in direction ``d`` (or -1),
+    the robots' goal cells, and ``distance[i][c]`` the Manhattan distance from ``c`` to robot i's goal."""
+    width, height = m.width, m.height
+    deltas = list(DIRECTIONS.values())
+    neighbours = [
+        [(y + dy) * width + (x + dx) if 0 <= x + dx < width and 0 <= y + dy < height else -1 for dx, dy in deltas]
+        for y in range(height)
+        for x in range(width)
+    ]
+    goals = [gy * width + gx for gx, gy in m.goals]
+    size = width * height
+    distance = [[abs(c % width - g % width) + abs(c // width - g // width) for c in range(size)] for g in goals]
+    return neighbours, goals, distance
+
+
 def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
     """A* from the start of ``m`` to its goal (see the module docstring); at most ``max_expansions``
     states are expanded. Memory grows with the states reached, about 600 bytes each: the default
@@ -235,17 +251,8 @@ def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
     if m.mobiles:
         return _search_dynamic(m, max_expansions)
     started = time.perf_counter()
-    width, height, k = m.width, m.height, m.robots
-    size = width * height
-    # Cells are numbered y * width + x; neighbours[c][d] is the cell in direction d, or -1.
-    deltas = list(DIRECTIONS.values())
-    neighbours = [
-        [(y + dy) * width + (x + dx) if 0 <= x + dx < width and 0 <= y + dy < height else -1 for dx, dy in deltas]
-        for y in range(height)
-        for x in range(width)
-    ]
-    goals = [gy * width + gx for gx, gy in m.goals]
-    distance = [[abs(c % width - g % width) + abs(c // width - g // width) for c in range(size)] for g in goals]
+    width, k = m.width, m.robots
+    neighbours, goals, distance = _tables(m)
     goal_key = tuple(goals)
 
     # A state is the flat tuple (robot cells..., sorted block cells...).
@@ -324,16 +331,8 @@ def _search_dynamic(m: GridMap, max_expansions: int) -> SearchResult:
     phases…, sorted block cells…); a step moves or pushes as without them, or waits, and then
     the mobile blocks move (:func:`_advance`, on cell numbers). Same ordering of the open list."""
     started = time.perf_counter()
-    width, height, k = m.width, m.height, m.robots
-    size = width * height
-    deltas = list(DIRECTIONS.values())
-    neighbours = [
-        [(y + dy) * width + (x + dx) if 0 <= x + dx < width and 0 <= y + dy < height else -1 for dx, dy in deltas]
-        for y in range(height)
-        for x in range(width)
-    ]
-    goals = [gy * width + gx for gx, gy in m.goals]
-    distance = [[abs(c % width - g % width) + abs(c // width - g // width) for c in range(size)] for g in goals]
+    width, k = m.width, m.robots
+    neighbours, goals, distance = _tables(m)
     goal_key = tuple(goals)
     routes = [tuple(y * width + x for x, y in mobile.route) for mobile in m.mobiles]
     n_mob = len(routes)

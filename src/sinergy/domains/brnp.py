@@ -110,14 +110,23 @@ grid_operators(domain, grid, robot=_robot)
 NAVIGATION = tuple(f"{act}-{d}" for act in ("move", "push") for d in ("north", "south", "east", "west"))
 
 
+class _Carrying:
+    """The BRNP task's fact layout for the compiled put-in and take-out: the robot's row of
+    ``at`` facts, each object's row of ``obj-at`` facts and its ``carried`` fact."""
+
+    def __init__(self, task: Task) -> None:
+        cells, items = task.objects(grid.cell), task.objects(Item)
+        self.n = len(cells)
+        self.row = task.layout(grid.at).fid(task.objects(grid.robot)[0], cells.start)
+        lay = task.layout(obj_at)
+        self.rows = [lay.fid(o, cells.start) for o in items]
+        self.held = task.layout(carried).fid(items.start)
+        self.first = items.start
+
+
 def _compile_put_in(task: Task) -> object:
-    cells, items = task.objects(grid.cell), task.objects(Item)
-    lo, n = cells.start, len(cells)
-    row = task.layout(grid.at).fid(task.objects(grid.robot)[0], lo)
-    lay = task.layout(obj_at)
-    rows = [lay.fid(o, lo) for o in items]
-    held = task.layout(carried).fid(items.start)
-    first = items.start
+    c = _Carrying(task)
+    n, row, rows, held, first = c.n, c.row, c.rows, c.held, c.first
 
     def put_in_fast(world: FastWorld, o: int) -> bool:
         f = world.facts
@@ -136,13 +145,8 @@ def _compile_put_in(task: Task) -> object:
 
 
 def _compile_take_out(task: Task) -> object:
-    cells, items = task.objects(grid.cell), task.objects(Item)
-    lo, n = cells.start, len(cells)
-    row = task.layout(grid.at).fid(task.objects(grid.robot)[0], lo)
-    lay = task.layout(obj_at)
-    rows = [lay.fid(o, lo) for o in items]
-    held = task.layout(carried).fid(items.start)
-    first = items.start
+    c = _Carrying(task)
+    n, row, rows, held, first = c.n, c.row, c.rows, c.held, c.first
 
     def take_out_fast(world: FastWorld, o: int) -> bool:
         f = world.facts
