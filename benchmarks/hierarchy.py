@@ -1,7 +1,8 @@
 """Hierarchical solving against flat GP on the BRNP instances, with the same evaluation budget.
 
     python benchmarks/hierarchy.py [--instances BRNP-small BRNP-medium BRNP-large] [--seeds 10]
-        [--budget small=100000 ...] [--time-limit 240] [--jobs 1] [--out benchmarks/results/hierarchy.md]
+        [--budget small=100000 ...] [--time-limit 900] [--jobs 1] [--out benchmarks/results/hierarchy.md]
+        [--resume]
 
 For each built-in BRNP instance (``src/sinergy/instances/brnp-*.brnp``) and each seed 0 … seeds-1:
 
@@ -14,6 +15,9 @@ For each built-in BRNP instance (``src/sinergy/instances/brnp-*.brnp``) and each
   grid's width plus height per object (a plan visits every object and destination), and the same time limit.
 
 Both plans are validated from the initial state (``validate_plan``), so "solved" means a valid plan.
+The time limit is a safety net, set so that runs end by their evaluation budget; the report's
+"how the runs ended" line says if one did not. Rows are appended to the CSV as runs end;
+``--resume`` keeps the rows already there (same instance, method, seed and budget) and runs the rest.
 Reported per instance and method: solved runs, median plan length (solved runs), median seconds and
 evaluations (all runs), and for the hierarchy the GP runs, re-plans and failed refinements. Writes
 the report to ``--out`` and one row per run to the CSV beside it.
@@ -42,7 +46,7 @@ from sinergy.planner import solve
 from sinergy.task import compile_task
 
 ROOT = Path(__file__).resolve().parent.parent
-BUDGETS = {"BRNP-small": 100_000, "BRNP-medium": 250_000, "BRNP-large": 400_000}
+BUDGETS = {"BRNP-small": 100_000, "BRNP-medium": 250_000, "BRNP-large": 250_000}
 
 
 @dataclass
@@ -110,6 +114,27 @@ def run_one(job: tuple[str, str, int, int, float]) -> Row:
     )
 
 
+def _row(d: dict[str, str]) -> Row:
+    def opt(x: str) -> int | None:
+        return int(x) if x not in ("", "None") else None
+
+    return Row(
+        d["instance"],
+        d["method"],
+        int(d["seed"]),
+        d["solved"] == "True",
+        opt(d["length"]),
+        float(d["seconds"]),
+        int(d["evaluations"]),
+        int(d["budget"]),
+        d["stopped"],
+        int(d["gp_runs"]),
+        int(d["replans"]),
+        int(d["failures"]),
+        opt(d["first_generation"]),
+    )
+
+
 def _median(xs: list[float]) -> str:
     return (
         "–"
@@ -137,7 +162,7 @@ def report(rows: list[Row], instances: list[str], seeds: int, head: tuple[str, s
     ]
     for inst in instances:
         for method in ("hierarchical", "flat"):
-            rs = [r for r in rows if r.instance == inst and r.method == method]
+            rs = sorted((r for r in rows if r.instance == inst and r.method == method), key=lambda r: r.seed)
             if not rs:
                 continue
             solved = [r for r in rs if r.solved]
@@ -163,7 +188,8 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=10)
     ap.add_argument("--methods", nargs="+", default=["hierarchical", "flat"], choices=["hierarchical", "flat"])
     ap.add_argument("--budget", nargs="*", default=[], metavar="INSTANCE=N", help="evaluation budgets")
-    ap.add_argument("--time-limit", type=float, default=240.0)
+    ap.add_argument("--time-limit", type=float, default=900.0, help="seconds per run, a safety net (default 900)")
+    ap.add_argument("--resume", action="store_true", help="keep the runs already in the CSV")
     ap.add_argument("--jobs", type=int, default=1, help="runs at the same time (default 1: timings undisturbed)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "hierarchy.md"))
     args = ap.parse_args()
@@ -177,11 +203,29 @@ def main() -> int:
         for method in args.methods
         for seed in range(args.seeds)
     ]
-    t0 = time.perf_counter()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    table = out.with_suffix(".csv")
+    fields = list(Row.__dataclass_fields__)
     rows: list[Row] = []
+    if args.resume and table.exists():
+        with table.open() as f:
+            rows = [_row(d) for d in csv.DictReader(f)]
+        wanted = {j[:4] for j in jobs}
+        rows = [r for r in rows if (r.instance, r.method, r.seed, r.budget) in wanted]
+        done = {(r.instance, r.method, r.seed, r.budget) for r in rows}
+        jobs = [j for j in jobs if j[:4] not in done]
+        print(f"resuming: {len(rows)} runs kept, {len(jobs)} to run", file=sys.stderr)
+    with table.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(asdict(r) for r in rows)
+    t0 = time.perf_counter()
     with multiprocessing.get_context("fork").Pool(args.jobs) as pool:
-        for row in pool.imap(run_one, jobs):
+        for row in pool.imap_unordered(run_one, jobs):
             rows.append(row)
+            with table.open("a", newline="") as f:
+                csv.DictWriter(f, fieldnames=fields).writerow(asdict(row))
             print(
                 f"{row.instance} {row.method} seed {row.seed}: {'solved' if row.solved else 'not solved'}"
                 f" length {row.length} {row.seconds:.1f} s {row.evaluations:,} evaluations ({row.stopped})"
@@ -189,16 +233,9 @@ def main() -> int:
                 file=sys.stderr,
                 flush=True,
             )
-    text = report(
-        rows, args.instances, args.seeds, P.report_head("hierarchy.py", time.perf_counter() - t0), args.time_limit
-    )
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    head = P.report_head("hierarchy.py", time.perf_counter() - t0)
+    text = report(rows, args.instances, args.seeds, head, args.time_limit)
     out.write_text(text)
-    with out.with_suffix(".csv").open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(asdict(rows[0])))
-        writer.writeheader()
-        writer.writerows(asdict(r) for r in rows)
     sys.stdout.write(text)
     return 0
 

@@ -247,7 +247,7 @@ def test_an_interrupted_run_prints_the_best_plan_so_far(tmp_path, workers):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(3)
+    time.sleep(6)  # past start-up (imports, parsing, forking) even on a loaded machine
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode in (0, 1), err
