@@ -251,8 +251,10 @@ class HierarchySolution:
     levels: tuple[str, ...]
     plans: tuple[LevelPlan, ...]
     segments: tuple[Segment, ...]
-    replans: int  # re-plans made, over all levels
-    failures: int  # refinements that failed
+    # plans made again, over all levels: after a failed refinement, or (the top level) after its
+    # GP found no plan
+    replans: int
+    failures: int  # GP runs that missed their goal, and steps that did not apply
     runs: int  # GP runs
     evaluations: int
     seconds: float
@@ -376,8 +378,7 @@ class _Solver:
                 return
             if tries > self.max_replans:
                 raise _Failure(f"level {self.levels[j].name}: {tries - 1} re-plans did not reach {goal or 'the goal'}")
-            if tries:
-                self.replans += 1
+            replanning = tries > 0
             tries += 1
             operators = goal.operators if goal is not None and goal.operators is not None else self.levels[j].operators
             solved = False
@@ -385,6 +386,7 @@ class _Solver:
                 actions, solved, fitness = self.gp(j, task, goal.prefer, short=True)
             if not solved:
                 actions, solved, fitness = self.gp(j, task, operators)
+            self.replans += replanning  # counted once its GP ran (not when the budget ended first)
             if not solved:
                 self.failures += 1
                 if j == self.lowest and fitness < start_fitness:
