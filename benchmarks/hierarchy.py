@@ -153,7 +153,8 @@ def report(rows: list[Row], instances: list[str], seeds: int, head: tuple[str, s
         "",
         head[1],
         "",
-        f"{seeds} seeds per instance and method, the same evaluation budget for both (the budget column), at most"
+        f"Seeds 0-{seeds - 1} per instance and method (the solved column counts the runs made), the same"
+        " evaluation budget for both (the budget column), at most"
         f" {limit:.0f} s per run, one island per GP run. Plans are validated from the initial state.",
         "",
         "| instance | budget | method | solved | median plan length (solved) | median s | median evaluations |"
@@ -190,6 +191,7 @@ def main() -> int:
     ap.add_argument("--budget", nargs="*", default=[], metavar="INSTANCE=N", help="evaluation budgets")
     ap.add_argument("--time-limit", type=float, default=900.0, help="seconds per run, a safety net (default 900)")
     ap.add_argument("--resume", action="store_true", help="keep the runs already in the CSV")
+    ap.add_argument("--report-only", action="store_true", help="write the report from the CSV's runs, running nothing")
     ap.add_argument("--jobs", type=int, default=1, help="runs at the same time (default 1: timings undisturbed)")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "hierarchy.md"))
     args = ap.parse_args()
@@ -208,7 +210,7 @@ def main() -> int:
     table = out.with_suffix(".csv")
     fields = list(Row.__dataclass_fields__)
     rows: list[Row] = []
-    if args.resume and table.exists():
+    if (args.resume or args.report_only) and table.exists():
         with table.open() as f:
             rows = [_row(d) for d in csv.DictReader(f)]
         wanted = {j[:4] for j in jobs}
@@ -216,6 +218,8 @@ def main() -> int:
         done = {(r.instance, r.method, r.seed, r.budget) for r in rows}
         jobs = [j for j in jobs if j[:4] not in done]
         print(f"resuming: {len(rows)} runs kept, {len(jobs)} to run", file=sys.stderr)
+    if args.report_only:
+        jobs = []
     with table.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=fields)
         writer.writeheader()
