@@ -190,24 +190,40 @@ def _solve_and_print(
     result, plan, confirmed, why = solution.result, solution.plan, solution.confirmed, solution.reason
     cost = solution.cost if encoding.task.has_costs else None
     text = _plan_text(plan, confirmed, result, cost)
+    summary = _summary(result, plan, confirmed, why, cost)
+    json_fields = {"settings": dataclasses.asdict(settings), **result.to_json()}
+    _write_outputs(args, label, text, summary, plan, confirmed, solution.cost, json_fields)
+    return (0 if confirmed else 1), plan
+
+
+def _write_outputs(
+    args: argparse.Namespace,
+    label: tuple[str, str],
+    text: str,
+    summary: str,
+    plan: list[Action],
+    confirmed: bool,
+    cost: float,
+    json_fields: dict[str, Any],
+) -> None:
+    """A solve's outputs: the plan text on stdout (and ``--plan-file``), the summary on stderr,
+    and with ``--json`` the result (``json_fields`` beside the plan and the verdict)."""
     sys.stdout.write(text)
     sys.stdout.flush()
     if args.plan_file:
         Path(args.plan_file).write_text(text)
-    print(_summary(result, plan, confirmed, why, cost), file=sys.stderr)
+    print(summary, file=sys.stderr)
     if args.json:
         payload = {
             "domain": label[0],
             "problem": label[1],
-            "settings": dataclasses.asdict(settings),
             "validated": confirmed,
             "plan": ["(" + " ".join((n, *a)) + ")" for n, a in plan],
-            **result.to_json(),
-            "plan_cost": solution.cost,
+            **json_fields,
+            "plan_cost": cost,
             "solved": confirmed,
         }
         Path(args.json).write_text(json.dumps(payload, indent=1) + "\n")
-    return (0 if confirmed else 1), plan
 
 
 def _solve_levels(domain: Any, args: argparse.Namespace) -> int:
@@ -264,10 +280,6 @@ def _solve_levels(domain: Any, args: argparse.Namespace) -> int:
         text = f"; not a solution: {solution.reason} (stopped: {solution.stopped})\n" + text
     if args.show_levels:
         text = _levels_text(solution) + text
-    sys.stdout.write(text)
-    sys.stdout.flush()
-    if args.plan_file:
-        Path(args.plan_file).write_text(text)
     names = " > ".join(solution.levels)
     tail = (
         f"{solution.runs} GP runs, {solution.replans} re-plan{'s' * (solution.replans != 1)},"
@@ -275,21 +287,12 @@ def _solve_levels(domain: Any, args: argparse.Namespace) -> int:
         f" {solution.evaluations:,} evaluations, {solution.seconds:.2f} s (stopped: {solution.stopped})"
     )
     if confirmed:
-        print(f"solved level by level ({names}): plan length {len(plan)}; {tail}", file=sys.stderr)
+        summary = f"solved level by level ({names}): plan length {len(plan)}; {tail}"
     else:
-        print(f"not solved level by level ({names}): plan so far {len(plan)} steps; {tail}", file=sys.stderr)
-    if args.json:
-        payload = {
-            "domain": args.domain,
-            "problem": args.problem,
-            "settings": overrides | {"seed": args.seed, "evaluations": args.evaluations, "time_limit": args.time_limit},
-            "validated": confirmed,
-            "solved": confirmed,
-            "plan": ["(" + " ".join((n, *a)) + ")" for n, a in plan],
-            "plan_cost": solution.cost,
-            "hierarchy": solution.to_json(),
-        }
-        Path(args.json).write_text(json.dumps(payload, indent=1) + "\n")
+        summary = f"not solved level by level ({names}): plan so far {len(plan)} steps; {tail}"
+    settings = overrides | {"seed": args.seed, "evaluations": args.evaluations, "time_limit": args.time_limit}
+    json_fields = {"settings": settings, "hierarchy": solution.to_json()}
+    _write_outputs(args, (args.domain, args.problem), text, summary, plan, confirmed, solution.cost, json_fields)
     return 0 if confirmed else 1
 
 

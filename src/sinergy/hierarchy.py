@@ -307,7 +307,6 @@ class _Solver:
     ) -> None:
         self.eliminate = eliminate
         hierarchy.check()
-        self.h = hierarchy
         self.levels = hierarchy.levels
         self.lowest = len(self.levels) - 1
         self.task = task
@@ -507,9 +506,9 @@ def eliminate(task: Task, plan: Sequence[Action]) -> list[Action]:
     """Greedy action elimination (Nakhost and Müller, ICAPS 2010): drop a step, and the later
     steps that no longer apply, whenever what is left still reaches the goal more cheaply;
     repeat from the same place. ``plan`` must reach ``task``'s goal; so does the result."""
-    by_name = {op.name: (task.body(op), op) for op in task.operators}
+    body = {op.name: task.body(op) for op in task.operators}
     ids = task.object_id
-    steps = [(by_name[name][0], tuple(ids[a] for a in args)) for name, args in plan]
+    steps = [(body[name], tuple(ids[a] for a in args)) for name, args in plan]
     world = task.world()
     goal = GoalEvaluator(task.goal)
 

@@ -63,7 +63,7 @@ from pathlib import Path
 
 from .errors import InputError
 
-__all__ = ["GridMap", "Mobile", "format_map", "line_route", "parse_map", "read_map"]
+__all__ = ["GridMap", "Mobile", "format_map", "line_route", "parse_map", "read_map", "read_text"]
 
 Cell = tuple[int, int]
 
@@ -415,14 +415,19 @@ def _mobiles(
     return tuple(mobiles)
 
 
-def read_map(path: str | Path) -> GridMap:
-    """Read a map file (UTF-8); its name is the file's stem. Unreadable files raise :class:`InputError`."""
+def read_text(path: str | Path, what: str) -> str:
+    """The text of a UTF-8 file; an unreadable one raises :class:`InputError` ("cannot read the
+    ``what``: reason", naming the file)."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as error:
         reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
-        raise InputError(f"cannot read the map: {reason}", file=str(path)) from error
-    return parse_map(text, file=str(path), name=Path(path).stem)
+        raise InputError(f"cannot read the {what}: {reason}", file=str(path)) from error
+
+
+def read_map(path: str | Path) -> GridMap:
+    """Read a map file (UTF-8); its name is the file's stem. Unreadable files raise :class:`InputError`."""
+    return parse_map(read_text(path, "map"), file=str(path), name=Path(path).stem)
 
 
 def format_map(m: GridMap) -> str:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import operator as _operator
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -137,14 +138,19 @@ class Task:
         # the plain bodies (for validation, the reference simulator and plain simulation)
         self.plain_bodies: list[Callable[..., bool]] = [with_processes(op.body, plain_runs) for op in self.operators]
 
+    @functools.cached_property
+    def static_init(self) -> tuple[Fact, ...]:
+        """The problem's facts of static predicates (computed once, shared by derived tasks)."""
+        return tuple(f for f in self.problem.init if self.domain.predicates[f.predicate].static)
+
     def derive(self, state: bytes | bytearray, goal: Formula, name: str | None = None) -> Task:
         """This task from another state and towards another goal (a refined goal of a
         hierarchical domain): the objects, static facts and compiled operator bodies are
         shared, nothing is compiled again. ``state`` is a state of this task (``world.facts``);
         ``goal`` a formula over its objects (checked like a problem's goal)."""
         names = self.names
-        static = [f for f in self.problem.init if self.domain.predicates[f.predicate].static]
-        init = tuple(static) + tuple(Fact(p.name, tuple(names[a] for a in args)) for p, args in self.state_facts(state))
+        changing = tuple(Fact(p.name, tuple(names[a] for a in args)) for p, args in self.state_facts(state))
+        init = self.static_init + changing
         problem = dataclasses.replace(self.problem, name=name or self.problem.name, goal=goal, init=init)
         check_problem(self.domain, dataclasses.replace(problem, init=()), warn=False)  # the goal
         task = copy.copy(self)

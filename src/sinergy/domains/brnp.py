@@ -47,7 +47,7 @@ from sinergy.domains.grid import grid_domain, grid_operators, grid_problem
 from sinergy.errors import InputError
 from sinergy.goals import And, Atom
 from sinergy.hierarchy import Goal, Hierarchy, Steps
-from sinergy.maps import GridMap
+from sinergy.maps import GridMap, read_text
 from sinergy.problem import Fact, Problem
 from sinergy.task import FastWorld, Task
 
@@ -492,12 +492,7 @@ def parse_brnp(text: str, *, file: str | None = None, name: str | None = None) -
 
 
 def read_brnp(path: str | Path) -> BriefcaseMap:
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as error:
-        reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
-        raise InputError(f"cannot read the BRNP file: {reason}", file=str(path)) from error
-    return parse_brnp(text, file=str(path))
+    return parse_brnp(read_text(path, "BRNP file"), file=str(path))
 
 
 def format_brnp(m: BriefcaseMap, comment: str | None = None) -> str:
