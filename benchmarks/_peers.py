@@ -338,9 +338,9 @@ def run_sinergy(
 
 FACTS_CHILD = r"""
 import sys
-from sinergy.domains import load_domain
-from sinergy.instances import load_instance
-from sinergy.task import compile_task
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.compile import compile_task
 domain = load_domain(sys.argv[1])
 task = compile_task(domain, load_instance(sys.argv[2], domain))
 print(len(task.init))

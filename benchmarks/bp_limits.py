@@ -26,7 +26,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from sinergy.instances import find_shared
+from sinergy.io.instances import find_shared
 
 CONFIGS = {
     "goals, cap 1000": ("briefcase", []),

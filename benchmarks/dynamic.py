@@ -39,17 +39,17 @@ from pathlib import Path
 
 import _peers as P  # benchmarks/_peers.py: the script's folder is on sys.path
 
-from sinergy.domains import load_domain
+from sinergy.app.draw import grid_steps
+from sinergy.check.gridsearch import search, solves
+from sinergy.check.validate import validate_plan
+from sinergy.compile import compile_task
 from sinergy.domains.grid import grid_problem
-from sinergy.draw import grid_steps
-from sinergy.encoding import make_encoding
-from sinergy.evolution import Settings
-from sinergy.gridsearch import search, solves
-from sinergy.instances import instance_path
-from sinergy.maps import GridMap, read_map
-from sinergy.planner import solve
-from sinergy.task import compile_task
-from sinergy.validate import validate_plan
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.settings import Settings
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import instance_path
+from sinergy.io.maps import GridMap, read_map
+from sinergy.solving.planner import solve
 
 ROOT = Path(__file__).resolve().parent.parent
 

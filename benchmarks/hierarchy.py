@@ -36,14 +36,14 @@ from pathlib import Path
 
 import _peers as P  # benchmarks/_peers.py: the script's folder is on sys.path
 
-from sinergy.domains import load_domain
+from sinergy.compile import compile_task
 from sinergy.domains.brnp import read_brnp
-from sinergy.encoding import make_encoding
-from sinergy.evolution import Settings
-from sinergy.hierarchy import solve_hierarchy
-from sinergy.instances import instance_path, load_instance
-from sinergy.planner import solve
-from sinergy.task import compile_task
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.settings import Settings
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import instance_path, load_instance
+from sinergy.solving.hierarchy import solve_hierarchy
+from sinergy.solving.planner import solve
 
 ROOT = Path(__file__).resolve().parent.parent
 BUDGETS = {"BRNP-small": 100_000, "BRNP-medium": 250_000, "BRNP-large": 250_000}

@@ -24,8 +24,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "src"))
 
 from sinergy.domains.brnp import BriefcaseMap, format_brnp  # noqa: E402
-from sinergy.instances import find_shared  # noqa: E402
-from sinergy.maps import GridMap, read_map  # noqa: E402
+from sinergy.io.instances import find_shared  # noqa: E402
+from sinergy.io.maps import GridMap, read_map  # noqa: E402
 
 OUT = HERE.parent / "src" / "sinergy" / "instances"
 Cell = tuple[int, int]

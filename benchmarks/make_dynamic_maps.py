@@ -25,9 +25,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sinergy.gridsearch import search
-from sinergy.instances import instance_path
-from sinergy.maps import GridMap, Mobile, format_map, line_route, read_map
+from sinergy.check.gridsearch import search
+from sinergy.io.instances import instance_path
+from sinergy.io.maps import GridMap, Mobile, format_map, line_route, read_map
 
 ROOT = Path(__file__).resolve().parent.parent
 

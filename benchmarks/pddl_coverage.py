@@ -26,13 +26,13 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
-from sinergy.domains import load_domain
-from sinergy.encoding import make_encoding
-from sinergy.evolution import Settings
-from sinergy.instances import find_shared, load_instance
-from sinergy.plan import format_plan
-from sinergy.planner import solve
-from sinergy.task import compile_task
+from sinergy.compile import compile_task
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.settings import Settings
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import find_shared, load_instance
+from sinergy.model.plan import format_plan
+from sinergy.solving.planner import solve
 
 
 @dataclass

@@ -23,7 +23,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from sinergy.instances import find_shared
+from sinergy.io.instances import find_shared
 
 
 def _is_domain(text: str) -> bool:

@@ -25,7 +25,7 @@ import tempfile
 import textwrap
 from pathlib import Path
 
-from sinergy.instances import find_shared
+from sinergy.io.instances import find_shared
 
 
 def visitall(n_rows: int, n_cols: int) -> str:
@@ -61,12 +61,12 @@ def briefcase(n_objects: int, n_locations: int, seed: int = 0) -> str:
 
 CHILD = r"""
 import json, random, resource, sys, time
-from sinergy.domains import load_domain
-from sinergy.instances import load_instance
-from sinergy.encoding import make_encoding
-from sinergy.task import compile_task
-from sinergy.simulator import Simulator
-from sinergy.evolution import random_program
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.gp.encoding import make_encoding
+from sinergy.compile import compile_task
+from sinergy.gp.simulator import Simulator
+from sinergy.gp.programs import random_program
 t0 = time.perf_counter()
 domain = load_domain(sys.argv[1])
 problem = load_instance(sys.argv[2], domain)
@@ -85,12 +85,12 @@ print(json.dumps({"parse": t1 - t0, "compile": t2 - t1, "first_eval": t3 - t2, "
 
 SOLVE = r"""
 import json, resource, sys
-from sinergy.domains import load_domain
-from sinergy.instances import load_instance
-from sinergy.encoding import make_encoding
-from sinergy.evolution import Settings
-from sinergy.planner import solve
-from sinergy.task import compile_task
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.settings import Settings
+from sinergy.solving.planner import solve
+from sinergy.compile import compile_task
 domain = load_domain(sys.argv[1])
 task = compile_task(domain, load_instance(sys.argv[2], domain))
 s = solve(make_encoding(task), Settings(seed=int(sys.argv[4]), time_limit=float(sys.argv[3]), generations=10**6))

@@ -40,7 +40,7 @@ from pathlib import Path
 
 import _peers as P  # benchmarks/_peers.py: the script's folder is on sys.path
 
-from sinergy.instances import find_shared
+from sinergy.io.instances import find_shared
 
 FIELDS = [
     "instance",

@@ -14,8 +14,9 @@ import pstats
 import time
 from dataclasses import replace
 
-from sinergy.cli import _load
-from sinergy.evolution import Run, Settings
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+from sinergy.solving.load import load
 
 
 def main() -> None:
@@ -27,7 +28,8 @@ def main() -> None:
     ap.add_argument("--top", type=int, default=14)
     ap.add_argument("--population", type=int)
     args = ap.parse_args()
-    task, encoding = _load(args.domain, args.problem, args.encoding)
+    loaded = load(args.domain, args.problem, encoding=args.encoding)
+    task, encoding = loaded.task, loaded.encoding
     settings = replace(Settings(**task.domain.settings), seed=0, generations=args.generations)
     if args.population:
         settings = replace(settings, population=args.population)

@@ -33,15 +33,16 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from sinergy.domains import load_domain
-from sinergy.encoding import Encoding, make_encoding
-from sinergy.evolution import Run, Settings
-from sinergy.instances import find_shared, load_instance
-from sinergy.islands import evolve
-from sinergy.pddl import read_domain
-from sinergy.reference import ReferenceSimulator
-from sinergy.simulator import Simulator
-from sinergy.task import compile_task
+from sinergy.check.reference import ReferenceSimulator
+from sinergy.compile import compile_task
+from sinergy.gp.encoding import Encoding, make_encoding
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+from sinergy.gp.simulator import Simulator
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import find_shared, load_instance
+from sinergy.io.pddl import read_domain
+from sinergy.parallel import evolve
 
 SHARED = find_shared()
 INSTANCES = {

@@ -7,11 +7,11 @@ from pathlib import Path
 
 import pytest
 
-from sinergy.cli import main
-from sinergy.domains import load_domain
-from sinergy.encoding import Encoding
-from sinergy.instances import find_shared, load_instance
-from sinergy.task import compile_task
+from sinergy.app.cli import main
+from sinergy.compile import compile_task
+from sinergy.gp.encoding import Encoding
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import find_shared, load_instance
 
 SHARED = find_shared()
 

@@ -7,7 +7,7 @@ import csv
 
 import pytest
 
-from sinergy import experiments
+from sinergy.app import experiments
 
 
 @pytest.mark.parametrize(

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from sinergy.draw import draw_plan
-from sinergy.gridsearch import replay, search
-from sinergy.maps import parse_map, read_map
+from sinergy.app.draw import draw_plan
+from sinergy.check.gridsearch import replay, search
+from sinergy.io.maps import parse_map, read_map
 from tests.conftest import shared_path
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -5,25 +5,27 @@ Maps: the first line is the north edge; (x, y) counts from the south-west corner
 
 from __future__ import annotations
 
+import warnings
+
 import pytest
 from PIL import Image
 
 from sinergy import Domain, Object, World
-from sinergy.domains import load_domain
+from sinergy.app.draw import grid_steps
+from sinergy.check.gridsearch import WAIT, Step, apply_step, initial_state, replay, search, solves
+from sinergy.check.validate import ReferenceWorld, validate_plan
+from sinergy.compile import compile_task
 from sinergy.domains.grid import grid_problem
-from sinergy.draw import grid_steps
-from sinergy.encoding import make_encoding
-from sinergy.errors import DomainError, InputError
-from sinergy.evolution import Settings
-from sinergy.goals import And, Atom
-from sinergy.gridsearch import WAIT, Step, apply_step, initial_state, replay, search, solves
-from sinergy.instances import instance_path
-from sinergy.maps import GridMap, Mobile, format_map, parse_map, read_map
-from sinergy.planner import solve
-from sinergy.problem import Fact, Problem
-from sinergy.simulator import Simulator
-from sinergy.task import compile_task
-from sinergy.validate import ReferenceWorld, validate_plan
+from sinergy.errors import DomainError, InputError, SinergyWarning
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.settings import Settings
+from sinergy.gp.simulator import Simulator
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import instance_path
+from sinergy.io.maps import GridMap, Mobile, format_map, parse_map, read_map
+from sinergy.model.formulas import And, Atom
+from sinergy.model.problem import Fact, Problem
+from sinergy.solving.planner import solve
 
 GIF_MAGIC = b"GIF8"
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -163,11 +165,12 @@ def test_the_compiled_and_the_plain_simulation_agree_on_a_program():
 EIGHT = [f"{a}-{d}" for a in ("move", "push") for d in ("north", "south", "east", "west")]
 
 
-def test_wait_exists_only_on_maps_with_mobile_blocks(capsys):
+def test_wait_exists_only_on_maps_with_mobile_blocks():
     static = compile_task(load_domain("robot"), grid_problem(read_map(instance_path("RNP-3")), "robot"))
-    enc = make_encoding(static)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SinergyWarning)  # silently, not with a warning
+        enc = make_encoding(static)
     assert [op.name for op in enc.operators] == [*EIGHT, "prog2"]
-    assert "left out" not in capsys.readouterr().err  # silently, not with a warning
     assert static.processes == [] and len(static.init) == 2 * 64  # (at r c) and (block c): as before
     # today's compiled bodies, not wrapped and without an occupancy check (wait is declared, unused)
     assert {body.__name__ for body in static.bodies[:8]} == {"move_alone", "push_block"}
@@ -450,7 +453,7 @@ def test_draw_writes_an_animated_gif_and_a_png_strip(run_cli, tmp_path):
 
 
 def test_draw_caps_the_frames_of_a_long_plan(tmp_path):
-    from sinergy.draw import MAX_FRAMES, draw_frames, sample_frames
+    from sinergy.app.draw import MAX_FRAMES, draw_frames, sample_frames
 
     assert sample_frames(5, 100) == [0, 1, 2, 3, 4]
     picked = sample_frames(300, 100)

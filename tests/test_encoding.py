@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from sinergy.encoding import Encoding
-from sinergy.instances import load_instance
-from sinergy.task import compile_task
+from sinergy.compile import compile_task
+from sinergy.gp.encoding import Encoding
+from sinergy.io.instances import load_instance
 
 
 def test_table2_convert_to_mapping_exactly(fig3):

@@ -7,15 +7,15 @@ import random
 
 import pytest
 
-from sinergy.domains import load_domain
+from sinergy.compile import compile_task
 from sinergy.domains.grid import grid_problem
-from sinergy.encoding import Encoding, make_encoding
 from sinergy.errors import InputError
-from sinergy.evolution import random_program
-from sinergy.instances import load_instance
-from sinergy.maps import parse_map
-from sinergy.simulator import Simulator
-from sinergy.task import compile_task
+from sinergy.gp.encoding import Encoding, make_encoding
+from sinergy.gp.programs import random_program
+from sinergy.gp.simulator import Simulator
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.io.maps import parse_map
 
 
 def grid_encoding(domain_name: str, map_text: str, encoding: str | None = None) -> Encoding:

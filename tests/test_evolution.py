@@ -8,12 +8,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sinergy.domains import load_domain
-from sinergy.encoding import Encoding
-from sinergy.evolution import Run, Settings, depth, random_program, subtree_start
-from sinergy.instances import load_instance
-from sinergy.simulator import Simulator
-from sinergy.task import compile_task
+from sinergy.compile import compile_task
+from sinergy.gp.encoding import Encoding
+from sinergy.gp.programs import depth, random_program, subtree_start
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+from sinergy.gp.simulator import Simulator
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
 from tests.conftest import shared_path
 
 

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from sinergy.gridsearch import (
+from sinergy.check.gridsearch import (
     State,
     Step,
     apply_step,
@@ -17,7 +17,7 @@ from sinergy.gridsearch import (
     solves,
     successors,
 )
-from sinergy.maps import parse_map, read_map
+from sinergy.io.maps import parse_map, read_map
 from tests.conftest import shared_path
 
 

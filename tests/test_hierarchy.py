@@ -6,16 +6,17 @@ from pathlib import Path
 
 import pytest
 
-from sinergy.cli import main
-from sinergy.domains import load_domain
-from sinergy.encoding import make_encoding
+from sinergy.app.cli import main
+from sinergy.check.validate import validate_plan
+from sinergy.compile import compile_task
 from sinergy.errors import InputError
-from sinergy.evolution import Run, Settings
-from sinergy.goals import And, Atom
-from sinergy.hierarchy import Goal, Steps, eliminate, solve_hierarchy
-from sinergy.instances import load_instance
-from sinergy.task import compile_task
-from sinergy.validate import validate_plan
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.model.formulas import And, Atom
+from sinergy.solving.hierarchy import Goal, Steps, eliminate, solve_hierarchy
 
 CORRIDOR = """; a 3x1 corridor: fetch o1 at the east end, bring it to the start
 R..

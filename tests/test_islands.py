@@ -9,12 +9,15 @@ from dataclasses import asdict, replace
 
 import pytest
 
-from sinergy.domains import load_domain
-from sinergy.encoding import make_encoding
-from sinergy.evolution import Run, Settings, key_of
-from sinergy.instances import load_instance
-from sinergy.islands import Island, Source, evolve, island_seed
-from sinergy.task import compile_task
+from sinergy.compile import compile_task
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.run import Run
+from sinergy.gp.selection import key_of
+from sinergy.gp.settings import Settings
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.parallel import Island, evolve, island_seed
+from sinergy.solving.load import Source
 
 SETTINGS = Settings(population=40, generations=25, seed=3, islands=3, migration_interval=5, migrants=2)
 

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from sinergy.errors import InputError
-from sinergy.maps import GridMap, format_map, parse_map, read_map
+from sinergy.io.maps import GridMap, format_map, parse_map, read_map
 from tests.conftest import shared_path
 
 MAP_NAMES = (

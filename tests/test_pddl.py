@@ -14,17 +14,17 @@ from pathlib import Path
 
 import pytest
 
-from sinergy.domains import load_domain
-from sinergy.encoding import make_encoding
-from sinergy.errors import InputError
-from sinergy.evolution import Settings
-from sinergy.heuristics import RelaxedTask
-from sinergy.instances import load_instance
-from sinergy.pddl import parse_domain_text
-from sinergy.planner import solve
-from sinergy.schemas import Interpreted
-from sinergy.task import compile_task
-from sinergy.validate import ReferenceWorld, validate_plan
+from sinergy.check.validate import ReferenceWorld, validate_plan
+from sinergy.compile import compile_task
+from sinergy.compile.interpret import Interpreted
+from sinergy.errors import InputError, SinergyWarning
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.heuristics import RelaxedTask
+from sinergy.gp.settings import Settings
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.io.pddl import parse_domain_text
+from sinergy.solving.planner import solve
 from tests.conftest import shared_path
 
 DELIVER = """\
@@ -215,7 +215,7 @@ def test_solving_deliver_finds_a_validated_plan_with_its_cost(deliver_files, run
     )
     assert code == 0, err
     task = deliver_task(deliver_files)
-    from sinergy.plan import read_plan
+    from sinergy.model.plan import read_plan
 
     plan = read_plan(out)
     check = validate_plan(task, plan)
@@ -237,8 +237,8 @@ def test_validate_command_exit_status_and_reason(deliver_files, run_cli, tmp_pat
 
 def test_cheaper_plans_win_once_solved(deliver_files):
     """With action costs, the key of a solving program ranks by cost before length."""
-    from sinergy.evolution import key_of
-    from sinergy.simulator import Evaluation
+    from sinergy.gp.selection import key_of
+    from sinergy.gp.simulator import Evaluation
 
     cheap_long = key_of(Evaluation(0.0, True, 9, cost=5.0))
     dear_short = key_of(Evaluation(0.0, True, 5, cost=8.0))
@@ -315,12 +315,12 @@ def test_hff_fitness_is_zero_exactly_on_solutions(deliver_files, tmp_path):
     settings = Settings(seed=2, generations=80, fitness="hff", stop_at_first=True)
     solution = solve(make_encoding(task), settings)
     assert solution.confirmed and solution.result.evaluation.fitness == 0.0
-    from sinergy.plan import format_plan
+    from sinergy.model.plan import format_plan
 
     plan_file = tmp_path / "plan.txt"
     plan_file.write_text(format_plan(solution.plan, solution.cost))
     assert independent_verdict(deliver_for_up(tmp_path), deliver_files[1], plan_file) == "VALID"
-    from sinergy.simulator import Simulator
+    from sinergy.gp.simulator import Simulator
 
     sim = Simulator(make_encoding(task), fitness="hff")
     assert sim.goal.evaluate(task.world()) == (5.0 + 3.0, False)  # h_FF of each conjunct: 5, the exists 3
@@ -473,12 +473,12 @@ def test_interpreted_bodies_are_the_validators(deliver_files):
     assert all(isinstance(op.body, Interpreted) for op in domain.operators.values())
 
 
-def test_predicates_used_as_types_read_as_the_fixed_domain(capsys):
+def test_predicates_used_as_types_read_as_the_fixed_domain():
     """miconic-fulladl's original domain quantifies over predicates (``?p - conflict_a``); it must
     behave exactly as the collection's fixed domain, which writes ``(and (conflict_a ?p) ...)``."""
     folder = "ipc/miconic-fulladl"
-    original = load_domain(str(shared_path(f"{folder}/orig-domain.pddl")))
-    assert "used as types" in capsys.readouterr().err
+    with pytest.warns(SinergyWarning, match="used as types"):
+        original = load_domain(str(shared_path(f"{folder}/orig-domain.pddl")))
     fixed = load_domain(str(shared_path(f"{folder}/domain.pddl")))
     tasks = [
         compile_task(d, load_instance(str(shared_path(f"{folder}/f2-0.pddl")), d), infer_types=False)

@@ -14,14 +14,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from sinergy.domains import load_domain
-from sinergy.encoding import make_encoding
-from sinergy.evolution import Run, Settings, random_program
-from sinergy.instances import load_instance
-from sinergy.pddl import read_domain
-from sinergy.reference import ReferenceSimulator
-from sinergy.simulator import Simulator
-from sinergy.task import compile_task
+from sinergy.check.reference import ReferenceSimulator
+from sinergy.compile import compile_task
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.programs import random_program
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+from sinergy.gp.simulator import Simulator
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.io.pddl import read_domain
 
 from .conftest import shared_path
 

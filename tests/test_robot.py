@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from sinergy.domains import load_domain
+from sinergy.compile import compile_task
 from sinergy.domains.grid import grid_problem
-from sinergy.encoding import make_encoding
-from sinergy.maps import parse_map
-from sinergy.simulator import Simulator
-from sinergy.task import compile_task
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.simulator import Simulator
+from sinergy.io.domains import load_domain
+from sinergy.io.maps import parse_map
 
 
 def run(map_text: str, program: str):

@@ -3,17 +3,18 @@
 from __future__ import annotations
 
 import textwrap
+import warnings
 
 import pytest
 
 from sinergy import Domain, Object, World
-from sinergy.encoding import Encoding
-from sinergy.errors import InputError
-from sinergy.goals import And, Atom, Exists, ForAll, Not
-from sinergy.problem import Fact, Problem
-from sinergy.simulator import OperatorError, Simulator
-from sinergy.task import compile_task
-from sinergy.validate import validate_plan
+from sinergy.check.validate import validate_plan
+from sinergy.compile import compile_task
+from sinergy.errors import InputError, SinergyWarning
+from sinergy.gp.encoding import Encoding
+from sinergy.gp.simulator import OperatorError, Simulator
+from sinergy.model.formulas import And, Atom, Exists, ForAll, Not
+from sinergy.model.problem import Fact, Problem
 
 
 def run(enc: Encoding, text: str):
@@ -146,7 +147,7 @@ def test_negative_and_disjunctive_goals():
     assert ev.solved
 
 
-def test_operator_that_raises_gets_worst_fitness_and_is_reported(capsys):
+def test_operator_that_raises_gets_worst_fitness_and_is_reported():
     d = Domain("boom")
 
     @d.concept
@@ -164,10 +165,14 @@ def test_operator_that_raises_gets_worst_fitness_and_is_reported(capsys):
     p = Problem("p", "boom", (("good", "thing"), ("bad", "thing")), (), Atom("flag", ("good",)))
     enc = Encoding(compile_task(d, p))
     sim = Simulator(enc)
-    ev = sim.evaluate(enc.parse_program("(explode (explode t2))"))
+    with pytest.warns(SinergyWarning) as caught:
+        ev = sim.evaluate(enc.parse_program("(explode (explode t2))"))
     assert ev.raised and ev.fitness == float("inf") and not ev.solved
-    err = capsys.readouterr().err
-    assert "operator (explode bad)" in err and "ZeroDivisionError: kaboom" in err
+    (warning,) = caught  # said once, however many programs raise
+    assert "operator (explode bad)" in str(warning.message) and "ZeroDivisionError: kaboom" in str(warning.message)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SinergyWarning)
+        assert sim.evaluate(enc.parse_program("(explode (explode t2))")).raised
     assert sim.evaluate(enc.parse_program("(explode t1)")).solved  # the run goes on
 
 

@@ -1,8 +1,9 @@
-"""Errors that reach the user as one clear line (exit status 2), never a traceback."""
+"""Errors that reach the user as one clear line (exit status 2), never a traceback, and the
+warnings the library gives (through :mod:`warnings`; the command line prints them on stderr)."""
 
 from __future__ import annotations
 
-__all__ = ["InputError", "DomainError"]
+__all__ = ["InputError", "DomainError", "SinergyWarning"]
 
 
 class InputError(Exception):
@@ -46,3 +47,9 @@ class InputError(Exception):
 
 class DomainError(InputError):
     """A domain that is inconsistent (found when it is built or first run)."""
+
+
+class SinergyWarning(UserWarning):
+    """Something the user should know that does not stop the run (an operator left out, a
+    problem written for another domain, a simulation that raised): the library says it with
+    ``warnings.warn(text, SinergyWarning)`` and never prints."""

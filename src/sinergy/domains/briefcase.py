@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from sinergy import Domain, Object, World
-from sinergy.task import FastWorld, Task
+from sinergy.compile import FastWorld, Task
 
 domain = Domain("briefcase")
 

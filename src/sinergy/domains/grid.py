@@ -14,7 +14,7 @@ Moves and pushes (``direction`` one of the four static neighbour predicates):
 
 Fitness of ``at`` goals: the Manhattan distance between each robot and its destination.
 
-**Mobile blocks** (dynamic environments; lowercase letters of a map, :mod:`sinergy.maps`).
+**Mobile blocks** (dynamic environments; lowercase letters of a map, :mod:`sinergy.io.maps`).
 Fixed blocks (``#``) move only when pushed; a mobile block follows its predefined cyclic route
 (a tuple of cells, consecutive ones 4-neighbours or equal), whatever the plan does:
 
@@ -46,12 +46,16 @@ its operators and their compiled bodies are exactly those of before, and the pro
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
-from ..goals import And, Atom
-from ..language import Domain, Object, Predicate, World
-from ..problem import Fact, Problem
-from ..task import FastWorld, Task
+from ..compile.task import Task
+from ..compile.world import FastWorld
+from ..errors import InputError
+from ..io.maps import read_map
+from ..model.formulas import And, Atom, Fact
+from ..model.language import Domain, Object, Predicate, World
+from ..model.problem import Problem
 
 __all__ = [
     "GridPredicates",
@@ -138,14 +142,23 @@ def grid_domain(
     predicates declared (its operators are added with :func:`grid_operators`), recommending
     tournaments of 7 (measured on RNP-8: ``benchmarks/results/rnp_encodings.md``) and
     ``population`` individuals per island."""
-    domain = Domain(
-        name,
-        map_problems=True,
-        map_robots=robots,
-        encodings=encodings,
-        settings={"tournament_size": 7, "population": population},
-    )
+    domain = Domain(name, encodings=encodings, settings={"tournament_size": 7, "population": population})
+    domain.readers[".map"] = _map_reader(robots)
     return domain, declare_grid(domain)
+
+
+def _map_reader(robots: int) -> Callable[[Path, Domain], Problem]:
+    """The reader of text maps (:mod:`sinergy.io.maps`) for a domain planning for ``robots`` robots."""
+
+    def read(path: Path, domain: Domain) -> Problem:
+        grid = read_map(path)
+        if grid.robots != robots:
+            want = "one robot (R, G)" if robots == 1 else f"{robots} robots (R, G and S, H)"
+            other = " (use the two-robots domain)" if grid.robots == 2 else ""
+            raise InputError(f"domain {domain.name} plans for {want}, the map has {grid.robots}{other}", file=str(path))
+        return grid_problem(grid, domain.name)
+
+    return read
 
 
 def mobile_at(w: World, g: GridPredicates, cell: int) -> int | None:
@@ -331,7 +344,12 @@ def compile_grid_operator(task: Task, g: GridPredicates, direction: Predicate, *
     cell is the one set byte of its row of ``at`` facts, the neighbour in ``direction`` comes
     from a table built once, blocks and robots are bytes at fixed offsets. Same behaviour as
     the plain operator, call for call (``tests/test_reference.py``). Called
-    ``body(world, robot)``, or ``body(world)`` for the problem's first robot."""
+    ``body(world, robot)``, or ``body(world)`` for the problem's first robot.
+
+    The bodies below (several robots, one robot, and :func:`_compile_dynamic`'s with mobile
+    blocks) repeat the move and push logic on purpose: each is the simulator's innermost call on
+    its kind of map, and a shared helper or a flag tested per call would cost what compiling gains
+    (3-4x over the plain body, ``benchmarks/speed.py``)."""
     cells, robots = task.objects(g.cell), task.objects(g.robot)
     lo, n = cells.start, len(cells)
     step = [-1] * n  # the neighbour's cell index, -1 off the grid
@@ -544,7 +562,7 @@ ROBOT_NAMES = ("r", "s")
 
 
 def grid_problem(grid: Any, domain_name: str) -> Problem:
-    """The problem of a grid map (``sinergy.maps.GridMap``): one robot per start, R then S; its
+    """The problem of a grid map (``sinergy.io.maps.GridMap``): one robot per start, R then S; its
     mobile blocks (if any) as objects ``mobile-a`` … with their routes and phase 0."""
     w, h = grid.width, grid.height
 

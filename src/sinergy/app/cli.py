@@ -1,0 +1,564 @@
+"""The ``sinergy`` command line: solve, program, validate, experiments, demo.
+
+Exit status: 0 when the printed plan reaches every goal (or, for ``validate``, the plan is
+valid), 1 when no solution was found within the budget (or the plan is invalid), 2 on bad
+input — one line naming the file, the line and what is wrong, never a traceback. The library's
+warnings (:class:`~sinergy.errors.SinergyWarning`) are printed on stderr as ``sinergy: warning:``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from .. import __version__
+from ..check.validate import validate_plan
+from ..compile.task import Task
+from ..errors import InputError, SinergyWarning
+from ..gp.encoding import Encoding
+from ..gp.fitness import FITNESS, WORST
+from ..gp.run import Result
+from ..gp.selection import SELECTION
+from ..gp.settings import Settings, layered
+from ..gp.simulator import Simulator
+from ..io.domains import BUILTIN as BUILTIN_DOMAINS
+from ..io.domains import load_domain
+from ..io.instances import BUILTIN as BUILTIN_INSTANCES
+from ..io.maps import GridMap, read_map
+from ..model.language import Domain
+from ..model.plan import Action, format_plan, read_plan
+from ..parallel.islands import BACKENDS, default_workers
+from ..solving.hierarchy import solve_hierarchy
+from ..solving.load import Source, load
+from ..solving.planner import solve
+from .output import Outputs, Progress, fmt, levels_text, plan_text, summary, write_outputs
+
+__all__ = ["main"]
+
+_GP_FLAGS = (
+    "population",
+    "generations",
+    "max_size",
+    "max_depth",
+    "selection",
+    "tournament_size",
+    "crossover_rate",
+    "mutation_rate",
+    "elitism",
+    "fitness",
+)
+"""GP settings a domain may recommend (``Domain.settings``); a flag given on the command line wins."""
+
+
+@dataclasses.dataclass(frozen=True, slots=True)
+class Workers:
+    """Who runs the islands: ``workers`` processes or Ray actors (``backend``, ``address``)."""
+
+    workers: int = 1
+    backend: str = "process"
+    address: str | None = None
+
+
+def _given(args: argparse.Namespace) -> dict[str, Any]:
+    """The GP settings given on the command line (the flags default to None: not given)."""
+    return {k: getattr(args, k, None) for k in _GP_FLAGS}
+
+
+def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
+    """Settings: the defaults, then the domain's recommendations, then the flags given."""
+    return layered(
+        domain.settings,
+        _given(args),
+        seed=args.seed,
+        time_limit=args.time_limit,
+        stop_at_first=args.stop_at_first,
+        evaluations=args.evaluations,
+        after_first=args.after_first,
+        islands=args.islands or args.workers,
+        migration_interval=args.migration_interval,
+        migrants=args.migrants,
+    )
+
+
+def _outputs(args: argparse.Namespace) -> Outputs:
+    return Outputs(args.plan_file, args.json, not args.no_progress and sys.stderr.isatty())
+
+
+def _workers(args: argparse.Namespace) -> Workers:
+    return Workers(args.workers, args.backend, args.address)
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    domain = load_domain(args.domain)
+    if domain.hierarchy is not None and not args.flat:
+        return _solve_levels(domain, args)
+    if args.show_levels:
+        why = "--flat plans at the lowest level only" if args.flat else f"domain {domain.name} has no levels"
+        raise InputError(f"--show-levels: {why}")
+    loaded = load(domain, args.problem, encoding=args.encoding)
+    settings = _settings(args, loaded.task.domain)
+    grid = _grid_map(loaded.task, args.problem) if args.draw else None
+    code, plan = _solve_and_print(
+        loaded.encoding,
+        settings,
+        _outputs(args),
+        _workers(args),
+        label=(args.domain, args.problem),
+        encoding_name=args.encoding,
+    )
+    if grid is not None:
+        from .draw import draw_actions  # matplotlib: only when drawing
+
+        draw_actions(grid, plan, args.draw)
+        print(f"drawn: {args.draw}", file=sys.stderr)
+    return code
+
+
+def _grid_map(task: Task, problem_arg: str) -> GridMap:
+    """The text map a grid problem was read from (for ``--draw``)."""
+    source = task.problem.source
+    if ".map" not in task.domain.readers or not source or not source.endswith(".map"):
+        raise InputError(f"--draw needs a grid map problem (a .map file or a built-in RNP/2RNP), not {problem_arg}")
+    return read_map(Path(source))
+
+
+def _solve_and_print(
+    encoding: Encoding,
+    settings: Settings,
+    outputs: Outputs,
+    workers: Workers,
+    *,
+    label: tuple[str, str],
+    encoding_name: str | None = None,
+) -> tuple[int, list[Action]]:
+    """Solve, print the plan and the summary, write the files asked for; the exit status and the plan."""
+    bar = Progress(settings.generations, outputs.progress)
+    source = Source.of(*label, encoding_name) if workers.backend == "ray" else None
+    try:
+        solution = solve(
+            encoding,
+            settings,
+            on_generation=bar,
+            workers=workers.workers,
+            backend=workers.backend,
+            address=workers.address,
+            source=source,
+        )
+    finally:
+        bar.close()
+    result, plan, confirmed, why = solution.result, solution.plan, solution.confirmed, solution.reason
+    cost = solution.cost if encoding.task.has_costs else None
+    text = plan_text(plan, confirmed, result, cost)
+    line = summary(result, plan, confirmed, why, cost)
+    json_fields = {"settings": dataclasses.asdict(settings), **result.to_json()}
+    write_outputs(outputs, label, text, line, plan, confirmed, solution.cost, json_fields)
+    return (0 if confirmed else 1), plan
+
+
+def _solve_levels(domain: Domain, args: argparse.Namespace) -> int:
+    """``solve`` on a hierarchical domain: level by level (:mod:`sinergy.solving.hierarchy`)."""
+    if args.backend != "process":
+        raise InputError("hierarchical solving runs its GP runs on this machine: use --backend process (or --flat)")
+    if args.draw:
+        raise InputError(f"--draw is for the robot-navigation maps, not for domain {domain.name}")
+    if args.encoding is not None:
+        raise InputError("--encoding: the levels of a hierarchical domain have their own encodings (or use --flat)")
+    task = load(domain, args.problem).task
+    overrides = {
+        **_given(args),
+        "after_first": args.after_first,
+        "islands": args.islands or None,
+        "stop_at_first": args.stop_at_first or None,
+        "migration_interval": args.migration_interval,
+        "migrants": args.migrants,
+    }
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    runs = [0]
+    outputs = _outputs(args)
+
+    def on_run(level: str, result: Result) -> None:
+        runs[0] += 1
+        if outputs.progress:
+            state = "reached" if result.solved else "not reached"
+            print(
+                f"\r\x1b[K  GP run {runs[0]} at level {level}: goal {state} in {result.generations} generations,"
+                f" {result.evaluations:,} evaluations",
+                end="",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    solution = solve_hierarchy(
+        task,
+        settings=overrides,
+        seed=args.seed,
+        evaluations=args.evaluations,
+        time_limit=args.time_limit,
+        max_replans=args.max_replans,
+        workers=args.workers,
+        on_run=on_run,
+    )
+    if outputs.progress:
+        print("\r\x1b[K", end="", file=sys.stderr)
+    plan, confirmed = solution.plan, solution.confirmed
+    cost = solution.cost if task.has_costs else None
+    text = format_plan(plan, cost)
+    if not confirmed:
+        text = f"; not a solution: {solution.reason} (stopped: {solution.stopped})\n" + text
+    if args.show_levels:
+        text = levels_text(solution) + text
+    names = " > ".join(solution.levels)
+    tail = (
+        f"{solution.runs} GP runs, {solution.replans} re-plan{'s' * (solution.replans != 1)},"
+        f" {solution.failures} failed refinement{'s' * (solution.failures != 1)};"
+        f" {solution.evaluations:,} evaluations, {solution.seconds:.2f} s (stopped: {solution.stopped})"
+    )
+    if confirmed:
+        line = f"solved level by level ({names}): plan length {len(plan)}; {tail}"
+    else:
+        line = f"not solved level by level ({names}): plan so far {len(plan)} steps; {tail}"
+    settings = overrides | {"seed": args.seed, "evaluations": args.evaluations, "time_limit": args.time_limit}
+    json_fields = {"settings": settings, "hierarchy": solution.to_json()}
+    write_outputs(outputs, (args.domain, args.problem), text, line, plan, confirmed, solution.cost, json_fields)
+    return 0 if confirmed else 1
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    print(
+        "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
+    )
+    loaded = load("briefcase", "demo")
+    cores = default_workers()
+    settings = layered(generations=args.generations, seed=args.seed, time_limit=args.time_limit, islands=cores)
+    outputs = Outputs(progress=sys.stderr.isatty())
+    return _solve_and_print(loaded.encoding, settings, outputs, Workers(cores), label=("briefcase", "demo"))[0]
+
+
+def cmd_program(args: argparse.Namespace) -> int:
+    loaded = load(args.domain, args.problem, encoding=args.encoding)
+    task, encoding = loaded.task, loaded.encoding
+    program = encoding.parse_program(args.program)
+    simulator = Simulator(encoding)
+    trace = simulator.trace(program)
+
+    def value_text(v: Any) -> str:  # a terminal, or a typed record of one object per type
+        return f"t{v + 1}" if isinstance(v, int) else "{" + " ".join(task.names[o] for o in v) + "}"
+
+    def call_text(code: int, values: tuple[Any, ...]) -> str:
+        return "(" + " ".join((encoding.operators[code].name, *map(value_text, values))) + ")"
+
+    calls = [call_text(c, v) for c, v in trace.calls]
+    steps = [{"action": encoding.action_text(s.code, s.objects), "applied": s.applied} for s in trace.steps]
+    plan = [s["action"] for s in steps if s["applied"]]
+    fitness = trace.evaluation.fitness
+    if args.json:
+        out: dict[str, Any] = {
+            "calls": calls,
+            "steps": steps,
+            "plan": plan,
+            "fitness": None if fitness == WORST else (int(fitness) if float(fitness).is_integer() else fitness),
+            "solved": trace.evaluation.solved,
+        }
+        if trace.error:
+            out["error"] = trace.error
+        print(json.dumps(out))
+    else:
+        print(f"program: {encoding.program_text(program)}")
+        print("functions executed during plan simulation:")
+        for i, c in enumerate(calls, 1):
+            print(f"  {i}: {c}")
+        print("linear plan:")
+        for i, s in enumerate(steps, 1):
+            print(f"  {i}: {s['action']}  {'applied' if s['applied'] else 'skipped (preconditions fail)'}")
+        if trace.error:
+            print(f"error: {trace.error}")
+        print(f"fitness: {fmt(fitness)}{' (every goal holds)' if trace.evaluation.solved else ''}")
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    task = load(args.domain, args.problem).task
+    path = Path(args.plan)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise InputError(f"cannot read plan: {error.strerror}", file=str(path)) from None
+    plan = read_plan(text, file=str(path))
+    check = validate_plan(task, plan)
+    if check.valid:
+        cost = f", cost {fmt(check.cost)}" if task.has_costs else ""
+        print(f"valid: {len(plan)} step(s){cost}, every goal holds")
+        return 0
+    print(f"invalid: {check.reason}")
+    return 1
+
+
+def cmd_experiments(args: argparse.Namespace) -> int:
+    from . import experiments as ex  # the tables, the peers, matplotlib: only for experiments
+
+    rows = ex.table_rows(args.table)
+    if args.instances:
+        wanted = {name.lower() for name in args.instances}
+        rows = [(t, r) for t, r in rows if r.instance.lower() in wanted]
+        if not rows:
+            raise InputError(f"none of the instances {', '.join(args.instances)} is in table {args.table}")
+    if args.seeds < 1 or args.workers < 1:
+        raise InputError("--seeds and --workers must be at least 1")
+    # the paper's set-up by default: 200 individuals (the domains' recommended populations are
+    # for solving quickly, not for reproducing the tables), one island per run
+    paper = {"population": Settings().population}
+    given = {k: v for k, v in _given(args).items() if v is not None}
+    settings = {**paper, **given, "time_limit": args.time_limit, "stop_at_first": args.stop_at_first}
+    layered(settings)  # bad values fail here, before any run
+    encodings = [e.strip() for e in args.encodings.split(",") if e.strip()] if args.encodings else None
+    if encodings is not None:
+        ex.check_encodings((r for _, r in rows), encodings)
+    jobs = [(t, r, e, seed) for t, r in rows for e in ex.encodings_for(r, encodings) for seed in range(args.seeds)]
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        raise InputError(f"cannot create the output folder: {error.strerror}", file=str(out)) from None
+    print(
+        f"sinergy experiments: {len(jobs)} runs ({len(rows)} instance(s), {args.seeds} seed(s)),"
+        f" {ex.describe(settings)}, {args.workers} worker(s) -> {out}",
+        file=sys.stderr,
+    )
+    done, close = ex.progress_printer(sys.stderr.isatty() and not args.no_progress)
+    start = time.perf_counter()
+    try:
+        records, complete, failure = ex.run_experiments(jobs, settings, workers=args.workers, on_done=done)
+    finally:
+        close()
+    wall = time.perf_counter() - start
+    ex.write_results(records, out)
+    peers = ex.Peers.load(r for _, r in rows)
+    text = ex.write_report(jobs, records, settings, peers, out, wall=wall, complete=complete)
+    written = [out / "results.csv", out / "report.md"]
+    for old in (out / "convergence.csv", out / "convergence.png"):
+        old.unlink(missing_ok=True)  # never leave an earlier invocation's curves beside these results
+    if records:
+        ex.write_convergence(jobs, records, out)
+        written += [out / "convergence.csv", out / "convergence.png"]
+    sys.stdout.write(text)
+    print(f"wrote {', '.join(map(str, written))}", file=sys.stderr)
+    if failure is not None:
+        if isinstance(failure, InputError):
+            raise failure
+        raise InputError(f"a run failed ({type(failure).__name__}: {failure}); the runs done are written")
+    if not complete:
+        print("sinergy: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _add_run_options(p: argparse.ArgumentParser) -> None:
+    d = Settings()
+    p.add_argument("--seed", type=int, default=d.seed, help="random seed (default %(default)s)")
+    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop after S seconds")
+    p.add_argument("--stop-at-first", action="store_true", help="stop at the first solution")
+    p.add_argument(
+        "--after-first", type=int, default=None, metavar="G", help="stop G generations after the first solution"
+    )
+    p.add_argument(
+        "--evaluations", type=int, default=None, metavar="N", help="stop after N program evaluations (in all)"
+    )
+    _add_gp_options(p, "population", "generations")
+    _add_gp_options(p, *_GP_FLAGS[2:])
+    p.add_argument(
+        "--flat", action="store_true", help="hierarchical domains: plain GP at the lowest level, without the levels"
+    )
+    p.add_argument(
+        "--show-levels",
+        action="store_true",
+        help="hierarchical domains: also print each level's plans and which steps refine which (as ; comments)",
+    )
+    p.add_argument(
+        "--max-replans",
+        type=int,
+        default=5,
+        metavar="K",
+        help="hierarchical domains: re-plans per level and goal after failed refinements (default %(default)s)",
+    )
+    p.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
+    p.add_argument("--json", metavar="PATH", help="write the result and per-generation statistics as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no live progress display")
+    p.add_argument(
+        "--draw",
+        metavar="PNG|GIF",
+        help="grid domains: draw the grid, the blocks and the robots' paths; OUT.gif: an animation of the plan"
+        " (mobile blocks moving); a map with mobile blocks and OUT.png: a strip of frames",
+    )
+    _add_island_options(p)
+
+
+def _add_island_options(p: argparse.ArgumentParser) -> None:
+    d = Settings()
+    cores = default_workers()
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=cores,
+        help=f"processes (or Ray actors) running the islands (default: all cores, {cores})",
+    )
+    p.add_argument(
+        "--islands",
+        type=int,
+        default=None,
+        help="sub-populations of --population each, evolving in parallel with migration (default: --workers);"
+        " the run depends on the islands, not on the workers",
+    )
+    p.add_argument(
+        "--migration-interval",
+        type=int,
+        default=d.migration_interval,
+        metavar="G",
+        help="generations between migrations (default %(default)s)",
+    )
+    p.add_argument(
+        "--migrants",
+        type=int,
+        default=d.migrants,
+        help="best programs each island sends to the next, replacing its worst (default %(default)s)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=list(BACKENDS),
+        default="process",
+        help="process: forked processes on this machine; ray: Ray actors, here or on a cluster (default %(default)s)",
+    )
+    p.add_argument(
+        "--address", metavar="ADDR", help="with --backend ray: the Ray cluster to join (e.g. 10.0.0.1:6379, or auto)"
+    )
+
+
+def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
+    """GP flags; each defaults to the domain's recommendation, else to :class:`Settings`'."""
+    d = Settings()
+    helps = {
+        "population": ("individuals", int),
+        "generations": ("generations", int),
+        "max_size": ("max program size in nodes", int),
+        "max_depth": ("max program depth", int),
+        "selection": ("selection", str),
+        "tournament_size": ("tournament size", int),
+        "crossover_rate": ("crossover probability", float),
+        "mutation_rate": ("mutation probability", float),
+        "elitism": ("best individuals kept", int),
+        "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF relaxed-plan estimate", str),
+    }
+    choices = {"selection": list(SELECTION), "fitness": list(FITNESS)}
+    for name in names:
+        what, kind = helps[name]
+        extra: dict[str, Any] = {"choices": choices[name]} if name in choices else {"type": kind}
+        p.add_argument(
+            "--" + name.replace("_", "-"),
+            default=None,
+            help=f"{what} (default {getattr(d, name)}, or the domain's recommendation)",
+            **extra,
+        )
+
+
+def _add_encoding_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--encoding",
+        metavar="NAME",
+        help="how plans are encoded as programs; the domain's first is the default"
+        " (briefcase: paper|typed; robot: prog2|chain|binary; two-robots: paper|argument)",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    domains = ", ".join(sorted(BUILTIN_DOMAINS))
+    instances = ", ".join(BUILTIN_INSTANCES)
+    parser = argparse.ArgumentParser(
+        prog="sinergy", description="A linear planner based on genetic programming (Muslea, SINERGY)."
+    )
+    parser.add_argument("--version", action="version", version=f"sinergy {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    domain_help = f"built-in domain ({domains}) or a Python domain file"
+    problem_help = f"PDDL problem file or built-in instance ({instances})"
+
+    def problem_parser(name: str, what: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=what)
+        p.add_argument("domain", help=domain_help)
+        p.add_argument("problem", help=problem_help)
+        return p
+
+    p = problem_parser("solve", "solve a problem with GP and print the plan")
+    _add_run_options(p)
+    _add_encoding_option(p)
+    p.set_defaults(func=cmd_solve)
+
+    p = problem_parser("program", "run one GP program and show its calls, steps and fitness")
+    p.add_argument("program", help="e.g. '(move-briefcase (put-in t1 t2) t2)'")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_encoding_option(p)
+    p.set_defaults(func=cmd_program)
+
+    p = problem_parser("validate", "check a plan: which step fails and why")
+    p.add_argument("plan", help="plan file in IPC format")
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("experiments", help="regenerate the paper's Tables 4-6 (report.md, ...)")
+    p.add_argument("--table", default="all", choices=["4", "5", "6", "all"], help="4 RNP, 5 2RNP, 6 BP (default all)")
+    p.add_argument("--seeds", type=int, default=10, help="runs per instance, seeds 0..N-1 (default %(default)s)")
+    _add_gp_options(p, "population", "generations")
+    p.add_argument("--workers", type=int, default=default_workers(), help="parallel runs (default: all cores)")
+    p.add_argument("--out", default="experiments", metavar="DIR", help="output folder (default %(default)s)")
+    p.add_argument("--instances", nargs="+", metavar="NAME", help="only these instances of the table(s)")
+    p.add_argument(
+        "--encodings",
+        metavar="LIST",
+        help="comma-separated encodings, or 'all' (default: every encoding for 2RNP and BP, the default for RNP)",
+    )
+    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop each run after S seconds")
+    p.add_argument("--stop-at-first", action="store_true", help="stop each run at its first solution")
+    _add_gp_options(p, *_GP_FLAGS[2:])
+    p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per run instead)")
+    p.set_defaults(func=cmd_experiments)
+
+    p = sub.add_parser("demo", help="solve a built-in briefcase instance")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default %(default)s)")
+    p.add_argument("--generations", type=int, default=300, help="generations (default %(default)s)")
+    p.add_argument(
+        "--time-limit", type=float, default=10.0, metavar="S", help="stop after S seconds (default %(default)s)"
+    )
+    p.set_defaults(func=cmd_demo)
+    return parser
+
+
+def _show_warning(
+    message: Warning | str, category: type[Warning], filename: str, lineno: int, file: Any = None, line: Any = None
+) -> None:
+    print(f"sinergy: warning: {message}", file=sys.stderr)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    func: Callable[[argparse.Namespace], int] = args.func
+    try:
+        with warnings.catch_warnings():  # restores the filters and showwarning after the command
+            warnings.simplefilter("default", SinergyWarning)  # each distinct warning once
+            warnings.showwarning = _show_warning
+            return func(args)
+    except InputError as error:
+        print(f"sinergy: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sinergy: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,103 @@
+"""Fitness: how far the final state of a program is from the goal (0: every goal holds).
+
+The default (:class:`GoalEvaluator`) is the paper's: per goal predicate, its fitness function
+times its weight — by default the number of its goal atoms that do not hold, counted at C speed
+over the state's bytes. PDDL problems may use the relaxed-plan estimates h_add and h_FF instead
+(:mod:`sinergy.gp.heuristics`); :func:`fitness_of` builds the one ``--fitness`` names.
+"""
+
+from __future__ import annotations
+
+import operator as _operator
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
+
+from ..compile.task import GoalSet, Task
+from ..compile.world import FastWorld
+from ..errors import InputError
+
+__all__ = ["FITNESS", "WORST", "Fitness", "GoalEvaluator", "fitness_of", "goal_counter"]
+
+WORST = float("inf")
+"""The fitness of a program whose simulation raised."""
+
+FITNESS = ("goals", "hadd", "hff")
+"""The fitness functions (``--fitness``): the goals' own, or h_add / h_FF (PDDL domains)."""
+
+
+class Fitness(Protocol):
+    """Fitness and goal test of a world: ``(fitness, every goal holds)``."""
+
+    def evaluate(self, world: FastWorld) -> tuple[float, bool]: ...
+
+
+def fitness_of(task: Task, kind: str = "goals") -> Fitness:
+    """The fitness ``kind`` (:data:`FITNESS`) of ``task``'s goal."""
+    exact = GoalEvaluator(task.goal)
+    if kind == "goals":
+        return exact
+    if kind not in FITNESS:
+        raise InputError(f"unknown fitness {kind!r} (known: {', '.join(FITNESS)})")
+    from .heuristics import HeuristicEvaluator  # builds a relaxed task: only when asked for
+
+    return HeuristicEvaluator(task, kind, exact)
+
+
+def goal_counter(fids: Sequence[int]) -> Callable[[bytearray], int]:
+    """A function counting how many of ``fids`` are not set in a state (C-speed)."""
+    if not fids:
+        return lambda facts: 0
+    if len(fids) == 1:
+        f0 = fids[0]
+        return lambda facts: 1 - facts[f0]
+    getter: Any = _operator.itemgetter(*fids)
+    n = len(fids)
+    return lambda facts: n - sum(getter(facts))
+
+
+class GoalEvaluator:
+    """Fitness and goal test of a compiled goal on a world."""
+
+    def __init__(self, goal: GoalSet) -> None:
+        self._default: list[tuple[float, Callable[[bytearray], int]]] = []
+        self._custom: list[tuple[float, Callable[..., float], list[tuple[int, ...]], Callable[[bytearray], int]]] = []
+        for p, args, fids in goal.groups:
+            counter = goal_counter(fids)
+            if p.fitness is None:
+                self._default.append((p.weight, counter))
+            else:
+                self._custom.append((p.weight, p.fitness, args, counter))
+        self._negative = [(p.weight, fid) for p, fid in goal.negative]
+        self._choices = [[GoalEvaluator(alt) for alt in choice] for choice in goal.choices]
+        self._false = goal.constant_false
+        self.simple = not (self._custom or self._negative or self._choices or self._false)
+
+    def evaluate(self, world: FastWorld) -> tuple[float, bool]:
+        facts = world.facts
+        fitness = 0.0
+        solved = self._false == 0
+        fitness += self._false
+        for weight, counter in self._default:
+            missing = counter(facts)
+            if missing:
+                solved = False
+                fitness += weight * missing
+        for weight, function, args, counter in self._custom:
+            if counter(facts):
+                solved = False
+            fitness += weight * function(world, args)
+        for weight, fid in self._negative:
+            if facts[fid]:
+                solved = False
+                fitness += weight
+        for choice in self._choices:
+            best = WORST
+            any_solved = False
+            for alt in choice:
+                f, s = alt.evaluate(world)
+                any_solved = any_solved or s
+                best = min(best, f)
+            if not any_solved:
+                solved = False
+            fitness += best if choice else 1.0
+        return fitness, solved

@@ -1,0 +1,399 @@
+"""The evolution engine: a population of flat post-order programs bred by GP.
+
+* **Initialisation**: ramped half-and-half over depths ``init_min_depth … init_max_depth``.
+* **Selection** biased to fitness, from the :data:`SELECTION` registry: tournament (default)
+  or fitness-proportionate (the paper's).
+* **Breeding**: each offspring is a subtree mutation with probability ``mutation_rate``
+  (0 reproduces the paper), else a crossover child with probability ``crossover_rate`` (two
+  children a crossover), else a reproduced parent; the best ``elitism`` individuals are kept.
+  A child over ``max_size`` nodes or ``max_depth`` levels is replaced by its parent.
+* **Ranking**: goal fitness first; among programs whose plan reaches every goal, the shorter
+  executed plan (length pressure only once a program solves).
+* The initial population is generation 1, as in the paper. The generation of the first
+  solution is recorded and the run goes on shortening the plan until its budget ends
+  (generations or ``time_limit`` seconds), or stops there with ``stop_at_first``.
+
+One ``random.Random(seed)`` drives a run: the same seed and settings give the identical run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import random
+import time
+from array import array
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from enum import StrEnum
+from typing import Any
+
+from .encoding import Encoding
+from .fitness import WORST
+from .programs import Program, ProgramTooLarge, depth, random_program, subtree_start
+from .selection import SELECTION, Key, _cumulative_weights, key_of
+from .settings import Settings
+from .simulator import Checkpoint, Evaluation, Simulator
+
+__all__ = ["GenerationStats", "Result", "Run", "Stop"]
+
+
+class Stop(StrEnum):
+    """Why a run ended (the ``stopped`` of a result and of ``--json``)."""
+
+    GENERATIONS = "generations"
+    EVALUATIONS = "evaluations"
+    TIME_LIMIT = "time-limit"
+    FIRST_SOLUTION = "first-solution"
+    INTERRUPTED = "interrupted"
+
+
+# -- a run -----------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class GenerationStats:
+    generation: int
+    best_fitness: float
+    mean_fitness: float
+    best_length: int
+    best_solved: bool
+    solved_count: int
+    mean_size: float
+    evaluations: int
+    seconds: float
+
+
+@dataclass(slots=True)
+class Result:
+    """What a run found. ``plan_length`` and ``program`` are those of the best program."""
+
+    solved: bool
+    program: Program
+    evaluation: Evaluation
+    first_solution_generation: int | None
+    first_solution_length: int | None
+    generations: int
+    evaluations: int
+    seconds: float
+    stopped: Stop
+    history: list[GenerationStats] = field(default_factory=list)
+    first_solution_seconds: float | None = None  # since the run started, when it was evaluated
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "solved": self.solved,
+            "fitness": self.evaluation.fitness if self.evaluation.fitness != WORST else None,
+            "plan_length": self.evaluation.length,
+            "plan_cost": self.evaluation.cost,
+            "program_size": len(self.program),
+            "first_solution_generation": self.first_solution_generation,
+            "first_solution_length": self.first_solution_length,
+            "first_solution_seconds": (
+                None if self.first_solution_seconds is None else round(self.first_solution_seconds, 6)
+            ),
+            "generations": self.generations,
+            "evaluations": self.evaluations,
+            "seconds": round(self.seconds, 6),
+            "stopped": self.stopped,
+            "history": [asdict(s) for s in self.history],
+        }
+
+
+class Run:
+    """One GP run on an encoding. ``run()`` evolves until the budget ends."""
+
+    def __init__(
+        self,
+        encoding: Encoding,
+        settings: Settings,
+        *,
+        simulator: Simulator | None = None,
+        on_generation: Callable[[GenerationStats], None] | None = None,
+    ) -> None:
+        self.encoding = encoding
+        self.settings = settings
+        self.simulator = simulator or Simulator(encoding, fitness=settings.fitness)
+        self.on_generation = on_generation
+        self.rng = random.Random(settings.seed)
+        self.evaluations = 0
+        self.generation = 0
+        self.history: list[GenerationStats] = []
+        self.best: tuple[Key, Program, Evaluation] | None = None
+        self.first_solution_generation: int | None = None
+        self.first_solution_length: int | None = None
+        self.first_solution_seconds: float | None = None
+        # programs already evaluated, keyed by their codes packed in 2 (or 4) bytes each: a
+        # quarter (a half) of a tuple's memory, which dominated a long run's footprint
+        self._cache: dict[bytes, Evaluation] = {}
+        self._code_type = "H" if encoding.n_ops + encoding.n_terminals < 1 << 16 else "I"
+        self._cache_bytes = 0
+        self._cache_budget = settings.cache_megabytes << 20
+        self._n_ops = encoding.n_ops
+        self._arity = encoding.arity
+        self._start = 0.0
+        self._deadline: float | None = None
+        self.population: list[Program] = []
+        self.evals: list[Evaluation] = []
+        self.checkpoints: list[list[Checkpoint] | None] = []
+
+    # -- evaluation ------------------------------------------------------------------
+    def evaluate(
+        self, program: Program, parent: list[Checkpoint] | None = None, shared: int = 0
+    ) -> tuple[Evaluation, list[Checkpoint] | None]:
+        """Evaluate ``program`` (once: identical programs come from a cache).
+
+        ``parent``: the checkpoints of a program whose first ``shared`` codes equal this one's;
+        the simulation resumes from the last of them at or before ``shared``. Returns the
+        evaluation and this program's checkpoints (``None`` for a cache hit).
+        """
+        key = array(self._code_type, program).tobytes() if self.settings.cache_size else b""
+        ev = self._cache.get(key) if key else None
+        checkpoints: list[Checkpoint] | None = None
+        if ev is None:
+            resume = None
+            checkpoints = [] if self.settings.incremental else None
+            if parent and checkpoints is not None:
+                i = min(shared // self.simulator.checkpoint_every, len(parent)) - 1
+                if i >= 0:
+                    resume = parent[i]
+                    checkpoints = parent[: i + 1]
+            ev = self.simulator.evaluate(program, resume=resume, checkpoints=checkpoints)
+            self.evaluations += 1
+            if key:  # the cache is on
+                if len(self._cache) >= self.settings.cache_size or self._cache_bytes > self._cache_budget:
+                    self._cache.clear()
+                    self._cache_bytes = 0
+                self._cache[key] = ev
+                self._cache_bytes += len(key)
+        k = key_of(ev, len(program))
+        if self.best is None or k < self.best[0]:
+            self.best = (k, program, ev)
+            if ev.solved and self.first_solution_generation is None:
+                self.first_solution_generation = self.generation
+                self.first_solution_length = ev.length
+                self.first_solution_seconds = time.perf_counter() - self._start
+        return ev, checkpoints
+
+    def _out_of_time(self) -> bool:
+        return self._deadline is not None and time.perf_counter() >= self._deadline
+
+    # -- breeding --------------------------------------------------------------------
+    def _initial(self) -> list[Program]:
+        s = self.settings
+        depths = list(range(s.init_min_depth, s.init_max_depth + 1))
+        out = []
+        for i in range(s.population):
+            d = depths[i % len(depths)]
+            # a tree far past the size cap is abandoned while it grows (the bound leaves the random
+            # stream of every tree up to 100 caps — all the paper's domains — as it was)
+            full = (i // len(depths)) % 2 == 0
+            prog: Program | None = None
+            with contextlib.suppress(ProgramTooLarge):
+                prog = random_program(self.rng, self.encoding, d, full=full, give_up=100 * s.max_size)
+            while prog is None or len(prog) > s.max_size:
+                try:
+                    prog = random_program(self.rng, self.encoding, s.init_min_depth, full=False, give_up=s.max_size)
+                except ProgramTooLarge:
+                    prog = None
+            out.append(prog)
+        return out
+
+    def _point(self, program: Program) -> int:
+        """A crossover point: an internal node with probability ``internal_bias``, else a leaf
+        (uniform among them: drawn at random until one is of the kind wanted, which takes a
+        few draws, instead of listing them all)."""
+        n_ops, arity, rng = self._n_ops, self._arity, self.rng
+        internal = rng.random() < self.settings.internal_bias
+        n = len(program)
+        for _ in range(16):
+            i = rng.randrange(n)
+            c = program[i]
+            if (c < n_ops and arity[c] > 0) == internal:
+                return i
+        points = [i for i, c in enumerate(program) if (c < n_ops and arity[c] > 0) == internal]
+        if not points:
+            return self.rng.randrange(len(program))
+        return points[self.rng.randrange(len(points))]
+
+    def _fits(self, program: Program) -> bool:
+        s = self.settings
+        if len(program) > s.max_size:
+            return False
+        # a program is no deeper than it is long: the depth needs computing only past that
+        return len(program) <= s.max_depth or depth(program, self._n_ops, self._arity) <= s.max_depth
+
+    def crossover(self, a: Program, b: Program) -> tuple[tuple[Program, int], tuple[Program, int]]:
+        """Swap a random subtree of ``a`` with one of ``b``.
+
+        Returns each child with the length of the prefix it shares with its first parent
+        (``a`` for the first child, ``b`` for the second); an oversized child is that parent
+        itself, with the whole of it shared.
+        """
+        ea = self._point(a)
+        sa = subtree_start(a, ea, self._n_ops, self._arity)
+        eb = self._point(b)
+        sb = subtree_start(b, eb, self._n_ops, self._arity)
+        c1 = a[:sa] + b[sb : eb + 1] + a[ea + 1 :]
+        c2 = b[:sb] + a[sa : ea + 1] + b[eb + 1 :]
+        return ((c1, sa) if self._fits(c1) else (a, len(a))), ((c2, sb) if self._fits(c2) else (b, len(b)))
+
+    def mutate(self, a: Program) -> tuple[Program, int]:
+        """Replace a random subtree by a random one grown to depth ≤ 4 (with the shared prefix)."""
+        ea = self._point(a)
+        sa = subtree_start(a, ea, self._n_ops, self._arity)
+        child = a[:sa] + random_program(self.rng, self.encoding, 4, full=False) + a[ea + 1 :]
+        return (child, sa) if self._fits(child) else (a, len(a))
+
+    # -- the loop --------------------------------------------------------------------
+    def _record(self, population: list[Program], evals: list[Evaluation]) -> GenerationStats:
+        finite = [e.fitness for e in evals if e.fitness != WORST]
+        assert self.best is not None
+        _, prog, ev = self.best
+        stats = GenerationStats(
+            generation=self.generation,
+            best_fitness=ev.fitness,
+            mean_fitness=sum(finite) / len(finite) if finite else WORST,
+            best_length=ev.length,
+            best_solved=ev.solved,
+            solved_count=sum(1 for e in evals if e.solved),
+            mean_size=sum(len(p) for p in population) / len(population),
+            evaluations=self.evaluations,
+            seconds=time.perf_counter() - self._start,
+        )
+        self.history.append(stats)
+        if self.on_generation is not None:
+            self.on_generation(stats)
+        return stats
+
+    def run(self) -> Result:
+        """Evolve until the budget ends; a ``KeyboardInterrupt`` ends the run with the best so far."""
+        try:
+            self.start()
+            stopped = self.advance(self.settings.generations)
+        except KeyboardInterrupt:
+            stopped = Stop.INTERRUPTED
+        return self.result(stopped or Stop.GENERATIONS)
+
+    def start(self) -> None:
+        """Generation 1: the initial population, evaluated (the run's clock starts here)."""
+        s = self.settings
+        self._start = time.perf_counter()
+        self._deadline = None if s.time_limit is None else self._start + s.time_limit
+        self.generation = 1
+        self.population = self._initial()
+        evaluated = [self.evaluate(p) for p in self.population]
+        self.evals = [e for e, _ in evaluated]
+        self.checkpoints = [c for _, c in evaluated]
+        self._record(self.population, self.evals)
+
+    def advance(self, until: int, stop: Callable[[], bool] | None = None) -> Stop | None:
+        """Breed generations up to generation ``until``. Returns why the run ended — the
+        generation budget, the time limit, the first solution with ``stop_at_first``, or
+        ``stop()`` returning true (``"interrupted"``, checked between generations) — or None
+        when it reached ``until`` with budget left (the evaluation budget and ``after_first`` end
+        it too, as ``"evaluations"`` and ``"first-solution"``)."""
+        s = self.settings
+        select = SELECTION[s.selection]
+        budget = None if s.evaluations is None else max(1, s.evaluations // s.islands)
+        while True:
+            first = self.first_solution_generation
+            if first is not None and (
+                s.stop_at_first or (s.after_first is not None and self.generation >= first + s.after_first)
+            ):
+                return Stop.FIRST_SOLUTION
+            if self.generation >= s.generations:
+                return Stop.GENERATIONS
+            if budget is not None and self.evaluations >= budget:
+                return Stop.EVALUATIONS
+            if self._out_of_time():
+                return Stop.TIME_LIMIT
+            if stop is not None and stop():
+                return Stop.INTERRUPTED
+            if self.generation >= until:
+                return None
+            self.generation += 1
+            bred = self._breed(self.population, self.evals, self.checkpoints, select)
+            if bred is None:
+                return Stop.TIME_LIMIT
+            self.population, self.evals, self.checkpoints = bred
+            self._record(self.population, self.evals)
+
+    def emigrants(self, count: int) -> list[Program]:
+        """Copies of the ``count`` best programs of the population (best first)."""
+        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
+        order = sorted(range(len(self.population)), key=keys.__getitem__)
+        return [list(self.population[i]) for i in order[:count]]
+
+    def immigrate(self, programs: Sequence[Program]) -> None:
+        """Replace the worst programs of the population by ``programs`` (evaluated here)."""
+        if not programs:
+            return
+        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
+        order = sorted(range(len(self.population)), key=keys.__getitem__, reverse=True)
+        for i, program in zip(order, programs):
+            ev, cps = self.evaluate(list(program))
+            self.population[i] = list(program)
+            self.evals[i] = ev
+            self.checkpoints[i] = cps
+
+    def _breed(
+        self,
+        population: list[Program],
+        evals: list[Evaluation],
+        checkpoints: list[list[Checkpoint] | None],
+        select: Callable[..., int],
+    ) -> tuple[list[Program], list[Evaluation], list[list[Checkpoint] | None]] | None:
+        s = self.settings
+        rng = self.rng
+        keys = [key_of(e, len(p)) for e, p in zip(evals, population)]
+        weights = _cumulative_weights(keys) if s.selection == "proportionate" else None
+        order = sorted(range(len(population)), key=keys.__getitem__)
+        new_pop: list[Program] = [population[i] for i in order[: s.elitism]]
+        new_evals: list[Evaluation] = [evals[i] for i in order[: s.elitism]]
+        new_cps: list[list[Checkpoint] | None] = [checkpoints[i] for i in order[: s.elitism]]
+
+        def add(child: Program, parent: int, shared: int) -> None:
+            if child is population[parent]:
+                ev, cps = evals[parent], checkpoints[parent]
+            else:
+                ev, cps = self.evaluate(child, checkpoints[parent], shared)
+            new_pop.append(child)
+            new_evals.append(ev)
+            new_cps.append(cps)
+
+        while len(new_pop) < s.population:
+            if s.mutation_rate and rng.random() < s.mutation_rate:
+                i = select(rng, keys, s, weights)
+                child, shared = self.mutate(population[i])
+                add(child, i, shared)
+            elif rng.random() < s.crossover_rate:
+                i = select(rng, keys, s, weights)
+                j = select(rng, keys, s, weights)
+                (c1, s1), (c2, s2) = self.crossover(population[i], population[j])
+                add(c1, i, s1)
+                if len(new_pop) < s.population:
+                    add(c2, j, s2)
+            else:
+                i = select(rng, keys, s, weights)
+                add(population[i], i, len(population[i]))
+            if self._deadline is not None and len(new_pop) % 32 == 0 and self._out_of_time():
+                return None
+        return new_pop, new_evals, new_cps
+
+    def result(self, stopped: Stop = Stop.INTERRUPTED) -> Result:
+        """The best found so far (also usable after an interrupt)."""
+        if self.best is None:
+            empty = Evaluation(WORST, False, 0)
+            return Result(False, [], empty, None, None, self.generation, self.evaluations, 0.0, stopped, self.history)
+        _, prog, ev = self.best
+        return Result(
+            solved=ev.solved,
+            program=list(prog),
+            evaluation=ev,
+            first_solution_generation=self.first_solution_generation,
+            first_solution_length=self.first_solution_length,
+            generations=self.generation,
+            evaluations=self.evaluations,
+            seconds=time.perf_counter() - self._start,
+            stopped=stopped,
+            history=self.history,
+            first_solution_seconds=self.first_solution_seconds,
+        )

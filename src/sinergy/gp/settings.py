@@ -1,0 +1,120 @@
+"""The settings of a run, and the one way they are layered: defaults < recommendations < options.
+
+:class:`Settings` holds every parameter of a GP run (population, budgets, variation rates,
+islands, fitness). :func:`layered` builds one from layers of overrides — a domain's
+recommendation, a hierarchy level's, the options a user gave — each winning over the ones
+before it; every caller (the command line, experiments, hierarchical solving) builds its
+settings with it.
+
+>>> layered({"population": 25, "tournament_size": 7}, {"population": 50}, seed=3).population
+50
+>>> layered({"population": 1})
+Traceback (most recent call last):
+...
+sinergy.errors.InputError: bad settings: population must be at least 2
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import InputError
+from .fitness import FITNESS
+from .selection import SELECTION
+
+__all__ = ["Settings", "layered"]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Settings:
+    """Parameters of a run: the paper's 200 individuals × 1000 generations, and GP settings
+    measured on the paper's briefcase instances (BP-4 … BP-6 solved at generations 33–247 over
+    two seeds each, where Koza's depth limit 17, ramped depths 2–6, tournaments of 7 and no
+    mutation left BP-4 unsolved after 400 generations): deep random initial programs (depths
+    4–10), a size cap of 1000 nodes and no practical depth cap (a plan is a deep chain of
+    operators), tournaments of 3 (7 converged within ~30 generations), subtree mutation 0.1.
+    The paper's own set-up: ``selection="proportionate", mutation_rate=0``.
+    """
+
+    population: int = 200
+    generations: int = 1000
+    max_size: int = 1000
+    max_depth: int = 1000
+    init_min_depth: int = 4
+    init_max_depth: int = 10
+    selection: str = "tournament"
+    tournament_size: int = 3
+    crossover_rate: float = 0.9
+    mutation_rate: float = 0.1
+    internal_bias: float = 0.9
+    elitism: int = 1
+    seed: int = 0
+    time_limit: float | None = None
+    stop_at_first: bool = False
+    # more budgets: stop once the run has made ``evaluations`` program evaluations (checked
+    # between generations; with islands, each island stops at its share, ``evaluations //
+    # islands``), and ``after_first`` generations after the first solution (the anytime
+    # shortening, bounded; 0 is ``stop_at_first``)
+    evaluations: int | None = None
+    after_first: int | None = None
+    cache_size: int = 100_000  # programs remembered as evaluated, at most ...
+    cache_megabytes: int = 32  # ... and at most this much of their packed codes (cache_size 0: no cache)
+    incremental: bool = True  # a child resumes from its parent's state before the replaced subtree
+    # islands (sinergy.parallel.islands): sub-populations of ``population`` each, in a ring; every
+    # ``migration_interval`` generations each sends copies of its ``migrants`` best programs to
+    # the next, where they replace the worst. The run depends on these, not on how many
+    # processes (workers) run the islands.
+    islands: int = 1
+    migration_interval: int = 10
+    migrants: int = 2
+    # fitness of PDDL problems: "goals" (unsatisfied goal atoms), "hadd" or "hff" (relaxed-plan
+    # estimates, sinergy.gp.heuristics); Python domains use their predicates' fitness functions
+    fitness: str = "goals"
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.population >= 2, "population must be at least 2"),
+            (self.generations >= 1, "generations must be at least 1"),
+            (self.max_size >= 1, "max size must be at least 1"),
+            (1 <= self.init_min_depth <= self.init_max_depth, "need 1 <= init min depth <= init max depth"),
+            (self.init_max_depth <= self.max_depth, "init max depth must not exceed max depth"),
+            (self.selection in SELECTION, f"selection must be one of {', '.join(SELECTION)}"),
+            (self.tournament_size >= 1, "tournament size must be at least 1"),
+            (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
+            (0 <= self.elitism < self.population, "elitism must be in [0, population)"),
+            (self.time_limit is None or self.time_limit > 0, "time limit must be positive"),
+            (self.evaluations is None or self.evaluations >= 1, "evaluations must be at least 1"),
+            (self.after_first is None or self.after_first >= 0, "after-first generations must not be negative"),
+            (self.cache_size >= 0 and self.cache_megabytes >= 0, "cache sizes must not be negative"),
+            (self.islands >= 1, "islands must be at least 1"),
+            (self.migration_interval >= 1, "migration interval must be at least 1"),
+            (self.migrants >= 0, "migrants must not be negative"),
+            (self.islands == 1 or self.migrants < self.population, "migrants must be fewer than the population"),
+            (self.fitness in FITNESS, f"fitness must be one of {', '.join(FITNESS)}"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(message)
+
+
+_FIELDS = frozenset(f.name for f in dataclasses.fields(Settings))
+
+
+def layered(*layers: Mapping[str, Any] | None, where: str = "", **fixed: Any) -> Settings:
+    """:class:`Settings` from ``layers`` of overrides, each winning over the ones before it (the
+    defaults first), then ``fixed``. A value ``None`` in a layer means "not given" and overrides
+    nothing. An unknown name or a bad value is an :class:`InputError` (``where`` before it)."""
+    values: dict[str, Any] = {}
+    for layer in (*layers, fixed):
+        values.update((k, v) for k, v in (layer or {}).items() if v is not None)
+    prefix = f"{where}: " if where else ""
+    unknown = sorted(set(values) - _FIELDS)
+    if unknown:
+        raise InputError(f"{prefix}unknown setting(s) {', '.join(unknown)} (settings: {', '.join(sorted(_FIELDS))})")
+    try:
+        return Settings(**values)
+    except (TypeError, ValueError) as error:
+        raise InputError(f"{prefix}bad settings: {error}") from None

@@ -1,0 +1,132 @@
+"""Built-in problem instances, by name.
+
+``fig3`` (the paper's Fig. 3) and ``demo`` ship with the package, and so do the hierarchical
+BRNP instances ``BRNP-small``, ``BRNP-medium`` and ``BRNP-large`` (:mod:`sinergy.domains.brnp`,
+written by ``benchmarks/make_brnp.py``) and the dynamic robot maps with mobile blocks ``DRNP-3``,
+``DRNP-8`` and ``DRNP-corridor`` (generated from the shared RNP maps by
+``benchmarks/make_dynamic_maps.py``). The paper's benchmark
+instances (``RNP-1`` … ``RNP-8``, ``2RNP-1`` … ``2RNP-5`` and ``BP-1`` … ``BP-7``, Tables
+4–6) are read from the shared benchmark folder
+``shared/benchmarks/paper/`` beside the repository — found through ``$SINERGY_SHARED``, or
+by looking for a ``shared`` folder next to the working directory, the package, or one of
+their parents.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from ...errors import InputError
+from ...model.language import Domain
+from ...model.problem import Problem
+from ..pddl import read_problem
+
+__all__ = ["BUILTIN", "find_shared", "instance_path", "load_instance", "load_problem"]
+
+_HERE = Path(__file__).parent
+
+
+@dataclass(frozen=True, slots=True)
+class Instance:
+    name: str
+    domain: str
+    packaged: str | None = None  # file name in this package
+    shared: str | None = None  # path under shared/benchmarks/
+    description: str = ""
+
+
+_BP_SIZES = {
+    1: "4 objects, 5 locations, 1 briefcase",
+    2: "5 objects, 5 locations, 1 briefcase",
+    3: "5 objects, 5 locations, 5 briefcases",
+    4: "10 objects, 10 locations, 1 briefcase",
+    5: "10 objects, 10 locations, 2 briefcases",
+    6: "10 objects, 10 locations, 5 briefcases",
+    7: "10 objects, 10 locations, 10 briefcases",
+}
+
+BUILTIN: dict[str, Instance] = {
+    "fig3": Instance("fig3", "briefcase", packaged="fig3.pddl", description="the paper's Fig. 3"),
+    "demo": Instance("demo", "briefcase", packaged="demo.pddl", description="6 objects, 6 locations, 2 briefcases"),
+    **{
+        f"BP-{i}": Instance(f"BP-{i}", "briefcase", shared=f"paper/bp-adl/bp-{i}.pddl", description=d)
+        for i, d in _BP_SIZES.items()
+    },
+    **{f"RNP-{i}": Instance(f"RNP-{i}", "robot", shared=f"paper/maps/rnp-{i}.map") for i in range(1, 9)},
+    **{f"2RNP-{i}": Instance(f"2RNP-{i}", "two-robots", shared=f"paper/maps/2rnp-{i}.map") for i in range(1, 6)},
+    **{
+        f"BRNP-{size}": Instance(f"BRNP-{size}", "brnp", packaged=f"brnp-{size}.brnp", description=d)
+        for size, d in (
+            ("small", "8x8, 6 blocks, 3 objects"),
+            ("medium", "20x20, 60 blocks, 5 objects"),
+            ("large", "100x100, RNP-8's 18 blocks, 10 objects"),
+        )
+    },
+    # dynamic environments (mobile blocks), made by benchmarks/make_dynamic_maps.py
+    "DRNP-3": Instance("DRNP-3", "robot", packaged="drnp-3.map", description="RNP-3 with 3 mobile blocks"),
+    "DRNP-8": Instance("DRNP-8", "robot", packaged="drnp-8.map", description="RNP-8 with 5 mobile blocks"),
+    "DRNP-corridor": Instance(
+        "DRNP-corridor", "robot", packaged="drnp-corridor.map", description="a corridor crossed by 2 mobile blocks"
+    ),
+}
+
+
+def _lookup(name: str) -> Instance | None:
+    folded = {k.lower(): v for k, v in BUILTIN.items()}
+    return folded.get(name.lower())
+
+
+def find_shared() -> Path | None:
+    """The shared ``benchmarks`` folder, or ``None`` if it cannot be found."""
+    env = os.environ.get("SINERGY_SHARED")
+    if env:
+        p = Path(env)
+        return p / "benchmarks" if (p / "benchmarks").is_dir() else p
+    for start in (Path.cwd(), _HERE):
+        for folder in (start, *start.parents):
+            candidate = folder / "shared" / "benchmarks"
+            if (candidate / "paper").is_dir():
+                return candidate
+    return None
+
+
+def instance_path(name: str) -> Path | None:
+    """The file of a built-in instance, or ``None`` if ``name`` is not one."""
+    inst = _lookup(name)
+    if inst is None:
+        return None
+    if inst.packaged is not None:
+        return _HERE / inst.packaged
+    assert inst.shared is not None
+    shared = find_shared()
+    if shared is None:
+        raise InputError(
+            f"instance {inst.name} is read from shared/benchmarks/{inst.shared}, but no shared folder was found:"
+            " set SINERGY_SHARED to the folder that holds benchmarks/"
+        )
+    path = shared / inst.shared
+    if not path.is_file():
+        raise InputError(f"instance {inst.name}: {path} does not exist")
+    return path
+
+
+def load_problem(path: Path, domain: Domain) -> Problem:
+    """Read a problem file for ``domain``: in a format of its own (``domain.readers``, by
+    suffix: the grid domains' text maps, BRNP's files), else PDDL."""
+    reader = domain.readers.get(path.suffix.lower())
+    if reader is not None:
+        return reader(path, domain)
+    return read_problem(path, domain)
+
+
+def load_instance(name_or_path: str, domain: Domain) -> Problem:
+    """A built-in instance by name, or a PDDL problem file."""
+    path = instance_path(name_or_path)
+    if path is None:
+        path = Path(name_or_path)
+        if not path.exists():
+            names = ", ".join(BUILTIN)
+            raise InputError(f"unknown problem {name_or_path!r}: give a PDDL file or a built-in instance ({names})")
+    return load_problem(path, domain)

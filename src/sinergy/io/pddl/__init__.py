@@ -1,0 +1,20 @@
+"""The PDDL front end: the reader (:mod:`.parser`, on the ``pddl`` package's Lark grammar) and
+the checks and rewrites of action schemas as read (:mod:`.check`)."""
+
+from .parser import (
+    SUPPORTED_REQUIREMENTS,
+    is_pddl_file,
+    parse_domain_text,
+    parse_problem_text,
+    read_domain,
+    read_problem,
+)
+
+__all__ = [
+    "SUPPORTED_REQUIREMENTS",
+    "is_pddl_file",
+    "parse_domain_text",
+    "parse_problem_text",
+    "read_domain",
+    "read_problem",
+]

@@ -1,0 +1,588 @@
+"""The PDDL reader: domain and problem files (problems for Python and PDDL domains alike).
+
+Parsing uses the PDDL grammar of the ``pddl`` package (AI-Planning/pddl, MIT) run by Lark's
+LALR parser with positions kept, so every element read carries its line, objects keep their
+declaration order, and syntax errors give ``file:line:column`` and what was expected. PDDL is
+case-insensitive: the text is lowercased before parsing (names are printed in lowercase).
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import warnings
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from lark import Lark, Token, Transformer, Tree
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+from pddl.parser import GRAMMAR_FILE
+
+from ...compile.codegen import compile_schema
+from ...compile.interpret import Interpreted
+from ...errors import InputError, SinergyWarning
+from ...model.formulas import And, Atom, Exists, Fact, ForAll, Formula, Not, Or
+from ...model.language import ROOT_TYPE, Domain
+from ...model.problem import Problem
+from ...model.schema import (
+    Cost,
+    Effect,
+    EffectForAll,
+    Literal,
+    Schema,
+    When,
+    changed_predicates,
+    common_ancestor,
+    has_cost,
+    members,
+)
+from .check import check_schema, predicates_as_types
+
+__all__ = ["read_problem", "parse_problem_text", "read_domain", "parse_domain_text", "is_pddl_file"]
+
+_TOKEN_NAMES = {
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "NAME": "a name",
+    "TYPE_SEP": "'-'",
+    "NUMBER": "a number",
+}
+
+
+@functools.cache
+def _parser(start: str) -> Lark:
+    # LALR with the transformer applied inline: no parse tree is built (about 3x faster)
+    transformer = _ProblemTransformer()
+    return Lark(GRAMMAR_FILE.read_text(), parser="lalr", start=start, transformer=transformer)
+
+
+def _expected(tokens: Iterable[Any]) -> str:
+    names = sorted({_TOKEN_NAMES.get(str(t), str(t).lower().replace("_", "-")) for t in tokens})
+    if len(names) > 6:
+        names = names[:6] + ["..."]
+    return ", ".join(names)
+
+
+def _syntax_error(error: UnexpectedInput, file: str | None, text: str) -> InputError:
+    line = getattr(error, "line", None)
+    column = getattr(error, "column", None)
+    if isinstance(error, UnexpectedEOF):
+        return InputError(
+            f"unexpected end of file (expected {_expected(error.expected)})", file=file, line=text.count("\n") + 1
+        )
+    if isinstance(error, UnexpectedToken):
+        tok = error.token
+        found = "end of file" if tok.type == "$END" else repr(str(tok))
+        return InputError(
+            f"syntax error: unexpected {found} (expected {_expected(error.expected)})",
+            file=file,
+            line=line,
+            column=column,
+        )
+    if isinstance(error, UnexpectedCharacters):
+        lines = text.splitlines()
+        word = ""
+        if line is not None and column is not None and 0 < line <= len(lines):
+            rest = lines[line - 1][column - 1 :]
+            word = rest.split()[0] if rest.split() else rest
+            word = word.split(")")[0] or word
+        expected = f" (expected {_expected(error.allowed)})" if error.allowed else ""
+        return InputError(f"syntax error at {word!r}{expected}", file=file, line=line, column=column)
+    return InputError(f"syntax error: {error}", file=file, line=line, column=column)
+
+
+@dataclass(frozen=True, slots=True)
+class _Number:
+    """``(= (f args...) value)`` in :init."""
+
+    name: str
+    args: tuple[str, ...]
+    value: float
+    line: int | None
+
+
+def _is(token: Any, kind: str) -> bool:
+    return isinstance(token, Token) and token.type == kind
+
+
+def _typed_list(items: list[Any]) -> list[tuple[str, str, int | None]]:
+    """``a b - t c`` → [(a, t), (b, t), (c, object)] with lines; ``either`` types are kept as
+    ``either:t1:t2``."""
+    out: list[tuple[str, str, int | None]] = []
+    pending: list[tuple[str, int | None]] = []
+    i = 0
+    while i < len(items):
+        item = items[i]
+        if _is(item, "TYPE_SEP"):
+            type_name = _type_name(items[i + 1])
+            out.extend((n, type_name, line) for n, line in pending)
+            pending = []
+            i += 2
+            continue
+        pending.append((str(item), getattr(item, "line", None)))
+        i += 1
+    out.extend((n, ROOT_TYPE, line) for n, line in pending)
+    return out
+
+
+def _type_name(item: Any) -> str:
+    if isinstance(item, Tree):  # type_def
+        names = [str(c) for c in item.children if isinstance(c, Token) and c.type in ("NAME", "OBJECT")]
+        if len(names) == 1:
+            return names[0]
+        return "either:" + ":".join(names)
+    return str(item)
+
+
+class _ProblemTransformer(Transformer[Any, Any]):
+    """Turns the grammar's parse tree into our :class:`Problem` parts (with lines)."""
+
+    def __init__(self) -> None:
+        super().__init__(visit_tokens=False)
+
+    # -- goal descriptions ---------------------------------------------------------
+    def constant(self, children: list[Any]) -> str:
+        return str(children[0])
+
+    def atomic_formula_term(self, children: list[Any]) -> Atom:
+        parts = children[1:-1]
+        head = parts[0]
+        args = tuple(a if isinstance(a, str) and not isinstance(a, Token) else "?" + str(a) for a in parts[1:])
+        return Atom("=" if _is(head, "EQUAL_OP") else str(head), args, children[0].line)
+
+    def gd(self, children: list[Any]) -> Formula:
+        if len(children) == 1:
+            result: Formula = children[0]
+            return result
+        head = children[1]
+        line = children[0].line
+        body = [c for c in children[2:-1] if not _is(c, "LPAR") and not _is(c, "RPAR")]
+        kind = head.type if isinstance(head, Token) else ""
+        if kind == "AND":
+            return And(tuple(body), line)
+        if kind == "OR":
+            return Or(tuple(body), line)
+        if kind == "NOT":
+            return Not(body[0], line)
+        if kind == "IMPLY":
+            return Or((Not(body[0], line), body[1]), line)
+        if kind in ("EXISTS", "FORALL"):
+            variables = tuple(("?" + n, t) for n, t, _ in children[3])
+            inner = children[5]
+            return (Exists if kind == "EXISTS" else ForAll)(variables, inner, line)
+        raise InputError("unsupported requirement :numeric-fluents (a numeric comparison is used here)", line=line)
+
+    def typed_list_variable(self, children: list[Any]) -> list[tuple[str, str, int | None]]:
+        return _typed_list(children)
+
+    def type_def(self, children: list[Any]) -> Tree[Any]:
+        return Tree("type_def", children)
+
+    # -- problem sections --------------------------------------------------------------
+    def typed_list_name(self, children: list[Any]) -> list[tuple[str, str, int | None]]:
+        return _typed_list(children)
+
+    def problem_def(self, children: list[Any]) -> tuple[str, Any]:
+        return "name", str(children[2])
+
+    def problem_domain(self, children: list[Any]) -> tuple[str, Any]:
+        return "domain", (str(children[2]), children[2].line)
+
+    def requirements(self, children: list[Any]) -> tuple[str, Any]:
+        return "requirements", [(str(c), c.line) for c in children[2:-1]]
+
+    def objects(self, children: list[Any]) -> tuple[str, Any]:
+        return "objects", children[2]
+
+    def atomic_formula_name(self, children: list[Any]) -> Fact:
+        parts = children[1:-1]
+        return Fact(str(parts[0]), tuple(str(a) for a in parts[1:]), children[0].line)
+
+    def literal_name(self, children: list[Any]) -> Any:
+        if len(children) == 1:
+            return children[0]
+        raise InputError(
+            "negative literals are not allowed in :init (facts not listed are false)", line=children[0].line
+        )
+
+    def basic_function_term(self, children: list[Any]) -> tuple[str, tuple[str, ...]]:
+        names = [str(c) for c in children if _is(c, "NAME")]
+        return names[0], tuple(names[1:])
+
+    def num_literal(self, children: list[Any]) -> float:
+        return float(children[0])
+
+    def init_el(self, children: list[Any]) -> Any:
+        if len(children) == 1:
+            return children[0]
+        (name, args), value = children[2], children[3]
+        return _Number(name, args, value, children[0].line)
+
+    def init(self, children: list[Any]) -> tuple[str, Any]:
+        return "init", children[2:-1]
+
+    def goal(self, children: list[Any]) -> tuple[str, Any]:
+        return "goal", children[2]
+
+    def metric_f_exp(self, children: list[Any]) -> Any:
+        if len(children) == 1:
+            item = children[0]
+            return f"({' '.join((item[0], *item[1]))})" if isinstance(item, tuple) else str(item)
+        return "(" + " ".join(str(c) for c in children[1:-1]) + ")"
+
+    def metric_spec(self, children: list[Any]) -> tuple[str, Any]:
+        return "metric", (f"{children[2]} {children[3]}", children[0].line)
+
+    def problem(self, children: list[Any]) -> dict[str, Any]:
+        return dict(c for c in children if isinstance(c, tuple))
+
+    # -- domain sections ----------------------------------------------------------------
+    def domain_def(self, children: list[Any]) -> tuple[str, Any]:
+        return "name", (str(children[2]), children[2].line)
+
+    def types(self, children: list[Any]) -> tuple[str, Any]:
+        return "types", children[2]
+
+    def constants(self, children: list[Any]) -> tuple[str, Any]:
+        return "constants", children[2]
+
+    def atomic_formula_skeleton(self, children: list[Any]) -> tuple[str, list[Any], int]:
+        return str(children[1]), children[2], children[1].line
+
+    atomic_function_skeleton = atomic_formula_skeleton
+
+    def predicates(self, children: list[Any]) -> tuple[str, Any]:
+        return "predicates", children[2:-1]
+
+    def f_typed_list_atomic_function_skeleton(self, children: list[Any]) -> list[Any]:
+        return [c for c in children if isinstance(c, tuple)]
+
+    def functions(self, children: list[Any]) -> tuple[str, Any]:
+        return "functions", children[2]
+
+    def derived_predicates(self, children: list[Any]) -> Any:
+        raise InputError(
+            "unsupported requirement :derived-predicates (a :derived rule is defined here)", line=children[0].line
+        )
+
+    def action_parameters(self, children: list[Any]) -> list[Any]:
+        return children[1]
+
+    def emptyor_pregd(self, children: list[Any]) -> Formula:
+        if len(children) == 2:
+            return And((), children[0].line)
+        result: Formula = children[0]
+        return result
+
+    def action_body_def(self, children: list[Any]) -> tuple[Formula, tuple[Effect, ...]]:
+        pre: Formula = And(())
+        effects: tuple[Effect, ...] = ()
+        for i in range(0, len(children), 2):
+            if children[i] is None:
+                continue
+            if children[i].type == "PRECONDITION":
+                pre = children[i + 1]
+            else:
+                effects = children[i + 1]
+        return pre, effects
+
+    def action_def(self, children: list[Any]) -> Schema:
+        name = children[2]
+        params = tuple(("?" + n, t) for n, t, _ in children[4])
+        pre, effects = children[5]
+        return Schema(str(name), params, pre, effects, name.line)
+
+    def emptyor_effect(self, children: list[Any]) -> tuple[Effect, ...]:
+        if len(children) == 2:
+            return ()
+        result: tuple[Effect, ...] = children[0]
+        return result
+
+    def effect(self, children: list[Any]) -> tuple[Effect, ...]:
+        if len(children) == 1:
+            return tuple(children[0])
+        return tuple(e for c in children[2:-1] for e in c)
+
+    def c_effect(self, children: list[Any]) -> list[Effect]:
+        if len(children) == 1:
+            return children[0]
+        head = children[1]
+        line = children[0].line
+        if head.type == "FORALL":
+            variables = tuple(("?" + n, t) for n, t, _ in children[3])
+            return [EffectForAll(variables, children[5], line)]
+        if head.type == "WHEN":
+            return [When(children[2], tuple(children[3]), line)]
+        raise InputError("unsupported requirement :non-deterministic (oneof effects)", line=line)
+
+    def p_effect(self, children: list[Any]) -> list[Effect]:
+        if len(children) == 1:
+            item = children[0]
+            return [item] if isinstance(item, Cost) else [Literal(item, True)]
+        return [Literal(children[2], False)]
+
+    def cond_effect(self, children: list[Any]) -> list[Effect]:
+        if len(children) == 1:
+            return children[0]
+        return [e for c in children[2:-1] for e in c]
+
+    def num_effect(self, children: list[Any]) -> Cost:
+        op, head, amount = children[1], children[2], children[3]
+        line = children[0].line
+        if str(op) != "increase" or head != ("total-cost", ()):
+            raise InputError(
+                f"unsupported requirement :numeric-fluents ({op} of a numeric fluent; only"
+                " (increase (total-cost) ...) is supported)",
+                line=line,
+            )
+        return Cost(amount, line)
+
+    def f_head(self, children: list[Any]) -> tuple[str, tuple[str, ...]]:
+        if len(children) == 1:
+            return str(children[0]), ()
+        args = tuple(a if isinstance(a, str) and not isinstance(a, Token) else "?" + str(a) for a in children[2:-1])
+        return str(children[1]), args
+
+    def f_exp(self, children: list[Any]) -> Any:
+        if len(children) == 1:
+            return children[0]
+        op = str(children[1])
+        operands = children[2:-1]
+        if op == "-" and len(operands) == 1:
+            return ("-", 0.0, operands[0])
+        result = operands[0]
+        for x in operands[1:]:
+            result = (op, result, x)
+        return result
+
+    def domain(self, children: list[Any]) -> dict[str, Any]:
+        parts: dict[str, Any] = {"actions": []}
+        for c in children:
+            if isinstance(c, Schema):
+                parts["actions"].append(c)
+            elif isinstance(c, tuple):
+                parts[c[0]] = c[1]
+        return parts
+
+
+def parse_problem_text(text: str, *, file: str | None = None) -> Problem:
+    """Parse the text of a PDDL problem (syntax only; :func:`~sinergy.model.problem.check_problem`
+    checks it against a domain)."""
+    parts = _parse("problem", text.lower(), file)
+    objects = parts.get("objects", [])
+    init = [el for el in parts["init"] if isinstance(el, Fact)]
+    numbers = [el for el in parts["init"] if isinstance(el, _Number)]
+    domain_name, domain_line = parts["domain"]
+    metric, metric_line = parts.get("metric") or (None, None)
+    if metric is not None and metric != "minimize (total-cost)":
+        raise InputError(f"unsupported metric {metric} (only minimize (total-cost))", file=file, line=metric_line)
+    return Problem(
+        name=parts["name"],
+        domain_name=domain_name,
+        objects=tuple((n, t) for n, t, _ in objects),
+        init=tuple(init),
+        goal=parts["goal"],
+        source=file,
+        object_lines=tuple(line for _, _, line in objects),
+        domain_line=domain_line,
+        metric=metric,
+        numbers=tuple((n.name, n.args, n.value) for n in numbers),
+        number_lines=tuple(n.line for n in numbers),
+    )
+
+
+def _parse(start: str, lowered: str, file: str | None) -> dict[str, Any]:
+    """The parts of a lowercased domain or problem text; every error an :class:`InputError` at
+    its place in ``file``."""
+    try:
+        parts: dict[str, Any] = _parser(start).parse(lowered)  # type: ignore[assignment]
+    except UnexpectedInput as error:
+        raise _syntax_error(error, file, lowered) from None
+    except VisitError as error:
+        inner = error.orig_exc
+        if isinstance(inner, InputError):
+            raise inner.located(file) if file else inner from None
+        raise InputError(f"cannot read {start}: {inner}", file=file) from None
+    except InputError as error:
+        raise error.located(file) if file else error from None
+    return parts
+
+
+def _read_text(path: Path, what: str) -> str:
+    try:
+        return path.read_text()
+    except OSError as error:
+        raise InputError(f"cannot read {what} file: {error.strerror}", file=str(path)) from None
+    except UnicodeDecodeError:
+        raise InputError(f"cannot read {what} file: not a text file", file=str(path)) from None
+
+
+def read_problem(path: Path | str, domain: Domain | None = None) -> Problem:
+    """Read a PDDL problem file; errors name the file and line."""
+    path = Path(path)
+    problem = parse_problem_text(_read_text(path, "problem"), file=str(path))
+    del domain
+    return problem
+
+
+# -- domains ------------------------------------------------------------------------------------
+
+SUPPORTED_REQUIREMENTS = frozenset(
+    {
+        ":strips",
+        ":typing",
+        ":negative-preconditions",
+        ":disjunctive-preconditions",
+        ":equality",
+        ":existential-preconditions",
+        ":universal-preconditions",
+        ":quantified-preconditions",
+        ":conditional-effects",
+        ":adl",
+        ":action-costs",
+    }
+)
+"""PDDL requirements sinergy plans with; any other is refused before parsing."""
+
+_REQUIREMENTS = re.compile(r"\(\s*:requirements((?:\s+:[a-z0-9_\-]+)*)\s*\)")
+_SECTIONS = {":durative-action": ":durative-actions", ":derived": ":derived-predicates"}
+
+
+def _check_requirements(text: str, file: str | None) -> None:
+    """Refuse unsupported requirements up front, naming each and its line."""
+    for m in _REQUIREMENTS.finditer(text):
+        for key in re.finditer(r":[a-z0-9_\-]+", m.group(1)):
+            if key.group(0) not in SUPPORTED_REQUIREMENTS:
+                line = text.count("\n", 0, m.start(1) + key.start()) + 1
+                supported = ", ".join(sorted(SUPPORTED_REQUIREMENTS))
+                raise InputError(
+                    f"unsupported requirement {key.group(0)} (sinergy supports {supported})",
+                    file=file,
+                    line=line,
+                )
+    for section, requirement in _SECTIONS.items():
+        used = re.search(r"\(\s*" + re.escape(section) + r"[\s(]", text)
+        if used:
+            line = text.count("\n", 0, used.start()) + 1
+            raise InputError(f"unsupported requirement {requirement} ({section} is used here)", file=file, line=line)
+
+
+def parse_domain_text(text: str, *, file: str | None = None) -> Domain:
+    """Parse and check the text of a PDDL domain; the result plans like a Python domain."""
+    lowered = _strip_comments(text.lower())
+    _check_requirements(lowered, file)
+    return _build_domain(_parse("domain", lowered, file), file)
+
+
+def _strip_comments(text: str) -> str:
+    """Comments blanked out (same length, so lines and columns stay), for the requirement scan."""
+    return re.sub(r";[^\n]*", lambda m: " " * len(m.group(0)), text)
+
+
+def _build_domain(parts: dict[str, Any], file: str | None) -> Domain:
+    name, _ = parts["name"]
+    domain = Domain(name, source=file)
+
+    def fail(message: str, line: int | None) -> InputError:
+        return InputError(message, file=file, line=line)
+
+    # types: declared in any order; a parent never declared is a type under object
+    declared: dict[str, tuple[str, int | None]] = {}
+    for type_name, parent, line in parts.get("types") or []:
+        if type_name == ROOT_TYPE:
+            continue
+        if type_name in declared:
+            raise fail(f"type {type_name} is declared twice", line)
+        declared[type_name] = (parent, line)
+    for parent, line in list(declared.values()):
+        if parent != ROOT_TYPE and parent not in declared:
+            declared[parent] = (ROOT_TYPE, line)
+
+    def add(type_name: str, path: tuple[str, ...]) -> None:
+        if type_name == ROOT_TYPE or type_name in domain.types:
+            return
+        parent, line = declared[type_name]
+        if parent in path:
+            raise fail(f"type {type_name} descends from itself", line)
+        add(parent, (*path, type_name))
+        domain.add_type(type_name, parent)
+
+    for type_name in declared:
+        add(type_name, ())
+
+    def known_type(type_name: str, line: int | None, what: str) -> str:
+        for t in members(domain, type_name):
+            if t not in domain.types:
+                raise fail(f"{what}: unknown type {t}", line)
+        return common_ancestor(domain, members(domain, type_name))
+
+    for const, type_name, line in parts.get("constants") or []:
+        if const in domain.constants:
+            raise fail(f"constant {const} is declared twice", line)
+        domain.constants[const] = known_type(type_name, line, f"constant {const}")
+
+    schemas: list[Schema] = parts["actions"]
+    changed: set[str] = set()
+    for schema in schemas:
+        changed |= changed_predicates(schema.effects)
+    for pred, variables, line in parts.get("predicates") or []:
+        if pred in domain.predicates:
+            raise fail(f"predicate {pred} is declared twice", line)
+        params = tuple(known_type(t, line, f"predicate {pred}") for _, t, _ in variables)
+        domain.predicate(pred, *params, static=pred not in changed)
+    for fname, variables, line in parts.get("functions") or []:
+        if fname == "total-cost":
+            continue
+        domain.functions[fname] = tuple(known_type(t, line, f"function {fname}") for _, t, _ in variables)
+    arities = {f: len(ts) for f, ts in domain.functions.items()}
+    for original in schemas:
+        schema, as_types = predicates_as_types(domain, original)
+        if as_types:
+            where = f"{file}:{schema.line}: " if file else ""
+            warnings.warn(
+                f"{where}action {schema.name}: predicate(s) {', '.join(as_types)} used as types;"
+                " read as their argument type with the predicate as a condition",
+                SinergyWarning,
+                stacklevel=2,
+            )
+        if schema.name in domain.operators:
+            raise fail(f"action {schema.name} is declared twice", schema.line)
+        check_schema(domain, schema, file, arities)
+        body = Interpreted(domain, schema)
+        params = tuple(known_type(t, schema.line, f"action {schema.name}") for _, t in schema.params)
+        domain.add_operator(
+            schema.name,
+            params,
+            body,
+            source=f"{file}:{schema.line}" if file else None,
+            compile=functools.partial(compile_schema, schema=schema),
+            explain=body.explain,
+        )
+        domain.costs = domain.costs or has_cost(schema.effects)
+    if not domain.operators:
+        raise fail(f"domain {name} defines no action", None)
+    if any(op.arity <= 1 for op in domain.operators.values()):
+        # a 0-ary action is a GP leaf, and a chain of unary ones holds a single leaf: without a
+        # connective a program could contain only one of them (movie: rewind, then reset)
+        domain.connectives = ("prog2",)
+    return domain
+
+
+def read_domain(path: Path | str) -> Domain:
+    """Read a PDDL domain file; errors name the file, line and column."""
+    path = Path(path)
+    return parse_domain_text(_read_text(path, "domain"), file=str(path))
+
+
+def is_pddl_file(path: Path) -> bool:
+    """Whether ``path`` is a PDDL file (by suffix, or by a text starting with ``(define``)."""
+    if path.suffix.lower() == ".pddl":
+        return True
+    try:
+        with path.open() as f:
+            head = f.read(4096)
+    except (OSError, UnicodeDecodeError):
+        return False
+    return bool(re.match(r"\s*(;[^\n]*\n\s*)*\(\s*define\b", head, re.IGNORECASE))

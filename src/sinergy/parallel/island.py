@@ -1,0 +1,82 @@
+"""One island: a sub-population with its own seed, advanced epoch by epoch (:mod:`sinergy.parallel`)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+from ..gp.encoding import Encoding
+from ..gp.programs import Program
+from ..gp.run import GenerationStats, Run, Stop
+from ..gp.selection import Key
+from ..gp.settings import Settings
+from ..gp.simulator import Evaluation
+
+__all__ = ["Island", "Report", "island_seed"]
+
+
+def island_seed(seed: int, index: int) -> int:
+    """Island ``index``'s seed: the run's own for island 0, distinct derived ones after it."""
+    return seed if index == 0 else (seed * 0x9E3779B1 + index * 0x85EBCA77) % (1 << 63)
+
+
+@dataclass(slots=True)
+class Report:
+    """What an island tells after an epoch."""
+
+    index: int
+    stopped: Stop | None
+    generation: int
+    evaluations: int
+    best: tuple[Key, Program, Evaluation] | None
+    emigrants: list[Program]
+    history: list[GenerationStats]  # the generations since the last report
+    first_solution: tuple[int, int, float] | None  # generation, length, seconds since the island started
+
+
+class Island:
+    """One sub-population: a :class:`Run` with its own seed, advanced epoch by epoch.
+
+    ``stop``: asked between generations; when it returns true the island stops where it is
+    (what runs the island sets it: a shared event, a flag set by another thread)."""
+
+    def __init__(self, encoding: Encoding, settings: Settings, index: int) -> None:
+        self.index = index
+        self.settings = settings
+        self.run = Run(encoding, replace(settings, seed=island_seed(settings.seed, index)))
+        self.stop: Callable[[], bool] = lambda: False
+        self._reported = 0
+
+    def start(self) -> Report:
+        self.run.start()
+        return self._report(self.run.advance(1))
+
+    def epoch(self, until: int, immigrants: Sequence[Program]) -> Report:
+        """Take in ``immigrants``, then breed up to generation ``until``."""
+        if self.stop():
+            return self.interrupted()
+        self.run.immigrate(immigrants)
+        return self._report(self.run.advance(until, self.stop))
+
+    def interrupted(self) -> Report:
+        """What the island has, as it stops."""
+        return self._report(Stop.INTERRUPTED)
+
+    def _report(self, stopped: Stop | None) -> Report:
+        run = self.run
+        history = run.history[self._reported :]
+        self._reported = len(run.history)
+        first = None
+        if run.first_solution_generation is not None:
+            assert run.first_solution_length is not None and run.first_solution_seconds is not None
+            first = (run.first_solution_generation, run.first_solution_length, run.first_solution_seconds)
+        return Report(
+            self.index,
+            stopped,
+            run.generation,
+            run.evaluations,
+            run.best,
+            run.emigrants(self.settings.migrants),
+            history,
+            first,
+        )

@@ -1,0 +1,249 @@
+"""Islands: sub-populations evolving side by side, with migration, in processes or Ray actors.
+
+``Settings.islands`` sub-populations of ``Settings.population`` programs each evolve in epochs
+of ``migration_interval`` generations. Island ``i`` starts its epoch ``k`` by taking in copies
+of the ``migrants`` best programs island ``i-1`` (a ring) had after its epoch ``k-2``; they
+replace its worst. (One epoch of slack: neighbours may run an epoch apart rather than wait for
+each other at every migration.) Island 0 has the run's seed; island ``i`` a seed derived from it
+(:func:`island_seed`).
+
+What a run computes depends on the settings alone: the islands, their seeds, the epochs and the
+migrations are the same whatever runs them —
+
+* ``workers=1``: the islands in turn, in this process;
+* ``backend="process"``: ``workers`` forked processes, the islands dealt round-robin;
+* ``backend="ray"``: ``workers`` Ray actors, on this machine or a Ray cluster (``address``), the
+  task rebuilt in each actor from a source (:class:`sinergy.solving.load.Source`).
+
+— so the same seed and settings give the identical run with 1, 2 or 8 workers and either
+backend (the time limit aside: it stops islands at whatever generation they have reached).
+The run ends at the first epoch at which an island's budget ended (generations, time limit, or
+its first solution with ``stop_at_first``), every island read at that epoch. Ctrl-C asks every
+island to stop at its next generation and keeps the best program found so far.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import time
+from collections.abc import Callable
+
+from ..errors import InputError
+from ..gp.encoding import Encoding
+from ..gp.fitness import WORST
+from ..gp.programs import Program
+from ..gp.run import GenerationStats, Result, Run, Stop
+from ..gp.settings import Settings
+from ..gp.simulator import Evaluation
+from .island import Island, Report
+from .runners import Command, EncodingSource, Processes, Ray, Runner, Serial
+
+__all__ = ["BACKENDS", "default_workers", "evolve"]
+
+BACKENDS = ("process", "ray")
+
+_STOP_ORDER = (Stop.INTERRUPTED, Stop.FIRST_SOLUTION, Stop.TIME_LIMIT, Stop.EVALUATIONS, Stop.GENERATIONS)
+
+
+def evolve(
+    encoding: Encoding,
+    settings: Settings,
+    *,
+    workers: int = 1,
+    backend: str = "process",
+    address: str | None = None,
+    source: EncodingSource | None = None,
+    on_generation: Callable[[GenerationStats], None] | None = None,
+) -> Result:
+    """Run ``settings.islands`` islands on ``workers`` workers (see the module's docstring);
+    one island on one worker is a plain :class:`Run` in this process."""
+    if backend not in BACKENDS:
+        raise InputError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
+    if workers < 1:
+        raise InputError("--workers must be at least 1")
+    if settings.islands == 1 and backend == "process":
+        run = Run(encoding, settings, on_generation=on_generation)
+        try:
+            return run.run()
+        except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
+            return run.result(Stop.INTERRUPTED)
+    t0 = time.perf_counter()
+    runner: Runner
+    if backend == "ray":
+        if source is None:
+            raise InputError("the ray backend needs the run's Source (domain and problem as given)")
+        runner = Ray(source, settings, workers, address)
+    else:
+        islands = [Island(encoding, settings, i) for i in range(settings.islands)]
+        runner = Serial(islands) if workers == 1 else Processes(islands, workers)
+    merged = _Merge(settings.islands, on_generation)
+    schedule = _Schedule(settings.islands, settings.migration_interval)
+    try:
+        merged.offset = time.perf_counter() - t0
+        for i in range(settings.islands):
+            runner.submit(i, Command.START)
+        while schedule.busy:
+            report = runner.next()
+            epoch = schedule.done(report)
+            merged.add(report, epoch, schedule.ready_generation())
+            for i, until, immigrants in schedule.next_epochs():
+                runner.submit(i, Command.EPOCH, until, immigrants)
+        final = schedule.final_reports()
+        stopped = _Merge.stopped(final)
+        merged.finish(schedule.final)
+    except KeyboardInterrupt:
+        stopped = Stop.INTERRUPTED
+        with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: keep what had come in
+            for report in runner.interrupt():
+                schedule.latest[report.index] = report
+        final = list(schedule.latest.values())
+        merged.finish(None)
+    finally:
+        runner.close()
+    return merged.result(final, stopped or Stop.GENERATIONS, time.perf_counter() - t0)
+
+
+class _Schedule:
+    """Which island runs which epoch when. Epoch 0 is the start (generation 1), epoch k breeds up
+    to generation ``1 + k * interval``; island i's epoch k takes in the emigrants island i-1 had
+    after epoch k-2. That one epoch of slack lets neighbours run an epoch apart instead of
+    waiting for each other, and leaves the run independent of who finishes first. The run ends
+    at the smallest epoch at which an island stopped; islands that ran past it are read at it."""
+
+    def __init__(self, n: int, interval: int) -> None:
+        self.n = n
+        self.interval = interval
+        self.completed = [-1] * n
+        self.running = [True] * n  # every island starts
+        self.reports: list[dict[int, Report]] = [{} for _ in range(n)]
+        self.latest: dict[int, Report] = {}
+        self.final: int | None = None
+
+    @property
+    def busy(self) -> bool:
+        return any(self.running)
+
+    def done(self, report: Report) -> int:
+        i = report.index
+        self.running[i] = False
+        self.completed[i] += 1
+        k = self.completed[i]
+        self.reports[i][k] = report
+        self.latest[i] = report
+        if report.stopped is not None:
+            self.final = k if self.final is None else min(self.final, k)
+        oldest = min(self.completed) - 2
+        for reports in self.reports:
+            for old in [e for e in reports if e < oldest]:
+                del reports[old]
+        return k
+
+    def next_epochs(self) -> list[tuple[int, int, list[Program]]]:
+        out = []
+        for i in range(self.n):
+            k = self.completed[i] + 1
+            if self.running[i] or (self.final is not None and k > self.final):
+                continue
+            if self.reports[i][k - 1].stopped is not None:
+                continue
+            before = (i - 1) % self.n
+            if k >= 2 and self.completed[before] < k - 2:
+                continue  # the neighbour's emigrants of epoch k-2 are not in yet
+            immigrants = self.reports[before][k - 2].emigrants if k >= 2 else []
+            self.running[i] = True
+            out.append((i, 1 + k * self.interval, immigrants))
+        return out
+
+    def ready_generation(self) -> int:
+        """Every island has reported up to this generation."""
+        return min(self.latest[i].generation if i in self.latest else 0 for i in range(self.n))
+
+    def final_reports(self) -> list[Report]:
+        assert self.final is not None
+        return [self.reports[i][self.final] for i in range(self.n)]
+
+
+class _Merge:
+    """The islands' reports, merged into one run's statistics and result."""
+
+    def __init__(self, n: int, on_generation: Callable[[GenerationStats], None] | None) -> None:
+        self.n = n
+        self.offset = 0.0  # when the islands started, on the coordinator's clock
+        self.pending: dict[int, list[tuple[int, int, GenerationStats]]] = {}  # generation -> (island, epoch, stats)
+        self.history: list[GenerationStats] = []
+        self.on_generation = on_generation
+
+    def add(self, report: Report, epoch: int, ready: int) -> None:
+        for stats in report.history:
+            self.pending.setdefault(stats.generation, []).append((report.index, epoch, stats))
+        self._emit(ready, None)
+
+    def finish(self, final: int | None) -> None:
+        """Emit what is left (but what islands ran past the final epoch)."""
+        self._emit(max(self.pending, default=0), final)
+
+    def _emit(self, upto: int, final: int | None) -> None:
+        for g in sorted(self.pending):
+            if g > upto:
+                break
+            # in island order, whatever order they came in (float sums and ties depend on it)
+            stats = [s for _, e, s in sorted(self.pending.pop(g), key=lambda x: x[0]) if final is None or e <= final]
+            if stats:
+                self.history.append(self._combined(g, stats))
+                if self.on_generation is not None:
+                    self.on_generation(self.history[-1])
+
+    def _combined(self, generation: int, stats: list[GenerationStats]) -> GenerationStats:
+        best = min(stats, key=lambda s: (not s.best_solved, s.best_fitness, s.best_length))
+        finite = [s.mean_fitness for s in stats if s.mean_fitness != WORST]
+        return GenerationStats(
+            generation=generation,
+            best_fitness=best.best_fitness,
+            mean_fitness=sum(finite) / len(finite) if finite else WORST,
+            best_length=best.best_length,
+            best_solved=best.best_solved,
+            solved_count=sum(s.solved_count for s in stats),
+            mean_size=sum(s.mean_size for s in stats) / len(stats),
+            evaluations=sum(s.evaluations for s in stats),
+            seconds=self.offset + max(s.seconds for s in stats),
+        )
+
+    @staticmethod
+    def stopped(reports: list[Report]) -> Stop | None:
+        reasons = {r.stopped for r in reports if r.stopped is not None}
+        return next((s for s in _STOP_ORDER if s in reasons), None)
+
+    def result(self, reports: list[Report], stopped: Stop, seconds: float) -> Result:
+        reports = sorted(reports, key=lambda r: r.index)
+        bests = [(r.best[0], r.index, r.best) for r in reports if r.best is not None]
+        firsts = [(r.first_solution, r.index) for r in reports if r.first_solution is not None]
+        # the earliest generation, the lowest island among equals (not the clock: deterministic)
+        first = min(firsts, key=lambda f: (f[0][0], f[1]))[0] if firsts else None
+        evaluations = sum(r.evaluations for r in reports)
+        generations = max((r.generation for r in reports), default=0)
+        if not bests:
+            empty = Evaluation(WORST, False, 0)
+            return Result(False, [], empty, None, None, generations, evaluations, seconds, stopped, self.history)
+        _, _, (_, program, evaluation) = min(bests, key=lambda b: (b[0], b[1]))
+        return Result(
+            solved=evaluation.solved,
+            program=list(program),
+            evaluation=evaluation,
+            first_solution_generation=first[0] if first else None,
+            first_solution_length=first[1] if first else None,
+            generations=generations,
+            evaluations=evaluations,
+            seconds=seconds,
+            stopped=stopped,
+            history=self.history,
+            first_solution_seconds=self.offset + first[2] if first else None,
+        )
+
+
+def default_workers() -> int:
+    """All the cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1

@@ -1,0 +1,63 @@
+"""Solving: run GP on a task, then confirm the best plan on the reference world.
+
+A plan is reported as a solution only after :func:`~sinergy.check.validate.validate_plan` has
+re-simulated it from the initial state, without the GP machinery, and found every goal reached.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ..check.validate import validate_plan
+from ..gp.encoding import Encoding
+from ..gp.run import GenerationStats, Result
+from ..gp.settings import Settings
+from ..gp.simulator import Simulator
+from ..model.plan import Action
+from ..parallel.islands import evolve
+from ..parallel.runners import EncodingSource
+
+__all__ = ["Solution", "solve"]
+
+
+@dataclass(frozen=True, slots=True)
+class Solution:
+    """The outcome of :func:`solve`: the GP result, the best plan, and whether it is confirmed."""
+
+    result: Result
+    plan: list[Action]
+    confirmed: bool  # re-simulated from the initial state: every step applies, every goal holds
+    reason: str | None  # why the plan is not a solution, when it is not
+    cost: float = 0.0  # the plan's cost on re-simulation (its length under unit costs)
+
+
+def solve(
+    encoding: Encoding,
+    settings: Settings,
+    *,
+    on_generation: Callable[[GenerationStats], None] | None = None,
+    workers: int = 1,
+    backend: str = "process",
+    address: str | None = None,
+    source: EncodingSource | None = None,
+) -> Solution:
+    """Evolve plans for ``encoding``'s task on ``settings.islands`` islands run by ``workers``
+    processes or Ray actors (:func:`sinergy.parallel.islands.evolve`; ``source`` rebuilds the task in
+    Ray actors); an interrupt ends the run with the best so far."""
+    result = evolve(
+        encoding,
+        settings,
+        workers=workers,
+        backend=backend,
+        address=address,
+        source=source,
+        on_generation=on_generation,
+    )
+    # the plan is the program's applied steps, whatever the fitness: no relaxed task to build again
+    plan = Simulator(encoding).actions(result.program) if result.program else []
+    check = validate_plan(encoding.task, plan)
+    reason = check.reason
+    if result.solved and not check.valid:
+        reason = f"the plan found did not survive re-simulation from the initial state: {reason}"
+    return Solution(result, plan, check.valid, reason, check.cost)
