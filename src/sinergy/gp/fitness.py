@@ -3,7 +3,8 @@
 The default (:class:`GoalEvaluator`) is the paper's: per goal predicate, its fitness function
 times its weight — by default the number of its goal atoms that do not hold, counted at C speed
 over the state's bytes. PDDL problems may use the relaxed-plan estimates h_add and h_FF instead
-(:mod:`sinergy.gp.heuristics`); :func:`fitness_of` builds the one ``--fitness`` names.
+(:mod:`sinergy.gp.heuristics`, whose :func:`~sinergy.gp.heuristics.fitness_of` builds the one
+``--fitness`` names).
 """
 
 from __future__ import annotations
@@ -12,11 +13,10 @@ import operator as _operator
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
-from ..compile.task import GoalSet, Task
+from ..compile.task import GoalSet
 from ..compile.world import FastWorld
-from ..errors import InputError
 
-__all__ = ["FITNESS", "WORST", "Fitness", "GoalEvaluator", "fitness_of", "goal_counter"]
+__all__ = ["FITNESS", "WORST", "Fitness", "GoalEvaluator", "goal_counter"]
 
 WORST = float("inf")
 """The fitness of a program whose simulation raised."""
@@ -29,18 +29,6 @@ class Fitness(Protocol):
     """Fitness and goal test of a world: ``(fitness, every goal holds)``."""
 
     def evaluate(self, world: FastWorld) -> tuple[float, bool]: ...
-
-
-def fitness_of(task: Task, kind: str = "goals") -> Fitness:
-    """The fitness ``kind`` (:data:`FITNESS`) of ``task``'s goal."""
-    exact = GoalEvaluator(task.goal)
-    if kind == "goals":
-        return exact
-    if kind not in FITNESS:
-        raise InputError(f"unknown fitness {kind!r} (known: {', '.join(FITNESS)})")
-    from .heuristics import HeuristicEvaluator  # builds a relaxed task: only when asked for
-
-    return HeuristicEvaluator(task, kind, exact)
 
 
 def goal_counter(fids: Sequence[int]) -> Callable[[bytearray], int]:

@@ -33,9 +33,9 @@ from ..compile.world import FastWorld
 from ..errors import InputError
 from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Variables, Visitor, conjuncts, nnf
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
-from .fitness import FITNESS, Fitness
+from .fitness import FITNESS, Fitness, GoalEvaluator
 
-__all__ = ["MAX_UNITS", "RelaxedTask", "HeuristicEvaluator"]
+__all__ = ["MAX_UNITS", "HeuristicEvaluator", "RelaxedTask", "fitness_of"]
 
 MAX_UNITS = 300_000
 """The most relaxed action units (ground actions and conditional effects) h_add / h_FF build."""
@@ -410,3 +410,13 @@ class HeuristicEvaluator:
         if solved:
             return 0.0, True
         return max(1.0, self._h(world.facts, self.goal)), False
+
+
+def fitness_of(task: Task, kind: str = "goals") -> Fitness:
+    """The fitness ``kind`` (:data:`FITNESS`) of ``task``'s goal."""
+    exact = GoalEvaluator(task.goal)
+    if kind == "goals":
+        return exact
+    if kind not in FITNESS:
+        raise InputError(f"unknown fitness {kind!r} (known: {', '.join(FITNESS)})")
+    return HeuristicEvaluator(task, kind, exact)

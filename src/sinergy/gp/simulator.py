@@ -19,7 +19,8 @@ from typing import Any
 
 from ..errors import DomainError, SinergyWarning
 from .encoding import Encoding
-from .fitness import WORST, Fitness, fitness_of
+from .fitness import WORST, Fitness
+from .heuristics import fitness_of
 
 __all__ = ["WORST", "Checkpoint", "Simulator", "Evaluation", "TraceStep", "Trace", "OperatorError"]
 
