@@ -14,7 +14,7 @@ at the first solution):
   reach the goal, and if not, at which step and why it fails (typically a collision with a mobile
   block);
 * **dynamic**: GP plans in the dynamic world (processes, ``wait``); its plan is validated as every
-  printed plan is, and replayed by :mod:`sinergy.gridsearch`'s independent simulation of the mobile
+  printed plan is, and replayed by :mod:`sinergy.check.gridsearch`'s independent simulation of the mobile
   blocks (``solves``).
 
 Reported per instance: the A* optimum of the frozen and of the dynamic map (``gridsearch.search``,
@@ -139,7 +139,7 @@ def report(log: list[Row], instances: list[str], args: argparse.Namespace, took:
         f" 0–{args.seeds - 1}, at most {args.generations} generations and {args.time_limit:g} s per run, not"
         " stopping at the first solution; the same settings for both planners. *static*: planned on the frozen map"
         " (mobile blocks fixed at their starts), then executed in the dynamic world (`validate_plan`). *dynamic*:"
-        " planned in the dynamic world; its plans are validated and also replayed by `sinergy.gridsearch`"
+        " planned in the dynamic world; its plans are validated and also replayed by `sinergy.check.gridsearch`"
         " (an independent implementation of the mobile blocks). Seconds: to the first solution.",
         "",
         "| instance | A* frozen / dynamic | static: solved frozen | static plan valid in dynamic world"

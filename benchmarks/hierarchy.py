@@ -6,7 +6,7 @@
 
 For each built-in BRNP instance (``src/sinergy/instances/brnp-*.brnp``) and each seed 0 … seeds-1:
 
-* **hierarchical**: :func:`sinergy.hierarchy.solve_hierarchy` with the domain's levels and settings
+* **hierarchical**: :func:`sinergy.solving.hierarchy.solve_hierarchy` with the domain's levels and settings
   (delivery: 200 individuals; navigation: 25, moves before pushes), one island per GP run, at most
   the instance's evaluation budget in all and ``--time-limit`` seconds;
 * **flat**: plain GP on the same lowest-level domain (move, push, put-in, take-out; its flat fitness),

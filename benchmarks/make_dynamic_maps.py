@@ -16,7 +16,7 @@ Writes, reproducibly (no randomness: the mobile blocks are placed by hand, below
   mobile blocks patrolling the two openings of the walls with different periods: the direct walk of 14
   steps collides with ``a`` at its 7th step, so the robot must wait (or step back) — timing matters.
 
-``--check`` also reports what :func:`sinergy.gridsearch.search` finds on each map and on its frozen
+``--check`` also reports what :func:`sinergy.check.gridsearch.search` finds on each map and on its frozen
 version (mobile blocks fixed at their starts): the optimum where the search ends within its limit.
 """
 

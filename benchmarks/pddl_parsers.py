@@ -5,7 +5,7 @@ one run:
 
 * ``pddl``: the ``pddl`` package's own ``parse_domain`` / ``parse_problem``, on the file as is;
 * ``lark``: the ``pddl`` package's grammar run by Lark's LALR parser on the lowercased text
-  (PDDL is case-insensitive), building the parse tree only — what ``sinergy.pddl`` builds on;
+  (PDDL is case-insensitive), building the parse tree only — what ``sinergy.io.pddl`` builds on;
 * ``tarski``: ``tarski.io.PDDLReader``, if tarski is installed (``pip install tarski``).
 
 Prints per parser the files it rejects (with the first line of the error) and the median and

@@ -11,7 +11,7 @@ Per instance, one process, one core:
 * **simulation** of that sample from the initial state (no checkpoint, no cache), by
   - the fast simulator (integer-coded state, compiled operators),
   - the same simulator running the operators' plain bodies (``Simulator(compiled=False)``),
-  - the plain reference simulator (``sinergy.reference``: fact tuples, the domain's own bodies,
+  - the plain reference simulator (``sinergy.check.reference``: fact tuples, the domain's own bodies,
     no caching), on as much of the sample as fits in ``--reference-seconds``.
   Executed steps are operator calls (applied or refused: each one simulates a step); applied
   steps are those that changed the state. Figures are medians over ``--repeats``.
@@ -21,7 +21,7 @@ Per instance, one process, one core:
   operators (``compiled=False``). Each configuration runs the identical search (same seed, same
   programs), so the times compare the same work.
 * **workers**: two islands for ``--parallel-seconds`` (default 60) run by one process, then by
-  two (``sinergy.islands.evolve``): evaluations per second of each, and their ratio.
+  two (``sinergy.parallel.evolve``): evaluations per second of each, and their ratio.
 """
 
 from __future__ import annotations
