@@ -18,10 +18,11 @@ from sinergy.io.instances import load_instance
 from sinergy.io.maps import parse_map
 
 
-def grid_encoding(domain_name: str, map_text: str, encoding: str | None = None) -> Encoding:
+def grid_encoding(domain_name: str, map_text: str, encoding: str | None = None, binding: str = "paper") -> Encoding:
+    """The paper's binding unless asked: these tests check the encodings' own semantics."""
     domain = load_domain(domain_name)
     task = compile_task(domain, grid_problem(parse_map(map_text, name="t"), domain_name))
-    return make_encoding(task, encoding)
+    return make_encoding(task, encoding, binding=binding)
 
 
 def steps(enc: Encoding, program: str) -> list[tuple[str, bool]]:
@@ -59,6 +60,8 @@ def test_robots_block_each_other_and_never_push_each_other():
     enc = grid_encoding("two-robots", "RS.\nGH.\n", "argument")
     assert steps(enc, "(push-east t1)") == [("(push-east r)", False)]  # S is no block
     assert steps(enc, "(move-east t1)") == [("(move-east r)", False)]
+    applicable = grid_encoding("two-robots", "RS.\nGH.\n", "argument", binding="applicable")
+    assert steps(applicable, "(move-east t1)") == [("(move-east s)", True)]  # r is blocked: s, the other robot, moves
     assert steps(enc, "(move-west t2)") == [("(move-west s)", False)]
     enc = grid_encoding("two-robots", "R#S\nG.H\n", "argument")
     assert steps(enc, "(push-east t1)") == [("(push-east r)", False)]  # the robot behind the block

@@ -44,41 +44,57 @@ CASES = [
     ("ipc/gripper/domain.pddl", "ipc/gripper/prob01.pddl", None),
     ("ipc/miconic-fulladl/domain.pddl", "ipc/miconic-fulladl/f2-0.pddl", None),
     ("paper/domains/bp-adl.pddl", "paper/bp-adl/bp-4.pddl", None),
+    ("data/gripper_user.py", "data/gripper-user-4.pddl", None),  # a user's unary Python domain, no hooks
 ]
 
-_ENCODINGS: dict[tuple[str, str, str | None], object] = {}
+_ENCODINGS: dict[tuple[tuple[str, str, str | None], str], object] = {}
 
 
-def encoding_of(case):
-    if case not in _ENCODINGS:
+def encoding_of(case, binding="applicable"):
+    key = (case, binding)
+    if key not in _ENCODINGS:
         domain_name, problem, enc = case
         if domain_name == "brnp-delivery":
             from sinergy.domains import brnp
 
             base = compile_task(brnp.domain, load_instance(problem, brnp.domain))
             top = brnp.delivery_problem(base.world(), base.problem)
-            _ENCODINGS[case] = make_encoding(compile_task(brnp.delivery, top, infer_types=False), enc)
-            return _ENCODINGS[case]
+            _ENCODINGS[key] = make_encoding(compile_task(brnp.delivery, top, infer_types=False), enc, binding=binding)
+            return _ENCODINGS[key]
         if domain_name.endswith(".pddl"):
             domain = read_domain(shared_path(domain_name))
             problem = str(shared_path(problem))
         else:
-            domain = load_domain(domain_name)
-            if problem.startswith("data/"):  # a map of the tests' own
-                problem = str(Path(__file__).parent / problem)
-        _ENCODINGS[case] = make_encoding(compile_task(domain, load_instance(problem, domain)), enc)
-    return _ENCODINGS[case]
+            here = Path(__file__).parent
+            domain = load_domain(str(here / domain_name) if domain_name.startswith("data/") else domain_name)
+            if problem.startswith("data/"):  # a problem of the tests' own
+                problem = str(here / problem)
+        _ENCODINGS[key] = make_encoding(compile_task(domain, load_instance(problem, domain)), enc, binding=binding)
+    return _ENCODINGS[key]
 
 
 def _ids(case):
     return f"{case[0].split('/')[-2] if '/' in case[0] else case[0]}-{case[1].split('/')[-1]}-{case[2]}"
 
 
-@pytest.mark.parametrize("case", CASES, ids=_ids)
+# applicable binding on the cases whose refused calls the reference can enumerate quickly (it
+# tries every instantiation of a refused call, in order, on its slow world)
+APPLICABLE = [c for c in CASES if c[1] in ("BP-4", "2RNP-4", "BRNP-small", "BRNP-medium") or c[2] is None]
+CONFIGS = [(c, "paper") for c in CASES] + [(c, "applicable") for c in APPLICABLE]
+
+
+def _config_ids(config):
+    return f"{_ids(config[0])}-{config[1]}"
+
+
+@pytest.mark.parametrize("config", CONFIGS, ids=_config_ids)
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 2**32 - 1), depth=st.integers(1, 9), full=st.booleans())
-def test_fast_and_reference_simulation_agree_on_random_programs(case, seed, depth, full):
-    enc = encoding_of(case)
+def test_fast_and_reference_simulation_agree_on_random_programs(config, seed, depth, full):
+    """Both bindings: under applicable binding the fast path's successor generators (PDDL) and
+    probes (Python) against the reference's plain enumeration of every instantiation."""
+    case, binding = config
+    enc = encoding_of(case, binding)
     program = random_program(random.Random(seed), enc, depth, full=full)
     fast, ref = Simulator(enc), ReferenceSimulator(enc)
     evaluation, plan, _ = ref.run(program)
@@ -88,12 +104,15 @@ def test_fast_and_reference_simulation_agree_on_random_programs(case, seed, dept
 
 # (the corridor's programs stay too short for checkpoints to be resumed)
 @pytest.mark.parametrize(
-    "case", [c for c in CASES if "RNP-8" not in c[1] and "2RNP-5" not in c[1] and "corridor" not in c[1]], ids=_ids
+    "config",
+    [c for c in CONFIGS if "RNP-8" not in c[0][1] and "2RNP-5" not in c[0][1] and "corridor" not in c[0][1]],
+    ids=_config_ids,
 )
-def test_evolved_populations_agree_with_the_reference_from_scratch(case):
+def test_evolved_populations_agree_with_the_reference_from_scratch(config):
     """Crossover children resumed from their parents' checkpoints and cache hits give what
     the reference computes for each program from the initial state."""
-    enc = encoding_of(case)
+    case, binding = config
+    enc = encoding_of(case, binding)
     ref = ReferenceSimulator(enc)
     seen = []
     run = Run(enc, Settings(population=30, generations=6, seed=5, max_size=400))

@@ -22,7 +22,8 @@ from .. import __version__
 from ..check.validate import validate_plan
 from ..compile.task import Task
 from ..errors import InputError, SinergyWarning
-from ..gp.encoding import Encoding
+from ..gp.binding import BINDINGS
+from ..gp.encoding import DEFAULT_BINDING, Encoding
 from ..gp.fitness import FITNESS, WORST
 from ..gp.run import Result
 from ..gp.selection import SELECTION
@@ -71,20 +72,42 @@ def _given(args: argparse.Namespace) -> dict[str, Any]:
     return {k: getattr(args, k, None) for k in _GP_FLAGS}
 
 
+PAPER = {"selection": "proportionate", "mutation_rate": 0.0, "population": 200, "generations": 1000}
+"""``--paper``: the paper's GP set-up (with its encoding and binding: :func:`_paper_encoding`)."""
+
+
+def _paper_encoding(args: argparse.Namespace, domain: Domain) -> tuple[str | None, str | None]:
+    """The encoding and binding the flags ask for: ``--encoding`` and ``--binding`` as given,
+    else with ``--paper`` the domain's ``paper`` encoding (if it has one) and paper binding."""
+    encoding, binding = args.encoding, args.binding
+    if getattr(args, "paper", False):
+        if encoding is None and "paper" in domain.encoding_names():
+            encoding = "paper"
+        binding = binding or "paper"
+    return encoding, binding
+
+
 def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
-    """Settings: the defaults, then the domain's recommendations, then the flags given."""
-    return layered(
+    """Settings: the defaults, then the domain's recommendations (then ``--paper``'s), then the
+    flags given. A time limit without a generation cap (neither a flag nor the domain's) lets
+    the run use its time: no generation cap."""
+    paper = PAPER if args.paper else {}
+    settings = layered(
         domain.settings,
+        paper,
         _given(args),
         seed=args.seed,
         time_limit=args.time_limit,
         stop_at_first=args.stop_at_first,
         evaluations=args.evaluations,
         after_first=args.after_first,
-        islands=args.islands or args.workers,
+        islands=args.islands or (1 if args.paper else args.workers),
         migration_interval=args.migration_interval,
         migrants=args.migrants,
     )
+    if args.time_limit is not None and args.generations is None and "generations" not in {**domain.settings, **paper}:
+        settings = dataclasses.replace(settings, generations=None)
+    return settings
 
 
 def _outputs(args: argparse.Namespace) -> Outputs:
@@ -102,7 +125,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
     if args.show_levels:
         why = "--flat plans at the lowest level only" if args.flat else f"domain {domain.name} has no levels"
         raise InputError(f"--show-levels: {why}")
-    loaded = load(domain, args.problem, encoding=args.encoding)
+    encoding, binding = _paper_encoding(args, domain)
+    loaded = load(domain, args.problem, encoding=encoding, binding=binding)
     settings = _settings(args, loaded.task.domain)
     grid = _grid_map(loaded.task, args.problem) if args.draw else None
     code, plan = _solve_and_print(
@@ -111,7 +135,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         _outputs(args),
         _workers(args),
         label=(args.domain, args.problem),
-        encoding_name=args.encoding,
+        encoding_name=encoding,
+        binding=binding,
     )
     if grid is not None:
         from .draw import draw_actions  # matplotlib: only when drawing
@@ -137,10 +162,11 @@ def _solve_and_print(
     *,
     label: tuple[str, str],
     encoding_name: str | None = None,
+    binding: str | None = None,
 ) -> tuple[int, list[Action]]:
     """Solve, print the plan and the summary, write the files asked for; the exit status and the plan."""
-    bar = Progress(settings.generations, outputs.progress)
-    source = Source.of(*label, encoding_name) if workers.backend == "ray" else None
+    bar = Progress(settings.generations, outputs.progress)  # None: no cap, a bar without a total
+    source = Source.of(*label, encoding_name, binding) if workers.backend == "ray" else None
     try:
         solution = solve(
             encoding,
@@ -157,7 +183,12 @@ def _solve_and_print(
     cost = solution.cost if encoding.task.has_costs else None
     text = plan_text(plan, confirmed, result, cost)
     line = summary(result, plan, confirmed, why, cost)
-    json_fields = {"settings": dataclasses.asdict(settings), **result.to_json()}
+    json_fields = {
+        "settings": dataclasses.asdict(settings),
+        "encoding": encoding.name,
+        "binding": encoding.binding,
+        **result.to_json(),
+    }
     write_outputs(outputs, label, text, line, plan, confirmed, solution.cost, json_fields)
     return (0 if confirmed else 1), plan
 
@@ -168,8 +199,11 @@ def _solve_levels(domain: Domain, args: argparse.Namespace) -> int:
         raise InputError("hierarchical solving runs its GP runs on this machine: use --backend process (or --flat)")
     if args.draw:
         raise InputError(f"--draw is for the robot-navigation maps, not for domain {domain.name}")
-    if args.encoding is not None:
-        raise InputError("--encoding: the levels of a hierarchical domain have their own encodings (or use --flat)")
+    if args.encoding is not None or args.binding is not None or args.paper:
+        raise InputError(
+            "--encoding, --binding, --paper: the levels of a hierarchical domain have their own encodings"
+            " (or use --flat)"
+        )
     task = load(domain, args.problem).task
     overrides = {
         **_given(args),
@@ -242,7 +276,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_program(args: argparse.Namespace) -> int:
-    loaded = load(args.domain, args.problem, encoding=args.encoding)
+    loaded = load(args.domain, args.problem, encoding=args.encoding, binding=args.binding or "paper")
     task, encoding = loaded.task, loaded.encoding
     program = encoding.parse_program(args.program)
     simulator = Simulator(encoding)
@@ -328,13 +362,15 @@ def cmd_experiments(args: argparse.Namespace) -> int:
         raise InputError(f"cannot create the output folder: {error.strerror}", file=str(out)) from None
     print(
         f"sinergy experiments: {len(jobs)} runs ({len(rows)} instance(s), {args.seeds} seed(s)),"
-        f" {ex.describe(settings)}, {args.workers} worker(s) -> {out}",
+        f" {ex.describe(settings)}, {args.binding} binding, {args.workers} worker(s) -> {out}",
         file=sys.stderr,
     )
     done, close = ex.progress_printer(sys.stderr.isatty() and not args.no_progress)
     start = time.perf_counter()
     try:
-        records, complete, failure = ex.run_experiments(jobs, settings, workers=args.workers, on_done=done)
+        records, complete, failure = ex.run_experiments(
+            jobs, settings, workers=args.workers, on_done=done, binding=args.binding
+        )
     finally:
         close()
     wall = time.perf_counter() - start
@@ -466,12 +502,19 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         )
 
 
-def _add_encoding_option(p: argparse.ArgumentParser) -> None:
+def _add_encoding_option(p: argparse.ArgumentParser, binding_default: str) -> None:
     p.add_argument(
         "--encoding",
         metavar="NAME",
         help="how plans are encoded as programs; the domain's first is the default"
         " (briefcase: paper|typed; robot: prog2|chain|binary; two-robots: paper|argument)",
+    )
+    p.add_argument(
+        "--binding",
+        choices=list(BINDINGS),
+        default=None,
+        help="paper: a call acts on the objects convert_to gives, or is refused; applicable: a refused call"
+        f" acts on an applicable instantiation chosen from the same values (default {binding_default})",
     )
 
 
@@ -494,13 +537,19 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = problem_parser("solve", "solve a problem with GP and print the plan")
     _add_run_options(p)
-    _add_encoding_option(p)
+    _add_encoding_option(p, DEFAULT_BINDING)
+    p.add_argument(
+        "--paper",
+        action="store_true",
+        help="the paper's set-up: its encoding and binding, 200 individuals x 1000 generations, proportionate"
+        " selection, no mutation, one population (flags given win)",
+    )
     p.set_defaults(func=cmd_solve)
 
     p = problem_parser("program", "run one GP program and show its calls, steps and fitness")
     p.add_argument("program", help="e.g. '(move-briefcase (put-in t1 t2) t2)'")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    _add_encoding_option(p)
+    _add_encoding_option(p, "paper")
     p.set_defaults(func=cmd_program)
 
     p = problem_parser("validate", "check a plan: which step fails and why")
@@ -522,6 +571,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop each run after S seconds")
     p.add_argument("--stop-at-first", action="store_true", help="stop each run at its first solution")
     _add_gp_options(p, *_GP_FLAGS[2:])
+    p.add_argument(
+        "--binding",
+        choices=list(BINDINGS),
+        default="paper",
+        help="argument binding of every run (default %(default)s: the paper's tables)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per run instead)")
     p.set_defaults(func=cmd_experiments)
 

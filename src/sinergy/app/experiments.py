@@ -156,11 +156,14 @@ class RunRecord:
         return {k: ("" if d[k] is None else d[k]) for k in self.CSV_FIELDS}
 
 
-def run_one(instance: str, domain_name: str, encoding_name: str, seed: int, settings: dict[str, Any]) -> RunRecord:
-    """Solve ``instance`` once (in a worker process)."""
+def run_one(
+    instance: str, domain_name: str, encoding_name: str, seed: int, settings: dict[str, Any], binding: str = "paper"
+) -> RunRecord:
+    """Solve ``instance`` once (in a worker process), with the paper's argument binding unless
+    told otherwise (the tables reproduce the paper)."""
     with warnings.catch_warnings(record=True) as caught:  # shown once per distinct text by the caller
         warnings.simplefilter("always", SinergyWarning)
-        loaded = load(domain_name, instance, encoding=encoding_name)
+        loaded = load(domain_name, instance, encoding=encoding_name, binding=binding)
         encoding = loaded.encoding
         start = time.perf_counter()
         solution = solve(encoding, layered(loaded.domain.settings, settings, seed=seed))
@@ -281,6 +284,7 @@ def run_experiments(
     *,
     workers: int,
     on_done: Callable[[int, int, RunRecord], None] | None = None,
+    binding: str = "paper",
 ) -> tuple[list[RunRecord], bool, BaseException | None]:
     """Run every job: ``(records in job order, whether all finished, the error that stopped
     them)``. An interrupt (Ctrl-C) stops the runs; a run it cut short is not counted. A run
@@ -301,7 +305,7 @@ def run_experiments(
     if workers <= 1:
         try:
             for i, (_, row, enc, seed) in enumerate(jobs):
-                if not keep(i, run_one(row.instance, row.domain, enc, seed, settings)):
+                if not keep(i, run_one(row.instance, row.domain, enc, seed, settings, binding)):
                     complete = False
                     break
         except KeyboardInterrupt:
@@ -313,7 +317,7 @@ def run_experiments(
     futures: dict[Future[RunRecord], int] = {}
     try:
         for i, (_, row, enc, seed) in enumerate(jobs):
-            futures[pool.submit(run_one, row.instance, row.domain, enc, seed, settings)] = i
+            futures[pool.submit(run_one, row.instance, row.domain, enc, seed, settings, binding)] = i
         for fut in as_completed(futures):
             if not keep(futures[fut], fut.result()):
                 raise KeyboardInterrupt

@@ -39,7 +39,7 @@ def fmt(x: float) -> str:
 class Progress:
     """A live progress display on stderr (tqdm): generation, best fitness, length, evals/s."""
 
-    def __init__(self, total: int, enabled: bool) -> None:
+    def __init__(self, total: int | None, enabled: bool) -> None:
         self.bar: Any = None
         if enabled:
             from tqdm import tqdm

@@ -3,7 +3,9 @@
 Every program runs from the initial state on a :class:`~sinergy.check.validate.ReferenceWorld` (a set
 of fact tuples by name, type-checked at every call), with the domain's own operator bodies (for
 PDDL domains, the formula interpreter) followed by the plain bodies of the task's processes after
-every applied step, arguments bound by :meth:`Encoding.bind` call by call,
+every applied step, arguments bound by :meth:`Encoding.bind` call by call (under applicable
+binding, a refused call tries every instantiation in the binding order, without the successor
+generator: :mod:`sinergy.gp.binding`),
 no compiled operator, no checkpoint and no cache; fitness is computed from the goal's atoms on
 that world. The fast :class:`~sinergy.gp.simulator.Simulator` must agree with it on every program
 (``tests/test_reference.py``), and ``benchmarks/speed.py`` measures the fast one against it.
@@ -56,12 +58,18 @@ class ReferenceSimulator:
                 continue
             objects = enc.bind(c, values, turn)
             turn += enc.turn_bound[c]
-            stack.append(enc.node_value(c, values, objects))
             self.calls += 1
+            body = task.plain_body(enc.operators[c])
+            binding = enc.rebinding[c]
             try:
-                applied = task.plain_body(enc.operators[c])(world, *objects)
+                applied = body(world, *objects)
+                if applied is False and binding is not None:  # every instantiation, in the binding order
+                    found = binding.rebind(world, body, objects, fast=False)
+                    if found is not None:
+                        objects, applied = found, True
             except Exception:
                 return Evaluation(WORST, False, len(plan), raised=True), plan, world
+            stack.append(enc.node_value(c, values, objects))
             if applied is True:
                 plan.append((c, objects))
         self.steps += len(plan)

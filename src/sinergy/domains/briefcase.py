@@ -19,7 +19,9 @@ from collections.abc import Callable
 from sinergy import Domain, Object, World
 from sinergy.compile import FastWorld, Task
 
-domain = Domain("briefcase")
+# the paper's binding: applicable binding solved fewer of BP-4 … BP-7 and later
+# (benchmarks/results/binding/binding.md)
+domain = Domain("briefcase", binding="paper")
 
 
 @domain.concept

@@ -142,7 +142,11 @@ def grid_domain(
     predicates declared (its operators are added with :func:`grid_operators`), recommending
     tournaments of 7 (measured on RNP-8: ``benchmarks/results/rnp_encodings.md``) and
     ``population`` individuals per island."""
-    domain = Domain(name, encodings=encodings, settings={"tournament_size": 7, "population": population})
+    # the paper's binding: with the robot as an argument (2RNP's argument encoding) applicable
+    # binding moves the other robot when one is blocked, which solved 2RNP-4 later
+    # (benchmarks/results/binding/binding.md); the other encodings bind no argument
+    settings = {"tournament_size": 7, "population": population}
+    domain = Domain(name, encodings=encodings, settings=settings, binding="paper")
     domain.readers[".map"] = _map_reader(robots)
     return domain, declare_grid(domain)
 

@@ -33,8 +33,9 @@ from typing import Any
 from ..compile.task import Task
 from ..errors import InputError, SinergyWarning
 from ..model.language import Operator
+from .binding import BINDINGS, Binding
 
-__all__ = ["COMPOSE", "CONNECTIVES", "Encoding", "make_encoding"]
+__all__ = ["COMPOSE", "CONNECTIVES", "DEFAULT_BINDING", "Encoding", "make_encoding"]
 
 
 def _connective(*values: int) -> bool:
@@ -74,7 +75,10 @@ class Encoding:
       ``convert_to(t3, briefcase)`` as in the paper. A terminal still stands for an object of
       every type;
     * ``operators``: only these operators of the domain (by name; default all) — e.g. the
-      navigation operators that solve a refined goal of a hierarchical domain.
+      navigation operators that solve a refined goal of a hierarchical domain;
+    * ``binding``: ``paper`` (a call acts on the objects ``convert_to`` gives, or is refused) or
+      ``applicable`` (a refused call acts instead on an applicable instantiation chosen from the
+      same values: :mod:`sinergy.gp.binding`).
     """
 
     def __init__(
@@ -86,8 +90,13 @@ class Encoding:
         turns: str | None = None,
         typed: bool = False,
         operators: Sequence[str] | None = None,
+        binding: str = "paper",
     ) -> None:
         self.task = task
+        self.name: str | None = None  # the domain's name for these options (make_encoding)
+        if binding not in BINDINGS:
+            raise InputError(f"unknown binding {binding!r} (known: {', '.join(BINDINGS)})")
+        self.binding = binding
         if compose not in COMPOSE:
             raise InputError(f"unknown composition {compose!r} (known: {', '.join(COMPOSE)})")
         if operators is not None:
@@ -155,6 +164,14 @@ class Encoding:
         slot = {t: i for i, t in enumerate(self.value_types)}
         self.slots: list[tuple[int, ...]] = [tuple(slot[t] for t in params) for params in self.bound_params]
         self._value_ranges = [task.type_range[t][:1] + (task.count(t),) for t in self.value_types]
+        # applicable binding: how each operator's refused calls are bound again (None: never,
+        # under paper binding, and for calls that take no object from a GP argument)
+        self.rebinding: list[Binding | None] = [
+            Binding(task, op, range(int(turn), op.arity))
+            if binding == "applicable" and c < self.n_real_ops and params
+            else None
+            for c, ((op, _, turn), params) in enumerate(zip(entries, self.bound_params))
+        ]
         self.code_of: dict[str, int] = {}
         self._codes_of: dict[str, list[int]] = {}
         for c, op in enumerate(self.operators):
@@ -288,10 +305,23 @@ class Encoding:
         raise InputError(f"program: unknown terminal {token}")
 
 
-def make_encoding(task: Task, name: str | None = None, *, operators: Sequence[str] | None = None) -> Encoding:
+DEFAULT_BINDING = "applicable"
+"""The binding of encodings made by :func:`make_encoding` (the command line's) unless a domain's
+encoding or the caller names one."""
+
+
+def make_encoding(
+    task: Task, name: str | None = None, *, operators: Sequence[str] | None = None, binding: str | None = None
+) -> Encoding:
     """The encoding ``name`` (None: the default) the task's domain declares (with only
-    ``operators``, by name, when given)."""
+    ``operators``, by name, when given), with ``binding`` (None: the encoding's own, else the
+    domain's recommendation, else :data:`DEFAULT_BINDING`)."""
     options = task.domain.encoding_options(name)
     if operators is not None:
         options["operators"] = operators
-    return Encoding(task, **options)
+    if binding is not None:
+        options["binding"] = binding
+    options.setdefault("binding", task.domain.binding or DEFAULT_BINDING)
+    encoding = Encoding(task, **options)
+    encoding.name = name or task.domain.encoding_names()[0]
+    return encoding

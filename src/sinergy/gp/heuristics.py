@@ -7,7 +7,8 @@ Hoffmann & Nebel's h_FF). They need the *relaxed* task ground, so it is built on
 small:
 
 * only bindings that satisfy the schema's static preconditions are enumerated (parameter by
-  parameter, each static atom tested as soon as its variables are bound);
+  parameter, each static atom tested as soon as its variables are bound, and a parameter that a
+  static atom holds read from the task's index of static facts);
 * only actions reachable from the initial state under the delete relaxation are kept;
 * only actions relevant to the goal (backwards from the goal atoms) are kept;
 * preconditions are relaxed to the positive atoms they need, static atoms decided exactly and
@@ -28,6 +29,7 @@ from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
 from ..compile.interpret import Interpreted
+from ..compile.successors import static_index
 from ..compile.task import GoalSet, Task
 from ..compile.world import FastWorld
 from ..errors import InputError
@@ -141,13 +143,33 @@ class RelaxedTask:
             (checks[max(needed)] if needed else always).append((a, pos))
         if any(self._static_true(a, {}) != pos for a, pos in always):
             return
+        # a positive static atom that holds a parameter once, its other arguments bound before it,
+        # produces that parameter's values from the task's static index (not every object tried)
+        index = static_index(self.task)
+        producers: list[tuple[dict[tuple[int, ...], list[int]], list[str], set[int]] | None] = []
+        for i, v in enumerate(variables):
+            found = None
+            for a, pos in checks[i]:
+                if pos and a.predicate != EQUALITY and a.args.count(v) == 1:
+                    j = a.args.index(v)
+                    found = (index.get(a.predicate, j), [x for k, x in enumerate(a.args) if k != j], set(domains[i]))
+                    break
+            producers.append(found)
         env: dict[str, int] = {}
+
+        def values(i: int) -> Sequence[int]:
+            producer = producers[i]
+            if producer is None:
+                return domains[i]
+            table, others, allowed = producer
+            key = tuple(self._id(x, env) for x in others)
+            return [o for o in table.get(key, ()) if o in allowed]
 
         def bind(i: int) -> None:
             if i == len(variables):
                 self._instance(schema, precondition, env)
                 return
-            for o in domains[i]:
+            for o in values(i):
                 env[variables[i]] = o
                 self._bindings += 1
                 if self._bindings > MAX_BINDINGS:

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import random
+import sys
 import time
 from array import array
 from collections.abc import Callable, Sequence
@@ -267,7 +268,8 @@ class Run:
         """Evolve until the budget ends; a ``KeyboardInterrupt`` ends the run with the best so far."""
         try:
             self.start()
-            stopped = self.advance(self.settings.generations)
+            cap = self.settings.generations
+            stopped = self.advance(cap if cap is not None else sys.maxsize)
         except KeyboardInterrupt:
             stopped = Stop.INTERRUPTED
         return self.result(stopped or Stop.GENERATIONS)
@@ -299,7 +301,7 @@ class Run:
                 s.stop_at_first or (s.after_first is not None and self.generation >= first + s.after_first)
             ):
                 return Stop.FIRST_SOLUTION
-            if self.generation >= s.generations:
+            if s.generations is not None and self.generation >= s.generations:
                 return Stop.GENERATIONS
             if budget is not None and self.evaluations >= budget:
                 return Stop.EVALUATIONS

@@ -40,7 +40,7 @@ class Settings:
     """
 
     population: int = 200
-    generations: int = 1000
+    generations: int | None = 1000  # None: no cap (the time limit or the evaluation budget ends the run)
     max_size: int = 1000
     max_depth: int = 1000
     init_min_depth: int = 4
@@ -77,7 +77,11 @@ class Settings:
     def __post_init__(self) -> None:
         checks = [
             (self.population >= 2, "population must be at least 2"),
-            (self.generations >= 1, "generations must be at least 1"),
+            (self.generations is None or self.generations >= 1, "generations must be at least 1"),
+            (
+                self.generations is not None or self.time_limit is not None or self.evaluations is not None,
+                "a run without a generation cap needs a time limit or an evaluation budget",
+            ),
             (self.max_size >= 1, "max size must be at least 1"),
             (1 <= self.init_min_depth <= self.init_max_depth, "need 1 <= init min depth <= init max depth"),
             (self.init_max_depth <= self.max_depth, "init max depth must not exceed max depth"),

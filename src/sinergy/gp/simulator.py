@@ -18,6 +18,7 @@ from functools import partial
 from typing import Any
 
 from ..errors import DomainError, SinergyWarning
+from .binding import Rebind
 from .encoding import Encoding
 from .fitness import WORST, Fitness
 from .heuristics import fitness_of
@@ -107,6 +108,9 @@ class Simulator:
         ranges = enc.param_ranges[code]
         if enc.typed and ranges:
             return self._typed_call(code, body)
+        binding = enc.rebinding[code]
+        if binding is not None:
+            return self._rebinding_call(code, body, binding.fast(world, body))
         if enc.turn_bound[code]:
             turn = self._turn
             tlo, tn = enc.turn_range
@@ -140,15 +144,37 @@ class Simulator:
             return lambda a, b, c: body(world, lo0 + a % n0, lo1 + b % n1, lo2 + c % n2)
         return lambda *vs: body(world, *(lo + v % n for (lo, n), v in zip(ranges, vs)))
 
-    def _typed_call(self, code: int, body: Callable[..., Any]) -> Callable[..., Any]:
-        """A call in the typed encoding: it also replaces its node's value on the stack."""
-        enc, world, stack, turn = self.encoding, self.world, self._stack, self._turn
+    def _rebinding_call(self, code: int, body: Callable[..., Any], rebind: Rebind) -> Callable[..., Any]:
+        """A call under applicable binding (:mod:`sinergy.gp.binding`): refused on the objects
+        its values give, it is bound to an applicable instantiation if there is one."""
+        enc, world, turn = self.encoding, self.world, self._turn
         bound = enc.turn_bound[code]
 
         def call(*values: Any) -> Any:
             objects = enc.bind(code, values, turn[0])
             turn[0] += bound
             r = body(world, *objects)
+            if r is False and rebind(objects) is not None:
+                return True
+            return r
+
+        return call
+
+    def _typed_call(self, code: int, body: Callable[..., Any]) -> Callable[..., Any]:
+        """A call in the typed encoding: it also replaces its node's value on the stack."""
+        enc, world, stack, turn = self.encoding, self.world, self._stack, self._turn
+        bound = enc.turn_bound[code]
+        binding = enc.rebinding[code]
+        rebind = binding.fast(world, body) if binding is not None else None
+
+        def call(*values: Any) -> Any:
+            objects = enc.bind(code, values, turn[0])
+            turn[0] += bound
+            r = body(world, *objects)
+            if r is False and rebind is not None:
+                found = rebind(objects)
+                if found is not None:
+                    objects, r = found, True
             stack[-1] = enc.node_value(code, values, objects)
             return r
 
@@ -309,17 +335,24 @@ class Simulator:
                 continue
             objects = enc.bind(c, values, turn)
             turn += enc.turn_bound[c]
-            stack.append(enc.node_value(c, values, objects))
             calls.append((c, values))
             before = world.changes
             text = enc.action_text(c, objects)
             op = enc.operators[c]
+            body = self.task.body(op)
+            binding = enc.rebinding[c]
             try:
-                r = self.task.body(op)(world, *objects)
+                r = body(world, *objects)
+                if r is False and binding is not None and world.changes == before:
+                    found = binding.rebind(world, body, objects, fast=True)
+                    if found is not None:
+                        objects, r = found, True
+                        text = enc.action_text(c, objects)
             except Exception as error:
                 where = f" ({op.source})" if op.source else ""
                 message = f"operator {text}{where} raised {type(error).__name__}: {error}"
                 return Trace(calls, steps, Evaluation(WORST, False, length, raised=True), message)
+            stack.append(enc.node_value(c, values, objects))
             if r is True:
                 length += 1
                 steps.append(TraceStep(c, objects, True))

@@ -144,6 +144,10 @@ class Operator:
     # a concept the operator needs instances of: on problems without any, it does not exist
     # (the encoding leaves it out silently), e.g. the grid domains' ``wait`` needs ``mobile``
     needs: str | None = None
+    # candidates(world) -> the argument tuples (object ids, in parameter order) for which the
+    # operator may apply in ``world``: at least every one for which it does (applicable binding,
+    # sinergy.gp.binding); None: every instantiation is tried, up to a bound
+    candidates: Candidates | None = None
 
     @property
     def arity(self) -> int:
@@ -156,6 +160,10 @@ class Operator:
 ProcessBody = Callable[[Any], None]
 """``f(world) -> None``: what a process does to the world after one applied plan step (a
 :class:`World`; a compiled body may take the task's :class:`~sinergy.compile.FastWorld` only)."""
+
+Candidates = Callable[["World"], Iterable[Sequence[int]]]
+"""``candidates(world)``: argument tuples an operator may apply to in ``world`` (see
+:attr:`Operator.candidates`)."""
 
 Compiler = Callable[["Task"], Callable[..., bool]]
 """``compile(task) -> body``: an operator's faster body for one compiled task (``body(world,
@@ -304,6 +312,9 @@ class Domain:
     # Empty: "paper" (the paper's encoding) and "typed" (typed subtree values), both with
     # ``connectives``.
     encodings: dict[str, dict[str, Any]] = field(default_factory=dict)
+    # the argument binding its problems run best with ("paper" or "applicable", sinergy.gp.binding;
+    # None: the default, applicable); --binding overrides it
+    binding: str | None = None
     # GP settings its problems run best with (fields of sinergy.gp.settings.Settings, e.g.
     # {"tournament_size": 7}); command-line flags override them (sinergy.gp.settings.layered)
     settings: dict[str, Any] = field(default_factory=dict)
@@ -314,11 +325,21 @@ class Domain:
     _classes: dict[type, str] = field(default_factory=dict, repr=False)
 
     def _known_encodings(self) -> dict[str, dict[str, Any]]:
-        """The declared encodings, or by default ``paper`` and ``typed`` with the connectives."""
+        """The declared encodings, or by default ``paper`` and ``typed`` with the connectives
+        (:meth:`default_connectives`)."""
+        connectives = self.default_connectives()
         return self.encodings or {
-            "paper": {"connectives": self.connectives},
-            "typed": {"connectives": self.connectives, "typed": True},
+            "paper": {"connectives": connectives},
+            "typed": {"connectives": connectives, "typed": True},
         }
+
+    def default_connectives(self) -> tuple[str, ...]:
+        """The declared connectives; without any, ``prog2`` when no operator takes two
+        arguments or more: then the closure has no branching (a program of unary operators is
+        one chain, acting on one object), and ``prog2`` joins such chains into longer plans."""
+        if self.connectives or any(op.arity >= 2 for op in self.operators.values()):
+            return self.connectives
+        return ("prog2",)
 
     def encoding_options(self, name: str | None = None) -> dict[str, Any]:
         """The :class:`~sinergy.gp.encoding.Encoding` options of encoding ``name`` (None: the default)."""
@@ -428,6 +449,7 @@ class Domain:
         *,
         compile: Compiler | None = None,
         needs: type[Object] | str | None = None,
+        candidates: Candidates | None = None,
     ) -> Callable[[F], F]: ...
 
     def operator(
@@ -436,6 +458,7 @@ class Domain:
         *,
         compile: Compiler | None = None,
         needs: type[Object] | str | None = None,
+        candidates: Candidates | None = None,
     ) -> Any:
         """Declare a planning operator from a function ``f(world, arg: Concept, ...) -> bool``.
 
@@ -449,6 +472,11 @@ class Domain:
         ``tests/test_reference.py`` checks the two agree.
 
         ``needs``: a concept; the operator exists only for problems with instances of it.
+
+        ``candidates``: optionally, ``candidates(world)`` yields the argument tuples (object ids,
+        in parameter order) for which the operator may apply in ``world`` — at least every one
+        for which it does. Applicable binding (:mod:`sinergy.gp.binding`) then tries only those
+        when a call is refused; without it, it tries every instantiation, up to a bound.
         """
 
         def register(function: F, name: str | None) -> F:
@@ -463,7 +491,15 @@ class Domain:
                 if annotation is None:
                     raise DomainError(f"operator {op_name}: parameter {parameter.name} has no concept annotation")
                 types.append(self._concept_of_annotation(op_name, parameter.name, annotation, function))
-            self.add_operator(op_name, tuple(types), function, source=_where(function), compile=compile, needs=needs)
+            self.add_operator(
+                op_name,
+                tuple(types),
+                function,
+                source=_where(function),
+                compile=compile,
+                needs=needs,
+                candidates=candidates,
+            )
             return function
 
         if callable(name_or_function):
@@ -500,6 +536,7 @@ class Domain:
         compile: Compiler | None = None,
         explain: Callable[..., str] | None = None,
         needs: type[Object] | str | None = None,
+        candidates: Candidates | None = None,
     ) -> Operator:
         """Declare an operator by name and parameter types (what :meth:`operator` uses).
 
@@ -512,14 +549,14 @@ class Domain:
             if t not in self.types:
                 raise DomainError(f"operator {name}: unknown concept {t}")
         needed = None if needs is None else self.type_name(needs)
-        op = Operator(name, params, body, len(self.operators), source, compile, explain, needed)
+        if candidates is not None and not callable(candidates):
+            raise DomainError(f"operator {name}: candidates must be a function f(world) -> argument tuples")
+        op = Operator(name, params, body, len(self.operators), source, compile, explain, needed, candidates)
         self.operators[name] = op
         return op
 
     # -- processes --------------------------------------------------------------------
-    def process(
-        self, name: str, *, compile: ProcessCompiler | None = None
-    ) -> Callable[[ProcessBody], ProcessBody]:
+    def process(self, name: str, *, compile: ProcessCompiler | None = None) -> Callable[[ProcessBody], ProcessBody]:
         """Declare a process from a function ``f(world) -> None`` run after every applied
         plan step (see :class:`Process`): ``@domain.process("drift", compile=make)``."""
 

@@ -166,6 +166,9 @@ class Level:
     settings: dict[str, Any] = field(default_factory=dict)
     operators: tuple[str, ...] | None = None  # the operators GP plans with at this level (None: all)
     encoding: str | None = None
+    # the argument binding of this level's GP runs (sinergy.gp.binding); the paper's by default,
+    # which the committed BRNP results (benchmarks/results/hierarchy.md) measured
+    binding: str = "paper"
 
     def refine(self, operator: str) -> Callable[[Refiner], Refiner]:
         """Decorator: ``@level.refine("move-to")`` on ``f(world, problem, *args) -> refinement(s)``."""
@@ -494,6 +497,9 @@ class _Solver:
         where = f"level {level.name}"
         base = layered(*layers, where=where)
         budget = base.evaluations
+        short_cap = None  # a fifth of the level's generations, at least 50 (50 without a cap)
+        if short:
+            short_cap = 50 if base.generations is None else min(base.generations, max(50, base.generations // 5))
         if left is not None:
             budget = left if budget is None else min(budget, left)
         settings = layered(
@@ -502,9 +508,9 @@ class _Solver:
             evaluations=budget,
             time_limit=None if self.deadline is None else self.deadline - now,
             seed=island_seed(self.seed, self.runs),
-            generations=min(base.generations, max(50, base.generations // 5)) if short else None,
+            generations=short_cap,
         )
-        encoding = make_encoding(task, level.encoding, operators=operators)
+        encoding = make_encoding(task, level.encoding, operators=operators, binding=level.binding)
         self.runs += 1
         result = evolve(encoding, settings, workers=min(self.workers, settings.islands))
         self.evaluations += result.evaluations

@@ -34,14 +34,15 @@ class Loaded:
     (:attr:`task`; its ``task.domain`` may be a copy with inferred types) and, built when first
     asked for, the encoding named at :func:`load` (:attr:`encoding`)."""
 
-    def __init__(self, domain: Domain, task: Task, encoding: str | None) -> None:
+    def __init__(self, domain: Domain, task: Task, encoding: str | None, binding: str | None = None) -> None:
         self.domain = domain
         self.task = task
         self.encoding_name = encoding
+        self.binding = binding
 
     @functools.cached_property
     def encoding(self) -> Encoding:
-        return make_encoding(self.task, self.encoding_name)
+        return make_encoding(self.task, self.encoding_name, binding=self.binding)
 
 
 def load(
@@ -49,16 +50,19 @@ def load(
     problem: str | Problem,
     *,
     encoding: str | None = None,
+    binding: str | None = None,
     infer_types: bool = True,
     check: bool = True,
 ) -> Loaded:
     """Load ``domain`` and ``problem`` (names, files, or objects) and compile them (see the
     module's docstring). ``encoding``: the domain's encoding to use (None: its default);
-    ``infer_types`` and ``check``: as :func:`~sinergy.compile.task.compile_task`."""
+    ``binding``: ``paper`` or ``applicable`` (None: the encoding's, else the default,
+    :data:`~sinergy.gp.encoding.DEFAULT_BINDING`); ``infer_types`` and ``check``: as
+    :func:`~sinergy.compile.task.compile_task`."""
     d = load_domain(domain) if isinstance(domain, str) else domain
     p = load_instance(problem, d) if isinstance(problem, str) else problem
     task = compile_task(d, p, check=check, infer_types=infer_types)
-    return Loaded(d, task, encoding)
+    return Loaded(d, task, encoding, binding)
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,11 +75,12 @@ class Source:
     problem: str
     encoding: str | None = None
     files: tuple[tuple[str, str], ...] = field(default=())  # (argument, file text) for file arguments
+    binding: str | None = None
 
     @classmethod
-    def of(cls, domain: str, problem: str, encoding: str | None = None) -> Source:
+    def of(cls, domain: str, problem: str, encoding: str | None = None, binding: str | None = None) -> Source:
         files = tuple((arg, Path(arg).read_text()) for arg in (domain, problem) if Path(arg).is_file())
-        return cls(domain, problem, encoding, files)
+        return cls(domain, problem, encoding, files, binding)
 
     def load(self) -> Encoding:
         args = {self.domain: self.domain, self.problem: self.problem}
@@ -87,5 +92,5 @@ class Source:
                 path.parent.mkdir()
                 path.write_text(text)
                 args[arg] = str(path)
-            loaded = load(args[self.domain], args[self.problem], encoding=self.encoding)
+            loaded = load(args[self.domain], args[self.problem], encoding=self.encoding, binding=self.binding)
             return loaded.encoding

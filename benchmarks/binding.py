@@ -1,0 +1,171 @@
+"""Paper against applicable argument binding (sinergy.gp.binding), side by side in one run.
+
+    python benchmarks/binding.py [--seeds 3] [--time-limit 20] [--jobs 2] [--cases NAME ...]
+        [--out benchmarks/results/binding]
+
+Per case (the paper's Python and PDDL instances, the README-style gripper of ``tests/data``) and
+configuration (binding × fitness), ``--seeds`` runs of one island in one process each (``--jobs``
+at a time), stopping at the first plan or at the time limit, with the domain's recommended
+settings and no generation cap: solved runs, the median seconds to the first plan, its median
+length, and the evaluations per second. Every plan is re-simulated by sinergy (a solution is
+reported only then) and, for PDDL files, checked by VAL. Writes ``runs.csv`` and ``binding.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import statistics
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+from sinergy.check.val import val_validate
+from sinergy.gp.settings import layered
+from sinergy.io.instances import find_shared
+from sinergy.model.plan import format_plan
+from sinergy.solving.load import load
+from sinergy.solving.planner import solve
+
+SHARED = find_shared()
+DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
+
+
+def _shared(path: str) -> str:
+    assert SHARED is not None, "shared/benchmarks not found: set SINERGY_SHARED"
+    return str(SHARED / path)
+
+
+# name -> (domain, problem, encoding, fitnesses)
+CASES: dict[str, tuple[str, str, str | None, tuple[str, ...]]] = {
+    "BP-4": ("briefcase", "BP-4", None, ("goals",)),
+    "BP-5": ("briefcase", "BP-5", None, ("goals",)),
+    "BP-6": ("briefcase", "BP-6", None, ("goals",)),
+    "BP-7": ("briefcase", "BP-7", None, ("goals",)),
+    "2RNP-4 (argument)": ("two-robots", "2RNP-4", "argument", ("goals",)),
+    "gripper-user-4": (str(DATA / "gripper_user.py"), str(DATA / "gripper-user-4.pddl"), None, ("goals",)),
+    "gripper-user-20": (str(DATA / "gripper_user.py"), str(DATA / "gripper-user-20.pddl"), None, ("goals",)),
+    "bp-adl bp-4": ("paper/domains/bp-adl.pddl", "paper/bp-adl/bp-4.pddl", None, ("goals", "hff")),
+    "bp-adl bp-6": ("paper/domains/bp-adl.pddl", "paper/bp-adl/bp-6.pddl", None, ("goals", "hff")),
+    "rnp-3.pddl": ("paper/domains/rnp.pddl", "paper/rnp/rnp-3.pddl", None, ("goals", "hff")),
+    "2rnp-2.pddl": ("paper/domains/2rnp.pddl", "paper/2rnp/2rnp-2.pddl", None, ("goals", "hff")),
+}
+
+
+@dataclass
+class Row:
+    case: str
+    binding: str
+    fitness: str
+    seed: int
+    solved: bool
+    seconds: float  # to the first plan (the whole run when unsolved)
+    length: int | None
+    evaluations: int
+    evals_per_second: float
+    val: str  # PDDL: VAL's verdict on the plan ("valid", "invalid ..."); "" otherwise
+    error: str = ""
+
+
+def run(job: tuple[str, str, str, int, float]) -> Row:
+    case, binding, fitness, seed, limit = job
+    domain, problem, encoding, _ = CASES[case]
+    pddl = domain.endswith(".pddl")
+    if pddl:
+        domain, problem = _shared(domain), _shared(problem)
+    try:
+        loaded = load(domain, problem, encoding=encoding, binding=binding)
+        settings = layered(
+            loaded.domain.settings, seed=seed, fitness=fitness, time_limit=limit, stop_at_first=True, islands=1
+        )
+        settings = replace(settings, generations=None)
+        solution = solve(loaded.encoding, settings)
+    except Exception as error:  # reported, not fatal to the sweep
+        return Row(case, binding, fitness, seed, False, 0.0, None, 0, 0.0, "", f"{type(error).__name__}: {error}")
+    r = solution.result
+    verdict = ""
+    if solution.confirmed and pddl:
+        cost = solution.cost if loaded.task.has_costs else None
+        check = val_validate(domain, problem, format_plan(solution.plan, cost))
+        verdict = "valid" if check.valid else "invalid: " + check.report.splitlines()[0]
+    seconds = r.first_solution_seconds if solution.confirmed and r.first_solution_seconds is not None else r.seconds
+    return Row(
+        case,
+        binding,
+        fitness,
+        seed,
+        solution.confirmed,
+        seconds,
+        r.first_solution_length if solution.confirmed else None,
+        r.evaluations,
+        r.evaluations / r.seconds if r.seconds > 0 else 0.0,
+        verdict,
+    )
+
+
+def _median(xs: list[float], digits: int = 2) -> str:
+    return f"{statistics.median(xs):.{digits}f}" if xs else "–"
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--time-limit", type=float, default=20.0)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES))
+    ap.add_argument("--out", default="benchmarks/results/binding", metavar="DIR")
+    args = ap.parse_args()
+    jobs = [
+        (case, binding, fitness, seed, args.time_limit)
+        for case in args.cases
+        for fitness in CASES[case][3]
+        for binding in ("paper", "applicable")
+        for seed in range(args.seeds)
+    ]
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    rows: list[Row] = []
+    with (out / "runs.csv").open("w", newline="") as log, ProcessPoolExecutor(args.jobs) as pool:
+        writer = csv.DictWriter(log, fieldnames=[f.name for f in fields(Row)])
+        writer.writeheader()
+        for i, row in enumerate(pool.map(run, jobs), 1):
+            rows.append(row)
+            writer.writerow(asdict(row))
+            log.flush()
+            state = "solved" if row.solved else ("ERROR " + row.error if row.error else "unsolved")
+            print(f"[{i}/{len(jobs)}] {row.case} {row.binding} {row.fitness} seed {row.seed}: {state}"
+                  f" {row.seconds:.2f} s {row.val}", file=sys.stderr, flush=True)  # fmt: skip
+    lines = [
+        f"`python benchmarks/binding.py --seeds {args.seeds} --time-limit {args.time_limit:g} --jobs {args.jobs}`"
+        f" — {len(jobs)} runs in {time.perf_counter() - start:.0f} s; one island per run, the domain's"
+        " recommended settings, no generation cap, each run stopped at its first plan.",
+        "",
+        "| case | fitness | binding | solved | median s to first plan | median first length | median evals/s | VAL |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    groups: dict[tuple[str, str, str], list[Row]] = {}
+    for row in rows:
+        groups.setdefault((row.case, row.fitness, row.binding), []).append(row)
+    for (case, fitness, binding), rs in groups.items():
+        ok = [r for r in rs if r.solved]
+        checked = [r for r in ok if r.val]
+        val = f"{sum(r.val == 'valid' for r in checked)}/{len(checked)}" if checked else "–"
+        lines.append(
+            f"| {case} | {fitness} | {binding} | {len(ok)}/{len(rs)} | {_median([r.seconds for r in ok])}"
+            f" | {_median([float(r.length) for r in ok if r.length is not None], 0)}"
+            f" | {_median([r.evals_per_second for r in rs], 0)} | {val} |"
+        )
+    errors = [r for r in rows if r.error]
+    if errors:
+        lines += ["", "Errors:", *(f"- {r.case} {r.binding} {r.fitness} seed {r.seed}: {r.error}" for r in errors)]
+    text = "\n".join(lines) + "\n"
+    (out / "binding.md").write_text(text)
+    print(text)
+    return 1 if any(r.val.startswith("invalid") for r in rows) else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

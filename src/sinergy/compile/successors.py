@@ -1,0 +1,255 @@
+"""A lifted successor generator: the instantiations of a PDDL action that its positive
+precondition atoms allow in a state, without a list of ground actions.
+
+For one schema and one task, :class:`SuccessorGenerator` orders the parameters so that each one
+is, where possible, *produced* by a positive atom of the precondition's top-level conjunction
+whose other arguments are already bound (Powerlifted's join order, Corrêa et al., ICAPS 2020,
+applied parameter by parameter): static atoms first (their facts are read from index tables
+built once per task), then dynamic ones (read from the state's bytes, a row or a column of
+fact ids at C speed), then the parameter with the fewest objects. Every other positive atom is
+tested as soon as its last parameter is bound; everything else in the precondition (negation,
+disjunction, quantifiers, equality, costs) is left to the operator body that is called on each
+candidate. So the candidates are a superset of the applicable instantiations, in a fixed order,
+and memory stays proportional to the facts.
+
+The order is the one :mod:`sinergy.gp.binding` defines: lexicographic over the parameters in
+:attr:`SuccessorGenerator.order`, each parameter's objects taken in id order starting from a
+given object and wrapping around (``start``), e.g. the objects the paper's ``convert_to`` chose.
+"""
+
+from __future__ import annotations
+
+import bisect
+from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING
+
+from ..model.formulas import Atom, conjuncts, nnf
+from ..model.schema import EQUALITY, Schema, members
+
+if TYPE_CHECKING:
+    from .task import Task
+
+__all__ = ["SuccessorGenerator", "rotated"]
+
+
+def rotated(candidates: Sequence[int], start: int) -> list[int]:
+    """``candidates`` (ascending ids) from the first one ``>= start`` on, then the ones before it.
+
+    >>> rotated([2, 5, 7, 9], 6)
+    [7, 9, 2, 5]
+    """
+    i = bisect.bisect_left(candidates, start)
+    return [*candidates[i:], *candidates[:i]]
+
+
+class _StaticIndex:
+    """The static facts of one predicate by the arguments other than one position:
+    ``(other args) -> sorted ids at that position`` (built once per task and position)."""
+
+    def __init__(self, task: Task) -> None:
+        self.task = task
+        self._facts: dict[str, list[tuple[int, ...]]] = {}
+        self._index: dict[tuple[str, int], dict[tuple[int, ...], list[int]]] = {}
+        ids = task.object_id
+        for fact in task.static_init:
+            self._facts.setdefault(fact.predicate, []).append(tuple(ids[a] for a in fact.args))
+
+    def get(self, predicate: str, position: int) -> dict[tuple[int, ...], list[int]]:
+        key = (predicate, position)
+        found = self._index.get(key)
+        if found is None:
+            found = {}
+            for args in self._facts.get(predicate, ()):
+                found.setdefault(args[:position] + args[position + 1 :], []).append(args[position])
+            for values in found.values():
+                values.sort()
+            self._index[key] = found
+        return found
+
+
+def static_index(task: Task) -> _StaticIndex:
+    """The task's static index tables (one per task, shared by its schemas' generators)."""
+    index = task.__dict__.get("_static_index")
+    if index is None:
+        index = task.__dict__["_static_index"] = _StaticIndex(task)
+    return index
+
+
+class _Producer:
+    """One positive atom read as a producer of its parameter at ``position``: ``args`` are, per
+    argument, ("var", parameter index) or ("const", object id)."""
+
+    def __init__(self, task: Task, atom: Atom, args: list[tuple[str, int]], position: int | None) -> None:
+        self.predicate = task.domain.predicates[atom.predicate]
+        self.static = self.predicate.static
+        self.args = args
+        self.position = -1 if position is None else position  # None: a test only (every argument bound)
+        layout = task.layout(self.predicate)
+        self.layout = layout
+        self.lo, self.count = layout.ranges[position] if position is not None else (0, 0)
+        self.stride = layout.strides[position] if position is not None else 0
+        self.table = None
+        if self.static and position is not None:
+            self.table = static_index(task).get(self.predicate.name, position)
+        self.static_facts = task.static_facts
+
+    def _others(self, env: list[int]) -> tuple[int, ...]:
+        return tuple(env[v] if kind == "var" else v for i, (kind, v) in enumerate(self.args) if i != self.position)
+
+    def fits(self, env: list[int]) -> bool:
+        """Whether every bound argument lies in the predicate's parameter types (else no fact)."""
+        for i, (kind, v) in enumerate(self.args):
+            if i == self.position:
+                continue
+            x = env[v] if kind == "var" else v
+            lo, n = self.layout.ranges[i]
+            if not lo <= x < lo + n:
+                return False
+        return True
+
+    def produce(self, facts: bytes | bytearray, env: list[int]) -> list[int]:
+        """The ids at ``position`` for which the atom holds (ascending), the others bound."""
+        if not self.fits(env):
+            return []
+        if self.table is not None:
+            return self.table.get(self._others(env), [])
+        fid0 = self.layout.base + self.lo * self.stride
+        for i, (kind, v) in enumerate(self.args):
+            if i != self.position:
+                fid0 += (env[v] if kind == "var" else v) * self.layout.strides[i]
+        if self.stride == 1:
+            row = facts[fid0 : fid0 + self.count]
+        else:
+            row = facts[fid0 : fid0 + self.count * self.stride : self.stride]
+        out = []
+        k = row.find(1)
+        while k >= 0:
+            out.append(self.lo + k)
+            k = row.find(1, k + 1)
+        return out
+
+    def holds(self, facts: bytes | bytearray, env: list[int]) -> bool:
+        """The atom, every argument bound."""
+        for i, (kind, v) in enumerate(self.args):
+            x = env[v] if kind == "var" else v
+            lo, n = self.layout.ranges[i]
+            if not lo <= x < lo + n:
+                return False
+        fid = self.layout.base + sum(
+            (env[v] if kind == "var" else v) * s for (kind, v), s in zip(self.args, self.layout.strides)
+        )
+        return fid in self.static_facts if self.static else bool(facts[fid])
+
+
+class SuccessorGenerator:
+    """The candidate instantiations of one schema's parameters on one task (see the module's
+    docstring). ``order``: the parameters' binding order (indexes into the schema's parameters)."""
+
+    def __init__(self, task: Task, schema: Schema) -> None:
+        self.task = task
+        self.schema = schema
+        names = [v for v, _ in schema.params]
+        position_of = {v: i for i, v in enumerate(names)}
+        self.ranges: list[list[int]] = []  # per parameter: its objects, ascending
+        for _, type_name in schema.params:
+            ids: set[int] = set()
+            for t in members(task.domain, type_name):
+                ids.update(task.objects(t))
+            self.ranges.append(sorted(ids))
+        # per parameter: its objects as one id interval [lo, hi), or None (an either of several)
+        self.spans: list[tuple[int, int] | None] = [
+            (r[0], r[-1] + 1) if r and len(r) == r[-1] - r[0] + 1 else None for r in self.ranges
+        ]
+        self.allowed = [set(r) for r in self.ranges]
+        atoms: list[tuple[Atom, list[tuple[str, int]]]] = []
+        self.ground: list[tuple[Atom, list[tuple[str, int]]]] = []  # atoms without variables
+        for atom, positive in conjuncts(nnf(schema.precondition)):
+            if not positive or atom.predicate == EQUALITY:
+                continue
+            args: list[tuple[str, int]] = []
+            for a in atom.args:
+                if a.startswith("?"):
+                    if a not in position_of:  # a quantified variable: not a top-level conjunct
+                        break
+                    args.append(("var", position_of[a]))
+                else:
+                    args.append(("const", task.object_id[a]))
+            else:
+                (atoms if any(k == "var" for k, _ in args) else self.ground).append((atom, args))
+        # the join order: next, a parameter some atom produces from bound ones (static atoms
+        # first), else the one with the fewest objects
+        order: list[int] = []
+        bound: set[int] = set()
+        while len(order) < len(names):
+            best: tuple[tuple[int, int, int], int] | None = None
+            for p in range(len(names)):
+                if p in bound:
+                    continue
+                produced, static = 0, 0
+                for atom, args in atoms:
+                    params = [v for k, v in args if k == "var"]
+                    if params.count(p) == 1 and all(q in bound for q in params if q != p):
+                        produced = 1
+                        static = max(static, int(task.domain.predicates[atom.predicate].static))
+                score = (produced, static, -len(self.ranges[p]))
+                if best is None or score > best[0]:
+                    best = (score, p)
+            assert best is not None
+            order.append(best[1])
+            bound.add(best[1])
+        self.order = tuple(order)
+        # per step of the order: the producer (an atom whose last-bound parameter it is, and
+        # that holds it once), and the other atoms to test once it is bound
+        rank = {p: i for i, p in enumerate(order)}
+        self.producers: list[_Producer | None] = [None] * len(order)
+        self.checks: list[list[_Producer]] = [[] for _ in order]
+        for atom, args in sorted(atoms, key=lambda a: not task.domain.predicates[a[0].predicate].static):
+            params = [v for k, v in args if k == "var"]
+            last = max(params, key=lambda q: rank[q])
+            step = rank[last]
+            position = next(i for i, (k, v) in enumerate(args) if k == "var" and v == last)
+            producer = _Producer(task, atom, args, position)
+            if self.producers[step] is None and params.count(last) == 1:
+                self.producers[step] = producer
+            else:
+                self.checks[step].append(producer)
+        self._ground = [_Producer(task, atom, args, None) for atom, args in self.ground]
+
+    def candidates(self, facts: bytes | bytearray, start: Sequence[int]) -> Iterator[tuple[int, ...]]:
+        """The instantiations (in parameter order) that satisfy the positive atoms in ``facts``,
+        in the binding order: lexicographic over :attr:`order`, each parameter's objects from
+        ``start[parameter]`` on, wrapping around."""
+        if any(not g.holds(facts, []) for g in self._ground):
+            return
+        env = [0] * len(self.order)
+        order, producers, checks, ranges, spans = self.order, self.producers, self.checks, self.ranges, self.spans
+        last = len(order) - 1
+
+        def extend(step: int) -> Iterator[tuple[int, ...]]:
+            p = order[step]
+            producer = producers[step]
+            if producer is None:
+                values = ranges[p]
+            else:
+                produced = producer.produce(facts, env)
+                span = spans[p]
+                if span is None:
+                    permitted = self.allowed[p]
+                    values = [x for x in produced if x in permitted]
+                else:
+                    lo, hi = span
+                    values = [x for x in produced if lo <= x < hi]
+            tests = checks[step]
+            for x in rotated(values, start[p]):
+                env[p] = x
+                if tests and not all(t.holds(facts, env) for t in tests):
+                    continue
+                if step == last:
+                    yield tuple(env)
+                else:
+                    yield from extend(step + 1)
+
+        if order:
+            yield from extend(0)
+        else:
+            yield ()

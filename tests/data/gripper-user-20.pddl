@@ -1,0 +1,5 @@
+(define (problem gripper-user-20)
+  (:domain gripper-user)
+  (:objects rooma roomb - room b1 b2 b3 b4 b5 b6 b7 b8 b9 b10 b11 b12 b13 b14 b15 b16 b17 b18 b19 b20 - ball)
+  (:init (robot-at rooma) (at b1 rooma) (at b2 rooma) (at b3 rooma) (at b4 rooma) (at b5 rooma) (at b6 rooma) (at b7 rooma) (at b8 rooma) (at b9 rooma) (at b10 rooma) (at b11 rooma) (at b12 rooma) (at b13 rooma) (at b14 rooma) (at b15 rooma) (at b16 rooma) (at b17 rooma) (at b18 rooma) (at b19 rooma) (at b20 rooma))
+  (:goal (and (at b1 roomb) (at b2 roomb) (at b3 roomb) (at b4 roomb) (at b5 roomb) (at b6 roomb) (at b7 roomb) (at b8 roomb) (at b9 roomb) (at b10 roomb) (at b11 roomb) (at b12 roomb) (at b13 roomb) (at b14 roomb) (at b15 roomb) (at b16 roomb) (at b17 roomb) (at b18 roomb) (at b19 roomb) (at b20 roomb))))

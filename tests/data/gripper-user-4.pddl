@@ -1,0 +1,5 @@
+(define (problem gripper-user-4)
+  (:domain gripper-user)
+  (:objects rooma roomb - room b1 b2 b3 b4 - ball)
+  (:init (robot-at rooma) (at b1 rooma) (at b2 rooma) (at b3 rooma) (at b4 rooma))
+  (:goal (and (at b1 roomb) (at b2 roomb) (at b3 roomb) (at b4 roomb))))
