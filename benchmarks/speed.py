@@ -2,7 +2,7 @@
 optimisation gains on its own, side by side in one run.
 
     python benchmarks/speed.py [--repeats 5] [--generations 20] [--instances BP-7 RNP-8 ...]
-        [--parallel-seconds 60] [--out FILE.md]
+        [--parallel-seconds 60] [--binding paper|applicable] [--out FILE.md]
 
 Per instance, one process, one core:
 
@@ -54,7 +54,7 @@ INSTANCES = {
 }
 
 
-def load(name: str) -> tuple[Encoding, Settings]:
+def load(name: str, binding: str = "paper") -> tuple[Encoding, Settings]:
     domain_arg, problem_arg = INSTANCES[name]
     if domain_arg.endswith(".pddl"):
         assert SHARED is not None, "shared/benchmarks not found: set SINERGY_SHARED"
@@ -62,7 +62,7 @@ def load(name: str) -> tuple[Encoding, Settings]:
         problem_arg = str(SHARED / problem_arg)
     else:
         domain = load_domain(domain_arg)
-    enc = make_encoding(compile_task(domain, load_instance(problem_arg, domain)))
+    enc = make_encoding(compile_task(domain, load_instance(problem_arg, domain)), binding=binding)
     return enc, Settings(**{**domain.settings, "seed": 0})
 
 
@@ -129,10 +129,16 @@ def main() -> None:
     ap.add_argument("--parallel-seconds", type=float, default=60.0, help="0: skip the workers comparison")
     ap.add_argument("--parallel-instances", nargs="+", default=["BP-7", "RNP-8"], choices=list(INSTANCES))
     ap.add_argument("--out", type=Path, help="also write the tables to this markdown file")
+    ap.add_argument(
+        "--binding",
+        choices=["paper", "applicable"],
+        default="paper",
+        help="argument binding of every instance (default %(default)s, what speed.md measures)",
+    )
     args = ap.parse_args()
     sim_rows, gp_rows, par_rows = [], [], []
     for name in args.instances:
-        enc, settings = load(name)
+        enc, settings = load(name, args.binding)
         programs = sample(enc, settings)
         calls = sum(calls_of(enc, p) for p in programs)
         fast_t, plain_t = [], []
@@ -174,12 +180,13 @@ def main() -> None:
         gp_rows.append(f"| {name} | " + " | ".join(cells) + " |")
         print(gp_rows[-1], flush=True)
     for name in args.parallel_instances if args.parallel_seconds else []:
-        enc, settings = load(name)
+        enc, settings = load(name, args.binding)
         par_rows.append(f"| {name} | {settings.population} | {parallel(enc, settings, args.parallel_seconds)} |")
         print(par_rows[-1], flush=True)
     text = "\n".join(
         [
-            f"`python benchmarks/speed.py --repeats {args.repeats} --generations {args.generations}`"
+            f"`python benchmarks/speed.py --repeats {args.repeats} --generations {args.generations}"
+            f" --binding {args.binding}`"
             f" (Python {sys.version.split()[0]}; medians over {args.repeats} repeats; one core)",
             "",
             "## Simulation of a generation-5 sample from the initial state",

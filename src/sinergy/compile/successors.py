@@ -4,13 +4,14 @@ precondition atoms allow in a state, without a list of ground actions.
 For one schema and one task, :class:`SuccessorGenerator` orders the parameters so that each one
 is, where possible, *produced* by a positive atom of the precondition's top-level conjunction
 whose other arguments are already bound (Powerlifted's join order, Corrêa et al., ICAPS 2020,
-applied parameter by parameter): static atoms first (their facts are read from index tables
-built once per task), then dynamic ones (read from the state's bytes, a row or a column of
-fact ids at C speed), then the parameter with the fewest objects. Every other positive atom is
-tested as soon as its last parameter is bound; everything else in the precondition (negation,
-disjunction, quantifiers, equality, costs) is left to the operator body that is called on each
-candidate. So the candidates are a superset of the applicable instantiations, in a fixed order,
-and memory stays proportional to the facts.
+applied parameter by parameter): joins with bound parameters first (atoms of two arguments or
+more, which leave few values), then unary atoms (type-like sets); static atoms before dynamic
+ones (their facts are read from index tables built once per task; dynamic ones from the state's
+bytes, a row or a column of fact ids at C speed); then the parameter with the fewest objects.
+Every other positive atom is tested as soon as its last parameter is bound; everything else in
+the precondition (negation, disjunction, quantifiers, equality, costs) is left to the operator
+body that is called on each candidate. So the candidates are a superset of the applicable
+instantiations, in a fixed order, and memory stays proportional to the facts.
 
 The order is the one :mod:`sinergy.gp.binding` defines: lexicographic over the parameters in
 :attr:`SuccessorGenerator.order`, each parameter's objects taken in id order starting from a
@@ -181,17 +182,18 @@ class SuccessorGenerator:
         order: list[int] = []
         bound: set[int] = set()
         while len(order) < len(names):
-            best: tuple[tuple[int, int, int], int] | None = None
+            best: tuple[tuple[int, int, int, int], int] | None = None
             for p in range(len(names)):
                 if p in bound:
                     continue
-                produced, static = 0, 0
+                joined, produced, static = 0, 0, 0
                 for atom, args in atoms:
                     params = [v for k, v in args if k == "var"]
                     if params.count(p) == 1 and all(q in bound for q in params if q != p):
                         produced = 1
+                        joined = max(joined, int(len(args) >= 2))  # a join with bound parameters
                         static = max(static, int(task.domain.predicates[atom.predicate].static))
-                score = (produced, static, -len(self.ranges[p]))
+                score = (joined, produced, static, -len(self.ranges[p]))
                 if best is None or score > best[0]:
                     best = (score, p)
             assert best is not None
@@ -203,7 +205,12 @@ class SuccessorGenerator:
         rank = {p: i for i, p in enumerate(order)}
         self.producers: list[_Producer | None] = [None] * len(order)
         self.checks: list[list[_Producer]] = [[] for _ in order]
-        for atom, args in sorted(atoms, key=lambda a: not task.domain.predicates[a[0].predicate].static):
+        # the producer of a step: a join (an atom of two arguments or more: few values once the
+        # others are bound) before a unary atom (a type-like set), static before dynamic
+        def rank_atom(a: tuple[Atom, list[tuple[str, int]]]) -> tuple[bool, bool]:
+            return len(a[1]) < 2, not task.domain.predicates[a[0].predicate].static
+
+        for atom, args in sorted(atoms, key=rank_atom):
             params = [v for k, v in args if k == "var"]
             last = max(params, key=lambda q: rank[q])
             step = rank[last]
