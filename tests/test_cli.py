@@ -254,3 +254,11 @@ def test_an_interrupted_run_prints_the_best_plan_so_far(tmp_path, workers):
     assert "stopped: interrupted" in err
     assert out.strip().splitlines()[-1].startswith("; cost = ")
     assert plan_file.read_text() == out
+
+
+def test_library_warnings_reach_the_user_once_as_one_line(run_cli):
+    """The library warns (SinergyWarning), it does not print; the CLI shows each warning once."""
+    code, _, err = run_cli("solve", "briefcase", "BP-4", "--workers", "1", "--generations", "2", "--no-progress")
+    assert code in (0, 1)
+    lines = [line for line in err.splitlines() if "warning" in line]
+    assert lines == [lines[0]] and lines[0].startswith("sinergy: warning: ") and "briefcase-adl" in lines[0]

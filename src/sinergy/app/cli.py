@@ -590,10 +590,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+_SHOW_WARNING = warnings.showwarning
+
+
 def _show_warning(
     message: Warning | str, category: type[Warning], filename: str, lineno: int, file: Any = None, line: Any = None
 ) -> None:
-    print(f"sinergy: warning: {message}", file=sys.stderr)
+    """sinergy's own warnings as one line; any other as Python shows it."""
+    if issubclass(category, SinergyWarning):
+        print(f"sinergy: warning: {message}", file=sys.stderr)
+    else:
+        _SHOW_WARNING(message, category, filename, lineno, file, line)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
