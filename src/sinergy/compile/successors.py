@@ -43,39 +43,6 @@ def rotated(candidates: Sequence[int], start: int) -> list[int]:
     return [*candidates[i:], *candidates[:i]]
 
 
-class _StaticIndex:
-    """The static facts of one predicate by the arguments other than one position:
-    ``(other args) -> sorted ids at that position`` (built once per task and position)."""
-
-    def __init__(self, task: Task) -> None:
-        self.task = task
-        self._facts: dict[str, list[tuple[int, ...]]] = {}
-        self._index: dict[tuple[str, int], dict[tuple[int, ...], list[int]]] = {}
-        ids = task.object_id
-        for fact in task.static_init:
-            self._facts.setdefault(fact.predicate, []).append(tuple(ids[a] for a in fact.args))
-
-    def get(self, predicate: str, position: int) -> dict[tuple[int, ...], list[int]]:
-        key = (predicate, position)
-        found = self._index.get(key)
-        if found is None:
-            found = {}
-            for args in self._facts.get(predicate, ()):
-                found.setdefault(args[:position] + args[position + 1 :], []).append(args[position])
-            for values in found.values():
-                values.sort()
-            self._index[key] = found
-        return found
-
-
-def static_index(task: Task) -> _StaticIndex:
-    """The task's static index tables (one per task, shared by its schemas' generators)."""
-    index = task.__dict__.get("_static_index")
-    if index is None:
-        index = task.__dict__["_static_index"] = _StaticIndex(task)
-    return index
-
-
 class _Producer:
     """One positive atom read as a producer of its parameter at ``position``: ``args`` are, per
     argument, ("var", parameter index) or ("const", object id)."""
@@ -91,33 +58,31 @@ class _Producer:
         self.stride = layout.strides[position] if position is not None else 0
         self.table = None
         if self.static and position is not None:
-            self.table = static_index(task).get(self.predicate.name, position)
+            self.table = task.static_index.get(self.predicate.name, position)
         self.static_facts = task.static_facts
 
-    def _others(self, env: list[int]) -> tuple[int, ...]:
-        return tuple(env[v] if kind == "var" else v for i, (kind, v) in enumerate(self.args) if i != self.position)
-
-    def fits(self, env: list[int]) -> bool:
-        """Whether every bound argument lies in the predicate's parameter types (else no fact)."""
+    def _bound(self, env: list[int]) -> list[tuple[int, int]] | None:
+        """``(position, id)`` of every argument but the produced one, or None when one lies
+        outside the predicate's parameter type there (then no fact has it)."""
+        out = []
         for i, (kind, v) in enumerate(self.args):
-            if i == self.position:
-                continue
-            x = env[v] if kind == "var" else v
-            lo, n = self.layout.ranges[i]
-            if not lo <= x < lo + n:
-                return False
-        return True
+            if i != self.position:
+                x = env[v] if kind == "var" else v
+                lo, n = self.layout.ranges[i]
+                if not lo <= x < lo + n:
+                    return None
+                out.append((i, x))
+        return out
 
     def produce(self, facts: bytes | bytearray, env: list[int]) -> list[int]:
         """The ids at ``position`` for which the atom holds (ascending), the others bound."""
-        if not self.fits(env):
+        bound = self._bound(env)
+        if bound is None:
             return []
         if self.table is not None:
-            return self.table.get(self._others(env), [])
-        fid0 = self.layout.base + self.lo * self.stride
-        for i, (kind, v) in enumerate(self.args):
-            if i != self.position:
-                fid0 += (env[v] if kind == "var" else v) * self.layout.strides[i]
+            return self.table.get(tuple(x for _, x in bound), [])
+        strides = self.layout.strides
+        fid0 = self.layout.base + self.lo * self.stride + sum(x * strides[i] for i, x in bound)
         if self.stride == 1:
             row = facts[fid0 : fid0 + self.count]
         else:
@@ -130,15 +95,12 @@ class _Producer:
         return out
 
     def holds(self, facts: bytes | bytearray, env: list[int]) -> bool:
-        """The atom, every argument bound."""
-        for i, (kind, v) in enumerate(self.args):
-            x = env[v] if kind == "var" else v
-            lo, n = self.layout.ranges[i]
-            if not lo <= x < lo + n:
-                return False
-        fid = self.layout.base + sum(
-            (env[v] if kind == "var" else v) * s for (kind, v), s in zip(self.args, self.layout.strides)
-        )
+        """The atom, every argument bound (a test: built with no produced position)."""
+        bound = self._bound(env)
+        if bound is None:
+            return False
+        strides = self.layout.strides
+        fid = self.layout.base + sum(x * strides[i] for i, x in bound)
         return fid in self.static_facts if self.static else bool(facts[fid])
 
 
@@ -163,7 +125,7 @@ class SuccessorGenerator:
         ]
         self.allowed = [set(r) for r in self.ranges]
         atoms: list[tuple[Atom, list[tuple[str, int]]]] = []
-        self.ground: list[tuple[Atom, list[tuple[str, int]]]] = []  # atoms without variables
+        ground: list[tuple[Atom, list[tuple[str, int]]]] = []  # atoms without variables
         for atom, positive in conjuncts(nnf(schema.precondition)):
             if not positive or atom.predicate == EQUALITY:
                 continue
@@ -176,7 +138,7 @@ class SuccessorGenerator:
                 else:
                     args.append(("const", task.object_id[a]))
             else:
-                (atoms if any(k == "var" for k, _ in args) else self.ground).append((atom, args))
+                (atoms if any(k == "var" for k, _ in args) else ground).append((atom, args))
         # the join order: next, a parameter some atom produces from bound ones (static atoms
         # first), else the one with the fewest objects
         order: list[int] = []
@@ -214,13 +176,12 @@ class SuccessorGenerator:
             params = [v for k, v in args if k == "var"]
             last = max(params, key=lambda q: rank[q])
             step = rank[last]
-            position = next(i for i, (k, v) in enumerate(args) if k == "var" and v == last)
-            producer = _Producer(task, atom, args, position)
             if self.producers[step] is None and params.count(last) == 1:
-                self.producers[step] = producer
+                position = next(i for i, (k, v) in enumerate(args) if k == "var" and v == last)
+                self.producers[step] = _Producer(task, atom, args, position)
             else:
-                self.checks[step].append(producer)
-        self._ground = [_Producer(task, atom, args, None) for atom, args in self.ground]
+                self.checks[step].append(_Producer(task, atom, args, None))
+        self._ground = [_Producer(task, atom, args, None) for atom, args in ground]
 
     def candidates(self, facts: bytes | bytearray, start: Sequence[int]) -> Iterator[tuple[int, ...]]:
         """The instantiations (in parameter order) that satisfy the positive atoms in ``facts``,

@@ -26,7 +26,7 @@ from ..model.problem import Problem, check_problem
 from .types import refine_types
 from .world import Body, FastWorld
 
-__all__ = ["Task", "Layout", "GoalSet", "compile_task", "with_processes", "MAX_STATE_BYTES"]
+__all__ = ["Task", "Layout", "GoalSet", "StaticIndex", "compile_task", "with_processes", "MAX_STATE_BYTES"]
 
 MAX_STATE_BYTES = 1 << 28
 """A task whose changeable facts need more bytes than this is refused at compile time."""
@@ -75,6 +75,31 @@ class GoalSet:
     negative: list[tuple[Predicate, int]]
     choices: list[list[GoalSet]]
     constant_false: int = 0
+
+
+class StaticIndex:
+    """The static facts of each predicate by the arguments other than one position:
+    ``get(predicate, position)[other args]`` is the sorted ids at that position (each table built
+    the first time it is asked for; the successor generator and the relaxed grounding read them)."""
+
+    def __init__(self, task: Task) -> None:
+        self._facts: dict[str, list[tuple[int, ...]]] = {}
+        self._index: dict[tuple[str, int], dict[tuple[int, ...], list[int]]] = {}
+        ids = task.object_id
+        for fact in task.static_init:
+            self._facts.setdefault(fact.predicate, []).append(tuple(ids[a] for a in fact.args))
+
+    def get(self, predicate: str, position: int) -> dict[tuple[int, ...], list[int]]:
+        key = (predicate, position)
+        found = self._index.get(key)
+        if found is None:
+            found = {}
+            for args in self._facts.get(predicate, ()):
+                found.setdefault(args[:position] + args[position + 1 :], []).append(args[position])
+            for values in found.values():
+                values.sort()
+            self._index[key] = found
+        return found
 
 
 class Task:
@@ -140,6 +165,11 @@ class Task:
     def static_init(self) -> tuple[Fact, ...]:
         """The problem's facts of static predicates (computed once, shared by derived tasks)."""
         return tuple(f for f in self.problem.init if self.domain.predicates[f.predicate].static)
+
+    @functools.cached_property
+    def static_index(self) -> StaticIndex:
+        """The static facts indexed by all arguments but one (computed once, shared by derived tasks)."""
+        return StaticIndex(self)
 
     def derive(self, state: bytes | bytearray, goal: Formula, name: str | None = None) -> Task:
         """This task from another state and towards another goal (a refined goal of a

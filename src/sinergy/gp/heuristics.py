@@ -29,7 +29,6 @@ from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
 from ..compile.interpret import Interpreted
-from ..compile.successors import static_index
 from ..compile.task import GoalSet, Task
 from ..compile.world import FastWorld
 from ..errors import InputError
@@ -145,7 +144,7 @@ class RelaxedTask:
             return
         # a positive static atom that holds a parameter once, its other arguments bound before it,
         # produces that parameter's values from the task's static index (not every object tried)
-        index = static_index(self.task)
+        index = self.task.static_index
         producers: list[tuple[dict[tuple[int, ...], list[int]], list[str], set[int]] | None] = []
         for i, v in enumerate(variables):
             found = None
