@@ -18,7 +18,6 @@ from functools import partial
 from typing import Any
 
 from ..errors import DomainError, SinergyWarning
-from .binding import Rebind
 from .encoding import Encoding
 from .fitness import WORST, Fitness
 from .heuristics import fitness_of
@@ -106,11 +105,8 @@ class Simulator:
             return body  # called with the argument values alone: no world, no conversion
         world = self.world
         ranges = enc.param_ranges[code]
-        if enc.typed and ranges:
-            return self._typed_call(code, body)
-        binding = enc.rebinding[code]
-        if binding is not None:
-            return self._rebinding_call(code, body, binding.fast(world, body))
+        if (enc.typed and ranges) or enc.rebinding[code] is not None:
+            return self._bound_call(code, body)
         if enc.turn_bound[code]:
             turn = self._turn
             tlo, tn = enc.turn_range
@@ -144,38 +140,29 @@ class Simulator:
             return lambda a, b, c: body(world, lo0 + a % n0, lo1 + b % n1, lo2 + c % n2)
         return lambda *vs: body(world, *(lo + v % n for (lo, n), v in zip(ranges, vs)))
 
-    def _rebinding_call(self, code: int, body: Callable[..., Any], rebind: Rebind) -> Callable[..., Any]:
-        """A call under applicable binding (:mod:`sinergy.gp.binding`): refused on the objects
-        its values give, it is bound to an applicable instantiation if there is one."""
-        enc, world, turn = self.encoding, self.world, self._turn
-        bound = enc.turn_bound[code]
-
-        def call(*values: Any) -> Any:
-            objects = enc.bind(code, values, turn[0])
-            turn[0] += bound
-            r = body(world, *objects)
-            if r is False and rebind(objects) is not None:
-                return True
-            return r
-
-        return call
-
-    def _typed_call(self, code: int, body: Callable[..., Any]) -> Callable[..., Any]:
-        """A call in the typed encoding: it also replaces its node's value on the stack."""
+    def _bound_call(self, code: int, body: Callable[..., Any]) -> Callable[..., Any]:
+        """A call that binds its objects with :meth:`Encoding.bind`: in the typed encoding it
+        also replaces its node's value on the stack; under applicable binding
+        (:mod:`sinergy.gp.binding`), refused on the objects its values give (and having changed
+        nothing, as the trace requires too), it is bound to an applicable instantiation if there
+        is one."""
         enc, world, stack, turn = self.encoding, self.world, self._stack, self._turn
         bound = enc.turn_bound[code]
+        typed = enc.typed
         binding = enc.rebinding[code]
         rebind = binding.fast(world, body) if binding is not None else None
 
         def call(*values: Any) -> Any:
             objects = enc.bind(code, values, turn[0])
             turn[0] += bound
+            before = world.changes
             r = body(world, *objects)
-            if r is False and rebind is not None:
+            if r is False and rebind is not None and world.changes == before:
                 found = rebind(objects)
                 if found is not None:
                     objects, r = found, True
-            stack[-1] = enc.node_value(code, values, objects)
+            if typed:
+                stack[-1] = enc.node_value(code, values, objects)
             return r
 
         return call
