@@ -1,14 +1,16 @@
-"""Paper against applicable argument binding (sinergy.gp.binding), side by side in one run.
+"""The search's switches side by side in one run: argument binding (sinergy.gp.binding) × fitness
+× local search (sinergy.gp.local).
 
     python benchmarks/binding.py [--seeds 3] [--time-limit 20] [--jobs 2] [--cases NAME ...]
-        [--out benchmarks/results/binding]
+        [--bindings paper applicable] [--local-search 0 500] [--out benchmarks/results/binding]
 
 Per case (the paper's Python and PDDL instances, the README-style gripper of ``tests/data``) and
-configuration (binding × fitness), ``--seeds`` runs of one island in one process each (``--jobs``
+configuration (binding × fitness × local search budget), ``--seeds`` runs of one island in one process each (``--jobs``
 at a time), stopping at the first plan or at the time limit, with the domain's recommended
 settings and no generation cap: solved runs, the median seconds to the first plan, its median
 length, and the evaluations per second. Every plan is re-simulated by sinergy (a solution is
-reported only then) and, for PDDL files, checked by VAL. Writes ``runs.csv`` and ``binding.md``.
+reported only then) and, for PDDL files, checked by VAL. Writes ``runs.csv`` and ``NAME.md`` into
+``--out DIR`` (NAME the folder's name). ``--bindings default`` is the domain's recommendation.
 """
 
 from __future__ import annotations
@@ -51,6 +53,14 @@ CASES: dict[str, tuple[str, str, str | None, tuple[str, ...]]] = {
     "bp-adl bp-6": ("paper/domains/bp-adl.pddl", "paper/bp-adl/bp-6.pddl", None, ("goals", "hff")),
     "rnp-3.pddl": ("paper/domains/rnp.pddl", "paper/rnp/rnp-3.pddl", None, ("goals", "hff")),
     "2rnp-2.pddl": ("paper/domains/2rnp.pddl", "paper/2rnp/2rnp-2.pddl", None, ("goals", "hff")),
+    **{f"RNP-{n}": ("robot", f"RNP-{n}", None, ("goals",)) for n in range(5, 9)},
+    **{
+        f"rnp-{n}.pddl": ("paper/domains/rnp.pddl", f"paper/rnp/rnp-{n}.pddl", None, ("goals", "hff"))
+        for n in range(5, 9)
+    },
+    "2RNP-5": ("two-robots", "2RNP-5", None, ("goals",)),
+    "2RNP-5 (argument)": ("two-robots", "2RNP-5", "argument", ("goals",)),
+    "2rnp-5.pddl": ("paper/domains/2rnp.pddl", "paper/2rnp/2rnp-5.pddl", None, ("goals", "hff")),
 }
 
 
@@ -67,23 +77,32 @@ class Row:
     evals_per_second: float
     val: str  # PDDL: VAL's verdict on the plan ("valid", "invalid ..."); "" otherwise
     error: str = ""
+    local: int = 0  # Settings.local_search
 
 
-def run(job: tuple[str, str, str, int, float]) -> Row:
-    case, binding, fitness, seed, limit = job
+def run(job: tuple[str, str, str, int, float, int]) -> Row:
+    case, binding, fitness, seed, limit, local = job
     domain, problem, encoding, _ = CASES[case]
     pddl = domain.endswith(".pddl")
     if pddl:
         domain, problem = _shared(domain), _shared(problem)
     try:
-        loaded = load(domain, problem, encoding=encoding, binding=binding)
+        loaded = load(domain, problem, encoding=encoding, binding=None if binding == "default" else binding)
+        binding = loaded.encoding.binding
         settings = layered(
-            loaded.domain.settings, seed=seed, fitness=fitness, time_limit=limit, stop_at_first=True, islands=1
+            loaded.domain.settings,
+            seed=seed,
+            fitness=fitness,
+            time_limit=limit,
+            stop_at_first=True,
+            islands=1,
+            local_search=local,
         )
         settings = replace(settings, generations=None)
         solution = solve(loaded.encoding, settings)
     except Exception as error:  # reported, not fatal to the sweep
-        return Row(case, binding, fitness, seed, False, 0.0, None, 0, 0.0, "", f"{type(error).__name__}: {error}")
+        why = f"{type(error).__name__}: {error}"
+        return Row(case, binding, fitness, seed, False, 0.0, None, 0, 0.0, "", why, local)
     r = solution.result
     verdict = ""
     if solution.confirmed and pddl:
@@ -102,6 +121,7 @@ def run(job: tuple[str, str, str, int, float]) -> Row:
         r.evaluations,
         r.evaluations / r.seconds if r.seconds > 0 else 0.0,
         verdict,
+        local=local,
     )
 
 
@@ -115,13 +135,18 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=20.0)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES))
+    ap.add_argument(
+        "--bindings", nargs="+", choices=["paper", "applicable", "default"], default=["paper", "applicable"]
+    )
+    ap.add_argument("--local-search", nargs="+", type=int, default=[0], metavar="N", help="budgets (0: none)")
     ap.add_argument("--out", default="benchmarks/results/binding", metavar="DIR")
     args = ap.parse_args()
     jobs = [
-        (case, binding, fitness, seed, args.time_limit)
+        (case, binding, fitness, seed, args.time_limit, local)
         for case in args.cases
         for fitness in CASES[case][3]
-        for binding in ("paper", "applicable")
+        for binding in args.bindings
+        for local in args.local_search
         for seed in range(args.seeds)
     ]
     out = Path(args.out)
@@ -136,33 +161,41 @@ def main() -> int:
             writer.writerow(asdict(row))
             log.flush()
             state = "solved" if row.solved else ("ERROR " + row.error if row.error else "unsolved")
-            print(f"[{i}/{len(jobs)}] {row.case} {row.binding} {row.fitness} seed {row.seed}: {state}"
+            print(f"[{i}/{len(jobs)}] {row.case} {row.binding} {row.fitness} ls{row.local} seed {row.seed}: {state}"
                   f" {row.seconds:.2f} s {row.val}", file=sys.stderr, flush=True)  # fmt: skip
     lines = [
-        f"`python benchmarks/binding.py --seeds {args.seeds} --time-limit {args.time_limit:g} --jobs {args.jobs}`"
+        f"`python benchmarks/binding.py --seeds {args.seeds} --time-limit {args.time_limit:g} --jobs {args.jobs}"
+        f" --cases {' '.join(repr(c) if ' ' in c else c for c in args.cases)} --bindings {' '.join(args.bindings)}"
+        f" --local-search {' '.join(map(str, args.local_search))}`"
         f" — {len(jobs)} runs in {time.perf_counter() - start:.0f} s; one island per run, the domain's"
         " recommended settings, no generation cap, each run stopped at its first plan.",
         "",
-        "| case | fitness | binding | solved | median s to first plan | median first length | median evals/s | VAL |",
-        "|---|---|---|---|---|---|---|---|",
+        "| case | fitness | binding | local search | solved | median s to first plan | median first length"
+        " | median evals/s | VAL |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    groups: dict[tuple[str, str, str], list[Row]] = {}
+    groups: dict[tuple[str, str, str, int], list[Row]] = {}
     for row in rows:
-        groups.setdefault((row.case, row.fitness, row.binding), []).append(row)
-    for (case, fitness, binding), rs in groups.items():
+        groups.setdefault((row.case, row.fitness, row.binding, row.local), []).append(row)
+    for (case, fitness, binding, local), rs in groups.items():
         ok = [r for r in rs if r.solved]
         checked = [r for r in ok if r.val]
         val = f"{sum(r.val == 'valid' for r in checked)}/{len(checked)}" if checked else "–"
         lines.append(
-            f"| {case} | {fitness} | {binding} | {len(ok)}/{len(rs)} | {_median([r.seconds for r in ok])}"
+            f"| {case} | {fitness} | {binding} | {local or 'off'} | {len(ok)}/{len(rs)}"
+            f" | {_median([r.seconds for r in ok])}"
             f" | {_median([float(r.length) for r in ok if r.length is not None], 0)}"
             f" | {_median([r.evals_per_second for r in rs], 0)} | {val} |"
         )
     errors = [r for r in rows if r.error]
     if errors:
-        lines += ["", "Errors:", *(f"- {r.case} {r.binding} {r.fitness} seed {r.seed}: {r.error}" for r in errors)]
+        lines += [
+            "",
+            "Errors:",
+            *(f"- {r.case} {r.binding} {r.fitness} ls{r.local} seed {r.seed}: {r.error}" for r in errors),
+        ]
     text = "\n".join(lines) + "\n"
-    (out / "binding.md").write_text(text)
+    (out / f"{out.name}.md").write_text(text)
     print(text)
     return 1 if any(r.val.startswith("invalid") for r in rows) else 0
 

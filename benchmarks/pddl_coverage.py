@@ -28,6 +28,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from sinergy.check.val import val_validate
+from sinergy.gp.fitness import FITNESS
 from sinergy.gp.settings import Settings
 from sinergy.io.instances import find_shared
 from sinergy.model.plan import format_plan
@@ -51,10 +52,11 @@ class Run:
     error: str = ""
     binding: str = "paper"
     val: str = ""  # VAL: "valid", "invalid: ...", "" (no plan)
+    local: int = 0  # the local search budget (Settings.local_search)
 
     @property
     def config(self) -> str:
-        return f"{self.fitness} {self.binding}"
+        return f"{self.fitness} {self.binding} ls{self.local}"
 
 
 def instances(root: Path, domains: list[str] | None, first: int | None) -> list[tuple[str, Path, Path]]:
@@ -93,17 +95,19 @@ def independent_check(domain: Path, problem: Path, plan_text: str) -> str:
     return "valid" if result.status.name == "VALID" else f"invalid: {result.reason}"
 
 
-def run_one(job: tuple[str, str, str, str, str, int, float, str | None]) -> Run:
-    name, domain_file, problem_file, fitness, binding, seed, limit, encoding = job
+def run_one(job: tuple[str, str, str, str, str, int, float, str | None, int]) -> Run:
+    name, domain_file, problem_file, fitness, binding, seed, limit, encoding, local = job
     problem_name = Path(problem_file).name
     try:
         loaded = load(domain_file, problem_file, encoding=encoding, binding=binding)
         task = loaded.task
-        settings = Settings(seed=seed, time_limit=limit, stop_at_first=True, generations=None, fitness=fitness)
+        settings = Settings(
+            seed=seed, time_limit=limit, stop_at_first=True, generations=None, fitness=fitness, local_search=local
+        )
         solution = solve(loaded.encoding, settings)
     except Exception as error:  # a failing run is reported, not fatal to the sweep
         why = f"{type(error).__name__}: {error}"
-        return Run(name, problem_name, fitness, seed, False, 0.0, None, None, 0, 0, "", why, binding)
+        return Run(name, problem_name, fitness, seed, False, 0.0, None, None, 0, 0, "", why, binding, local=local)
     r = solution.result
     independent = val = ""
     if solution.confirmed:
@@ -125,6 +129,7 @@ def run_one(job: tuple[str, str, str, str, str, int, float, str | None]) -> Run:
         independent,
         binding=binding,
         val=val,
+        local=local,
     )
 
 
@@ -149,9 +154,17 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--first", type=int, default=None, help="only the first N problems of each domain")
     ap.add_argument("--domains", nargs="+")
-    ap.add_argument("--fitness", nargs="+", default=["goals"], choices=["goals", "hadd", "hff"])
+    ap.add_argument("--fitness", nargs="+", default=[Settings().fitness], choices=list(FITNESS))
     ap.add_argument("--binding", nargs="+", default=["applicable"], choices=["paper", "applicable"])
     ap.add_argument("--encoding", default=None)
+    ap.add_argument(
+        "--local-search",
+        nargs="+",
+        type=int,
+        default=[Settings().local_search],
+        metavar="N",
+        help="local search budgets (0: none; default %(default)s)",
+    )
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--out", default=None, metavar="DIR", help="write runs.csv (as runs end) and coverage.md")
     ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
@@ -163,13 +176,16 @@ def main() -> int:
     root = shared / "ipc"
     todo = instances(root, args.domains, args.first)
     jobs = [
-        (name, str(dom), str(prob), fit, binding, seed, args.time_limit, args.encoding)
+        (name, str(dom), str(prob), fit, binding, seed, args.time_limit, args.encoding, local)
         for name, dom, prob in todo
         for fit in args.fitness
         for binding in args.binding
+        for local in args.local_search
         for seed in range(args.seeds)
     ]
-    configs = [f"{fit} {binding}" for fit in args.fitness for binding in args.binding]
+    configs = [
+        f"{fit} {binding} ls{local}" for fit in args.fitness for binding in args.binding for local in args.local_search
+    ]
     print(
         f"# {len(todo)} instances x {len(configs)} configurations x {args.seeds} seeds = {len(jobs)} runs,"
         f" {args.time_limit:g} s each at most, {args.workers} workers",
@@ -188,8 +204,8 @@ def main() -> int:
             with path.open() as f:
                 for row in csv.DictReader(f):
                     runs.append(_run_of_row(row))
-            done = {(r.domain, r.problem, r.fitness, r.binding, r.seed) for r in runs}
-            jobs = [j for j in jobs if (j[0], Path(j[2]).name, j[3], j[4], j[5]) not in done]
+            done = {(r.domain, r.problem, r.fitness, r.binding, r.local, r.seed) for r in runs}
+            jobs = [j for j in jobs if (j[0], Path(j[2]).name, j[3], j[4], j[8], j[5]) not in done]
         fresh = not (args.resume and path.exists())
         log = path.open("w" if fresh else "a", newline="")
         writer = csv.DictWriter(log, fieldnames=[f.name for f in fields(Run)])
@@ -212,7 +228,8 @@ def main() -> int:
     lines = [
         f"`python benchmarks/pddl_coverage.py --time-limit {args.time_limit:g} --seeds {args.seeds}"
         + (f" --first {args.first}" if args.first else "")
-        + f" --fitness {' '.join(args.fitness)} --binding {' '.join(args.binding)}`"
+        + f" --fitness {' '.join(args.fitness)} --binding {' '.join(args.binding)}"
+        + f" --local-search {' '.join(map(str, args.local_search))}`"
         + f" — {len(jobs)} runs in {time.time() - start:.0f} s, {args.workers} workers",
         "",
         "| domain | problem | fitness binding | solved | median s to first plan | median length"
@@ -287,6 +304,7 @@ def _run_of_row(row: dict[str, str]) -> Run:
         row["error"],
         row.get("binding") or "paper",
         row.get("val") or "",
+        int(row.get("local") or 0),
     )
 
 

@@ -30,7 +30,10 @@ def test_functions_and_terminals_of_briefcase(fig3):
     names = sorted(fig3.operators[c].name for c in fig3.functions)
     assert names == ["move-briefcase", "put-in", "take-out"]
     assert fig3.op_terminals == []  # no 0-ary operator in the briefcase domain
-    assert {op.name: op.arity for op in fig3.operators} == {"move-briefcase": 2, "put-in": 2, "take-out": 1}
+    real = fig3.operators[: fig3.n_real_ops]
+    assert {op.name: op.arity for op in real} == {"move-briefcase": 2, "put-in": 2, "take-out": 1}
+    # prog2 is there to sequence what local search writes back, but random programs do not grow it
+    assert fig3.operators[fig3.sequence].name == "prog2" and fig3.sequence not in fig3.functions
 
 
 TABLE3 = {

@@ -66,7 +66,7 @@ def test_a_failed_refinement_makes_the_level_above_replan_from_the_current_state
     # re-plans from there, and the plan ends valid
     from sinergy.domains.brnp import hierarchy
 
-    for key, value in (("generations", 2), ("population", 6), ("after_first", 0)):
+    for key, value in (("generations", 2), ("population", 6), ("after_first", 0), ("local_search", 0)):
         monkeypatch.setitem(hierarchy.base.settings, key, value)
     text = "R...........\no1 at 11 0 to 0 0\n"
     task = _task(tmp_path, text)

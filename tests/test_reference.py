@@ -115,7 +115,9 @@ def test_evolved_populations_agree_with_the_reference_from_scratch(config):
     enc = encoding_of(case, binding)
     ref = ReferenceSimulator(enc)
     seen = []
-    run = Run(enc, Settings(population=30, generations=6, seed=5, max_size=400))
+    # the reference measures the goals' own fitness; local search (on by default) writes
+    # programs back into the population, which are checked like the others
+    run = Run(enc, Settings(population=30, generations=6, seed=5, max_size=400, fitness="goals"))
     original = run.evaluate
 
     def spy(program, parent=None, shared=0):

@@ -54,6 +54,7 @@ _GP_FLAGS = (
     "mutation_rate",
     "elitism",
     "fitness",
+    "local_search",
 )
 """GP settings a domain may recommend (``Domain.settings``); a flag given on the command line wins."""
 
@@ -72,7 +73,14 @@ def _given(args: argparse.Namespace) -> dict[str, Any]:
     return {k: getattr(args, k, None) for k in _GP_FLAGS}
 
 
-PAPER = {"selection": "proportionate", "mutation_rate": 0.0, "population": 200, "generations": 1000}
+PAPER = {
+    "selection": "proportionate",
+    "mutation_rate": 0.0,
+    "population": 200,
+    "generations": 1000,
+    "local_search": 0,
+    "fitness": "goals",
+}
 """``--paper``: the paper's GP set-up (with its encoding and binding: :func:`_paper_encoding`)."""
 
 
@@ -346,8 +354,9 @@ def cmd_experiments(args: argparse.Namespace) -> int:
     if args.seeds < 1 or args.workers < 1:
         raise InputError("--seeds and --workers must be at least 1")
     # the paper's set-up by default: 200 individuals (the domains' recommended populations are
-    # for solving quickly, not for reproducing the tables), one island per run
-    paper = {"population": Settings().population}
+    # for solving quickly, not for reproducing the tables), one island per run, GP without local
+    # search (the tables measure the paper's system; --local-search N measures it with)
+    paper = {"population": Settings().population, "local_search": 0}
     given = {k: v for k, v in _given(args).items() if v is not None}
     settings = {**paper, **given, "time_limit": args.time_limit, "stop_at_first": args.stop_at_first}
     layered(settings)  # bad values fail here, before any run
@@ -489,6 +498,7 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         "mutation_rate": ("mutation probability", float),
         "elitism": ("best individuals kept", int),
         "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF relaxed-plan estimate", str),
+        "local_search": ("states each generation's hill-climb from the best program may evaluate, 0: none", int),
     }
     choices = {"selection": list(SELECTION), "fitness": list(FITNESS)}
     for name in names:

@@ -167,6 +167,7 @@ class SuccessorGenerator:
         rank = {p: i for i, p in enumerate(order)}
         self.producers: list[_Producer | None] = [None] * len(order)
         self.checks: list[list[_Producer]] = [[] for _ in order]
+
         # the producer of a step: a join (an atom of two arguments or more: few values once the
         # others are bound) before a unary atom (a type-like set), static before dynamic
         def rank_atom(a: tuple[Atom, list[tuple[str, int]]]) -> tuple[bool, bool]:

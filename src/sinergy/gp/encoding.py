@@ -138,15 +138,19 @@ class Encoding:
         if compose == "binary":
             entries += [(op, 2, turn) for op, k, turn in entries if k == 0]
         self.n_real_ops = len(entries)
+        # ``prog2`` is always there to sequence programs (local search writes the actions it
+        # finds after a program: sinergy.gp.local); a domain that does not name it does not
+        # grow random programs with it
+        hidden = [] if "prog2" in connectives else ["prog2"]
         entries += [
             (Operator(name, ("object",) * CONNECTIVES[name], _connective, len(entries) + i), CONNECTIVES[name], False)
-            for i, name in enumerate(connectives)
+            for i, name in enumerate([*connectives, *hidden])
         ]
         self.operators: list[Operator] = [op for op, _, _ in entries]
         self.n_ops = len(entries)
         self.arity: list[int] = [k for _, k, _ in entries]
         self.turn_bound: list[bool] = [turn for _, _, turn in entries]
-        self.functions: list[int] = [c for c, k in enumerate(self.arity) if k > 0]
+        self.functions: list[int] = [c for c, k in enumerate(self.arity) if k > 0 and c < len(entries) - len(hidden)]
         self.op_terminals: list[int] = [c for c, k in enumerate(self.arity) if k == 0]
         # the parameters that take their object from a GP argument, per code
         self.bound_params: list[tuple[str, ...]] = [
@@ -173,6 +177,8 @@ class Encoding:
             for c, ((op, _, turn), params) in enumerate(zip(entries, self.bound_params))
         ]
         self.code_of: dict[str, int] = {}
+        self.sequence = self.n_ops - len(hidden) if hidden else self.n_real_ops + list(connectives).index("prog2")
+        """The code of ``prog2``: ``(prog2 a b)`` runs ``a``, then ``b``."""
         self._codes_of: dict[str, list[int]] = {}
         for c, op in enumerate(self.operators):
             self.code_of.setdefault(op.name, c)

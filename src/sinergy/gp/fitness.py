@@ -21,8 +21,10 @@ __all__ = ["FITNESS", "WORST", "Fitness", "GoalEvaluator", "goal_counter"]
 WORST = float("inf")
 """The fitness of a program whose simulation raised."""
 
-FITNESS = ("goals", "hadd", "hff")
-"""The fitness functions (``--fitness``): the goals' own, or h_add / h_FF (PDDL domains)."""
+FITNESS = ("auto", "goals", "hadd", "hff")
+"""The fitness functions (``--fitness``): the goals' own, or h_add / h_FF (PDDL domains);
+``auto`` is h_FF for PDDL domains, the goals' own for Python ones
+(:func:`~sinergy.gp.heuristics.fitness_of`)."""
 
 
 class Fitness(Protocol):

@@ -25,13 +25,14 @@ from __future__ import annotations
 
 import heapq
 import itertools
+import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
 from ..compile.interpret import Interpreted
 from ..compile.task import GoalSet, Task
 from ..compile.world import FastWorld
-from ..errors import InputError
+from ..errors import InputError, SinergyWarning
 from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Variables, Visitor, conjuncts, nnf
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
 from .fitness import FITNESS, Fitness, GoalEvaluator
@@ -275,9 +276,15 @@ class RelaxedTask:
         self.free = [u for u, n in enumerate(self.n_pre) if n == 0]
 
     # -- the heuristics ----------------------------------------------------------------------
-    def h_add(self, facts: bytearray | bytes, goals: Sequence[int], *, ff: bool = False) -> float:
+    def h_add(
+        self, facts: bytearray | bytes, goals: Sequence[int], *, ff: bool = False, helpful: set[int] | None = None
+    ) -> float:
         """h_add (or, ``ff``, the size of the h_add relaxed plan: h_FF) of ``goals`` from ``facts``;
-        ``inf`` when some goal is unreachable under the relaxation."""
+        ``inf`` when some goal is unreachable under the relaxation.
+
+        ``helpful`` (with ``ff``): receives the facts the relaxed plan needs that an action
+        applicable in ``facts`` reaches (its first layer; Hoffmann & Nebel's helpful actions are
+        the actions that add one of them)."""
         open_goals = [g for g in goals if not facts[g]]
         if not open_goals:
             return 0.0
@@ -333,6 +340,8 @@ class RelaxedTask:
             u = best[f]
             chosen.add(units[u][0])
             stack.extend(units[u][1])
+            if helpful is not None and all(facts[g] for g in units[u][1]):
+                helpful.add(f)
         return float(len(chosen))
 
 
@@ -432,10 +441,31 @@ class HeuristicEvaluator:
             return 0.0, True
         return max(1.0, self._h(world.facts, self.goal)), False
 
+    def helpful(self, world: FastWorld) -> set[int]:
+        """The facts of h_FF's relaxed plan (for the positive goal atoms) that one applicable
+        action reaches: an action adding one of them is *helpful* (:mod:`sinergy.gp.local`).
+        Empty under h_add, and when the relaxation reaches no open goal."""
+        out: set[int] = set()
+        if self.ff:
+            positive = [f for _, _, fids in self.goal.groups for f in fids]
+            self.relaxed.h_add(world.facts, positive, ff=True, helpful=out)
+        return out
+
 
 def fitness_of(task: Task, kind: str = "goals") -> Fitness:
-    """The fitness ``kind`` (:data:`FITNESS`) of ``task``'s goal."""
+    """The fitness ``kind`` (:data:`FITNESS`) of ``task``'s goal. ``auto``: h_FF for a PDDL
+    domain (the goals' own, with a warning, when its relaxed task is too large), the goals' own
+    for a Python domain."""
     exact = GoalEvaluator(task.goal)
+    if kind == "auto":
+        if not all(isinstance(op.body, Interpreted) for op in task.operators):
+            return exact
+        try:
+            return HeuristicEvaluator(task, "hff", exact)
+        except InputError as error:
+            why = str(error).removeprefix("--fitness hadd/hff: ").replace("; use --fitness goals", "")
+            warnings.warn(f"no h_FF fitness: {why}; the goals' own fitness instead", SinergyWarning, stacklevel=2)
+            return exact
     if kind == "goals":
         return exact
     if kind not in FITNESS:

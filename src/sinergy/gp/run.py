@@ -30,6 +30,7 @@ from typing import Any
 
 from .encoding import Encoding
 from .fitness import WORST
+from .local import LocalSearch, timer
 from .programs import Program, ProgramTooLarge, depth, random_program, subtree_start
 from .selection import SELECTION, Key, _cumulative_weights, key_of
 from .settings import Settings
@@ -77,6 +78,7 @@ class Result:
     stopped: Stop
     history: list[GenerationStats] = field(default_factory=list)
     first_solution_seconds: float | None = None  # since the run started, when it was evaluated
+    local_search: dict[str, int] | None = None  # hill-climbs, improvements, states (None: no local search)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -94,6 +96,7 @@ class Result:
             "evaluations": self.evaluations,
             "seconds": round(self.seconds, 6),
             "stopped": self.stopped,
+            "local_search": self.local_search,
             "history": [asdict(s) for s in self.history],
         }
 
@@ -134,6 +137,13 @@ class Run:
         self.population: list[Program] = []
         self.evals: list[Evaluation] = []
         self.checkpoints: list[list[Checkpoint] | None] = []
+        # local search (sinergy.gp.local), and its counts
+        self.local = LocalSearch(encoding, self.simulator) if settings.local_search else None
+        self._climbed: set[int] = set()  # hashes of the final states already climbed from
+        self._shortened: Program | None = None  # the last best program redundant actions were removed from
+        self.local_climbs = 0  # hill-climbs made
+        self.local_improvements = 0  # ... that found a better state (a program written back)
+        self.local_evaluations = 0  # states they evaluated (also counted in ``evaluations``)
 
     # -- evaluation ------------------------------------------------------------------
     def evaluate(
@@ -181,14 +191,19 @@ class Run:
         s = self.settings
         depths = list(range(s.init_min_depth, s.init_max_depth + 1))
         out = []
+        # a tree past the size cap is abandoned while it grows: at twice the cap where operators
+        # take three GP arguments or more (a full tree of depth 10 over PDDL actions of arity 4
+        # has a million nodes, and growing the trees to abandon took 7 s of depot's first
+        # generation); at 100 caps for binary ones, which leaves the random stream of the
+        # paper's domains as it was
+        widest = max((self.encoding.arity[c] for c in self.encoding.functions), default=0)
+        give_up = (100 if widest <= 2 else 2) * s.max_size
         for i in range(s.population):
             d = depths[i % len(depths)]
-            # a tree far past the size cap is abandoned while it grows (the bound leaves the random
-            # stream of every tree up to 100 caps — all the paper's domains — as it was)
             full = (i // len(depths)) % 2 == 0
             prog: Program | None = None
             with contextlib.suppress(ProgramTooLarge):
-                prog = random_program(self.rng, self.encoding, d, full=full, give_up=100 * s.max_size)
+                prog = random_program(self.rng, self.encoding, d, full=full, give_up=give_up)
             while prog is None or len(prog) > s.max_size:
                 try:
                     prog = random_program(self.rng, self.encoding, s.init_min_depth, full=False, give_up=s.max_size)
@@ -284,6 +299,7 @@ class Run:
         evaluated = [self.evaluate(p) for p in self.population]
         self.evals = [e for e, _ in evaluated]
         self.checkpoints = [c for _, c in evaluated]
+        self._climb()
         self._record(self.population, self.evals)
 
     def advance(self, until: int, stop: Callable[[], bool] | None = None) -> Stop | None:
@@ -316,7 +332,65 @@ class Run:
             if bred is None:
                 return Stop.TIME_LIMIT
             self.population, self.evals, self.checkpoints = bred
+            self._climb()
             self._record(self.population, self.evals)
+
+    def _climb(self, tries: int = 4) -> None:
+        """Local search: hill-climb from the final state of the best program (of the first
+        ``tries`` by rank) whose state has not been climbed from; the program written back
+        replaces the worst of the population."""
+        local = self.local
+        if local is None:
+            return
+        if self.best is not None and self.best[2].solved:
+            self._shorten()
+            return
+        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
+        order = sorted(range(len(self.population)), key=keys.__getitem__)
+        world = self.simulator.world
+        for i in order[:tries]:
+            program, ev = self.population[i], self.evals[i]
+            if ev.solved or ev.raised:
+                return
+            self.simulator.evaluate(program)
+            state = hash(bytes(world.facts))
+            if state in self._climbed:
+                continue
+            self._climbed.add(state)
+            if len(self._climbed) > 100_000:
+                self._climbed.clear()
+            found, climb = local.improve(
+                program, self.settings.local_search, self.settings.max_size, timer(self._deadline)
+            )
+            if climb is None:
+                return
+            self.local_climbs += 1
+            self.local_evaluations += climb.evaluations
+            self.evaluations += climb.evaluations
+            if found is not None:
+                self.local_improvements += 1
+                if climb.solved:  # the plan it found, without its redundant actions
+                    found = local.shorten(found) or found
+                child, cps = self.evaluate(found)
+                worst = order[-1]
+                self.population[worst], self.evals[worst], self.checkpoints[worst] = found, child, cps
+            return
+
+    def _shorten(self) -> None:
+        """Redundant-action elimination on a new best solved program, written back (local search)."""
+        assert self.local is not None and self.best is not None
+        program = self.best[1]
+        if program is self._shortened:
+            return
+        self._shortened = program
+        shorter = self.local.shorten(program)
+        if shorter is None:
+            return
+        ev, cps = self.evaluate(shorter)
+        self._shortened = self.best[1] if self.best[1] is shorter else program
+        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
+        worst = max(range(len(self.population)), key=keys.__getitem__)
+        self.population[worst], self.evals[worst], self.checkpoints[worst] = shorter, ev, cps
 
     def emigrants(self, count: int) -> list[Program]:
         """Copies of the ``count`` best programs of the population (best first)."""
@@ -398,4 +472,15 @@ class Run:
             stopped=stopped,
             history=self.history,
             first_solution_seconds=self.first_solution_seconds,
+            local_search=self.local_stats(),
         )
+
+    def local_stats(self) -> dict[str, int] | None:
+        """The local search's counts (``--json``'s ``local_search``); None without one."""
+        if self.local is None:
+            return None
+        return {
+            "climbs": self.local_climbs,
+            "improvements": self.local_improvements,
+            "evaluations": self.local_evaluations,
+        }

@@ -71,8 +71,13 @@ class Settings:
     migration_interval: int = 10
     migrants: int = 2
     # fitness of PDDL problems: "goals" (unsatisfied goal atoms), "hadd" or "hff" (relaxed-plan
-    # estimates, sinergy.gp.heuristics); Python domains use their predicates' fitness functions
-    fitness: str = "goals"
+    # estimates, sinergy.gp.heuristics), "auto" (hff where the relaxed task can be built);
+    # Python domains use their predicates' fitness functions ("goals"; "auto" is that too)
+    fitness: str = "auto"
+    # local search (sinergy.gp.local): each generation, enforced hill-climbing from the final
+    # state of the best program not tried yet, at most this many states evaluated; the actions
+    # found are written back into the program (0: off, the paper's GP)
+    local_search: int = 500
 
     def __post_init__(self) -> None:
         checks = [
@@ -98,6 +103,7 @@ class Settings:
             (self.migrants >= 0, "migrants must not be negative"),
             (self.islands == 1 or self.migrants < self.population, "migrants must be fewer than the population"),
             (self.fitness in FITNESS, f"fitness must be one of {', '.join(FITNESS)}"),
+            (self.local_search >= 0, "local search budget must not be negative"),
         ]
         for ok, message in checks:
             if not ok:

@@ -32,6 +32,7 @@ class Report:
     emigrants: list[Program]
     history: list[GenerationStats]  # the generations since the last report
     first_solution: tuple[int, int, float] | None  # generation, length, seconds since the island started
+    local_search: dict[str, int] | None = None  # the island's local search counts so far (Run)
 
 
 class Island:
@@ -79,4 +80,5 @@ class Island:
             run.emigrants(self.settings.migrants),
             history,
             first,
+            run.local_stats(),
         )

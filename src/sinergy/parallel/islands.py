@@ -222,6 +222,10 @@ class _Merge:
         first = min(firsts, key=lambda f: (f[0][0], f[1]))[0] if firsts else None
         evaluations = sum(r.evaluations for r in reports)
         generations = max((r.generation for r in reports), default=0)
+        local: dict[str, int] | None = None
+        for r in reports:
+            if r.local_search is not None:
+                local = {k: (local or {}).get(k, 0) + v for k, v in r.local_search.items()}
         if not bests:
             empty = Evaluation(WORST, False, 0)
             return Result(False, [], empty, None, None, generations, evaluations, seconds, stopped, self.history)
@@ -238,6 +242,7 @@ class _Merge:
             stopped=stopped,
             history=self.history,
             first_solution_seconds=self.offset + first[2] if first else None,
+            local_search=local,
         )
 
 

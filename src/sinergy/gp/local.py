@@ -1,0 +1,380 @@
+"""Local search inside GP (memetic, Lamarckian): enforced hill-climbing from a program's plan,
+the actions it finds written back into the program.
+
+GP alone selects on fitness only, and where a plan needs several steps before any goal moves
+(load a package, drive, unload) the population has nothing to select on. So each generation
+(:meth:`sinergy.gp.run.Run`, ``Settings.local_search``) the best program whose final state has
+not been climbed from yet is taken from the population; from the point along its plan where
+the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at its best state),
+**enforced hill-climbing** (Hoffmann & Nebel's FF) looks for better states:
+
+* a breadth-first search over the states the applicable actions reach, up to the first state
+  whose fitness is lower, which becomes the new start; until every goal holds, or no better
+  state is found within the budget of state evaluations (``local_search``) of one such search
+  (a best-first search in its place found plans 2.6× longer on visitall);
+* when that does not reach the goal (a dead end, or a plateau wider than the budget: sokoban),
+  a greedy best-first search from the same start, which commits to no state, gets
+  :data:`BEST_FIRST` times the budget, and its way to the best state it saw is kept if that is
+  at least as good;
+* under h_FF (``--fitness hff``, and ``auto`` for PDDL) the children of *helpful* actions are
+  searched first (those that add a fact of the relaxed plan's first
+  layer: :meth:`HeuristicEvaluator.helpful`), and a state of equal h_FF with fewer open goals
+  counts as better (h_FF stays flat on a visitall robot's first moves into unvisited cells).
+
+The actions found are written back into the program as a subtree after it,
+``(prog2 PROGRAM (prog2 a1 (prog2 a2 …)))``, each action ``(op t_i t_j …)`` with the terminals
+``convert_to`` maps onto exactly its objects, so the program's plan is its old plan followed by
+them, under either binding (``prog2`` is in every encoding for this: :attr:`Encoding.sequence`).
+When the climb starts before the end of the plan, or the program would pass the size cap, the
+plan up to the start is written the same way instead (its applied steps only); past the cap,
+an unsolved climb is cut after its last improvement that fits, and a solved one is kept whole
+(a plan is never lost). The new program replaces the worst of the population, which inherits
+the steps through crossover. A program that reaches every goal is shortened by redundant-action
+elimination (:func:`eliminate`, Nakhost & Müller) before it joins the population, and so is
+every new best solving program. Everything is deterministic: the successors of a state come in
+the binding order of :mod:`sinergy.gp.binding`, from each type's first object.
+
+The applicable actions of a state come from each operator's :class:`~sinergy.gp.binding.Binding`:
+a PDDL action's lifted successor generator, a Python operator's ``candidates`` hook, or every
+instantiation of its parameters (at most :data:`PROBE_CAP` per operator and state). Encodings
+whose operators take an object from the turn (the paper's 2RNP) are not searched.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import time
+from collections import deque
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING
+
+from .binding import Binding
+from .encoding import Encoding
+from .fitness import WORST, Fitness, GoalEvaluator
+from .simulator import Simulator
+
+if TYPE_CHECKING:
+    from ..compile.task import Task
+
+__all__ = ["BEST_FIRST", "PROBE_CAP", "Climb", "LocalSearch", "eliminate"]
+
+PROBE_CAP = 4096
+"""The most instantiations tried per Python operator (without a ``candidates`` hook) and state."""
+
+BEST_FIRST = 10
+"""A best-first search after a hill-climb that did not reach the goal may evaluate this many
+times the hill-climb's budget."""
+
+Step = tuple[int, tuple[int, ...]]
+"""An action: (operator code, objects)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Climb:
+    """What one hill-climb found: the actions, and the fitness they reach (``solved``: every goal)."""
+
+    steps: list[Step]
+    fitness: float
+    solved: bool
+    evaluations: int
+    rounds: tuple[int, ...] = ()  # the number of steps after each improvement (each a better state)
+
+
+class LocalSearch:
+    """Enforced hill-climbing on the encoding's task, with the simulator's world and fitness."""
+
+    def __init__(self, encoding: Encoding, simulator: Simulator) -> None:
+        self.encoding = encoding
+        self.simulator = simulator
+        self.world = simulator.world
+        self.goal = simulator.goal
+        self.helpful: Callable[..., set[int]] | None = getattr(self.goal, "helpful", None)
+        if self.helpful is not None and not getattr(self.goal, "ff", False):
+            self.helpful = None
+        # under a relaxed-plan fitness, a state as good as the current one that has fewer open
+        # goals is better too (h_FF stays flat on visitall's first moves into unvisited cells)
+        exact = getattr(self.goal, "exact", None)
+        self.tie: Callable[..., tuple[float, bool]] | None = exact.evaluate if exact is not None else None
+        self.tie_goal: Fitness = exact if exact is not None else GoalEvaluator(encoding.task.goal)
+        task = encoding.task
+        self.enabled = encoding.turns is None
+        # one entry per operator code that writes an action: (code, binding or None, body)
+        self._ops: list[tuple[int, Binding | None, Callable[..., object]]] = []
+        # the binary composition's copy of a 0-ary operator is written as its leaf, which acts alike
+        self._leaf = {
+            code: encoding.op_terminals[[encoding.operators[c] for c in encoding.op_terminals].index(op)]
+            for code, op in enumerate(encoding.operators[: encoding.n_real_ops])
+            if not encoding.bound_params[code] and encoding.arity[code] == 2
+        }
+        for code in range(encoding.n_real_ops):
+            params = encoding.bound_params[code]
+            if code in self._leaf:
+                continue
+            op = encoding.operators[code]
+            binding = encoding.rebinding[code]
+            if binding is None and params:
+                binding = Binding(task, op, range(op.arity), limit=PROBE_CAP)
+            self._ops.append((code, binding, task.body(op)))
+
+    # -- the search ---------------------------------------------------------------------------
+    def _candidates(self, binding: Binding | None) -> Iterable[tuple[int, ...]]:
+        if binding is None:
+            return ((),)
+        start = tuple(lo for lo, _ in binding.ranges)
+        found = binding.candidates(self.world, start, fast=True)
+        if binding.generator is None and binding.hook is None:
+            found = itertools.islice(found, PROBE_CAP)
+        return list(found)
+
+    def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float]]:
+        """The actions applicable in state ``facts`` (after a plan costing ``cost``), each with the
+        state it leads to, in the binding order."""
+        world = self.world
+        out = []
+        for code, binding, body in self._ops:
+            world.reset(facts, cost)
+            for objects in self._candidates(binding):
+                if body(world, *objects) is True:
+                    out.append(((code, objects), bytes(world.facts), world.cost))
+                    world.reset(facts, cost)
+                elif world.changes:  # broke the contract: the simulator reports it, not this search
+                    world.reset(facts, cost)
+        return out
+
+    def climb(
+        self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
+    ) -> Climb:
+        """Enforced hill-climbing from ``facts`` (of ``fitness``): breadth-first from the current
+        state to the first better one, at most ``budget`` states evaluated for each; it goes on
+        from there until every goal holds, a search fails, or ``out_of_time()``."""
+        world, goal, tie = self.world, self.goal, self.tie
+        steps: list[Step] = []
+        rounds: list[int] = []
+        used = 0
+        solved = False
+        world.reset(facts, cost)
+        ties = tie(world)[0] if tie is not None else 0.0
+        while not solved:
+            found: tuple[bytes, float, list[Step], float, float, bool] | None = None
+            # breadth-first from the current state to the first better one, the children of
+            # helpful actions before the others
+            frontier: deque[tuple[bytes, float, list[Step]]] = deque([(facts, cost, [])])
+            later: deque[tuple[bytes, float, list[Step]]] = deque()
+            # each search its own: the way on may lead back through states an earlier one saw
+            # (hashes, not states: a search may see many large states)
+            seen = {hash(facts)}
+            spent = 0
+            while (frontier or later) and found is None and spent < budget:
+                if out_of_time is not None and out_of_time():
+                    break
+                state, c, path = frontier.popleft() if frontier else later.popleft()
+                successors = self.successors(state, c)
+                wanted: set[int] | None = None
+                if self.helpful is not None:
+                    world.reset(state, c)
+                    wanted = self.helpful(world)
+                for step, child, child_cost in successors:
+                    key = hash(child)
+                    if key in seen:
+                        continue
+                    seen.add(key)
+                    spent += 1
+                    world.reset(child, child_cost)
+                    h, ok = goal.evaluate(world)
+                    t = tie(world)[0] if tie is not None and h == fitness else ties
+                    if ok or h < fitness or (h == fitness and t < ties):
+                        found = (child, child_cost, [*path, step], h, t, ok)
+                        break
+                    if h != WORST:
+                        helps = wanted is None or any(child[f] for f in wanted)
+                        (frontier if helps else later).append((child, child_cost, [*path, step]))
+                    if spent >= budget:
+                        break
+            used += spent
+            if found is None:
+                break
+            facts, cost, path, fitness, ties, solved = found
+            if tie is not None and ties is not None:
+                world.reset(facts, cost)
+                ties = tie(world)[0]
+            steps += path
+            rounds.append(len(steps))
+        return Climb(steps, fitness, solved, used, tuple(rounds))
+
+    def best_first(
+        self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
+    ) -> Climb:
+        """Greedy best-first search from ``facts`` (lowest fitness first, then fewest open goals,
+        the children of helpful actions first, then in the order reached), which does not
+        commit to a state as hill-climbing does: the way to the best state it evaluates (every
+        goal holding, or ``budget`` states, or ``out_of_time()``, ends it)."""
+        world, goal, tie = self.world, self.goal, self.tie
+        world.reset(facts, cost)
+        ties = tie(world)[0] if tie is not None else 0.0
+        frontier: list[tuple[float, float, bool, int, bytes, float, list[Step]]] = [
+            (fitness, ties, False, 0, facts, cost, [])
+        ]
+        seen = {hash(facts)}
+        best: tuple[float, float, list[Step], bool] = (fitness, ties, [], False)
+        spent = 0
+        while frontier and spent < budget and not best[3]:
+            if out_of_time is not None and out_of_time():
+                break
+            *_, state, c, path = heapq.heappop(frontier)
+            wanted: set[int] | None = None
+            if self.helpful is not None:
+                world.reset(state, c)
+                wanted = self.helpful(world)
+            for step, child, child_cost in self.successors(state, c):
+                key = hash(child)
+                if key in seen:
+                    continue
+                seen.add(key)
+                spent += 1
+                world.reset(child, child_cost)
+                h, ok = goal.evaluate(world)
+                if h == WORST:
+                    continue
+                t = tie(world)[0] if tie is not None else 0.0
+                if ok or (h, t) < best[:2]:
+                    best = (h, t, [*path, step], ok)
+                    if ok:
+                        break
+                unhelpful = wanted is not None and not any(child[f] for f in wanted)
+                heapq.heappush(frontier, (h, t, unhelpful, spent, child, child_cost, [*path, step]))
+                if spent >= budget:
+                    break
+        h, _, steps, solved = best
+        return Climb(steps, h, solved, spent, (len(steps),) if steps else ())
+
+    def best_prefix(self, plan: Sequence[Step]) -> tuple[int, bytes, float, float, int]:
+        """Where along ``plan`` (from the initial state) the fitness is lowest, first such point:
+        (steps kept, state, cost, fitness, states evaluated)."""
+        world, goal, task = self.world, self.goal, self.encoding.task
+        world.reset()
+        best = (0, bytes(world.facts), world.cost, goal.evaluate(world)[0])
+        for i, (code, objects) in enumerate(plan, 1):
+            task.body(self.encoding.operators[code])(world, *objects)
+            f = goal.evaluate(world)[0]
+            if f < best[3]:
+                best = (i, bytes(world.facts), world.cost, f)
+        return (*best, len(plan) + 1)
+
+    # -- writing programs -----------------------------------------------------------------------
+    def action_program(self, step: Step) -> list[int]:
+        """The subtree of one action: its operator over the terminals of its objects."""
+        enc = self.encoding
+        code, objects = step
+        code = self._leaf.get(code, code)
+        params = enc.param_ranges[code]
+        leaves = [enc.terminal(o - lo) for (lo, _), o in zip(params, objects)]
+        if not params and enc.arity[code] == 1:  # the chain composition: (op t1)
+            leaves = [enc.terminal(0)]
+        return [*leaves, code]
+
+    def sequence(self, steps: Sequence[Step]) -> list[int]:
+        """The subtree running ``steps`` in order (``prog2`` between them)."""
+        out: list[int] = []
+        for step in steps:
+            out += self.action_program(step)
+        return out + [self.encoding.sequence] * (len(steps) - 1)
+
+    def written(
+        self, prefix: Sequence[int] | None, plan: Sequence[Step], climb: Climb, max_size: int
+    ) -> list[int] | None:
+        """The program that runs ``prefix`` (a program; None: the first steps of ``plan``) and then
+        the climb's steps: ``(prog2 PREFIX STEPS)``, else ``plan`` and the steps written as
+        one sequence. Past ``max_size``, the climb is cut after its last improvement that fits —
+        but for a climb that reaches every goal, which is kept whole (a plan is never lost)."""
+        seq = self.encoding.sequence
+        candidates: list[Sequence[Step]] = [climb.steps]
+        if not climb.solved:
+            candidates += [climb.steps[:r] for r in reversed(climb.rounds[:-1])]
+        for steps in candidates:
+            if prefix is not None:
+                out = [*prefix, *self.sequence(steps), seq]
+                if len(out) <= max_size:
+                    return out
+            out = self.sequence([*plan, *steps])
+            if len(out) <= max_size or (steps is climb.steps and climb.solved):
+                return out
+        return None
+
+    def improve(
+        self, program: Sequence[int], budget: int, max_size: int, out_of_time: Callable[[], bool] | None = None
+    ) -> tuple[list[int] | None, Climb | None]:
+        """Hill-climb from the best point of ``program``'s plan (:meth:`best_prefix`): the
+        program written back (:meth:`written`: the program followed by the steps found when the
+        best point is its end, else its plan up to there followed by them), or None when no
+        better state was found; and the climb (None for a program not searched)."""
+        if not self.enabled:
+            return None, None
+        plan = self.simulator.plan(program)
+        kept, facts, cost, fitness, used = self.best_prefix(plan)
+        climb = self.climb(facts, cost, fitness, budget, out_of_time)
+        if not climb.solved:
+            # hill-climbing stopped short (a dead end, or a plateau wider than its budget, as in
+            # sokoban): a best-first search from the same start, with BEST_FIRST times its
+            # budget, keeps every way open (sokoban p01-p03 solved from the initial state, where
+            # hill-climbing alone solved none)
+            wider = self.best_first(facts, cost, fitness, BEST_FIRST * budget, out_of_time)
+            used += climb.evaluations
+            climb = wider if wider.solved or (wider.steps and wider.fitness <= climb.fitness) else climb
+        climb = replace(climb, evaluations=climb.evaluations + used)
+        if not climb.steps:
+            return None, climb
+        whole = kept == len(plan)
+        return self.written(program if whole else None, plan[:kept], climb, max_size), climb
+
+    def shorten(self, program: Sequence[int]) -> list[int] | None:
+        """A solved program's plan with redundant actions removed (:func:`eliminate`), written
+        as one sequence; None when nothing could be removed."""
+        plan = self.simulator.plan(program)
+        task, ops = self.encoding.task, self.encoding.operators
+        kept = eliminate(task, [(task.body(ops[code]), objects) for code, objects in plan], self.tie_goal)
+        if kept is None or len(kept) == len(plan):
+            return None
+        return self.sequence([plan[i] for i in kept])
+
+
+def eliminate(
+    task: Task, steps: Sequence[tuple[Callable[..., object], tuple[int, ...]]], goal: Fitness
+) -> list[int] | None:
+    """Greedy action elimination (Nakhost and Müller, ICAPS 2010): drop a step, and the later
+    steps that no longer apply, whenever what is left still reaches the goal more cheaply;
+    repeat from the same place. The indexes of the steps kept; None when the plan does not
+    reach ``goal`` (a fitness whose ``solved`` decides)."""
+    world = task.world()
+
+    def run(skip: int, among: Sequence[int]) -> tuple[list[int], float] | None:
+        world.reset()
+        kept = []
+        for i in among:
+            body, objects = steps[i]
+            if i != skip and body(world, *objects) is True:
+                kept.append(i)
+        if not goal.evaluate(world)[1]:
+            return None
+        return kept, (world.cost if task.has_costs else float(len(kept)))
+
+    full = run(-1, range(len(steps)))
+    if full is None:
+        return None
+    kept, cost = full
+    i = 0
+    while i < len(kept):
+        found = run(kept[i], kept)
+        if found is not None and found[1] < cost:
+            kept, cost = found
+        else:
+            i += 1
+    return kept
+
+
+def timer(deadline: float | None) -> Callable[[], bool] | None:
+    """A check that ``deadline`` (a ``perf_counter`` time) has passed; None without one."""
+    if deadline is None:
+        return None
+    return lambda: time.perf_counter() >= deadline

@@ -1,0 +1,197 @@
+"""Local search inside GP (sinergy.gp.local): enforced hill-climbing from a program's final state,
+written back into the program; redundant-action elimination; the settings that turn it on."""
+
+from __future__ import annotations
+
+import json
+import random
+from pathlib import Path
+
+import pytest
+
+from sinergy.check.reference import ReferenceSimulator
+from sinergy.check.validate import validate_plan
+from sinergy.compile import compile_task
+from sinergy.gp.encoding import Encoding
+from sinergy.gp.fitness import GoalEvaluator
+from sinergy.gp.heuristics import HeuristicEvaluator
+from sinergy.gp.local import LocalSearch, eliminate
+from sinergy.gp.programs import random_program
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+from sinergy.gp.simulator import Simulator
+from sinergy.io.pddl import parse_domain_text, parse_problem_text
+from sinergy.solving.load import load
+
+from .conftest import shared_path
+
+DATA = Path(__file__).parent / "data"
+
+CORRIDOR = """
+(define (domain corridor) (:requirements :strips :typing)
+  (:types cell key)
+  (:predicates (at ?c - cell) (next ?a ?b - cell) (key-at ?k - key ?c - cell) (holding ?k - key)
+               (door ?c - cell) (open ?c - cell))
+  (:action go :parameters (?from ?to - cell)
+    :precondition (and (at ?from) (next ?from ?to) (not (door ?to)))
+    :effect (and (not (at ?from)) (at ?to)))
+  (:action pass :parameters (?from ?to - cell)
+    :precondition (and (at ?from) (next ?from ?to) (door ?to) (open ?to))
+    :effect (and (not (at ?from)) (at ?to)))
+  (:action take :parameters (?k - key ?c - cell)
+    :precondition (and (at ?c) (key-at ?k ?c))
+    :effect (and (not (key-at ?k ?c)) (holding ?k)))
+  (:action unlock :parameters (?k - key ?from ?to - cell)
+    :precondition (and (at ?from) (next ?from ?to) (holding ?k) (door ?to))
+    :effect (open ?to)))
+"""
+
+
+def corridor(n: int = 6, binding: str = "applicable") -> Encoding:
+    """A corridor c1 … cn with the key at c2 and a locked door at c(n-1); the goal is cn."""
+    cells = [f"c{i}" for i in range(1, n + 1)]
+    nxt = " ".join(f"(next {a} {b}) (next {b} {a})" for a, b in zip(cells, cells[1:]))
+    problem = parse_problem_text(
+        f"(define (problem p) (:domain corridor) (:objects {' '.join(cells)} - cell k - key)"
+        f" (:init (at c1) {nxt} (key-at k c2) (door c{n - 1})) (:goal (at c{n})))"
+    )
+    return Encoding(compile_task(parse_domain_text(CORRIDOR), problem), binding=binding)
+
+
+def search_on(enc: Encoding, fitness: str = "hff") -> LocalSearch:
+    return LocalSearch(enc, Simulator(enc, fitness=fitness))
+
+
+def test_hill_climbing_from_the_initial_state_solves_the_corridor_and_writes_it_back():
+    for binding in ("paper", "applicable"):
+        enc = corridor(binding=binding)
+        local = search_on(enc)
+        world = local.world
+        world.reset()
+        h, _ = local.goal.evaluate(world)
+        climb = local.climb(bytes(world.facts), 0.0, h, budget=200)
+        assert climb.solved and climb.fitness == 0
+        assert climb.rounds and climb.rounds[-1] == len(climb.steps)
+        names = [enc.action_text(code, objects) for code, objects in climb.steps]
+        assert names[:2] == ["(go c1 c2)", "(take k c2)"]
+        assert "(unlock k c4 c5)" in names and names[-1] == "(go c5 c6)"
+        # written as a program, the reference simulator runs exactly these steps and solves
+        program = local.sequence(climb.steps)
+        evaluation, plan, _ = ReferenceSimulator(enc).run(program)
+        assert evaluation.solved
+        assert [(c, o) for c, o in plan] == climb.steps
+
+
+@pytest.mark.parametrize("binding", ["paper", "applicable"])
+def test_a_program_written_back_runs_its_old_plan_then_the_steps_found(binding):
+    enc = corridor(8, binding)
+    local = search_on(enc)
+    ref = ReferenceSimulator(enc)
+    rng = random.Random(4)
+    checked = 0
+    for _ in range(40):
+        program = random_program(rng, enc, 5, full=False)
+        old_plan = local.simulator.plan(program)
+        found, climb = local.improve(program, budget=300, max_size=10_000)
+        if found is None:
+            continue
+        assert climb is not None and climb.steps
+        evaluation, plan, _ = ref.run(found)
+        kept = len(plan) - len(climb.steps)
+        # the plan is a prefix of the old plan (up to its best point), then the climb
+        assert 0 <= kept <= len(old_plan) and plan[:kept] == old_plan[:kept]
+        assert plan[kept:] == climb.steps
+        assert evaluation.solved == climb.solved
+        assert Simulator(enc, fitness="hff").evaluate(found).fitness == climb.fitness
+        checked += 1
+    assert checked >= 10
+
+
+def test_a_climb_past_the_size_cap_is_cut_after_an_improvement_unless_it_solves():
+    enc = corridor(12)
+    local = search_on(enc)
+    world = local.world
+    world.reset()
+    climb = local.climb(bytes(world.facts), 0.0, local.goal.evaluate(world)[0], budget=500)
+    assert climb.solved and len(climb.rounds) >= 3
+    whole = local.written(None, [], climb, max_size=10_000)
+    assert whole is not None
+    # a solved climb is kept whole whatever the cap: a plan is never lost
+    assert local.written(None, [], climb, max_size=5) == whole
+    unsolved = type(climb)(climb.steps, 1.0, False, climb.evaluations, climb.rounds)
+    cut = local.written(None, [], unsolved, max_size=len(whole) - 1)
+    assert cut is not None and len(cut) <= len(whole) - 1
+    assert len(ReferenceSimulator(enc).run(cut)[1]) in unsolved.rounds
+
+
+def test_redundant_actions_are_eliminated_and_the_plan_still_solves():
+    enc = corridor()
+    task = enc.task
+    code = {op.name: c for c, op in enumerate(enc.operators)}
+    o = task.object_id
+    plan = [
+        ("go", ("c1", "c2")), ("go", ("c2", "c1")), ("go", ("c1", "c2")), ("take", ("k", "c2")),
+        ("go", ("c2", "c3")), ("go", ("c3", "c4")), ("unlock", ("k", "c4", "c5")), ("pass", ("c4", "c5")),
+        ("go", ("c5", "c6")),
+    ]  # fmt: skip
+    steps = [(task.body(enc.operators[code[n]]), tuple(o[a] for a in args)) for n, args in plan]
+    kept = eliminate(task, steps, GoalEvaluator(task.goal))
+    assert kept is not None and [plan[i][0] for i in kept].count("go") == 4 and len(kept) == 7
+    assert eliminate(task, steps[:3], GoalEvaluator(task.goal)) is None  # does not reach the goal
+
+
+def test_helpful_facts_are_the_relaxed_plans_first_layer():
+    enc = corridor()
+    task = enc.task
+    goal = HeuristicEvaluator(task, "hff", GoalEvaluator(task.goal))
+    world = task.world()
+    at_c2 = task.fact_id(task.domain.predicates["at"], (task.object_id["c2"],))
+    # from c1 the only applicable action on the relaxed plan is the move to c2
+    assert goal.helpful(world) == {at_c2}
+    world.reset()
+    assert HeuristicEvaluator(task, "hadd", GoalEvaluator(task.goal)).helpful(world) == set()
+
+
+def test_runs_with_local_search_are_deterministic_and_solve_logistics():
+    domain = shared_path("ipc/logistics00/domain.pddl")
+    problem = shared_path("ipc/logistics00/probLOGISTICS-4-0.pddl")
+    loaded = load(str(domain), str(problem))
+    settings = Settings(population=40, generations=6, seed=2)
+    a = Run(loaded.encoding, settings).run()
+    b = Run(loaded.encoding, settings).run()
+    assert a.program == b.program and a.evaluations == b.evaluations
+    assert a.solved and a.local_search is not None and a.local_search["improvements"] >= 1
+    actions = Simulator(loaded.encoding).actions(a.program)
+    assert validate_plan(loaded.task, actions).valid
+    # without it, the same budget leaves logistics unsolved (GP alone has nothing to select on)
+    off = Run(loaded.encoding, Settings(population=40, generations=6, seed=2, local_search=0)).run()
+    assert not off.solved and off.local_search is None
+
+
+def test_a_user_python_domain_climbs_too():
+    loaded = load(str(DATA / "gripper_user.py"), str(DATA / "gripper-user-4.pddl"))
+    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding))
+    world = local.world
+    world.reset()
+    climb = local.climb(bytes(world.facts), 0.0, local.goal.evaluate(world)[0], budget=2000)
+    assert climb.solved
+    program = local.sequence(climb.steps)
+    assert Simulator(loaded.encoding).evaluate(program).solved
+
+
+def test_the_json_log_says_whether_local_search_ran_and_paper_turns_it_off(run_cli, tmp_path):
+    domain = str(shared_path("ipc/gripper/domain.pddl"))
+    problem = str(shared_path("ipc/gripper/prob01.pddl"))
+    log = tmp_path / "run.json"
+    code, out, _ = run_cli("solve", domain, problem, "--generations", "5", "--json", str(log), "--no-progress")
+    assert code == 0
+    data = json.loads(log.read_text())
+    assert data["settings"]["local_search"] == Settings().local_search > 0
+    assert data["settings"]["fitness"] == "auto"
+    assert set(data["local_search"]) == {"climbs", "improvements", "evaluations"}
+    code, out, _ = run_cli(
+        "solve", domain, problem, "--paper", "--generations", "2", "--json", str(log), "--no-progress"
+    )
+    data = json.loads(log.read_text())
+    assert data["settings"]["local_search"] == 0 and data["settings"]["fitness"] == "goals"
+    assert data["local_search"] is None
