@@ -63,7 +63,9 @@ def load(name: str, binding: str = "paper") -> tuple[Encoding, Settings]:
     else:
         domain = load_domain(domain_arg)
     enc = make_encoding(compile_task(domain, load_instance(problem_arg, domain)), binding=binding)
-    return enc, Settings(**{**domain.settings, "seed": 0})
+    # GP alone, with the goals' own fitness: what is measured is the simulator and the GP's
+    # evaluation machinery (local search and h_FF evaluate states, not programs)
+    return enc, Settings(**{**domain.settings, "seed": 0, "local_search": 0, "fitness": "goals"})
 
 
 def sample(enc: Encoding, settings: Settings) -> list[list[int]]:

@@ -274,6 +274,15 @@ class RelaxedTask:
             for f in pre:
                 self.consumers.setdefault(f, []).append(u)
         self.free = [u for u, n in enumerate(self.n_pre) if n == 0]
+        # the hot loop's tables, indexed by fact id and by unit (lists, not dicts)
+        n_facts = len(self.task.init)
+        self._consumers: list[tuple[int, ...]] = [()] * n_facts
+        for f, us in self.consumers.items():
+            self._consumers[f] = tuple(us)
+        self._consumed = list(self.consumers)  # the facts some unit needs, in the order first needed
+        self._adds = [adds for _, _, adds in self.units]
+        self._pres = [pre for _, pre, _ in self.units]
+        self._action = [a for a, _, _ in self.units]
 
     # -- the heuristics ----------------------------------------------------------------------
     def h_add(
@@ -284,63 +293,79 @@ class RelaxedTask:
 
         ``helpful`` (with ``ff``): receives the facts the relaxed plan needs that an action
         applicable in ``facts`` reaches (its first layer; Hoffmann & Nebel's helpful actions are
-        the actions that add one of them)."""
+        the actions that add one of them).
+
+        Dijkstra over facts from those of ``facts``: a unit's cost is the sum of its
+        preconditions' costs plus one, a fact's the cheapest unit adding it (written out in one
+        loop, without helper calls: it is the run's hot loop under ``--fitness hff``)."""
         open_goals = [g for g in goals if not facts[g]]
         if not open_goals:
             return 0.0
-        cost: dict[int, float] = {}
-        best: dict[int, int] = {}  # fact -> the unit that reached it cheapest
+        n_facts = len(self._consumers)
+        cost = [_INF] * n_facts
+        best = [-1] * n_facts  # fact -> the unit that reached it cheapest
         heap: list[tuple[float, int]] = []
-        left = list(self.n_pre)
-        units = self.units
-        consumers = self.consumers
-        unit_cost = [0.0] * len(units)
+        push, pop = heapq.heappush, heapq.heappop
+        left = self.n_pre[:]
+        adds_of = self._adds
+        consumers = self._consumers
+        unit_cost = [0.0] * len(left)
         for u in self.free:
-            for f in units[u][2]:
-                if not facts[f] and cost.get(f, _INF) > 1.0:
-                    cost[f] = 1.0
-                    best[f] = u
-                    heapq.heappush(heap, (1.0, f))
-
-        def reach(f: int, c: float) -> None:
-            for u in consumers.get(f, ()):
+            for g in adds_of[u]:
+                if not facts[g] and cost[g] > 1.0:
+                    cost[g] = 1.0
+                    best[g] = u
+                    push(heap, (1.0, g))
+        for f in self._consumed:
+            if facts[f]:
+                for u in consumers[f]:
+                    left[u] -= 1
+                    if left[u] == 0:
+                        cu = unit_cost[u] + 1.0
+                        for g in adds_of[u]:
+                            if not facts[g] and cu < cost[g]:
+                                cost[g] = cu
+                                best[g] = u
+                                push(heap, (cu, g))
+        wanted = bytearray(n_facts)
+        for g in open_goals:
+            wanted[g] = 1
+        remaining = sum(wanted)
+        done = bytearray(n_facts)
+        while heap and remaining:
+            c, f = pop(heap)
+            if done[f] or c > cost[f]:
+                continue
+            done[f] = 1
+            if wanted[f]:
+                remaining -= 1
+            for u in consumers[f]:
                 left[u] -= 1
                 unit_cost[u] += c
                 if left[u] == 0:
                     cu = unit_cost[u] + 1.0
-                    for g in units[u][2]:
-                        if not facts[g] and cu < cost.get(g, _INF):
+                    for g in adds_of[u]:
+                        if not facts[g] and cu < cost[g]:
                             cost[g] = cu
                             best[g] = u
-                            heapq.heappush(heap, (cu, g))
-
-        for f in [f for f in consumers if facts[f]]:
-            reach(f, 0.0)
-        remaining = set(open_goals)
-        done: set[int] = set()
-        while heap and remaining:
-            c, f = heapq.heappop(heap)
-            if f in done or c > cost[f]:
-                continue
-            done.add(f)
-            remaining.discard(f)
-            reach(f, c)
+                            push(heap, (cu, g))
         if remaining:
             return _INF
         if not ff:
             return sum(cost[g] for g in open_goals)
+        pres, action = self._pres, self._action
         chosen: set[int] = set()
         stack = list(open_goals)
-        seen: set[int] = set()
+        seen = bytearray(n_facts)
         while stack:
             f = stack.pop()
-            if f in seen or facts[f]:
+            if seen[f] or facts[f]:
                 continue
-            seen.add(f)
+            seen[f] = 1
             u = best[f]
-            chosen.add(units[u][0])
-            stack.extend(units[u][1])
-            if helpful is not None and all(facts[g] for g in units[u][1]):
+            chosen.add(action[u])
+            stack.extend(pres[u])
+            if helpful is not None and all(facts[g] for g in pres[u]):
                 helpful.add(f)
         return float(len(chosen))
 
