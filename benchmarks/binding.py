@@ -125,6 +125,24 @@ def run(job: tuple[str, str, str, int, float, int]) -> Row:
     )
 
 
+def _row(r: dict[str, str]) -> Row:
+    """A row of runs.csv read back."""
+    return Row(
+        r["case"],
+        r["binding"],
+        r["fitness"],
+        int(r["seed"]),
+        r["solved"] == "True",
+        float(r["seconds"]),
+        int(r["length"]) if r["length"] not in ("", "None") else None,
+        int(r["evaluations"]),
+        float(r["evals_per_second"]),
+        r["val"],
+        r["error"],
+        int(r.get("local") or 0),
+    )
+
+
 def _median(xs: list[float], digits: int = 2) -> str:
     return f"{statistics.median(xs):.{digits}f}" if xs else "–"
 
@@ -140,6 +158,7 @@ def main() -> int:
     )
     ap.add_argument("--local-search", nargs="+", type=int, default=[0], metavar="N", help="budgets (0: none)")
     ap.add_argument("--out", default="benchmarks/results/binding", metavar="DIR")
+    ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
     args = ap.parse_args()
     jobs = [
         (case, binding, fitness, seed, args.time_limit, local)
@@ -153,9 +172,22 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
     rows: list[Row] = []
-    with (out / "runs.csv").open("w", newline="") as log, ProcessPoolExecutor(args.jobs) as pool:
+    path = out / "runs.csv"
+    resumed = args.resume and path.exists()
+    if resumed:  # the runs already made (of the cases asked for), as rows; only the others run
+        with path.open() as f:
+            rows = [_row(r) for r in csv.DictReader(f) if r["case"] in args.cases]
+        done = {(r.case, r.fitness, r.seed, r.local): r.binding for r in rows}
+
+        def finished(job: tuple[str, str, str, int, float, int]) -> bool:
+            binding = done.get((job[0], job[2], job[3], job[5]))
+            return binding is not None and job[1] in ("default", binding)
+
+        jobs = [j for j in jobs if not finished(j)]
+    with path.open("a" if resumed else "w", newline="") as log, ProcessPoolExecutor(args.jobs) as pool:
         writer = csv.DictWriter(log, fieldnames=[f.name for f in fields(Row)])
-        writer.writeheader()
+        if not resumed:
+            writer.writeheader()
         for i, row in enumerate(pool.map(run, jobs), 1):
             rows.append(row)
             writer.writerow(asdict(row))

@@ -195,3 +195,20 @@ def test_the_json_log_says_whether_local_search_ran_and_paper_turns_it_off(run_c
     data = json.loads(log.read_text())
     assert data["settings"]["local_search"] == 0 and data["settings"]["fitness"] == "goals"
     assert data["local_search"] is None
+
+
+def test_auto_fitness_is_hff_for_pddl_goals_for_python_and_falls_back_with_a_warning(fig3, monkeypatch):
+    from sinergy.errors import SinergyWarning
+    from sinergy.gp import heuristics
+    from sinergy.gp.heuristics import fitness_of
+
+    enc = corridor()
+    found = fitness_of(enc.task, "auto")
+    assert isinstance(found, HeuristicEvaluator) and found.ff
+    assert isinstance(fitness_of(fig3.task, "auto"), GoalEvaluator)  # a Python domain: its own fitness
+    monkeypatch.setattr(heuristics, "MAX_BINDINGS", 1)  # the relaxed task is "too large"
+    with pytest.warns(SinergyWarning, match="no h_FF fitness: .*the goals' own fitness instead"):
+        fallback = fitness_of(enc.task, "auto")
+    assert isinstance(fallback, GoalEvaluator)
+    with pytest.raises(Exception, match="passes"):
+        fitness_of(enc.task, "hff")  # asked for by name: refused, not replaced

@@ -139,23 +139,30 @@ class SuccessorGenerator:
                     args.append(("const", task.object_id[a]))
             else:
                 (atoms if any(k == "var" for k, _ in args) else ground).append((atom, args))
-        # the join order: next, a parameter some atom produces from bound ones (static atoms
-        # first), else the one with the fewest objects
+        # the join order: next, a parameter some atom of two arguments or more produces from
+        # bound ones (a join: few values; static atoms first); else the parameter with the fewest
+        # values expected — a unary atom's facts (static: counted; dynamic: as many as hold in
+        # the initial state), else its objects. (Ranking any producer over an unproduced
+        # parameter put 2RNP's ``(free ?to)`` — ten thousand free cells — before ``?r``, two
+        # robots: 12 ms per refused call on a 100x100 grid.)
+        sizes = self._relation_sizes(task, atoms)
         order: list[int] = []
         bound: set[int] = set()
         while len(order) < len(names):
-            best: tuple[tuple[int, int, int, int], int] | None = None
+            best: tuple[tuple[int, int, int], int] | None = None
             for p in range(len(names)):
                 if p in bound:
                     continue
-                joined, produced, static = 0, 0, 0
-                for atom, args in atoms:
+                joined, static, expected = 0, 0, len(self.ranges[p])
+                for i, (atom, args) in enumerate(atoms):
                     params = [v for k, v in args if k == "var"]
                     if params.count(p) == 1 and all(q in bound for q in params if q != p):
-                        produced = 1
-                        joined = max(joined, int(len(args) >= 2))  # a join with bound parameters
-                        static = max(static, int(task.domain.predicates[atom.predicate].static))
-                score = (joined, produced, static, -len(self.ranges[p]))
+                        is_static = int(task.domain.predicates[atom.predicate].static)
+                        if len(args) >= 2:  # a join with bound parameters (or constants)
+                            joined, static = 1, max(static if joined else 0, is_static)
+                        elif not joined:
+                            expected = min(expected, sizes[i])
+                score = (joined, static, -expected)
                 if best is None or score > best[0]:
                     best = (score, p)
             assert best is not None
@@ -183,6 +190,23 @@ class SuccessorGenerator:
             else:
                 self.checks[step].append(_Producer(task, atom, args, None))
         self._ground = [_Producer(task, atom, args, None) for atom, args in ground]
+
+    @staticmethod
+    def _relation_sizes(task: Task, atoms: list[tuple[Atom, list[tuple[str, int]]]]) -> list[int]:
+        """Per unary atom, how many facts its predicate has: static ones counted, dynamic ones as
+        many as hold in the initial state (an estimate of how many values it produces)."""
+        out = []
+        for atom, args in atoms:
+            if len(args) >= 2:
+                out.append(0)  # not needed: such an atom produces as a join
+                continue
+            predicate = task.domain.predicates[atom.predicate]
+            layout = task.layout(predicate)
+            if predicate.static:
+                out.append(sum(1 for f in task.static_facts if layout.offset <= f < layout.offset + layout.size))
+            else:
+                out.append(sum(task.init[layout.offset : layout.offset + layout.size]))
+        return out
 
     def candidates(self, facts: bytes | bytearray, start: Sequence[int]) -> Iterator[tuple[int, ...]]:
         """The instantiations (in parameter order) that satisfy the positive atoms in ``facts``,
