@@ -2,7 +2,7 @@
 optimisation gains on its own, side by side in one run.
 
     python benchmarks/speed.py [--repeats 5] [--generations 20] [--instances BP-7 RNP-8 ...]
-        [--parallel-seconds 60] [--binding paper|applicable] [--out FILE.md]
+        [--parallel-seconds 60] [--binding paper applicable] [--out FILE.md]
 
 Per instance, one process, one core:
 
@@ -133,14 +133,17 @@ def main() -> None:
     ap.add_argument("--out", type=Path, help="also write the tables to this markdown file")
     ap.add_argument(
         "--binding",
+        nargs="+",
         choices=["paper", "applicable"],
-        default="paper",
-        help="argument binding of every instance (default %(default)s, what speed.md measures)",
+        default=["paper"],
+        help="argument bindings, each instance measured under each, side by side (default paper; the workers"
+        " comparison uses the first)",
     )
     args = ap.parse_args()
     sim_rows, gp_rows, par_rows = [], [], []
-    for name in args.instances:
-        enc, settings = load(name, args.binding)
+    for name, binding in [(n, b) for n in args.instances for b in args.binding]:
+        enc, settings = load(name, binding)
+        label = name if len(args.binding) == 1 else f"{name} ({binding})"
         programs = sample(enc, settings)
         calls = sum(calls_of(enc, p) for p in programs)
         fast_t, plain_t = [], []
@@ -156,7 +159,7 @@ def main() -> None:
         plain = calls / median(plain_t)
         ref = median(ref_rates)
         sim_rows.append(
-            f"| {name} | {len(programs)} | {calls / len(programs):.0f} | {applied / calls:.0%} | {fast:,.0f} |"
+            f"| {label} | {len(programs)} | {calls / len(programs):.0f} | {applied / calls:.0%} | {fast:,.0f} |"
             f" {applied / median(fast_t):,.0f} | {len(programs) / median(fast_t):,.0f} | {plain:,.0f} | {ref:,.0f}"
             f" | {fast / ref:.1f}× | {fast / plain:.2f}× |"
         )
@@ -171,24 +174,24 @@ def main() -> None:
         times: dict[str, list[float]] = {k: [] for k in configs}
         evals: dict[str, int] = {}
         for _ in range(args.repeats):
-            for label, (s, compiled) in configs.items():
+            for config, (s, compiled) in configs.items():
                 secs, ev, gens = gp_run(enc, s, compiled)
-                times[label].append(secs)
-                evals[label] = ev
+                times[config].append(secs)
+                evals[config] = ev
         base = median(times["all"])
         cells = [f"{evals['all'] / base:,.0f} evals/s, {base / args.generations * 1000:.1f} ms/gen"]
-        for label in ("no cache", "no incremental", "plain bodies"):
-            cells.append(f"{median(times[label]) / base:.2f}×")
-        gp_rows.append(f"| {name} | " + " | ".join(cells) + " |")
+        for config in ("no cache", "no incremental", "plain bodies"):
+            cells.append(f"{median(times[config]) / base:.2f}×")
+        gp_rows.append(f"| {label} | " + " | ".join(cells) + " |")
         print(gp_rows[-1], flush=True)
     for name in args.parallel_instances if args.parallel_seconds else []:
-        enc, settings = load(name, args.binding)
+        enc, settings = load(name, args.binding[0])
         par_rows.append(f"| {name} | {settings.population} | {parallel(enc, settings, args.parallel_seconds)} |")
         print(par_rows[-1], flush=True)
     text = "\n".join(
         [
             f"`python benchmarks/speed.py --repeats {args.repeats} --generations {args.generations}"
-            f" --binding {args.binding}`"
+            f" --parallel-seconds {args.parallel_seconds:g} --binding {' '.join(args.binding)}`"
             f" (Python {sys.version.split()[0]}; medians over {args.repeats} repeats; one core)",
             "",
             "## Simulation of a generation-5 sample from the initial state",

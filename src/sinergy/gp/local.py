@@ -46,7 +46,7 @@ import heapq
 import itertools
 import time
 from collections import deque
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -143,13 +143,33 @@ class LocalSearch:
                     world.reset(facts, cost)
         return out
 
+    def _children(
+        self, state: bytes, cost: float, seen: set[int]
+    ) -> Iterator[tuple[Step, bytes, float, float, bool, bool]]:
+        """The children of ``state`` not in ``seen`` (hashes; they are added), each evaluated:
+        (action, child, its cost, fitness, every goal holds, reached by a helpful action). While
+        the caller holds one, the world is in that child's state."""
+        world, goal = self.world, self.goal
+        wanted: set[int] | None = None
+        if self.helpful is not None:
+            world.reset(state, cost)
+            wanted = self.helpful(world)
+        for step, child, child_cost in self.successors(state, cost):
+            key = hash(child)
+            if key in seen:
+                continue
+            seen.add(key)
+            world.reset(child, child_cost)
+            h, ok = goal.evaluate(world)
+            yield step, child, child_cost, h, ok, wanted is None or any(child[f] for f in wanted)
+
     def climb(
         self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
     ) -> Climb:
         """Enforced hill-climbing from ``facts`` (of ``fitness``): breadth-first from the current
         state to the first better one, at most ``budget`` states evaluated for each; it goes on
         from there until every goal holds, a search fails, or ``out_of_time()``."""
-        world, goal, tie = self.world, self.goal, self.tie
+        world, tie = self.world, self.tie
         steps: list[Step] = []
         rounds: list[int] = []
         used = 0
@@ -170,25 +190,13 @@ class LocalSearch:
                 if out_of_time is not None and out_of_time():
                     break
                 state, c, path = frontier.popleft() if frontier else later.popleft()
-                successors = self.successors(state, c)
-                wanted: set[int] | None = None
-                if self.helpful is not None:
-                    world.reset(state, c)
-                    wanted = self.helpful(world)
-                for step, child, child_cost in successors:
-                    key = hash(child)
-                    if key in seen:
-                        continue
-                    seen.add(key)
+                for step, child, child_cost, h, ok, helps in self._children(state, c, seen):
                     spent += 1
-                    world.reset(child, child_cost)
-                    h, ok = goal.evaluate(world)
                     t = tie(world)[0] if tie is not None and h == fitness else ties
                     if ok or h < fitness or (h == fitness and t < ties):
                         found = (child, child_cost, [*path, step], h, t, ok)
                         break
                     if h != WORST:
-                        helps = wanted is None or any(child[f] for f in wanted)
                         (frontier if helps else later).append((child, child_cost, [*path, step]))
                     if spent >= budget:
                         break
@@ -210,7 +218,7 @@ class LocalSearch:
         the children of helpful actions first, then in the order reached), which does not
         commit to a state as hill-climbing does: the way to the best state it evaluates (every
         goal holding, or ``budget`` states, or ``out_of_time()``, ends it)."""
-        world, goal, tie = self.world, self.goal, self.tie
+        world, tie = self.world, self.tie
         world.reset(facts, cost)
         ties = tie(world)[0] if tie is not None else 0.0
         frontier: list[tuple[float, float, bool, int, bytes, float, list[Step]]] = [
@@ -223,18 +231,8 @@ class LocalSearch:
             if out_of_time is not None and out_of_time():
                 break
             *_, state, c, path = heapq.heappop(frontier)
-            wanted: set[int] | None = None
-            if self.helpful is not None:
-                world.reset(state, c)
-                wanted = self.helpful(world)
-            for step, child, child_cost in self.successors(state, c):
-                key = hash(child)
-                if key in seen:
-                    continue
-                seen.add(key)
+            for step, child, child_cost, h, ok, helps in self._children(state, c, seen):
                 spent += 1
-                world.reset(child, child_cost)
-                h, ok = goal.evaluate(world)
                 if h == WORST:
                     continue
                 t = tie(world)[0] if tie is not None else 0.0
@@ -242,8 +240,7 @@ class LocalSearch:
                     best = (h, t, [*path, step], ok)
                     if ok:
                         break
-                unhelpful = wanted is not None and not any(child[f] for f in wanted)
-                heapq.heappush(frontier, (h, t, unhelpful, spent, child, child_cost, [*path, step]))
+                heapq.heappush(frontier, (h, t, not helps, spent, child, child_cost, [*path, step]))
                 if spent >= budget:
                     break
         h, _, steps, solved = best

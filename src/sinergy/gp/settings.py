@@ -36,7 +36,12 @@ class Settings:
     mutation left BP-4 unsolved after 400 generations): deep random initial programs (depths
     4–10), a size cap of 1000 nodes and no practical depth cap (a plan is a deep chain of
     operators), tournaments of 3 (7 converged within ~30 generations), subtree mutation 0.1.
-    The paper's own set-up: ``selection="proportionate", mutation_rate=0``.
+    Local search inside GP (``local_search``, :mod:`sinergy.gp.local`) and ``fitness="auto"``
+    (h_FF for PDDL domains) are on by default: they solved every instance of the shared IPC
+    selection's first three per domain and BP-4 … BP-7 in under 3 s, where GP alone solved half
+    (``benchmarks/results/ablation/``, ``benchmarks/results/pddl_coverage/``).
+    The paper's own set-up: ``selection="proportionate", mutation_rate=0, local_search=0,
+    fitness="goals"`` (``--paper``).
     """
 
     population: int = 200
