@@ -89,7 +89,9 @@ def test_the_reference_agrees_on_a_grid_written_in_pddl():
 
 
 def test_same_program_same_plan_and_plans_are_valid():
-    enc = make_encoding(load(str(shared_path("paper/domains/rnp.pddl")), str(shared_path("paper/rnp/rnp-3.pddl"))).task)
+    task = load(str(shared_path("paper/domains/rnp.pddl")), str(shared_path("paper/rnp/rnp-3.pddl"))).task
+    assert make_encoding(task).binding == "paper"  # the default (measured stronger with local search)
+    enc = make_encoding(task, binding="applicable")
     assert enc.binding == "applicable"
     rng = random.Random(7)
     for _ in range(20):
