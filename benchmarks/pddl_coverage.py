@@ -32,6 +32,7 @@ from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 from sinergy.check.val import val_validate
+from sinergy.gp.encoding import DEFAULT_BINDING
 from sinergy.gp.fitness import FITNESS
 from sinergy.gp.settings import Settings
 from sinergy.io.instances import find_shared
@@ -182,7 +183,7 @@ def main() -> int:
     ap.add_argument("--first", type=int, default=None, help="only the first N problems of each domain")
     ap.add_argument("--domains", nargs="+")
     ap.add_argument("--fitness", nargs="+", default=[Settings().fitness], choices=list(FITNESS))
-    ap.add_argument("--binding", nargs="+", default=["applicable"], choices=["paper", "applicable"])
+    ap.add_argument("--binding", nargs="+", default=[DEFAULT_BINDING], choices=["paper", "applicable"])
     ap.add_argument("--encoding", default=None)
     ap.add_argument(
         "--local-search",
