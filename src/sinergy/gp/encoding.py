@@ -315,7 +315,7 @@ DEFAULT_BINDING = "paper"
 """The binding of encodings made by :func:`make_encoding` (the command line's) unless a domain's
 encoding or the caller names one. Paper binding: with local search on (the default), it solved
 as much as applicable binding — the shared IPC selection's first three per domain 41/41 both —
-in half the wall time (median over those 41) with plans as short or shorter; applicable binding
+in 1.6× less wall time (median over those 41) with plans as short (median); applicable binding
 is what GP alone needs on PDDL (``--local-search 0``: 21 against 20 of 41, and rnp-3.pddl)."""
 
 
