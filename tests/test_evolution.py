@@ -136,3 +136,23 @@ def test_paper_bp_instances_are_solved_within_200_x_1000(instance):
     """Table 6, BP-1 … BP-6: solved within the paper's budget (first solution, one seed)."""
     result = Run(_bp(instance), Settings(seed=0, stop_at_first=True)).run()
     assert result.solved, f"BP-{instance}: best fitness {result.evaluation.fitness} after {result.generations}"
+
+
+def test_the_time_limit_holds_in_the_first_generation(fig3):
+    """A slow fitness: the first generation stops evaluating when the limit passes."""
+    import time as _time
+
+    from sinergy.gp.run import Stop
+
+    run = Run(fig3, Settings(population=200, generations=None, time_limit=0.2, seed=1, local_search=0))
+    original = run.simulator.evaluate
+
+    def slow(*args, **kwargs):
+        _time.sleep(0.02)
+        return original(*args, **kwargs)
+
+    run.simulator.evaluate = slow  # type: ignore[method-assign]
+    result = run.run()
+    assert result.stopped == Stop.TIME_LIMIT and result.generations == 1
+    assert result.evaluations < 50  # 200 evaluations of 20 ms each would take 4 s
+    assert result.program  # the best of those evaluated is kept

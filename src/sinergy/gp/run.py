@@ -296,7 +296,15 @@ class Run:
         self._deadline = None if s.time_limit is None else self._start + s.time_limit
         self.generation = 1
         self.population = self._initial()
-        evaluated = [self.evaluate(p) for p in self.population]
+        # the time limit holds here too: programs left when it passes are not evaluated (they
+        # get the worst fitness) and the run stops before generation 2 (with h_FF on a 100x100
+        # grid, the first generation alone took twice a 20 s limit)
+        evaluated: list[tuple[Evaluation, list[Checkpoint] | None]] = []
+        for p in self.population:
+            if evaluated and self._out_of_time():
+                evaluated.append((Evaluation(WORST, False, 0), None))
+            else:
+                evaluated.append(self.evaluate(p))
         self.evals = [e for e, _ in evaluated]
         self.checkpoints = [c for _, c in evaluated]
         self._climb()
