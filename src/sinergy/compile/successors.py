@@ -201,10 +201,10 @@ class SuccessorGenerator:
                 out.append(0)  # not needed: such an atom produces as a join
                 continue
             predicate = task.domain.predicates[atom.predicate]
-            layout = task.layout(predicate)
             if predicate.static:
-                out.append(sum(1 for f in task.static_facts if layout.offset <= f < layout.offset + layout.size))
+                out.append(len(task.static_index.get(predicate.name, 0).get((), ())))
             else:
+                layout = task.layout(predicate)
                 out.append(sum(task.init[layout.offset : layout.offset + layout.size]))
         return out
 

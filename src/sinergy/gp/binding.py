@@ -114,16 +114,20 @@ class Binding:
         return all(lo <= o < lo + n for o, (lo, n) in zip(x, self.ranges))
 
     # -- binding ---------------------------------------------------------------------------
-    def candidates(self, world: Any, start: tuple[int, ...], *, fast: bool) -> Iterable[tuple[int, ...]]:
+    def candidates(
+        self, world: Any, start: tuple[int, ...], *, fast: bool, limit: int | None = None
+    ) -> Iterable[tuple[int, ...]]:
         """The instantiations to try, in order (``fast``: ``world`` is the task's FastWorld, and a
-        PDDL action's generator may read its facts; otherwise every instantiation in order)."""
+        PDDL action's generator may read its facts; otherwise every instantiation in order).
+        ``limit``: how many a Python operator without a hook gets at most, ``start`` included
+        (default: ``start`` and :attr:`limit` others)."""
         if self.generator is not None:
             if fast:
                 return self.generator.candidates(world.facts, start)
             return self.enumerate(start)
         if self.hook is not None:
             return [x for x in self._hooked(world, start) if self._in_range(x)]
-        return itertools.islice(self.enumerate(start), self.limit + 1)  # the first is ``start``
+        return itertools.islice(self.enumerate(start), self.limit + 1 if limit is None else limit)
 
     def rebind(
         self, world: Any, body: Callable[..., Any], start: tuple[int, ...], *, fast: bool

@@ -177,12 +177,12 @@ class Encoding:
             for c, ((op, _, turn), params) in enumerate(zip(entries, self.bound_params))
         ]
         self.code_of: dict[str, int] = {}
-        self.sequence = self.n_ops - len(hidden) if hidden else self.n_real_ops + list(connectives).index("prog2")
-        """The code of ``prog2``: ``(prog2 a b)`` runs ``a``, then ``b``."""
         self._codes_of: dict[str, list[int]] = {}
         for c, op in enumerate(self.operators):
             self.code_of.setdefault(op.name, c)
             self._codes_of.setdefault(op.name, []).append(c)
+        self.sequence = next(c for c in self._codes_of["prog2"] if c >= self.n_real_ops)
+        """The code of ``prog2``: ``(prog2 a b)`` runs ``a``, then ``b``."""
 
     # -- semantics, shared by the slow trace and the compiled calls -------------------
     def bind(self, code: int, values: Sequence[Any], turn: int = 0) -> tuple[int, ...]:

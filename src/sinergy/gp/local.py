@@ -43,8 +43,6 @@ whose operators take an object from the turn (the paper's 2RNP) are not searched
 from __future__ import annotations
 
 import heapq
-import itertools
-import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
@@ -52,7 +50,8 @@ from typing import TYPE_CHECKING
 
 from .binding import Binding
 from .encoding import Encoding
-from .fitness import WORST, Fitness, GoalEvaluator
+from .fitness import WORST, Fitness
+from .heuristics import HeuristicEvaluator
 from .simulator import Simulator
 
 if TYPE_CHECKING:
@@ -90,14 +89,13 @@ class LocalSearch:
         self.simulator = simulator
         self.world = simulator.world
         self.goal = simulator.goal
-        self.helpful: Callable[..., set[int]] | None = getattr(self.goal, "helpful", None)
-        if self.helpful is not None and not getattr(self.goal, "ff", False):
-            self.helpful = None
+        relaxed = self.goal if isinstance(self.goal, HeuristicEvaluator) else None
+        self.helpful: Callable[..., set[int]] | None = relaxed.helpful if relaxed is not None and relaxed.ff else None
         # under a relaxed-plan fitness, a state as good as the current one that has fewer open
         # goals is better too (h_FF stays flat on visitall's first moves into unvisited cells)
-        exact = getattr(self.goal, "exact", None)
-        self.tie: Callable[..., tuple[float, bool]] | None = exact.evaluate if exact is not None else None
-        self.tie_goal: Fitness = exact if exact is not None else GoalEvaluator(encoding.task.goal)
+        self.tie: Callable[..., tuple[float, bool]] | None = relaxed.exact.evaluate if relaxed is not None else None
+        # whether a plan reaches the goal (for elimination): the exact goal test, without an estimate
+        self.exact: Fitness = relaxed.exact if relaxed is not None else self.goal
         task = encoding.task
         self.enabled = encoding.turns is None
         # one entry per operator code that writes an action: (code, binding or None, body)
@@ -115,7 +113,7 @@ class LocalSearch:
             op = encoding.operators[code]
             binding = encoding.rebinding[code]
             if binding is None and params:
-                binding = Binding(task, op, range(op.arity), limit=PROBE_CAP)
+                binding = Binding(task, op, range(op.arity))
             self._ops.append((code, binding, task.body(op)))
 
     # -- the search ---------------------------------------------------------------------------
@@ -123,10 +121,7 @@ class LocalSearch:
         if binding is None:
             return ((),)
         start = tuple(lo for lo, _ in binding.ranges)
-        found = binding.candidates(self.world, start, fast=True)
-        if binding.generator is None and binding.hook is None:
-            found = itertools.islice(found, PROBE_CAP)
-        return list(found)
+        return list(binding.candidates(self.world, start, fast=True, limit=PROBE_CAP))
 
     def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float]]:
         """The actions applicable in state ``facts`` (after a plan costing ``cost``), each with the
@@ -330,7 +325,7 @@ class LocalSearch:
         as one sequence; None when nothing could be removed."""
         plan = self.simulator.plan(program)
         task, ops = self.encoding.task, self.encoding.operators
-        kept = eliminate(task, [(task.body(ops[code]), objects) for code, objects in plan], self.tie_goal)
+        kept = eliminate(task, [(task.body(ops[code]), objects) for code, objects in plan], self.exact)
         if kept is None or len(kept) == len(plan):
             return None
         return self.sequence([plan[i] for i in kept])
@@ -368,10 +363,3 @@ def eliminate(
         else:
             i += 1
     return kept
-
-
-def timer(deadline: float | None) -> Callable[[], bool] | None:
-    """A check that ``deadline`` (a ``perf_counter`` time) has passed; None without one."""
-    if deadline is None:
-        return None
-    return lambda: time.perf_counter() >= deadline

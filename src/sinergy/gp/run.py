@@ -30,7 +30,7 @@ from typing import Any
 
 from .encoding import Encoding
 from .fitness import WORST
-from .local import LocalSearch, timer
+from .local import LocalSearch
 from .programs import Program, ProgramTooLarge, depth, random_program, subtree_start
 from .selection import SELECTION, Key, _cumulative_weights, key_of
 from .settings import Settings
@@ -367,9 +367,7 @@ class Run:
             self._climbed.add(state)
             if len(self._climbed) > 100_000:
                 self._climbed.clear()
-            found, climb = local.improve(
-                program, self.settings.local_search, self.settings.max_size, timer(self._deadline)
-            )
+            found, climb = local.improve(program, self.settings.local_search, self.settings.max_size, self._out_of_time)
             if climb is None:
                 return
             self.local_climbs += 1
@@ -390,15 +388,10 @@ class Run:
         program = self.best[1]
         if program is self._shortened:
             return
-        self._shortened = program
         shorter = self.local.shorten(program)
-        if shorter is None:
-            return
-        ev, cps = self.evaluate(shorter)
-        self._shortened = self.best[1] if self.best[1] is shorter else program
-        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
-        worst = max(range(len(self.population)), key=keys.__getitem__)
-        self.population[worst], self.evals[worst], self.checkpoints[worst] = shorter, ev, cps
+        if shorter is not None:
+            self.immigrate([shorter])  # in place of the worst
+        self._shortened = self.best[1]  # the shorter program when it is the new best, else this one
 
     def emigrants(self, count: int) -> list[Program]:
         """Copies of the ``count`` best programs of the population (best first)."""
