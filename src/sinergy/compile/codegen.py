@@ -3,23 +3,41 @@
 :func:`compile_schema` writes the source of one schema for one task and ``exec``-s it once:
 fact ids are folded into integer arithmetic over the argument ids, static facts are read from
 the task's table, constants are ids, quantifiers are loops over id ranges that test each
-condition as soon as its variables are bound. Nothing is grounded; the source is a few lines per
-schema. Same semantics as the interpreter (:mod:`sinergy.compile.interpret`).
+condition as soon as its variables are bound (a conjunct that uses none of them before the
+loop). Nothing is grounded; the source is a few lines per schema. Same semantics as the
+interpreter (:mod:`sinergy.compile.interpret`).
+
+Python's compiler refuses code nested too deeply (about 200 parentheses, 100 indentation
+levels, 20 nested loops). Nested ``and``/``or`` are flattened, so depth comes only from
+alternating connectives and quantifiers; a schema whose generated code would still pass
+:data:`MAX_NESTING` (a shape no IPC domain comes near: theirs stay under 10) runs on the
+interpreter instead, with the same semantics.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
+import warnings
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
-from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Visitor, free_variables, nnf
+from ..errors import SinergyWarning
+from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Visitor, free_variables, nnf, split_variables
 from ..model.schema import EQUALITY, Cost, Effect, EffectForAll, Literal, Schema, When, members
+from .interpret import Interpreted
 
 if TYPE_CHECKING:
     from .task import Task
 
-__all__ = ["compile_schema"]
+__all__ = ["compile_schema", "MAX_NESTING"]
+
+MAX_NESTING = (100, 40, 12)
+"""The deepest generated code compiled (parentheses, indentation levels, nested loops and
+``try`` blocks): at most half of CPython's own limits (200, 100, 20), so nothing close to a
+limit is handed to the compiler; deeper schemas run on :class:`~sinergy.compile.interpret.Interpreted`.
+Every ``and``/``or`` alternation the PDDL reader takes (:data:`~sinergy.io.pddl.parser.MAX_DEPTH`
+levels) is compiled."""
 
 Env = dict[str, tuple[str, str]]
 """A variable's Python expression and its type, by variable."""
@@ -44,16 +62,19 @@ class _Expression(Visitor[str, Env]):
         return f"(not {self.visit(f.body, env)})"
 
     def conjunction(self, f: And, env: Env) -> str:
-        return "(" + " and ".join(self.visit(p, env) for p in f.parts) + ")" if f.parts else "True"
+        parts = _flat(f, And)
+        return "(" + " and ".join(self.visit(p, env) for p in parts) + ")" if parts else "True"
 
     def disjunction(self, f: Or, env: Env) -> str:
-        return "(" + " or ".join(self.visit(p, env) for p in f.parts) + ")" if f.parts else "False"
+        parts = _flat(f, Or)
+        return "(" + " or ".join(self.visit(p, env) for p in parts) + ")" if parts else "False"
 
     def exists(self, f: Exists, env: Env) -> str:
-        return f"any(True {' '.join(self.coder.hoisted(f.variables, f.body, env))})"
+        return self.coder.some(f.variables, f.body, env)
 
     def forall(self, f: ForAll, env: Env) -> str:
-        return f"(not any(True {' '.join(self.coder.hoisted(f.variables, nnf(f.body, False), env))}))"
+        # for all bindings B  <=>  no binding satisfies (not B)
+        return f"(not {self.coder.some(f.variables, nnf(f.body, False), env)})"
 
 
 class _Coder:
@@ -122,26 +143,34 @@ class _Coder:
         """A Python expression for ``f`` (the state is ``facts``, static facts ``S``)."""
         return self.expression.visit(f, env)
 
-    def hoisted(self, variables: Sequence[tuple[str, str]], body: Formula, env: Env) -> list[str]:
-        """Loop clauses over ``variables`` with each conjunct of ``body`` tested right after the
-        loop of the last variable it mentions (``for q0 in R if A(q0) for q1 in R if B(q0, q1)``):
-        ``forall (?o ?old) (when (and (in ?o ?b) (at ?o ?old)) ...)`` looks at ``?old`` only for
-        the objects in the briefcase."""
+    def some(self, variables: Sequence[tuple[str, str]], body: Formula, env: Env) -> str:
+        """Whether some binding of ``variables`` satisfies ``body``: the conjuncts of ``body``
+        that use none of the variables first, then a generator over the variables (at least
+        one: without variables, ``body`` itself) with each other conjunct tested right after
+        the loop of the last variable it mentions (``for q0 in R if A(q0) for q1 in R if
+        B(q0, q1)``): ``forall (?o ?old) (when (and (in ?o ?b) (at ?o ?old)) ...)`` looks at
+        ``?old`` only for the objects in the briefcase. A variable the body does not mention
+        is not looped over: it only needs an object of its type (:func:`split_variables`)."""
+        variables, unused = split_variables(variables, body)
+        if any(not self.ranges(t) for _, t in unused):
+            return "False"
+        if not variables:
+            return self.formula(body, env)
         inner = dict(env)
         level = _levels(variables, body)
+        outside = [self.formula(k, inner) for k in level.get(-1, [])]
         clauses: list[str] = []
-        for k in level.get(-1, []):
-            clauses.append(f"if {self.formula(k, inner)}")
         for i, (var, t) in enumerate(variables):
             name = f"q{next(self.counter)}"
             inner[var] = (name, t)
             clauses.append(f"for {name} in {self.iterable(t)}")
             clauses.extend(f"if {self.formula(k, inner)}" for k in level.get(i, []))
-        return clauses
+        search = f"any(True {' '.join(clauses)})"
+        return f"({' and '.join([*outside, search])})" if outside else search
 
     def number(self, x: Any, env: Env) -> str:
         if isinstance(x, int | float):
-            return repr(float(x))
+            return repr(float(x)) if math.isfinite(x) else self.constant(float(x))
         if len(x) == 2:
             name, args = x
             key = "(" + "".join(self.term(a, env)[0] + ", " for a in args) + ")"
@@ -243,15 +272,53 @@ class _Coder:
         return "\n".join(self.lines) + "\n"
 
 
+def _flat(f: And | Or, kind: type[And] | type[Or]) -> list[Formula]:
+    """The parts of ``f`` with nested formulas of the same ``kind`` spliced in, in order:
+    ``(and a (and b c))`` has the parts a, b, c."""
+    out: list[Formula] = []
+    stack: list[Formula] = [f]
+    while stack:
+        g = stack.pop()
+        if isinstance(g, kind):
+            stack.extend(reversed(g.parts))
+        else:
+            out.append(g)
+    return out
+
+
 def _levels(variables: Sequence[tuple[str, str]], condition: Formula) -> dict[int, list[Formula]]:
     """The conjuncts of ``condition`` by the index of the last of ``variables`` each mentions
-    (-1: none), i.e. the loop after which each can be tested."""
-    names = [v for v, _ in variables]
+    (-1: none), i.e. the loop after which each can be tested. A variable named twice is the
+    later one (as in the interpreter's binding)."""
+    position = {v: i for i, (v, _) in enumerate(variables)}
     level: dict[int, list[Formula]] = {}
-    for part in condition.parts if isinstance(condition, And) else (condition,):
-        used = free_variables(part) & set(names)
-        level.setdefault(max((names.index(v) for v in used), default=-1), []).append(part)
+    for part in _flat(condition, And) if isinstance(condition, And) else [condition]:
+        used = free_variables(part) & position.keys()
+        level.setdefault(max((position[v] for v in used), default=-1), []).append(part)
     return level
+
+
+def _nesting(source: str) -> tuple[int, int, int]:
+    """The deepest parentheses, indentation levels and nested blocks (``for``, ``try``) of
+    generated ``source`` (lines indented by four spaces; no string holds a bracket)."""
+    parens = deepest = 0
+    for ch in source:
+        if ch in "([{":
+            parens += 1
+            deepest = max(deepest, parens)
+        elif ch in ")]}":
+            parens -= 1
+    indent = blocks = 0
+    open_blocks: list[int] = []  # the indentation of each enclosing for/try
+    for line in source.splitlines():
+        depth = (len(line) - len(line.lstrip(" "))) // 4
+        indent = max(indent, depth)
+        while open_blocks and open_blocks[-1] >= depth:
+            open_blocks.pop()
+        if line.lstrip().startswith(("for ", "try:")):
+            open_blocks.append(depth)
+            blocks = max(blocks, len(open_blocks))
+    return deepest, indent, blocks
 
 
 def _python_name(name: str) -> str:
@@ -259,11 +326,36 @@ def _python_name(name: str) -> str:
 
 
 def compile_schema(task: Task, schema: Schema) -> Callable[..., bool]:
-    """The schema as a fast operator body over ``task``'s :class:`~sinergy.compile.world.FastWorld`."""
+    """The schema as a fast operator body over ``task``'s :class:`~sinergy.compile.world.FastWorld`:
+    generated code, or the interpreter where that code would be nested deeper than
+    :data:`MAX_NESTING` (the body's ``__doc__`` is the source, or says it is interpreted)."""
     coder = _Coder(task, schema)
     source = coder.source()
+    if any(n > limit for n, limit in zip(_nesting(source), MAX_NESTING)):
+        return _interpreted(task, schema, "nested deeper than the generated code goes")
     namespace: dict[str, Any] = {"S": task.static_facts, **coder.names}
-    exec(compile(source, f"<pddl action {schema.name}>", "exec"), namespace)  # noqa: S102 - our own generated code
+    try:
+        code = compile(source, f"<pddl action {schema.name}>", "exec")
+    except (SyntaxError, RecursionError, MemoryError) as error:  # a limit of this Python not foreseen
+        warnings.warn(
+            f"action {schema.name}: its generated code does not compile ({type(error).__name__}: {error});"
+            " it runs interpreted",
+            SinergyWarning,
+            stacklevel=2,
+        )
+        return _interpreted(task, schema, "generated code did not compile")
+    exec(code, namespace)  # noqa: S102 - our own generated code
     function: Callable[..., bool] = namespace[_python_name(schema.name) if schema.params else "op"]
     function.__doc__ = source
     return function
+
+
+def _interpreted(task: Task, schema: Schema, why: str) -> Callable[..., bool]:
+    """The schema as the interpreter runs it, as a body over ``task``'s world."""
+    body = Interpreted(task.domain, schema)
+
+    def interpreted(world: Any, *objects: int) -> bool:
+        return body(world, *objects)
+
+    interpreted.__doc__ = f"action {schema.name}: interpreted ({why})"
+    return interpreted

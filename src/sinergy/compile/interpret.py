@@ -12,7 +12,19 @@ import itertools
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Truth, Variables, Visitor
+from ..model.formulas import (
+    And,
+    Atom,
+    Exists,
+    ForAll,
+    Formula,
+    Not,
+    Or,
+    Truth,
+    Variables,
+    Visitor,
+    relevant_variables,
+)
 from ..model.language import Domain, World
 from ..model.schema import EQUALITY, Cost, Effect, EffectForAll, Literal, Schema, When, members
 
@@ -216,9 +228,10 @@ class _Why(Visitor[str | None, dict[str, int]]):
         return f"no {' '.join(v for v, _ in f.variables)} satisfies an exists precondition"
 
     def forall(self, f: ForAll, env: dict[str, int]) -> str | None:
-        for b in self.schema._bindings(self.world, f.variables, env):
+        used, _ = relevant_variables(f)  # it fails: the others have objects
+        for b in self.schema._bindings(self.world, used, env):
             if not self.truth.visit(f.body, b):
-                where = ", ".join(f"{v} = {self.world.name(b[v])}" for v, _ in f.variables)
+                where = ", ".join(f"{v} = {self.world.name(b[v])}" for v, _ in used)
                 inner = self.explain(f.body, b)
                 return f"forall fails for {where}" + (f": {inner}" if inner else "")
         return None

@@ -15,21 +15,50 @@ from __future__ import annotations
 import copy
 import dataclasses
 import functools
-from collections.abc import Callable, Sequence
+import math
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
-from ..model.formulas import And, Atom, Exists, Fact, ForAll, Formula, Not, Or, Variables, Visitor, nnf
+from ..model.formulas import (
+    And,
+    Atom,
+    Exists,
+    Fact,
+    ForAll,
+    Formula,
+    Not,
+    Or,
+    Variables,
+    Visitor,
+    nnf,
+    relevant_variables,
+)
 from ..model.language import ROOT_TYPE, Domain, Object, Operator, Predicate, Process
 from ..model.problem import Problem, check_problem
+from ..model.schema import Cost, Effect, EffectForAll, When
+from .interpret import Interpreted
 from .types import refine_types
 from .world import Body, FastWorld
 
-__all__ = ["Task", "Layout", "GoalSet", "StaticIndex", "compile_task", "with_processes", "MAX_STATE_BYTES"]
+__all__ = [
+    "Task",
+    "Layout",
+    "GoalSet",
+    "StaticIndex",
+    "compile_task",
+    "with_processes",
+    "MAX_STATE_BYTES",
+    "MAX_GOAL_BINDINGS",
+]
 
 MAX_STATE_BYTES = 1 << 28
 """A task whose changeable facts need more bytes than this is refused at compile time."""
+
+MAX_GOAL_BINDINGS = 1 << 20
+"""The most bindings a goal's quantifiers may expand to (goals are compiled ground); a goal
+that needs more is refused at compile time."""
 
 
 def _fid_function(base: int, strides: Sequence[int]) -> Callable[..., int]:
@@ -144,6 +173,8 @@ class Task:
             if name in self.numbers:
                 self.numbers[name][tuple(self.object_id[a] for a in args)] = value
         self.has_costs = domain.costs
+        if self.has_costs:
+            _check_costs(self)
         # the processes active on this task, in declaration order: (process, its fast body);
         # a process whose compile gives None does nothing here and is left out
         self.processes: list[tuple[Process, Callable[[Any], None]]] = []
@@ -292,7 +323,7 @@ class Task:
 
     # -- goals ------------------------------------------------------------------------
     def _compile_goal(self, formula: Formula) -> GoalSet:
-        return _GoalCompiler(self).compile(nnf(formula), {})
+        return _GoalCompiler(self, [MAX_GOAL_BINDINGS]).compile(nnf(formula), {})
 
     def bindings(self, variables: Variables) -> list[dict[str, int]]:
         """Every binding of ``variables`` to objects of their types."""
@@ -304,6 +335,62 @@ class Task:
     def world(self) -> FastWorld:
         """A fresh world over this task, in the initial state."""
         return FastWorld(self)
+
+
+def _check_costs(task: Task) -> None:
+    """Refuse a PDDL action whose cost can be negative with this problem's function values
+    (a negative cost makes longer plans cheaper): each cost term is bounded from the smallest
+    and largest value each function takes."""
+    ranges = {name: (min(v.values()), max(v.values())) for name, v in task.numbers.items() if v}
+
+    def bounds(x: Any) -> tuple[float, float] | None:  # None: never defined (the action never applies)
+        if isinstance(x, int | float):
+            return float(x), float(x)
+        if len(x) == 2:
+            return ranges.get(x[0])
+        a, b = bounds(x[1]), bounds(x[2])
+        if a is None or b is None:
+            return None
+        if x[0] == "+":
+            return a[0] + b[0], a[1] + b[1]
+        if x[0] == "-":
+            return a[0] - b[1], a[1] - b[0]
+        if x[0] == "*":
+            products = [p for p in (a[0] * b[0], a[0] * b[1], a[1] * b[0], a[1] * b[1]) if not math.isnan(p)]
+            return (min(products), max(products)) if products else (-math.inf, math.inf)
+        # a quotient has the sign of its operands (a zero divisor makes the action inapplicable)
+        if (a[0] >= 0 and b[0] >= 0) or (a[1] <= 0 and b[1] <= 0):
+            return 0.0, math.inf
+        return -math.inf, math.inf
+
+    def costs(items: Sequence[Effect]) -> Iterator[Cost]:
+        for e in items:
+            if isinstance(e, Cost):
+                yield e
+            elif isinstance(e, When | EffectForAll):
+                yield from costs(e.effects)
+
+    for op in task.operators:
+        if not isinstance(op.body, Interpreted):
+            continue
+        schema = op.body.schema
+        for cost in costs(schema.effects):
+            found = bounds(cost.amount)
+            if found is not None and found[0] < 0:
+                where = f" with the function values of {task.problem.source or task.problem.name}"
+                raise InputError(
+                    f"action {schema.name}: its cost can be negative (as low as {found[0]:g}"
+                    f"{where if _has_terms(cost.amount) else ''}); action costs must be at least 0",
+                    file=task.domain.source,
+                    line=cost.line,
+                )
+
+
+def _has_terms(x: Any) -> bool:
+    """Whether a cost expression has a function term."""
+    if isinstance(x, int | float):
+        return False
+    return len(x) == 2 or _has_terms(x[1]) or _has_terms(x[2])
 
 
 def with_processes(body: Callable[..., bool], processes: Sequence[Callable[[Any], None]]) -> Callable[..., bool]:
@@ -353,8 +440,9 @@ class _GoalCompiler(Visitor[None, dict[str, int]]):
     universal quantifiers are flattened into groups of fact ids, disjunctions and existentials
     become choices (each alternative a :class:`GoalSet` of its own)."""
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, budget: list[int]) -> None:
         self.task = task
+        self.budget = budget  # bindings left (shared by the alternatives' compilers)
         self.goal = GoalSet([], [], [])
         self.by_predicate: dict[int, tuple[Predicate, list[tuple[int, ...]], list[int]]] = {}
 
@@ -394,14 +482,33 @@ class _GoalCompiler(Visitor[None, dict[str, int]]):
         for part in f.parts:
             self.visit(part, env)
 
+    def _bindings(self, f: Exists | ForAll) -> list[dict[str, int]] | None:
+        """The bindings of the variables ``f``'s body mentions (None: another one has no
+        object, so there is no binding at all); counted against :data:`MAX_GOAL_BINDINGS`."""
+        used, unused = relevant_variables(f)
+        if any(self.task.count(t) == 0 for _, t in unused):
+            return None
+        size = 1
+        for _, t in used:
+            size *= self.task.count(t)
+        self.budget[0] -= size
+        if self.budget[0] < 0:
+            raise InputError(
+                f"the goal's quantifiers expand to more than {MAX_GOAL_BINDINGS:,} bindings (goals are"
+                " compiled ground)",
+                file=self.task.problem.source,
+                line=f.line,
+            )
+        return self.task.bindings(used)
+
     def forall(self, f: ForAll, env: dict[str, int]) -> None:
-        for binding in self.task.bindings(f.variables):
+        for binding in self._bindings(f) or ():
             self.visit(f.body, {**env, **binding})
 
     def disjunction(self, f: Or, env: dict[str, int]) -> None:
-        self.goal.choices.append([_GoalCompiler(self.task).compile(part, env) for part in f.parts])
+        self.goal.choices.append([_GoalCompiler(self.task, self.budget).compile(part, env) for part in f.parts])
 
     def exists(self, f: Exists, env: dict[str, int]) -> None:
         self.goal.choices.append(
-            [_GoalCompiler(self.task).compile(f.body, {**env, **b}) for b in self.task.bindings(f.variables)]
+            [_GoalCompiler(self.task, self.budget).compile(f.body, {**env, **b}) for b in self._bindings(f) or ()]
         )

@@ -26,6 +26,7 @@ last), ``n_ops + v`` is the terminal ``t(v+1)``. A subtree is a contiguous slice
 from __future__ import annotations
 
 import math
+import re
 import warnings
 from collections.abc import Sequence
 from typing import Any
@@ -36,6 +37,15 @@ from ..model.language import Operator
 from .binding import BINDINGS, Binding
 
 __all__ = ["COMPOSE", "CONNECTIVES", "DEFAULT_BINDING", "Encoding", "make_encoding"]
+
+_TERMINAL = re.compile(r"t[0-9]+")
+"""A supplementary terminal ``t1``, ``t2``, ...: ASCII digits only (``str.isdigit`` takes ``t²``
+and ``t٣``)."""
+
+
+def _short(text: str, most: int = 24) -> str:
+    """``text``, cut to ``most`` characters (a message is one line)."""
+    return text if len(text) <= most else text[: most - 3] + "..."
 
 
 def _connective(*values: int) -> bool:
@@ -281,12 +291,12 @@ class Encoding:
             pos += 1
             n_args = args.count(-1)
             body = [c for c in args if c != -1]
-            if head.startswith("t") and head[1:].isdigit() and n_args == 0:
+            if _TERMINAL.fullmatch(head) and n_args == 0:
                 return [self._leaf(head)]
             codes = self._codes_of.get(head)
             if codes is None:
                 known = ", ".join(dict.fromkeys(op.name for op in self.operators))
-                raise fail(f"unknown operator {head} (operators: {known})")
+                raise fail(f"unknown operator {_short(head)} (operators: {known})")
             for code in codes:
                 if n_args == self.arity[code]:
                     return [*body, code]
@@ -295,20 +305,21 @@ class Encoding:
 
         program = read()
         if pos != len(tokens):
-            raise fail(f"unexpected text after the program: {' '.join(tokens[pos:])}")
+            raise fail(f"unexpected text after the program: {_short(' '.join(tokens[pos:]), 60)}")
         return program
 
     def _leaf(self, token: str) -> int:
         tok = token.lower()
-        if tok.startswith("t") and tok[1:].isdigit():
-            i = int(tok[1:])
+        if _TERMINAL.fullmatch(tok):
+            digits = tok[1:].lstrip("0")
+            i = int(digits) if 0 < len(digits) <= 18 else (0 if not digits else -1)  # int() refuses 4,300 digits
             if not 1 <= i <= self.n_terminals:
-                raise InputError(f"program: terminal {tok} is out of range t1..t{self.n_terminals}")
+                raise InputError(f"program: terminal {_short(tok)} is out of range t1..t{self.n_terminals}")
             return self.terminal(i - 1)
         for code in self._codes_of.get(tok, ()):
             if self.arity[code] == 0:
                 return code
-        raise InputError(f"program: unknown terminal {token}")
+        raise InputError(f"program: unknown terminal {_short(token)}")
 
 
 DEFAULT_BINDING = "paper"

@@ -33,7 +33,20 @@ from ..compile.interpret import Interpreted
 from ..compile.task import GoalSet, Task
 from ..compile.world import FastWorld
 from ..errors import InputError, SinergyWarning
-from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Variables, Visitor, conjuncts, nnf
+from ..model.formulas import (
+    And,
+    Atom,
+    Exists,
+    ForAll,
+    Formula,
+    Not,
+    Or,
+    Variables,
+    Visitor,
+    conjuncts,
+    nnf,
+    relevant_variables,
+)
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
 from .fitness import FITNESS, Fitness, GoalEvaluator
 
@@ -198,8 +211,14 @@ class RelaxedTask:
         return self._relaxer.visit(f, env)
 
     def _quantified(self, variables: Variables, env: dict[str, int]) -> Iterator[dict[str, int]]:
+        """Every binding of a quantifier's ``variables``, counted against :data:`MAX_BINDINGS`
+        by the variables bound (a quantifier over many variables is as large as a ground action
+        set)."""
         domains = [[(v, o) for o in self._domain_of(t)] for v, t in variables]
         for combo in itertools.product(*domains):
+            self._bindings += max(1, len(variables))  # a binding costs as much as it binds
+            if self._bindings > MAX_BINDINGS:
+                raise _TooLarge
             yield {**env, **dict(combo)}
 
     def _unit(self, index: int, pre: tuple[int, ...], adds: tuple[int, ...]) -> None:
@@ -415,14 +434,23 @@ class _Relax(Visitor[frozenset[int] | None, dict[str, int]]):
     def conjunction(self, f: And, env: dict[str, int]) -> frozenset[int] | None:
         return self._all((p, env) for p in f.parts)
 
+    def _inhabited(self, variables: Variables) -> bool:
+        return all(self.relaxed._domain_of(t) for _, t in variables)
+
     def forall(self, f: ForAll, env: dict[str, int]) -> frozenset[int] | None:
-        return self._all((f.body, b) for b in self.relaxed._quantified(f.variables, env))
+        used, unused = relevant_variables(f)
+        if not self._inhabited(unused):
+            return frozenset()
+        return self._all((f.body, b) for b in self.relaxed._quantified(used, env))
 
     def disjunction(self, f: Or, env: dict[str, int]) -> frozenset[int] | None:
         return self._any(self.visit(p, env) for p in f.parts)
 
     def exists(self, f: Exists, env: dict[str, int]) -> frozenset[int] | None:
-        return self._any(self.visit(f.body, b) for b in self.relaxed._quantified(f.variables, env))
+        used, unused = relevant_variables(f)
+        if not self._inhabited(unused):
+            return None
+        return self._any(self.visit(f.body, b) for b in self.relaxed._quantified(used, env))
 
 
 def _goal_facts(goal: GoalSet) -> Iterator[int]:

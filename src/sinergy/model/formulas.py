@@ -45,6 +45,8 @@ __all__ = [
     "nnf",
     "conjuncts",
     "free_variables",
+    "relevant_variables",
+    "split_variables",
     "show",
 ]
 
@@ -156,11 +158,21 @@ class Truth(Visitor[bool, E]):
     def disjunction(self, f: Or, env: E) -> bool:
         return any(self.visit(p, env) for p in f.parts)
 
+    def inhabited(self, variables: Variables, env: E) -> bool:
+        """Whether every one of ``variables`` has some object to be bound to."""
+        return all(any(True for _ in self.bindings((v,), env)) for v in variables)
+
     def exists(self, f: Exists, env: E) -> bool:
-        return any(self.visit(f.body, b) for b in self.bindings(f.variables, env))
+        used, unused = relevant_variables(f)
+        if unused and not self.inhabited(unused, env):
+            return False
+        return any(self.visit(f.body, b) for b in self.bindings(used, env))
 
     def forall(self, f: ForAll, env: E) -> bool:
-        return all(self.visit(f.body, b) for b in self.bindings(f.variables, env))
+        used, unused = relevant_variables(f)
+        if unused and not self.inhabited(unused, env):
+            return True
+        return all(self.visit(f.body, b) for b in self.bindings(used, env))
 
 
 class ScopeWalk(Visitor[None, dict[str, str]]):
@@ -272,6 +284,39 @@ def free_variables(f: Formula) -> set[str]:
     walk = _FreeVariables()
     walk.walk(f)
     return walk.found
+
+
+def split_variables(variables: Variables, body: Formula) -> tuple[Variables, Variables]:
+    """A quantifier's variables that its body mentions, and the others (of a name written
+    twice, the first is among the others: the last one binds the body). Only the first decide
+    the body's value; the others decide only whether there is a binding at all, i.e. whether
+    each has an object to be bound to. So ``(exists (?x ?y) (p ?x))`` is ``(exists (?x) (p
+    ?x))`` wherever ``?y``'s type has an object, and false where it has none.
+
+    >>> split_variables((("?x", "t"), ("?y", "u"), ("?x", "t")), Atom("p", ("?x",)))
+    ((('?x', 't'),), (('?x', 't'), ('?y', 'u')))
+    """
+    free = free_variables(body)
+    last = {v: i for i, (v, _) in enumerate(variables)}
+    used = tuple(x for i, x in enumerate(variables) if x[0] in free and last[x[0]] == i)
+    unused = tuple(x for i, x in enumerate(variables) if not (x[0] in free and last[x[0]] == i))
+    return used, unused
+
+
+_RELEVANT: dict[int, tuple[Formula, Variables, Variables]] = {}
+
+
+def relevant_variables(f: Exists | ForAll) -> tuple[Variables, Variables]:
+    """:func:`split_variables` of a quantifier, remembered (a quantifier is decided over and
+    over; each remembered formula is kept alive by the table, so its id is not reused)."""
+    hit = _RELEVANT.get(id(f))
+    if hit is not None and hit[0] is f:
+        return hit[1], hit[2]
+    used, unused = split_variables(f.variables, f.body)
+    if len(_RELEVANT) >= 4096:
+        _RELEVANT.clear()
+    _RELEVANT[id(f)] = (f, used, unused)
+    return used, unused
 
 
 class _Show(Visitor[str, None]):

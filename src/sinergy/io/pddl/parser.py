@@ -4,11 +4,19 @@ Parsing uses the PDDL grammar of the ``pddl`` package (AI-Planning/pddl, MIT) ru
 LALR parser with positions kept, so every element read carries its line, objects keep their
 declaration order, and syntax errors give ``file:line:column`` and what was expected. PDDL is
 case-insensitive: the text is lowercased before parsing (names are printed in lowercase).
+
+Nesting is read flat where that means the same: ``(and a (and b c))`` as ``(and a b c)`` (and
+``or`` alike), ``(not (not a))`` as ``a``, ``(exists (?x) (exists (?y) f))`` as ``(exists (?x ?y)
+f)`` (``forall`` and ``forall`` effects alike, where the inner variables are new). What stays
+nested deeper than :data:`MAX_DEPTH` levels (alternating connectives and quantifiers) is refused
+with its line: no IPC domain nests a tenth as deep, and every reader of formulas walks them
+recursively.
 """
 
 from __future__ import annotations
 
 import functools
+import math
 import re
 import warnings
 from collections.abc import Iterable
@@ -40,7 +48,11 @@ from ...model.schema import (
 )
 from .check import check_schema, predicates_as_types
 
-__all__ = ["read_problem", "parse_problem_text", "read_domain", "parse_domain_text", "is_pddl_file"]
+__all__ = ["read_problem", "parse_problem_text", "read_domain", "parse_domain_text", "is_pddl_file", "MAX_DEPTH"]
+
+MAX_DEPTH = 64
+"""The deepest nesting of a precondition, goal or effect read (each connective, quantifier,
+``when`` and ``forall`` effect a level), after the flattening above."""
 
 _TOKEN_NAMES = {
     "LPAR": "'('",
@@ -103,6 +115,19 @@ class _Number:
     line: int | None
 
 
+def _number(token: Token) -> float:
+    """A number as written (digits, at most one decimal point), finite."""
+    text = str(token)
+    if text.count(".") > 1:
+        raise InputError(f"{text} is not a number", line=token.line, column=token.column)
+    value = float(text)
+    if not math.isfinite(value):
+        raise InputError(
+            f"number {text[:12]}... ({len(text)} characters) is too large", line=token.line, column=token.column
+        )
+    return value
+
+
 def _is(token: Any, kind: str) -> bool:
     return isinstance(token, Token) and token.type == kind
 
@@ -136,6 +161,53 @@ def _type_name(item: Any) -> str:
     return str(item)
 
 
+def _spliced(parts: Iterable[Formula], kind: type[And] | type[Or]) -> tuple[Formula, ...]:
+    """``parts`` with the parts of each one of the same ``kind`` in its place (its own parts
+    are already flat: formulas are built innermost first)."""
+    return tuple(q for p in parts for q in (p.parts if isinstance(p, kind) else (p,)))
+
+
+def _new(inner: Iterable[tuple[str, str]], outer: Iterable[tuple[str, str]]) -> bool:
+    """Whether the variables of an inner quantifier are all distinct from the outer ones."""
+    return not {v for v, _ in inner} & {v for v, _ in outer}
+
+
+def _too_deep(items: Iterable[Formula | Effect]) -> int | None | bool:
+    """The line of the first connective, quantifier, ``when`` or ``forall`` effect in ``items``
+    (formulas or effects) inside :data:`MAX_DEPTH` others (True when it has no line), or None;
+    walked without recursion."""
+    stack: list[tuple[Any, int]] = [(item, 0) for item in items]
+    while stack:
+        node, outside = stack.pop()
+        match node:
+            case And(parts) | Or(parts):
+                children: tuple[Any, ...] = parts
+            case Not(body) | Exists(_, body) | ForAll(_, body):
+                children = (body,)
+            case When(condition, effects):
+                children = (condition, *effects)
+            case EffectForAll(_, effects):
+                children = effects
+            case _:  # an atom, a literal, a cost
+                continue
+        if outside + 1 > MAX_DEPTH:
+            line: int | None = node.line
+            return True if line is None else line
+        stack.extend((c, outside + 1) for c in children)
+    return None
+
+
+def _check_depth(items: Iterable[Formula | Effect], what: str, file: str | None, line: int | None) -> None:
+    found = _too_deep(items)
+    if found is not None:
+        raise InputError(
+            f"{what} is nested more than {MAX_DEPTH} levels deep (sinergy reads at most {MAX_DEPTH}:"
+            " connectives, quantifiers, when and forall effects)",
+            file=file,
+            line=line if found is True else found,
+        )
+
+
 class _ProblemTransformer(Transformer[Any, Any]):
     """Turns the grammar's parse tree into our :class:`Problem` parts (with lines)."""
 
@@ -161,17 +233,20 @@ class _ProblemTransformer(Transformer[Any, Any]):
         body = [c for c in children[2:-1] if not _is(c, "LPAR") and not _is(c, "RPAR")]
         kind = head.type if isinstance(head, Token) else ""
         if kind == "AND":
-            return And(tuple(body), line)
+            return And(_spliced(body, And), line)
         if kind == "OR":
-            return Or(tuple(body), line)
+            return Or(_spliced(body, Or), line)
         if kind == "NOT":
-            return Not(body[0], line)
+            return body[0].body if isinstance(body[0], Not) else Not(body[0], line)
         if kind == "IMPLY":
-            return Or((Not(body[0], line), body[1]), line)
+            return Or(_spliced([Not(body[0], line), body[1]], Or), line)
         if kind in ("EXISTS", "FORALL"):
             variables = tuple(("?" + n, t) for n, t, _ in children[3])
             inner = children[5]
-            return (Exists if kind == "EXISTS" else ForAll)(variables, inner, line)
+            quantifier = Exists if kind == "EXISTS" else ForAll
+            if isinstance(inner, quantifier) and _new(inner.variables, variables):
+                return quantifier((*variables, *inner.variables), inner.body, line)
+            return quantifier(variables, inner, line)
         raise InputError("unsupported requirement :numeric-fluents (a numeric comparison is used here)", line=line)
 
     def typed_list_variable(self, children: list[Any]) -> list[tuple[str, str, int | None]]:
@@ -212,7 +287,7 @@ class _ProblemTransformer(Transformer[Any, Any]):
         return names[0], tuple(names[1:])
 
     def num_literal(self, children: list[Any]) -> float:
-        return float(children[0])
+        return _number(children[0])
 
     def init_el(self, children: list[Any]) -> Any:
         if len(children) == 1:
@@ -312,7 +387,10 @@ class _ProblemTransformer(Transformer[Any, Any]):
         line = children[0].line
         if head.type == "FORALL":
             variables = tuple(("?" + n, t) for n, t, _ in children[3])
-            return [EffectForAll(variables, children[5], line)]
+            inner = children[5]
+            if len(inner) == 1 and isinstance(inner[0], EffectForAll) and _new(inner[0].variables, variables):
+                return [EffectForAll((*variables, *inner[0].variables), inner[0].effects, line)]
+            return [EffectForAll(variables, inner, line)]
         if head.type == "WHEN":
             return [When(children[2], tuple(children[3]), line)]
         raise InputError("unsupported requirement :non-deterministic (oneof effects)", line=line)
@@ -375,6 +453,7 @@ def parse_problem_text(text: str, *, file: str | None = None) -> Problem:
     init = [el for el in parts["init"] if isinstance(el, Fact)]
     numbers = [el for el in parts["init"] if isinstance(el, _Number)]
     domain_name, domain_line = parts["domain"]
+    _check_depth([parts["goal"]], "the goal", file, domain_line)
     metric, metric_line = parts.get("metric") or (None, None)
     if metric is not None and metric != "minimize (total-cost)":
         raise InputError(f"unsupported metric {metric} (only minimize (total-cost))", file=file, line=metric_line)
@@ -538,6 +617,7 @@ def _build_domain(parts: dict[str, Any], file: str | None) -> Domain:
         domain.functions[fname] = tuple(known_type(t, line, f"function {fname}") for _, t, _ in variables)
     arities = {f: len(ts) for f, ts in domain.functions.items()}
     for original in schemas:
+        _check_depth([original.precondition, *original.effects], f"action {original.name}", file, original.line)
         schema, as_types = predicates_as_types(domain, original)
         if as_types:
             where = f"{file}:{schema.line}: " if file else ""
