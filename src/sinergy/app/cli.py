@@ -109,7 +109,7 @@ def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
         stop_at_first=args.stop_at_first,
         evaluations=args.evaluations,
         after_first=args.after_first,
-        islands=args.islands or (1 if args.paper else args.workers),
+        islands=args.islands if args.islands is not None else (1 if args.paper else args.workers),
         migration_interval=args.migration_interval,
         migrants=args.migrants,
     )
@@ -126,7 +126,17 @@ def _workers(args: argparse.Namespace) -> Workers:
     return Workers(args.workers, args.backend, args.address)
 
 
+def _check_counts(args: argparse.Namespace) -> None:
+    """``--workers`` and ``--islands`` named in their own words (``--islands`` defaults to
+    ``--workers``, so a bad count of either would otherwise read as an islands setting)."""
+    if args.workers < 1:
+        raise InputError(f"--workers must be at least 1, not {args.workers}")
+    if args.islands is not None and args.islands < 1:
+        raise InputError(f"--islands must be at least 1, not {args.islands}")
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
+    _check_counts(args)
     domain = load_domain(args.domain)
     if domain.hierarchy is not None and not args.flat:
         return _solve_levels(domain, args)
@@ -216,7 +226,7 @@ def _solve_levels(domain: Domain, args: argparse.Namespace) -> int:
     overrides = {
         **_given(args),
         "after_first": args.after_first,
-        "islands": args.islands or None,
+        "islands": args.islands,
         "stop_at_first": args.stop_at_first or None,
         "migration_interval": args.migration_interval,
         "migrants": args.migrants,
@@ -273,12 +283,12 @@ def _solve_levels(domain: Domain, args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    cores = default_workers()
+    settings = layered(generations=args.generations, seed=args.seed, time_limit=args.time_limit, islands=cores)
     print(
         "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
     )
     loaded = load("briefcase", "demo")
-    cores = default_workers()
-    settings = layered(generations=args.generations, seed=args.seed, time_limit=args.time_limit, islands=cores)
     outputs = Outputs(progress=sys.stderr.isatty())
     return _solve_and_print(loaded.encoding, settings, outputs, Workers(cores), label=("briefcase", "demo"))[0]
 
@@ -329,9 +339,11 @@ def cmd_validate(args: argparse.Namespace) -> int:
     task = load(args.domain, args.problem).task
     path = Path(args.plan)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8-sig")
     except OSError as error:
         raise InputError(f"cannot read plan: {error.strerror}", file=str(path)) from None
+    except UnicodeDecodeError:
+        raise InputError("cannot read plan: not a text file (not UTF-8)", file=str(path)) from None
     plan = read_plan(text, file=str(path))
     check = validate_plan(task, plan)
     if check.valid:

@@ -10,11 +10,13 @@ over the state's bytes. PDDL problems may use the relaxed-plan estimates h_add a
 from __future__ import annotations
 
 import operator as _operator
+import traceback
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
 from ..compile.task import GoalSet
 from ..compile.world import FastWorld
+from ..errors import DomainError
 
 __all__ = ["FITNESS", "WORST", "Fitness", "GoalEvaluator", "goal_counter"]
 
@@ -43,6 +45,19 @@ def goal_counter(fids: Sequence[int]) -> Callable[[bytearray], int]:
     getter: Any = _operator.itemgetter(*fids)
     n = len(fids)
     return lambda facts: n - sum(getter(facts))
+
+
+def _fitness_error(function: Callable[..., Any], error: Exception) -> DomainError:
+    """A fitness function that raised, as an error naming it and where it is defined (and the
+    line of the domain file that raised, when the traceback passes through that file)."""
+    code = getattr(function, "__code__", None)
+    name = getattr(function, "__qualname__", repr(function))
+    file = code.co_filename if code is not None else None
+    line = code.co_firstlineno if code is not None else None
+    for frame in traceback.extract_tb(error.__traceback__):
+        if frame.filename == file:
+            line = frame.lineno
+    return DomainError(f"fitness function {name} raised {type(error).__name__}: {error}", file=file, line=line)
 
 
 class GoalEvaluator:
@@ -75,7 +90,10 @@ class GoalEvaluator:
         for weight, function, args, counter in self._custom:
             if counter(facts):
                 solved = False
-            fitness += weight * function(world, args)
+            try:
+                fitness += weight * function(world, args)
+            except Exception as error:  # the domain's own code: named, as bad input
+                raise _fitness_error(function, error) from None
         for weight, fid in self._negative:
             if facts[fid]:
                 solved = False

@@ -94,7 +94,10 @@ class Settings:
             ),
             (self.max_size >= 1, "max size must be at least 1"),
             (1 <= self.init_min_depth <= self.init_max_depth, "need 1 <= init min depth <= init max depth"),
-            (self.init_max_depth <= self.max_depth, "init max depth must not exceed max depth"),
+            (
+                self.init_max_depth <= self.max_depth,
+                f"max depth {self.max_depth} is below the depth of the initial programs ({self.init_max_depth})",
+            ),
             (self.selection in SELECTION, f"selection must be one of {', '.join(SELECTION)}"),
             (self.tournament_size >= 1, "tournament size must be at least 1"),
             (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
@@ -118,6 +121,9 @@ class Settings:
 _FIELDS = frozenset(f.name for f in dataclasses.fields(Settings))
 
 
+_DEFAULT = Settings()
+
+
 def layered(*layers: Mapping[str, Any] | None, where: str = "", **fixed: Any) -> Settings:
     """:class:`Settings` from ``layers`` of overrides, each winning over the ones before it (the
     defaults first), then ``fixed``. A value ``None`` in a layer means "not given" and overrides
@@ -129,6 +135,11 @@ def layered(*layers: Mapping[str, Any] | None, where: str = "", **fixed: Any) ->
     unknown = sorted(set(values) - _FIELDS)
     if unknown:
         raise InputError(f"{prefix}unknown setting(s) {', '.join(unknown)} (settings: {', '.join(sorted(_FIELDS))})")
+    # a max depth below the initial programs' depth (not given) bounds it too: --max-depth 5
+    if "max_depth" in values and "init_max_depth" not in values:
+        values["init_max_depth"] = max(1, min(_DEFAULT.init_max_depth, values["max_depth"]))
+        if "init_min_depth" not in values:
+            values["init_min_depth"] = min(_DEFAULT.init_min_depth, values["init_max_depth"])
     try:
         return Settings(**values)
     except (TypeError, ValueError) as error:

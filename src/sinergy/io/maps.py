@@ -69,9 +69,29 @@ Cell = tuple[int, int]
 
 _GRID_CHARS = ".#RGSH"
 _MOBILE_CHARS = "abcdefghijklmnopqrstuvwxyz"
-_DESTINATION = re.compile(r"^([GH])\s+([+-]?\d+)\s+([+-]?\d+)$")
+_DESTINATION = re.compile(r"^([GH])\s+([+-]?[0-9]+)\s+([+-]?[0-9]+)$")
 _TRAJECTORY = re.compile(r"^([a-z])\s+(\S+)((?:\s+\S+)*)$")
-_INTEGER = re.compile(r"^[+-]?\d+$")
+_INTEGER = re.compile(r"^[+-]?[0-9]+$")  # ASCII digits (\d takes any script's)
+_FAR = 10**9
+"""Coordinates are read up to this size; a larger one is as far outside every grid."""
+
+
+def _coordinate(word: str) -> int:
+    """An integer coordinate as written (ASCII digits, a sign); beyond :data:`_FAR` it is read
+    as ``±_FAR`` (``int`` refuses 4,300 digits, and any such cell is outside the grid)."""
+    digits = word.lstrip("+-").lstrip("0")
+    if len(digits) > 10:
+        return -_FAR if word.startswith("-") else _FAR
+    return int(word)
+
+
+def _cell_text(x: int, y: int) -> str:
+    return f"({'...' if abs(x) >= _FAR else x}, {'...' if abs(y) >= _FAR else y})"
+
+
+def _short(text: str, most: int = 40) -> str:
+    """``text`` cut to ``most`` characters (a message is one line)."""
+    return text if len(text) <= most else text[: most - 3] + "..."
 
 
 def _adjacent_or_equal(a: Cell, b: Cell) -> bool:
@@ -252,12 +272,12 @@ def parse_map(text: str, *, file: str | None = None, name: str | None = None) ->
             match = _DESTINATION.match(stripped)
             if match is None:
                 raise InputError(
-                    f"malformed destination line {stripped!r} (expected 'G x y' or 'H x y', x and y integers;"
+                    f"malformed destination line {_short(stripped)!r} (expected 'G x y' or 'H x y', x and y integers;"
                     " or a mobile block's trajectory 'a line X Y', 'a cycle X1 Y1 ...', 'a stay')",
                     file=file,
                     line=number,
                 )
-            symbol, x, y = match.group(1), int(match.group(2)), int(match.group(3))
+            symbol, x, y = match.group(1), _coordinate(match.group(2)), _coordinate(match.group(3))
             if symbol in line_marks or symbol in grid_marks:
                 earlier = (line_marks.get(symbol) or grid_marks[symbol])[1]
                 raise InputError(
@@ -316,7 +336,7 @@ def parse_map(text: str, *, file: str | None = None, name: str | None = None) ->
     for symbol, ((x, y), number) in line_marks.items():
         if not (0 <= x < width and 0 <= y < height):
             raise InputError(
-                f"destination {symbol} ({x}, {y}) outside the {width}x{height} grid "
+                f"destination {symbol} {_cell_text(x, y)} outside the {width}x{height} grid "
                 f"(x from 0 to {width - 1}, y from 0 to {height - 1})",
                 file=file,
                 line=number,
@@ -377,13 +397,13 @@ def _mobiles(
 
         bad = [w for w in words if not _INTEGER.match(w)]
         if bad:
-            raise fail(f"{bad[0]!r} is not an integer coordinate")
-        numbers = [int(w) for w in words]
+            raise fail(f"{_short(bad[0])!r} is not an integer coordinate")
+        numbers = [_coordinate(w) for w in words]
         points = list(zip(numbers[0::2], numbers[1::2]))
         for x, y in points:
             if not (0 <= x < width and 0 <= y < height):
                 raise fail(
-                    f"cell ({x}, {y}) outside the {width}x{height} grid"
+                    f"cell {_cell_text(x, y)} outside the {width}x{height} grid"
                     f" (x from 0 to {width - 1}, y from 0 to {height - 1})"
                 )
         if kind == "stay":
@@ -416,10 +436,10 @@ def _mobiles(
 
 
 def read_text(path: str | Path, what: str) -> str:
-    """The text of a UTF-8 file; an unreadable one raises :class:`InputError` ("cannot read the
-    ``what``: reason", naming the file)."""
+    """The text of a UTF-8 file (a byte-order mark is skipped); an unreadable one raises
+    :class:`InputError` ("cannot read the ``what``: reason", naming the file)."""
     try:
-        return Path(path).read_text(encoding="utf-8")
+        return Path(path).read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as error:
         reason = error.strerror if isinstance(error, OSError) and error.strerror else str(error)
         raise InputError(f"cannot read the {what}: {reason}", file=str(path)) from error

@@ -79,14 +79,18 @@ class Source:
 
     @classmethod
     def of(cls, domain: str, problem: str, encoding: str | None = None, binding: str | None = None) -> Source:
-        files = tuple((arg, Path(arg).read_text()) for arg in (domain, problem) if Path(arg).is_file())
+        files = tuple(
+            (arg, Path(arg).read_text(encoding="utf-8-sig", errors="replace"))
+            for arg in (domain, problem)
+            if Path(arg).is_file()
+        )
         return cls(domain, problem, encoding, files, binding)
 
     def load(self) -> Encoding:
         args = {self.domain: self.domain, self.problem: self.problem}
         with tempfile.TemporaryDirectory(prefix="sinergy-source-") as folder:
             for i, (arg, text) in enumerate(self.files):
-                if Path(arg).is_file() and Path(arg).read_text() == text:
+                if Path(arg).is_file() and Path(arg).read_text(encoding="utf-8-sig", errors="replace") == text:
                     continue  # the same file is here
                 path = Path(folder) / str(i) / Path(arg).name
                 path.parent.mkdir()

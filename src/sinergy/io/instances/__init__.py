@@ -21,7 +21,7 @@ from pathlib import Path
 from ...errors import InputError
 from ...model.language import Domain
 from ...model.problem import Problem
-from ..pddl import read_problem
+from ..pddl import is_pddl_file, read_problem
 
 __all__ = ["BUILTIN", "find_shared", "instance_path", "load_instance", "load_problem"]
 
@@ -114,8 +114,14 @@ def instance_path(name: str) -> Path | None:
 
 def load_problem(path: Path, domain: Domain) -> Problem:
     """Read a problem file for ``domain``: in a format of its own (``domain.readers``, by
-    suffix: the grid domains' text maps, BRNP's files), else PDDL."""
+    suffix in any case: the grid domains' text maps, BRNP's files), else PDDL. A file with no
+    known suffix is in the domain's format when the domain has one and the file does not read
+    as PDDL (``(define`` first)."""
     reader = domain.readers.get(path.suffix.lower())
+    if reader is None and path.suffix.lower() not in (".pddl", *domain.readers) and len(domain.readers) == 1:
+        # a file without a known suffix: the domain's own format unless it reads as PDDL
+        (only,) = domain.readers.values()
+        reader = None if is_pddl_file(path) else only
     if reader is not None:
         return reader(path, domain)
     return read_problem(path, domain)
@@ -127,6 +133,8 @@ def load_instance(name_or_path: str, domain: Domain) -> Problem:
     if path is None:
         path = Path(name_or_path)
         if not path.exists():
+            if path.suffix or len(path.parts) > 1:  # a file name, not an instance name
+                raise InputError(f"no such file: {name_or_path}")
             names = ", ".join(BUILTIN)
             raise InputError(f"unknown problem {name_or_path!r}: give a PDDL file or a built-in instance ({names})")
     return load_problem(path, domain)

@@ -491,7 +491,7 @@ def _parse(start: str, lowered: str, file: str | None) -> dict[str, Any]:
 
 def _read_text(path: Path, what: str) -> str:
     try:
-        return path.read_text()
+        return path.read_text(encoding="utf-8-sig")
     except OSError as error:
         raise InputError(f"cannot read {what} file: {error.strerror}", file=str(path)) from None
     except UnicodeDecodeError:
@@ -661,7 +661,7 @@ def is_pddl_file(path: Path) -> bool:
     if path.suffix.lower() == ".pddl":
         return True
     try:
-        with path.open() as f:
+        with path.open(encoding="utf-8-sig") as f:
             head = f.read(4096)
     except (OSError, UnicodeDecodeError):
         return False
