@@ -151,7 +151,7 @@ class _Coder:
         B(q0, q1)``): ``forall (?o ?old) (when (and (in ?o ?b) (at ?o ?old)) ...)`` looks at
         ``?old`` only for the objects in the briefcase. A variable the body does not mention
         is not looped over: it only needs an object of its type (:func:`split_variables`)."""
-        variables, unused = split_variables(variables, body)
+        variables, unused = split_variables(tuple(variables), body)
         if any(not self.ranges(t) for _, t in unused):
             return "False"
         if not variables:
