@@ -218,3 +218,21 @@ def test_maps_are_read_by_content_whatever_their_suffix(run_cli, tmp_path):
     pddl.write_text(shared_path("ipc/gripper/prob01.pddl").read_text())
     code, _, err = run_cli("solve", "robot", str(pddl), "--generations", "1")
     assert code == 2 and "unknown character" not in err, err  # read as PDDL (then refused: not a grid)
+
+
+def test_maps_past_the_size_limit_are_refused_before_anything_is_built(run_cli, tmp_path):
+    from sinergy.io.maps import MAX_CELLS
+
+    side = int(MAX_CELLS**0.5) + 1
+    rows = ["." * side] * side
+    path = tmp_path / "big.map"
+    path.write_text("R" + rows[0][1:] + "\n" + "\n".join(rows[1:-1]) + "\n" + rows[0][:-1] + "G\n")
+    message = _one_line_error(run_cli, "solve", "robot", str(path), "--generations", "1")
+    assert message.startswith(f"{path}:1: the map is {side}x{side}, {side * side:,} cells; sinergy reads at most")
+    brnp = tmp_path / "big.brnp"
+    brnp.write_text("R" + rows[0][1:] + "\n" + "\n".join(rows[1:]) + "\no1 at 1 0 to 2 0\n")
+    assert "cells; sinergy reads at most" in _one_line_error(run_cli, "solve", "brnp", str(brnp))
+    brnp.write_text("R..\no1 at 1 0 to " + "9" * 5000 + " 0\n")
+    assert _one_line_error(run_cli, "solve", "brnp", str(brnp)).endswith(
+        ":2: object o1: destination (..., 0) outside the 3x1 grid"
+    )

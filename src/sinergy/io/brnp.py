@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InputError
-from .maps import GridMap, read_text
+from .maps import GridMap, cell_text, check_size, coordinate, read_text
 
 __all__ = ["BriefcaseMap", "format_brnp", "parse_brnp", "read_brnp"]
 
@@ -34,7 +34,7 @@ class BriefcaseMap:
     objects: tuple[tuple[str, Cell, Cell], ...]
 
 
-_OBJECT = re.compile(r"^([a-z][a-z0-9_-]*)\s+at\s+(\d+)\s+(\d+)\s+to\s+(\d+)\s+(\d+)$")
+_OBJECT = re.compile(r"^([a-z][a-z0-9_-]*)\s+at\s+([0-9]+)\s+([0-9]+)\s+to\s+([0-9]+)\s+([0-9]+)$")
 
 
 def parse_brnp(text: str, *, file: str | None = None, name: str | None = None) -> BriefcaseMap:
@@ -68,14 +68,17 @@ def parse_brnp(text: str, *, file: str | None = None, name: str | None = None) -
             continue
         match = _OBJECT.match(line)
         if match is None:
-            raise InputError(f"malformed object line {line!r} (expected 'NAME at X Y to X Y')", file=file, line=number)
-        obj, x, y, dx, dy = match.group(1), *map(int, match.groups()[1:])
+            raise InputError(
+                f"malformed object line {line[:40]!r} (expected 'NAME at X Y to X Y')", file=file, line=number
+            )
+        obj, x, y, dx, dy = match.group(1), *map(coordinate, match.groups()[1:])
         if any(obj == o[0] for o in objects):
             raise InputError(f"object {obj} is given twice", file=file, line=number)
         objects.append((obj, (x, y), (dx, dy), number))
     if not rows:
         raise InputError("empty BRNP file: no grid rows", file=file, line=1)
     width, height = len(rows[0][1]), len(rows)
+    check_size(width, height, file, rows[0][0])
     blocks = frozenset((x, height - 1 - r) for r, (_, row) in enumerate(rows) for x, ch in enumerate(row) if ch == "#")
     starts = [(x, height - 1 - r, n) for r, (n, row) in enumerate(rows) for x, ch in enumerate(row) if ch == "R"]
     if len(starts) != 1:
@@ -88,7 +91,7 @@ def parse_brnp(text: str, *, file: str | None = None, name: str | None = None) -
         for what, (x, y) in (("cell", cell), ("destination", dest)):
             if not (0 <= x < width and 0 <= y < height):
                 raise InputError(
-                    f"object {obj}: {what} ({x}, {y}) outside the {width}x{height} grid", file=file, line=number
+                    f"object {obj}: {what} {cell_text(x, y)} outside the {width}x{height} grid", file=file, line=number
                 )
             if (x, y) in blocks:
                 raise InputError(f"object {obj}: {what} ({x}, {y}) is on a block", file=file, line=number)

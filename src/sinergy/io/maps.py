@@ -63,7 +63,19 @@ from pathlib import Path
 
 from ..errors import InputError
 
-__all__ = ["GridMap", "Mobile", "format_map", "line_route", "parse_map", "read_map", "read_text"]
+__all__ = [
+    "MAX_CELLS",
+    "GridMap",
+    "Mobile",
+    "cell_text",
+    "check_size",
+    "coordinate",
+    "format_map",
+    "line_route",
+    "parse_map",
+    "read_map",
+    "read_text",
+]
 
 Cell = tuple[int, int]
 
@@ -76,7 +88,7 @@ _FAR = 10**9
 """Coordinates are read up to this size; a larger one is as far outside every grid."""
 
 
-def _coordinate(word: str) -> int:
+def coordinate(word: str) -> int:
     """An integer coordinate as written (ASCII digits, a sign); beyond :data:`_FAR` it is read
     as ``±_FAR`` (``int`` refuses 4,300 digits, and any such cell is outside the grid)."""
     digits = word.lstrip("+-").lstrip("0")
@@ -85,8 +97,28 @@ def _coordinate(word: str) -> int:
     return int(word)
 
 
-def _cell_text(x: int, y: int) -> str:
+def cell_text(x: int, y: int) -> str:
+    """``(x, y)``, a coordinate as far as :data:`_FAR` shown as ``...``."""
     return f"({'...' if abs(x) >= _FAR else x}, {'...' if abs(y) >= _FAR else y})"
+
+
+MAX_CELLS = 500 * 500
+"""The largest map read, in cells. A map's state is small (a byte per cell and robot, far
+under :data:`~sinergy.compile.task.MAX_STATE_BYTES`), but its instance is not: every cell is an
+object with six static facts, their indexes and the validator's copies, about 8 KB a cell in all
+(500×500: 2.0 GB peak, ``benchmarks/results/scale``). Past this size the memory, not the state,
+is what runs out (1000×1000 passed 4 GB), so larger maps are refused before anything is built."""
+
+
+def check_size(width: int, height: int, file: str | None, line: int | None = None) -> None:
+    """Refuse a grid of more than :data:`MAX_CELLS` cells."""
+    if width * height > MAX_CELLS:
+        raise InputError(
+            f"the map is {width}x{height}, {width * height:,} cells; sinergy reads at most {MAX_CELLS:,}"
+            " (each cell takes about 8 KB: a 500x500 map about 2 GB)",
+            file=file,
+            line=line,
+        )
 
 
 def _short(text: str, most: int = 40) -> str:
@@ -277,7 +309,7 @@ def parse_map(text: str, *, file: str | None = None, name: str | None = None) ->
                     file=file,
                     line=number,
                 )
-            symbol, x, y = match.group(1), _coordinate(match.group(2)), _coordinate(match.group(3))
+            symbol, x, y = match.group(1), coordinate(match.group(2)), coordinate(match.group(3))
             if symbol in line_marks or symbol in grid_marks:
                 earlier = (line_marks.get(symbol) or grid_marks[symbol])[1]
                 raise InputError(
@@ -327,6 +359,7 @@ def parse_map(text: str, *, file: str | None = None, name: str | None = None) ->
     if not rows:
         raise InputError("empty map: no grid rows", file=file, line=1)
     width, height = len(rows[0][1]), len(rows)
+    check_size(width, height, file, rows[0][0])
     first_row = rows[0][0]
     # row index (north first) -> y (south first)
     cells = {symbol: ((x, height - 1 - r), number) for symbol, ((x, r), number) in grid_marks.items()}
@@ -336,7 +369,7 @@ def parse_map(text: str, *, file: str | None = None, name: str | None = None) ->
     for symbol, ((x, y), number) in line_marks.items():
         if not (0 <= x < width and 0 <= y < height):
             raise InputError(
-                f"destination {symbol} {_cell_text(x, y)} outside the {width}x{height} grid "
+                f"destination {symbol} {cell_text(x, y)} outside the {width}x{height} grid "
                 f"(x from 0 to {width - 1}, y from 0 to {height - 1})",
                 file=file,
                 line=number,
@@ -398,12 +431,12 @@ def _mobiles(
         bad = [w for w in words if not _INTEGER.match(w)]
         if bad:
             raise fail(f"{_short(bad[0])!r} is not an integer coordinate")
-        numbers = [_coordinate(w) for w in words]
+        numbers = [coordinate(w) for w in words]
         points = list(zip(numbers[0::2], numbers[1::2]))
         for x, y in points:
             if not (0 <= x < width and 0 <= y < height):
                 raise fail(
-                    f"cell {_cell_text(x, y)} outside the {width}x{height} grid"
+                    f"cell {cell_text(x, y)} outside the {width}x{height} grid"
                     f" (x from 0 to {width - 1}, y from 0 to {height - 1})"
                 )
         if kind == "stay":
