@@ -1,16 +1,18 @@
 """Time to the first plan and peak memory against instance size: sinergy, Fast Downward lama-first, pyperplan.
 
     python benchmarks/scale.py [--bp-sizes 10 20 30 40 50 75 100 150 200] [--grid-sizes 10 20 50 100 200 300 500]
-        [--families bp-s bp-m rnp-e rnp-p] [--time-limit 120] [--seeds 1] [--peers fd pyperplan]
-        [--sinergy-args "--workers 2"] [--out benchmarks/results/scale] [--resume] [--instances-dir DIR]
+        [--families bp-s bp-m rnp-e rnp-p] [--bp-domain python|pddl] [--time-limit 120] [--seeds 1]
+        [--peers fd pyperplan] [--sinergy-args "--workers 2"] [--out benchmarks/results/scale]
+        [--resume] [--instances-dir DIR]
 
 Families, generated (into a temporary folder, or ``--instances-dir``) in the formats of ``shared/benchmarks/paper``:
 
 * ``bp-s``: briefcase, n objects, n locations, 1 briefcase; ``bp-m``: the same with 5 briefcases. Drawn as the
   shared generator does (``random.Random(5000 + n)`` resp. ``6000 + n``: every object starts at another location
   and has a destination other than its start, the briefcases start at random locations), so the sizes the shared
-  folder has (bp-s5..s50, bp-m5..m30) are its files byte for byte. sinergy runs its Python ``briefcase`` domain on
-  the ``bp-adl`` problem file, FD lama-first the ``bp-adl`` domain on it, pyperplan (STRIPS only) ``bp-strips``.
+  folder has (bp-s5..s50, bp-m5..m30) are its files byte for byte. sinergy runs its Python ``briefcase`` domain
+  (``--bp-domain pddl``: the ``bp-adl.pddl`` domain) on the ``bp-adl`` problem file, FD lama-first the
+  ``bp-adl`` domain on it, pyperplan (STRIPS only) ``bp-strips``.
 * ``rnp-e``: an empty n x n grid; ``rnp-p``: RNP-3's two pockets of blocks moved to the corners as in
   ``maps/rnp-pN.map`` (the south-west pocket of 8 blocks around the start stays, the north-east one of 10 blocks
   around the destination moves by n - 8). Start at the south-west corner, destination at the north-east one.
@@ -125,10 +127,11 @@ class Generated:
             return f"{n} obj / {n} loc / {fam.briefcases} bc"
         return f"{n}x{n}, {len(self._grid(fam, n)[0])} blocks"
 
-    def sinergy(self, fam: Family, n: int) -> tuple[str, Path]:
+    def sinergy(self, fam: Family, n: int, bp_domain: str = "python") -> tuple[str, Path]:
         name = f"{fam.key}{n}"
         if fam.kind == "bp":
-            return "briefcase", self._bp_file(fam, n, "adl")
+            domain = "briefcase" if bp_domain == "python" else str(self.paper / "domains" / "bp-adl.pddl")
+            return domain, self._bp_file(fam, n, "adl")
         blocks, start, goal = self._grid(fam, n)
         opt = self.optimal(fam, n)
         path = self.folder / "maps" / f"{name}.map"
@@ -159,6 +162,12 @@ def main() -> int:
     P.add_run_options(ap, seeds=1, out="benchmarks/results/scale")
     ap.add_argument("--no-skip", action="store_true", help="run a planner on every size, even after it failed")
     ap.add_argument("--instances-dir", metavar="DIR", help="write the generated instances here (default: a temp dir)")
+    ap.add_argument(
+        "--bp-domain",
+        choices=["python", "pddl"],
+        default="python",
+        help="briefcase families: sinergy's Python briefcase domain, or the bp-adl.pddl domain (default %(default)s)",
+    )
     args = ap.parse_args()
     shared = find_shared()
     if shared is None:
@@ -204,7 +213,7 @@ def main() -> int:
                 if skip_sinergy:
                     row.update(status="skipped", note="no plan on a smaller size")
                 else:
-                    domain, problem = gen.sinergy(fam, n)
+                    domain, problem = gen.sinergy(fam, n, args.bp_domain)
                     if facts is None:
                         facts = P.sinergy_facts(domain, problem, max(60.0, args.time_limit))
                     row.update(

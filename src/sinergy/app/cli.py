@@ -55,6 +55,8 @@ _GP_FLAGS = (
     "elitism",
     "fitness",
     "local_search",
+    "growth",
+    "backtrack",
 )
 """GP settings a domain may recommend (``Domain.settings``); a flag given on the command line wins."""
 
@@ -79,6 +81,7 @@ PAPER = {
     "population": 200,
     "generations": 1000,
     "local_search": 0,
+    "growth": 0,
     "fitness": "goals",
 }
 """``--paper``: the paper's GP set-up (with its encoding and binding: :func:`_paper_encoding`)."""
@@ -355,8 +358,8 @@ def cmd_experiments(args: argparse.Namespace) -> int:
         raise InputError("--seeds and --workers must be at least 1")
     # the paper's set-up by default: 200 individuals (the domains' recommended populations are
     # for solving quickly, not for reproducing the tables), one island per run, GP without local
-    # search (the tables measure the paper's system; --local-search N measures it with)
-    paper = {"population": Settings().population, "local_search": 0}
+    # search or growth (the tables measure the paper's system; --local-search N, --growth N measure them)
+    paper = {"population": Settings().population, "local_search": 0, "growth": 0}
     given = {k: v for k, v in _given(args).items() if v is not None}
     settings = {**paper, **given, "time_limit": args.time_limit, "stop_at_first": args.stop_at_first}
     layered(settings)  # bad values fail here, before any run
@@ -499,6 +502,8 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         "elitism": ("best individuals kept", int),
         "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF relaxed-plan estimate", str),
         "local_search": ("states each generation's hill-climb from the best program may evaluate, 0: none", int),
+        "growth": ("goals a plan prefix must reach to be committed (programs start after it), 0: none", int),
+        "backtrack": ("generations without improvement that re-open the last committed prefix", int),
     }
     choices = {"selection": list(SELECTION), "fitness": list(FITNESS)}
     for name in names:

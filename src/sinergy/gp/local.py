@@ -12,9 +12,13 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
   whose fitness is lower, which becomes the new start; until every goal holds, or no better
   state is found within the budget of state evaluations (``local_search``) of one such search
   (a best-first search in its place found plans 2.6× longer on visitall);
+* a search that runs out of budget on a plateau is tried again with twice the budget, up to
+  :data:`WIDEN` times (kept for the run's later climbs): five briefcases over 30 locations need
+  three steps of 150 moves each to the next delivery (bp-m30: solved in 224,215 evaluations with
+  a widening of 8; unsolved in 280,205 without; 405,974 with 64);
 * when that does not reach the goal (a dead end, or a plateau wider than the budget: sokoban),
   a greedy best-first search from the same start, which commits to no state, gets
-  :data:`BEST_FIRST` times the budget, and its way to the best state it saw is kept if that is
+  :data:`BEST_FIRST` times the (widened) budget, and its way to the best state it saw is kept if that is
   at least as good;
 * under h_FF (``--fitness hff``, and ``auto`` for PDDL) the children of *helpful* actions are
   searched first (those that add a fact of the relaxed plan's first
@@ -57,10 +61,14 @@ from .simulator import Simulator
 if TYPE_CHECKING:
     from ..compile.task import Task
 
-__all__ = ["BEST_FIRST", "PROBE_CAP", "Climb", "LocalSearch", "eliminate"]
+__all__ = ["BEST_FIRST", "PROBE_CAP", "WIDEN", "Climb", "LocalSearch", "eliminate"]
 
 PROBE_CAP = 4096
 """The most instantiations tried per Python operator (without a ``candidates`` hook) and state."""
+
+WIDEN = 8
+"""A hill-climbing search that runs out of budget on a plateau is tried again with twice the
+budget, up to this many times the budget (the widening is kept for the run's later climbs)."""
 
 BEST_FIRST = 10
 """A best-first search after a hill-climb that did not reach the goal may evaluate this many
@@ -98,6 +106,7 @@ class LocalSearch:
         self.exact: Fitness = relaxed.exact if relaxed is not None else self.goal
         task = encoding.task
         self.enabled = encoding.turns is None
+        self.widened = 1  # the factor hill-climbing's budget has been widened by (WIDEN at most)
         # one entry per operator code that writes an action: (code, binding or None, body)
         self._ops: list[tuple[int, Binding | None, Callable[..., object]]] = []
         # the binary composition's copy of a 0-ary operator is written as its leaf, which acts alike
@@ -181,7 +190,8 @@ class LocalSearch:
             # (hashes, not states: a search may see many large states)
             seen = {hash(facts)}
             spent = 0
-            while (frontier or later) and found is None and spent < budget:
+            limit = budget * self.widened
+            while (frontier or later) and found is None and spent < limit:
                 if out_of_time is not None and out_of_time():
                     break
                 state, c, path = frontier.popleft() if frontier else later.popleft()
@@ -193,9 +203,14 @@ class LocalSearch:
                         break
                     if h != WORST:
                         (frontier if helps else later).append((child, child_cost, [*path, step]))
-                    if spent >= budget:
+                    if spent >= limit:
                         break
             used += spent
+            if found is None and spent >= limit and self.widened < WIDEN:
+                # a plateau wider than the budget (five briefcases over 30 locations: three
+                # steps to the next delivery, 150 moves each): search it again, twice as wide
+                self.widened *= 2
+                continue
             if found is None:
                 break
             facts, cost, path, fitness, ties, solved = found
@@ -242,17 +257,9 @@ class LocalSearch:
         return Climb(steps, h, solved, spent, (len(steps),) if steps else ())
 
     def best_prefix(self, plan: Sequence[Step]) -> tuple[int, bytes, float, float, int]:
-        """Where along ``plan`` (from the initial state) the fitness is lowest, first such point:
-        (steps kept, state, cost, fitness, states evaluated)."""
-        world, goal, task = self.world, self.goal, self.encoding.task
-        world.reset()
-        best = (0, bytes(world.facts), world.cost, goal.evaluate(world)[0])
-        for i, (code, objects) in enumerate(plan, 1):
-            task.body(self.encoding.operators[code])(world, *objects)
-            f = goal.evaluate(world)[0]
-            if f < best[3]:
-                best = (i, bytes(world.facts), world.cost, f)
-        return (*best, len(plan) + 1)
+        """Where along ``plan`` (from where programs start) the fitness is lowest, first such
+        point: (steps kept, state, cost, fitness, states evaluated)."""
+        return (*self.simulator.best_point(plan), len(plan) + 1)
 
     # -- writing programs -----------------------------------------------------------------------
     def action_program(self, step: Step) -> list[int]:
@@ -311,7 +318,7 @@ class LocalSearch:
             # sokoban): a best-first search from the same start, with BEST_FIRST times its
             # budget, keeps every way open (sokoban p01-p03 solved from the initial state, where
             # hill-climbing alone solved none)
-            wider = self.best_first(facts, cost, fitness, BEST_FIRST * budget, out_of_time)
+            wider = self.best_first(facts, cost, fitness, BEST_FIRST * budget * self.widened, out_of_time)
             used += climb.evaluations
             climb = wider if wider.solved or (wider.steps and wider.fitness <= climb.fitness) else climb
         climb = replace(climb, evaluations=climb.evaluations + used)

@@ -30,7 +30,8 @@ from typing import Any
 
 from .encoding import Encoding
 from .fitness import WORST
-from .local import LocalSearch
+from .growth import Growth
+from .local import LocalSearch, eliminate
 from .programs import Program, ProgramTooLarge, depth, random_program, subtree_start
 from .selection import SELECTION, Key, _cumulative_weights, key_of
 from .settings import Settings
@@ -79,6 +80,7 @@ class Result:
     history: list[GenerationStats] = field(default_factory=list)
     first_solution_seconds: float | None = None  # since the run started, when it was evaluated
     local_search: dict[str, int] | None = None  # hill-climbs, improvements, states (None: no local search)
+    growth: dict[str, int] | None = None  # commits, backtracks, segments, committed steps (None: no growth)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -97,6 +99,7 @@ class Result:
             "seconds": round(self.seconds, 6),
             "stopped": self.stopped,
             "local_search": self.local_search,
+            "growth": self.growth,
             "history": [asdict(s) for s in self.history],
         }
 
@@ -139,6 +142,14 @@ class Run:
         self.checkpoints: list[list[Checkpoint] | None] = []
         # local search (sinergy.gp.local), and its counts
         self.local = LocalSearch(encoding, self.simulator) if settings.local_search else None
+        # goal-by-goal growth (sinergy.gp.growth): committed plan prefixes the programs start after
+        self.growth: Growth | None = None
+        if settings.growth and encoding.turns is None:
+            writer = self.local or LocalSearch(encoding, self.simulator)
+            self.growth = Growth(encoding, self.simulator, writer.sequence, settings.growth, settings.backtrack)
+        self._best_suffix: tuple[Program, list[tuple[int, tuple[int, ...]]]] = ([], [])
+        self._stalled = 0  # generations since the population's best improved or the start moved
+        self._population_best: Key | None = None
         self._climbed: set[int] = set()  # hashes of the final states already climbed from
         self._shortened: Program | None = None  # the last best program redundant actions were removed from
         self.local_climbs = 0  # hill-climbs made
@@ -175,8 +186,15 @@ class Run:
                 self._cache[key] = ev
                 self._cache_bytes += len(key)
         k = key_of(ev, len(program))
+        growth = self.growth
+        if growth is not None and growth.segments:  # the program reported runs the committed steps first
+            k = key_of(ev, len(program) + growth.size)
         if self.best is None or k < self.best[0]:
-            self.best = (k, program, ev)
+            if growth is not None and growth.segments:
+                self.best = (k, growth.full(program), ev)
+                self._best_suffix = (list(program), growth.steps)
+            else:
+                self.best = (k, program, ev)
             if ev.solved and self.first_solution_generation is None:
                 self.first_solution_generation = self.generation
                 self.first_solution_length = ev.length
@@ -308,6 +326,7 @@ class Run:
         self.evals = [e for e, _ in evaluated]
         self.checkpoints = [c for _, c in evaluated]
         self._climb()
+        self._grow()
         self._record(self.population, self.evals)
 
     def advance(self, until: int, stop: Callable[[], bool] | None = None) -> Stop | None:
@@ -341,6 +360,7 @@ class Run:
                 return Stop.TIME_LIMIT
             self.population, self.evals, self.checkpoints = bred
             self._climb()
+            self._grow()
             self._record(self.population, self.evals)
 
     def _climb(self, tries: int = 4) -> None:
@@ -382,16 +402,78 @@ class Run:
                 self.population[worst], self.evals[worst], self.checkpoints[worst] = found, child, cps
             return
 
+    def _grow(self) -> None:
+        """Goal-by-goal growth (:mod:`sinergy.gp.growth`): commit the best program's plan up to its
+        best point when it reaches enough more goals; re-open the last segment when the
+        population has not improved for ``backtrack`` generations since."""
+        growth = self.growth
+        if growth is None or self.best is None or self.best[2].solved:
+            return
+        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
+        i = min(range(len(keys)), key=keys.__getitem__)
+        if self._population_best is None or keys[i] < self._population_best:
+            self._population_best = keys[i]
+            self._stalled = 0
+        else:
+            self._stalled += 1
+        moved = growth.commit(self.simulator.plan(self.population[i]))
+        if not moved and self._stalled >= growth.backtrack_after:
+            moved = growth.backtrack()
+        if moved:
+            self._restart()
+
+    def _restart(self) -> None:
+        """Evaluate the population again from the simulator's new start (the cache and the
+        checkpoints describe the old one; past the time limit, the worst fitness)."""
+        self._cache.clear()
+        self._cache_bytes = 0
+        self._stalled = 0
+        self._population_best = None
+        evaluated: list[tuple[Evaluation, list[Checkpoint] | None]] = []
+        for p in self.population:
+            if evaluated and self._out_of_time():
+                evaluated.append((Evaluation(WORST, False, 0), None))
+            else:
+                evaluated.append(self.evaluate(p))
+        self.evals = [e for e, _ in evaluated]
+        self.checkpoints = [c for _, c in evaluated]
+
     def _shorten(self) -> None:
         """Redundant-action elimination on a new best solved program, written back (local search)."""
         assert self.local is not None and self.best is not None
         program = self.best[1]
         if program is self._shortened:
             return
+        if self.growth is not None and self.growth.segments:
+            self._shorten_grown()
+            self._shortened = self.best[1]
+            return
         shorter = self.local.shorten(program)
         if shorter is not None:
             self.immigrate([shorter])  # in place of the worst
         self._shortened = self.best[1]  # the shorter program when it is the new best, else this one
+
+    def _shorten_grown(self) -> None:
+        """Elimination on the whole plan of a solved program that runs after committed steps:
+        the steps kept before the program's become the one committed segment, and the program's
+        kept steps, written as a sequence, join the population."""
+        assert self.growth is not None and self.local is not None
+        suffix, prefix = self._best_suffix
+        plan = [*prefix, *self.simulator.plan(suffix)]
+        task, ops = self.encoding.task, self.encoding.operators
+        kept = eliminate(task, [(task.body(ops[code]), objects) for code, objects in plan], self.local.exact)
+        if kept is None or len(kept) == len(plan):
+            return
+        head = [plan[i] for i in kept if i < len(prefix)]
+        tail = [plan[i] for i in kept if i >= len(prefix)]
+        if not tail:  # a program needs a step: the last committed one moves into it
+            head, tail = head[:-1], head[-1:]
+        program = self.local.sequence(tail)
+        if len(program) > self.settings.max_size:
+            return
+        self.growth.rebase(head)
+        self._restart()
+        self.immigrate([program])
 
     def emigrants(self, count: int) -> list[Program]:
         """Copies of the ``count`` best programs of the population (best first)."""
@@ -474,7 +556,12 @@ class Run:
             history=self.history,
             first_solution_seconds=self.first_solution_seconds,
             local_search=self.local_stats(),
+            growth=self.growth_stats(),
         )
+
+    def growth_stats(self) -> dict[str, int] | None:
+        """Goal-by-goal growth's counts (``--json``'s ``growth``); None without it."""
+        return None if self.growth is None else self.growth.stats()
 
     def local_stats(self) -> dict[str, int] | None:
         """The local search's counts (``--json``'s ``local_search``); None without one."""

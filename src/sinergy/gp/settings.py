@@ -83,6 +83,11 @@ class Settings:
     # state of the best program not tried yet, at most this many states evaluated; the actions
     # found are written back into the program (0: off, the paper's GP)
     local_search: int = 500
+    # goal-by-goal growth (sinergy.gp.growth): the best program's plan up to its best point is
+    # committed (programs start after it) once it reaches this many more goals (0: off); the
+    # last committed segment is re-opened after ``backtrack`` generations without improvement
+    growth: int = 1
+    backtrack: int = 50
 
     def __post_init__(self) -> None:
         checks = [
@@ -109,6 +114,8 @@ class Settings:
             (self.islands == 1 or self.migrants < self.population, "migrants must be fewer than the population"),
             (self.fitness in FITNESS, f"fitness must be one of {', '.join(FITNESS)}"),
             (self.local_search >= 0, "local search budget must not be negative"),
+            (self.growth >= 0, "growth goals must not be negative"),
+            (self.backtrack >= 1, "backtrack generations must be at least 1"),
         ]
         for ok, message in checks:
             if not ok:

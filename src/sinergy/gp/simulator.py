@@ -94,6 +94,31 @@ class Simulator:
             self._plain_calls += [None] * encoding.n_terminals
         self.errors = 0  # programs whose simulation raised
         self.first_error: str | None = None
+        # where programs start: the initial state, or the state a committed plan prefix reached
+        # (sinergy.gp.growth): (facts, cost, applied steps) — programs then count its steps too
+        self.base: tuple[bytes, float, int] | None = None
+
+    def reset(self) -> int:
+        """The world back to where programs start (:attr:`base`); returns the steps applied to get there."""
+        if self.base is None:
+            self.world.reset()
+            return 0
+        facts, cost, length = self.base
+        self.world.reset(facts, cost)
+        return length
+
+    def best_point(self, plan: Sequence[tuple[int, tuple[int, ...]]]) -> tuple[int, bytes, float, float]:
+        """Where along ``plan`` (applied steps from where programs start) the fitness is lowest,
+        the first such point: (steps kept, state, cost, fitness)."""
+        world, goal, task, ops = self.world, self.goal, self.task, self.encoding.operators
+        self.reset()
+        best = (0, bytes(world.facts), world.cost, goal.evaluate(world)[0])
+        for i, (code, objects) in enumerate(plan, 1):
+            task.body(ops[code])(world, *objects)
+            f = goal.evaluate(world)[0]
+            if f < best[3]:
+                best = (i, bytes(world.facts), world.cost, f)
+        return best
 
     def _make_call(self, code: int) -> Callable[..., Any]:
         """The compiled call of ``code``: takes its GP argument values, binds the operator's
@@ -174,7 +199,8 @@ class Simulator:
         resume: Checkpoint | None = None,
         checkpoints: list[Checkpoint] | None = None,
     ) -> Evaluation:
-        """Run ``program`` from the initial state; the fast path, without a trace.
+        """Run ``program`` from where programs start (the initial state, or :attr:`base`); the
+        fast path, without a trace.
 
         Incremental evaluation: with ``checkpoints`` (a list), the state before every
         ``checkpoint_every``-th code is appended to it as ``(position, facts, stack, length)``;
@@ -184,10 +210,9 @@ class Simulator:
         world = self.world
         stack = self._stack
         if resume is None:
-            world.reset()
+            length = self.reset()
             pos = 0
             stack.clear()
-            length = 0
             self._turn[0] = 0
         else:
             pos, facts, saved, length, cost = resume
@@ -301,14 +326,15 @@ class Simulator:
         return Evaluation(WORST, False, 0, raised=True)
 
     def trace(self, program: Sequence[int]) -> Trace:
-        """Run ``program`` recording every call and step (the slow path, for output)."""
+        """Run ``program`` recording every call and step (the slow path, for output); from where
+        programs start (the steps before :attr:`base` count in its evaluation's length, and are
+        not in its steps)."""
         enc = self.encoding
         world = self.world
-        world.reset()
+        length = self.reset()
         stack: list[Any] = []
         calls: list[tuple[int, tuple[Any, ...]]] = []
         steps: list[TraceStep] = []
-        length = 0
         turn = 0
         for c in program:
             k = enc.code_arity(c)

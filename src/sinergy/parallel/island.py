@@ -33,6 +33,7 @@ class Report:
     history: list[GenerationStats]  # the generations since the last report
     first_solution: tuple[int, int, float] | None  # generation, length, seconds since the island started
     local_search: dict[str, int] | None = None  # the island's local search counts so far (Run)
+    growth: dict[str, int] | None = None  # the island's growth counts so far (Run)
 
 
 class Island:
@@ -81,4 +82,5 @@ class Island:
             history,
             first,
             run.local_stats(),
+            run.growth_stats(),
         )

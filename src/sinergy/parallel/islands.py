@@ -223,9 +223,12 @@ class _Merge:
         evaluations = sum(r.evaluations for r in reports)
         generations = max((r.generation for r in reports), default=0)
         local: dict[str, int] | None = None
+        growth: dict[str, int] | None = None
         for r in reports:
             if r.local_search is not None:
                 local = {k: (local or {}).get(k, 0) + v for k, v in r.local_search.items()}
+            if r.growth is not None:
+                growth = {k: (growth or {}).get(k, 0) + v for k, v in r.growth.items()}
         if not bests:
             empty = Evaluation(WORST, False, 0)
             return Result(False, [], empty, None, None, generations, evaluations, seconds, stopped, self.history)
@@ -243,6 +246,7 @@ class _Merge:
             history=self.history,
             first_solution_seconds=self.offset + first[2] if first else None,
             local_search=local,
+            growth=growth,
         )
 
 
