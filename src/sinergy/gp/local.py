@@ -12,10 +12,11 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
   whose fitness is lower, which becomes the new start; until every goal holds, or no better
   state is found within the budget of state evaluations (``local_search``) of one such search
   (a best-first search in its place found plans 2.6× longer on visitall);
-* a search that runs out of budget on a plateau is tried again with twice the budget, up to
-  :data:`WIDEN` times (kept for the run's later climbs): five briefcases over 30 locations need
-  three steps of 150 moves each to the next delivery (bp-m30: solved in 224,215 evaluations with
-  a widening of 8; unsolved in 280,205 without; 405,974 with 64);
+* when a climb ends short of the goal with its last search out of budget on a plateau, and the
+  best-first search below does not find the goal either, the run's later climbs get twice the
+  budget, up to :data:`WIDEN` times: five briefcases over 30 locations need three steps of 150
+  moves each to the next delivery (bp-m30, Python: solved in 249,914 evaluations; unsolved in
+  280,205 without widening; bp-s30 unchanged at 8,858);
 * when that does not reach the goal (a dead end, or a plateau wider than the budget: sokoban),
   a greedy best-first search from the same start, which commits to no state, gets
   :data:`BEST_FIRST` times the (widened) budget, and its way to the best state it saw is kept if that is
@@ -67,8 +68,8 @@ PROBE_CAP = 4096
 """The most instantiations tried per Python operator (without a ``candidates`` hook) and state."""
 
 WIDEN = 8
-"""A hill-climbing search that runs out of budget on a plateau is tried again with twice the
-budget, up to this many times the budget (the widening is kept for the run's later climbs)."""
+"""When a climb neither solves nor finds the goal by best-first search, and its hill-climbing ran
+out of budget on a plateau, the later climbs of the run get twice the budget, up to this many times."""
 
 BEST_FIRST = 10
 """A best-first search after a hill-climb that did not reach the goal may evaluate this many
@@ -87,6 +88,7 @@ class Climb:
     solved: bool
     evaluations: int
     rounds: tuple[int, ...] = ()  # the number of steps after each improvement (each a better state)
+    exhausted: bool = False  # hill-climbing's last search ended on its budget (not on an empty frontier)
 
 
 class LocalSearch:
@@ -177,7 +179,7 @@ class LocalSearch:
         steps: list[Step] = []
         rounds: list[int] = []
         used = 0
-        solved = False
+        solved = exhausted = False
         world.reset(facts, cost)
         ties = tie(world)[0] if tie is not None else 0.0
         while not solved:
@@ -190,8 +192,7 @@ class LocalSearch:
             # (hashes, not states: a search may see many large states)
             seen = {hash(facts)}
             spent = 0
-            limit = budget * self.widened
-            while (frontier or later) and found is None and spent < limit:
+            while (frontier or later) and found is None and spent < budget:
                 if out_of_time is not None and out_of_time():
                     break
                 state, c, path = frontier.popleft() if frontier else later.popleft()
@@ -203,15 +204,11 @@ class LocalSearch:
                         break
                     if h != WORST:
                         (frontier if helps else later).append((child, child_cost, [*path, step]))
-                    if spent >= limit:
+                    if spent >= budget:
                         break
             used += spent
-            if found is None and spent >= limit and self.widened < WIDEN:
-                # a plateau wider than the budget (five briefcases over 30 locations: three
-                # steps to the next delivery, 150 moves each): search it again, twice as wide
-                self.widened *= 2
-                continue
             if found is None:
+                exhausted = spent >= budget
                 break
             facts, cost, path, fitness, ties, solved = found
             if tie is not None and ties is not None:
@@ -219,7 +216,7 @@ class LocalSearch:
                 ties = tie(world)[0]
             steps += path
             rounds.append(len(steps))
-        return Climb(steps, fitness, solved, used, tuple(rounds))
+        return Climb(steps, fitness, solved, used, tuple(rounds), exhausted)
 
     def best_first(
         self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
@@ -312,13 +309,18 @@ class LocalSearch:
             return None, None
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
-        climb = self.climb(facts, cost, fitness, budget, out_of_time)
+        climb = self.climb(facts, cost, fitness, budget * self.widened, out_of_time)
         if not climb.solved:
             # hill-climbing stopped short (a dead end, or a plateau wider than its budget, as in
             # sokoban): a best-first search from the same start, with BEST_FIRST times its
             # budget, keeps every way open (sokoban p01-p03 solved from the initial state, where
             # hill-climbing alone solved none)
             wider = self.best_first(facts, cost, fitness, BEST_FIRST * budget * self.widened, out_of_time)
+            if not wider.solved and climb.exhausted and self.widened < WIDEN:
+                # neither found the goal, and the hill-climb ran out of budget on a plateau
+                # (five briefcases over 30 locations: three steps to the next delivery, 150
+                # moves each): the later climbs search twice as wide
+                self.widened *= 2
             used += climb.evaluations
             climb = wider if wider.solved or (wider.steps and wider.fitness <= climb.fitness) else climb
         climb = replace(climb, evaluations=climb.evaluations + used)
