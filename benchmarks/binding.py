@@ -1,11 +1,12 @@
 """The search's switches side by side in one run: argument binding (sinergy.gp.binding) × fitness
-× local search (sinergy.gp.local).
+× local search (sinergy.gp.local) × goal-by-goal growth (sinergy.gp.growth).
 
     python benchmarks/binding.py [--seeds 3] [--time-limit 20] [--jobs 2] [--cases NAME ...]
-        [--bindings paper applicable] [--local-search 0 500] [--out benchmarks/results/binding]
+        [--bindings paper applicable] [--local-search 0 500] [--growth 0 1] [--out benchmarks/results/binding]
 
-Per case (the paper's Python and PDDL instances, the README-style gripper of ``tests/data``) and
-configuration (binding × fitness × local search budget), ``--seeds`` runs of one island in one process each (``--jobs``
+Per case (the paper's Python and PDDL instances, the README-style gripper of ``tests/data``, the
+30- and 50-object briefcase problems of ``shared/benchmarks/paper``) and configuration (binding ×
+fitness × local search budget × growth), ``--seeds`` runs of one island in one process each (``--jobs``
 at a time), stopping at the first plan or at the time limit, with the domain's recommended
 settings and no generation cap: solved runs, the median seconds to the first plan, its median
 length, and the evaluations per second. Every plan is re-simulated by sinergy (a solution is
@@ -61,6 +62,11 @@ CASES: dict[str, tuple[str, str, str | None, tuple[str, ...]]] = {
     "2RNP-5": ("two-robots", "2RNP-5", None, ("goals",)),
     "2RNP-5 (argument)": ("two-robots", "2RNP-5", "argument", ("goals",)),
     "2rnp-5.pddl": ("paper/domains/2rnp.pddl", "paper/2rnp/2rnp-5.pddl", None, ("goals", "hff")),
+    **{f"bp-{k} (Python)": ("briefcase", f"paper/bp-adl/bp-{k}.pddl", None, ("goals",)) for k in ("s30", "m30", "s50")},
+    **{
+        f"bp-adl bp-{k}": ("paper/domains/bp-adl.pddl", f"paper/bp-adl/bp-{k}.pddl", None, ("hff",))
+        for k in ("s30", "m30")
+    },
 }
 
 
@@ -78,14 +84,21 @@ class Row:
     val: str  # PDDL: VAL's verdict on the plan ("valid", "invalid ..."); "" otherwise
     error: str = ""
     local: int = 0  # Settings.local_search
+    growth: int = 0  # Settings.growth
 
 
-def run(job: tuple[str, str, str, int, float, int]) -> Row:
-    case, binding, fitness, seed, limit, local = job
+Job = tuple[str, str, str, int, float, int, int]
+"""case, binding, fitness, seed, time limit, local search budget, growth."""
+
+
+def run(job: Job) -> Row:
+    case, binding, fitness, seed, limit, local, growth = job
     domain, problem, encoding, _ = CASES[case]
     pddl = domain.endswith(".pddl")
     if pddl:
         domain, problem = _shared(domain), _shared(problem)
+    elif problem.endswith(".pddl"):  # a Python domain on a shared problem file
+        problem = _shared(problem)
     try:
         loaded = load(domain, problem, encoding=encoding, binding=None if binding == "default" else binding)
         binding = loaded.encoding.binding
@@ -97,12 +110,13 @@ def run(job: tuple[str, str, str, int, float, int]) -> Row:
             stop_at_first=True,
             islands=1,
             local_search=local,
+            growth=growth,
         )
         settings = replace(settings, generations=None)
         solution = solve(loaded.encoding, settings)
     except Exception as error:  # reported, not fatal to the sweep
         why = f"{type(error).__name__}: {error}"
-        return Row(case, binding, fitness, seed, False, 0.0, None, 0, 0.0, "", why, local)
+        return Row(case, binding, fitness, seed, False, 0.0, None, 0, 0.0, "", why, local, growth)
     r = solution.result
     verdict = ""
     if solution.confirmed and pddl:
@@ -122,6 +136,7 @@ def run(job: tuple[str, str, str, int, float, int]) -> Row:
         r.evaluations / r.seconds if r.seconds > 0 else 0.0,
         verdict,
         local=local,
+        growth=growth,
     )
 
 
@@ -140,6 +155,7 @@ def _row(r: dict[str, str]) -> Row:
         r["val"],
         r["error"],
         int(r.get("local") or 0),
+        int(r.get("growth") or 0),
     )
 
 
@@ -157,15 +173,17 @@ def main() -> int:
         "--bindings", nargs="+", choices=["paper", "applicable", "default"], default=["paper", "applicable"]
     )
     ap.add_argument("--local-search", nargs="+", type=int, default=[0], metavar="N", help="budgets (0: none)")
+    ap.add_argument("--growth", nargs="+", type=int, default=[0], metavar="K", help="growth goals (0: none)")
     ap.add_argument("--out", default="benchmarks/results/binding", metavar="DIR")
     ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
     args = ap.parse_args()
     jobs = [
-        (case, binding, fitness, seed, args.time_limit, local)
+        (case, binding, fitness, seed, args.time_limit, local, growth)
         for case in args.cases
         for fitness in CASES[case][3]
         for binding in args.bindings
         for local in args.local_search
+        for growth in args.growth
         for seed in range(args.seeds)
     ]
     out = Path(args.out)
@@ -177,10 +195,10 @@ def main() -> int:
     if resumed:  # the runs already made (of the cases asked for), as rows; only the others run
         with path.open() as f:
             rows = [_row(r) for r in csv.DictReader(f) if r["case"] in args.cases]
-        done = {(r.case, r.fitness, r.seed, r.local): r.binding for r in rows}
+        done = {(r.case, r.fitness, r.seed, r.local, r.growth): r.binding for r in rows}
 
-        def finished(job: tuple[str, str, str, int, float, int]) -> bool:
-            binding = done.get((job[0], job[2], job[3], job[5]))
+        def finished(job: Job) -> bool:
+            binding = done.get((job[0], job[2], job[3], job[5], job[6]))
             return binding is not None and job[1] in ("default", binding)
 
         jobs = [j for j in jobs if not finished(j)]
@@ -193,30 +211,31 @@ def main() -> int:
             writer.writerow(asdict(row))
             log.flush()
             state = "solved" if row.solved else ("ERROR " + row.error if row.error else "unsolved")
-            print(f"[{i}/{len(jobs)}] {row.case} {row.binding} {row.fitness} ls{row.local} seed {row.seed}: {state}"
-                  f" {row.seconds:.2f} s {row.val}", file=sys.stderr, flush=True)  # fmt: skip
+            what = f"{row.case} {row.binding} {row.fitness} ls{row.local} g{row.growth} seed {row.seed}"
+            print(f"[{i}/{len(jobs)}] {what}: {state} {row.seconds:.2f} s {row.val}", file=sys.stderr, flush=True)
     lines = [
         f"`python benchmarks/binding.py --seeds {args.seeds} --time-limit {args.time_limit:g} --jobs {args.jobs}"
         f" --cases {' '.join(repr(c) if ' ' in c else c for c in args.cases)} --bindings {' '.join(args.bindings)}"
-        f" --local-search {' '.join(map(str, args.local_search))}`"
+        f" --local-search {' '.join(map(str, args.local_search))} --growth {' '.join(map(str, args.growth))}`"
         f" — {len(jobs)} runs in {time.perf_counter() - start:.0f} s; one island per run, the domain's"
         " recommended settings, no generation cap, each run stopped at its first plan.",
         "",
-        "| case | fitness | binding | local search | solved | median s to first plan | median first length"
-        " | median evals/s | VAL |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| case | fitness | binding | local search | growth | solved | median s to first plan | median first length"
+        " | median evaluations | median evals/s | VAL |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
-    groups: dict[tuple[str, str, str, int], list[Row]] = {}
+    groups: dict[tuple[str, str, str, int, int], list[Row]] = {}
     for row in rows:
-        groups.setdefault((row.case, row.fitness, row.binding, row.local), []).append(row)
-    for (case, fitness, binding, local), rs in groups.items():
+        groups.setdefault((row.case, row.fitness, row.binding, row.local, row.growth), []).append(row)
+    for (case, fitness, binding, local, growth), rs in groups.items():
         ok = [r for r in rs if r.solved]
         checked = [r for r in ok if r.val]
         val = f"{sum(r.val == 'valid' for r in checked)}/{len(checked)}" if checked else "–"
         lines.append(
-            f"| {case} | {fitness} | {binding} | {local or 'off'} | {len(ok)}/{len(rs)}"
+            f"| {case} | {fitness} | {binding} | {local or 'off'} | {growth or 'off'} | {len(ok)}/{len(rs)}"
             f" | {_median([r.seconds for r in ok])}"
             f" | {_median([float(r.length) for r in ok if r.length is not None], 0)}"
+            f" | {_median([float(r.evaluations) for r in ok], 0)}"
             f" | {_median([r.evals_per_second for r in rs], 0)} | {val} |"
         )
     errors = [r for r in rows if r.error]
@@ -224,7 +243,7 @@ def main() -> int:
         lines += [
             "",
             "Errors:",
-            *(f"- {r.case} {r.binding} {r.fitness} ls{r.local} seed {r.seed}: {r.error}" for r in errors),
+            *(f"- {r.case} {r.binding} {r.fitness} ls{r.local} g{r.growth} seed {r.seed}: {r.error}" for r in errors),
         ]
     text = "\n".join(lines) + "\n"
     (out / f"{out.name}.md").write_text(text)
