@@ -40,8 +40,10 @@ class Settings:
     (h_FF for PDDL domains) are on by default: they solved every instance of the shared IPC
     selection's first three per domain and BP-4 … BP-7 in under 3 s, where GP alone solved half
     (``benchmarks/results/ablation/``, ``benchmarks/results/pddl_coverage/``).
+    Goal-by-goal growth (``growth``, :mod:`sinergy.gp.growth`) commits the plan a goal at a time
+    where a climb cannot reach every goal at once (``benchmarks/results/ablation/growth/``).
     The paper's own set-up: ``selection="proportionate", mutation_rate=0, local_search=0,
-    fitness="goals"`` (``--paper``).
+    growth=0, fitness="goals"`` (``--paper``).
     """
 
     population: int = 200
