@@ -116,13 +116,15 @@ def test_evolved_populations_agree_with_the_reference_from_scratch(config):
     ref = ReferenceSimulator(enc)
     seen = []
     # the reference measures the goals' own fitness; local search (on by default) writes
-    # programs back into the population, which are checked like the others
+    # programs back into the population, which are checked like the others; with growth (on by
+    # default) a program starts after the committed steps, so the reference runs those first
     run = Run(enc, Settings(population=30, generations=6, seed=5, max_size=400, fitness="goals"))
     original = run.evaluate
 
     def spy(program, parent=None, shared=0):
         ev, cps = original(program, parent, shared)
-        seen.append((list(program), ev, parent is not None and shared > 0))
+        whole = run.growth.full(program) if run.growth is not None else list(program)
+        seen.append((whole, ev, parent is not None and shared > 0))
         return ev, cps
 
     run.evaluate = spy  # type: ignore[method-assign]
