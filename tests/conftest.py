@@ -1,9 +1,16 @@
-"""Shared fixtures: the paper's briefcase domain and instances, and a CLI runner."""
+"""Shared fixtures: the paper's briefcase domain and instances, a CLI runner, and the one way
+tests start subprocesses (:func:`spawned`, :func:`run_process`)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -51,3 +58,39 @@ def _no_tty_progress(monkeypatch):
 
 
 os.environ.setdefault("PYTHONHASHSEED", "0")
+
+SINERGY = [sys.executable, "-m", "sinergy"]
+"""The command line, as a fresh process runs it."""
+
+
+def _default_signals() -> None:
+    """In the child, before it runs: SIGINT and SIGTERM at their defaults, whatever pytest was
+    started with (a background job of a non-interactive shell has SIGINT ignored, and a child
+    inherits that)."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_DFL)
+
+
+@contextlib.contextmanager
+def spawned(args: Sequence[str], **kwargs: Any) -> Iterator[subprocess.Popen[str]]:
+    """A subprocess for a test, in a session of its own with SIGINT and SIGTERM at their
+    defaults; when the test ends (passed, failed or interrupted), it and every process it
+    started (its process group) are killed if still running. Text pipes for stdout and stderr
+    unless told otherwise."""
+    kwargs = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True, **kwargs}
+    proc = subprocess.Popen(list(args), preexec_fn=_default_signals, start_new_session=True, **kwargs)
+    try:
+        yield proc
+    finally:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(proc.pid, signal.SIGKILL)  # the group: its workers too
+        with contextlib.suppress(Exception):
+            proc.communicate(timeout=30)
+
+
+def run_process(args: Sequence[str], *, timeout: float = 600, **kwargs: Any) -> subprocess.CompletedProcess[str]:
+    """:func:`subprocess.run` for a test, through :func:`spawned`: killed with what it started
+    if it outlives ``timeout`` or the test."""
+    with spawned(args, **kwargs) as proc:
+        out, err = proc.communicate(timeout=timeout)
+        return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)

@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import textwrap
 
 import pytest
 
-from tests.conftest import shared_path
+from tests.conftest import SINERGY, run_process, shared_path, spawned
 
 
 def test_solve_fig3_prints_an_ipc_plan_and_a_summary(run_cli, tmp_path):
@@ -215,7 +213,7 @@ def test_bad_settings_exit_2(run_cli):
 
 
 def test_console_script_demo_runs_from_a_fresh_process():
-    proc = subprocess.run([sys.executable, "-m", "sinergy", "demo"], capture_output=True, text=True, timeout=600)
+    proc = run_process([*SINERGY, "demo"])
     assert proc.returncode == 0, proc.stderr
     lines = proc.stdout.strip().splitlines()
     assert lines[-1].startswith("; cost = ")
@@ -228,28 +226,14 @@ def test_an_interrupted_run_prints_the_best_plan_so_far(tmp_path, workers):
     import time
 
     plan_file = tmp_path / "plan.txt"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "sinergy",
-            "solve",
-            "briefcase",
-            str(shared_path("paper/bp-adl/bp-7.pddl")),
-            "--generations",
-            "100000",
-            "--workers",
-            workers,
-            "--plan-file",
-            str(plan_file),
-        ],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    time.sleep(6)  # past start-up (imports, parsing, forking) even on a loaded machine
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    args = [
+        *SINERGY, "solve", "briefcase", str(shared_path("paper/bp-adl/bp-7.pddl")),
+        "--generations", "100000", "--workers", workers, "--plan-file", str(plan_file),
+    ]  # fmt: skip
+    with spawned(args) as proc:
+        time.sleep(6)  # past start-up (imports, parsing, forking) even on a loaded machine
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
     assert proc.returncode in (0, 1), err
     assert "stopped: interrupted" in err
     assert out.strip().splitlines()[-1].startswith("; cost = ")

@@ -393,16 +393,14 @@ def test_a_grid_map_checks_its_mobile_blocks():
 
 def test_the_built_in_dynamic_instances_are_the_generated_files(tmp_path):
     import os
-    import subprocess
     import sys
     from pathlib import Path
 
+    from tests.conftest import run_process
+
     root = Path(__file__).resolve().parent.parent
-    out = subprocess.run(
+    out = run_process(
         [sys.executable, str(root / "benchmarks" / "make_dynamic_maps.py"), "--out", str(tmp_path / "maps")],
-        capture_output=True,
-        text=True,
-        check=False,
         env={**os.environ, "PYTHONPATH": str(root / "src")},
         cwd=root,
     )

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import ast
 import os
-import signal
-import subprocess
 import sys
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -20,6 +18,7 @@ from pathlib import Path
 import pytest
 
 import sinergy
+from tests.conftest import run_process
 
 SRC = Path(sinergy.__file__).parent
 ALIASES = {"sinergy.task", "sinergy.encoding"}  # the one-release re-exports of moved modules
@@ -130,26 +129,15 @@ def test_the_sub_packages_depend_on_each_other_without_a_cycle():
 def test_the_domain_language_does_not_load_the_engine():
     """``from sinergy import Domain`` (a domain file's first line) loads the language only."""
     code = "import sys, sinergy; print(sorted(m for m in sys.modules if m.startswith('sinergy.')))"
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60)
+    out = run_process([sys.executable, "-c", code], timeout=60)
+    assert out.returncode == 0, out.stderr
     loaded = set(eval(out.stdout))
     assert loaded and all(m.startswith(("sinergy.model", "sinergy.errors")) for m in loaded), loaded
 
 
 def _import_alone(name: str) -> tuple[str, int, str]:
-    proc = subprocess.Popen(
-        [sys.executable, "-W", "error::SyntaxWarning", "-c", f"import {name}"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    try:
-        _, err = proc.communicate(timeout=120)
-    except BaseException:
-        proc.kill()
-        proc.wait()
-        raise
-    return name, proc.returncode, err
+    proc = run_process([sys.executable, "-W", "error::SyntaxWarning", "-c", f"import {name}"], timeout=120)
+    return name, proc.returncode, proc.stderr
 
 
 def test_every_module_imports_on_its_own_in_a_fresh_interpreter():

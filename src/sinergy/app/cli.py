@@ -2,17 +2,26 @@
 
 Exit status: 0 when the printed plan reaches every goal (or, for ``validate``, the plan is
 valid), 1 when no solution was found within the budget (or the plan is invalid), 2 on bad
-input — one line naming the file, the line and what is wrong, never a traceback. The library's
-warnings (:class:`~sinergy.errors.SinergyWarning`) are printed on stderr as ``sinergy: warning:``.
+input — one line naming the file, the line and what is wrong, never a traceback — 3 on an
+internal error (a bug: one line, the traceback in a file it names, or on stderr with
+``--debug``), 130 / 143 when SIGINT / SIGTERM stopped it before its run (during a run they end
+it with the best plan: :mod:`sinergy.app.signals`). The library's warnings
+(:class:`~sinergy.errors.SinergyWarning`) are printed on stderr as ``sinergy: warning:``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import datetime
 import json
+import os
+import signal
 import sys
+import tempfile
 import time
+import traceback
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -34,12 +43,25 @@ from ..io.domains import load_domain
 from ..io.instances import BUILTIN as BUILTIN_INSTANCES
 from ..io.maps import GridMap, read_map
 from ..model.language import Domain
-from ..model.plan import Action, format_plan, read_plan
+from ..model.plan import format_plan, read_plan
 from ..parallel.islands import BACKENDS, default_workers
-from ..solving.hierarchy import solve_hierarchy
+from ..parallel.runners import WorkerFailed
+from ..solving.hierarchy import HierarchySolution, solve_hierarchy
 from ..solving.load import Source, load
-from ..solving.planner import solve
-from .output import Outputs, Progress, fmt, levels_text, plan_text, summary, write_outputs
+from ..solving.planner import Solution, solve
+from .output import (
+    Outputs,
+    Progress,
+    emit,
+    fmt,
+    levels_text,
+    plan_text,
+    prepare_outputs,
+    stdout_for_the_plan,
+    summary,
+    write_outputs,
+)
+from .signals import Signals, TimeUp
 
 __all__ = ["main"]
 
@@ -119,7 +141,27 @@ def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
 
 
 def _outputs(args: argparse.Namespace) -> Outputs:
-    return Outputs(args.plan_file, args.json, not args.no_progress and sys.stderr.isatty())
+    return Outputs(args.plan_file, args.json, not args.no_progress and sys.stderr.isatty(), args.draw)
+
+
+@dataclasses.dataclass(slots=True)
+class _Clock:
+    """The command's time limit, counted from its start: reading and compiling count, and the
+    run gets what is left of it (:meth:`left`)."""
+
+    limit: float | None
+    start: float = dataclasses.field(default_factory=time.perf_counter)
+
+    def left(self) -> float | None:
+        """Seconds left (at least a millisecond: a run always evaluates something); None: no limit."""
+        if self.limit is None:
+            return None
+        return max(self.limit - (time.perf_counter() - self.start), 1e-3)
+
+    def bounded(self, settings: Settings) -> Settings:
+        """``settings`` with the time limit that is left."""
+        left = self.left()
+        return settings if left is None else dataclasses.replace(settings, time_limit=left)
 
 
 def _workers(args: argparse.Namespace) -> Workers:
@@ -127,31 +169,37 @@ def _workers(args: argparse.Namespace) -> Workers:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    domain = load_domain(args.domain)
-    if domain.hierarchy is not None and not args.flat:
-        return _solve_levels(domain, args)
-    if args.show_levels:
-        why = "--flat plans at the lowest level only" if args.flat else f"domain {domain.name} has no levels"
-        raise InputError(f"--show-levels: {why}")
-    encoding, binding = _paper_encoding(args, domain)
-    loaded = load(domain, args.problem, encoding=encoding, binding=binding)
-    settings = _settings(args, loaded.task.domain)
-    grid = _grid_map(loaded.task, args.problem) if args.draw else None
-    code, plan = _solve_and_print(
+    outputs = _outputs(args)
+    prepare_outputs(outputs, (args.domain, args.problem))
+    clock = _Clock(args.time_limit, args.started)
+    signals: Signals = args.signals
+    with signals.time_bound(clock.left()):
+        domain = load_domain(args.domain)
+        levels = _levels_task(domain, args) if domain.hierarchy is not None and not args.flat else None
+    if levels is not None:
+        return _solve_levels(levels, args, clock)
+    with signals.time_bound(clock.left()):
+        if args.show_levels:
+            why = "--flat plans at the lowest level only" if args.flat else f"domain {domain.name} has no levels"
+            raise InputError(f"--show-levels: {why}")
+        encoding, binding = _paper_encoding(args, domain)
+        loaded = load(domain, args.problem, encoding=encoding, binding=binding)
+        settings = _settings(args, loaded.task.domain)
+        grid = _grid_map(loaded.task, args.problem) if args.draw else None
+        if args.backend != "ray":  # built here, within the bound (Ray actors build their own)
+            loaded.encoding  # noqa: B018
+    return _solve_and_print(
         loaded.encoding,
         settings,
-        _outputs(args),
+        outputs,
         _workers(args),
+        signals,
+        clock,
         label=(args.domain, args.problem),
         encoding_name=encoding,
         binding=binding,
+        grid=grid,
     )
-    if grid is not None:
-        from .draw import draw_actions  # matplotlib: only when drawing
-
-        draw_actions(grid, plan, args.draw)
-        print(f"drawn: {args.draw}", file=sys.stderr)
-    return code
 
 
 def _grid_map(task: Task, problem_arg: str) -> GridMap:
@@ -167,26 +215,46 @@ def _solve_and_print(
     settings: Settings,
     outputs: Outputs,
     workers: Workers,
+    signals: Signals,
+    clock: _Clock,
     *,
     label: tuple[str, str],
     encoding_name: str | None = None,
     binding: str | None = None,
-) -> tuple[int, list[Action]]:
-    """Solve, print the plan and the summary, write the files asked for; the exit status and the plan."""
+    grid: GridMap | None = None,
+) -> int:
+    """Solve, write the files asked for, print the plan and the summary; the exit status. The
+    run has the time left on ``clock``; ``signals`` end it early (:mod:`sinergy.app.signals`)."""
     bar = Progress(settings.generations, outputs.progress)  # None: no cap, a bar without a total
     source = Source.of(*label, encoding_name, binding) if workers.backend == "ray" else None
-    try:
-        solution = solve(
-            encoding,
-            settings,
-            on_generation=bar,
-            workers=workers.workers,
-            backend=workers.backend,
-            address=workers.address,
-            source=source,
-        )
-    finally:
-        bar.close()
+    # Ray's threads and processes write on stdout: there, only the plan goes to it
+    stdout = stdout_for_the_plan() if workers.backend == "ray" else contextlib.nullcontext(sys.stdout)
+    with signals.running(), stdout as plan_stream:
+        try:
+            solution = solve(
+                encoding,
+                clock.bounded(settings),
+                on_generation=bar,
+                workers=workers.workers,
+                backend=workers.backend,
+                address=workers.address,
+                source=source,
+                interrupts=signals,
+            )
+        finally:
+            bar.close()
+        return _print_solution(encoding, settings, outputs, solution, label, grid, plan_stream)
+
+
+def _print_solution(
+    encoding: Encoding,
+    settings: Settings,
+    outputs: Outputs,
+    solution: Solution,
+    label: tuple[str, str],
+    grid: GridMap | None,
+    stdout: Any,
+) -> int:
     result, plan, confirmed, why = solution.result, solution.plan, solution.confirmed, solution.reason
     cost = solution.cost if encoding.task.has_costs else None
     text = plan_text(plan, confirmed, result, cost)
@@ -197,12 +265,19 @@ def _solve_and_print(
         "binding": encoding.binding,
         **result.to_json(),
     }
-    write_outputs(outputs, label, text, line, plan, confirmed, solution.cost, json_fields)
-    return (0 if confirmed else 1), plan
+    if grid is not None and outputs.draw:
+        from .draw import draw_actions  # matplotlib: only when drawing
+        from .output import write_atomically
+
+        write_atomically(outputs.draw, lambda path: draw_actions(grid, plan, path))
+    write_outputs(outputs, label, text, line, plan, confirmed, solution.cost, json_fields, stdout)
+    if grid is not None:
+        emit(sys.stderr, f"drawn: {outputs.draw}\n")
+    return 0 if confirmed else 1
 
 
-def _solve_levels(domain: Domain, args: argparse.Namespace) -> int:
-    """``solve`` on a hierarchical domain: level by level (:mod:`sinergy.solving.hierarchy`)."""
+def _levels_task(domain: Domain, args: argparse.Namespace) -> Task:
+    """The task of ``solve`` on a hierarchical domain, its options checked."""
     if args.backend != "process":
         raise InputError("hierarchical solving runs its GP runs on this machine: use --backend process (or --flat)")
     if args.draw:
@@ -212,8 +287,12 @@ def _solve_levels(domain: Domain, args: argparse.Namespace) -> int:
             "--encoding, --binding, --paper: the levels of a hierarchical domain have their own encodings"
             " (or use --flat)"
         )
-    task = load(domain, args.problem).task
-    overrides = {
+    return load(domain, args.problem).task
+
+
+def _solve_levels(task: Task, args: argparse.Namespace, clock: _Clock) -> int:
+    """``solve`` on a hierarchical domain: level by level (:mod:`sinergy.solving.hierarchy`)."""
+    overrides: dict[str, Any] = {
         **_given(args),
         "after_first": args.after_first,
         "islands": args.islands or None,
@@ -237,16 +316,25 @@ def _solve_levels(domain: Domain, args: argparse.Namespace) -> int:
                 flush=True,
             )
 
-    solution = solve_hierarchy(
-        task,
-        settings=overrides,
-        seed=args.seed,
-        evaluations=args.evaluations,
-        time_limit=args.time_limit,
-        max_replans=args.max_replans,
-        workers=args.workers,
-        on_run=on_run,
-    )
+    signals: Signals = args.signals
+    with signals.running():
+        solution = solve_hierarchy(
+            task,
+            settings=overrides,
+            seed=args.seed,
+            evaluations=args.evaluations,
+            time_limit=clock.left(),
+            max_replans=args.max_replans,
+            workers=args.workers,
+            on_run=on_run,
+        )
+        signals.protect()
+        return _print_levels(args, task, outputs, solution, overrides)
+
+
+def _print_levels(
+    args: argparse.Namespace, task: Task, outputs: Outputs, solution: HierarchySolution, overrides: dict[str, Any]
+) -> int:
     if outputs.progress:
         print("\r\x1b[K", end="", file=sys.stderr)
     plan, confirmed = solution.plan, solution.confirmed
@@ -276,11 +364,16 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(
         "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
     )
-    loaded = load("briefcase", "demo")
-    cores = default_workers()
-    settings = layered(generations=args.generations, seed=args.seed, time_limit=args.time_limit, islands=cores)
+    clock = _Clock(args.time_limit, args.started)
+    with args.signals.time_bound(clock.left()):
+        loaded = load("briefcase", "demo")
+        cores = default_workers()
+        settings = layered(generations=args.generations, seed=args.seed, time_limit=args.time_limit, islands=cores)
+        loaded.encoding  # noqa: B018
     outputs = Outputs(progress=sys.stderr.isatty())
-    return _solve_and_print(loaded.encoding, settings, outputs, Workers(cores), label=("briefcase", "demo"))[0]
+    return _solve_and_print(
+        loaded.encoding, settings, outputs, Workers(cores), args.signals, clock, label=("briefcase", "demo")
+    )
 
 
 def cmd_program(args: argparse.Namespace) -> int:
@@ -535,12 +628,16 @@ def build_parser() -> argparse.ArgumentParser:
         prog="sinergy", description="A linear planner based on genetic programming (Muslea, SINERGY)."
     )
     parser.add_argument("--version", action="version", version=f"sinergy {__version__}")
+    debug_help = "on an internal error, show the traceback on stderr (else it goes to a file the error names)"
+    parser.add_argument("--debug", action="store_true", help=debug_help)
+    common = argparse.ArgumentParser(add_help=False)  # --debug after the command too
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug_help)
     sub = parser.add_subparsers(dest="command", required=True)
     domain_help = f"built-in domain ({domains}) or a Python domain file"
     problem_help = f"PDDL problem file or built-in instance ({instances})"
 
     def problem_parser(name: str, what: str) -> argparse.ArgumentParser:
-        p = sub.add_parser(name, help=what)
+        p = sub.add_parser(name, help=what, parents=[common])
         p.add_argument("domain", help=domain_help)
         p.add_argument("problem", help=problem_help)
         return p
@@ -566,7 +663,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("plan", help="plan file in IPC format")
     p.set_defaults(func=cmd_validate)
 
-    p = sub.add_parser("experiments", help="regenerate the paper's Tables 4-6 (report.md, ...)")
+    p = sub.add_parser("experiments", help="regenerate the paper's Tables 4-6 (report.md, ...)", parents=[common])
     p.add_argument("--table", default="all", choices=["4", "5", "6", "all"], help="4 RNP, 5 2RNP, 6 BP (default all)")
     p.add_argument("--seeds", type=int, default=10, help="runs per instance, seeds 0..N-1 (default %(default)s)")
     _add_gp_options(p, "population", "generations")
@@ -590,7 +687,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per run instead)")
     p.set_defaults(func=cmd_experiments)
 
-    p = sub.add_parser("demo", help="solve a built-in briefcase instance")
+    p = sub.add_parser("demo", help="solve a built-in briefcase instance", parents=[common])
     p.add_argument("--seed", type=int, default=1, help="random seed (default %(default)s)")
     p.add_argument("--generations", type=int, default=300, help="generations (default %(default)s)")
     p.add_argument(
@@ -613,23 +710,68 @@ def _show_warning(
         _SHOW_WARNING(message, category, filename, lineno, file, line)
 
 
+EXIT_SOLVED, EXIT_NOT_SOLVED, EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR = 0, 1, 2, 3
+"""The exit statuses (and 128 + the signal's number when SIGINT or SIGTERM stops a command before its run)."""
+
+
+def _internal_error(error: BaseException, debug: bool) -> int:
+    """A bug: one line on stderr, the traceback in a file (or, with ``--debug``, on stderr)."""
+    details = "".join(traceback.format_exception(error))
+    if isinstance(error, WorkerFailed):
+        details += "\nin the worker:\n" + error.details
+    what = f"{type(error).__name__}: {error}".splitlines()[0]
+    if debug:
+        emit(sys.stderr, details)
+        emit(sys.stderr, f"sinergy: internal error: {what}\n")
+        return EXIT_INTERNAL_ERROR
+    stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    path = Path(tempfile.gettempdir()) / f"sinergy-crash-{stamp}-{os.getpid()}.txt"
+    try:
+        path.write_text(f"sinergy {__version__}: {' '.join(sys.argv)}\n\n{details}")
+        where = f"the traceback is in {path}"
+    except OSError:
+        emit(sys.stderr, details)
+        where = "the traceback is above"
+    emit(sys.stderr, f"sinergy: internal error: {what} ({where}; please report it)\n")
+    return EXIT_INTERNAL_ERROR
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """The command ``argv`` (None: this process's own, ``sys.argv``); its exit status."""
+    started = time.perf_counter()
     parser = build_parser()
     args = parser.parse_args(argv)
     func: Callable[[argparse.Namespace], int] = args.func
+    signals = Signals()
+    args.signals, args.started = signals, started
+    signals.install()
     try:
         with warnings.catch_warnings():  # restores the filters and showwarning after the command
             warnings.simplefilter("default", SinergyWarning)  # each distinct warning once
             warnings.showwarning = _show_warning
             return func(args)
     except InputError as error:
-        print(f"sinergy: error: {error}", file=sys.stderr)
-        return 2
+        emit(sys.stderr, f"sinergy: error: {error}\n")
+        return EXIT_BAD_INPUT
+    except TimeUp:
+        limit = fmt(args.time_limit)
+        emit(sys.stderr, f"sinergy: not solved: the time limit ({limit} s) passed before the run began\n")
+        return EXIT_NOT_SOLVED
     except KeyboardInterrupt:
-        print("sinergy: interrupted", file=sys.stderr)
-        return 130
+        terminated = signals.status == 128 + signal.SIGTERM
+        emit(sys.stderr, "sinergy: terminated\n" if terminated else "sinergy: interrupted\n")
+        return signals.status
+    except BrokenPipeError:  # stdout's reader is gone (`sinergy validate … | head -1`): as a shell's SIGPIPE
+        emit(sys.stdout, "")  # points it at the null device: nothing fails on it at exit
+        return 128 + 13
+    except Exception as error:  # a bug, not the user's input
+        return _internal_error(error, args.debug)
     finally:
-        sys.stdout.flush()
+        emit(sys.stdout, "")
+        if argv is None:  # this process's own command: a signal now would only blur its exit status
+            signals.done()
+        else:  # called in a process that goes on
+            signals.restore()
 
 
 if __name__ == "__main__":  # pragma: no cover

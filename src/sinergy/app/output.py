@@ -3,22 +3,45 @@
 The plan goes to stdout in IPC format (and to ``--plan-file``), the one-line summary to stderr,
 and with ``--json`` the result beside the plan and its verdict. :class:`Outputs` says where,
 independently of how the options were given (the command line, ``sinergy demo``).
+
+The files (``--plan-file``, ``--json``, ``--draw``) are checked before the run
+(:func:`prepare_outputs`: a folder that exists, a path that is not a folder nor an input, a
+folder that takes a new file), and a file an earlier run left there is removed then: a file
+present after the command was written by it. Each is written whole or not at all
+(:func:`write_atomically`: a temporary file beside it, renamed over it), before stdout, and
+whatever happens to stdout (a closed pipe: ``sinergy solve … | head -1``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import secrets
+import stat
 import sys
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..errors import InputError
 from ..gp.fitness import WORST
 from ..gp.run import GenerationStats, Result
 from ..model.plan import Action, format_plan
 from ..solving.hierarchy import HierarchySolution
 
-__all__ = ["Outputs", "Progress", "levels_text", "plan_text", "summary", "write_outputs"]
+__all__ = [
+    "Outputs",
+    "Progress",
+    "levels_text",
+    "plan_text",
+    "prepare_outputs",
+    "stdout_for_the_plan",
+    "summary",
+    "write_atomically",
+    "write_outputs",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -28,6 +51,60 @@ class Outputs:
     plan_file: str | None = None
     json: str | None = None
     progress: bool = True
+    draw: str | None = None
+
+    def files(self) -> list[tuple[str, str]]:
+        """(option, path) of every file asked for."""
+        named = (("--plan-file", self.plan_file), ("--json", self.json), ("--draw", self.draw))
+        return [(option, path) for option, path in named if path]
+
+
+def _is_special(path: Path) -> bool:
+    """An existing path that is not a regular file (``/dev/null``, a FIFO): written in place."""
+    try:
+        mode = path.stat().st_mode
+    except OSError:
+        return False
+    return not stat.S_ISREG(mode) and not stat.S_ISDIR(mode)
+
+
+def prepare_outputs(outputs: Outputs, inputs: Iterable[str] = ()) -> None:
+    """Before a run: check that every output file can be written, and remove the ones an
+    earlier run left (see the module's docstring). A bad path is an :class:`InputError`
+    naming the option and the path: a missing folder, a folder, an input file (``inputs``:
+    the domain and problem arguments, for those that are files), two options on one path, or
+    a folder that refuses a new file."""
+    given = [Path(i) for i in inputs]
+    inputs_real = {os.path.realpath(i) for i in given if i.is_file()}
+    seen: dict[str, str] = {}
+    for option, name in outputs.files():
+        path = Path(name)
+        real = os.path.realpath(path)
+        if path.is_dir():
+            raise InputError(f"{option}: {name} is a folder, not a file")
+        if real in inputs_real:
+            raise InputError(f"{option}: {name} is an input of this command: it would be overwritten")
+        if real in seen:
+            raise InputError(f"{option}: {name} is also the file of {seen[real]}")
+        seen[real] = option
+        if _is_special(path):
+            continue
+        folder = Path(real).parent
+        if not folder.exists():
+            raise InputError(f"{option}: {name}: no such folder {folder}")
+        if not folder.is_dir():
+            raise InputError(f"{option}: {name}: {folder} is not a folder")
+        try:
+            probe = _temporary(Path(real))
+            os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
+            os.unlink(probe)
+        except OSError as error:
+            raise InputError(f"{option}: cannot write {name}: {error.strerror}") from None
+    for _, name in outputs.files():
+        path = Path(os.path.realpath(name))
+        if not _is_special(path):
+            with contextlib.suppress(FileNotFoundError):
+                path.unlink()  # an earlier run's: never left to be read as this run's
 
 
 def fmt(x: float) -> str:
@@ -87,6 +164,53 @@ def plan_text(plan: list[Action], confirmed: bool, result: Result, cost: float |
     return text
 
 
+def _temporary(path: Path) -> Path:
+    """A fresh name beside ``path``, with its suffix (a writer may choose its format by it)."""
+    return path.with_name(f".{path.stem}.{os.getpid()}-{secrets.token_hex(4)}.tmp{path.suffix}")
+
+
+def write_atomically(path: str | Path, write: Callable[[Path], None]) -> None:
+    """``write(temporary)`` a file beside ``path``, then rename it to ``path``: readers see the
+    old file (or none) or the whole new one, never half of it. A path that is not a regular
+    file (``/dev/null``) is written in place; a symbolic link's target is replaced."""
+    target = Path(os.path.realpath(path))
+    if _is_special(target):
+        write(target)
+        return
+    temporary = _temporary(target)
+    try:
+        write(temporary)
+        os.replace(temporary, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            temporary.unlink()
+        raise
+
+
+def _write_text(path: str | Path, text: str) -> None:
+    def write(file: Path) -> None:
+        with open(file, "w", encoding="utf-8") as out:
+            out.write(text)
+            out.flush()
+            if stat.S_ISREG(os.fstat(out.fileno()).st_mode):
+                os.fsync(out.fileno())  # on disk before it takes the name
+
+    write_atomically(path, write)
+
+
+def emit(stream: Any, text: str) -> bool:
+    """Write ``text`` to stdout or stderr; False when its reader is gone (a closed pipe). A
+    stream found closed is pointed at the null device, so that nothing fails on it later."""
+    try:
+        stream.write(text)
+        stream.flush()
+        return True
+    except (BrokenPipeError, ValueError):  # the reader closed the pipe; stream closed
+        with contextlib.suppress(OSError, ValueError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
+        return False
+
+
 def write_outputs(
     outputs: Outputs,
     label: tuple[str, str],
@@ -96,14 +220,13 @@ def write_outputs(
     confirmed: bool,
     cost: float,
     json_fields: dict[str, Any],
+    stdout: Any = None,
 ) -> None:
-    """A solve's outputs: the plan text on stdout (and ``plan_file``), the summary on stderr,
-    and with ``json`` the result (``json_fields`` beside the plan and the verdict)."""
-    sys.stdout.write(text)
-    sys.stdout.flush()
+    """A solve's outputs: ``plan_file`` and with ``json`` the result (``json_fields`` beside the
+    plan and the verdict), each written atomically; then the plan text on ``stdout`` (None:
+    ``sys.stdout``) and the summary on stderr (a closed stdout or stderr loses only what went there)."""
     if outputs.plan_file:
-        Path(outputs.plan_file).write_text(text)
-    print(summary, file=sys.stderr)
+        _write_text(outputs.plan_file, text)
     if outputs.json:
         payload = {
             "domain": label[0],
@@ -114,7 +237,43 @@ def write_outputs(
             "plan_cost": cost,
             "solved": confirmed,
         }
-        Path(outputs.json).write_text(json.dumps(payload, indent=1) + "\n")
+        _write_text(outputs.json, json.dumps(payload, indent=1) + "\n")
+    emit(stdout or sys.stdout, text)
+    emit(sys.stderr, summary + "\n")
+
+
+@contextlib.contextmanager
+def stdout_for_the_plan() -> Iterator[Any]:
+    """A stream to stdout for the plan alone: meanwhile whatever else is written to stdout
+    (``sys.stdout``, or file descriptor 1 by a library's threads and child processes: Ray's
+    ``(raylet) A worker died …``) goes to stderr. Restored at the end."""
+    saved = sys.stdout
+    try:
+        fd = saved.fileno()
+        err = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):  # not a real file (captured): Python-level only
+        sys.stdout = sys.stderr
+        try:
+            yield saved
+        finally:
+            sys.stdout = saved
+        return
+    with contextlib.suppress(OSError, ValueError):
+        saved.flush()
+    kept = os.dup(fd)
+    os.dup2(err, fd)
+    plan = os.fdopen(os.dup(kept), "w", encoding=getattr(saved, "encoding", None) or "utf-8")
+    sys.stdout = sys.stderr
+    try:
+        yield plan
+    finally:
+        with contextlib.suppress(OSError, ValueError):
+            plan.close()
+        with contextlib.suppress(OSError, ValueError):
+            sys.stderr.flush()
+        os.dup2(kept, fd)
+        os.close(kept)
+        sys.stdout = saved
 
 
 def levels_text(solution: HierarchySolution) -> str:

@@ -47,6 +47,7 @@ class Stop(StrEnum):
     TIME_LIMIT = "time-limit"
     FIRST_SOLUTION = "first-solution"
     INTERRUPTED = "interrupted"
+    WORKER_DIED = "worker-died"  # a worker process or Ray actor running islands died: the best so far
 
 
 # -- a run -----------------------------------------------------------------------------
@@ -199,6 +200,8 @@ class Run:
         widest = max((self.encoding.arity[c] for c in self.encoding.functions), default=0)
         give_up = (100 if widest <= 2 else 2) * s.max_size
         for i in range(s.population):
+            if i >= 2 and i % 64 == 0 and self._out_of_time():
+                break  # the time limit holds while the programs are grown too: a smaller first generation
             d = depths[i % len(depths)]
             full = (i // len(depths)) % 2 == 0
             prog: Program | None = None

@@ -28,6 +28,15 @@ from .selection import SELECTION
 __all__ = ["Settings", "layered"]
 
 
+MAX_PROGRAMS = 1_000_000
+"""Programs a run may hold, all islands together (about 2 KB each, ~2.5 GB in all): more is
+refused up front, not found out by running out of memory."""
+MAX_ISLANDS = 1_000
+MAX_TOURNAMENT = 10_000
+"""A larger tournament only picks the best more surely, and costs that many draws per parent
+(between two checks of the time limit, 32 children are bred)."""
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Settings:
     """Parameters of a run: the paper's 200 individuals × 1000 generations, and GP settings
@@ -87,6 +96,7 @@ class Settings:
     def __post_init__(self) -> None:
         checks = [
             (self.population >= 2, "population must be at least 2"),
+            (self.population <= MAX_PROGRAMS, f"population must be at most {MAX_PROGRAMS:,}"),
             (self.generations is None or self.generations >= 1, "generations must be at least 1"),
             (
                 self.generations is not None or self.time_limit is not None or self.evaluations is not None,
@@ -97,6 +107,7 @@ class Settings:
             (self.init_max_depth <= self.max_depth, "init max depth must not exceed max depth"),
             (self.selection in SELECTION, f"selection must be one of {', '.join(SELECTION)}"),
             (self.tournament_size >= 1, "tournament size must be at least 1"),
+            (self.tournament_size <= MAX_TOURNAMENT, f"tournament size must be at most {MAX_TOURNAMENT:,}"),
             (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
             (0 <= self.elitism < self.population, "elitism must be in [0, population)"),
             (self.time_limit is None or self.time_limit > 0, "time limit must be positive"),
@@ -104,6 +115,12 @@ class Settings:
             (self.after_first is None or self.after_first >= 0, "after-first generations must not be negative"),
             (self.cache_size >= 0 and self.cache_megabytes >= 0, "cache sizes must not be negative"),
             (self.islands >= 1, "islands must be at least 1"),
+            (self.islands <= MAX_ISLANDS, f"islands must be at most {MAX_ISLANDS:,}"),
+            (
+                self.islands * self.population <= MAX_PROGRAMS,
+                f"population x islands must be at most {MAX_PROGRAMS:,} programs in all"
+                f" (here {self.population:,} x {self.islands:,})",
+            ),
             (self.migration_interval >= 1, "migration interval must be at least 1"),
             (self.migrants >= 0, "migrants must not be negative"),
             (self.islands == 1 or self.migrants < self.population, "migrants must be fewer than the population"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
@@ -39,16 +40,22 @@ class Island:
     """One sub-population: a :class:`Run` with its own seed, advanced epoch by epoch.
 
     ``stop``: asked between generations; when it returns true the island stops where it is
-    (what runs the island sets it: a shared event, a flag set by another thread)."""
+    (what runs the island sets it: a shared event, a flag set by another thread).
+    ``deadline``: the whole run's end on the wall clock (:func:`time.time`), when it has a time
+    limit: the island's run gets what is left of it when the island starts, however late."""
 
-    def __init__(self, encoding: Encoding, settings: Settings, index: int) -> None:
+    def __init__(self, encoding: Encoding, settings: Settings, index: int, deadline: float | None = None) -> None:
         self.index = index
         self.settings = settings
         self.run = Run(encoding, replace(settings, seed=island_seed(settings.seed, index)))
+        self.deadline = deadline
         self.stop: Callable[[], bool] = lambda: False
         self._reported = 0
 
     def start(self) -> Report:
+        if self.deadline is not None:
+            left = max(self.deadline - time.time(), 1e-3)
+            self.run.settings = replace(self.run.settings, time_limit=left)
         self.run.start()
         return self._report(self.run.advance(1))
 
@@ -62,6 +69,14 @@ class Island:
     def interrupted(self) -> Report:
         """What the island has, as it stops."""
         return self._report(Stop.INTERRUPTED)
+
+    def overtime(self) -> Report:
+        """What the island has when an evaluation ran too far past the time limit and was cut
+        short (its last whole generation, and the best program evaluated)."""
+        run = self.run
+        if len(run.evals) != len(run.population):  # cut short in its first generation: none is whole
+            run.population, run.evals, run.checkpoints = [], [], []
+        return self._report(Stop.TIME_LIMIT)
 
     def _report(self, stopped: Stop | None) -> Report:
         run = self.run

@@ -19,7 +19,10 @@ migrations are the same whatever runs them —
 backend (the time limit aside: it stops islands at whatever generation they have reached).
 The run ends at the first epoch at which an island's budget ended (generations, time limit, or
 its first solution with ``stop_at_first``), every island read at that epoch. Ctrl-C asks every
-island to stop at its next generation and keeps the best program found so far.
+island to stop at its next generation and keeps the best program found so far. A worker that
+dies (killed, out of memory) ends the run the same way, with the stop reason ``worker-died``:
+the other islands report where they are, the lost ones count with their last report (a
+:class:`~sinergy.errors.SinergyWarning` says which worker died and how).
 """
 
 from __future__ import annotations
@@ -27,9 +30,11 @@ from __future__ import annotations
 import contextlib
 import os
 import time
+import warnings
 from collections.abc import Callable
+from typing import Protocol
 
-from ..errors import InputError
+from ..errors import InputError, SinergyWarning
 from ..gp.encoding import Encoding
 from ..gp.fitness import WORST
 from ..gp.programs import Program
@@ -37,13 +42,32 @@ from ..gp.run import GenerationStats, Result, Run, Stop
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
 from .island import Island, Report
-from .runners import Command, EncodingSource, Processes, Ray, Runner, Serial
+from .runners import Command, EncodingSource, Guard, Processes, Ray, Runner, Serial, WorkerLost
 
-__all__ = ["BACKENDS", "default_workers", "evolve"]
+__all__ = ["BACKENDS", "Interrupts", "default_workers", "evolve"]
 
 BACKENDS = ("process", "ray")
 
-_STOP_ORDER = (Stop.INTERRUPTED, Stop.FIRST_SOLUTION, Stop.TIME_LIMIT, Stop.EVALUATIONS, Stop.GENERATIONS)
+_STOP_ORDER = (
+    Stop.INTERRUPTED,
+    Stop.WORKER_DIED,
+    Stop.FIRST_SOLUTION,
+    Stop.TIME_LIMIT,
+    Stop.EVALUATIONS,
+    Stop.GENERATIONS,
+)
+
+
+class Interrupts(Protocol):
+    """How a caller handles interrupts (the command line's :class:`sinergy.app.signals.Signals`)."""
+
+    def hurry(self) -> bool:
+        """An interrupted run should stop waiting for its islands to report (a second Ctrl-C)."""
+        ...
+
+    def protect(self) -> None:
+        """The run is over: from here on an interrupt must not lose its result."""
+        ...
 
 
 def evolve(
@@ -55,51 +79,73 @@ def evolve(
     address: str | None = None,
     source: EncodingSource | None = None,
     on_generation: Callable[[GenerationStats], None] | None = None,
+    interrupts: Interrupts | None = None,
 ) -> Result:
     """Run ``settings.islands`` islands on ``workers`` workers (see the module's docstring);
-    one island on one worker is a plain :class:`Run` in this process."""
+    one island on one worker is a plain :class:`Run` in this process. ``interrupts``: told when
+    the run is over, asked whether an interrupted run should stop waiting for its islands."""
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
     if workers < 1:
         raise InputError("--workers must be at least 1")
+    # the time limit is the run's, not each island's: islands started late (more islands than
+    # workers, a slow Ray cluster) get what is left of it
+    deadline = None if settings.time_limit is None else time.time() + settings.time_limit
     if settings.islands == 1 and backend == "process":
         run = Run(encoding, settings, on_generation=on_generation)
+        guard = Guard(deadline)
         try:
-            return run.run()
+            with guard.evaluating():
+                result = run.run()  # an Overtime is a KeyboardInterrupt: run() keeps the best so far
         except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
-            return run.result(Stop.INTERRUPTED)
+            result = run.result(Stop.INTERRUPTED)
+        finally:
+            guard.close()
+        if guard.fired:
+            result.stopped = Stop.TIME_LIMIT
+        if interrupts is not None:
+            interrupts.protect()
+        return result
     t0 = time.perf_counter()
     runner: Runner
     if backend == "ray":
         if source is None:
             raise InputError("the ray backend needs the run's Source (domain and problem as given)")
-        runner = Ray(source, settings, workers, address)
+        runner = Ray(source, settings, workers, address, deadline)
     else:
-        islands = [Island(encoding, settings, i) for i in range(settings.islands)]
+        islands = [Island(encoding, settings, i, deadline) for i in range(settings.islands)]
         runner = Serial(islands) if workers == 1 else Processes(islands, workers)
     merged = _Merge(settings.islands, on_generation)
     schedule = _Schedule(settings.islands, settings.migration_interval)
+    stopped: Stop | None = None
     try:
-        merged.offset = time.perf_counter() - t0
-        for i in range(settings.islands):
-            runner.submit(i, Command.START)
-        while schedule.busy:
-            report = runner.next()
-            epoch = schedule.done(report)
-            merged.add(report, epoch, schedule.ready_generation())
-            for i, until, immigrants in schedule.next_epochs():
-                runner.submit(i, Command.EPOCH, until, immigrants)
-        final = schedule.final_reports()
-        stopped = _Merge.stopped(final)
-        merged.finish(schedule.final)
-    except KeyboardInterrupt:
-        stopped = Stop.INTERRUPTED
-        with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: keep what had come in
-            for report in runner.interrupt():
-                schedule.latest[report.index] = report
-        final = list(schedule.latest.values())
-        merged.finish(None)
+        try:
+            merged.offset = time.perf_counter() - t0
+            for i in range(settings.islands):
+                runner.submit(i, Command.START)
+            while schedule.busy:
+                report = runner.next()
+                epoch = schedule.done(report)
+                merged.add(report, epoch, schedule.ready_generation())
+                for i, until, immigrants in schedule.next_epochs():
+                    runner.submit(i, Command.EPOCH, until, immigrants)
+            final = schedule.final_reports()
+            stopped = _Merge.stopped(final)
+            merged.finish(schedule.final)
+        except (KeyboardInterrupt, WorkerLost) as why:
+            if isinstance(why, WorkerLost):
+                stopped = Stop.WORKER_DIED
+                warnings.warn(f"{why}: the run ends with the best plan found so far", SinergyWarning, stacklevel=2)
+            else:
+                stopped = Stop.INTERRUPTED
+            with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: keep what had come in
+                for report in runner.interrupt(None if interrupts is None else interrupts.hurry):
+                    schedule.latest[report.index] = report
+            final = list(schedule.latest.values())
+            merged.finish(None)
     finally:
+        if interrupts is not None:
+            interrupts.protect()
         runner.close()
     return merged.result(final, stopped or Stop.GENERATIONS, time.perf_counter() - t0)
 

@@ -10,15 +10,24 @@ what they compute (:mod:`sinergy.parallel.islands`).
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import logging
 import multiprocessing
+import multiprocessing.connection
+import os
+import pickle
 import signal
+import socket
+import sys
+import threading
+import time
 import traceback
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from enum import StrEnum
 from multiprocessing.connection import Connection
-from typing import Any, Protocol
+from typing import Any, NoReturn, Protocol
 
 from ..errors import InputError
 from ..gp.encoding import Encoding
@@ -26,7 +35,18 @@ from ..gp.programs import Program
 from ..gp.settings import Settings
 from .island import Island, Report
 
-__all__ = ["Command", "EncodingSource", "Runner", "Serial", "Processes", "Ray"]
+__all__ = [
+    "Command",
+    "EncodingSource",
+    "Guard",
+    "Overtime",
+    "Processes",
+    "Ray",
+    "Runner",
+    "Serial",
+    "WorkerFailed",
+    "WorkerLost",
+]
 
 
 class Command(StrEnum):
@@ -44,7 +64,7 @@ class Runner(Protocol):
 
     def next(self) -> Report: ...
 
-    def interrupt(self) -> list[Report]: ...
+    def interrupt(self, hurry: Callable[[], bool] | None = None) -> list[Report]: ...
 
     def close(self) -> None: ...
 
@@ -67,20 +87,21 @@ class Serial:
     def __init__(self, islands: list[Island]) -> None:
         self.islands = islands
         self.queue: deque[tuple[int, Command, int, Sequence[Program]]] = deque()
+        self.guard = Guard(_deadline(islands))
 
     def submit(self, index: int, command: Command, until: int = 0, immigrants: Sequence[Program] = ()) -> None:
         self.queue.append((index, command, until, immigrants))
 
     def next(self) -> Report:
         index, command, until, immigrants = self.queue.popleft()
-        return _execute(self.islands[index], command, until, immigrants)
+        return _guarded(self.guard, self.islands[index], command, until, immigrants)
 
-    def interrupt(self) -> list[Report]:
+    def interrupt(self, hurry: Callable[[], bool] | None = None) -> list[Report]:
         self.queue.clear()
         return [island.interrupted() for island in self.islands]
 
     def close(self) -> None:
-        pass
+        self.guard.close()
 
 
 def _deal(n_islands: int, workers: int) -> list[list[int]]:
@@ -88,84 +109,290 @@ def _deal(n_islands: int, workers: int) -> list[list[int]]:
     return [list(range(w, n_islands, workers)) for w in range(min(workers, n_islands))]
 
 
-def _serve(connection: Connection, islands: dict[int, Island], stop: Any) -> None:
-    """A worker process: run its islands' commands in order until told to close."""
+class WorkerLost(Exception):
+    """A worker (a process or a Ray actor) died or stopped answering: its islands are lost.
+    :func:`sinergy.parallel.islands.evolve` ends the run with the best plan found so far."""
+
+
+class WorkerFailed(Exception):
+    """An island raised something other than an :class:`InputError` in a worker: an internal
+    error, with the worker's traceback (``str(error)`` is one line, :attr:`details` the rest)."""
+
+    def __init__(self, summary: str, details: str) -> None:
+        super().__init__(summary)
+        self.details = details
+
+
+@dataclass(frozen=True, slots=True)
+class _Failure:
+    """What a worker sends back when an island's command raised: the exception itself when it
+    is an :class:`InputError` (re-raised as in one process), else its traceback."""
+
+    error: InputError | None
+    summary: str
+    details: str
+
+    @classmethod
+    def of(cls, error: BaseException) -> _Failure:
+        details = traceback.format_exc()
+        summary = f"{type(error).__name__}: {error}".splitlines()[0] if str(error) else type(error).__name__
+        if isinstance(error, InputError):
+            try:
+                pickle.dumps(error)
+            except Exception:
+                error = InputError(str(error))
+            return cls(error, summary, details)
+        return cls(None, summary, details)
+
+    def raise_(self) -> NoReturn:
+        if self.error is not None:
+            raise self.error
+        raise WorkerFailed(f"an island's worker failed: {self.summary}", self.details)
+
+
+OVERTIME = 2.0
+"""Seconds past the run's time limit after which an evaluation still running is cut short."""
+
+
+class Overtime(KeyboardInterrupt):
+    """An island's evaluation still ran :data:`OVERTIME` seconds past the run's time limit (a
+    Python operator that never returns): the island stops there (a ``KeyboardInterrupt``, so
+    that an operator's ``except Exception`` does not swallow it)."""
+
+
+class Guard:
+    """The per-evaluation guard: in the main thread of a process that evaluates programs, a
+    real-time timer (SIGALRM) raises :class:`Overtime` :data:`OVERTIME` seconds past
+    ``deadline`` (the run's end on the wall clock), and every :data:`OVERTIME` seconds after,
+    but only inside :meth:`evaluating` — never while the process talks to its coordinator. No
+    deadline, no timer (nor off the main thread, nor without ``setitimer``)."""
+
+    def __init__(self, deadline: float | None) -> None:
+        self.armed = False
+        self.fired = False
+        self.active = (
+            deadline is not None
+            and hasattr(signal, "setitimer")
+            and threading.current_thread() is threading.main_thread()
+        )
+        self._previous: Any = None
+        if self.active:
+            assert deadline is not None
+            self._previous = signal.signal(signal.SIGALRM, self._fire)
+            signal.setitimer(signal.ITIMER_REAL, max(deadline - time.time(), 0.0) + OVERTIME, OVERTIME)
+
+    def _fire(self, signum: int, frame: Any) -> None:
+        if self.armed:
+            self.fired = True
+            raise Overtime
+
+    @contextlib.contextmanager
+    def evaluating(self) -> Iterator[None]:
+        """Islands evolving: past the deadline and its grace, :class:`Overtime` here."""
+        self.armed = self.active
+        try:
+            yield
+        finally:
+            self.armed = False
+
+    def close(self) -> None:
+        if self.active:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, self._previous if self._previous is not None else signal.SIG_DFL)
+            self.active = False
+
+
+def _deadline(islands: Iterable[Island]) -> float | None:
+    """The run's end on the wall clock, as its islands know it (None: no time limit)."""
+    return min((i.deadline for i in islands if i.deadline is not None), default=None)
+
+
+def _guarded(guard: Guard, island: Island, command: Command, until: int, immigrants: Sequence[Program]) -> Report:
+    """:func:`_execute` under ``guard``: an island cut short reports where it is, stopped by the time limit."""
+    try:
+        with guard.evaluating():
+            return _execute(island, command, until, immigrants)
+    except Overtime:
+        return island.overtime()
+
+
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+WATCH_SECONDS = 0.5  # how often a worker checks that its coordinator is alive
+
+
+def _die_with(coordinator: int) -> None:
+    """Make this worker process end when its coordinator ends, whatever ends it (SIGKILL and the
+    OOM killer included): on Linux the kernel sends it SIGKILL (``PR_SET_PDEATHSIG``); anywhere,
+    a thread checks every :data:`WATCH_SECONDS` that its parent is still the coordinator."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):  # no libc, no prctl: the watcher alone
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    if os.getppid() != coordinator:  # it died before the call above
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(WATCH_SECONDS)
+            if os.getppid() != coordinator:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="sinergy-coordinator-watch", daemon=True).start()
+
+
+def _serve(
+    connection: Connection, islands: dict[int, Island], stop: Any, coordinator: int, inherited: list[Connection]
+) -> None:
+    """A worker process: run its islands' commands in order until told to close, or until the
+    coordinator is gone (its end of the pipe closed, or the process itself)."""
+    for other in inherited:  # the coordinator's ends of the pipes, forked along: only it may hold them
+        other.close()
+    _die_with(coordinator)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the coordinator decides what Ctrl-C means
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the coordinator's handler: a worker just ends
     for island in islands.values():
         island.stop = stop.is_set
+    guard = Guard(_deadline(islands.values()))
     while True:
         try:
             index, command, until, immigrants = connection.recv()
-        except EOFError:
+        except (EOFError, OSError):
             return
         if command == Command.CLOSE:
             return
         try:
-            reply: Any = _execute(islands[index], command, until, immigrants)
-        except BaseException:
-            reply = ("error", traceback.format_exc())
-        connection.send(reply)
+            reply: Any = _guarded(guard, islands[index], command, until, immigrants)
+        except BaseException as error:
+            reply = _Failure.of(error)
+        try:
+            connection.send(reply)
+        except OSError:  # the coordinator is gone
+            return
 
 
 class Processes:
-    """The islands in ``workers`` forked processes (the encoding is inherited, not pickled)."""
+    """The islands in ``workers`` forked processes (the encoding is inherited, not pickled).
+
+    A worker that dies (killed, out of memory) is a :class:`WorkerLost` from :meth:`next` or
+    :meth:`submit`; the others go on until :meth:`interrupt` or :meth:`close`. The workers end
+    with the coordinator, however it ends (:func:`_die_with`)."""
+
+    GRACE = 10.0  # seconds an interrupt waits for the islands to report before giving up on them
 
     def __init__(self, islands: list[Island], workers: int) -> None:
         context = multiprocessing.get_context("fork")
         self.stop = context.Event()
         self.workers: list[tuple[Any, Connection]] = []
         self.owner: dict[int, int] = {}
+        self.indexes: list[list[int]] = []
+        self.lost: set[int] = set()
+        me = os.getpid()
         for w, indexes in enumerate(_deal(len(islands), workers)):
             parent, child = context.Pipe()
             mine = {i: islands[i] for i in indexes}
-            process = context.Process(target=_serve, args=(child, mine, self.stop), daemon=True)
+            inherited = [c for _, c in self.workers] + [parent]
+            process = context.Process(target=_serve, args=(child, mine, self.stop, me, inherited), daemon=True)
             process.start()
             child.close()
             self.workers.append((process, parent))
+            self.indexes.append(indexes)
             self.owner.update({i: w for i in indexes})
         self.pending = [0] * len(self.workers)
 
     def submit(self, index: int, command: Command, until: int = 0, immigrants: Sequence[Program] = ()) -> None:
         w = self.owner[index]
-        self.workers[w][1].send((index, command, until, list(immigrants)))
+        if w in self.lost:
+            raise self._lost(w)
+        try:
+            self.workers[w][1].send((index, command, until, list(immigrants)))
+        except OSError:
+            raise self._lost(w) from None
         self.pending[w] += 1
 
     def next(self) -> Report:
-        waiting = {self.workers[w][1]: w for w in range(len(self.workers)) if self.pending[w]}
-        ready = multiprocessing.connection.wait(list(waiting))
+        report = self._next(None)
+        assert report is not None
+        return report
+
+    def _next(self, timeout: float | None) -> Report | None:
+        """The next report of a worker that owes one (None: none within ``timeout`` seconds)."""
+        waiting = {self.workers[w][1]: w for w in range(len(self.workers)) if self.pending[w] and w not in self.lost}
+        if not waiting:
+            raise RuntimeError("no island is running")
+        ready = multiprocessing.connection.wait(list(waiting), timeout)
+        if not ready:
+            return None
         connection = ready[0]
         assert isinstance(connection, Connection)
-        reply = connection.recv()
-        self.pending[waiting[connection]] -= 1
-        if isinstance(reply, tuple):
-            raise RuntimeError(f"an island's worker process failed:\n{reply[1]}")
+        w = waiting[connection]
+        try:
+            reply = connection.recv()
+        except Exception:  # the end of file or half a message: it died while it answered
+            raise self._lost(w) from None
+        self.pending[w] -= 1
+        if isinstance(reply, _Failure):
+            reply.raise_()
         report: Report = reply
         return report
 
-    def interrupt(self) -> list[Report]:
+    def _lost(self, w: int) -> WorkerLost:
+        """Worker ``w`` is gone: why, as the user is told."""
+        self.lost.add(w)
+        self.pending[w] = 0
+        process = self.workers[w][0]
+        process.join(timeout=1)
+        code = process.exitcode
+        how = "is not answering" if code is None else "died"
+        if code is not None and code < 0:
+            with contextlib.suppress(ValueError):
+                how = f"was killed by {signal.Signals(-code).name}"
+        elif code is not None:
+            how = f"exited with status {code}"
+        islands = ", ".join(map(str, self.indexes[w]))
+        return WorkerLost(f"worker process {process.pid} (island{'s' * (len(self.indexes[w]) > 1)} {islands}) {how}")
+
+    def interrupt(self, hurry: Callable[[], bool] | None = None) -> list[Report]:
+        """Ask every island to stop at its next generation; their reports, as they come in
+        within :attr:`GRACE` seconds (or until ``hurry()`` is true: a second Ctrl-C). A worker
+        that dies meanwhile, or does not answer, owes nothing (its islands keep their last report)."""
         self.stop.set()
-        owed = []
-        while any(self.pending):
-            owed.append(self.next())
+        owed: list[Report] = []
+        give_up = time.monotonic() + self.GRACE
+        while any(p for w, p in enumerate(self.pending) if w not in self.lost):
+            if (hurry is not None and hurry()) or time.monotonic() >= give_up:
+                break
+            with contextlib.suppress(WorkerLost):
+                report = self._next(0.1)
+                if report is not None:
+                    owed.append(report)
         return owed
 
     def close(self) -> None:
-        for process, connection in self.workers:
-            with contextlib.suppress(BrokenPipeError, OSError):
-                connection.send((0, Command.CLOSE, 0, None))
+        """End the workers: told to close when they have nothing in hand, else terminated."""
+        for w, (_, connection) in enumerate(self.workers):
+            if w not in self.lost and not self.pending[w]:
+                with contextlib.suppress(OSError):
+                    connection.send((0, Command.CLOSE, 0, None))
+        for w, (process, connection) in enumerate(self.workers):
+            if self.pending[w] or w in self.lost:
+                process.terminate()
             process.join(timeout=5)
             if process.is_alive():
-                process.terminate()
+                process.kill()
+                process.join(timeout=5)
+            connection.close()
 
 
 class _RayIslands:
     """Some islands in a Ray actor (made a Ray actor class when the backend starts: commands run
     in order in its default concurrency group, ``stop`` in a group of its own, mid-epoch)."""
 
-    def __init__(self, source: EncodingSource, settings: Settings, indexes: list[int]) -> None:
+    def __init__(
+        self, source: EncodingSource, settings: Settings, indexes: list[int], deadline: float | None = None
+    ) -> None:
         encoding = source.load()
         self.stopped = False
-        self.islands = {i: Island(encoding, settings, i) for i in indexes}
+        self.islands = {i: Island(encoding, settings, i, deadline) for i in indexes}
         for island in self.islands.values():
             island.stop = lambda: self.stopped
 
@@ -176,47 +403,129 @@ class _RayIslands:
         self.stopped = True
 
 
-class Ray:
-    """The islands in ``workers`` Ray actors (``ray.init(address)`` unless Ray is running)."""
+def _check_address(address: str) -> None:
+    """Fail at once, in one line, where no cluster can answer ``address`` (Ray itself retries
+    for minutes): a HOST:PORT nothing listens on, or no HOST:PORT at all. ``auto`` and
+    ``ray://`` addresses are Ray's to find."""
+    if address == "auto" or "://" in address:
+        return
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit():
+        raise InputError(f"--address {address}: expected HOST:PORT of a Ray cluster's head (or auto)")
+    try:
+        socket.create_connection((host.strip("[]"), int(port)), timeout=5).close()
+    except OSError as error:
+        raise InputError(f"--address {address}: no Ray cluster answers there ({error.strerror or error})") from None
 
-    def __init__(self, source: EncodingSource, settings: Settings, workers: int, address: str | None) -> None:
+
+class Ray:
+    """The islands in ``workers`` Ray actors (``ray.init(address)`` unless Ray is running; the
+    Ray it started, it shuts down at :meth:`close`). An actor that dies is a
+    :class:`WorkerLost`, as a process is."""
+
+    GRACE = Processes.GRACE
+
+    def __init__(
+        self,
+        source: EncodingSource,
+        settings: Settings,
+        workers: int,
+        address: str | None,
+        deadline: float | None = None,
+    ) -> None:
         try:
             import ray
         except ImportError:
             raise InputError("--backend ray needs Ray: pip install 'sinergy[ray]'") from None
         self.ray = ray
+        self.started = False
         if not ray.is_initialized():
             if address:
-                ray.init(address=address, logging_level=logging.ERROR, log_to_driver=False)
-            else:
-                ray.init(include_dashboard=False, logging_level=logging.ERROR, log_to_driver=False)
+                _check_address(address)
+            main = threading.current_thread() is threading.main_thread()
+            handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if main else {}
+            try:
+                if address:
+                    ray.init(address=address, logging_level=logging.ERROR, log_to_driver=False)
+                else:
+                    ray.init(include_dashboard=False, logging_level=logging.ERROR, log_to_driver=False)
+            except (ConnectionError, RuntimeError, ValueError) as error:
+                where = f"join the Ray cluster at {address}" if address else "start Ray on this machine"
+                raise InputError(f"--backend ray: could not {where}: {str(error).splitlines()[0]}") from None
+            finally:
+                for signum, handler in handlers.items():  # Ray's own would end this process on SIGTERM
+                    if handler is not None:
+                        signal.signal(signum, handler)
+            self.started = True
         controlled = type(
             "RayIslands", (_RayIslands,), {"stop": ray.method(concurrency_group="control")(_RayIslands.stop)}
         )
         actor: Any = ray.remote(concurrency_groups={"control": 1})(controlled)  # type: ignore[call-overload]
-        self.actors = []
-        self.owner: dict[int, Any] = {}
-        for indexes in _deal(settings.islands, workers):
-            a = actor.remote(source, settings, indexes)
-            self.actors.append(a)
+        self.actors: list[Any] = []
+        self.indexes = _deal(settings.islands, workers)
+        self.owner: dict[int, int] = {}
+        self.lost: set[int] = set()
+        for a, indexes in enumerate(self.indexes):
+            self.actors.append(actor.remote(source, settings, indexes, deadline))
             self.owner.update({i: a for i in indexes})
-        self.futures: list[Any] = []
+        self.futures: dict[Any, int] = {}  # what each actor owes, to the actor
 
     def submit(self, index: int, command: Command, until: int = 0, immigrants: Sequence[Program] = ()) -> None:
-        self.futures.append(self.owner[index].execute.remote(index, command, until, list(immigrants)))
+        a = self.owner[index]
+        if a in self.lost:
+            raise self._lost(a, "died")
+        self.futures[self.actors[a].execute.remote(index, command, until, list(immigrants))] = a
 
     def next(self) -> Report:
-        ready, self.futures = self.ray.wait(self.futures, num_returns=1)
-        report: Report = self.ray.get(ready[0])
+        report = self._next(None)
+        assert report is not None
         return report
 
-    def interrupt(self) -> list[Report]:
-        self.ray.get([a.stop.remote() for a in self.actors])
-        owed = []
+    def _next(self, timeout: float | None) -> Report | None:
+        if not self.futures:
+            raise RuntimeError("no island is running")
+        ready, _ = self.ray.wait(list(self.futures), num_returns=1, timeout=timeout)
+        if not ready:
+            return None
+        a = self.futures.pop(ready[0])
+        try:
+            report: Report = self.ray.get(ready[0])
+        except self.ray.exceptions.RayActorError as error:
+            raise self._lost(a, "died" if "killed" not in str(error) else "was killed") from None
+        except self.ray.exceptions.RayTaskError as error:
+            cause = error.cause if isinstance(error.cause, BaseException) else None
+            if isinstance(cause, InputError):
+                raise cause from None
+            what = str(cause or error).splitlines()[0]
+            raise WorkerFailed(f"an island's Ray actor failed: {what}", str(error)) from None
+        return report
+
+    def _lost(self, a: int, how: str) -> WorkerLost:
+        self.lost.add(a)
+        self.futures = {f: owner for f, owner in self.futures.items() if owner != a}
+        islands = ", ".join(map(str, self.indexes[a]))
+        return WorkerLost(f"Ray actor {a} (island{'s' * (len(self.indexes[a]) > 1)} {islands}) {how}")
+
+    def interrupt(self, hurry: Callable[[], bool] | None = None) -> list[Report]:
+        """As :meth:`Processes.interrupt`, for the actors."""
+        for a, actor in enumerate(self.actors):
+            if a not in self.lost:
+                with contextlib.suppress(self.ray.exceptions.RayError):
+                    self.ray.get(actor.stop.remote(), timeout=self.GRACE)
+        owed: list[Report] = []
+        give_up = time.monotonic() + self.GRACE
         while self.futures:
-            owed.append(self.next())
+            if (hurry is not None and hurry()) or time.monotonic() >= give_up:
+                break
+            with contextlib.suppress(WorkerLost):
+                report = self._next(0.1)
+                if report is not None:
+                    owed.append(report)
         return owed
 
     def close(self) -> None:
         for a in self.actors:
-            self.ray.kill(a)
+            with contextlib.suppress(Exception):
+                self.ray.kill(a)
+        if self.started:
+            self.ray.shutdown()

@@ -15,7 +15,7 @@ from ..gp.run import GenerationStats, Result
 from ..gp.settings import Settings
 from ..gp.simulator import Simulator
 from ..model.plan import Action
-from ..parallel.islands import evolve
+from ..parallel.islands import Interrupts, evolve
 from ..parallel.runners import EncodingSource
 
 __all__ = ["Solution", "solve"]
@@ -41,10 +41,11 @@ def solve(
     backend: str = "process",
     address: str | None = None,
     source: EncodingSource | None = None,
+    interrupts: Interrupts | None = None,
 ) -> Solution:
     """Evolve plans for ``encoding``'s task on ``settings.islands`` islands run by ``workers``
     processes or Ray actors (:func:`sinergy.parallel.islands.evolve`; ``source`` rebuilds the task in
-    Ray actors); an interrupt ends the run with the best so far."""
+    Ray actors); an interrupt ends the run with the best so far (``interrupts``: as ``evolve``'s)."""
     result = evolve(
         encoding,
         settings,
@@ -53,6 +54,7 @@ def solve(
         address=address,
         source=source,
         on_generation=on_generation,
+        interrupts=interrupts,
     )
     # the plan is the program's applied steps, whatever the fitness: no relaxed task to build again
     plan = Simulator(encoding).actions(result.program) if result.program else []

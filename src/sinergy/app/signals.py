@@ -1,0 +1,127 @@
+"""What SIGINT (Ctrl-C) and SIGTERM do to a command: the same thing, in three phases.
+
+* Before a run (reading, compiling) and after its files are written: the command stops at once,
+  exit status 130 (SIGINT) or 143 (SIGTERM), nothing written.
+* During a run (:meth:`Signals.running`): the first signal ends the run with the best plan found
+  so far (a ``KeyboardInterrupt`` the engine catches); a second one only hurries the end along
+  (:meth:`Signals.hurry`: stop waiting for the islands to report), it never loses the plan.
+* From the end of the run (:meth:`Signals.protect`, called by the engine as its run ends) until
+  its plan is printed and its files are written: signals are noted and change nothing.
+
+A signal the command was started with ignored (``nohup``, a background job of a shell without
+job control) stays ignored. SIGKILL cannot be caught: the plan is lost, and so is nothing else
+(files are written atomically, workers end with their coordinator).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import enum
+import signal
+import threading
+from collections.abc import Iterator
+from types import FrameType
+from typing import Any
+
+__all__ = ["Signals", "TimeUp"]
+
+CAUGHT = (signal.SIGINT, signal.SIGTERM)
+
+
+class TimeUp(KeyboardInterrupt):
+    """The command's time limit passed before its run began (:meth:`Signals.time_bound`): a
+    ``KeyboardInterrupt``, so that nothing that catches ``Exception`` while reading a problem
+    swallows it."""
+
+
+class _Phase(enum.Enum):
+    FREE = "free"  # a signal stops the command
+    RUN = "run"  # the first ends the run with the best so far, the next ones hurry
+    PROTECTED = "protected"  # noted, no effect: the plan is being printed and written
+
+
+class Signals:
+    """The command line's handler of SIGINT and SIGTERM (see the module's docstring)."""
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+        self._phase = _Phase.FREE
+        self._previous: dict[int, Any] = {}
+        self._done = False
+
+    def install(self) -> None:
+        """Handle SIGINT and SIGTERM in this process (the main thread only; ignored ones stay ignored)."""
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for signum in CAUGHT:
+            previous = signal.getsignal(signum)
+            if previous == signal.SIG_IGN:
+                continue
+            self._previous[signum] = previous
+            signal.signal(signum, self._handle)
+
+    def done(self) -> None:
+        """The process's command is over, its exit status decided: from here on SIGINT and
+        SIGTERM are ignored (while Python shuts down, which puts back the default handlers,
+        not an ignored signal: a late Ctrl-C would end the process by the signal)."""
+        self._phase = _Phase.PROTECTED
+        self._done = True
+        for signum in self._previous:
+            signal.signal(signum, signal.SIG_IGN)
+        self._previous.clear()
+
+    def restore(self) -> None:
+        """Put back the handlers :meth:`install` replaced."""
+        for signum, previous in self._previous.items():
+            signal.signal(signum, previous if previous is not None else signal.SIG_DFL)
+        self._previous.clear()
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        self.received.append(signum)
+        if self._phase is _Phase.FREE or (self._phase is _Phase.RUN and len(self.received) == 1):
+            raise KeyboardInterrupt
+
+    def hurry(self) -> bool:
+        """A second signal came: an interrupted run should stop waiting for its islands."""
+        return len(self.received) >= 2
+
+    @property
+    def status(self) -> int:
+        """The exit status of a command a signal stopped: 128 + the first signal's number."""
+        return 128 + (self.received[0] if self.received else signal.SIGINT)
+
+    @contextlib.contextmanager
+    def time_bound(self, seconds: float | None) -> Iterator[None]:
+        """Reading and compiling a problem within ``seconds``: past them, :class:`TimeUp` (with
+        a real-time timer, in the main thread where there is one; else no bound)."""
+        here = threading.current_thread() is threading.main_thread()
+        if seconds is None or not hasattr(signal, "setitimer") or not here:
+            yield
+            return
+
+        def time_up(signum: int, frame: FrameType | None) -> None:
+            raise TimeUp
+
+        previous = signal.signal(signal.SIGALRM, time_up)
+        signal.setitimer(signal.ITIMER_REAL, max(seconds, 1e-3))
+        try:
+            yield
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
+
+    def protect(self) -> None:
+        """The run is over: until the end of :meth:`running`, signals change nothing."""
+        if self._phase is _Phase.RUN:
+            self._phase = _Phase.PROTECTED
+
+    @contextlib.contextmanager
+    def running(self) -> Iterator[None]:
+        """A run and the printing of its plan: the first signal ends the run with the best so
+        far, the next ones hurry its end; after :meth:`protect`, signals change nothing."""
+        self._phase = _Phase.RUN
+        try:
+            yield
+        finally:
+            if not self._done:
+                self._phase = _Phase.FREE
