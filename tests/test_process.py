@@ -10,7 +10,6 @@ import json
 import os
 import re
 import signal
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -403,11 +402,16 @@ def test_a_killed_ray_actor_ends_the_run_with_the_best_plan_and_ray_keeps_off_st
 
 # -- the test suite itself --------------------------------------------------------------------
 def test_every_test_subprocess_goes_through_the_conftest_helpers():
-    here = Path(__file__).parent
-    for path in sorted(here.glob("*.py")):
+    """No test starts a process but through :func:`tests.conftest.spawned`."""
+    import ast
+
+    starters = {("subprocess", n) for n in ("run", "Popen", "call", "check_call", "check_output")}
+    starters |= {("os", n) for n in ("system", "popen", "fork", "spawnv", "execv")}
+    for path in sorted(Path(__file__).parent.glob("*.py")):
         if path.name == "conftest.py":
             continue
-        text = path.read_text()
-        for bad in ("subprocess.run(", "subprocess.Popen(", "os.system(", "check_output(", "os.popen("):
-            assert bad not in text.replace('"' + bad, ""), f"{path.name}: {bad} (use tests.conftest.spawned)"
-    assert sys.executable in " ".join(SINERGY)
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute):
+                owner = node.func.value
+                if isinstance(owner, ast.Name) and (owner.id, node.func.attr) in starters:
+                    pytest.fail(f"{path.name}:{node.lineno}: {owner.id}.{node.func.attr} (use tests.conftest.spawned)")

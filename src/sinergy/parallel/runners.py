@@ -5,6 +5,15 @@ A runner (:class:`Runner`) takes commands for single islands — :attr:`Command.
 their reports as they finish (``next()``); ``interrupt()`` makes every island stop at its next
 generation and returns the reports still owed. Which runner runs the islands changes nothing in
 what they compute (:mod:`sinergy.parallel.islands`).
+
+What can go wrong, and what a runner makes of it:
+
+* an island raises an :class:`~sinergy.errors.InputError` (a domain breaking its contract): the
+  same error, re-raised by ``next()``; anything else: :class:`WorkerFailed`, with the traceback;
+* a worker dies (a process killed or out of memory, a Ray actor lost): :class:`WorkerLost`;
+* the coordinator dies, however: its worker processes end with it (:func:`_die_with`);
+* an evaluation runs :data:`OVERTIME` seconds past the run's time limit (a Python operator that
+  never returns): cut short by :class:`Guard`, the island reports with ``time-limit``.
 """
 
 from __future__ import annotations
