@@ -205,6 +205,8 @@ def _judge(code: int | None, stderr: str) -> str | None:
     one error line (warnings aside; argparse's usage line and its error line count as one)."""
     if "Traceback" in stderr:
         return "traceback on stderr:\n" + stderr
+    if code == 3:  # the command line's status for an internal error (its traceback in a file)
+        return "traceback: internal error (exit 3):\n" + stderr
     if code not in (0, 1, 2):
         return f"exit status {code}"
     if code == 2:

@@ -12,9 +12,14 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
   whose fitness is lower, which becomes the new start; until every goal holds, or no better
   state is found within the budget of state evaluations (``local_search``) of one such search
   (a best-first search in its place found plans 2.6× longer on visitall);
+* when a climb ends short of the goal with its last search out of budget on a plateau, and the
+  best-first search below does not find the goal either, the run's later climbs get twice the
+  budget, up to :data:`WIDEN` times: five briefcases over 30 locations need three steps of 150
+  moves each to the next delivery (bp-m30, Python: solved in 249,914 evaluations; unsolved in
+  280,205 without widening; bp-s30 unchanged at 8,858);
 * when that does not reach the goal (a dead end, or a plateau wider than the budget: sokoban),
   a greedy best-first search from the same start, which commits to no state, gets
-  :data:`BEST_FIRST` times the budget, and its way to the best state it saw is kept if that is
+  :data:`BEST_FIRST` times the (widened) budget, and its way to the best state it saw is kept if that is
   at least as good;
 * under h_FF (``--fitness hff``, and ``auto`` for PDDL) the children of *helpful* actions are
   searched first (those that add a fact of the relaxed plan's first
@@ -57,10 +62,14 @@ from .simulator import Simulator
 if TYPE_CHECKING:
     from ..compile.task import Task
 
-__all__ = ["BEST_FIRST", "PROBE_CAP", "Climb", "LocalSearch", "eliminate"]
+__all__ = ["BEST_FIRST", "PROBE_CAP", "WIDEN", "Climb", "LocalSearch", "eliminate"]
 
 PROBE_CAP = 4096
 """The most instantiations tried per Python operator (without a ``candidates`` hook) and state."""
+
+WIDEN = 8
+"""When a climb neither solves nor finds the goal by best-first search, and its hill-climbing ran
+out of budget on a plateau, the later climbs of the run get twice the budget, up to this many times."""
 
 BEST_FIRST = 10
 """A best-first search after a hill-climb that did not reach the goal may evaluate this many
@@ -79,6 +88,7 @@ class Climb:
     solved: bool
     evaluations: int
     rounds: tuple[int, ...] = ()  # the number of steps after each improvement (each a better state)
+    exhausted: bool = False  # hill-climbing's last search ended on its budget (not on an empty frontier)
 
 
 class LocalSearch:
@@ -98,6 +108,7 @@ class LocalSearch:
         self.exact: Fitness = relaxed.exact if relaxed is not None else self.goal
         task = encoding.task
         self.enabled = encoding.turns is None
+        self.widened = 1  # the factor hill-climbing's budget has been widened by (WIDEN at most)
         # one entry per operator code that writes an action: (code, binding or None, body)
         self._ops: list[tuple[int, Binding | None, Callable[..., object]]] = []
         # the binary composition's copy of a 0-ary operator is written as its leaf, which acts alike
@@ -168,7 +179,7 @@ class LocalSearch:
         steps: list[Step] = []
         rounds: list[int] = []
         used = 0
-        solved = False
+        solved = exhausted = False
         world.reset(facts, cost)
         ties = tie(world)[0] if tie is not None else 0.0
         while not solved:
@@ -197,6 +208,7 @@ class LocalSearch:
                         break
             used += spent
             if found is None:
+                exhausted = spent >= budget
                 break
             facts, cost, path, fitness, ties, solved = found
             if tie is not None and ties is not None:
@@ -204,7 +216,7 @@ class LocalSearch:
                 ties = tie(world)[0]
             steps += path
             rounds.append(len(steps))
-        return Climb(steps, fitness, solved, used, tuple(rounds))
+        return Climb(steps, fitness, solved, used, tuple(rounds), exhausted)
 
     def best_first(
         self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
@@ -242,17 +254,9 @@ class LocalSearch:
         return Climb(steps, h, solved, spent, (len(steps),) if steps else ())
 
     def best_prefix(self, plan: Sequence[Step]) -> tuple[int, bytes, float, float, int]:
-        """Where along ``plan`` (from the initial state) the fitness is lowest, first such point:
-        (steps kept, state, cost, fitness, states evaluated)."""
-        world, goal, task = self.world, self.goal, self.encoding.task
-        world.reset()
-        best = (0, bytes(world.facts), world.cost, goal.evaluate(world)[0])
-        for i, (code, objects) in enumerate(plan, 1):
-            task.body(self.encoding.operators[code])(world, *objects)
-            f = goal.evaluate(world)[0]
-            if f < best[3]:
-                best = (i, bytes(world.facts), world.cost, f)
-        return (*best, len(plan) + 1)
+        """Where along ``plan`` (from where programs start) the fitness is lowest, first such
+        point: (steps kept, state, cost, fitness, states evaluated)."""
+        return (*self.simulator.best_point(plan), len(plan) + 1)
 
     # -- writing programs -----------------------------------------------------------------------
     def action_program(self, step: Step) -> list[int]:
@@ -305,13 +309,18 @@ class LocalSearch:
             return None, None
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
-        climb = self.climb(facts, cost, fitness, budget, out_of_time)
+        climb = self.climb(facts, cost, fitness, budget * self.widened, out_of_time)
         if not climb.solved:
             # hill-climbing stopped short (a dead end, or a plateau wider than its budget, as in
             # sokoban): a best-first search from the same start, with BEST_FIRST times its
             # budget, keeps every way open (sokoban p01-p03 solved from the initial state, where
             # hill-climbing alone solved none)
-            wider = self.best_first(facts, cost, fitness, BEST_FIRST * budget, out_of_time)
+            wider = self.best_first(facts, cost, fitness, BEST_FIRST * budget * self.widened, out_of_time)
+            if not wider.solved and climb.exhausted and self.widened < WIDEN:
+                # neither found the goal, and the hill-climb ran out of budget on a plateau
+                # (five briefcases over 30 locations: three steps to the next delivery, 150
+                # moves each): the later climbs search twice as wide
+                self.widened *= 2
             used += climb.evaluations
             climb = wider if wider.solved or (wider.steps and wider.fitness <= climb.fitness) else climb
         climb = replace(climb, evaluations=climb.evaluations + used)

@@ -28,6 +28,15 @@ from .selection import SELECTION
 __all__ = ["Settings", "layered"]
 
 
+MAX_PROGRAMS = 1_000_000
+"""Programs a run may hold, all islands together (about 2 KB each, ~2.5 GB in all): more is
+refused up front, not found out by running out of memory."""
+MAX_ISLANDS = 1_000
+MAX_TOURNAMENT = 10_000
+"""A larger tournament only picks the best more surely, and costs that many draws per parent
+(between two checks of the time limit, 32 children are bred)."""
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Settings:
     """Parameters of a run: the paper's 200 individuals × 1000 generations, and GP settings
@@ -40,8 +49,10 @@ class Settings:
     (h_FF for PDDL domains) are on by default: they solved every instance of the shared IPC
     selection's first three per domain and BP-4 … BP-7 in under 3 s, where GP alone solved half
     (``benchmarks/results/ablation/``, ``benchmarks/results/pddl_coverage/``).
+    Goal-by-goal growth (``growth``, :mod:`sinergy.gp.growth`) commits the plan a goal at a time
+    where a climb cannot reach every goal at once (``benchmarks/results/ablation/growth/``).
     The paper's own set-up: ``selection="proportionate", mutation_rate=0, local_search=0,
-    fitness="goals"`` (``--paper``).
+    growth=0, fitness="goals"`` (``--paper``).
     """
 
     population: int = 200
@@ -83,10 +94,16 @@ class Settings:
     # state of the best program not tried yet, at most this many states evaluated; the actions
     # found are written back into the program (0: off, the paper's GP)
     local_search: int = 500
+    # goal-by-goal growth (sinergy.gp.growth): the best program's plan up to its best point is
+    # committed (programs start after it) once it reaches this many more goals (0: off); the
+    # last committed segment is re-opened after ``backtrack`` generations without improvement
+    growth: int = 1
+    backtrack: int = 50
 
     def __post_init__(self) -> None:
         checks = [
             (self.population >= 2, "population must be at least 2"),
+            (self.population <= MAX_PROGRAMS, f"population must be at most {MAX_PROGRAMS:,}"),
             (self.generations is None or self.generations >= 1, "generations must be at least 1"),
             (
                 self.generations is not None or self.time_limit is not None or self.evaluations is not None,
@@ -100,6 +117,7 @@ class Settings:
             ),
             (self.selection in SELECTION, f"selection must be one of {', '.join(SELECTION)}"),
             (self.tournament_size >= 1, "tournament size must be at least 1"),
+            (self.tournament_size <= MAX_TOURNAMENT, f"tournament size must be at most {MAX_TOURNAMENT:,}"),
             (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
             (0 <= self.elitism < self.population, "elitism must be in [0, population)"),
             (self.time_limit is None or self.time_limit > 0, "time limit must be positive"),
@@ -107,11 +125,19 @@ class Settings:
             (self.after_first is None or self.after_first >= 0, "after-first generations must not be negative"),
             (self.cache_size >= 0 and self.cache_megabytes >= 0, "cache sizes must not be negative"),
             (self.islands >= 1, "islands must be at least 1"),
+            (self.islands <= MAX_ISLANDS, f"islands must be at most {MAX_ISLANDS:,}"),
+            (
+                self.islands * self.population <= MAX_PROGRAMS,
+                f"population x islands must be at most {MAX_PROGRAMS:,} programs in all"
+                f" (here {self.population:,} x {self.islands:,})",
+            ),
             (self.migration_interval >= 1, "migration interval must be at least 1"),
             (self.migrants >= 0, "migrants must not be negative"),
             (self.islands == 1 or self.migrants < self.population, "migrants must be fewer than the population"),
             (self.fitness in FITNESS, f"fitness must be one of {', '.join(FITNESS)}"),
             (self.local_search >= 0, "local search budget must not be negative"),
+            (self.growth >= 0, "growth goals must not be negative"),
+            (self.backtrack >= 1, "backtrack generations must be at least 1"),
         ]
         for ok, message in checks:
             if not ok:
