@@ -7,7 +7,7 @@ folder:
 * ``results.csv``: one row per run;
 * ``report.md``: one row per instance and encoding, beside the paper's first-solution
   generation, the optimal plan length and the peers' (Fast Downward, pyperplan) time and
-  length from ``shared/benchmarks/paper/RESULTS.md``;
+  length from ``shared/benchmarks/paper/RESULTS.md`` (its copy in the package);
 * ``convergence.csv`` and ``convergence.png``: best and mean fitness per generation, the
   median over seeds, one panel per instance and encoding.
 
@@ -37,7 +37,7 @@ from ..errors import InputError, SinergyWarning
 from ..gp.run import Stop
 from ..gp.settings import Settings, layered
 from ..io.domains import load_domain
-from ..io.instances import find_shared, instance_path
+from ..io.instances import instance_path, packaged_file
 from ..io.maps import read_map
 from ..solving.load import load
 from ..solving.planner import solve
@@ -192,7 +192,8 @@ def run_one(
 # -- the peers and the optima -----------------------------------------------------------
 @dataclass(slots=True)
 class Peers:
-    """Optimal lengths and the peers' results on the paper's instances (from the shared folder)."""
+    """Optimal lengths and the peers' results on the paper's instances (the package's copies of
+    ``shared/benchmarks/paper/meta.json`` and ``RESULTS.md``)."""
 
     optimum: dict[str, str] = field(default_factory=dict)  # instance -> "198" or "≥ 396"
     lama: dict[str, str] = field(default_factory=dict)  # instance -> "16.34 s / 198"
@@ -202,19 +203,12 @@ class Peers:
     def load(cls, rows: Iterable[Row]) -> Peers:
         peers = cls()
         rows = list(rows)
-        shared = find_shared()
-        meta: dict[str, Any] = {}
+        meta: dict[str, Any] = json.loads(packaged_file("paper/meta.json").read_text())
         table: dict[tuple[str, str], list[str]] = {}
-        if shared is not None:
-            meta_file = shared / "paper" / "meta.json"
-            results_file = shared / "paper" / "RESULTS.md"
-            if meta_file.is_file():
-                meta = json.loads(meta_file.read_text())
-            if results_file.is_file():
-                for line in results_file.read_text().splitlines():
-                    cells = [c.strip() for c in line.split("|")]
-                    if len(cells) > 8:
-                        table[(cells[1], cells[2])] = cells
+        for line in packaged_file("paper/RESULTS.md").read_text().splitlines():
+            cells = [c.strip() for c in line.split("|")]
+            if len(cells) > 8:
+                table[(cells[1], cells[2])] = cells
         for row in rows:
             peers.optimum[row.instance] = _optimum(row, meta.get(row.meta_key, {}))
             found = table.get(row.peer_key)

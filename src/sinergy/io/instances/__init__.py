@@ -4,18 +4,28 @@
 BRNP instances ``BRNP-small``, ``BRNP-medium`` and ``BRNP-large`` (:mod:`sinergy.domains.brnp`,
 written by ``benchmarks/make_brnp.py``) and the dynamic robot maps with mobile blocks ``DRNP-3``,
 ``DRNP-8`` and ``DRNP-corridor`` (generated from the shared RNP maps by
-``benchmarks/make_dynamic_maps.py``). The paper's benchmark
-instances (``RNP-1`` … ``RNP-8``, ``2RNP-1`` … ``2RNP-5`` and ``BP-1`` … ``BP-7``, Tables
-4–6) are read from the shared benchmark folder
-``shared/benchmarks/paper/`` beside the repository — found through ``$SINERGY_SHARED``, or
-by looking for a ``shared`` folder next to the working directory, the package, or one of
-their parents.
+``benchmarks/make_dynamic_maps.py``). So do the paper's benchmark instances (``RNP-1`` …
+``RNP-8``, ``2RNP-1`` … ``2RNP-5`` as text maps, ``BP-1`` … ``BP-7`` in PDDL, Tables 4–6) and the
+folder's ``meta.json`` and ``RESULTS.md`` (the optima and the peers of ``sinergy
+experiments``): copies, byte for byte, of ``shared/benchmarks/paper/`` (the tests check it),
+in this package's ``paper/`` folder, read through :mod:`importlib.resources`, so the built-in
+names work from any directory after a plain ``pip install``.
+
+The rest of the shared benchmark folder (the PDDL twins of the maps, the scaling series) stays
+there: :func:`find_shared` finds it through ``$SINERGY_SHARED``, or by looking for a ``shared``
+folder next to the working directory, the package, or one of their parents.
+
+>>> instance_path("RNP-8").name, instance_path("bp-7").name
+('rnp-8.map', 'bp-7.pddl')
 """
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import os
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 from ...errors import InputError
@@ -23,17 +33,29 @@ from ...model.language import Domain
 from ...model.problem import Problem
 from ..pddl import read_problem
 
-__all__ = ["BUILTIN", "find_shared", "instance_path", "load_instance", "load_problem"]
+__all__ = ["BUILTIN", "find_shared", "instance_path", "load_instance", "load_problem", "packaged_file"]
 
 _HERE = Path(__file__).parent
+_FILES = contextlib.ExitStack()  # files extracted from a zipped install, removed at exit
+atexit.register(_FILES.close)
+
+
+def packaged_file(relative: str) -> Path:
+    """A data file of this package (``relative`` to it, ``/``-separated), as a path on disk:
+    the file itself in an ordinary install, a temporary copy kept until exit in a zipped one."""
+    resource = resources.files(__name__).joinpath(*relative.split("/"))
+    if not resource.is_file():
+        raise InputError(f"the package's file {relative} is missing: reinstall sinergy")
+    if isinstance(resource, Path):
+        return resource
+    return _FILES.enter_context(resources.as_file(resource))
 
 
 @dataclass(frozen=True, slots=True)
 class Instance:
     name: str
     domain: str
-    packaged: str | None = None  # file name in this package
-    shared: str | None = None  # path under shared/benchmarks/
+    packaged: str  # path in this package (the paper's: a copy of shared/benchmarks/'s)
     description: str = ""
 
 
@@ -51,11 +73,11 @@ BUILTIN: dict[str, Instance] = {
     "fig3": Instance("fig3", "briefcase", packaged="fig3.pddl", description="the paper's Fig. 3"),
     "demo": Instance("demo", "briefcase", packaged="demo.pddl", description="6 objects, 6 locations, 2 briefcases"),
     **{
-        f"BP-{i}": Instance(f"BP-{i}", "briefcase", shared=f"paper/bp-adl/bp-{i}.pddl", description=d)
+        f"BP-{i}": Instance(f"BP-{i}", "briefcase", packaged=f"paper/bp-adl/bp-{i}.pddl", description=d)
         for i, d in _BP_SIZES.items()
     },
-    **{f"RNP-{i}": Instance(f"RNP-{i}", "robot", shared=f"paper/maps/rnp-{i}.map") for i in range(1, 9)},
-    **{f"2RNP-{i}": Instance(f"2RNP-{i}", "two-robots", shared=f"paper/maps/2rnp-{i}.map") for i in range(1, 6)},
+    **{f"RNP-{i}": Instance(f"RNP-{i}", "robot", packaged=f"paper/maps/rnp-{i}.map") for i in range(1, 9)},
+    **{f"2RNP-{i}": Instance(f"2RNP-{i}", "two-robots", packaged=f"paper/maps/2rnp-{i}.map") for i in range(1, 6)},
     **{
         f"BRNP-{size}": Instance(f"BRNP-{size}", "brnp", packaged=f"brnp-{size}.brnp", description=d)
         for size, d in (
@@ -97,19 +119,7 @@ def instance_path(name: str) -> Path | None:
     inst = _lookup(name)
     if inst is None:
         return None
-    if inst.packaged is not None:
-        return _HERE / inst.packaged
-    assert inst.shared is not None
-    shared = find_shared()
-    if shared is None:
-        raise InputError(
-            f"instance {inst.name} is read from shared/benchmarks/{inst.shared}, but no shared folder was found:"
-            " set SINERGY_SHARED to the folder that holds benchmarks/"
-        )
-    path = shared / inst.shared
-    if not path.is_file():
-        raise InputError(f"instance {inst.name}: {path} does not exist")
-    return path
+    return packaged_file(inst.packaged)
 
 
 def load_problem(path: Path, domain: Domain) -> Problem:
