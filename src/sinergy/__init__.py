@@ -11,10 +11,14 @@ The sub-packages, in the order data flows through them::
     solving   load (the composition root), solve, hierarchical solving
     domains   the built-in example domains
     app       the command line, its outputs, the experiments, drawing
+    api       the library API: solve(domain, problem, **settings), anytime(...)
+    up        the unified-planning engine (the ``sinergy[up]`` extra)
 
-The names below are the public API; ``Settings``, ``solve``, ``load``, ``compile_task``, the task
-and the hierarchy's classes are imported when first used, so that a domain file's ``from
-sinergy import Domain`` loads the domain language only.
+The names below are the public API; ``Settings``, ``solve``, ``anytime``, ``load``,
+``compile_task``, the task and the hierarchy's classes are imported when first used, so that a
+domain file's ``from sinergy import Domain`` loads the domain language only. ``solve`` is
+:func:`sinergy.api.solve` (names or files in, a typed :class:`~sinergy.api.Result` out); the
+engine's own, on a compiled encoding, is :func:`sinergy.solving.planner.solve`.
 """
 
 from typing import TYPE_CHECKING, Any
@@ -25,12 +29,13 @@ from .model.language import Domain, Object, Operator, Predicate, World, unsatisf
 from .model.problem import Problem
 
 if TYPE_CHECKING:
+    from .api import Anytime, Improvement, Result, Stats, anytime, solve
     from .compile.task import Task, compile_task
     from .compile.world import FastWorld
     from .gp.settings import Settings
     from .solving.hierarchy import Goal, Hierarchy, Steps
     from .solving.load import load
-    from .solving.planner import Solution, solve
+    from .solving.planner import Solution
 
 __version__ = "0.1.0"
 
@@ -44,11 +49,17 @@ _LAZY = {
     "Steps": "solving.hierarchy",
     "load": "solving.load",
     "Solution": "solving.planner",
-    "solve": "solving.planner",
+    "solve": "api",
+    "anytime": "api",
+    "Anytime": "api",
+    "Improvement": "api",
+    "Result": "api",
+    "Stats": "api",
 }
 
 __all__ = [
     "And",
+    "Anytime",
     "Atom",
     "Domain",
     "DomainError",
@@ -58,6 +69,7 @@ __all__ = [
     "ForAll",
     "Goal",
     "Hierarchy",
+    "Improvement",
     "InputError",
     "Not",
     "Object",
@@ -65,12 +77,15 @@ __all__ = [
     "Or",
     "Predicate",
     "Problem",
+    "Result",
     "Settings",
     "SinergyWarning",
     "Solution",
+    "Stats",
     "Steps",
     "Task",
     "World",
+    "anytime",
     "compile_task",
     "load",
     "solve",

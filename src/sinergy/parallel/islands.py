@@ -39,14 +39,18 @@ from ..gp.encoding import Encoding
 from ..gp.fitness import WORST
 from ..gp.programs import Program
 from ..gp.run import GenerationStats, Result, Run, Stop
+from ..gp.selection import Key
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
 from .island import Island, Report
 from .runners import Command, EncodingSource, Guard, Processes, Ray, Runner, Serial, WorkerLost
 
-__all__ = ["BACKENDS", "Interrupts", "default_workers", "evolve"]
+__all__ = ["BACKENDS", "BestHook", "Interrupts", "default_workers", "evolve"]
 
 BACKENDS = ("process", "ray")
+
+BestHook = Callable[[Program, Evaluation, int], None]
+"""Told of a run's new best program: ``(program, evaluation, generation)``."""
 
 _STOP_ORDER = (
     Stop.INTERRUPTED,
@@ -80,10 +84,14 @@ def evolve(
     source: EncodingSource | None = None,
     on_generation: Callable[[GenerationStats], None] | None = None,
     interrupts: Interrupts | None = None,
+    on_best: BestHook | None = None,
 ) -> Result:
     """Run ``settings.islands`` islands on ``workers`` workers (see the module's docstring);
     one island on one worker is a plain :class:`Run` in this process. ``interrupts``: told when
-    the run is over, asked whether an interrupted run should stop waiting for its islands."""
+    the run is over, asked whether an interrupted run should stop waiting for its islands.
+    ``on_best(program, evaluation, generation)`` is told of each new best program of the run:
+    after the generation that found it with one island, after the epoch that reported it with
+    several."""
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
     if workers < 1:
@@ -92,7 +100,16 @@ def evolve(
     # workers, a slow Ray cluster) get what is left of it
     deadline = None if settings.time_limit is None else time.time() + settings.time_limit
     if settings.islands == 1 and backend == "process":
-        run = Run(encoding, settings, on_generation=on_generation)
+        seen: list[object] = [None]
+
+        def tell(stats: GenerationStats) -> None:
+            if on_generation is not None:
+                on_generation(stats)
+            if on_best is not None and run.best is not None and run.best is not seen[0]:
+                seen[0] = run.best
+                on_best(run.best[1], run.best[2], stats.generation)
+
+        run = Run(encoding, settings, on_generation=tell if on_best is not None else on_generation)
         guard = Guard(deadline)
         try:
             with guard.evaluating():
@@ -118,6 +135,7 @@ def evolve(
     merged = _Merge(settings.islands, on_generation)
     schedule = _Schedule(settings.islands, settings.migration_interval)
     stopped: Stop | None = None
+    best: Key | None = None
     try:
         try:
             merged.offset = time.perf_counter() - t0
@@ -127,6 +145,9 @@ def evolve(
                 report = runner.next()
                 epoch = schedule.done(report)
                 merged.add(report, epoch, schedule.ready_generation())
+                if on_best is not None and report.best is not None and (best is None or report.best[0] < best):
+                    best = report.best[0]
+                    on_best(report.best[1], report.best[2], report.generation)
                 for i, until, immigrants in schedule.next_epochs():
                     runner.submit(i, Command.EPOCH, until, immigrants)
             final = schedule.final_reports()

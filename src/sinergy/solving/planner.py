@@ -15,10 +15,10 @@ from ..gp.run import GenerationStats, Result
 from ..gp.settings import Settings
 from ..gp.simulator import Simulator
 from ..model.plan import Action
-from ..parallel.islands import Interrupts, evolve
+from ..parallel.islands import BestHook, Interrupts, evolve
 from ..parallel.runners import EncodingSource
 
-__all__ = ["Solution", "solve"]
+__all__ = ["Solution", "solution_of", "solve"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,10 +42,12 @@ def solve(
     address: str | None = None,
     source: EncodingSource | None = None,
     interrupts: Interrupts | None = None,
+    on_best: BestHook | None = None,
 ) -> Solution:
     """Evolve plans for ``encoding``'s task on ``settings.islands`` islands run by ``workers``
     processes or Ray actors (:func:`sinergy.parallel.islands.evolve`; ``source`` rebuilds the task in
-    Ray actors); an interrupt ends the run with the best so far (``interrupts``: as ``evolve``'s)."""
+    Ray actors); an interrupt ends the run with the best so far (``interrupts``: as ``evolve``'s;
+    ``on_best`` is told of each new best program)."""
     result = evolve(
         encoding,
         settings,
@@ -55,7 +57,13 @@ def solve(
         source=source,
         on_generation=on_generation,
         interrupts=interrupts,
+        on_best=on_best,
     )
+    return solution_of(encoding, result)
+
+
+def solution_of(encoding: Encoding, result: Result) -> Solution:
+    """A run's result as a :class:`Solution`: its best plan, re-simulated from the initial state."""
     # the plan is the program's applied steps, whatever the fitness: no relaxed task to build again
     plan = Simulator(encoding).actions(result.program) if result.program else []
     check = validate_plan(encoding.task, plan)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import atexit
 import contextlib
+import dataclasses
 import os
 from dataclasses import dataclass
 from importlib import resources
@@ -132,11 +133,18 @@ def load_problem(path: Path, domain: Domain) -> Problem:
 
 
 def load_instance(name_or_path: str, domain: Domain) -> Problem:
-    """A built-in instance by name, or a PDDL problem file."""
+    """A built-in instance by name, or a PDDL problem file. A built-in instance read by its own
+    domain is that domain's (the paper's BP files name their domain ``briefcase-adl``, which
+    the built-in ``briefcase`` is: no warning that the problem is for another domain)."""
     path = instance_path(name_or_path)
     if path is None:
         path = Path(name_or_path)
         if not path.exists():
             names = ", ".join(BUILTIN)
             raise InputError(f"unknown problem {name_or_path!r}: give a PDDL file or a built-in instance ({names})")
-    return load_problem(path, domain)
+        return load_problem(path, domain)
+    problem = load_problem(path, domain)
+    inst = _lookup(name_or_path)
+    if inst is not None and inst.domain == domain.name and problem.domain_name not in ("", domain.name):
+        problem = dataclasses.replace(problem, domain_name=domain.name)
+    return problem

@@ -1,0 +1,311 @@
+"""The library API: solve a planning problem from a script.
+
+:func:`solve` takes a domain (a built-in name, a file, or a :class:`~sinergy.Domain`) and a
+problem (a built-in instance, a file, PDDL text, or a :class:`~sinergy.Problem`) and returns a
+:class:`Result`: the best plan as actions, its cost, whether it solves the problem (re-simulated
+from the initial state), the run's statistics and every improvement found on the way. Bad input
+raises :class:`~sinergy.InputError` (``file``, ``line`` and ``message`` as attributes; ``str()``
+is the command line's one line); nothing is printed, warnings go through :mod:`warnings`.
+
+The run is anytime: ``callback=`` is called with each :class:`Improvement` (a solution strictly
+better than the one before: lower cost, or as cheap and shorter) as it is found, and
+:func:`anytime` gives the same improvements as an iterator, the run advancing as it is read.
+
+>>> result = solve("briefcase", "fig3", seed=1, generations=30)
+>>> result.solved, result.cost == len(result.plan)
+(True, True)
+>>> all(b.cost < a.cost or b.length < a.length for a, b in zip(result.improvements, result.improvements[1:]))
+True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+from collections.abc import Callable, Generator, Iterator
+from dataclasses import dataclass
+from typing import Any
+
+from .check.validate import validate_plan
+from .errors import InputError
+from .gp.encoding import Encoding
+from .gp.programs import Program
+from .gp.run import GenerationStats, Run, Stop
+from .gp.settings import Settings, layered
+from .gp.simulator import Evaluation, Simulator
+from .io.pddl import parse_problem_text
+from .model.language import Domain
+from .model.plan import Action, format_plan
+from .model.problem import Problem
+from .solving.load import Loaded, load
+from .solving.planner import Solution, solution_of
+from .solving.planner import solve as run_solve
+
+__all__ = ["Anytime", "Improvement", "Result", "Stats", "anytime", "prepare", "solve"]
+
+_OPTIONS = frozenset({"encoding", "binding", "workers"})
+
+
+@dataclass(frozen=True, slots=True)
+class Improvement:
+    """A solution found during the run, strictly better than the one reported before it."""
+
+    plan: tuple[Action, ...]
+    cost: float  # the plan's action cost (its length under unit costs)
+    generation: int
+    evaluations: int  # the run's evaluations when it was reported
+    seconds: float  # since the run started
+
+    @property
+    def length(self) -> int:
+        return len(self.plan)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "seconds": round(self.seconds, 6),
+            "generation": self.generation,
+            "evaluations": self.evaluations,
+            "length": self.length,
+            "cost": self.cost,
+        }
+
+
+@dataclass(frozen=True, slots=True)
+class Stats:
+    """What the run did."""
+
+    generations: int
+    evaluations: int
+    seconds: float
+    stopped: str  # generations, evaluations, time-limit, first-solution, interrupted
+    first_solution_generation: int | None
+    first_solution_seconds: float | None
+    encoding: str | None
+    binding: str
+
+
+@dataclass(frozen=True, slots=True)
+class Result:
+    """The outcome of :func:`solve`. ``plan`` is the best plan found, as ``(operator, arguments)``
+    actions; ``solved`` says it was re-simulated from the initial state and reaches every goal
+    (``reason`` says why not, when not)."""
+
+    solved: bool
+    plan: tuple[Action, ...]
+    cost: float
+    reason: str | None
+    stats: Stats
+    improvements: tuple[Improvement, ...]
+    settings: Settings
+    has_costs: bool  # whether the problem has action costs (else cost is the plan's length)
+
+    @property
+    def length(self) -> int:
+        return len(self.plan)
+
+    def plan_text(self) -> str:
+        """The plan in IPC format, one ``(operator arg …)`` a line, then its cost."""
+        return format_plan(self.plan, self.cost if self.has_costs else None)
+
+
+class _Tracker:
+    """Turns the run's new best programs into :class:`Improvement` s: only solutions that pass
+    re-simulation, each strictly better (cost, then length) than the last."""
+
+    def __init__(self, encoding: Encoding, callback: Callable[[Improvement], None] | None) -> None:
+        self.encoding = encoding
+        self.callback = callback
+        self.simulator: Simulator | None = None
+        self.found: list[Improvement] = []
+        self.start = time.perf_counter()
+        self.evaluations = 0
+
+    def generation(self, stats: GenerationStats) -> None:
+        self.evaluations = stats.evaluations
+
+    def best(self, program: Program, evaluation: Evaluation, generation: int) -> None:
+        if not evaluation.solved:
+            return
+        if self.simulator is None:
+            self.simulator = Simulator(self.encoding)
+        plan = tuple(self.simulator.actions(program))
+        check = validate_plan(self.encoding.task, plan)
+        if not check.valid:
+            return
+        if self.found and (check.cost, len(plan)) >= (self.found[-1].cost, self.found[-1].length):
+            return
+        found = Improvement(plan, check.cost, generation, self.evaluations, time.perf_counter() - self.start)
+        self.found.append(found)
+        if self.callback is not None:
+            self.callback(found)
+
+
+def prepare(
+    domain: str | os.PathLike[str] | Domain, problem: str | os.PathLike[str] | Problem, **options: Any
+) -> tuple[Loaded, Settings, int]:
+    """The loaded task, the settings and the worker count :func:`solve` runs with (see there)."""
+    given = {k: v for k, v in options.items() if k not in _OPTIONS and k != "settings"}
+    if isinstance(domain, os.PathLike):
+        domain = os.fspath(domain)
+    if isinstance(problem, os.PathLike):
+        problem = os.fspath(problem)
+    elif isinstance(problem, str) and "(" in problem:
+        problem = parse_problem_text(problem, file="<problem text>")
+    workers = options.get("workers")
+    workers = 1 if workers is None else workers
+    if not isinstance(workers, int) or workers < 1:
+        raise InputError(f"workers must be a whole number of at least 1, not {workers!r}")
+    loaded = load(domain, problem, encoding=options.get("encoding"), binding=options.get("binding"))
+    base = options.get("settings")
+    if base is not None:
+        if not isinstance(base, Settings):
+            raise InputError(f"settings must be a sinergy.Settings, not {type(base).__name__}")
+        settings = layered(dataclasses.asdict(base), given)
+    else:
+        recommended = loaded.task.domain.settings
+        settings = layered(recommended, {"islands": workers}, given)
+        if given.get("time_limit") is not None and "generations" not in {**recommended, **given}:
+            settings = dataclasses.replace(settings, generations=None)  # as the command line: the time decides
+    return loaded, settings, workers
+
+
+def _result(loaded: Loaded, settings: Settings, solution: Solution, found: list[Improvement]) -> Result:
+    run = solution.result
+    encoding = loaded.encoding
+    stats = Stats(
+        generations=run.generations,
+        evaluations=run.evaluations,
+        seconds=run.seconds,
+        stopped=str(run.stopped),
+        first_solution_generation=run.first_solution_generation,
+        first_solution_seconds=run.first_solution_seconds,
+        encoding=encoding.name,
+        binding=encoding.binding,
+    )
+    plan, cost, solved, reason = tuple(solution.plan), solution.cost, solution.confirmed, solution.reason
+    if found and (not solved or (found[-1].cost, found[-1].length) < (cost, len(plan))):
+        # islands read at the final epoch may have passed a better plan seen an epoch later
+        plan, cost, solved, reason = found[-1].plan, found[-1].cost, True, None
+    return Result(
+        solved=solved,
+        plan=plan,
+        cost=cost,
+        reason=reason,
+        stats=stats,
+        improvements=tuple(found),
+        settings=settings,
+        has_costs=encoding.task.has_costs,
+    )
+
+
+def solve(
+    domain: str | os.PathLike[str] | Domain,
+    problem: str | os.PathLike[str] | Problem,
+    *,
+    callback: Callable[[Improvement], None] | None = None,
+    **settings: Any,
+) -> Result:
+    """Solve ``problem`` of ``domain`` and return the best plan found (a :class:`Result`).
+
+    ``domain``: a built-in name (``briefcase``, ``robot``, …), a PDDL or Python domain file, or a
+    :class:`~sinergy.Domain`. ``problem``: a built-in instance (``BP-3``, ``RNP-8``, …), a file,
+    the text of a PDDL problem, or a :class:`~sinergy.Problem`. ``settings``: any field of
+    :class:`~sinergy.Settings` (``seed``, ``population``, ``generations``, ``time_limit``,
+    ``stop_at_first``, …; the domain's recommendations, then these, over the defaults; a time
+    limit without a generation cap lets the run use its time), or ``settings=`` a whole
+    :class:`~sinergy.Settings`; and ``encoding``, ``binding``, ``workers`` (processes, one island
+    each). ``callback`` is called with each :class:`Improvement` as it is found. Raises
+    :class:`~sinergy.InputError` on bad input, an unknown setting or a bad value.
+    """
+    loaded, config, workers = prepare(domain, problem, **settings)
+    tracker = _Tracker(loaded.encoding, callback)
+    solution = run_solve(
+        loaded.encoding, config, on_generation=tracker.generation, workers=workers, on_best=tracker.best
+    )
+    return _result(loaded, config, solution, tracker.found)
+
+
+class Anytime:
+    """The improvements of a run, as an iterator (see :func:`anytime`); :attr:`result` is the
+    run's :class:`Result` once the iteration has ended (None before). Leaving the loop early
+    (``break``) ends the run there: :attr:`result` is then the best found so far."""
+
+    def __init__(self, loaded: Loaded, settings: Settings) -> None:
+        self.loaded = loaded
+        self.settings = settings
+        self.result: Result | None = None
+        self._iterator = self._run()
+
+    def __iter__(self) -> Iterator[Improvement]:
+        return self._iterator
+
+    def __next__(self) -> Improvement:
+        return next(self._iterator)
+
+    def close(self) -> None:
+        """End the run where it is (the best so far becomes :attr:`result`)."""
+        self._iterator.close()
+
+    def _run(self) -> Generator[Improvement, None, None]:
+        encoding = self.loaded.encoding
+        run = Run(encoding, self.settings)
+        tracker = _Tracker(encoding, None)
+        seen: object = None
+
+        def news() -> Improvement | None:
+            """The improvement the generation just done brought, if any."""
+            nonlocal seen
+            if run.history:
+                tracker.generation(run.history[-1])
+            if run.best is None or run.best is seen:
+                return None
+            seen = run.best
+            before = len(tracker.found)
+            tracker.best(run.best[1], run.best[2], run.generation)
+            return tracker.found[-1] if len(tracker.found) > before else None
+
+        stopped: Stop | None = None
+        try:
+            tracker.start = time.perf_counter()
+            run.start()
+            while True:
+                found = news()
+                if found is not None:
+                    reason, stopped = stopped, Stop.INTERRUPTED  # what the result says if the reader leaves here
+                    yield found
+                    stopped = reason
+                if stopped is not None:
+                    break
+                generation = run.generation
+                # one generation at a time (advance checks the budget before breeding, and again after)
+                stopped = run.advance(generation + 1)
+                if stopped is not None and run.generation == generation:
+                    break
+        except KeyboardInterrupt:
+            stopped = Stop.INTERRUPTED
+        finally:
+            self.result = _result(
+                self.loaded,
+                self.settings,
+                solution_of(encoding, run.result(stopped or Stop.INTERRUPTED)),
+                tracker.found,
+            )
+
+
+def anytime(
+    domain: str | os.PathLike[str] | Domain, problem: str | os.PathLike[str] | Problem, **settings: Any
+) -> Anytime:
+    """The improvements of a run of :func:`solve` (same arguments, one island in this process:
+    ``workers`` must be 1), as an iterator: each :class:`Improvement` as soon as the generation
+    that found it is done; the run advances only while it is read.
+
+    >>> run = anytime("briefcase", "fig3", seed=1, generations=30)
+    >>> lengths = [found.length for found in run]
+    >>> lengths == sorted(lengths, reverse=True) and run.result.length == lengths[-1]
+    True
+    """
+    loaded, config, workers = prepare(domain, problem, **settings)
+    if workers != 1 or config.islands != 1:
+        raise InputError("anytime() runs one island in this process: use solve(..., callback=...) for several")
+    return Anytime(loaded, config)
