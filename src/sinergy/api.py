@@ -165,7 +165,11 @@ def prepare(
     else:
         recommended = loaded.task.domain.settings
         settings = layered(recommended, {"islands": workers}, given)
-        if given.get("time_limit") is not None and "generations" not in {**recommended, **given}:
+        if (
+            given.get("time_limit") is not None
+            and given.get("generations") is None
+            and "generations" not in recommended
+        ):
             settings = dataclasses.replace(settings, generations=None)  # as the command line: the time decides
     return loaded, settings, workers
 
