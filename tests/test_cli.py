@@ -241,8 +241,13 @@ def test_an_interrupted_run_prints_the_best_plan_so_far(tmp_path, workers):
 
 
 def test_library_warnings_reach_the_user_once_as_one_line(run_cli):
-    """The library warns (SinergyWarning), it does not print; the CLI shows each warning once."""
-    code, _, err = run_cli("solve", "briefcase", "BP-4", "--workers", "1", "--generations", "2", "--no-progress")
+    """The library warns (SinergyWarning), it does not print; the CLI shows each warning once.
+    (The shared file, not the built-in name BP-4: a built-in instance read by its own domain
+    does not warn that its file names domain briefcase-adl.)"""
+    bp4 = str(shared_path("paper/bp-adl/bp-4.pddl"))
+    code, _, err = run_cli("solve", "briefcase", bp4, "--workers", "1", "--generations", "2", "--no-progress")
     assert code in (0, 1)
     lines = [line for line in err.splitlines() if "warning" in line]
     assert lines == [lines[0]] and lines[0].startswith("sinergy: warning: ") and "briefcase-adl" in lines[0]
+    code, _, err = run_cli("solve", "briefcase", "BP-4", "--workers", "1", "--generations", "2", "--no-progress")
+    assert code in (0, 1) and "warning" not in err

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import fnmatch
 import os
-import signal
-import subprocess
 import sys
 import tomllib
 from pathlib import Path
@@ -17,7 +15,7 @@ import pytest
 import sinergy.io.instances as instances
 from sinergy.io.instances import BUILTIN, instance_path, packaged_file
 
-from .conftest import shared_path
+from .conftest import run_process, shared_path
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "src" / "sinergy"
@@ -66,30 +64,9 @@ def test_cli_solves_a_paper_instance_from_an_empty_folder(tmp_path):
     found above it: exit 0 and a plan (before this, exit 2: "no shared folder was found")."""
     env = {k: v for k, v in os.environ.items() if k != "SINERGY_SHARED"}
     env["PYTHONPATH"] = str(ROOT / "src")
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "sinergy",
-            "solve",
-            "briefcase",
-            "BP-3",
-            "--seed",
-            "1",
-            "--stop-at-first",
-            "--no-progress",
-        ],
-        cwd=tmp_path,
-        env=env,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    try:
-        out, err = proc.communicate(timeout=120)
-    finally:
-        proc.kill()
+    args = [sys.executable, "-m", "sinergy", "solve", "briefcase", "BP-3", "--seed", "1", "--stop-at-first"]
+    proc = run_process([*args, "--no-progress"], timeout=120, cwd=tmp_path, env=env)
+    out, err = proc.stdout, proc.stderr
     assert proc.returncode == 0, err
     assert "(put-in " in out and "; cost = " in out, out
     assert "solved:" in err, err
