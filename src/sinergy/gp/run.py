@@ -320,14 +320,7 @@ class Run:
         # the time limit holds here too: programs left when it passes are not evaluated (they
         # get the worst fitness) and the run stops before generation 2 (with h_FF on a 100x100
         # grid, the first generation alone took twice a 20 s limit)
-        evaluated: list[tuple[Evaluation, list[Checkpoint] | None]] = []
-        for p in self.population:
-            if evaluated and self._out_of_time():
-                evaluated.append((Evaluation(WORST, False, 0), None))
-            else:
-                evaluated.append(self.evaluate(p))
-        self.evals = [e for e, _ in evaluated]
-        self.checkpoints = [c for _, c in evaluated]
+        self._evaluate_population()
         self._climb()
         self._grow()
         self._record(self.population, self.evals)
@@ -432,6 +425,10 @@ class Run:
         self._cache_bytes = 0
         self._stalled = 0
         self._population_best = None
+        self._evaluate_population()
+
+    def _evaluate_population(self) -> None:
+        """Evaluate the population; past the time limit, the programs left get the worst fitness."""
         evaluated: list[tuple[Evaluation, list[Checkpoint] | None]] = []
         for p in self.population:
             if evaluated and self._out_of_time():
