@@ -28,6 +28,9 @@ from hypothesis import (  # noqa: E402
 
 from tests.fuzzing import KINDS, Case, cases, run_case  # noqa: E402
 
+ROUND = 20
+"""Cases of each kind per round."""
+
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -43,10 +46,10 @@ def main() -> int:
     failures: list[tuple[Case, str]] = []
     slowest = [0.0]
 
-    def fuzz(kind: str) -> None:
-        @seed(args.seed)
+    def fuzz(kind: str, round_seed: int, examples: int) -> None:
+        @seed(round_seed)
         @settings(
-            max_examples=max(1, args.cases // len(KINDS)),
+            max_examples=examples,
             deadline=None,
             database=None,
             phases=[Phase.generate],
@@ -54,8 +57,6 @@ def main() -> int:
         )
         @given(case=cases(kind))
         def run(case: Case) -> None:
-            if time.perf_counter() > deadline:
-                return
             outcome = run_case(case, hang_seconds=args.hang)
             slowest[0] = max(slowest[0], outcome.seconds)
             counts[(f"{case.args[0]} ({kind})", outcome.code)] += 1
@@ -65,10 +66,14 @@ def main() -> int:
         run()
 
     start = time.perf_counter()
-    share = args.seconds / len(KINDS)
-    for i, kind in enumerate(KINDS):  # each kind its share of the time
-        deadline = start + share * (i + 1)
-        fuzz(kind)
+    deadline = start + args.seconds
+    rounds = 0
+    # rounds of a few cases of each kind, each round its own Hypothesis seed, until the time or
+    # the case count is spent (Hypothesis itself cannot be stopped in the middle of a run)
+    while time.perf_counter() < deadline and sum(counts.values()) < args.cases:
+        for i, kind in enumerate(KINDS):
+            fuzz(kind, args.seed * 1_000_003 + rounds * len(KINDS) + i, ROUND)
+        rounds += 1
     wall = time.perf_counter() - start
     total = sum(counts.values())
     hangs = [f for f in failures if f[1].startswith("hang")]
