@@ -236,3 +236,13 @@ def test_maps_past_the_size_limit_are_refused_before_anything_is_built(run_cli, 
     assert _one_line_error(run_cli, "solve", "brnp", str(brnp)).endswith(
         ":2: object o1: destination (..., 0) outside the 3x1 grid"
     )
+
+
+def test_a_program_nested_too_deep_is_refused(run_cli):
+    """Found by benchmarks/fuzz.py: the program reader is recursive."""
+    program = "(prog2 t1 " + "(or " * 5000 + ")" * 5001
+    message = _one_line_error(run_cli, "program", "robot", "RNP-1", program)
+    assert message == "program: nested 5001 levels deep (at most 500 are read)"
+    deep = "(move-north " * 400 + "t1" + ")" * 400
+    code, out, err = run_cli("program", "robot", "RNP-1", deep, "--encoding", "chain")
+    assert code == 0, err

@@ -38,6 +38,9 @@ from .binding import BINDINGS, Binding
 
 __all__ = ["COMPOSE", "CONNECTIVES", "DEFAULT_BINDING", "Encoding", "make_encoding"]
 
+MAX_PROGRAM_NESTING = 500
+"""The deepest program text :meth:`Encoding.parse_program` reads (parentheses)."""
+
 _TERMINAL = re.compile(r"t[0-9]+")
 """A supplementary terminal ``t1``, ``t2``, ...: ASCII digits only (``str.isdigit`` takes ``t²``
 and ``t٣``)."""
@@ -267,6 +270,13 @@ class Encoding:
 
         def fail(message: str) -> InputError:
             return InputError(f"program: {message}")
+
+        depth = deepest = 0
+        for tok in tokens:
+            depth += (tok == "(") - (tok == ")")
+            deepest = max(deepest, depth)
+        if deepest > MAX_PROGRAM_NESTING:  # read recursively below
+            raise fail(f"nested {deepest} levels deep (at most {MAX_PROGRAM_NESTING} are read)")
 
         def read() -> list[int]:
             nonlocal pos
