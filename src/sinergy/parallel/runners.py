@@ -279,6 +279,26 @@ def _serve(
             return
 
 
+def _collect(
+    next_report: Callable[[float], Report | None],
+    pending: Callable[[], bool],
+    hurry: Callable[[], bool] | None,
+    grace: float,
+) -> list[Report]:
+    """The reports that come in (``next_report`` polled every 0.1 s) while ``pending()``, for at
+    most ``grace`` seconds or until ``hurry()`` is true; a lost worker's islands owe nothing."""
+    owed: list[Report] = []
+    give_up = time.monotonic() + grace
+    while pending():
+        if (hurry is not None and hurry()) or time.monotonic() >= give_up:
+            break
+        with contextlib.suppress(WorkerLost):
+            report = next_report(0.1)
+            if report is not None:
+                owed.append(report)
+    return owed
+
+
 class Processes:
     """The islands in ``workers`` forked processes (the encoding is inherited, not pickled).
 
@@ -365,16 +385,9 @@ class Processes:
         within :attr:`GRACE` seconds (or until ``hurry()`` is true: a second Ctrl-C). A worker
         that dies meanwhile, or does not answer, owes nothing (its islands keep their last report)."""
         self.stop.set()
-        owed: list[Report] = []
-        give_up = time.monotonic() + self.GRACE
-        while any(p for w, p in enumerate(self.pending) if w not in self.lost):
-            if (hurry is not None and hurry()) or time.monotonic() >= give_up:
-                break
-            with contextlib.suppress(WorkerLost):
-                report = self._next(0.1)
-                if report is not None:
-                    owed.append(report)
-        return owed
+        return _collect(
+            self._next, lambda: any(p for w, p in enumerate(self.pending) if w not in self.lost), hurry, self.GRACE
+        )
 
     def close(self) -> None:
         """End the workers: told to close when they have nothing in hand, else terminated."""
@@ -521,16 +534,7 @@ class Ray:
             if a not in self.lost:
                 with contextlib.suppress(self.ray.exceptions.RayError):
                     self.ray.get(actor.stop.remote(), timeout=self.GRACE)
-        owed: list[Report] = []
-        give_up = time.monotonic() + self.GRACE
-        while self.futures:
-            if (hurry is not None and hurry()) or time.monotonic() >= give_up:
-                break
-            with contextlib.suppress(WorkerLost):
-                report = self._next(0.1)
-                if report is not None:
-                    owed.append(report)
-        return owed
+        return _collect(self._next, lambda: bool(self.futures), hurry, self.GRACE)
 
     def close(self) -> None:
         for a in self.actors:
