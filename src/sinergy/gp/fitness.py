@@ -35,7 +35,7 @@ class Fitness(Protocol):
     def evaluate(self, world: FastWorld) -> tuple[float, bool]: ...
 
 
-def goal_counter(fids: Sequence[int]) -> Callable[[bytearray], int]:
+def goal_counter(fids: Sequence[int]) -> Callable[[bytes | bytearray], int]:
     """A function counting how many of ``fids`` are not set in a state (C-speed)."""
     if not fids:
         return lambda facts: 0

@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 from .encoding import Encoding
+from .fitness import goal_counter
 from .simulator import Simulator
 
 __all__ = ["Growth", "Step"]
@@ -64,7 +65,7 @@ class Growth:
         self.commits = 0
         self.backtracks = 0
         goal = encoding.task.goal
-        self._positive = [f for _, _, fids in goal.groups for f in fids]
+        self._missing = goal_counter([f for _, _, fids in goal.groups for f in fids])
         self._negative = [fid for _, fid in goal.negative]
 
     @property
@@ -74,21 +75,19 @@ class Growth:
 
     def open_goals(self, facts: bytes | bytearray) -> int:
         """The goal atoms ``facts`` does not satisfy (a disjunctive goal is not counted)."""
-        return sum(1 for f in self._positive if not facts[f]) + sum(1 for f in self._negative if facts[f])
+        return self._missing(facts) + sum(facts[f] for f in self._negative)
 
     def commit(self, plan: Sequence[Step]) -> bool:
         """Commit ``plan`` (applied steps from the current start) up to its best point, if that
         reaches ``group`` more goals at a lower fitness than the start, and is no state a
         re-opened segment ended in. Sets the simulator's start; returns whether it committed."""
         sim = self.simulator
-        kept, facts, cost, fitness = sim.best_point(plan)
+        # a best point past the start has a lower fitness than the start (best_point keeps the first lowest)
+        kept, facts, cost, _ = sim.best_point(plan)
         if kept == 0 or hash(facts) in self._failed:
             return False
         length = sim.reset()
-        start = bytes(sim.world.facts)
-        if fitness >= sim.goal.evaluate(sim.world)[0]:
-            return False
-        if self.open_goals(start) - self.open_goals(facts) < self.group:
+        if self.open_goals(sim.world.facts) - self.open_goals(facts) < self.group:
             return False
         self.segments.append(list(plan[:kept]))
         self._bases.append((facts, cost, length + kept))

@@ -186,12 +186,11 @@ class Run:
                     self._cache_bytes = 0
                 self._cache[key] = ev
                 self._cache_bytes += len(key)
-        k = key_of(ev, len(program))
-        growth = self.growth
-        if growth is not None and growth.segments:  # the program reported runs the committed steps first
-            k = key_of(ev, len(program) + growth.size)
+        # with committed steps, the program reported runs them first
+        growth = self.growth if self.growth is not None and self.growth.segments else None
+        k = key_of(ev, len(program) + growth.size if growth is not None else len(program))
         if self.best is None or k < self.best[0]:
-            if growth is not None and growth.segments:
+            if growth is not None:
                 self.best = (k, growth.full(program), ev)
                 self._best_suffix = (list(program), growth.steps)
             else:
