@@ -136,18 +136,28 @@ class LocalSearch:
 
     def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float]]:
         """The actions applicable in state ``facts`` (after a plan costing ``cost``), each with the
-        state it leads to, in the binding order."""
+        state it leads to: operator by operator, those with the fewest applicable actions first
+        (ties in the operators' order), each operator's in the binding order.
+
+        Breadth-first search stops at the first better child, so the order decides what it
+        costs: five briefcases over 50 locations have 245 moves and a few put-ins and take-outs
+        in a state, and the delivery behind a put-in is found after expanding that one child, not
+        the 245 moves first (bp-m50, Python, one island: seeds 0 and 1 solved after 328,924 and
+        423,886 evaluations, where the operators' order solved seed 1 only, after 834,011)."""
         world = self.world
-        out = []
+        groups = []
         for code, binding, body in self._ops:
             world.reset(facts, cost)
+            out = []
             for objects in self._candidates(binding):
                 if body(world, *objects) is True:
                     out.append(((code, objects), bytes(world.facts), world.cost))
                     world.reset(facts, cost)
                 elif world.changes:  # broke the contract: the simulator reports it, not this search
                     world.reset(facts, cost)
-        return out
+            groups.append(out)
+        groups.sort(key=len)  # stable: ties keep the operators' order
+        return [x for g in groups for x in g]
 
     def _children(
         self, state: bytes, cost: float, seen: set[int]
