@@ -5,6 +5,7 @@ parameters onto Settings, unknown ones UP's error."""
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import warnings
 
@@ -26,6 +27,11 @@ from unified_planning.shortcuts import (  # noqa: E402
 from unified_planning.test.examples import get_example_problems  # noqa: E402
 
 import sinergy.up  # noqa: E402
+from sinergy.errors import InputError, SinergyWarning  # noqa: E402
+from sinergy.io.from_up import convert  # noqa: E402
+from sinergy.io.pddl import parse_domain_text, parse_problem_text  # noqa: E402
+from sinergy.model import formulas  # noqa: E402
+from sinergy.model.schema import Cost  # noqa: E402
 
 from .conftest import shared_path  # noqa: E402
 
@@ -106,21 +112,247 @@ def test_anytime_yields_at_least_two_strictly_improving_plans_on_a_briefcase_ins
     assert lines[-1].startswith("solved: best plan length")
 
 
-def test_a_problem_built_in_python_and_the_same_read_from_pddl_give_the_same_plan(tmp_path):
-    built = EXAMPLES["robot_loader_adv"].problem
-    writer = PDDLWriter(built)
-    writer.write_domain(str(tmp_path / "domain.pddl"))
-    writer.write_problem(str(tmp_path / "problem.pddl"))
-    read = PDDLReader().parse_problem(str(tmp_path / "domain.pddl"), str(tmp_path / "problem.pddl"))
+def briefcase_in_python(objects: int = 5, locations: int = 5, cases: int = 2, seed: int = 0):
+    """The paper's ADL briefcase domain (``bp-adl.pddl``: forall and conditional effects,
+    equality, existential preconditions) and a random instance, built with UP's Python API."""
+    import random
+
+    from unified_planning.shortcuts import (
+        And,
+        BoolType,
+        Equals,
+        Exists,
+        Fluent,
+        InstantaneousAction,
+        Not,
+        Object,
+        Problem,
+        UserType,
+        Variable,
+    )
+
+    location, thing = UserType("location"), UserType("thing")
+    briefcase, obj = UserType("briefcase", thing), UserType("obj", thing)
+    at = Fluent("at", BoolType(), t=thing, l=location)
+    inside = Fluent("in", BoolType(), o=obj, b=briefcase)
+    move = InstantaneousAction("move-briefcase", b=briefcase, l=location)
+    b, l = move.parameters
+    old, o = Variable("old", location), Variable("o", obj)
+    move.add_precondition(Not(at(b, l)))
+    move.add_effect(at(b, l), True)
+    move.add_effect(at(b, old), False, condition=And(at(b, old), Not(Equals(old, l))), forall=[old])
+    move.add_effect(at(o, l), True, condition=inside(o, b), forall=[o])
+    move.add_effect(at(o, old), False, condition=And(inside(o, b), at(o, old), Not(Equals(old, l))), forall=[o, old])
+    put = InstantaneousAction("put-in", o=obj, b=briefcase)
+    o2, b2 = put.parameters
+    where, other = Variable("l", location), Variable("x", briefcase)
+    put.add_precondition(Exists(And(at(o2, where), at(b2, where)), where))
+    put.add_precondition(Not(Exists(inside(o2, other), other)))
+    put.add_effect(inside(o2, b2), True)
+    take = InstantaneousAction("take-out", o=obj)
+    (o3,) = take.parameters
+    take.add_precondition(Exists(inside(o3, other), other))
+    take.add_effect(inside(o3, other), False, condition=inside(o3, other), forall=[other])
+    problem = Problem(f"bp-python-{seed}")
+    problem.add_fluent(at, default_initial_value=False)
+    problem.add_fluent(inside, default_initial_value=False)
+    problem.add_actions([move, put, take])
+    rng = random.Random(seed)
+    ls = [Object(f"l{i}", location) for i in range(locations)]
+    bs = [Object(f"b{i}", briefcase) for i in range(cases)]
+    os_ = [Object(f"o{i}", obj) for i in range(objects)]
+    problem.add_objects([*ls, *bs, *os_])
+    for x in (*bs, *os_):
+        problem.set_initial_value(at(x, rng.choice(ls)), True)
+    for x in os_:
+        problem.add_goal(at(x, rng.choice(ls)))
+    return problem
+
+
+SAME = [*ACCEPTED, "briefcase"]
+
+
+def _problem(name: str):
+    return briefcase_in_python() if name == "briefcase" else EXAMPLES[name].problem
+
+
+def _through_pddl(problem, folder):
+    """``problem`` written by UP's PDDLWriter to files and read back by UP's PDDLReader."""
+    writer = PDDLWriter(problem)
+    writer.write_domain(str(folder / "domain.pddl"))
+    writer.write_problem(str(folder / "problem.pddl"))
+    return PDDLReader().parse_problem(str(folder / "domain.pddl"), str(folder / "problem.pddl"))
+
+
+@pytest.mark.parametrize("name", SAME)
+def test_a_problem_built_in_python_and_the_same_read_from_pddl_give_the_same_plan(name, tmp_path):
+    built = _problem(name)
+    read = _through_pddl(built, tmp_path)
     plans = []
     for problem in (built, read):
         with OneshotPlanner(name="sinergy", params={"seed": 3, "generations": 20}) as planner:
             result = planner.solve(problem)
         assert result.status == PlanGenerationResultStatus.SOLVED_SATISFICING
+        with PlanValidator(problem_kind=problem.kind) as validator:
+            assert validator.validate(problem, result.plan).status.name == "VALID"
         plans.append(
             [(a.action.name.lower(), tuple(str(p).lower() for p in a.actual_parameters)) for a in result.plan.actions]
         )
     assert plans[0] == plans[1]
+
+
+def _unlined(x):
+    """A model value with every ``line`` left out (the PDDL reader keeps them, UP has none)."""
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        fields = {f.name: None if f.name == "line" else _unlined(getattr(x, f.name)) for f in dataclasses.fields(x)}
+        return type(x)(**fields)
+    return tuple(_unlined(i) for i in x) if isinstance(x, tuple) else x
+
+
+def _canonical(schema):
+    """A schema (lines left out) with its variables renamed ?v1, ?v2, … in the order they appear."""
+    names: dict[str, str] = {}
+
+    def walk(x):
+        if isinstance(x, str) and x.startswith("?"):
+            return names.setdefault(x, f"?v{len(names) + 1}")
+        if dataclasses.is_dataclass(x) and not isinstance(x, type):
+            return type(x)(**{f.name: walk(getattr(x, f.name)) for f in dataclasses.fields(x)})
+        return tuple(walk(i) for i in x) if isinstance(x, tuple) else x
+
+    return walk(_unlined(schema))
+
+
+@pytest.mark.parametrize("name", SAME)
+def test_the_direct_conversion_builds_what_sinergys_pddl_reader_builds_from_ups_writer(name):
+    problem = _problem(name)
+    direct = convert(problem)
+    writer = PDDLWriter(problem, needs_requirements=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SinergyWarning)
+        domain, read = parse_domain_text(writer.get_domain()), parse_problem_text(writer.get_problem())
+    assert list(direct.domain.types.items()) == list(domain.types.items())
+    assert direct.domain.constants == domain.constants
+    assert [(p.name, p.params, p.static) for p in direct.domain.predicates.values()] == [
+        (p.name, p.params, p.static) for p in domain.predicates.values()
+    ]
+    assert direct.domain.connectives == domain.connectives
+    assert direct.domain.costs == (domain.costs and read.metric is not None)
+    schemas = {n: _canonical(op.body.schema) for n, op in domain.operators.items()}
+    if direct.problem.metric is None:  # plan length: UP writes a cost of 1 on every action, sinergy's unit cost
+        schemas = {
+            n: dataclasses.replace(s, effects=tuple(e for e in s.effects if not isinstance(e, Cost)))
+            for n, s in schemas.items()
+        }
+    assert {n: _canonical(op.body.schema) for n, op in direct.domain.operators.items()} == schemas
+    assert set(_unlined(direct.problem.init)) == set(_unlined(read.init))
+    assert _canonical(direct.problem.goal) == _canonical(read.goal)
+
+    def by_type(objects):
+        return {t: [n for n, u in objects if u == t] for _, t in objects}
+
+    assert by_type(direct.problem.objects) == by_type(read.objects)  # object ids number each type's in order
+
+
+def test_names_pddl_would_refuse_convert_and_the_plan_maps_back_to_the_original_objects():
+    from unified_planning.shortcuts import BoolType, Fluent, InstantaneousAction, Not, Object, Problem, UserType
+
+    room = UserType("Room (big)")
+    parent = UserType("object")  # PDDL's root type's name, as a UP type
+    robot = UserType("1st robot", parent)
+    at = Fluent("at(x)", BoolType(), r=robot, where=room)
+    go = InstantaneousAction("go!", r=robot, a=room, b=room)
+    r, a, b = go.parameters
+    go.add_precondition(at(r, a))
+    go.add_precondition(Not(at(r, b)))
+    go.add_effect(at(r, a), False)
+    go.add_effect(at(r, b), True)
+    problem = Problem("names?")
+    problem.add_fluent(at, default_initial_value=False)
+    problem.add_action(go)
+    rooms = [Object(n, room) for n in ("A", "a", "Room 1", "?x", "prog2")]
+    bot = Object("R2-D2 (droid)", robot)
+    problem.add_objects([*rooms, bot])
+    problem.set_initial_value(at(bot, rooms[0]), True)
+    problem.add_goal(at(bot, rooms[3]))
+    converted = convert(problem)
+    names = [n for n, _ in converted.problem.objects]
+    assert len(set(names)) == len(names) == 6 and all(n[0].isalpha() and n == n.lower() for n in names)
+    with OneshotPlanner(name="sinergy", params={"seed": 1, "generations": 20}) as planner:
+        result = planner.solve(problem)
+    assert result.status == PlanGenerationResultStatus.SOLVED_SATISFICING
+    with PlanValidator(problem_kind=problem.kind) as validator:
+        assert validator.validate(problem, result.plan).status.name == "VALID"
+    step = result.plan.actions[-1]
+    assert step.action is go and step.actual_parameters[2].object() is rooms[3]
+
+
+def test_the_conversion_reads_defaults_iff_equality_and_nested_quantifiers():
+    from unified_planning.shortcuts import (
+        And,
+        BoolType,
+        Equals,
+        Exists,
+        Fluent,
+        Forall,
+        Iff,
+        Implies,
+        InstantaneousAction,
+        Not,
+        Object,
+        Or,
+        Problem,
+        UserType,
+        Variable,
+    )
+
+    cell = UserType("cell")
+    free = Fluent("free", BoolType(), c=cell)  # default true: every cell free unless said otherwise
+    lit = Fluent("lit", BoolType(), c=cell)
+    mark = Fluent("mark", BoolType(), c=cell)
+    x, y = Variable("x", cell), Variable("y", cell)
+    paint = InstantaneousAction("paint", c=cell)
+    (c,) = paint.parameters
+    paint.add_precondition(Iff(free(c), Not(lit(c))))
+    paint.add_precondition(Exists(Exists(And(free(x), Not(Equals(x, y))), y), x))
+    paint.add_precondition(Implies(mark(c), lit(c)))
+    paint.add_effect(lit(c), True)
+    paint.add_effect(free(c), False)
+    paint.add_effect(mark(x), True, condition=Or(lit(x), Equals(x, c)), forall=[x])
+    problem = Problem("cells")
+    problem.add_fluent(free, default_initial_value=True)
+    problem.add_fluent(lit, default_initial_value=False)
+    problem.add_fluent(mark, default_initial_value=False)
+    problem.add_action(paint)
+    cells = [Object(f"c{i}", cell) for i in range(3)]
+    problem.add_objects(cells)
+    problem.set_initial_value(free(cells[2]), False)
+    problem.set_initial_value(lit(cells[2]), True)
+    problem.add_goal(Forall(mark(x), x))
+    converted = convert(problem)
+    assert sorted(f.args for f in converted.problem.init if f.predicate == "free") == [("c0",), ("c1",)]
+    pre = converted.domain.operators["paint"].body.schema.precondition
+    (exists,) = [q for q in pre.parts if isinstance(q, formulas.Exists)]
+    assert len(exists.variables) == 2  # nested exists read flat
+    with OneshotPlanner(name="sinergy", params={"seed": 1, "generations": 20}) as planner:
+        result = planner.solve(problem)
+    assert result.status == PlanGenerationResultStatus.SOLVED_SATISFICING
+    with PlanValidator(problem_kind=problem.kind) as validator:
+        assert validator.validate(problem, result.plan).status.name == "VALID"
+
+
+def test_what_cannot_be_converted_is_named():
+    from unified_planning.shortcuts import Fluent, InstantaneousAction, IntType, Problem
+
+    problem = Problem("numeric")
+    fuel = Fluent("fuel", IntType(0, 10))
+    problem.add_fluent(fuel, default_initial_value=3)
+    burn = InstantaneousAction("burn")
+    burn.add_decrease_effect(fuel, 1)
+    problem.add_action(burn)
+    with pytest.raises(InputError, match="fluent fuel is not boolean"):
+        convert(problem)
+    assert not sinergy.up.SinergyEngine.supports(problem.kind)
 
 
 def test_params_map_onto_settings_and_unknown_params_raise_ups_error():

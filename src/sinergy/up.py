@@ -25,16 +25,20 @@ optimality guarantee. ``params``: ``seed``, ``population``, ``workers``, ``time_
 other field of :class:`~sinergy.Settings` (``generations``, ``stop_at_first``, …), plus
 ``encoding`` and ``binding``; an unknown one raises UP's ``UPUsageError``.
 
-How a UP problem reaches sinergy: UP's own :class:`~unified_planning.io.PDDLWriter` writes it as
-PDDL text in memory, which sinergy's PDDL reader builds its domain and problem from (no file);
-the plan's names are mapped back through the writer. Not a direct conversion of UP's objects
-into the compiled task: see ``benchmarks/up_conversion.py`` for the cost of that round trip.
+How a UP problem reaches sinergy: converted directly, UP's objects into sinergy's
+:class:`~sinergy.Domain` and :class:`~sinergy.Problem` (:mod:`sinergy.io.from_up`, through the PDDL
+reader's own domain builder; no PDDL text is written or read), and the plan's steps mapped back
+to action instances of the original problem, whatever its names (names PDDL would refuse
+included). Every problem :meth:`SinergyEngine.supported_kind` accepts converts so: there is no
+fallback through UP's ``PDDLWriter``. Measured on a 20,000-object briefcase problem built with
+UP's API (``benchmarks/up_conversion.py``, ``benchmarks/results/up_conversion.md``): the
+conversion takes about as long as sinergy reading the same problem from PDDL files, where the
+former route through the writer took minutes.
 """
 
 from __future__ import annotations
 
 import io
-import time
 import warnings
 from collections.abc import Callable, Iterator
 from fractions import Fraction
@@ -46,9 +50,7 @@ import unified_planning.engines.mixins as mixins
 from unified_planning.engines import Credits, PlanGenerationResult, PlanGenerationResultStatus
 from unified_planning.engines.mixins.anytime_planner import AnytimeGuarantee
 from unified_planning.exceptions import UPUsageError
-from unified_planning.io import PDDLWriter
 from unified_planning.model import ProblemKind
-from unified_planning.plans import ActionInstance, SequentialPlan
 
 from . import __version__
 from .api import Improvement, anytime
@@ -56,12 +58,11 @@ from .api import Result as SinergyResult
 from .api import solve as sinergy_solve
 from .errors import InputError, SinergyWarning
 from .gp.settings import Settings
-from .io.pddl import parse_domain_text, parse_problem_text
+from .io.from_up import Converted, convert
 from .model.language import Domain
-from .model.plan import Action
 from .model.problem import Problem
 
-__all__ = ["NAME", "SinergyEngine", "register", "to_sinergy"]
+__all__ = ["NAME", "Converted", "SinergyEngine", "register", "to_sinergy"]
 
 NAME = "sinergy"
 
@@ -106,34 +107,9 @@ def _kind() -> ProblemKind:
 _SUPPORTED = _kind()
 
 
-class Converted:
-    """A UP problem as sinergy reads it: its domain and problem, and the way back to UP's
-    actions and objects (``seconds``: the time the conversion took)."""
-
-    def __init__(self, problem: up.model.Problem) -> None:
-        t0 = time.perf_counter()
-        self.up_problem = problem
-        self.writer = PDDLWriter(problem, needs_requirements=True)
-        domain_text = self.writer.get_domain()
-        problem_text = self.writer.get_problem()
-        self.domain: Domain = parse_domain_text(domain_text, file=f"<UP domain of {problem.name}>")
-        self.problem: Problem = parse_problem_text(problem_text, file=f"<UP problem {problem.name}>")
-        self.actions = {self.writer.get_pddl_name(a).lower(): a for a in problem.actions}
-        self.objects = {self.writer.get_pddl_name(o).lower(): o for o in problem.all_objects}
-        self.seconds = time.perf_counter() - t0
-
-    def plan(self, actions: tuple[Action, ...] | list[Action]) -> SequentialPlan:
-        steps = []
-        for name, args in actions:
-            action = self.actions[name]
-            em = self.up_problem.environment.expression_manager
-            steps.append(ActionInstance(action, tuple(em.ObjectExp(self.objects[a]) for a in args)))
-        return SequentialPlan(steps, self.up_problem.environment)
-
-
 def to_sinergy(problem: up.model.Problem) -> tuple[Domain, Problem]:
-    """The domain and problem sinergy reads a UP problem as."""
-    converted = Converted(problem)
+    """The domain and problem sinergy reads a UP problem as (:func:`sinergy.io.from_up.convert`)."""
+    converted = convert(problem)
     return converted.domain, converted.problem
 
 
@@ -186,7 +162,7 @@ class SinergyEngine(engines.Engine, mixins.OneshotPlannerMixin, mixins.AnytimePl
     def _convert(self, problem: up.model.AbstractProblem) -> Converted:
         assert isinstance(problem, up.model.Problem)
         try:
-            return Converted(problem)
+            return convert(problem)
         except InputError as error:
             raise UPUsageError(f"sinergy cannot read this problem: {error}") from None
 

@@ -3,6 +3,8 @@ the checks and rewrites of action schemas as read (:mod:`.check`)."""
 
 from .parser import (
     SUPPORTED_REQUIREMENTS,
+    build_domain,
+    check_depth,
     is_pddl_file,
     parse_domain_text,
     parse_problem_text,
@@ -12,6 +14,8 @@ from .parser import (
 
 __all__ = [
     "SUPPORTED_REQUIREMENTS",
+    "build_domain",
+    "check_depth",
     "is_pddl_file",
     "parse_domain_text",
     "parse_problem_text",

@@ -19,7 +19,7 @@ import functools
 import math
 import re
 import warnings
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -48,7 +48,16 @@ from ...model.schema import (
 )
 from .check import check_schema, predicates_as_types
 
-__all__ = ["read_problem", "parse_problem_text", "read_domain", "parse_domain_text", "is_pddl_file", "MAX_DEPTH"]
+__all__ = [
+    "read_problem",
+    "parse_problem_text",
+    "read_domain",
+    "parse_domain_text",
+    "build_domain",
+    "check_depth",
+    "is_pddl_file",
+    "MAX_DEPTH",
+]
 
 MAX_DEPTH = 64
 """The deepest nesting of a precondition, goal or effect read (each connective, quantifier,
@@ -197,7 +206,8 @@ def _too_deep(items: Iterable[Formula | Effect]) -> int | None | bool:
     return None
 
 
-def _check_depth(items: Iterable[Formula | Effect], what: str, file: str | None, line: int | None) -> None:
+def check_depth(items: Iterable[Formula | Effect], what: str, file: str | None, line: int | None) -> None:
+    """Refuse ``what`` (formulas or effects) when nested deeper than :data:`MAX_DEPTH` levels."""
     found = _too_deep(items)
     if found is not None:
         raise InputError(
@@ -453,7 +463,7 @@ def parse_problem_text(text: str, *, file: str | None = None) -> Problem:
     init = [el for el in parts["init"] if isinstance(el, Fact)]
     numbers = [el for el in parts["init"] if isinstance(el, _Number)]
     domain_name, domain_line = parts["domain"]
-    _check_depth([parts["goal"]], "the goal", file, domain_line)
+    check_depth([parts["goal"]], "the goal", file, domain_line)
     metric, metric_line = parts.get("metric") or (None, None)
     if metric is not None and metric != "minimize (total-cost)":
         raise InputError(f"unsupported metric {metric} (only minimize (total-cost))", file=file, line=metric_line)
@@ -562,6 +572,37 @@ def _strip_comments(text: str) -> str:
 
 def _build_domain(parts: dict[str, Any], file: str | None) -> Domain:
     name, _ = parts["name"]
+    return build_domain(
+        name,
+        types=parts.get("types") or [],
+        constants=parts.get("constants") or [],
+        predicates=parts.get("predicates") or [],
+        functions=parts.get("functions") or [],
+        actions=parts["actions"],
+        file=file,
+    )
+
+
+Declared = Sequence[tuple[str, str, int | None]]
+"""Typed names as declared, in order: ``(name, type, line)`` (a type ``either:a:b`` for ``(either a b)``)."""
+
+
+def build_domain(
+    name: str,
+    *,
+    types: Declared,
+    constants: Declared,
+    predicates: Sequence[tuple[str, Declared, int | None]],
+    actions: Sequence[Schema],
+    functions: Sequence[tuple[str, Declared, int | None]] = (),
+    file: str | None = None,
+) -> Domain:
+    """The :class:`Domain` of a PDDL domain's parts, checked: ``types`` as ``(type, parent,
+    line)`` in any order (a parent never declared is a type under ``object``), ``constants``,
+    ``predicates`` as ``(name, parameters, line)``, ``functions`` alike (``total-cost`` is
+    implied), ``actions`` as :class:`Schema` s. The PDDL reader builds its domains here, and so
+    does every other front end that has a domain's parts (:mod:`sinergy.io.from_up`): checks,
+    static predicates, compiled bodies and the connectives are the same whoever read them."""
     domain = Domain(name, source=file)
 
     def fail(message: str, line: int | None) -> InputError:
@@ -569,7 +610,7 @@ def _build_domain(parts: dict[str, Any], file: str | None) -> Domain:
 
     # types: declared in any order; a parent never declared is a type under object
     declared: dict[str, tuple[str, int | None]] = {}
-    for type_name, parent, line in parts.get("types") or []:
+    for type_name, parent, line in types:
         if type_name == ROOT_TYPE:
             continue
         if type_name in declared:
@@ -597,27 +638,27 @@ def _build_domain(parts: dict[str, Any], file: str | None) -> Domain:
                 raise fail(f"{what}: unknown type {t}", line)
         return common_ancestor(domain, members(domain, type_name))
 
-    for const, type_name, line in parts.get("constants") or []:
+    for const, type_name, line in constants:
         if const in domain.constants:
             raise fail(f"constant {const} is declared twice", line)
         domain.constants[const] = known_type(type_name, line, f"constant {const}")
 
-    schemas: list[Schema] = parts["actions"]
+    schemas = actions
     changed: set[str] = set()
     for schema in schemas:
         changed |= changed_predicates(schema.effects)
-    for pred, variables, line in parts.get("predicates") or []:
+    for pred, variables, line in predicates:
         if pred in domain.predicates:
             raise fail(f"predicate {pred} is declared twice", line)
         params = tuple(known_type(t, line, f"predicate {pred}") for _, t, _ in variables)
         domain.predicate(pred, *params, static=pred not in changed)
-    for fname, variables, line in parts.get("functions") or []:
+    for fname, variables, line in functions:
         if fname == "total-cost":
             continue
         domain.functions[fname] = tuple(known_type(t, line, f"function {fname}") for _, t, _ in variables)
     arities = {f: len(ts) for f, ts in domain.functions.items()}
     for original in schemas:
-        _check_depth([original.precondition, *original.effects], f"action {original.name}", file, original.line)
+        check_depth([original.precondition, *original.effects], f"action {original.name}", file, original.line)
         schema, as_types = predicates_as_types(domain, original)
         if as_types:
             where = f"{file}:{schema.line}: " if file else ""
