@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import sys
 import time
 import warnings
 from collections.abc import Callable
@@ -90,8 +91,9 @@ def evolve(
     one island on one worker is a plain :class:`Run` in this process. ``interrupts``: told when
     the run is over, asked whether an interrupted run should stop waiting for its islands.
     ``on_best(program, evaluation, generation)`` is told of each new best program of the run:
-    after the generation that found it with one island, after the epoch that reported it with
-    several."""
+    after the generation that found it with one island; with several, once every island has
+    reported the epoch that found it, epoch by epoch and island by island (:class:`_Bests`),
+    so that the same seed tells the same programs in the same order whatever the workers."""
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
     if workers < 1:
@@ -134,8 +136,8 @@ def evolve(
         runner = Serial(islands) if workers == 1 else Processes(islands, workers)
     merged = _Merge(settings.islands, on_generation)
     schedule = _Schedule(settings.islands, settings.migration_interval)
+    bests = _Bests(on_best)
     stopped: Stop | None = None
-    best: Key | None = None
     try:
         try:
             merged.offset = time.perf_counter() - t0
@@ -145,14 +147,14 @@ def evolve(
                 report = runner.next()
                 epoch = schedule.done(report)
                 merged.add(report, epoch, schedule.ready_generation())
-                if on_best is not None and report.best is not None and (best is None or report.best[0] < best):
-                    best = report.best[0]
-                    on_best(report.best[1], report.best[2], report.generation)
+                bests.add(report, epoch)
+                bests.tell(min(schedule.completed))
                 for i, until, immigrants in schedule.next_epochs():
                     runner.submit(i, Command.EPOCH, until, immigrants)
             final = schedule.final_reports()
             stopped = _Merge.stopped(final)
             merged.finish(schedule.final)
+            bests.tell(schedule.final)
         except (KeyboardInterrupt, WorkerLost) as why:
             if isinstance(why, WorkerLost):
                 stopped = Stop.WORKER_DIED
@@ -162,8 +164,11 @@ def evolve(
             with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: keep what had come in
                 for report in runner.interrupt(None if interrupts is None else interrupts.hurry):
                     schedule.latest[report.index] = report
+                    bests.add(report, _Bests.LAST)
             final = list(schedule.latest.values())
             merged.finish(None)
+            with contextlib.suppress(KeyboardInterrupt):
+                bests.tell(None)
     finally:
         if interrupts is not None:
             interrupts.protect()
@@ -229,6 +234,39 @@ class _Schedule:
     def final_reports(self) -> list[Report]:
         assert self.final is not None
         return [self.reports[i][self.final] for i in range(self.n)]
+
+
+class _Bests:
+    """The run's new best programs as the coordinator tells them (``on_best``), in an order the
+    workers do not change: epoch by epoch, once every island has reported the epoch, the islands
+    in order within it; an island's best is told when it beats every one told before. At the
+    end, the epochs up to the final one (what islands ran past it is not the run's); after an
+    interrupt, everything reported."""
+
+    LAST = sys.maxsize  # the epoch of the reports read after an interrupt
+
+    def __init__(self, on_best: BestHook | None) -> None:
+        self.on_best = on_best
+        self.pending: dict[tuple[int, int], tuple[tuple[Key, Program, Evaluation], int]] = {}
+        self.best: Key | None = None
+
+    def add(self, report: Report, epoch: int) -> None:
+        if self.on_best is not None and report.best is not None:
+            self.pending[(epoch, report.index)] = (report.best, report.generation)
+
+    def tell(self, upto: int | None) -> None:
+        """Tell the bests of the epochs up to ``upto`` (None: all), dropping what is past it
+        when the run is over."""
+        hook = self.on_best
+        if hook is None:
+            return
+        for key in sorted(self.pending):
+            if upto is not None and key[0] > upto:
+                break
+            (k, program, evaluation), generation = self.pending.pop(key)
+            if self.best is None or k < self.best:
+                self.best = k
+                hook(program, evaluation, generation)
 
 
 class _Merge:
