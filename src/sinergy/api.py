@@ -23,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
-from collections.abc import Callable, Generator, Iterator
+from collections.abc import Callable, Generator, Iterable, Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,7 +42,7 @@ from .solving.load import Loaded, load
 from .solving.planner import Solution, solution_of
 from .solving.planner import solve as run_solve
 
-__all__ = ["Anytime", "Improvement", "Result", "Stats", "anytime", "prepare", "solve"]
+__all__ = ["Anytime", "Improvement", "Result", "Stats", "Tracker", "anytime", "prepare", "solve"]
 
 _OPTIONS = frozenset({"encoding", "binding", "workers"})
 
@@ -109,9 +109,10 @@ class Result:
         return format_plan(self.plan, self.cost if self.has_costs else None)
 
 
-class _Tracker:
+class Tracker:
     """Turns the run's new best programs into :class:`Improvement` s: only solutions that pass
-    re-simulation, each strictly better (cost, then length) than the last."""
+    re-simulation from the initial state, each strictly better (cost, then length) than the
+    last; ``callback`` is told of each (the command line's ``--anytime`` writes it to a file)."""
 
     def __init__(self, encoding: Encoding, callback: Callable[[Improvement], None] | None) -> None:
         self.encoding = encoding
@@ -129,16 +130,22 @@ class _Tracker:
             return
         if self.simulator is None:
             self.simulator = Simulator(self.encoding)
-        plan = tuple(self.simulator.actions(program))
+        self.offer(self.simulator.actions(program), generation)
+
+    def offer(self, actions: Iterable[Action], generation: int) -> Improvement | None:
+        """A plan found at ``generation``: its :class:`Improvement` if it is a solution on
+        re-simulation and strictly better than the last one (else None)."""
+        plan = tuple(actions)
         check = validate_plan(self.encoding.task, plan)
         if not check.valid:
-            return
+            return None
         if self.found and (check.cost, len(plan)) >= (self.found[-1].cost, self.found[-1].length):
-            return
+            return None
         found = Improvement(plan, check.cost, generation, self.evaluations, time.perf_counter() - self.start)
         self.found.append(found)
         if self.callback is not None:
             self.callback(found)
+        return found
 
 
 def prepare(
@@ -223,7 +230,7 @@ def solve(
     :class:`~sinergy.InputError` on bad input, an unknown setting or a bad value.
     """
     loaded, config, workers = prepare(domain, problem, **settings)
-    tracker = _Tracker(loaded.encoding, callback)
+    tracker = Tracker(loaded.encoding, callback)
     solution = run_solve(
         loaded.encoding, config, on_generation=tracker.generation, workers=workers, on_best=tracker.best
     )
@@ -254,7 +261,7 @@ class Anytime:
     def _run(self) -> Generator[Improvement, None, None]:
         encoding = self.loaded.encoding
         run = Run(encoding, self.settings)
-        tracker = _Tracker(encoding, None)
+        tracker = Tracker(encoding, None)
         seen: object = None
 
         def news() -> Improvement | None:

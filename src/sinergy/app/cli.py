@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
+from ..api import Tracker
 from ..check.validate import validate_plan
 from ..compile.task import Task
 from ..errors import InputError, SinergyWarning
@@ -50,6 +51,7 @@ from ..solving.hierarchy import HierarchySolution, solve_hierarchy
 from ..solving.load import Source, load
 from ..solving.planner import Solution, solve
 from .output import (
+    AnytimePlans,
     Outputs,
     Progress,
     emit,
@@ -144,7 +146,8 @@ def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
 
 
 def _outputs(args: argparse.Namespace) -> Outputs:
-    return Outputs(args.plan_file, args.json, not args.no_progress and sys.stderr.isatty(), args.draw)
+    progress = not args.no_progress and sys.stderr.isatty()
+    return Outputs(args.plan_file, args.json, progress, args.draw, getattr(args, "anytime", False))
 
 
 @dataclasses.dataclass(slots=True)
@@ -182,6 +185,8 @@ def _check_counts(args: argparse.Namespace) -> None:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     _check_counts(args)
+    if args.anytime and not args.plan_file:
+        raise InputError("--anytime needs --plan-file PLAN: it writes each better plan to PLAN.1, PLAN.2, ...")
     outputs = _outputs(args)
     prepare_outputs(outputs, (args.domain, args.problem))
     clock = _Clock(args.time_limit, args.started)
@@ -242,21 +247,49 @@ def _solve_and_print(
     source = Source.of(*label, encoding_name, binding) if workers.backend == "ray" else None
     # Ray's threads and processes write on stdout: there, only the plan goes to it
     stdout = stdout_for_the_plan() if workers.backend == "ray" else contextlib.nullcontext(sys.stdout)
+    anytime = tracker = None
+    if outputs.anytime and outputs.plan_file:
+        anytime = AnytimePlans(outputs.plan_file, encoding.task.has_costs, signals.deferred)
+        tracker = Tracker(encoding, anytime)
     with signals.running(), stdout as plan_stream:
         try:
             solution = solve(
                 encoding,
                 clock.bounded(settings),
-                on_generation=bar,
+                on_generation=bar if tracker is None else _both(bar, tracker.generation),
                 workers=workers.workers,
                 backend=workers.backend,
                 address=workers.address,
                 source=source,
                 interrupts=signals,
+                on_best=None if tracker is None else tracker.best,
             )
         finally:
             bar.close()
+        if tracker is not None and anytime is not None:
+            solution = _best_found(tracker, solution)
+            return _print_solution(encoding, settings, outputs, solution, label, grid, plan_stream, anytime.written)
         return _print_solution(encoding, settings, outputs, solution, label, grid, plan_stream)
+
+
+def _both(*hooks: Callable[[Any], None]) -> Callable[[Any], None]:
+    def call(value: Any) -> None:
+        for hook in hooks:
+            hook(value)
+
+    return call
+
+
+def _best_found(tracker: Tracker, solution: Solution) -> Solution:
+    """``--anytime``: the run's plan offered as one more improvement (the run may have ended
+    before its last best was told), then the last improvement is the plan: the plan file holds
+    the last ``PLAN.N``'s plan (a plan as good found later is not a better one)."""
+    if solution.confirmed:
+        tracker.offer(solution.plan, solution.result.generations)
+    if not tracker.found:
+        return solution
+    best = tracker.found[-1]
+    return dataclasses.replace(solution, plan=list(best.plan), confirmed=True, reason=None, cost=best.cost)
 
 
 def _print_solution(
@@ -267,6 +300,7 @@ def _print_solution(
     label: tuple[str, str],
     grid: GridMap | None,
     stdout: Any,
+    improvements: list[dict[str, Any]] | None = None,
 ) -> int:
     result, plan, confirmed, why = solution.result, solution.plan, solution.confirmed, solution.reason
     cost = solution.cost if encoding.task.has_costs else None
@@ -278,6 +312,8 @@ def _print_solution(
         "binding": encoding.binding,
         **result.to_json(),
     }
+    if improvements is not None:  # --anytime: each PLAN.N, as written
+        json_fields["improvements"] = improvements
     if grid is not None and outputs.draw:
         from .draw import draw_actions  # matplotlib: only when drawing
         from .output import write_atomically
@@ -295,6 +331,8 @@ def _levels_task(domain: Domain, args: argparse.Namespace) -> Task:
         raise InputError("hierarchical solving runs its GP runs on this machine: use --backend process (or --flat)")
     if args.draw:
         raise InputError(f"--draw is for the robot-navigation maps, not for domain {domain.name}")
+    if args.anytime:
+        raise InputError("--anytime: a hierarchical domain is solved level by level, one plan at the end (or --flat)")
     if args.encoding is not None or args.binding is not None or args.paper:
         raise InputError(
             "--encoding, --binding, --paper: the levels of a hierarchical domain have their own encodings"
@@ -541,6 +579,11 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         help="hierarchical domains: re-plans per level and goal after failed refinements (default %(default)s)",
     )
     p.add_argument("--plan-file", metavar="PATH", help="also write the plan to PATH")
+    p.add_argument(
+        "--anytime",
+        action="store_true",
+        help="with --plan-file PLAN: write each strictly better plan as it is found to PLAN.1, PLAN.2, ...",
+    )
     p.add_argument("--json", metavar="PATH", help="write the result and per-generation statistics as JSON")
     p.add_argument("--no-progress", action="store_true", help="no live progress display")
     p.add_argument(

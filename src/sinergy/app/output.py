@@ -7,7 +7,9 @@ independently of how the options were given (the command line, ``sinergy demo``)
 The files (``--plan-file``, ``--json``, ``--draw``) are checked before the run
 (:func:`prepare_outputs`: a folder that exists, a path that is not a folder nor an input, a
 folder that takes a new file), and a file an earlier run left there is removed then: a file
-present after the command was written by it. Each is written whole or not at all
+present after the command was written by it. With ``--anytime`` the plan file's numbered
+siblings ``PLAN.1``, ``PLAN.2``, … are removed too, and written again as the run finds better
+plans (:class:`AnytimePlans`). Each is written whole or not at all
 (:func:`write_atomically`: a temporary file beside it, renamed over it), before stdout, and
 whatever happens to stdout (a closed pipe: ``sinergy solve … | head -1``).
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import secrets
 import stat
 import sys
@@ -25,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ..api import Improvement
 from ..errors import InputError
 from ..gp.fitness import WORST
 from ..gp.run import GenerationStats, Result
@@ -32,9 +36,11 @@ from ..model.plan import Action, format_plan
 from ..solving.hierarchy import HierarchySolution
 
 __all__ = [
+    "AnytimePlans",
     "Outputs",
     "Progress",
     "levels_text",
+    "numbered_plans",
     "plan_text",
     "prepare_outputs",
     "stdout_for_the_plan",
@@ -52,6 +58,7 @@ class Outputs:
     json: str | None = None
     progress: bool = True
     draw: str | None = None
+    anytime: bool = False  # also PLAN.1, PLAN.2, … beside plan_file (:class:`AnytimePlans`)
 
     def files(self) -> list[tuple[str, str]]:
         """(option, path) of every file asked for."""
@@ -100,11 +107,51 @@ def prepare_outputs(outputs: Outputs, inputs: Iterable[str] = ()) -> None:
             os.unlink(probe)
         except OSError as error:
             raise InputError(f"{option}: cannot write {name}: {error.strerror}") from None
+    numbered = numbered_plans(outputs.plan_file) if outputs.anytime and outputs.plan_file else []
+    for path in numbered:
+        if os.path.realpath(path) in inputs_real:
+            raise InputError(f"--anytime: {path} is an input of this command: PLAN.N files would overwrite it")
     for _, name in outputs.files():
         path = Path(os.path.realpath(name))
         if not _is_special(path):
             with contextlib.suppress(FileNotFoundError):
                 path.unlink()  # an earlier run's: never left to be read as this run's
+    for path in numbered:
+        with contextlib.suppress(FileNotFoundError):
+            path.unlink()  # an earlier anytime run's PLAN.N: this run numbers from 1 again
+
+
+def numbered_plans(plan_file: str) -> list[Path]:
+    """The files ``PLAN.1``, ``PLAN.2``, … beside ``plan_file`` (any number, in order)."""
+    base = Path(os.path.realpath(plan_file))
+    pattern = re.compile(re.escape(base.name) + r"\.([0-9]+)")
+    try:
+        found = [(int(m.group(1)), p) for p in base.parent.iterdir() if (m := pattern.fullmatch(p.name))]
+    except OSError:
+        return []
+    return [p for _, p in sorted(found) if not p.is_dir()]
+
+
+class AnytimePlans:
+    """``--anytime``: each improvement (a solution re-simulated from the initial state, strictly
+    better than the one before: cost, then length) written to ``PLAN.N``, N = 1, 2, …, whole or
+    not at all (:func:`write_atomically`), as it is found; :attr:`written` lists them as the JSON
+    log does (the improvement's fields, its file and its plan)."""
+
+    def __init__(
+        self, plan_file: str, has_costs: bool, guard: Callable[[], contextlib.AbstractContextManager[Any]] | None = None
+    ) -> None:
+        self.plan_file = plan_file
+        self.has_costs = has_costs
+        self.guard = guard or contextlib.nullcontext  # the command line's: no signal cuts a write short
+        self.written: list[dict[str, Any]] = []
+
+    def __call__(self, found: Improvement) -> None:
+        path = f"{self.plan_file}.{len(self.written) + 1}"
+        with self.guard():
+            _write_text(path, format_plan(found.plan, found.cost if self.has_costs else None))
+        plan = ["(" + " ".join((n, *a)) + ")" for n, a in found.plan]
+        self.written.append({**found.to_json(), "plan_file": path, "plan": plan})
 
 
 def fmt(x: float) -> str:

@@ -116,6 +116,22 @@ class Signals:
             self._phase = _Phase.PROTECTED
 
     @contextlib.contextmanager
+    def deferred(self) -> Iterator[None]:
+        """A step of a run that must not be cut short (writing an anytime ``PLAN.N``): a signal
+        that would end the run during it ends the run right after it instead."""
+        if self._phase is not _Phase.RUN:
+            yield
+            return
+        before = len(self.received)
+        self._phase = _Phase.PROTECTED
+        try:
+            yield
+        finally:
+            self._phase = _Phase.RUN
+        if before == 0 and self.received:
+            raise KeyboardInterrupt
+
+    @contextlib.contextmanager
     def running(self) -> Iterator[None]:
         """A run and the printing of its plan: the first signal ends the run with the best so
         far, the next ones hurry its end; after :meth:`protect`, signals change nothing."""
