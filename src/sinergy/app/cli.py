@@ -267,7 +267,7 @@ def _solve_and_print(
         finally:
             bar.close()
         if tracker is not None and anytime is not None:
-            solution = _best_found(tracker, solution)
+            solution = _best_found(tracker, anytime, solution)
             return _print_solution(encoding, settings, outputs, solution, label, grid, plan_stream, anytime.written)
         return _print_solution(encoding, settings, outputs, solution, label, grid, plan_stream)
 
@@ -280,12 +280,15 @@ def _both(*hooks: Callable[[Any], None]) -> Callable[[Any], None]:
     return call
 
 
-def _best_found(tracker: Tracker, solution: Solution) -> Solution:
+def _best_found(tracker: Tracker, anytime: AnytimePlans, solution: Solution) -> Solution:
     """``--anytime``: the run's plan offered as one more improvement (the run may have ended
-    before its last best was told), then the last improvement is the plan: the plan file holds
-    the last ``PLAN.N``'s plan (a plan as good found later is not a better one)."""
+    before its last best was told), any improvement an interrupt kept from its file written
+    now, then the last improvement is the plan: the plan file holds the last ``PLAN.N``'s plan
+    (a plan as good found later is not a better one)."""
     if solution.confirmed:
         tracker.offer(solution.plan, solution.result.generations)
+    for found in tracker.found[len(anytime.written) :]:
+        anytime(found)
     if not tracker.found:
         return solution
     best = tracker.found[-1]

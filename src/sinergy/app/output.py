@@ -148,10 +148,10 @@ class AnytimePlans:
 
     def __call__(self, found: Improvement) -> None:
         path = f"{self.plan_file}.{len(self.written) + 1}"
+        plan = ["(" + " ".join((n, *a)) + ")" for n, a in found.plan]
         with self.guard():
             _write_text(path, format_plan(found.plan, found.cost if self.has_costs else None))
-        plan = ["(" + " ".join((n, *a)) + ")" for n, a in found.plan]
-        self.written.append({**found.to_json(), "plan_file": path, "plan": plan})
+            self.written.append({**found.to_json(), "plan_file": path, "plan": plan})
 
 
 def fmt(x: float) -> str:
