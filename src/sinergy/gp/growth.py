@@ -26,13 +26,20 @@ whose operators take an object from the turn (the paper's 2RNP) do not grow.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Callable, Sequence
+from typing import Any
 
 from .encoding import Encoding
 from .fitness import goal_counter
 from .simulator import Simulator
 
 __all__ = ["Growth", "Step"]
+
+
+def _digest(facts: bytes) -> bytes:
+    """A state's digest, the same in every process (a resumed run remembers re-opened states)."""
+    return hashlib.blake2b(facts, digest_size=8).digest()
 
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
@@ -60,7 +67,7 @@ class Growth:
         self.enabled = encoding.turns is None
         self.segments: list[list[Step]] = []
         self._bases: list[tuple[bytes, float, int]] = []  # the start after each segment
-        self._failed: set[int] = set()  # hashes of the end states of re-opened segments
+        self._failed: set[bytes] = set()  # digests of the end states of re-opened segments
         self._written: list[int] = []  # the committed steps as a program
         self.commits = 0
         self.backtracks = 0
@@ -84,7 +91,7 @@ class Growth:
         sim = self.simulator
         # a best point past the start has a lower fitness than the start (best_point keeps the first lowest)
         kept, facts, cost, _ = sim.best_point(plan)
-        if kept == 0 or hash(facts) in self._failed:
+        if kept == 0 or _digest(facts) in self._failed:
             return False
         length = sim.reset()
         if self.open_goals(sim.world.facts) - self.open_goals(facts) < self.group:
@@ -110,7 +117,7 @@ class Growth:
         if not self.segments:
             return False
         facts, _, _ = self._bases.pop()
-        self._failed.add(hash(facts))
+        self._failed.add(_digest(facts))
         self.segments.pop()
         self.simulator.base = self._bases[-1] if self._bases else None
         self._changed()
@@ -132,6 +139,26 @@ class Growth:
             self.segments = [list(prefix)]
             self._bases = [(bytes(world.facts), world.cost, len(prefix))]
             sim.base = self._bases[-1]
+        self._changed()
+
+    def state(self) -> dict[str, Any]:
+        """What a checkpoint keeps of growth (:meth:`restore`): copies of its segments, the starts
+        they give, the re-opened states, and the counts."""
+        return {
+            "segments": list(self.segments),  # the segments themselves are never changed in place
+            "bases": list(self._bases),
+            "failed": set(self._failed),
+            "commits": self.commits,
+            "backtracks": self.backtracks,
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Growth as :meth:`state` found it, the simulator's start included."""
+        self.segments = list(state["segments"])
+        self._bases = list(state["bases"])
+        self._failed = set(state["failed"])
+        self.commits, self.backtracks = state["commits"], state["backtracks"]
+        self.simulator.base = self._bases[-1] if self._bases else None
         self._changed()
 
     def full(self, program: Sequence[int]) -> list[int]:

@@ -19,10 +19,12 @@ One ``random.Random(seed)`` drives a run: the same seed and settings give the id
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import random
 import sys
 import time
 from array import array
+from itertools import islice
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from enum import StrEnum
@@ -37,7 +39,13 @@ from .selection import SELECTION, Key, _cumulative_weights, key_of
 from .settings import Settings
 from .simulator import Checkpoint, Evaluation, Simulator
 
-__all__ = ["GenerationStats", "Result", "Run", "Stop"]
+__all__ = ["GenerationStats", "Result", "Run", "Stop", "state_digest"]
+
+
+def state_digest(facts: bytes | bytearray) -> bytes:
+    """A state's 8-byte digest, the same in every process (``hash()`` of bytes is salted per
+    process, and a resumed run must find the states its earlier part remembered)."""
+    return hashlib.blake2b(facts, digest_size=8).digest()
 
 
 class Stop(StrEnum):
@@ -151,11 +159,18 @@ class Run:
         self._best_suffix: tuple[Program, list[tuple[int, tuple[int, ...]]]] = ([], [])
         self._stalled = 0  # generations since the population's best improved or the start moved
         self._population_best: Key | None = None
-        self._climbed: set[int] = set()  # hashes of the final states already climbed from
+        self._climbed: dict[bytes, None] = {}  # digests of the final states already climbed from, in order
         self._shortened: Program | None = None  # the last best program redundant actions were removed from
         self.local_climbs = 0  # hill-climbs made
         self.local_improvements = 0  # ... that found a better state (a program written back)
         self.local_evaluations = 0  # states they evaluated (also counted in ``evaluations``)
+        # checkpoints (sinergy.solving.checkpoint): with ``marking`` on, the run's state at the end
+        # of every generation the time limit did not cut into is kept (:meth:`state`), and
+        # ``on_mark`` told of it
+        self.marking = False
+        self.on_mark: Callable[[Run], None] | None = None
+        self._mark: dict[str, Any] | None = None
+        self._late = False  # the time limit passed during this generation: its end is no mark
 
     # -- evaluation ------------------------------------------------------------------
     def evaluate(
@@ -182,7 +197,7 @@ class Run:
             self.evaluations += 1
             if key:  # the cache is on
                 if len(self._cache) >= self.settings.cache_size or self._cache_bytes > self._cache_budget:
-                    self._cache.clear()
+                    self._cache = {}  # a new dict, not cleared: a mark may hold the old one
                     self._cache_bytes = 0
                 self._cache[key] = ev
                 self._cache_bytes += len(key)
@@ -202,7 +217,10 @@ class Run:
         return ev, checkpoints
 
     def _out_of_time(self) -> bool:
-        return self._deadline is not None and time.perf_counter() >= self._deadline
+        if self._deadline is not None and time.perf_counter() >= self._deadline:
+            self._late = True
+            return True
+        return False
 
     # -- breeding --------------------------------------------------------------------
     def _initial(self) -> list[Program]:
@@ -302,7 +320,8 @@ class Run:
     def run(self) -> Result:
         """Evolve until the budget ends; a ``KeyboardInterrupt`` ends the run with the best so far."""
         try:
-            self.start()
+            if self.generation == 0:  # else restored (:meth:`restore`): it goes on from there
+                self.start()
             cap = self.settings.generations
             stopped = self.advance(cap if cap is not None else sys.maxsize)
         except KeyboardInterrupt:
@@ -314,6 +333,7 @@ class Run:
         s = self.settings
         self._start = time.perf_counter()
         self._deadline = None if s.time_limit is None else self._start + s.time_limit
+        self._late = False
         self.generation = 1
         self.population = self._initial()
         # the time limit holds here too: programs left when it passes are not evaluated (they
@@ -323,6 +343,7 @@ class Run:
         self._climb()
         self._grow()
         self._record(self.population, self.evals)
+        self._marked()
 
     def advance(self, until: int, stop: Callable[[], bool] | None = None) -> Stop | None:
         """Breed generations up to generation ``until``. Returns why the run ended — the
@@ -350,6 +371,7 @@ class Run:
             if self.generation >= until:
                 return None
             self.generation += 1
+            self._late = False
             bred = self._breed(self.population, self.evals, self.checkpoints, select)
             if bred is None:
                 return Stop.TIME_LIMIT
@@ -357,6 +379,7 @@ class Run:
             self._climb()
             self._grow()
             self._record(self.population, self.evals)
+            self._marked()
 
     def _climb(self, tries: int = 4) -> None:
         """Local search: hill-climb from the final state of the best program (of the first
@@ -376,12 +399,12 @@ class Run:
             if ev.solved or ev.raised:
                 return
             self.simulator.evaluate(program)
-            state = hash(bytes(world.facts))
+            state = state_digest(world.facts)
             if state in self._climbed:
                 continue
-            self._climbed.add(state)
+            self._climbed[state] = None
             if len(self._climbed) > 100_000:
-                self._climbed.clear()
+                self._climbed = {}
             found, climb = local.improve(program, self.settings.local_search, self.settings.max_size, self._out_of_time)
             if climb is None:
                 return
@@ -420,7 +443,7 @@ class Run:
     def _restart(self) -> None:
         """Evaluate the population again from the simulator's new start (the cache and the
         checkpoints describe the old one; past the time limit, the worst fitness)."""
-        self._cache.clear()
+        self._cache = {}
         self._cache_bytes = 0
         self._stalled = 0
         self._population_best = None
@@ -535,6 +558,92 @@ class Run:
             if self._deadline is not None and len(new_pop) % 32 == 0 and self._out_of_time():
                 return None
         return new_pop, new_evals, new_cps
+
+    # -- checkpoints -------------------------------------------------------------------
+    _SCALARS = (
+        "generation",
+        "evaluations",
+        "best",
+        "first_solution_generation",
+        "first_solution_length",
+        "first_solution_seconds",
+        "_cache_bytes",
+        "_best_suffix",
+        "_stalled",
+        "_population_best",
+        "_shortened",
+        "local_climbs",
+        "local_improvements",
+        "local_evaluations",
+    )
+
+    def _marked(self) -> None:
+        """A generation ended: with :attr:`marking` on, remember where the run is, unless the
+        time limit cut into the generation (its end depends on the clock, not on the seed)."""
+        if not self.marking or self._late:
+            return
+        # shallow: programs are never changed in place, the cache and the climbed states only
+        # grow (or are replaced), so their lengths now say what they held
+        self._mark = {
+            **{name: getattr(self, name) for name in self._SCALARS},
+            "population": list(self.population),
+            "evals": list(self.evals),
+            "history": len(self.history),
+            "cache": (self._cache, len(self._cache)),
+            "climbed": (self._climbed, len(self._climbed)),
+            "rng": self.rng.getstate(),
+            "widened": self.local.widened if self.local is not None else 1,
+            "growth": self.growth.state() if self.growth is not None else None,
+            "elapsed": time.perf_counter() - self._start,
+        }
+        if self.on_mark is not None:
+            self.on_mark(self)
+
+    @property
+    def marked_generation(self) -> int | None:
+        """The generation of the last mark (:meth:`state`); None before the first."""
+        return None if self._mark is None else self._mark["generation"]
+
+    def state(self) -> dict[str, Any] | None:
+        """The run as it was at the end of its last marked generation (:attr:`marking`), to be
+        pickled: everything its future depends on — population, random generator, the cache of
+        evaluations (its hits are not counted as evaluations), best so far, first solution,
+        local search and growth memories, statistics — but the simulator's checkpoints of
+        prefixes, which only save time. None before the first mark."""
+        mark = self._mark
+        if mark is None:
+            return None
+        cache, n_cache = mark["cache"]
+        climbed, n_climbed = mark["climbed"]
+        return {
+            **mark,
+            "history": self.history[: mark["history"]],
+            "cache": dict(islice(cache.items(), n_cache)),
+            "climbed": dict(islice(climbed.items(), n_climbed)),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Go on from ``state`` (:meth:`state` of a run of the same encoding and settings, budgets
+        aside): the next generation is the one that came after it. The clock counts the time
+        before the state as spent (``seconds``), the time limit counts from now."""
+        for name in self._SCALARS:
+            setattr(self, name, state[name])
+        self.population = list(state["population"])
+        self.evals = list(state["evals"])
+        self.checkpoints = [None] * len(self.population)
+        self.history = list(state["history"])
+        self._cache = dict(state["cache"])
+        self._climbed = dict(state["climbed"])
+        self.rng.setstate(state["rng"])
+        if self.local is not None:
+            self.local.widened = state["widened"]
+        if self.growth is not None and state["growth"] is not None:
+            self.growth.restore(state["growth"])
+        now = time.perf_counter()
+        self._start = now - state["elapsed"]
+        self._deadline = None if self.settings.time_limit is None else now + self.settings.time_limit
+        self._late = False
+        self._marked()
 
     def result(self, stopped: Stop = Stop.INTERRUPTED) -> Result:
         """The best found so far (also usable after an interrupt)."""
