@@ -38,13 +38,14 @@ from .io.pddl import parse_problem_text
 from .model.language import Domain
 from .model.plan import Action, format_plan
 from .model.problem import Problem
+from .solving.checkpoint import DEFAULT_EVERY, Checkpoints, check_path, read
 from .solving.load import Loaded, load
 from .solving.planner import Solution, solution_of
 from .solving.planner import solve as run_solve
 
 __all__ = ["Anytime", "Improvement", "Result", "Stats", "anytime", "prepare", "solve"]
 
-_OPTIONS = frozenset({"encoding", "binding", "workers"})
+_OPTIONS = frozenset({"encoding", "binding", "workers", "checkpoint", "checkpoint_every", "resume"})
 
 
 @dataclass(frozen=True, slots=True)
@@ -221,11 +222,31 @@ def solve(
     :class:`~sinergy.Settings`; and ``encoding``, ``binding``, ``workers`` (processes, one island
     each). ``callback`` is called with each :class:`Improvement` as it is found. Raises
     :class:`~sinergy.InputError` on bad input, an unknown setting or a bad value.
+
+    Checkpoints (:mod:`sinergy.solving.checkpoint`): ``checkpoint=PATH`` writes the run's state
+    there every ``checkpoint_every`` generations (50) and when the run ends; ``resume=PATH`` goes
+    on from such a file, to the result the run would have given uninterrupted (same problem
+    and settings; the budgets may differ, ``improvements`` are those found after the resume).
     """
+    checkpoint, every, resume = (settings.pop(k, None) for k in ("checkpoint", "checkpoint_every", "resume"))
     loaded, config, workers = prepare(domain, problem, **settings)
+    checkpoints = None
+    if checkpoint is not None or resume is not None:
+        if checkpoint is not None:
+            check_path(os.fspath(checkpoint))
+        checkpoints = Checkpoints(
+            None if checkpoint is None else os.fspath(checkpoint),
+            DEFAULT_EVERY if every is None else every,
+            None if resume is None else read(os.fspath(resume)),
+        )
     tracker = _Tracker(loaded.encoding, callback)
     solution = run_solve(
-        loaded.encoding, config, on_generation=tracker.generation, workers=workers, on_best=tracker.best
+        loaded.encoding,
+        config,
+        on_generation=tracker.generation,
+        workers=workers,
+        on_best=tracker.best,
+        checkpoints=checkpoints,
     )
     return _result(loaded, config, solution, tracker.found)
 

@@ -41,6 +41,7 @@ def _digest(facts: bytes) -> bytes:
     """A state's digest, the same in every process (a resumed run remembers re-opened states)."""
     return hashlib.blake2b(facts, digest_size=8).digest()
 
+
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
 

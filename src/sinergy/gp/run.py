@@ -24,10 +24,10 @@ import random
 import sys
 import time
 from array import array
-from itertools import islice
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from enum import StrEnum
+from itertools import islice
 from typing import Any
 
 from .encoding import Encoding
@@ -600,17 +600,18 @@ class Run:
             self.on_mark(self)
 
     @property
-    def marked_generation(self) -> int | None:
-        """The generation of the last mark (:meth:`state`); None before the first."""
-        return None if self._mark is None else self._mark["generation"]
+    def mark(self) -> dict[str, Any] | None:
+        """The last mark (:meth:`state` of it): the run at the end of its last whole generation."""
+        return self._mark
 
-    def state(self) -> dict[str, Any] | None:
+    def state(self, mark: dict[str, Any] | None = None) -> dict[str, Any] | None:
         """The run as it was at the end of its last marked generation (:attr:`marking`), to be
         pickled: everything its future depends on — population, random generator, the cache of
         evaluations (its hits are not counted as evaluations), best so far, first solution,
         local search and growth memories, statistics — but the simulator's checkpoints of
-        prefixes, which only save time. None before the first mark."""
-        mark = self._mark
+        prefixes, which only save time. None before the first mark. ``mark``: an earlier
+        :attr:`mark` of this run, instead of the last."""
+        mark = self._mark if mark is None else mark
         if mark is None:
             return None
         cache, n_cache = mark["cache"]

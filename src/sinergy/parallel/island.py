@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import pickle
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
@@ -35,6 +37,7 @@ class Report:
     first_solution: tuple[int, int, float] | None  # generation, length, seconds since the island started
     local_search: dict[str, int] | None = None  # the island's local search counts so far (Run)
     growth: dict[str, int] | None = None  # the island's growth counts so far (Run)
+    state: tuple[int, bytes] | None = None  # with checkpoints: (epoch, the island pickled as it ended it)
 
 
 class Island:
@@ -43,22 +46,56 @@ class Island:
     ``stop``: asked between generations; when it returns true the island stops where it is
     (what runs the island sets it: a shared event, a flag set by another thread).
     ``deadline``: the whole run's end on the wall clock (:func:`time.time`), when it has a time
-    limit: the island's run gets what is left of it when the island starts, however late."""
+    limit: the island's run gets what is left of it when the island starts, however late.
+    ``checkpoint_every``: with checkpoints, every how many epochs the island sends its state
+    (:attr:`Report.state`), which it also sends, as it was at the end of its last epoch, when it
+    stops (0: never)."""
 
-    def __init__(self, encoding: Encoding, settings: Settings, index: int, deadline: float | None = None) -> None:
+    def __init__(
+        self,
+        encoding: Encoding,
+        settings: Settings,
+        index: int,
+        deadline: float | None = None,
+        checkpoint_every: int = 0,
+    ) -> None:
         self.index = index
         self.settings = settings
         self.run = Run(encoding, replace(settings, seed=island_seed(settings.seed, index)))
         self.deadline = deadline
         self.stop: Callable[[], bool] = lambda: False
         self._reported = 0
+        self.every = checkpoint_every
+        self.run.marking = checkpoint_every > 0
+        self._ended: tuple[int, dict[str, Any]] | None = None  # (epoch, the run's mark) of its last epoch
+        self._sent = -1  # the epoch of the last state sent
 
-    def start(self) -> Report:
+    def _bound(self) -> None:
         if self.deadline is not None:
             left = max(self.deadline - time.time(), 1e-3)
             self.run.settings = replace(self.run.settings, time_limit=left)
+
+    def start(self) -> Report:
+        self._bound()
         self.run.start()
         return self._report(self.run.advance(1))
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Go on from ``state`` (an island's :attr:`Report.state`, unpickled): the island at the
+        end of that epoch, ready for the next one."""
+        self._bound()
+        self.run.restore(state["run"])
+        self._reported = state["reported"]
+        self._sent = state["epoch"]
+        if self.run.mark is not None:
+            self._ended = (state["epoch"], self.run.mark)
+
+    def _state(self) -> tuple[int, bytes]:
+        assert self._ended is not None
+        epoch, mark = self._ended
+        self._sent = epoch
+        state = {"run": self.run.state(mark), "reported": mark["history"], "epoch": epoch}
+        return epoch, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
 
     def epoch(self, until: int, immigrants: Sequence[Program]) -> Report:
         """Take in ``immigrants``, then breed up to generation ``until``."""
@@ -81,6 +118,16 @@ class Island:
 
     def _report(self, stopped: Stop | None) -> Report:
         run = self.run
+        state = None
+        if self.every:
+            if stopped is None:  # an epoch ended, on a mark (the time limit would have stopped it)
+                epoch = (run.generation - 1) // self.settings.migration_interval
+                assert run.mark is not None and run.mark["generation"] == run.generation
+                self._ended = (epoch, run.mark)
+                if epoch % self.every == 0:
+                    state = self._state()
+            elif self._ended is not None and self._ended[0] != self._sent:
+                state = self._state()
         history = run.history[self._reported :]
         self._reported = len(run.history)
         first = None
@@ -98,4 +145,5 @@ class Island:
             first,
             run.local_stats(),
             run.growth_stats(),
+            state,
         )

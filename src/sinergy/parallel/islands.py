@@ -28,11 +28,14 @@ the other islands report where they are, the lost ones count with their last rep
 from __future__ import annotations
 
 import contextlib
+import math
 import os
+import pickle
+import sys
 import time
 import warnings
 from collections.abc import Callable
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from ..errors import InputError, SinergyWarning
 from ..gp.encoding import Encoding
@@ -44,6 +47,9 @@ from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
 from .island import Island, Report
 from .runners import Command, EncodingSource, Guard, Processes, Ray, Runner, Serial, WorkerLost
+
+if TYPE_CHECKING:
+    from ..solving.checkpoint import Checkpoints
 
 __all__ = ["BACKENDS", "BestHook", "Interrupts", "default_workers", "evolve"]
 
@@ -85,65 +91,152 @@ def evolve(
     on_generation: Callable[[GenerationStats], None] | None = None,
     interrupts: Interrupts | None = None,
     on_best: BestHook | None = None,
+    checkpoints: Checkpoints | None = None,
 ) -> Result:
     """Run ``settings.islands`` islands on ``workers`` workers (see the module's docstring);
     one island on one worker is a plain :class:`Run` in this process. ``interrupts``: told when
     the run is over, asked whether an interrupted run should stop waiting for its islands.
     ``on_best(program, evaluation, generation)`` is told of each new best program of the run:
     after the generation that found it with one island, after the epoch that reported it with
-    several."""
+    several. ``checkpoints``: where the run writes its state, and the state it goes on from
+    (:mod:`sinergy.solving.checkpoint`)."""
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
     if workers < 1:
         raise InputError("--workers must be at least 1")
+    single = settings.islands == 1 and backend == "process"
+    if checkpoints is not None:
+        checkpoints.bind(encoding, settings)
+        resumed = checkpoints.resume
+        if resumed is not None and resumed.kind != ("run" if single else "islands"):
+            had = "one population in one process" if resumed.kind == "run" else "islands (or Ray actors)"
+            raise InputError(
+                f"{resumed.path}: a checkpoint of {had}: resume it with --islands {settings.islands}"
+                f" and --backend {'process' if resumed.kind == 'run' else 'ray'}"
+            )
     # the time limit is the run's, not each island's: islands started late (more islands than
     # workers, a slow Ray cluster) get what is left of it
     deadline = None if settings.time_limit is None else time.time() + settings.time_limit
-    if settings.islands == 1 and backend == "process":
-        seen: list[object] = [None]
+    if single:
+        return _evolve_one(encoding, settings, deadline, on_generation, interrupts, on_best, checkpoints)
+    return _evolve_islands(
+        encoding, settings, deadline, workers, backend, address, source, on_generation, interrupts, on_best, checkpoints
+    )
 
-        def tell(stats: GenerationStats) -> None:
-            if on_generation is not None:
-                on_generation(stats)
-            if on_best is not None and run.best is not None and run.best is not seen[0]:
-                seen[0] = run.best
-                on_best(run.best[1], run.best[2], stats.generation)
 
-        run = Run(encoding, settings, on_generation=tell if on_best is not None else on_generation)
-        guard = Guard(deadline)
-        try:
-            with guard.evaluating():
-                result = run.run()  # an Overtime is a KeyboardInterrupt: run() keeps the best so far
-        except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
-            result = run.result(Stop.INTERRUPTED)
-        finally:
-            guard.close()
-        if guard.fired:
-            result.stopped = Stop.TIME_LIMIT
-        if interrupts is not None:
-            interrupts.protect()
-        return result
+def _evolve_one(
+    encoding: Encoding,
+    settings: Settings,
+    deadline: float | None,
+    on_generation: Callable[[GenerationStats], None] | None,
+    interrupts: Interrupts | None,
+    on_best: BestHook | None,
+    checkpoints: Checkpoints | None,
+) -> Result:
+    """One island on one worker: a plain :class:`Run` in this process."""
+    seen: list[object] = [None]
+
+    def tell(stats: GenerationStats) -> None:
+        if on_generation is not None:
+            on_generation(stats)
+        if on_best is not None and run.best is not None and run.best is not seen[0]:
+            seen[0] = run.best
+            on_best(run.best[1], run.best[2], stats.generation)
+
+    run = Run(encoding, settings, on_generation=tell if on_best is not None else on_generation)
+    written: list[int | None] = [None]
+
+    def save(run: Run) -> None:
+        assert checkpoints is not None and run.mark is not None
+        generation = run.mark["generation"]
+        if generation != written[0]:
+            written[0] = generation
+            checkpoints.write("run", generation, run.state(), run.mark["elapsed"])
+
+    if checkpoints is not None:
+        run.marking = checkpoints.path is not None
+        if checkpoints.resume is not None:
+            run.restore(checkpoints.resume.state)  # a mark: the checkpoint it came from
+            written[0] = run.generation
+            seen[0] = run.best
+        if run.marking:
+            every = checkpoints.every
+            run.on_mark = lambda run: save(run) if run.generation % every == 0 else None
+    guard = Guard(deadline)
+    try:
+        with guard.evaluating():
+            result = run.run()  # an Overtime is a KeyboardInterrupt: run() keeps the best so far
+    except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
+        result = run.result(Stop.INTERRUPTED)
+    finally:
+        guard.close()
+    if guard.fired:
+        result.stopped = Stop.TIME_LIMIT
+    if interrupts is not None:
+        interrupts.protect()
+    if checkpoints is not None and checkpoints.path is not None and run.mark is not None:
+        save(run)  # where the run is, however it ended: the end of its last whole generation
+    return result
+
+
+def _evolve_islands(
+    encoding: Encoding,
+    settings: Settings,
+    deadline: float | None,
+    workers: int,
+    backend: str,
+    address: str | None,
+    source: EncodingSource | None,
+    on_generation: Callable[[GenerationStats], None] | None,
+    interrupts: Interrupts | None,
+    on_best: BestHook | None,
+    checkpoints: Checkpoints | None,
+) -> Result:
+    """Several islands, or islands in Ray actors (see the module's docstring)."""
     t0 = time.perf_counter()
+    n, interval = settings.islands, settings.migration_interval
+    writing = checkpoints is not None and checkpoints.path is not None
+    every = math.ceil(checkpoints.every / interval) if checkpoints is not None and writing else 0
+    resumed = checkpoints.resume if checkpoints is not None else None
+    blobs: dict[int, tuple[int, bytes]] = resumed.state["islands"] if resumed is not None else {}
+    states = {i: pickle.loads(blob) for i, (_, blob) in blobs.items()}
     runner: Runner
     if backend == "ray":
         if source is None:
             raise InputError("the ray backend needs the run's Source (domain and problem as given)")
-        runner = Ray(source, settings, workers, address, deadline)
+        runner = Ray(source, settings, workers, address, deadline, every, {i: b for i, (_, b) in blobs.items()})
     else:
-        islands = [Island(encoding, settings, i, deadline) for i in range(settings.islands)]
+        islands = [Island(encoding, settings, i, deadline, every) for i in range(n)]
+        for i, state in states.items():
+            islands[i].restore(state)
         runner = Serial(islands) if workers == 1 else Processes(islands, workers)
-    merged = _Merge(settings.islands, on_generation)
-    schedule = _Schedule(settings.islands, settings.migration_interval)
+    merged = _Merge(n, on_generation)
+    schedule = _Schedule(n, interval)
+    cut = _Cut(n, schedule, checkpoints if writing else None)
     stopped: Stop | None = None
     best: Key | None = None
+    before = 0.0  # the run's time before the checkpoint it resumed from
     try:
         try:
             merged.offset = time.perf_counter() - t0
-            for i in range(settings.islands):
-                runner.submit(i, Command.START)
+            if resumed is not None:
+                before = resumed.seconds
+                schedule.restore({i: e for i, (e, _) in blobs.items()}, resumed.state["reports"])
+                cut.restore(blobs)
+                for i, state in sorted(states.items()):
+                    merged.restore(i, state["run"]["history"], interval)
+                merged.add(None, 0, schedule.ready_generation())
+                keys = [s["run"]["best"][0] for s in states.values() if s["run"]["best"] is not None]
+                best = min(keys, default=None)
+                for i, until, immigrants in schedule.next_epochs():
+                    runner.submit(i, Command.EPOCH, until, immigrants)
+            else:
+                for i in range(n):
+                    runner.submit(i, Command.START)
             while schedule.busy:
                 report = runner.next()
                 epoch = schedule.done(report)
+                cut.add(report, before + time.perf_counter() - t0)
                 merged.add(report, epoch, schedule.ready_generation())
                 if on_best is not None and report.best is not None and (best is None or report.best[0] < best):
                     best = report.best[0]
@@ -162,13 +255,72 @@ def evolve(
             with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: keep what had come in
                 for report in runner.interrupt(None if interrupts is None else interrupts.hurry):
                     schedule.latest[report.index] = report
+                    cut.add(report, None)
             final = list(schedule.latest.values())
             merged.finish(None)
     finally:
         if interrupts is not None:
             interrupts.protect()
         runner.close()
-    return merged.result(final, stopped or Stop.GENERATIONS, time.perf_counter() - t0)
+    seconds = before + time.perf_counter() - t0
+    cut.write(seconds)  # the latest states of the islands, however the run ended
+    return merged.result(final, stopped or Stop.GENERATIONS, seconds)
+
+
+class _Cut:
+    """The islands' latest states (:attr:`Report.state`), and checkpoints made of them: each
+    island at the end of some epoch of its own, with the reports of theirs the schedule still
+    needs from there (the emigrants of the epoch before, and the reports of the epochs the run
+    might end at). Written when the slowest island's state moves on, and when the run ends."""
+
+    def __init__(self, n: int, schedule: _Schedule, checkpoints: Checkpoints | None) -> None:
+        self.n = n
+        self.schedule = schedule
+        self.checkpoints = checkpoints
+        self.states: dict[int, tuple[int, bytes]] = {}
+        self.written: tuple[int, ...] | None = None  # the epochs of the last checkpoint written
+
+    def restore(self, states: dict[int, tuple[int, bytes]]) -> None:
+        self.states = dict(states)
+        self.written = self._epochs()
+        self.schedule.keep_from = self.floor()
+
+    def _epochs(self) -> tuple[int, ...]:
+        return tuple(self.states[i][0] for i in range(self.n)) if len(self.states) == self.n else ()
+
+    def floor(self) -> int:
+        """The earliest epoch of an island's state (0 until every island sent one)."""
+        return min(e for e, _ in self.states.values()) if len(self.states) == self.n else 0
+
+    def add(self, report: Report, seconds: float | None) -> None:
+        """Keep ``report``'s state, if any (and the report without it); ``seconds``: write a
+        checkpoint if the slowest island moved on (None: not now)."""
+        if report.state is None:
+            return
+        epoch, blob = report.state
+        report.state = None  # the schedule keeps the report, the state is kept here
+        i = report.index
+        if self.checkpoints is None or self.schedule.completed[i] < epoch:
+            return  # not checkpointing; or the report of that epoch was lost on the way
+        if i in self.states and self.states[i][0] >= epoch:
+            return
+        floor = self.floor()
+        self.states[i] = (epoch, blob)
+        self.schedule.keep_from = self.floor()
+        if seconds is not None and len(self.states) == self.n and self.floor() > floor:
+            self.write(seconds)
+
+    def write(self, seconds: float) -> None:
+        if self.checkpoints is None or len(self.states) < self.n or self._epochs() == self.written:
+            return
+        low = self.floor()
+        reports = {
+            i: {e: r for e, r in self.schedule.reports[i].items() if low - 1 <= e <= self.states[i][0]}
+            for i in range(self.n)
+        }
+        generation = 1 + low * self.schedule.interval
+        self.checkpoints.write("islands", generation, {"islands": dict(self.states), "reports": reports}, seconds)
+        self.written = self._epochs()
 
 
 class _Schedule:
@@ -186,6 +338,14 @@ class _Schedule:
         self.reports: list[dict[int, Report]] = [{} for _ in range(n)]
         self.latest: dict[int, Report] = {}
         self.final: int | None = None
+        self.keep_from = sys.maxsize  # reports of this epoch and the one before are kept (checkpoints)
+
+    def restore(self, completed: dict[int, int], reports: dict[int, dict[int, Report]]) -> None:
+        """The schedule as a checkpoint left it: island i at the end of its epoch ``completed[i]``."""
+        self.completed = [completed[i] for i in range(self.n)]
+        self.running = [False] * self.n
+        self.reports = [dict(reports[i]) for i in range(self.n)]
+        self.latest = {i: self.reports[i][self.completed[i]] for i in range(self.n)}
 
     @property
     def busy(self) -> bool:
@@ -200,7 +360,7 @@ class _Schedule:
         self.latest[i] = report
         if report.stopped is not None:
             self.final = k if self.final is None else min(self.final, k)
-        oldest = min(self.completed) - 2
+        oldest = min(min(self.completed) - 2, self.keep_from - 1)
         for reports in self.reports:
             for old in [e for e in reports if e < oldest]:
                 del reports[old]
@@ -241,10 +401,17 @@ class _Merge:
         self.history: list[GenerationStats] = []
         self.on_generation = on_generation
 
-    def add(self, report: Report, epoch: int, ready: int) -> None:
-        for stats in report.history:
-            self.pending.setdefault(stats.generation, []).append((report.index, epoch, stats))
+    def add(self, report: Report | None, epoch: int, ready: int) -> None:
+        if report is not None:
+            for stats in report.history:
+                self.pending.setdefault(stats.generation, []).append((report.index, epoch, stats))
         self._emit(ready, None)
+
+    def restore(self, index: int, history: list[GenerationStats], interval: int) -> None:
+        """Island ``index``'s statistics before the checkpoint a run resumed from."""
+        for stats in history:
+            epoch = -(-(stats.generation - 1) // interval)  # generation 1: epoch 0; up to 1 + k*interval: k
+            self.pending.setdefault(stats.generation, []).append((index, epoch, stats))
 
     def finish(self, final: int | None) -> None:
         """Emit what is left (but what islands ran past the final epoch)."""

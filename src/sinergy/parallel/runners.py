@@ -410,13 +410,21 @@ class _RayIslands:
     in order in its default concurrency group, ``stop`` in a group of its own, mid-epoch)."""
 
     def __init__(
-        self, source: EncodingSource, settings: Settings, indexes: list[int], deadline: float | None = None
+        self,
+        source: EncodingSource,
+        settings: Settings,
+        indexes: list[int],
+        deadline: float | None = None,
+        checkpoint_every: int = 0,
+        states: dict[int, bytes] | None = None,
     ) -> None:
         encoding = source.load()
         self.stopped = False
-        self.islands = {i: Island(encoding, settings, i, deadline) for i in indexes}
-        for island in self.islands.values():
+        self.islands = {i: Island(encoding, settings, i, deadline, checkpoint_every) for i in indexes}
+        for i, island in self.islands.items():
             island.stop = lambda: self.stopped
+            if states and i in states:
+                island.restore(pickle.loads(states[i]))
 
     def execute(self, index: int, command: Command, until: int, immigrants: Sequence[Program]) -> Report:
         return _execute(self.islands[index], command, until, immigrants)
@@ -454,7 +462,10 @@ class Ray:
         workers: int,
         address: str | None,
         deadline: float | None = None,
+        checkpoint_every: int = 0,
+        states: dict[int, bytes] | None = None,
     ) -> None:
+        """``checkpoint_every`` and ``states``: the islands' (:class:`Island`), the states by island."""
         try:
             import ray
         except ImportError:
@@ -488,7 +499,8 @@ class Ray:
         self.owner: dict[int, int] = {}
         self.lost: set[int] = set()
         for a, indexes in enumerate(self.indexes):
-            self.actors.append(actor.remote(source, settings, indexes, deadline))
+            mine = {i: states[i] for i in indexes if states and i in states}
+            self.actors.append(actor.remote(source, settings, indexes, deadline, checkpoint_every, mine))
             self.owner.update({i: a for i in indexes})
         self.futures: dict[Any, int] = {}  # what each actor owes, to the actor
 

@@ -17,6 +17,7 @@ from ..gp.simulator import Simulator
 from ..model.plan import Action
 from ..parallel.islands import BestHook, Interrupts, evolve
 from ..parallel.runners import EncodingSource
+from .checkpoint import Checkpoints
 
 __all__ = ["Solution", "solution_of", "solve"]
 
@@ -43,11 +44,13 @@ def solve(
     source: EncodingSource | None = None,
     interrupts: Interrupts | None = None,
     on_best: BestHook | None = None,
+    checkpoints: Checkpoints | None = None,
 ) -> Solution:
     """Evolve plans for ``encoding``'s task on ``settings.islands`` islands run by ``workers``
     processes or Ray actors (:func:`sinergy.parallel.islands.evolve`; ``source`` rebuilds the task in
     Ray actors); an interrupt ends the run with the best so far (``interrupts``: as ``evolve``'s;
-    ``on_best`` is told of each new best program)."""
+    ``on_best`` is told of each new best program; ``checkpoints``: where the run writes its
+    state and the state it goes on from, :mod:`sinergy.solving.checkpoint`)."""
     result = evolve(
         encoding,
         settings,
@@ -58,6 +61,7 @@ def solve(
         on_generation=on_generation,
         interrupts=interrupts,
         on_best=on_best,
+        checkpoints=checkpoints,
     )
     return solution_of(encoding, result)
 
