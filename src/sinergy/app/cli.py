@@ -46,6 +46,8 @@ from ..model.language import Domain
 from ..model.plan import format_plan, read_plan
 from ..parallel.islands import BACKENDS, default_workers
 from ..parallel.runners import WorkerFailed
+from ..solving.checkpoint import DEFAULT_EVERY, Checkpoints, check_path
+from ..solving.checkpoint import read as read_checkpoint
 from ..solving.hierarchy import HierarchySolution, solve_hierarchy
 from ..solving.load import Source, load
 from ..solving.planner import Solution, solve
@@ -180,9 +182,26 @@ def _check_counts(args: argparse.Namespace) -> None:
         raise InputError(f"--islands must be at least 1, not {args.islands}")
 
 
+def _checkpoints(args: argparse.Namespace, outputs: Outputs) -> Checkpoints | None:
+    """``--checkpoint``, ``--checkpoint-every`` and ``--resume``, checked before anything is read
+    (the file to resume read, its format checked; what it is of is checked against the run later)."""
+    if args.checkpoint is None and args.resume is None:
+        if args.checkpoint_every is not None:
+            raise InputError("--checkpoint-every: without --checkpoint FILE there is nothing to write")
+        return None
+    if args.checkpoint is not None:
+        check_path(args.checkpoint, (args.domain, args.problem))
+        for option, name in outputs.files():
+            if os.path.realpath(name) == os.path.realpath(args.checkpoint):
+                raise InputError(f"--checkpoint: {args.checkpoint} is also the file of {option}")
+    every = DEFAULT_EVERY if args.checkpoint_every is None else args.checkpoint_every
+    return Checkpoints(args.checkpoint, every, None if args.resume is None else read_checkpoint(args.resume))
+
+
 def cmd_solve(args: argparse.Namespace) -> int:
     _check_counts(args)
     outputs = _outputs(args)
+    checkpoints = _checkpoints(args, outputs)
     prepare_outputs(outputs, (args.domain, args.problem))
     clock = _Clock(args.time_limit, args.started)
     signals: Signals = args.signals
@@ -190,6 +209,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
         domain = load_domain(args.domain)
         levels = _levels_task(domain, args) if domain.hierarchy is not None and not args.flat else None
     if levels is not None:
+        if checkpoints is not None:
+            raise InputError("--checkpoint, --resume: hierarchical solving has no checkpoints (use --flat)")
         return _solve_levels(levels, args, clock)
     with signals.time_bound(clock.left()):
         if args.show_levels:
@@ -212,6 +233,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         encoding_name=encoding,
         binding=binding,
         grid=grid,
+        checkpoints=checkpoints,
     )
 
 
@@ -235,9 +257,11 @@ def _solve_and_print(
     encoding_name: str | None = None,
     binding: str | None = None,
     grid: GridMap | None = None,
+    checkpoints: Checkpoints | None = None,
 ) -> int:
     """Solve, write the files asked for, print the plan and the summary; the exit status. The
-    run has the time left on ``clock``; ``signals`` end it early (:mod:`sinergy.app.signals`)."""
+    run has the time left on ``clock``; ``signals`` end it early (:mod:`sinergy.app.signals`);
+    ``checkpoints``: :mod:`sinergy.solving.checkpoint`."""
     bar = Progress(settings.generations, outputs.progress)  # None: no cap, a bar without a total
     source = Source.of(*label, encoding_name, binding) if workers.backend == "ray" else None
     # Ray's threads and processes write on stdout: there, only the plan goes to it
@@ -253,6 +277,7 @@ def _solve_and_print(
                 address=workers.address,
                 source=source,
                 interrupts=signals,
+                checkpoints=checkpoints,
             )
         finally:
             bar.close()
@@ -552,6 +577,26 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     _add_island_options(p)
 
 
+def _add_checkpoint_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--checkpoint",
+        metavar="FILE",
+        help="write the run's state to FILE (atomically) every --checkpoint-every generations and when it ends",
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=None,
+        metavar="N",
+        help=f"generations between checkpoints (default {DEFAULT_EVERY}; islands: the next migration)",
+    )
+    p.add_argument(
+        "--resume",
+        metavar="FILE",
+        help="go on from the checkpoint FILE (the same problem and settings; budgets may differ)",
+    )
+
+
 def _add_island_options(p: argparse.ArgumentParser) -> None:
     d = Settings()
     cores = default_workers()
@@ -668,6 +713,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the paper's set-up: its encoding and binding, 200 individuals x 1000 generations, proportionate"
         " selection, no mutation, one population (flags given win)",
     )
+    _add_checkpoint_options(p)
     p.set_defaults(func=cmd_solve)
 
     p = problem_parser("program", "run one GP program and show its calls, steps and fitness")
