@@ -34,11 +34,12 @@ from .encoding import Encoding
 from .fitness import goal_counter
 from .simulator import Simulator
 
-__all__ = ["Growth", "Step"]
+__all__ = ["Growth", "Step", "state_digest"]
 
 
-def _digest(facts: bytes) -> bytes:
-    """A state's digest, the same in every process (a resumed run remembers re-opened states)."""
+def state_digest(facts: bytes | bytearray) -> bytes:
+    """A state's 8-byte digest, the same in every process (``hash()`` of bytes is salted per
+    process, and a resumed run must recognise the states its earlier part remembered)."""
     return hashlib.blake2b(facts, digest_size=8).digest()
 
 
@@ -92,7 +93,7 @@ class Growth:
         sim = self.simulator
         # a best point past the start has a lower fitness than the start (best_point keeps the first lowest)
         kept, facts, cost, _ = sim.best_point(plan)
-        if kept == 0 or _digest(facts) in self._failed:
+        if kept == 0 or state_digest(facts) in self._failed:
             return False
         length = sim.reset()
         if self.open_goals(sim.world.facts) - self.open_goals(facts) < self.group:
@@ -118,7 +119,7 @@ class Growth:
         if not self.segments:
             return False
         facts, _, _ = self._bases.pop()
-        self._failed.add(_digest(facts))
+        self._failed.add(state_digest(facts))
         self.segments.pop()
         self.simulator.base = self._bases[-1] if self._bases else None
         self._changed()

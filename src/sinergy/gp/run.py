@@ -19,7 +19,6 @@ One ``random.Random(seed)`` drives a run: the same seed and settings give the id
 from __future__ import annotations
 
 import contextlib
-import hashlib
 import random
 import sys
 import time
@@ -32,7 +31,7 @@ from typing import Any
 
 from .encoding import Encoding
 from .fitness import WORST
-from .growth import Growth
+from .growth import Growth, state_digest
 from .local import LocalSearch, eliminate
 from .programs import Program, ProgramTooLarge, depth, random_program, subtree_start
 from .selection import SELECTION, Key, _cumulative_weights, key_of
@@ -40,12 +39,6 @@ from .settings import Settings
 from .simulator import Checkpoint, Evaluation, Simulator
 
 __all__ = ["GenerationStats", "Result", "Run", "Stop", "state_digest"]
-
-
-def state_digest(facts: bytes | bytearray) -> bytes:
-    """A state's 8-byte digest, the same in every process (``hash()`` of bytes is salted per
-    process, and a resumed run must find the states its earlier part remembered)."""
-    return hashlib.blake2b(facts, digest_size=8).digest()
 
 
 class Stop(StrEnum):
