@@ -400,6 +400,47 @@ def test_a_killed_ray_actor_ends_the_run_with_the_best_plan_and_ray_keeps_off_st
     assert (tmp_path / "plan.txt").read_text() == out
 
 
+# -- sinergy experiments: its pool of worker processes -----------------------------------------
+def _experiments(tmp_path: Path, seeds: int) -> list[str]:
+    return [
+        *SINERGY, "experiments", "--table", "6", "--instances", "BP-4", "--encodings", "paper",
+        "--seeds", str(seeds), "--workers", "2", "--generations", "100000", "--time-limit", "4",
+        "--no-progress", "--out", str(tmp_path / "out"),
+    ]  # fmt: skip
+
+
+def test_a_killed_experiments_worker_loses_its_run_and_the_others_finish(tmp_path):
+    with spawned(_experiments(tmp_path, 3)) as proc:
+        kids = _workers_up(proc, 2)
+        os.kill(kids[0], signal.SIGKILL)
+        out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 1, err
+    assert "Traceback" not in err
+    assert "sinergy: 1 run(s) lost: a worker process died" in err
+    assert re.search(r"warning: the worker process of BP-4 paper seed \d was killed by SIGKILL: the run is lost", err)
+    rows = (tmp_path / "out" / "results.csv").read_text().splitlines()[1:]
+    assert len(rows) == 3  # the other two ran to their end
+    assert sum(row.endswith(",worker-died") for row in rows) == 1
+    assert sum(row.endswith(",time-limit") for row in rows) == 2
+    assert "LOST: 1 run(s) whose worker process died, not counted" in (tmp_path / "out" / "report.md").read_text()
+    assert not any(map(_alive, kids))
+
+
+@pytest.mark.parametrize("how", [signal.SIGTERM, signal.SIGKILL])
+def test_killing_the_experiments_coordinator_leaves_no_worker_behind(tmp_path, how):
+    with spawned(_experiments(tmp_path, 4)) as proc:
+        kids = _workers_up(proc, 2)
+        os.kill(proc.pid, how)
+        out, err = proc.communicate(timeout=60)  # returns: no worker holds the pipes
+        _wait_for(lambda: not any(map(_alive, kids)), 5, "the workers to end")
+    if how == signal.SIGTERM:  # as Ctrl-C: the runs done are written
+        assert proc.returncode == 143, err
+        assert "sinergy: interrupted" in err and "Traceback" not in err
+        assert (tmp_path / "out" / "results.csv").exists()
+    else:
+        assert proc.returncode == -signal.SIGKILL
+
+
 # -- the test suite itself --------------------------------------------------------------------
 def test_every_test_subprocess_goes_through_the_conftest_helpers():
     """No test starts a process but through :func:`tests.conftest.spawned`."""

@@ -533,7 +533,12 @@ def cmd_experiments(args: argparse.Namespace) -> int:
         raise InputError(f"a run failed ({type(failure).__name__}: {failure}); the runs done are written")
     if not complete:
         print("sinergy: interrupted", file=sys.stderr)
-        return 130
+        signals: Signals = args.signals
+        return signals.status if signals.received else 130
+    lost = sum(1 for r in records if r.stopped == "worker-died")
+    if lost:
+        print(f"sinergy: {lost} run(s) lost: a worker process died (results.csv: stopped worker-died)", file=sys.stderr)
+        return 1
     return 0
 
 

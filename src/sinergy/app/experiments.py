@@ -18,17 +18,23 @@ is used; the briefcase optima are ``meta.json``'s (BFS, ADL semantics).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 import math
+import multiprocessing
+import multiprocessing.connection
+import os
 import re
+import signal
 import statistics
 import sys
 import time
 import warnings
+from collections import deque
 from collections.abc import Callable, Iterable, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
+from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +45,7 @@ from ..gp.settings import Settings, layered
 from ..io.domains import load_domain
 from ..io.instances import instance_path, packaged_file
 from ..io.maps import read_map
+from ..parallel.runners import die_with
 from ..solving.load import load
 from ..solving.planner import solve
 
@@ -307,24 +314,111 @@ def run_experiments(
         except Exception as error:  # reported by the caller, after writing what finished
             complete, failure = False, error
         return [records[i] for i in sorted(records)], complete, failure
-    pool = ProcessPoolExecutor(max_workers=workers)
-    futures: dict[Future[RunRecord], int] = {}
     try:
-        for i, (_, row, enc, seed) in enumerate(jobs):
-            futures[pool.submit(run_one, row.instance, row.domain, enc, seed, settings, binding)] = i
-        for fut in as_completed(futures):
-            if not keep(futures[fut], fut.result()):
-                raise KeyboardInterrupt
+        _pooled(jobs, settings, workers, binding, keep)
     except KeyboardInterrupt:
         complete = False
     except Exception as error:  # likewise
         complete, failure = False, error
-    finally:
-        if not complete:
-            for fut in futures:
-                fut.cancel()
-        pool.shutdown(wait=complete, cancel_futures=True)
     return [records[i] for i in sorted(records)], complete, failure
+
+
+def _lost(job: Job, exitcode: int | None) -> RunRecord:
+    """The record of a run whose worker process died before it reported (``stopped``: worker-died)."""
+    _, row, enc, seed = job
+    how = "died" if exitcode is None else f"exited with status {exitcode}"
+    if exitcode is not None and exitcode < 0:
+        with contextlib.suppress(ValueError):
+            how = f"was killed by {signal.Signals(-exitcode).name}"
+    return RunRecord(
+        instance=row.instance,
+        encoding=enc,
+        seed=seed,
+        solved=False,
+        first_solution_generation=None,
+        first_length=None,
+        best_length=None,
+        evaluations=0,
+        seconds=0.0,
+        first_solution_seconds=None,
+        generations=0,
+        warnings=[f"warning: the worker process of {row.instance} {enc} seed {seed} {how}: the run is lost"],
+        stopped=Stop.WORKER_DIED,
+    )
+
+
+def _work(connection: Connection, inherited: list[Connection], coordinator: int, job: Job, *run: Any) -> None:
+    """A worker process: one run, its record (or what it raised) sent back."""
+    for other in inherited:  # the other runs' pipes, forked along: only the coordinator may hold them
+        other.close()
+    die_with(coordinator)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the coordinator decides what Ctrl-C means
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the coordinator's handler: a worker just ends
+    _, row, enc, seed = job
+    try:
+        reply: Any = ("done", run_one(row.instance, row.domain, enc, seed, *run))
+    except BaseException as error:
+        if isinstance(error, InputError):
+            reply = ("failed", error)
+        else:
+            reply = ("failed", RuntimeError(f"{type(error).__name__}: {error}".splitlines()[0]))
+    try:
+        connection.send(reply)
+    except Exception:  # unpicklable: its text
+        connection.send(("failed", RuntimeError(str(reply[1]))))
+    connection.close()
+
+
+def _pooled(
+    jobs: Sequence[Job],
+    settings: dict[str, Any],
+    workers: int,
+    binding: str,
+    keep: Callable[[int, RunRecord], bool],
+) -> None:
+    """The runs in at most ``workers`` forked processes at a time, one process per run, each
+    ending with this one whatever ends it (:func:`~sinergy.parallel.runners.die_with`). A run
+    whose process dies (killed, out of memory) is recorded as lost (:func:`_lost`) and the
+    others go on; a run that raises stops them all (its error raised here), and so does an
+    interrupt (``KeyboardInterrupt``), which :func:`run_experiments` reports."""
+    context = multiprocessing.get_context("fork")
+    waiting = deque(enumerate(jobs))
+    running: dict[Connection, tuple[int, Any]] = {}
+    me = os.getpid()
+    try:
+        while waiting or running:
+            while waiting and len(running) < workers:
+                i, job = waiting.popleft()
+                receive, send = context.Pipe(duplex=False)
+                inherited = [*running, receive]
+                process = context.Process(target=_work, args=(send, inherited, me, job, settings, binding), daemon=True)
+                process.start()
+                send.close()
+                running[receive] = (i, process)
+            for ready in multiprocessing.connection.wait(list(running)):
+                assert isinstance(ready, Connection)
+                i, process = running.pop(ready)
+                try:
+                    kind, value = ready.recv()
+                except (EOFError, OSError):  # it died before it answered
+                    kind, value = "lost", None
+                ready.close()
+                process.join(timeout=5)
+                if kind == "failed":
+                    raise value
+                if kind == "lost":
+                    value = _lost(jobs[i], process.exitcode)
+                if not keep(i, value):
+                    raise KeyboardInterrupt
+    finally:
+        for connection, (_, process) in running.items():
+            with contextlib.suppress(Exception):
+                process.terminate()
+            process.join(timeout=5)
+            if process.is_alive():
+                process.kill()
+                process.join(timeout=5)
+            connection.close()
 
 
 # -- writing ----------------------------------------------------------------------------
@@ -373,7 +467,9 @@ def write_report(
     wall: float,
     complete: bool,
 ) -> str:
-    """Write ``report.md`` and return its text."""
+    """Write ``report.md`` and return its text (runs lost with their worker are named, not counted)."""
+    lost = [r for r in records if r.stopped == Stop.WORKER_DIED]
+    records = [r for r in records if r.stopped != Stop.WORKER_DIED]
     domains = dict.fromkeys(row.domain for _, row, _, _ in jobs)  # each once, in job order
     recommended = {name: load_domain(name).settings for name in domains}
     extra = ""
@@ -388,6 +484,12 @@ def write_report(
         + extra
         + f"; {len(records)} runs in {wall:.0f} s wall"
         + ("" if complete else " — INTERRUPTED: only the runs that finished are counted")
+        + (
+            f"; LOST: {len(lost)} run(s) whose worker process died, not counted"
+            f" ({', '.join(f'{r.instance} {r.encoding} seed {r.seed}' for r in lost)})"
+            if lost
+            else ""
+        )
         + ".",
         "Generations count from 1 (the initial population). Lengths and times are medians over the"
         " solved runs; 'median s' is the whole run. Peers: `shared/benchmarks/paper/RESULTS.md`"
@@ -499,6 +601,8 @@ def progress_printer(enabled_bar: bool) -> tuple[Callable[[int, int, RunRecord],
             + (f"solved at gen {r.first_solution_generation}, best {r.best_length}" if r.solved else "not solved")
             + f", {r.seconds:.1f} s"
         )
+        if r.stopped == Stop.WORKER_DIED:
+            what = f"{r.instance} ({r.encoding}) seed {r.seed}: lost (its worker process died)"
         if enabled_bar:
             if bar is None:
                 from tqdm import tqdm

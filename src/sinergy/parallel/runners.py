@@ -11,7 +11,7 @@ What can go wrong, and what a runner makes of it:
 * an island raises an :class:`~sinergy.errors.InputError` (a domain breaking its contract): the
   same error, re-raised by ``next()``; anything else: :class:`WorkerFailed`, with the traceback;
 * a worker dies (a process killed or out of memory, a Ray actor lost): :class:`WorkerLost`;
-* the coordinator dies, however: its worker processes end with it (:func:`_die_with`);
+* the coordinator dies, however: its worker processes end with it (:func:`die_with`);
 * an evaluation runs :data:`OVERTIME` seconds past the run's time limit (a Python operator that
   never returns): cut short by :class:`Guard`, the island reports with ``time-limit``.
 """
@@ -55,6 +55,7 @@ __all__ = [
     "Serial",
     "WorkerFailed",
     "WorkerLost",
+    "die_with",
 ]
 
 
@@ -229,7 +230,7 @@ PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 WATCH_SECONDS = 0.5  # how often a worker checks that its coordinator is alive
 
 
-def _die_with(coordinator: int) -> None:
+def die_with(coordinator: int) -> None:
     """Make this worker process end when its coordinator ends, whatever ends it (SIGKILL and the
     OOM killer included): on Linux the kernel sends it SIGKILL (``PR_SET_PDEATHSIG``); anywhere,
     a thread checks every :data:`WATCH_SECONDS` that its parent is still the coordinator."""
@@ -256,7 +257,7 @@ def _serve(
     coordinator is gone (its end of the pipe closed, or the process itself)."""
     for other in inherited:  # the coordinator's ends of the pipes, forked along: only it may hold them
         other.close()
-    _die_with(coordinator)
+    die_with(coordinator)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the coordinator decides what Ctrl-C means
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the coordinator's handler: a worker just ends
     for island in islands.values():
@@ -304,7 +305,7 @@ class Processes:
 
     A worker that dies (killed, out of memory) is a :class:`WorkerLost` from :meth:`next` or
     :meth:`submit`; the others go on until :meth:`interrupt` or :meth:`close`. The workers end
-    with the coordinator, however it ends (:func:`_die_with`)."""
+    with the coordinator, however it ends (:func:`die_with`)."""
 
     GRACE = 10.0  # seconds an interrupt waits for the islands to report before giving up on them
 
