@@ -400,6 +400,30 @@ def test_a_killed_ray_actor_ends_the_run_with_the_best_plan_and_ray_keeps_off_st
     assert (tmp_path / "plan.txt").read_text() == out
 
 
+def test_a_sigkilled_ray_coordinator_leaves_no_ray_process_behind(tmp_path):
+    """Ray's raylet, GCS, actors, and its dashboard and runtime-env agents (which outlived the
+    driver by over a minute on their own), and sinergy's watchdog of them: all gone 5 s later."""
+    pytest.importorskip("ray")
+    args = [
+        *SINERGY, "solve", "robot", "RNP-8", "--backend", "ray", "--workers", "2", "--generations", "100000",
+        "--time-limit", "300", "--no-progress",
+    ]  # fmt: skip
+    with spawned(args) as proc:
+
+        def actors() -> list[int]:
+            return [pid for pid, cmd in _session(proc.pid) if cmd.startswith("ray::RayIslands")]
+
+        _wait_for(lambda: len(actors()) >= 2 or proc.poll() is not None, 180, "the Ray actors")
+        time.sleep(2)
+        ray = {pid: cmd for pid, cmd in _session(proc.pid) if pid != proc.pid}
+        assert any("DashboardAgent" in cmd for cmd in ray.values()) and any("raylet" in c for c in ray.values()), ray
+        watchdog = [pid for pid in _children(proc.pid) if b"_ray_watchdog" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+        assert len(watchdog) == 1
+        proc.kill()
+        proc.communicate(timeout=30)
+        _wait_for(lambda: not any(map(_alive, [*ray, *watchdog])), 5, "Ray's processes to end")
+
+
 # -- sinergy experiments: its pool of worker processes -----------------------------------------
 def _experiments(tmp_path: Path, seeds: int) -> list[str]:
     return [

@@ -27,6 +27,7 @@ import os
 import pickle
 import signal
 import socket
+import subprocess
 import sys
 import threading
 import time
@@ -36,6 +37,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from multiprocessing.connection import Connection
+from pathlib import Path
 from typing import Any, NoReturn, Protocol
 
 from ..errors import InputError
@@ -473,9 +475,12 @@ class Ray:
             raise InputError("--backend ray needs Ray: pip install 'sinergy[ray]'") from None
         self.ray = ray
         self.started = False
+        self.watchdog: subprocess.Popen[bytes] | None = None
         if not ray.is_initialized():
             if address:
                 _check_address(address)
+            else:  # before Ray's threads start: a local Ray's processes end with this one
+                self.watchdog = _start_watchdog()
             main = threading.current_thread() is threading.main_thread()
             handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if main else {}
             try:
@@ -484,6 +489,7 @@ class Ray:
                 else:
                     ray.init(include_dashboard=False, logging_level=logging.ERROR, log_to_driver=False)
             except (ConnectionError, RuntimeError, ValueError) as error:
+                self._stop_watchdog()
                 where = f"join the Ray cluster at {address}" if address else "start Ray on this machine"
                 raise InputError(f"--backend ray: could not {where}: {str(error).splitlines()[0]}") from None
             finally:
@@ -555,3 +561,33 @@ class Ray:
                 self.ray.kill(a)
         if self.started:
             self.ray.shutdown()
+        self._stop_watchdog()
+
+    def _stop_watchdog(self) -> None:
+        """The watchdog told that Ray is shut down: it kills what of it still runs, and ends."""
+        if self.watchdog is not None:
+            with contextlib.suppress(OSError):
+                assert self.watchdog.stdin is not None
+                self.watchdog.stdin.close()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                self.watchdog.wait(timeout=5)
+            self.watchdog = None
+
+
+def _start_watchdog() -> subprocess.Popen[bytes] | None:
+    """The watchdog of a local Ray (:mod:`sinergy.parallel._ray_watchdog`): it kills Ray's
+    processes when this process ends, however it ends (Ray's dashboard and runtime-env agents
+    outlive a SIGKILLed driver otherwise). Linux only; None elsewhere or if it cannot start."""
+    if not sys.platform.startswith("linux"):
+        return None
+    script = Path(__file__).with_name("_ray_watchdog.py")
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-I", "-S", str(script), str(os.getpid())],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,  # not in the terminal's group: Ctrl-C is the coordinator's
+        )
+    except OSError:
+        return None
