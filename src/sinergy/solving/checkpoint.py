@@ -179,7 +179,7 @@ def identity_of(encoding: Encoding) -> dict[str, str]:
         task.object_type,
         task.init,
         sorted(task.static_facts),
-        repr(task.problem.goal),
+        _goal_key(task.goal),
         [(op.name, op.arity) for op in encoding.operators],
         encoding.n_terminals,
     ):
@@ -192,6 +192,17 @@ def identity_of(encoding: Encoding) -> dict[str, str]:
         "binding": str(encoding.binding),
         "task": digest.hexdigest(),
     }
+
+
+def _goal_key(goal: Any) -> tuple[Any, ...]:
+    """A compiled goal (:class:`~sinergy.compile.task.GoalSet`) as fact ids, the same in every
+    process (a formula's ``repr`` may hold sets, whose order is the process's)."""
+    return (
+        [fids for _, _, fids in goal.groups],
+        [fid for _, fid in goal.negative],
+        [[_goal_key(alternative) for alternative in choice] for choice in goal.choices],
+        goal.constant_false,
+    )
 
 
 def _check_compatible(saved: Saved, identity: dict[str, str], settings: dict[str, Any]) -> None:
