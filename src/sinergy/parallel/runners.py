@@ -11,7 +11,7 @@ What can go wrong, and what a runner makes of it:
 * an island raises an :class:`~sinergy.errors.InputError` (a domain breaking its contract): the
   same error, re-raised by ``next()``; anything else: :class:`WorkerFailed`, with the traceback;
 * a worker dies (a process killed or out of memory, a Ray actor lost): :class:`WorkerLost`;
-* the coordinator dies, however: its worker processes end with it (:func:`_die_with`);
+* the coordinator dies, however: its worker processes end with it (:func:`die_with`);
 * an evaluation runs :data:`OVERTIME` seconds past the run's time limit (a Python operator that
   never returns): cut short by :class:`Guard`, the island reports with ``time-limit``.
 """
@@ -27,6 +27,7 @@ import os
 import pickle
 import signal
 import socket
+import subprocess
 import sys
 import threading
 import time
@@ -36,6 +37,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from multiprocessing.connection import Connection
+from pathlib import Path
 from typing import Any, NoReturn, Protocol
 
 from ..errors import InputError
@@ -55,6 +57,7 @@ __all__ = [
     "Serial",
     "WorkerFailed",
     "WorkerLost",
+    "die_with",
 ]
 
 
@@ -229,7 +232,7 @@ PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 WATCH_SECONDS = 0.5  # how often a worker checks that its coordinator is alive
 
 
-def _die_with(coordinator: int) -> None:
+def die_with(coordinator: int) -> None:
     """Make this worker process end when its coordinator ends, whatever ends it (SIGKILL and the
     OOM killer included): on Linux the kernel sends it SIGKILL (``PR_SET_PDEATHSIG``); anywhere,
     a thread checks every :data:`WATCH_SECONDS` that its parent is still the coordinator."""
@@ -256,7 +259,7 @@ def _serve(
     coordinator is gone (its end of the pipe closed, or the process itself)."""
     for other in inherited:  # the coordinator's ends of the pipes, forked along: only it may hold them
         other.close()
-    _die_with(coordinator)
+    die_with(coordinator)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the coordinator decides what Ctrl-C means
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the coordinator's handler: a worker just ends
     for island in islands.values():
@@ -304,7 +307,7 @@ class Processes:
 
     A worker that dies (killed, out of memory) is a :class:`WorkerLost` from :meth:`next` or
     :meth:`submit`; the others go on until :meth:`interrupt` or :meth:`close`. The workers end
-    with the coordinator, however it ends (:func:`_die_with`)."""
+    with the coordinator, however it ends (:func:`die_with`)."""
 
     GRACE = 10.0  # seconds an interrupt waits for the islands to report before giving up on them
 
@@ -410,13 +413,21 @@ class _RayIslands:
     in order in its default concurrency group, ``stop`` in a group of its own, mid-epoch)."""
 
     def __init__(
-        self, source: EncodingSource, settings: Settings, indexes: list[int], deadline: float | None = None
+        self,
+        source: EncodingSource,
+        settings: Settings,
+        indexes: list[int],
+        deadline: float | None = None,
+        checkpoint_every: int = 0,
+        states: dict[int, bytes] | None = None,
     ) -> None:
         encoding = source.load()
         self.stopped = False
-        self.islands = {i: Island(encoding, settings, i, deadline) for i in indexes}
-        for island in self.islands.values():
+        self.islands = {i: Island(encoding, settings, i, deadline, checkpoint_every) for i in indexes}
+        for i, island in self.islands.items():
             island.stop = lambda: self.stopped
+            if states and i in states:
+                island.restore(pickle.loads(states[i]))
 
     def execute(self, index: int, command: Command, until: int, immigrants: Sequence[Program]) -> Report:
         return _execute(self.islands[index], command, until, immigrants)
@@ -454,16 +465,22 @@ class Ray:
         workers: int,
         address: str | None,
         deadline: float | None = None,
+        checkpoint_every: int = 0,
+        states: dict[int, bytes] | None = None,
     ) -> None:
+        """``checkpoint_every`` and ``states``: the islands' (:class:`Island`), the states by island."""
         try:
             import ray
         except ImportError:
             raise InputError("--backend ray needs Ray: pip install 'sinergy[ray]'") from None
         self.ray = ray
         self.started = False
+        self.watchdog: subprocess.Popen[bytes] | None = None
         if not ray.is_initialized():
             if address:
                 _check_address(address)
+            else:  # before Ray's threads start: a local Ray's processes end with this one
+                self.watchdog = _start_watchdog()
             main = threading.current_thread() is threading.main_thread()
             handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)} if main else {}
             try:
@@ -472,6 +489,7 @@ class Ray:
                 else:
                     ray.init(include_dashboard=False, logging_level=logging.ERROR, log_to_driver=False)
             except (ConnectionError, RuntimeError, ValueError) as error:
+                self._stop_watchdog()
                 where = f"join the Ray cluster at {address}" if address else "start Ray on this machine"
                 raise InputError(f"--backend ray: could not {where}: {str(error).splitlines()[0]}") from None
             finally:
@@ -488,7 +506,8 @@ class Ray:
         self.owner: dict[int, int] = {}
         self.lost: set[int] = set()
         for a, indexes in enumerate(self.indexes):
-            self.actors.append(actor.remote(source, settings, indexes, deadline))
+            mine = {i: states[i] for i in indexes if states and i in states}
+            self.actors.append(actor.remote(source, settings, indexes, deadline, checkpoint_every, mine))
             self.owner.update({i: a for i in indexes})
         self.futures: dict[Any, int] = {}  # what each actor owes, to the actor
 
@@ -542,3 +561,33 @@ class Ray:
                 self.ray.kill(a)
         if self.started:
             self.ray.shutdown()
+        self._stop_watchdog()
+
+    def _stop_watchdog(self) -> None:
+        """The watchdog told that Ray is shut down: it kills what of it still runs, and ends."""
+        if self.watchdog is not None:
+            with contextlib.suppress(OSError):
+                assert self.watchdog.stdin is not None
+                self.watchdog.stdin.close()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                self.watchdog.wait(timeout=5)
+            self.watchdog = None
+
+
+def _start_watchdog() -> subprocess.Popen[bytes] | None:
+    """The watchdog of a local Ray (:mod:`sinergy.parallel._ray_watchdog`): it kills Ray's
+    processes when this process ends, however it ends (Ray's dashboard and runtime-env agents
+    outlive a SIGKILLed driver otherwise). Linux only; None elsewhere or if it cannot start."""
+    if not sys.platform.startswith("linux"):
+        return None
+    script = Path(__file__).with_name("_ray_watchdog.py")
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-I", "-S", str(script), str(os.getpid())],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            start_new_session=True,  # not in the terminal's group: Ctrl-C is the coordinator's
+        )
+    except OSError:
+        return None
