@@ -109,6 +109,32 @@ class _Coder:
         ids = sorted({o for lo, hi in rs for o in range(lo, hi)})
         return self.constant(tuple(ids), "R")
 
+    def loop(self, var: str, name: str, t: str, tests: list[Formula], scope: Env) -> tuple[str, list[Formula]]:
+        """The iterable of loop variable ``var`` (named ``name``, of type ``t``; ``scope`` binds
+        the variables before it) and the tests left to make in the loop: over the type's objects,
+        or, when one of ``tests`` is a positive dynamic atom that holds ``var`` once, over the
+        objects for which it holds, found in its row of the state (``bytearray.find``; the
+        atom needs no test then): ``(forall (?o - obj) (when (in ?o ?b) …))`` looks at the
+        objects in ``?b`` only, not at each object."""
+        rs = self.ranges(t)
+        if len(rs) == 1:
+            lo, hi = rs[0]
+            for k, f in enumerate(tests):
+                if not (isinstance(f, Atom) and f.predicate != EQUALITY and f.args.count(var) == 1):
+                    continue
+                p = self.domain.predicates[f.predicate]
+                if p.static:
+                    continue
+                j = f.args.index(var)
+                if not all(self.domain.is_subtype(m, p.params[j]) for m in members(self.domain, t)):
+                    continue
+                start, guard, _ = self.fact(f, {**scope, var: (str(lo), t)})
+                if guard:
+                    continue
+                stride = self.task.layouts[p.index].strides[j]
+                return f"O(facts, {start}, {hi - lo}, {stride}, {lo})", tests[:k] + tests[k + 1 :]
+        return self.iterable(t), tests
+
     def membership(self, x: str, type_name: str) -> str:
         rs = self.ranges(type_name)
         if not rs:
@@ -162,9 +188,10 @@ class _Coder:
         clauses: list[str] = []
         for i, (var, t) in enumerate(variables):
             name = f"q{next(self.counter)}"
+            iterable, tests = self.loop(var, name, t, level.get(i, []), inner)
             inner[var] = (name, t)
-            clauses.append(f"for {name} in {self.iterable(t)}")
-            clauses.extend(f"if {self.formula(k, inner)}" for k in level.get(i, []))
+            clauses.append(f"for {name} in {iterable}")
+            clauses.extend(f"if {self.formula(k, inner)}" for k in tests)
         search = f"any(True {' '.join(clauses)})"
         return f"({' and '.join([*outside, search])})" if outside else search
 
@@ -210,12 +237,13 @@ class _Coder:
                     d = depth
                     level = _levels(variables, condition)
                     for i, (var, t) in enumerate([("", ""), *variables]):
+                        tests = level.get(i - 1, [])
                         if i:
                             name = f"q{next(self.counter)}"
+                            iterable, tests = self.loop(var, name, t, tests, scope)
                             scope[var] = (name, t)
-                            self.emit(f"for {name} in {self.iterable(t)}:", d)
+                            self.emit(f"for {name} in {iterable}:", d)
                             d += 1
-                        tests = level.get(i - 1, [])
                         if tests:
                             self.emit(f"if {' and '.join(self.formula(k, scope) for k in tests)}:", d)
                             d += 1
@@ -333,7 +361,7 @@ def compile_schema(task: Task, schema: Schema) -> Callable[..., bool]:
     source = coder.source()
     if any(n > limit for n, limit in zip(_nesting(source), MAX_NESTING)):
         return _interpreted(task, schema, "nested deeper than the generated code goes")
-    namespace: dict[str, Any] = {"S": task.static_facts, **coder.names}
+    namespace: dict[str, Any] = {"S": task.static_facts, "O": _ones, **coder.names}
     try:
         code = compile(source, f"<pddl action {schema.name}>", "exec")
     except (SyntaxError, RecursionError, MemoryError) as error:  # a limit of this Python not foreseen
@@ -348,6 +376,18 @@ def compile_schema(task: Task, schema: Schema) -> Callable[..., bool]:
     function: Callable[..., bool] = namespace[_python_name(schema.name) if schema.params else "op"]
     function.__doc__ = source
     return function
+
+
+def _ones(facts: bytearray, start: int, n: int, stride: int, lo: int) -> list[int]:
+    """``lo + k`` for each ``k < n`` with ``facts[start + k * stride]`` set: the objects for which
+    an atom holds, read from its row (or column) of the state."""
+    row = facts[start : start + n] if stride == 1 else facts[start : start + (n - 1) * stride + 1 : stride]
+    out = []
+    k = row.find(1)
+    while k >= 0:
+        out.append(lo + k)
+        k = row.find(1, k + 1)
+    return out
 
 
 def _interpreted(task: Task, schema: Schema, why: str) -> Callable[..., bool]:
