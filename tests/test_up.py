@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import re
 import warnings
+from pathlib import Path
 
 import pytest
 
@@ -384,3 +386,18 @@ def test_register_twice_is_harmless():
         warnings.simplefilter("error")
         sinergy.up.register()
     assert "sinergy" in get_environment().factory.engines
+
+
+def test_the_readme_example_runs_on_a_domain_and_problem_file(tmp_path, monkeypatch, capsys):
+    """The README's unified-planning example, extracted and run as it is, in a folder holding a
+    ``domain.pddl`` and a ``problem.pddl`` (the briefcase, BP-1): it prints a plan UP validates."""
+    readme = Path(__file__).resolve().parent.parent / "README.md"
+    section = readme.read_text().split("### From unified-planning", 1)[1]
+    code = re.search(r"```python\n(.*?)```", section, re.S)
+    assert code is not None
+    (tmp_path / "domain.pddl").write_text(shared_path("paper/domains/bp-adl.pddl").read_text())
+    (tmp_path / "problem.pddl").write_text(shared_path("paper/bp-adl/bp-1.pddl").read_text())
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code.group(1), str(readme), "exec"), {})
+    out = capsys.readouterr().out
+    assert re.search(r"^\s*put-in\(o\d+, b\d+\)$", out, re.M), out
