@@ -134,50 +134,56 @@ class LocalSearch:
         start = tuple(lo for lo, _ in binding.ranges)
         return list(binding.candidates(self.world, start, fast=True, limit=PROBE_CAP))
 
-    def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float]]:
+    def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float, int]]:
         """The actions applicable in state ``facts`` (after a plan costing ``cost``), each with the
-        state it leads to: operator by operator, those with the fewest applicable actions first
-        (ties in the operators' order), each operator's in the binding order.
+        state it leads to and its place in the operators' order (each operator's actions in the
+        binding order); listed with the operators that have the fewest applicable actions first.
 
-        Breadth-first search stops at the first better child, so the order decides what it
-        costs: five briefcases over 50 locations have 245 moves and a few put-ins and take-outs
-        in a state, and the delivery behind a put-in is found after expanding that one child, not
-        the 245 moves first (bp-m50, Python, one island: seeds 0 and 1 solved after 328,924 and
-        423,886 evaluations, where the operators' order solved seed 1 only, after 834,011)."""
+        Hill-climbing takes the first better child it evaluates, and evaluates them in this
+        order: of the ways to the next delivery, the one through the put-in or take-out a state
+        has few of, not through one of the 245 moves of five briefcases over 50 locations. It
+        expands them in the operators' order (expanding the put-ins and take-outs first cost
+        one briefcase over 100 locations 87,000 evaluations instead of 52,000). Measured on the
+        Python briefcase, one island, seeds 0-2, evaluations to the first plan: bp-m30
+        64,462 / 56,856 / 73,606 (operators' order: 95,455 / 91,275 / 161,724); bp-m50 seeds 0
+        and 1 solved after 326,525 and 423,457 (operators' order: seed 1 only, after 762,249, in
+        120 s); bp-s50 and bp-s100 as before (10,218-10,481 and 52,206-52,430)."""
         world = self.world
-        groups = []
+        out: list[tuple[Step, bytes, float, int]] = []
+        sizes: dict[int, int] = {}
         for code, binding, body in self._ops:
             world.reset(facts, cost)
-            out = []
+            first = len(out)
             for objects in self._candidates(binding):
                 if body(world, *objects) is True:
-                    out.append(((code, objects), bytes(world.facts), world.cost))
+                    out.append(((code, objects), bytes(world.facts), world.cost, len(out)))
                     world.reset(facts, cost)
                 elif world.changes:  # broke the contract: the simulator reports it, not this search
                     world.reset(facts, cost)
-            groups.append(out)
-        groups.sort(key=len)  # stable: ties keep the operators' order
-        return [x for g in groups for x in g]
+            sizes[code] = len(out) - first
+        out.sort(key=lambda x: sizes[x[0][0]])  # stable: ties keep the operators' order
+        return out
 
     def _children(
         self, state: bytes, cost: float, seen: set[int]
-    ) -> Iterator[tuple[Step, bytes, float, float, bool, bool]]:
-        """The children of ``state`` not in ``seen`` (hashes; they are added), each evaluated:
-        (action, child, its cost, fitness, every goal holds, reached by a helpful action). While
-        the caller holds one, the world is in that child's state."""
+    ) -> Iterator[tuple[Step, bytes, float, float, bool, bool, int]]:
+        """The children of ``state`` not in ``seen`` (hashes; they are added), each evaluated, in
+        the order of :meth:`successors`: (action, child, its cost, fitness, every goal holds,
+        reached by a helpful action, its place in the operators' order). While the caller holds
+        one, the world is in that child's state."""
         world, goal = self.world, self.goal
         wanted: set[int] | None = None
         if self.helpful is not None:
             world.reset(state, cost)
             wanted = self.helpful(world)
-        for step, child, child_cost in self.successors(state, cost):
+        for step, child, child_cost, place in self.successors(state, cost):
             key = hash(child)
             if key in seen:
                 continue
             seen.add(key)
             world.reset(child, child_cost)
             h, ok = goal.evaluate(world)
-            yield step, child, child_cost, h, ok, wanted is None or any(child[f] for f in wanted)
+            yield step, child, child_cost, h, ok, wanted is None or any(child[f] for f in wanted), place
 
     def climb(
         self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
@@ -206,16 +212,20 @@ class LocalSearch:
                 if out_of_time is not None and out_of_time():
                     break
                 state, c, path = frontier.popleft() if frontier else later.popleft()
-                for step, child, child_cost, h, ok, helps in self._children(state, c, seen):
+                queued: list[tuple[int, bool, tuple[bytes, float, list[Step]]]] = []
+                for step, child, child_cost, h, ok, helps, place in self._children(state, c, seen):
                     spent += 1
                     t = tie(world)[0] if tie is not None and h == fitness else ties
                     if ok or h < fitness or (h == fitness and t < ties):
                         found = (child, child_cost, [*path, step], h, t, ok)
                         break
                     if h != WORST:
-                        (frontier if helps else later).append((child, child_cost, [*path, step]))
+                        queued.append((place, helps, (child, child_cost, [*path, step])))
                     if spent >= budget:
                         break
+                queued.sort(key=lambda q: q[0])  # expanded in the operators' order (see successors)
+                for _, helps, item in queued:
+                    (frontier if helps else later).append(item)
             used += spent
             if found is None:
                 exhausted = spent >= budget
@@ -232,7 +242,7 @@ class LocalSearch:
         self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
     ) -> Climb:
         """Greedy best-first search from ``facts`` (lowest fitness first, then fewest open goals,
-        the children of helpful actions first, then in the order reached), which does not
+        the children of helpful actions first, then in the order evaluated), which does not
         commit to a state as hill-climbing does: the way to the best state it evaluates (every
         goal holding, or ``budget`` states, or ``out_of_time()``, ends it)."""
         world, tie = self.world, self.tie
@@ -248,7 +258,7 @@ class LocalSearch:
             if out_of_time is not None and out_of_time():
                 break
             *_, state, c, path = heapq.heappop(frontier)
-            for step, child, child_cost, h, ok, helps in self._children(state, c, seen):
+            for step, child, child_cost, h, ok, helps, _ in self._children(state, c, seen):
                 spent += 1
                 if h == WORST:
                     continue
