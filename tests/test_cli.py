@@ -42,8 +42,17 @@ def test_solve_fig3_prints_an_ipc_plan_and_a_summary(run_cli, tmp_path):
 
 
 def test_solve_exit_1_when_budget_ends_unsolved(run_cli):
+    # GP alone (local search solves BP-7 within these 2 generations of 10 programs)
     code, out, err = run_cli(
-        "solve", "briefcase", str(shared_path("paper/bp-adl/bp-7.pddl")), "--generations", "2", "--population", "10"
+        "solve",
+        "briefcase",
+        str(shared_path("paper/bp-adl/bp-7.pddl")),
+        "--generations",
+        "2",
+        "--population",
+        "10",
+        "--local-search",
+        "0",
     )
     assert code == 1
     assert out.startswith("; not a solution")
