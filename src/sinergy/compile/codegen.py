@@ -26,6 +26,7 @@ from ..errors import SinergyWarning
 from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Visitor, free_variables, nnf, split_variables
 from ..model.schema import EQUALITY, Cost, Effect, EffectForAll, Literal, Schema, When, members
 from .interpret import Interpreted
+from .world import ones
 
 if TYPE_CHECKING:
     from .task import Task
@@ -381,13 +382,7 @@ def compile_schema(task: Task, schema: Schema) -> Callable[..., bool]:
 def _ones(facts: bytearray, start: int, n: int, stride: int, lo: int) -> list[int]:
     """``lo + k`` for each ``k < n`` with ``facts[start + k * stride]`` set: the objects for which
     an atom holds, read from its row (or column) of the state."""
-    row = facts[start : start + n] if stride == 1 else facts[start : start + (n - 1) * stride + 1 : stride]
-    out = []
-    k = row.find(1)
-    while k >= 0:
-        out.append(lo + k)
-        k = row.find(1, k + 1)
-    return out
+    return ones(facts[start : start + n] if stride == 1 else facts[start : start + (n - 1) * stride + 1 : stride], lo)
 
 
 def _interpreted(task: Task, schema: Schema, why: str) -> Callable[..., bool]:

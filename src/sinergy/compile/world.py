@@ -17,11 +17,22 @@ from ..model.language import Object, Predicate, World
 if TYPE_CHECKING:
     from .task import Task
 
-__all__ = ["Body", "FastWorld"]
+__all__ = ["Body", "FastWorld", "ones"]
 
 Body = Callable[..., Any]
 """An operator body: ``body(world, *objects) -> bool`` (True: applied; False: its preconditions
 failed and it changed nothing). A compiled body takes the task's :class:`FastWorld`."""
+
+
+def ones(row: bytes | bytearray, lo: int) -> list[int]:
+    """``lo + k`` for each ``k`` with ``row[k]`` set (``bytearray.find``): the objects whose
+    fact of a row or column of the state holds."""
+    out = []
+    k = row.find(1)
+    while k >= 0:
+        out.append(lo + k)
+        k = row.find(1, k + 1)
+    return out
 
 
 class FastWorld(World):
@@ -116,13 +127,7 @@ class FastWorld(World):
         state = self.facts
         if n <= 8:  # few candidates (the robots of a grid): look at each
             return [lo + k for k in range(n) if state[start + k * stride]]
-        column = state[start : start + n * stride : stride]
-        out = []
-        k = column.find(1)
-        while k >= 0:
-            out.append(lo + k)
-            k = column.find(1, k + 1)
-        return out
+        return ones(state[start : start + n * stride : stride], lo)
 
     def objects(self, concept: type[Object] | str) -> range:
         found = self._objects.get(concept)
