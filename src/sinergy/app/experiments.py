@@ -45,7 +45,7 @@ from ..gp.settings import Settings, layered
 from ..io.domains import load_domain
 from ..io.instances import instance_path, packaged_file
 from ..io.maps import read_map
-from ..parallel.runners import die_with
+from ..parallel.runners import die_with, reap
 from ..solving.load import load
 from ..solving.planner import solve
 
@@ -414,10 +414,7 @@ def _pooled(
         for connection, (_, process) in running.items():
             with contextlib.suppress(Exception):
                 process.terminate()
-            process.join(timeout=5)
-            if process.is_alive():
-                process.kill()
-                process.join(timeout=5)
+            reap(process)
             connection.close()
 
 

@@ -58,6 +58,7 @@ __all__ = [
     "WorkerFailed",
     "WorkerLost",
     "die_with",
+    "reap",
 ]
 
 
@@ -232,6 +233,14 @@ PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 WATCH_SECONDS = 0.5  # how often a worker checks that its coordinator is alive
 
 
+def reap(process: Any) -> None:
+    """Wait for a worker process told to end (up to 5 s), killing it if it does not."""
+    process.join(timeout=5)
+    if process.is_alive():
+        process.kill()
+        process.join(timeout=5)
+
+
 def die_with(coordinator: int) -> None:
     """Make this worker process end when its coordinator ends, whatever ends it (SIGKILL and the
     OOM killer included): on Linux the kernel sends it SIGKILL (``PR_SET_PDEATHSIG``); anywhere,
@@ -401,10 +410,7 @@ class Processes:
         for w, (process, connection) in enumerate(self.workers):
             if self.pending[w] or w in self.lost:
                 process.terminate()
-            process.join(timeout=5)
-            if process.is_alive():
-                process.kill()
-                process.join(timeout=5)
+            reap(process)
             connection.close()
 
 
