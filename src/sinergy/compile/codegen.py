@@ -110,9 +110,9 @@ class _Coder:
         ids = sorted({o for lo, hi in rs for o in range(lo, hi)})
         return self.constant(tuple(ids), "R")
 
-    def loop(self, var: str, name: str, t: str, tests: list[Formula], scope: Env) -> tuple[str, list[Formula]]:
-        """The iterable of loop variable ``var`` (named ``name``, of type ``t``; ``scope`` binds
-        the variables before it) and the tests left to make in the loop: over the type's objects,
+    def loop(self, var: str, t: str, tests: list[Formula], scope: Env) -> tuple[str, list[Formula]]:
+        """The iterable of loop variable ``var`` (of type ``t``; ``scope`` binds the variables
+        before it) and the tests left to make in the loop: over the type's objects,
         or, when one of ``tests`` is a positive dynamic atom that holds ``var`` once, over the
         objects for which it holds, found in its row of the state (``bytearray.find``; the
         atom needs no test then): ``(forall (?o - obj) (when (in ?o ?b) …))`` looks at the
@@ -189,7 +189,7 @@ class _Coder:
         clauses: list[str] = []
         for i, (var, t) in enumerate(variables):
             name = f"q{next(self.counter)}"
-            iterable, tests = self.loop(var, name, t, level.get(i, []), inner)
+            iterable, tests = self.loop(var, t, level.get(i, []), inner)
             inner[var] = (name, t)
             clauses.append(f"for {name} in {iterable}")
             clauses.extend(f"if {self.formula(k, inner)}" for k in tests)
@@ -241,7 +241,7 @@ class _Coder:
                         tests = level.get(i - 1, [])
                         if i:
                             name = f"q{next(self.counter)}"
-                            iterable, tests = self.loop(var, name, t, tests, scope)
+                            iterable, tests = self.loop(var, t, tests, scope)
                             scope[var] = (name, t)
                             self.emit(f"for {name} in {iterable}:", d)
                             d += 1
