@@ -23,6 +23,7 @@ there. Costs are unit costs: the heuristics estimate plan length.
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import warnings
@@ -128,6 +129,7 @@ class RelaxedTask:
 
     def _ground(self, schema: Schema) -> None:
         precondition = nnf(schema.precondition, True)
+        effects = _adding(schema.effects)
         static = [(a, pos) for a, pos in conjuncts(precondition) if self._is_static(a)]
         # bind the parameters in an order that tests static literals early: next, the one that
         # completes the most static literals, then the one with the fewest objects
@@ -180,7 +182,7 @@ class RelaxedTask:
 
         def bind(i: int) -> None:
             if i == len(variables):
-                self._instance(schema, precondition, env)
+                self._instance(schema, precondition, effects, env)
                 return
             for o in values(i):
                 env[variables[i]] = o
@@ -193,7 +195,7 @@ class RelaxedTask:
 
         bind(0)
 
-    def _instance(self, schema: Schema, precondition: Formula, env: dict[str, int]) -> None:
+    def _instance(self, schema: Schema, precondition: Formula, effects: Sequence[Any], env: dict[str, int]) -> None:
         pre = self._relax(precondition, env)
         if pre is None:
             return
@@ -201,7 +203,7 @@ class RelaxedTask:
         names = self.task.names
         self.actions.append("(" + " ".join((schema.name, *(names[env[v]] for v, _ in schema.params))) + ")")
         adds: list[int] = []
-        self._effects(schema.effects, dict(env), tuple(pre), adds, index)
+        self._effects(effects, dict(env), tuple(pre), adds, index)
         if adds:
             self._unit(index, tuple(pre), tuple(adds))
 
@@ -230,8 +232,6 @@ class RelaxedTask:
         self, items: Sequence[Any], env: dict[str, int], pre: tuple[int, ...], adds: list[int], index: int
     ) -> None:
         for e in items:
-            if not _adds(e):  # a delete (or cost) effect: nothing to ground under the relaxation
-                continue
             match e:
                 case Literal(a, True):
                     fid = self._fid(a, env)
@@ -455,16 +455,21 @@ class _Relax(Visitor[frozenset[int] | None, dict[str, int]]):
         return self._any(self.visit(f.body, b) for b in self.relaxed._quantified(used, env))
 
 
-def _adds(effect: Any) -> bool:
-    """Whether an effect adds an atom somewhere inside it. A delete-only effect is not ground for
-    the relaxation: bp-adl's ``(forall (?o - obj ?old - location) (when … (not (at ?o ?old))))``
-    made 625,000 bindings per briefcase at 50 objects (relaxed task built in 23.4 s, now 1.9 s)."""
-    match effect:
-        case Literal(_, positive):
-            return bool(positive)
-        case When(_, inner) | EffectForAll(_, inner):
-            return any(_adds(e) for e in inner)
-    return False
+def _adding(effects: Sequence[Any]) -> tuple[Any, ...]:
+    """A schema's effects as the delete relaxation sees them: those that add an atom, the
+    delete-only (and cost) parts dropped, once per schema. A delete-only effect is not ground:
+    bp-adl's ``(forall (?o - obj ?old - location) (when … (not (at ?o ?old))))`` made 625,000
+    bindings per briefcase at 50 objects (relaxed task built in 23.4 s, now 1.9 s)."""
+    out: list[Any] = []
+    for e in effects:
+        match e:
+            case Literal(_, True):
+                out.append(e)
+            case When(_, inner) | EffectForAll(_, inner):
+                kept = _adding(inner)
+                if kept:
+                    out.append(dataclasses.replace(e, effects=kept))
+    return tuple(out)
 
 
 def _goal_facts(goal: GoalSet) -> Iterator[int]:
