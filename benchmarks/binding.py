@@ -2,14 +2,17 @@
 × local search (sinergy.gp.local) × goal-by-goal growth (sinergy.gp.growth).
 
     python benchmarks/binding.py [--seeds 3] [--time-limit 20] [--jobs 2] [--cases NAME ...]
-        [--bindings paper applicable] [--local-search 0 500] [--growth 0 1] [--out benchmarks/results/binding]
+        [--bindings paper applicable] [--local-search 0 500] [--growth 0 1] [--anytime]
+        [--out benchmarks/results/binding]
 
 Per case (the paper's Python and PDDL instances, the README-style gripper of ``tests/data``, the
 30- and 50-object briefcase problems of ``shared/benchmarks/paper``) and configuration (binding ×
 fitness × local search budget × growth), ``--seeds`` runs of one island in one process each (``--jobs``
-at a time), stopping at the first plan or at the time limit, with the domain's recommended
-settings and no generation cap: solved runs, the median seconds to the first plan, its median
-length, and the evaluations per second. Every plan is re-simulated by sinergy (a solution is
+at a time), stopping at the first plan or at the time limit (``--anytime``: at the time limit,
+the run shortening its plan after the first), with the domain's recommended settings and no
+generation cap: solved runs, the median seconds to the first plan, its median length (with
+``--anytime`` also the median length of the best plan at the time limit), and the evaluations
+per second. Every plan is re-simulated by sinergy (a solution is
 reported only then) and, for PDDL files, checked by VAL. Writes ``runs.csv`` and ``NAME.md`` into
 ``--out DIR`` (NAME the folder's name). ``--bindings default`` is the domain's recommendation.
 """
@@ -85,14 +88,15 @@ class Row:
     error: str = ""
     local: int = 0  # Settings.local_search
     growth: int = 0  # Settings.growth
+    best_length: int | None = None  # --anytime: the best plan's length at the time limit
 
 
-Job = tuple[str, str, str, int, float, int, int]
-"""case, binding, fitness, seed, time limit, local search budget, growth."""
+Job = tuple[str, str, str, int, float, int, int, bool]
+"""case, binding, fitness, seed, time limit, local search budget, growth, anytime."""
 
 
 def run(job: Job) -> Row:
-    case, binding, fitness, seed, limit, local, growth = job
+    case, binding, fitness, seed, limit, local, growth, anytime = job
     domain, problem, encoding, _ = CASES[case]
     pddl = domain.endswith(".pddl")
     if pddl:
@@ -107,7 +111,7 @@ def run(job: Job) -> Row:
             seed=seed,
             fitness=fitness,
             time_limit=limit,
-            stop_at_first=True,
+            stop_at_first=not anytime,
             islands=1,
             local_search=local,
             growth=growth,
@@ -137,6 +141,7 @@ def run(job: Job) -> Row:
         verdict,
         local=local,
         growth=growth,
+        best_length=len(solution.plan) if solution.confirmed and anytime else None,
     )
 
 
@@ -156,6 +161,7 @@ def _row(r: dict[str, str]) -> Row:
         r["error"],
         int(r.get("local") or 0),
         int(r.get("growth") or 0),
+        int(r["best_length"]) if r.get("best_length") not in (None, "", "None") else None,
     )
 
 
@@ -174,11 +180,14 @@ def main() -> int:
     )
     ap.add_argument("--local-search", nargs="+", type=int, default=[0], metavar="N", help="budgets (0: none)")
     ap.add_argument("--growth", nargs="+", type=int, default=[0], metavar="K", help="growth goals (0: none)")
+    ap.add_argument(
+        "--anytime", action="store_true", help="run to the time limit, and report the best plan's length too"
+    )
     ap.add_argument("--out", default="benchmarks/results/binding", metavar="DIR")
     ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
     args = ap.parse_args()
     jobs = [
-        (case, binding, fitness, seed, args.time_limit, local, growth)
+        (case, binding, fitness, seed, args.time_limit, local, growth, args.anytime)
         for case in args.cases
         for fitness in CASES[case][3]
         for binding in args.bindings
@@ -216,13 +225,21 @@ def main() -> int:
     lines = [
         f"`python benchmarks/binding.py --seeds {args.seeds} --time-limit {args.time_limit:g} --jobs {args.jobs}"
         f" --cases {' '.join(repr(c) if ' ' in c else c for c in args.cases)} --bindings {' '.join(args.bindings)}"
-        f" --local-search {' '.join(map(str, args.local_search))} --growth {' '.join(map(str, args.growth))}`"
+        f" --local-search {' '.join(map(str, args.local_search))} --growth {' '.join(map(str, args.growth))}"
+        f"{' --anytime' if args.anytime else ''}`"
         f" — {len(jobs)} runs in {time.perf_counter() - start:.0f} s; one island per run, the domain's"
-        " recommended settings, no generation cap, each run stopped at its first plan.",
+        " recommended settings, no generation cap, "
+        + (
+            "each run going on to its time limit after its first plan (best length: the plan at the end)."
+            if args.anytime
+            else "each run stopped at its first plan."
+        ),
         "",
         "| case | fitness | binding | local search | growth | solved | median s to first plan | median first length"
-        " | median evaluations | median evals/s | VAL |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        + (" | median best length" if args.anytime else "")
+        + (" | median evaluations (whole run)" if args.anytime else " | median evaluations")
+        + " | median evals/s | VAL |",
+        "|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if args.anytime else ""),
     ]
     groups: dict[tuple[str, str, str, int, int], list[Row]] = {}
     for row in rows:
@@ -235,7 +252,12 @@ def main() -> int:
             f"| {case} | {fitness} | {binding} | {local or 'off'} | {growth or 'off'} | {len(ok)}/{len(rs)}"
             f" | {_median([r.seconds for r in ok])}"
             f" | {_median([float(r.length) for r in ok if r.length is not None], 0)}"
-            f" | {_median([float(r.evaluations) for r in ok], 0)}"
+            + (
+                f" | {_median([float(r.best_length) for r in ok if r.best_length is not None], 0)}"
+                if args.anytime
+                else ""
+            )
+            + f" | {_median([float(r.evaluations) for r in ok], 0)}"
             f" | {_median([r.evals_per_second for r in rs], 0)} | {val} |"
         )
     errors = [r for r in rows if r.error]
