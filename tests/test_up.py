@@ -289,6 +289,33 @@ def test_names_pddl_would_refuse_convert_and_the_plan_maps_back_to_the_original_
     assert step.action is go and step.actual_parameters[2].object() is rooms[3]
 
 
+def test_an_action_left_out_last_does_not_make_the_goals_objects_constants():
+    """An action whose precondition simplifies to false is left out; when it is the last one, the
+    objects the goal names afterwards are still the problem's objects (they were once read as
+    constants of an action and dropped from both)."""
+    from unified_planning.shortcuts import FALSE, BoolType, Fluent, InstantaneousAction, Object, Problem, UserType
+
+    room = UserType("room")
+    at = Fluent("at", BoolType(), r=room)
+    go = InstantaneousAction("go", a=room, b=room)
+    go.add_precondition(at(go.a))
+    go.add_effect(at(go.a), False)
+    go.add_effect(at(go.b), True)
+    never = InstantaneousAction("never", a=room)
+    never.add_precondition(FALSE())
+    never.add_effect(at(never.a), True)
+    problem = Problem("left-out")
+    problem.add_fluent(at, default_initial_value=False)
+    problem.add_actions([go, never])
+    r1, r2 = Object("r1", room), Object("r2", room)
+    problem.add_objects([r1, r2])
+    problem.set_initial_value(at(r1), True)
+    problem.add_goal(at(r2))
+    converted = convert(problem)
+    assert sorted(converted.domain.operators) == ["go"]
+    assert converted.problem.objects == (("r1", "room"), ("r2", "room")) and not converted.domain.constants
+
+
 def test_the_conversion_reads_defaults_iff_equality_and_nested_quantifiers():
     from unified_planning.shortcuts import (
         And,

@@ -251,6 +251,12 @@ class _Converter:
         if not isinstance(action, InstantaneousAction):
             raise self.fail(f"action {action.name} is not instantaneous")
         self.in_action = True
+        try:
+            return self._schema(action, name, cost)
+        finally:  # however it ends: the goal's objects are not constants
+            self.in_action = False
+
+    def _schema(self, action: InstantaneousAction, name: str, cost: FNode | None) -> Schema | None:
         self.variables, self.variable_names = Names(), {}
         scope: Scope = {}
         params = []
@@ -268,7 +274,6 @@ class _Converter:
                 effects.append(effect)
         if cost is not None:
             effects.append(Cost(float(self.cost(action, cost))))
-        self.in_action = False
         return Schema(name, tuple(params), precondition, tuple(effects))
 
     def effect(self, e: Any, scope: Scope) -> Effect | None:
