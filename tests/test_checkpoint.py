@@ -68,7 +68,10 @@ def test_a_checkpoint_written_at_the_time_limit_resumes_to_the_uninterrupted_run
     domain, problem, settings = CASES["briefcase"]
     whole = sinergy.solve(domain, problem, seed=4, **settings)
     path = tmp_path / "run.ckpt"
-    cut = sinergy.solve(domain, problem, seed=4, checkpoint=path, **{**settings, "time_limit": 0.5})
+    # cut at a third of the whole run's time, whatever this machine's speed (a fixed 0.5 s let a
+    # quick machine finish every generation)
+    limit = whole.stats.seconds / 3
+    cut = sinergy.solve(domain, problem, seed=4, checkpoint=path, **{**settings, "time_limit": limit})
     assert cut.stats.stopped == "time-limit"
     assert read(str(path)).generation <= cut.stats.generations
     _same(whole, sinergy.solve(domain, problem, seed=4, resume=path, **settings))

@@ -15,7 +15,7 @@ from sinergy.compile import compile_task
 from sinergy.gp.encoding import Encoding
 from sinergy.gp.fitness import GoalEvaluator
 from sinergy.gp.heuristics import HeuristicEvaluator
-from sinergy.gp.local import LocalSearch, eliminate
+from sinergy.gp.local import BEST_FIRST, COUNTED, WIDEN, Climb, LocalSearch, eliminate
 from sinergy.gp.programs import random_program
 from sinergy.gp.run import Run
 from sinergy.gp.settings import Settings
@@ -122,6 +122,99 @@ def test_a_climb_past_the_size_cap_is_cut_after_an_improvement_unless_it_solves(
     cut = local.written(None, [], unsolved, max_size=len(whole) - 1)
     assert cut is not None and len(cut) <= len(whole) - 1
     assert len(ReferenceSimulator(enc).run(cut)[1]) in unsolved.rounds
+
+
+@pytest.mark.parametrize("by", ["hff", "goals"])
+def test_best_first_search_rebuilds_its_states_and_finds_the_corridors_goal(by):
+    """The open list keeps each node's parent and action only: the plan it gives replays from the
+    initial state to the goal, step by step, under h_FF and under the goal count alike."""
+    enc = corridor(8)
+    local = search_on(enc)
+    world = local.world
+    world.reset()
+    goal = local.exact if by == "goals" else None
+    start = (goal or local.goal).evaluate(world)[0]
+    found = local.best_first(bytes(world.facts), 0.0, start, budget=5000, goal=goal)
+    assert found.solved and found.fitness == 0
+    # c1 .. c8, the key at c2, the door at c7: at least the 9 steps of the shortest plan
+    assert len(found.steps) >= 9
+    evaluation, plan, _ = ReferenceSimulator(enc).run(local.sequence(found.steps))
+    assert evaluation.solved and [(c, o) for c, o in plan] == found.steps
+    # a budget too small for the goal: the way to the best state seen, which is better than the start
+    short = local.best_first(bytes(world.facts), 0.0, start, budget=3, goal=goal)
+    assert not short.solved and short.evaluations == 3
+    if short.steps:
+        assert short.fitness < start
+
+
+def refused(local, go):
+    """The program of one step refused at the initial state, (go c2 c1) from ``go`` = (go c1 c2):
+    its plan is empty, and the climbs start at the initial state."""
+    code, (a, b) = go
+    program = local.action_program((code, (b, a)))
+    assert local.simulator.plan(program) == []
+    return program
+
+
+def _stub(local, monkeypatch, climbs):
+    """Hill-climbing that finds nothing and ends on its budget; best-first searches answered from
+    ``climbs`` (by the fitness they are given: None, the simulator's; else the goal count), each
+    call recorded."""
+    calls = []
+    monkeypatch.setattr(local, "climb", lambda f, c, h, budget, out=None: Climb([], h, False, budget, (), True))
+
+    def best_first(facts, cost, fitness, budget, out_of_time=None, goal=None):
+        calls.append(("goals" if goal is local.exact else "fitness", budget))
+        return climbs["goals" if goal is local.exact else "fitness"]
+
+    monkeypatch.setattr(local, "best_first", best_first)
+    return calls
+
+
+def test_under_h_ff_the_goal_count_searches_first_and_every_search_is_counted(monkeypatch):
+    enc = corridor(8, "paper")  # the paper binding: a refused step stays refused
+    local = search_on(enc)
+    world = local.world
+    world.reset()
+    solution = local.best_first(bytes(world.facts), 0.0, 1.0, budget=5000, goal=local.exact)
+    assert solution.solved and enc.action_text(*solution.steps[0]) == "(go c1 c2)"
+    program = refused(local, solution.steps[0])
+    calls = _stub(local, monkeypatch, {"goals": solution, "fitness": Climb([], 9.0, False, 11)})
+    found, climb = local.improve(program, budget=7, max_size=10_000)
+    # the hill-climb (7 states), then the goal count with COUNTED times the best-first budget; it
+    # solved, so h_FF's best-first search did not run
+    assert calls == [("goals", COUNTED * BEST_FIRST * 7)]
+    assert climb is not None and climb.solved and climb.steps == solution.steps
+    assert found is not None and Simulator(enc).evaluate(found).solved
+    assert climb.evaluations == 1 + 7 + solution.evaluations  # the start, the hill-climb, the search
+    # an unsolved goal-count search is kept when its end is no worse by h_FF; h_FF's search follows
+    part = solution.steps[:3]
+    h_part = local.goal.evaluate(local._at(bytes(world.facts), 0.0, part))[0]
+    calls = _stub(local, monkeypatch, {"goals": Climb(part, 5.0, False, 20), "fitness": Climb([], 99.0, False, 30)})
+    found, climb = local.improve(program, budget=7, max_size=10_000)
+    assert [c for c, _ in calls] == ["goals", "fitness"]
+    assert climb is not None and climb.steps == part and climb.fitness == h_part  # h_FF's, not the count's
+    assert climb.evaluations == 1 + 7 + 20 + 1 + 30  # the end of the goal count's way evaluated by h_FF
+    # under the goal count itself (a Python domain's fitness) there is no second search
+    plain = search_on(enc, "goals")
+    calls = _stub(plain, monkeypatch, {"goals": solution, "fitness": Climb([], 9.0, False, 11)})
+    plain.improve(program, budget=7, max_size=10_000)
+    assert [c for c, _ in calls] == ["fitness"]
+
+
+def test_the_budget_widens_twofold_on_every_failed_plateau_up_to_widen(monkeypatch):
+    enc = corridor(8, "paper")  # the paper binding: a refused step stays refused
+    local = search_on(enc, "goals")
+    world = local.world
+    world.reset()
+    go = local.best_first(bytes(world.facts), 0.0, 1.0, budget=5000).steps[0]
+    program = refused(local, go)
+    calls = _stub(local, monkeypatch, {"fitness": Climb([], 9.0, False, 11)})
+    for _ in range(WIDEN.bit_length() + 2):
+        local.improve(program, budget=5, max_size=10_000)
+    budgets = [b for _, b in calls]
+    assert budgets[:3] == [50, 100, 200]
+    assert max(budgets) == BEST_FIRST * 5 * WIDEN and budgets[-1] == budgets[-2] and local.widened == WIDEN
 
 
 def test_redundant_actions_are_eliminated_and_the_plan_still_solves():

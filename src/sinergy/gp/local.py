@@ -12,15 +12,21 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
   whose fitness is lower, which becomes the new start; until every goal holds, or no better
   state is found within the budget of state evaluations (``local_search``) of one such search
   (a best-first search in its place found plans 2.6× longer on visitall);
-* when a climb ends short of the goal with its last search out of budget on a plateau, and the
-  best-first search below does not find the goal either, the run's later climbs get twice the
-  budget, up to :data:`WIDEN` times: five briefcases over 30 locations need three steps of 150
-  moves each to the next delivery (bp-m30, Python: solved in 249,914 evaluations; unsolved in
-  280,205 without widening; bp-s30 unchanged at 8,858);
 * when that does not reach the goal (a dead end, or a plateau wider than the budget: sokoban),
   a greedy best-first search from the same start, which commits to no state, gets
-  :data:`BEST_FIRST` times the (widened) budget, and its way to the best state it saw is kept if that is
-  at least as good;
+  :data:`BEST_FIRST` times the (widened) budget, and its way to the best state it saw is kept if
+  that is at least as good; under a relaxed-plan fitness a best-first search by the goal count
+  comes first, with :data:`COUNTED` times that budget, and its way is kept if it solves or ends
+  no worse by the fitness (bp-adl, 30 objects and 5 briefcases over 30 locations, seeds 0-2:
+  solved in 11-13 s, where h_FF alone solved 1 of 3 in 120 s);
+* when a climb ends short of the goal with its last search out of budget on a plateau, and
+  neither best-first search finds the goal, the run's later climbs get twice the budget, up to
+  :data:`WIDEN` times: five briefcases over 30 locations need three steps of 150 moves each to
+  the next delivery (bp-m30, Python: solved in 249,914 evaluations; unsolved in 280,205
+  without widening), and over 50 locations the best-first search needs some 280,000 states
+  from the initial state (bp-m50, seeds 0-2: solved in 8-12 s with the cap at 1024; at 8, 2 of
+  3 in 120 s). The best-first search keeps no states (some 250 bytes a state evaluated), so a
+  widened one stays small;
 * under h_FF (``--fitness hff``, and ``auto`` for PDDL) the children of *helpful* actions are
   searched first (those that add a fact of the relaxed plan's first
   layer: :meth:`HeuristicEvaluator.helpful`), and a state of equal h_FF with fewer open goals
@@ -48,6 +54,7 @@ whose operators take an object from the turn (the paper's 2RNP) are not searched
 from __future__ import annotations
 
 import heapq
+from array import array
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
@@ -61,19 +68,28 @@ from .simulator import Simulator
 
 if TYPE_CHECKING:
     from ..compile.task import Task
+    from ..compile.world import FastWorld
 
-__all__ = ["BEST_FIRST", "PROBE_CAP", "WIDEN", "Climb", "LocalSearch", "eliminate"]
+__all__ = ["BEST_FIRST", "COUNTED", "MAX_STATES", "PROBE_CAP", "WIDEN", "Climb", "LocalSearch", "eliminate"]
 
 PROBE_CAP = 4096
 """The most instantiations tried per Python operator (without a ``candidates`` hook) and state."""
 
-WIDEN = 8
+WIDEN = 1024
 """When a climb neither solves nor finds the goal by best-first search, and its hill-climbing ran
-out of budget on a plateau, the later climbs of the run get twice the budget, up to this many times."""
+out of budget on a plateau, the later climbs of the run get twice the budget, up to this many times
+(the default budget of 500 then gives best-first searches of 5 million states: :data:`MAX_STATES`)."""
+
+MAX_STATES = 5_000_000
+"""The most states one best-first search evaluates, whatever its budget (some 250 bytes each: 1.3 GB)."""
 
 BEST_FIRST = 10
 """A best-first search after a hill-climb that did not reach the goal may evaluate this many
 times the hill-climb's budget."""
+
+COUNTED = 16
+"""Under a relaxed-plan fitness, the best-first search by the goal count that comes first may
+evaluate this many times the best-first budget (its states cost about a twentieth)."""
 
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
@@ -126,6 +142,7 @@ class LocalSearch:
             if binding is None and params:
                 binding = Binding(task, op, range(op.arity))
             self._ops.append((code, binding, task.body(op)))
+        self._bodies = {code: body for code, _, body in self._ops}
 
     # -- the search ---------------------------------------------------------------------------
     def _candidates(self, binding: Binding | None) -> Iterable[tuple[int, ...]]:
@@ -165,15 +182,16 @@ class LocalSearch:
         return out
 
     def _children(
-        self, state: bytes, cost: float, seen: set[int]
+        self, state: bytes, cost: float, seen: set[int], goal: Fitness | None = None
     ) -> Iterator[tuple[Step, bytes, float, float, bool, bool, int]]:
         """The children of ``state`` not in ``seen`` (hashes; they are added), each evaluated, in
         the order of :meth:`successors`: (action, child, its cost, fitness, every goal holds,
         reached by a helpful action, its place in the operators' order). While the caller holds
-        one, the world is in that child's state."""
-        world, goal = self.world, self.goal
+        one, the world is in that child's state. ``goal``: the fitness to evaluate them by, if not
+        the simulator's (then no action counts as helpful)."""
+        world = self.world
         wanted: set[int] | None = None
-        if self.helpful is not None:
+        if goal is None and self.helpful is not None:
             world.reset(state, cost)
             wanted = self.helpful(world)
         for step, child, child_cost, place in self.successors(state, cost):
@@ -182,7 +200,7 @@ class LocalSearch:
                 continue
             seen.add(key)
             world.reset(child, child_cost)
-            h, ok = goal.evaluate(world)
+            h, ok = (goal or self.goal).evaluate(world)
             yield step, child, child_cost, h, ok, wanted is None or any(child[f] for f in wanted), place
 
     def climb(
@@ -239,39 +257,87 @@ class LocalSearch:
         return Climb(steps, fitness, solved, used, tuple(rounds), exhausted)
 
     def best_first(
-        self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
+        self,
+        facts: bytes,
+        cost: float,
+        fitness: float,
+        budget: int,
+        out_of_time: Callable[[], bool] | None = None,
+        goal: Fitness | None = None,
     ) -> Climb:
         """Greedy best-first search from ``facts`` (lowest fitness first, then fewest open goals,
         the children of helpful actions first, then in the order evaluated), which does not
         commit to a state as hill-climbing does: the way to the best state it evaluates (every
-        goal holding, or ``budget`` states, or ``out_of_time()``, ends it)."""
-        world, tie = self.world, self.tie
+        goal holding, or ``budget`` states, or ``out_of_time()``, ends it).
+
+        The open list keeps no states: a node is its parent and the action to it, and the state
+        of the node expanded is rebuilt by running its actions from ``facts`` (at most one
+        replay per expansion, a few hundred evaluations). That is some 250 bytes per state
+        evaluated, whatever the size of a state: 50 objects and 5 briefcases over 50 locations,
+        276,677 states, took 90 MB where keeping the states took 480 MB, and 100 over 100
+        locations (3 million states, 11 kB each) fits in 0.8 GB.
+
+        ``goal``: search by this fitness instead of the simulator's (``fitness`` is then the
+        start's under it, and there is no tie-break). At most :data:`MAX_STATES` states."""
+        world = self.world
+        tie = self.tie if goal is None else None
+        budget = min(budget, MAX_STATES)
+        bodies = self._bodies
         world.reset(facts, cost)
         ties = tie(world)[0] if tie is not None else 0.0
-        frontier: list[tuple[float, float, bool, int, bytes, float, list[Step]]] = [
-            (fitness, ties, False, 0, facts, cost, [])
-        ]
+        parents, actions = array("l", [-1]), array("l", [-1])  # per node: its parent, its action's index
+        steps: dict[Step, int] = {}
+        table: list[Step] = []
+
+        def way(node: int) -> list[Step]:
+            out = []
+            while node > 0:
+                out.append(table[actions[node]])
+                node = parents[node]
+            return out[::-1]
+
+        frontier: list[tuple[float, float, bool, int]] = [(fitness, ties, False, 0)]
         seen = {hash(facts)}
-        best: tuple[float, float, list[Step], bool] = (fitness, ties, [], False)
+        best: tuple[float, float, int, bool] = (fitness, ties, 0, False)
         spent = 0
         while frontier and spent < budget and not best[3]:
             if out_of_time is not None and out_of_time():
                 break
-            *_, state, c, path = heapq.heappop(frontier)
-            for step, child, child_cost, h, ok, helps, _ in self._children(state, c, seen):
+            node = heapq.heappop(frontier)[3]
+            world.reset(facts, cost)
+            for code, objects in way(node):
+                bodies[code](world, *objects)
+            state, c = bytes(world.facts), world.cost
+            for step, _, _, h, ok, helps, _ in self._children(state, c, seen, goal):
                 spent += 1
                 if h == WORST:
                     continue
+                index = steps.get(step)
+                if index is None:
+                    index = steps[step] = len(table)
+                    table.append(step)
+                parents.append(node)
+                actions.append(index)
+                child = len(parents) - 1
                 t = tie(world)[0] if tie is not None else 0.0
                 if ok or (h, t) < best[:2]:
-                    best = (h, t, [*path, step], ok)
+                    best = (h, t, child, ok)
                     if ok:
                         break
-                heapq.heappush(frontier, (h, t, not helps, spent, child, child_cost, [*path, step]))
+                heapq.heappush(frontier, (h, t, not helps, child))
                 if spent >= budget:
                     break
-        h, _, steps, solved = best
-        return Climb(steps, h, solved, spent, (len(steps),) if steps else ())
+        h, _, node, solved = best
+        found = way(node)
+        return Climb(found, h, solved, spent, (len(found),) if found else ())
+
+    def _at(self, facts: bytes, cost: float, steps: Sequence[Step] = ()) -> FastWorld:
+        """The world in the state ``steps`` lead to from ``facts``."""
+        world = self.world
+        world.reset(facts, cost)
+        for code, objects in steps:
+            self._bodies[code](world, *objects)
+        return world
 
     def best_prefix(self, plan: Sequence[Step]) -> tuple[int, bytes, float, float, int]:
         """Where along ``plan`` (from where programs start) the fitness is lowest, first such
@@ -330,20 +396,43 @@ class LocalSearch:
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
         climb = self.climb(facts, cost, fitness, budget * self.widened, out_of_time)
+        used += climb.evaluations
         if not climb.solved:
-            # hill-climbing stopped short (a dead end, or a plateau wider than its budget, as in
-            # sokoban): a best-first search from the same start, with BEST_FIRST times its
-            # budget, keeps every way open (sokoban p01-p03 solved from the initial state, where
-            # hill-climbing alone solved none)
-            wider = self.best_first(facts, cost, fitness, BEST_FIRST * budget * self.widened, out_of_time)
-            if not wider.solved and climb.exhausted and self.widened < WIDEN:
-                # neither found the goal, and the hill-climb ran out of budget on a plateau
+            wide = BEST_FIRST * budget * self.widened
+            found = climb
+            if self.tie is not None:
+                # under a relaxed-plan fitness, first a best-first search by the goal count, whose
+                # states cost a twentieth of h_FF's: where the relaxation is blind (a delivered
+                # object in a briefcase that moves on is not lost to it) the goal count leads
+                # (bp-adl, 30 objects and 5 briefcases over 30 locations: 91,854 states, 3 s, from
+                # the initial state; 363,271 states and 224 s by h_FF)
+                counted = self.best_first(
+                    facts, cost, self.exact.evaluate(self._at(facts, cost))[0], COUNTED * wide, out_of_time, self.exact
+                )
+                used += counted.evaluations
+                if counted.solved:
+                    found = counted
+                elif counted.steps:
+                    h = self.goal.evaluate(self._at(facts, cost, counted.steps))[0]
+                    used += 1
+                    if h <= found.fitness:
+                        found = replace(counted, fitness=h)
+            if not found.solved:
+                # hill-climbing stopped short (a dead end, or a plateau wider than its budget, as
+                # in sokoban): a best-first search from the same start, with BEST_FIRST times its
+                # budget, keeps every way open (sokoban p01-p03 solved from the initial state,
+                # where hill-climbing alone solved none)
+                wider = self.best_first(facts, cost, fitness, wide, out_of_time)
+                used += wider.evaluations
+                if wider.solved or (wider.steps and wider.fitness <= found.fitness):
+                    found = wider
+            if not found.solved and climb.exhausted and self.widened < WIDEN:
+                # no search found the goal, and the hill-climb ran out of budget on a plateau
                 # (five briefcases over 30 locations: three steps to the next delivery, 150
                 # moves each): the later climbs search twice as wide
                 self.widened *= 2
-            used += climb.evaluations
-            climb = wider if wider.solved or (wider.steps and wider.fitness <= climb.fitness) else climb
-        climb = replace(climb, evaluations=climb.evaluations + used)
+            climb = found
+        climb = replace(climb, evaluations=used)
         if not climb.steps:
             return None, climb
         whole = kept == len(plan)
