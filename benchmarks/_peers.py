@@ -124,8 +124,17 @@ def _kill_leftovers(seen: dict[int, Any]) -> None:
             pass
 
 
+def _terminate_as_exit() -> None:
+    """SIGTERM ends the script as an exception would (so the peer it runs is killed), where it
+    would otherwise end it at once."""
+    if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
+
+
 def run_measured(cmd: Sequence[str], limit: float, cwd: Path, memory_mb: int = 0) -> Measured:
-    """Run ``cmd`` in ``cwd`` in its own session; kill its process group after ``limit`` seconds."""
+    """Run ``cmd`` in ``cwd`` in its own session; kill its process group after ``limit`` seconds,
+    or when this script is interrupted or terminated."""
+    _terminate_as_exit()
     use_time = have_gnu_time()
     time_file = cwd / ".time-v.txt"
     full = [GNU_TIME, "-v", "-o", str(time_file), *cmd] if use_time else list(cmd)
@@ -175,8 +184,17 @@ def run_measured(cmd: Sequence[str], limit: float, cwd: Path, memory_mb: int = 0
         watcher = threading.Thread(target=watch, daemon=True)
         watcher.start()
         # wait for the exit without reaping (the pid stays ours, so the watcher's kill cannot hit another
-        # process), take the time, stop the watcher, then reap with wait4 for the rusage
-        os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOWAIT)
+        # process), take the time, stop the watcher, then reap with wait4 for the rusage; the peer has a
+        # session of its own, so when this script is interrupted or terminated it is killed here (a
+        # sweep stopped with SIGTERM left a pyperplan running)
+        try:
+            os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOWAIT)
+        except BaseException:
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            if psutil is not None:
+                _kill_leftovers(seen)
+            raise
         wall = time.perf_counter() - start
         with lock:
             exited = True
