@@ -171,7 +171,7 @@ def _stub(local, monkeypatch, climbs):
     return calls
 
 
-def test_under_h_ff_the_goal_count_searches_first_its_budget_adapts_and_every_search_is_counted(monkeypatch):
+def test_under_h_ff_the_goal_count_searches_first_and_every_search_is_counted(monkeypatch):
     enc = corridor(8, "paper")  # the paper binding: a refused step stays refused
     local = search_on(enc)
     world = local.world
@@ -181,38 +181,20 @@ def test_under_h_ff_the_goal_count_searches_first_its_budget_adapts_and_every_se
     program = refused(local, solution.steps[0])
     calls = _stub(local, monkeypatch, {"goals": solution, "fitness": Climb([], 9.0, False, 11)})
     found, climb = local.improve(program, budget=7, max_size=10_000)
-    # the hill-climb (7 states), then the goal count with the best-first budget; it solved, so
-    # h_FF's best-first search did not run
-    assert calls == [("goals", BEST_FIRST * 7)]
+    # the hill-climb (7 states), then the goal count with COUNTED times the best-first budget; it
+    # solved, so h_FF's best-first search did not run
+    assert calls == [("goals", COUNTED * BEST_FIRST * 7)]
     assert climb is not None and climb.solved and climb.steps == solution.steps
     assert found is not None and Simulator(enc).evaluate(found).solved
     assert climb.evaluations == 1 + 7 + solution.evaluations  # the start, the hill-climb, the search
-    # a search that helped doubles the next one's budget (up to COUNTED times h_FF's best-first)
-    assert local.counted == 2
-    # an unsolved goal-count search that ends on fewer open goals, no worse by h_FF, is kept, and
-    # h_FF's best-first search is not needed
+    # an unsolved goal-count search is kept when its end is no worse by h_FF; h_FF's search follows
     part = solution.steps[:3]
     h_part = local.goal.evaluate(local._at(bytes(world.facts), 0.0, part))[0]
-    assert h_part <= local.goal.evaluate(local._at(bytes(world.facts), 0.0))[0]
-    calls = _stub(local, monkeypatch, {"goals": Climb(part, 0.5, False, 20), "fitness": Climb([], 99.0, False, 30)})
+    calls = _stub(local, monkeypatch, {"goals": Climb(part, 5.0, False, 20), "fitness": Climb([], 99.0, False, 30)})
     found, climb = local.improve(program, budget=7, max_size=10_000)
-    assert calls == [("goals", BEST_FIRST * 7 * 2)]
+    assert [c for c, _ in calls] == ["goals", "fitness"]
     assert climb is not None and climb.steps == part and climb.fitness == h_part  # h_FF's, not the count's
-    assert climb.evaluations == 1 + 7 + 20 + 1  # the end of the goal count's way evaluated by h_FF
-    assert local.counted == 4
-    # one that found nothing halves it, and h_FF's best-first search follows
-    for expected in (2, 1, 1):
-        calls = _stub(local, monkeypatch, {"goals": Climb([], 1.0, False, 20), "fitness": Climb([], 99.0, False, 30)})
-        widened = local.widened  # the stub's hill-climbs end on their budget: each call widens
-        found, climb = local.improve(program, budget=7, max_size=10_000)
-        assert [c for c, _ in calls] == ["goals", "fitness"] and local.counted == expected
-        assert calls[1][1] == BEST_FIRST * 7 * widened and local.widened == 2 * widened
-        assert climb is not None and climb.evaluations == 1 + 7 * widened + 20 + 30
-    # it grows up to COUNTED times the widening factor
-    local.counted, local.widened = COUNTED * 4, 4
-    calls = _stub(local, monkeypatch, {"goals": Climb(part, 0.5, False, 20), "fitness": Climb([], 99.0, False, 30)})
-    local.improve(program, budget=7, max_size=10_000)
-    assert local.counted == COUNTED * 4 and local.widened == 8
+    assert climb.evaluations == 1 + 7 + 20 + 1 + 30  # the end of the goal count's way evaluated by h_FF
     # under the goal count itself (a Python domain's fitness) there is no second search
     plain = search_on(enc, "goals")
     calls = _stub(plain, monkeypatch, {"goals": solution, "fitness": Climb([], 9.0, False, 11)})

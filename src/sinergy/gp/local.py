@@ -88,8 +88,8 @@ BEST_FIRST = 10
 times the hill-climb's budget."""
 
 COUNTED = 16
-"""Under a relaxed-plan fitness, the best-first search by the goal count that comes first may grow
-to this many times the best-first budget (its states cost about a twentieth of h_FF's on bp-adl)."""
+"""Under a relaxed-plan fitness, the best-first search by the goal count that comes first may
+evaluate this many times the best-first budget (its states cost about a twentieth)."""
 
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
@@ -125,7 +125,6 @@ class LocalSearch:
         task = encoding.task
         self.enabled = encoding.turns is None
         self.widened = 1  # the factor hill-climbing's budget has been widened by (WIDEN at most)
-        self.counted = 1  # the goal-count search's budget, in best-first budgets (see improve)
         # one entry per operator code that writes an action: (code, binding or None, body)
         self._ops: list[tuple[int, Binding | None, Callable[..., object]]] = []
         # the binary composition's copy of a 0-ary operator is written as its leaf, which acts alike
@@ -403,31 +402,22 @@ class LocalSearch:
             found = climb
             if self.tie is not None:
                 # under a relaxed-plan fitness, first a best-first search by the goal count, whose
-                # states cost a twentieth of h_FF's on bp-adl: where the relaxation is blind (a
-                # delivered object in a briefcase that moves on is not lost to it) the goal count
-                # leads (30 objects and 5 briefcases over 30 locations: 91,854 states, 3 s, from
-                # the initial state; 363,271 states and 224 s by h_FF). Its budget adapts: twice
-                # as large after a search that helped, up to COUNTED times h_FF's best-first
-                # budget, and half after one that did not (down to BEST_FIRST times the
-                # budget): where successors cost more than h_FF (assembly) it costs little
-                start = self.exact.evaluate(self._at(facts, cost))[0]
-                share = BEST_FIRST * budget * self.counted
-                counted = self.best_first(facts, cost, start, share, out_of_time, self.exact)
+                # states cost a twentieth of h_FF's: where the relaxation is blind (a delivered
+                # object in a briefcase that moves on is not lost to it) the goal count leads
+                # (bp-adl, 30 objects and 5 briefcases over 30 locations: 91,854 states, 3 s, from
+                # the initial state; 363,271 states and 224 s by h_FF)
+                counted = self.best_first(
+                    facts, cost, self.exact.evaluate(self._at(facts, cost))[0], COUNTED * wide, out_of_time, self.exact
+                )
                 used += counted.evaluations
-                helped = counted.solved
                 if counted.solved:
                     found = counted
-                elif counted.steps and counted.fitness < start:
+                elif counted.steps:
                     h = self.goal.evaluate(self._at(facts, cost, counted.steps))[0]
                     used += 1
                     if h <= found.fitness:
                         found = replace(counted, fitness=h)
-                        helped = True
-                if helped:
-                    self.counted = min(2 * self.counted, COUNTED * self.widened)
-                else:
-                    self.counted = max(self.counted // 2, 1)
-            if found is climb:
+            if not found.solved:
                 # hill-climbing stopped short (a dead end, or a plateau wider than its budget, as
                 # in sokoban): a best-first search from the same start, with BEST_FIRST times its
                 # budget, keeps every way open (sokoban p01-p03 solved from the initial state,

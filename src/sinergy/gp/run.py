@@ -586,7 +586,6 @@ class Run:
             "climbed": (self._climbed, len(self._climbed)),
             "rng": self.rng.getstate(),
             "widened": self.local.widened if self.local is not None else 1,
-            "counted": self.local.counted if self.local is not None else 1,
             "growth": self.growth.state() if self.growth is not None else None,
             "elapsed": time.perf_counter() - self._start,
         }
@@ -632,7 +631,6 @@ class Run:
         self.rng.setstate(state["rng"])
         if self.local is not None:
             self.local.widened = state["widened"]
-            self.local.counted = state.get("counted", 1)  # checkpoints written before it: 1
         if self.growth is not None and state["growth"] is not None:
             self.growth.restore(state["growth"])
         now = time.perf_counter()
