@@ -89,7 +89,8 @@ times the hill-climb's budget."""
 
 COUNTED = 16
 """Under a relaxed-plan fitness, the best-first search by the goal count that comes first may
-evaluate this many times the best-first budget (its states cost about a twentieth)."""
+evaluate this many times the best-first budget (its states cost about a twentieth of h_FF's on
+bp-adl; on assembly, whose successors cost more, about as much)."""
 
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
@@ -271,8 +272,8 @@ class LocalSearch:
         goal holding, or ``budget`` states, or ``out_of_time()``, ends it).
 
         The open list keeps no states: a node is its parent and the action to it, and the state
-        of the node expanded is rebuilt by running its actions from ``facts`` (at most one
-        replay per expansion, a few hundred evaluations). That is some 250 bytes per state
+        of the node expanded is rebuilt by running its actions from ``facts`` (one replay per
+        expansion, which then evaluates a few hundred children). That is some 250 bytes per state
         evaluated, whatever the size of a state: 50 objects and 5 briefcases over 50 locations,
         276,677 states, took 90 MB where keeping the states took 480 MB, and 100 over 100
         locations (3 million states, 11 kB each) fits in 0.8 GB.
@@ -282,7 +283,6 @@ class LocalSearch:
         world = self.world
         tie = self.tie if goal is None else None
         budget = min(budget, MAX_STATES)
-        bodies = self._bodies
         world.reset(facts, cost)
         ties = tie(world)[0] if tie is not None else 0.0
         parents, actions = array("l", [-1]), array("l", [-1])  # per node: its parent, its action's index
@@ -304,9 +304,7 @@ class LocalSearch:
             if out_of_time is not None and out_of_time():
                 break
             node = heapq.heappop(frontier)[3]
-            world.reset(facts, cost)
-            for code, objects in way(node):
-                bodies[code](world, *objects)
+            self._at(facts, cost, way(node))
             state, c = bytes(world.facts), world.cost
             for step, _, _, h, ok, helps, _ in self._children(state, c, seen, goal):
                 spent += 1
