@@ -211,7 +211,11 @@ def test_the_budget_widens_twofold_on_every_failed_plateau_up_to_widen(monkeypat
     program = refused(local, go)
     calls = _stub(local, monkeypatch, {"fitness": Climb([], 9.0, False, 11)})
     for _ in range(WIDEN.bit_length() + 2):
-        local.improve(program, budget=5, max_size=10_000)
+        widened = local.widened
+        found, climb = local.improve(program, budget=5, max_size=10_000)
+        # nothing better found: the hill-climb's result is kept, and the start, the hill-climb and
+        # the best-first search are each counted once
+        assert found is None and climb is not None and climb.evaluations == 1 + 5 * widened + 11
     budgets = [b for _, b in calls]
     assert budgets[:3] == [50, 100, 200]
     assert max(budgets) == BEST_FIRST * 5 * WIDEN and budgets[-1] == budgets[-2] and local.widened == WIDEN
