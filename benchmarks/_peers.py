@@ -157,6 +157,13 @@ def run_measured(cmd: Sequence[str], limit: float, cwd: Path, memory_mb: int = 0
         )
         stop = threading.Event()
 
+        def kill() -> None:
+            """Kill the process group, and the descendants seen that left it."""
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, signal.SIGKILL)
+            if psutil is not None:
+                _kill_leftovers(seen)
+
         def watch() -> None:
             """Poll the tree's RSS; at the deadline kill the process group (while its leader is not reaped)."""
             root = None
@@ -173,10 +180,7 @@ def run_measured(cmd: Sequence[str], limit: float, cwd: Path, memory_mb: int = 0
                     with lock:
                         if not exited:
                             timed_out.set()
-                            with contextlib.suppress(ProcessLookupError):
-                                os.killpg(proc.pid, signal.SIGKILL)
-                            if psutil is not None:
-                                _kill_leftovers(seen)
+                            kill()
                     return
                 if stop.wait(min(POLL_SECONDS, left)):
                     return
@@ -190,10 +194,7 @@ def run_measured(cmd: Sequence[str], limit: float, cwd: Path, memory_mb: int = 0
         try:
             os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOWAIT)
         except BaseException:
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGKILL)
-            if psutil is not None:
-                _kill_leftovers(seen)
+            kill()
             raise
         wall = time.perf_counter() - start
         with lock:

@@ -191,6 +191,7 @@ class LocalSearch:
         one, the world is in that child's state. ``goal``: the fitness to evaluate them by, if not
         the simulator's (then no action counts as helpful)."""
         world = self.world
+        evaluate = (goal or self.goal).evaluate
         wanted: set[int] | None = None
         if goal is None and self.helpful is not None:
             world.reset(state, cost)
@@ -201,7 +202,7 @@ class LocalSearch:
                 continue
             seen.add(key)
             world.reset(child, child_cost)
-            h, ok = (goal or self.goal).evaluate(world)
+            h, ok = evaluate(world)
             yield step, child, child_cost, h, ok, wanted is None or any(child[f] for f in wanted), place
 
     def climb(
