@@ -15,7 +15,7 @@ from sinergy.compile import compile_task
 from sinergy.gp.encoding import Encoding
 from sinergy.gp.fitness import GoalEvaluator
 from sinergy.gp.heuristics import HeuristicEvaluator
-from sinergy.gp.local import BEST_FIRST, COUNTED, WIDEN, Climb, LocalSearch, eliminate
+from sinergy.gp.local import BEST_FIRST, CLIMB_WIDEN, COUNTED, WIDEN, Climb, LocalSearch, eliminate
 from sinergy.gp.programs import random_program
 from sinergy.gp.run import Run
 from sinergy.gp.settings import Settings
@@ -134,14 +134,15 @@ def test_best_first_search_rebuilds_its_states_and_finds_the_corridors_goal(by):
     world.reset()
     goal = local.exact if by == "goals" else None
     start = (goal or local.goal).evaluate(world)[0]
-    found = local.best_first(bytes(world.facts), 0.0, start, budget=5000, goal=goal)
+    initial = bytes(world.facts)  # a search leaves the world in a state of its own
+    found = local.best_first(initial, 0.0, start, budget=5000, goal=goal)
     assert found.solved and found.fitness == 0
     # c1 .. c8, the key at c2, the door at c7: at least the 9 steps of the shortest plan
     assert len(found.steps) >= 9
     evaluation, plan, _ = ReferenceSimulator(enc).run(local.sequence(found.steps))
     assert evaluation.solved and [(c, o) for c, o in plan] == found.steps
     # a budget too small for the goal: the way to the best state seen, which is better than the start
-    short = local.best_first(bytes(world.facts), 0.0, start, budget=3, goal=goal)
+    short = local.best_first(initial, 0.0, start, budget=3, goal=goal)
     assert not short.solved and short.evaluations == 3
     if short.steps:
         assert short.fitness < start
@@ -210,15 +211,19 @@ def test_the_budget_widens_twofold_on_every_failed_plateau_up_to_widen(monkeypat
     go = local.best_first(bytes(world.facts), 0.0, 1.0, budget=5000).steps[0]
     program = refused(local, go)
     calls = _stub(local, monkeypatch, {"fitness": Climb([], 9.0, False, 11)})
+    climbs = []
     for _ in range(WIDEN.bit_length() + 2):
         widened = local.widened
         found, climb = local.improve(program, budget=5, max_size=10_000)
-        # nothing better found: the hill-climb's result is kept, and the start, the hill-climb and
-        # the best-first search are each counted once
-        assert found is None and climb is not None and climb.evaluations == 1 + 5 * widened + 11
+        # nothing better found: the hill-climb's result is kept, and the start, the hill-climb (its
+        # budget widened up to CLIMB_WIDEN times) and the best-first search are each counted once
+        assert found is None and climb is not None
+        climbs.append(climb.evaluations - 1 - 11)
+        assert climbs[-1] == 5 * min(widened, CLIMB_WIDEN)
     budgets = [b for _, b in calls]
     assert budgets[:3] == [50, 100, 200]
     assert max(budgets) == BEST_FIRST * 5 * WIDEN and budgets[-1] == budgets[-2] and local.widened == WIDEN
+    assert climbs[:4] == [5, 10, 20, 40] and max(climbs) == 5 * CLIMB_WIDEN < 5 * WIDEN
 
 
 def test_redundant_actions_are_eliminated_and_the_plan_still_solves():

@@ -47,6 +47,18 @@ def goal_counter(fids: Sequence[int]) -> Callable[[bytes | bytearray], int]:
     return lambda facts: n - sum(getter(facts))
 
 
+def _counted(weight: float, fids: Sequence[int]) -> Callable[[FastWorld], tuple[float, bool]]:
+    """:meth:`GoalEvaluator.evaluate` of a goal that is ``fids`` (two or more) of one predicate."""
+    getter: Any = _operator.itemgetter(*fids)
+    n = len(fids)
+
+    def evaluate(world: FastWorld) -> tuple[float, bool]:
+        missing = n - sum(getter(world.facts))
+        return (0.0 + weight * missing, False) if missing else (0.0, True)
+
+    return evaluate
+
+
 def _fitness_error(function: Callable[..., Any], error: Exception) -> DomainError:
     """A fitness function that raised, as an error naming it and where it is defined (and the
     line of the domain file that raised, when the traceback passes through that file)."""
@@ -76,8 +88,13 @@ class GoalEvaluator:
         self._choices = [[GoalEvaluator(alt) for alt in choice] for choice in goal.choices]
         self._false = goal.constant_false
         self.simple = not (self._custom or self._negative or self._choices or self._false)
+        # one predicate's goals counted, and nothing else: the count in one call (the local
+        # search evaluates some 40,000 states a second, with 100 goals each)
+        self.evaluate: Callable[[FastWorld], tuple[float, bool]] = self._evaluate
+        if self.simple and len(goal.groups) == 1 and len(goal.groups[0][2]) > 1:
+            self.evaluate = _counted(self._default[0][0], goal.groups[0][2])
 
-    def evaluate(self, world: FastWorld) -> tuple[float, bool]:
+    def _evaluate(self, world: FastWorld) -> tuple[float, bool]:
         facts = world.facts
         fitness = 0.0
         solved = self._false == 0

@@ -26,7 +26,8 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
   without widening), and over 50 locations the best-first search needs some 280,000 states
   from the initial state (bp-m50, seeds 0-2: solved in 8-12 s with the cap at 1024; at 8, 2 of
   3 in 120 s). The best-first search keeps no states (some 250 bytes a state evaluated), so a
-  widened one stays small;
+  widened one stays small; hill-climbing's budget widens up to :data:`CLIMB_WIDEN` times only
+  (its frontier keeps each node's way, not its state, either way);
 * under h_FF (``--fitness hff``, and ``auto`` for PDDL) the children of *helpful* actions are
   searched first (those that add a fact of the relaxed plan's first
   layer: :meth:`HeuristicEvaluator.helpful`), and a state of equal h_FF with fewer open goals
@@ -60,9 +61,11 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
+from xxhash import xxh64_intdigest
+
 from .binding import Binding
 from .encoding import Encoding
-from .fitness import WORST, Fitness
+from .fitness import WORST, Fitness, GoalEvaluator
 from .heuristics import HeuristicEvaluator
 from .simulator import Simulator
 
@@ -70,7 +73,17 @@ if TYPE_CHECKING:
     from ..compile.task import Task
     from ..compile.world import FastWorld
 
-__all__ = ["BEST_FIRST", "COUNTED", "MAX_STATES", "PROBE_CAP", "WIDEN", "Climb", "LocalSearch", "eliminate"]
+__all__ = [
+    "BEST_FIRST",
+    "CLIMB_WIDEN",
+    "COUNTED",
+    "MAX_STATES",
+    "PROBE_CAP",
+    "WIDEN",
+    "Climb",
+    "LocalSearch",
+    "eliminate",
+]
 
 PROBE_CAP = 4096
 """The most instantiations tried per Python operator (without a ``candidates`` hook) and state."""
@@ -79,6 +92,12 @@ WIDEN = 1024
 """When a climb neither solves nor finds the goal by best-first search, and its hill-climbing ran
 out of budget on a plateau, the later climbs of the run get twice the budget, up to this many times
 (the default budget of 500 then gives best-first searches of 5 million states: :data:`MAX_STATES`)."""
+
+CLIMB_WIDEN = 8
+"""Hill-climbing's budget widens with the best-first search's, but up to this many times only: a
+breadth-first search does not reach a level deeper for twice the states where a state has
+hundreds of children, and past 8 × no climb improved on the Python briefcase (50 objects and 5
+briefcases over 50 or 100 locations), where the widest took 17 of a run's 120 s."""
 
 MAX_STATES = 5_000_000
 """The most states one best-first search evaluates, whatever its budget (some 250 bytes each: 1.3 GB)."""
@@ -94,6 +113,12 @@ bp-adl; on assembly, whose successors cost more, about as much)."""
 
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
+
+_key: Callable[[bytes | bytearray], int] = xxh64_intdigest
+"""The hash a search remembers a state by: XXH64, 2.4 µs for an 11 kB state (100 objects over 100
+locations) where ``hash()`` takes 6.5. Not XXH3, faster still (0.8 µs): its AVX-512 code slows the
+whole process on this machine's Xeon, h_FF included (gripper prob08's best-first search took
+1.35 times the CPU time, with the same instructions counted)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -125,7 +150,7 @@ class LocalSearch:
         self.exact: Fitness = relaxed.exact if relaxed is not None else self.goal
         task = encoding.task
         self.enabled = encoding.turns is None
-        self.widened = 1  # the factor hill-climbing's budget has been widened by (WIDEN at most)
+        self.widened = 1  # the factor the budgets have been widened by (WIDEN at most; CLIMB_WIDEN for hill-climbing)
         # one entry per operator code that writes an action: (code, binding or None, body)
         self._ops: list[tuple[int, Binding | None, Callable[..., object]]] = []
         # the binary composition's copy of a 0-ary operator is written as its leaf, which acts alike
@@ -144,9 +169,21 @@ class LocalSearch:
                 binding = Binding(task, op, range(op.arity))
             self._ops.append((code, binding, task.body(op)))
         self._bodies = {code: body for code, _, body in self._ops}
+        # a Python operator without a candidates hook tries the same instantiations in every
+        # state (from each type's first object, at most PROBE_CAP): listed once
+        self._fixed: dict[int, list[tuple[int, ...]]] = {
+            code: list(self._candidates(binding))
+            for code, binding, _ in self._ops
+            if binding is None or (binding.generator is None and binding.hook is None)
+        }
 
     # -- the search ---------------------------------------------------------------------------
-    def _candidates(self, binding: Binding | None) -> Iterable[tuple[int, ...]]:
+    def _candidates(self, binding: Binding | None, code: int | None = None) -> Iterable[tuple[int, ...]]:
+        """The instantiations of an operator to try in the world's state (operator ``code``'s
+        fixed list, when it has one)."""
+        fixed = self._fixed.get(code) if code is not None else None
+        if fixed is not None:
+            return fixed
         if binding is None:
             return ((),)
         start = tuple(lo for lo, _ in binding.ranges)
@@ -172,7 +209,7 @@ class LocalSearch:
         for code, binding, body in self._ops:
             world.reset(facts, cost)
             first = len(out)
-            for objects in self._candidates(binding):
+            for objects in self._candidates(binding, code):
                 if body(world, *objects) is True:
                     out.append(((code, objects), bytes(world.facts), world.cost, len(out)))
                     world.reset(facts, cost)
@@ -197,13 +234,63 @@ class LocalSearch:
             world.reset(state, cost)
             wanted = self.helpful(world)
         for step, child, child_cost, place in self.successors(state, cost):
-            key = hash(child)
+            key = _key(child)
             if key in seen:
                 continue
             seen.add(key)
             world.reset(child, child_cost)
             h, ok = evaluate(world)
             yield step, child, child_cost, h, ok, wanted is None or any(child[f] for f in wanted), place
+
+    def _evaluated(
+        self,
+        facts: bytes,
+        cost: float,
+        seen: set[int],
+        goal: Fitness | None,
+        tie: Callable[..., tuple[float, bool]] | None,
+    ) -> Iterator[tuple[Step, float, float, bool, bool]]:
+        """The children of state ``facts`` not in ``seen`` (hashes; they are added), each
+        evaluated, in the order of :meth:`successors`: (action, fitness, tie-break, every goal
+        holds, reached by a helpful action), for a search that evaluates every child of a node
+        (:meth:`best_first`; one that stops at the first better child takes :meth:`_children`).
+
+        By the goal count (the exact goals, a Python domain's fitness) a child is evaluated where
+        it is made, without a copy of its state: its hash and fitness are all that is kept, which
+        makes 100 objects over 100 locations (11 kB states) 1.5 times as fast; the last node's
+        children past the one that ends the search are evaluated for nothing. Under a
+        relaxed-plan estimate, which costs far more a state, they are evaluated as taken
+        (:meth:`_children`)."""
+        world = self.world
+        fit = goal or self.goal
+        if not isinstance(fit, GoalEvaluator):
+            for step, _, _, h, ok, helps, _ in self._children(facts, cost, seen, goal):
+                yield step, h, (tie(world)[0] if tie is not None and h != WORST else 0.0), ok, helps
+            return
+        evaluate = fit.evaluate
+        out: list[tuple[Step, int, float, float, bool]] = []
+        sizes: dict[int, int] = {}
+        now = world.facts  # the one buffer reset() and the operators write
+        for code, binding, body in self._ops:
+            world.reset(facts, cost)
+            applied = 0
+            for objects in self._candidates(binding, code):
+                if body(world, *objects) is True:
+                    applied += 1
+                    key = _key(now)
+                    if key not in seen:
+                        h, ok = evaluate(world)
+                        t = tie(world)[0] if tie is not None and h != WORST else 0.0
+                        out.append(((code, objects), key, h, t, ok))
+                    world.reset(facts, cost)
+                elif world.changes:  # broke the contract: the simulator reports it, not this search
+                    world.reset(facts, cost)
+            sizes[code] = applied
+        out.sort(key=lambda x: sizes[x[0][0]])  # stable: ties keep the operators' order
+        for step, key, h, t, ok in out:
+            if key not in seen:  # else a sibling's state
+                seen.add(key)
+                yield step, h, t, ok, True
 
     def climb(
         self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
@@ -221,18 +308,22 @@ class LocalSearch:
         while not solved:
             found: tuple[bytes, float, list[Step], float, float, bool] | None = None
             # breadth-first from the current state to the first better one, the children of
-            # helpful actions before the others
-            frontier: deque[tuple[bytes, float, list[Step]]] = deque([(facts, cost, [])])
-            later: deque[tuple[bytes, float, list[Step]]] = deque()
+            # helpful actions before the others; a node is its way from the current state (a
+            # few steps), its state rebuilt when it is expanded: 11 kB states (100 objects over
+            # 100 locations) in a frontier of half a million would not fit
+            frontier: deque[list[Step]] = deque([[]])
+            later: deque[list[Step]] = deque()
             # each search its own: the way on may lead back through states an earlier one saw
             # (hashes, not states: a search may see many large states)
-            seen = {hash(facts)}
+            seen = {_key(facts)}
             spent = 0
             while (frontier or later) and found is None and spent < budget:
                 if out_of_time is not None and out_of_time():
                     break
-                state, c, path = frontier.popleft() if frontier else later.popleft()
-                queued: list[tuple[int, bool, tuple[bytes, float, list[Step]]]] = []
+                path = frontier.popleft() if frontier else later.popleft()
+                self._at(facts, cost, path)
+                state, c = bytes(world.facts), world.cost
+                queued: list[tuple[int, bool, list[Step]]] = []
                 for step, child, child_cost, h, ok, helps, place in self._children(state, c, seen):
                     spent += 1
                     t = tie(world)[0] if tie is not None and h == fitness else ties
@@ -240,7 +331,7 @@ class LocalSearch:
                         found = (child, child_cost, [*path, step], h, t, ok)
                         break
                     if h != WORST:
-                        queued.append((place, helps, (child, child_cost, [*path, step])))
+                        queued.append((place, helps, [*path, step]))
                     if spent >= budget:
                         break
                 queued.sort(key=lambda q: q[0])  # expanded in the operators' order (see successors)
@@ -298,16 +389,15 @@ class LocalSearch:
             return out[::-1]
 
         frontier: list[tuple[float, float, bool, int]] = [(fitness, ties, False, 0)]
-        seen = {hash(facts)}
-        best: tuple[float, float, int, bool] = (fitness, ties, 0, False)
+        seen = {_key(facts)}
+        best, best_tie, best_node, solved = fitness, ties, 0, False
         spent = 0
-        while frontier and spent < budget and not best[3]:
+        while frontier and spent < budget and not solved:
             if out_of_time is not None and out_of_time():
                 break
             node = heapq.heappop(frontier)[3]
             self._at(facts, cost, way(node))
-            state, c = bytes(world.facts), world.cost
-            for step, _, _, h, ok, helps, _ in self._children(state, c, seen, goal):
+            for step, h, t, ok, helps in self._evaluated(bytes(world.facts), world.cost, seen, goal, tie):
                 spent += 1
                 if h == WORST:
                     continue
@@ -318,17 +408,15 @@ class LocalSearch:
                 parents.append(node)
                 actions.append(index)
                 child = len(parents) - 1
-                t = tie(world)[0] if tie is not None else 0.0
-                if ok or (h, t) < best[:2]:
-                    best = (h, t, child, ok)
+                if ok or h < best or (h == best and t < best_tie):
+                    best, best_tie, best_node, solved = h, t, child, ok
                     if ok:
                         break
                 heapq.heappush(frontier, (h, t, not helps, child))
                 if spent >= budget:
                     break
-        h, _, node, solved = best
-        found = way(node)
-        return Climb(found, h, solved, spent, (len(found),) if found else ())
+        found = way(best_node)
+        return Climb(found, best, solved, spent, (len(found),) if found else ())
 
     def _at(self, facts: bytes, cost: float, steps: Sequence[Step] = ()) -> FastWorld:
         """The world in the state ``steps`` lead to from ``facts``."""
@@ -394,7 +482,7 @@ class LocalSearch:
             return None, None
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
-        climb = self.climb(facts, cost, fitness, budget * self.widened, out_of_time)
+        climb = self.climb(facts, cost, fitness, budget * min(self.widened, CLIMB_WIDEN), out_of_time)
         used += climb.evaluations
         if not climb.solved:
             wide = BEST_FIRST * budget * self.widened
