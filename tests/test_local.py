@@ -314,3 +314,66 @@ def test_auto_fitness_is_hff_for_pddl_goals_for_python_and_falls_back_with_a_war
     assert isinstance(fallback, GoalEvaluator)
     with pytest.raises(Exception, match="passes"):
         fitness_of(enc.task, "hff")  # asked for by name: refused, not replaced
+
+
+def _walk(local, steps, rng):
+    """The states along a random walk of applicable actions from the initial state."""
+    world = local.world
+    world.reset()
+    states = [(bytes(world.facts), world.cost)]
+    for _ in range(steps):
+        children = local.successors(*states[-1])
+        _, child, cost, _ = rng.choice(children)
+        states.append((child, cost))
+    return states
+
+
+@pytest.mark.parametrize("fitness", ["goals", "hff"])
+def test_children_evaluated_in_place_are_those_copied_and_evaluated_one_by_one(fitness):
+    """The best-first search by the goal count evaluates each child where the operator made it
+    (no copy of its state); the order, the hashes that leave out seen states, the fitness and the
+    goal test are those of the copies hill-climbing evaluates one by one (:meth:`_children`)."""
+    if fitness == "goals":
+        loaded = load("briefcase", "BP-7")  # Python operators without a candidates hook
+    else:  # PDDL actions: the lifted successor generator's candidates
+        loaded = load(str(shared_path("paper/domains/bp-adl.pddl")), str(shared_path("paper/bp-adl/bp-4.pddl")))
+    enc = loaded.encoding
+    local = LocalSearch(enc, Simulator(enc, fitness=fitness))
+    goal = local.exact  # the goal count: in place, whatever the run's fitness
+    rng = random.Random(3)
+    for facts, cost in _walk(local, 25, rng):
+        seen_a, seen_b = set(), set()
+        # a state seen before (the parent's) is left out by both
+        copied = [(s, h, ok) for s, _, _, h, ok, _, _ in local._children(facts, cost, seen_a, goal)]
+        in_place = [(s, h, ok) for s, h, _, ok, _ in local._evaluated(facts, cost, seen_b, goal, None)]
+        assert in_place == copied and len(copied) > 1
+        assert seen_a == seen_b
+        # with the first half of the children seen already, both leave out the same ones
+        half = set(list(seen_a)[: len(seen_a) // 2])
+        again_a, again_b = set(half), set(half)
+        left = [s for s, *_ in local._children(facts, cost, again_a, goal)]
+        assert [s for s, *_ in local._evaluated(facts, cost, again_b, goal, None)] == left
+        assert len(left) == len(copied) - len(half)
+
+
+def test_the_one_call_goal_count_is_the_general_one():
+    """A goal of one predicate's atoms is counted in one call (the local search's hot path): the
+    same fitness and goal test as the general evaluation, on states along random walks."""
+    loaded = load("briefcase", "BP-7")
+    enc = loaded.encoding
+    local = LocalSearch(enc, Simulator(enc, fitness="goals"))
+    evaluator = local.goal
+    assert isinstance(evaluator, GoalEvaluator) and evaluator.evaluate != evaluator._evaluate
+    world = local.world
+    rng = random.Random(5)
+    fids = [f for _, _, group in enc.task.goal.groups for f in group]
+    values = set()
+    for facts, cost in _walk(local, 60, rng):
+        # and the same state with each number of its goal atoms made to hold, 0 … all
+        for k in range(len(fids) + 1):
+            world.reset(facts, cost)
+            for f in rng.sample(fids, k):
+                world.facts[f] = 1
+            assert evaluator.evaluate(world) == evaluator._evaluate(world)
+            values.add(evaluator.evaluate(world))
+    assert {(float(m), m == 0) for m in range(len(fids) + 1)} <= values
