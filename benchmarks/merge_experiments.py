@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 import re
 import sys
 from pathlib import Path
+
+from sinergy.app.experiments import draw_panels
 
 
 def read_csv(path: Path) -> tuple[list[str], list[list[str]]]:
@@ -116,43 +117,21 @@ def main() -> int:
 def draw(
     conv_header: list[str], conv: list[list[str]], results: list[list[str]], header: list[str], path: Path
 ) -> None:
-    """One panel per instance and encoding, as ``sinergy experiments`` draws them."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    """One panel per instance and encoding, as ``sinergy experiments`` draws them (from the medians
+    per generation: the generations of a group are 1, 2, … in order)."""
     col = {name: i for i, name in enumerate(conv_header)}
-    seeds: dict[tuple[str, str], int] = {}
     rc = {name: i for i, name in enumerate(header)}
+    seeds: dict[tuple[str, str], int] = {}
     for r in results:
         key = (r[rc["instance"]], r[rc["encoding"]])
         seeds[key] = seeds.get(key, 0) + 1
-    groups: dict[tuple[str, str], list[tuple[int, float, float]]] = {}
+    groups: dict[tuple[str, str], tuple[list[float], list[float]]] = {}
     for r in conv:
-        key = (r[col["instance"]], r[col["encoding"]])
-        groups.setdefault(key, []).append(
-            (int(r[col["generation"]]), float(r[col["median_best_fitness"]]), float(r[col["median_mean_fitness"]]))
-        )
-    n = max(1, len(groups))
-    cols = min(4, n)
-    rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False)
-    for ax, ((instance, enc), series) in zip(axes.flat, groups.items()):
-        gens = [g for g, _, _ in series]
-        ax.plot(gens, [m for _, _, m in series], color="tab:gray", linewidth=1, label="mean")
-        ax.plot(gens, [b for _, b, _ in series], color="tab:blue", linewidth=1.5, label="best")
-        ax.set_title(f"{instance} ({enc}), {seeds.get((instance, enc), 0)} seeds", fontsize=9)
-        ax.set_xlabel("generation", fontsize=8)
-        ax.set_ylabel("fitness (median)", fontsize=8)
-        ax.set_yscale("symlog", linthresh=1.0)
-        ax.tick_params(labelsize=7)
-        ax.legend(fontsize=7)
-    for ax in list(axes.flat)[len(groups) :]:
-        ax.set_visible(False)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+        best, mean = groups.setdefault((r[col["instance"]], r[col["encoding"]]), ([], []))
+        best.append(float(r[col["median_best_fitness"]]))
+        mean.append(float(r[col["median_mean_fitness"]]))
+    panels = [(f"{i} ({e}), {seeds.get((i, e), 0)} seeds", b, m) for (i, e), (b, m) in groups.items()]
+    draw_panels(panels, path)
 
 
 if __name__ == "__main__":

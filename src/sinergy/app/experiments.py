@@ -553,31 +553,39 @@ def write_convergence(jobs: Sequence[Job], records: Sequence[RunRecord], out: Pa
         for row, enc, rs in groups:
             for g, (b, m) in enumerate(zip(convergence(rs, "best_fitness"), convergence(rs, "mean_fitness")), 1):
                 writer.writerow([row.instance, enc, g, f"{b:.6g}", f"{m:.6g}"])
+    panels = [
+        (f"{row.instance} ({enc}), {len(rs)} seeds", convergence(rs, "best_fitness"), convergence(rs, "mean_fitness"))
+        for row, enc, rs in groups
+    ]
+    draw_panels(panels, out / "convergence.png")
+
+
+def draw_panels(panels: Sequence[tuple[str, Sequence[float], Sequence[float]]], path: Path) -> None:
+    """``convergence.png``: a panel per (title, median best fitness, median mean fitness), by
+    generation from 1, four panels to a row."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    n = max(1, len(groups))
+    n = max(1, len(panels))
     cols = min(4, n)
     rows = math.ceil(n / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 3 * rows), squeeze=False)
-    for ax, (row, enc, rs) in zip(axes.flat, groups):
-        best = convergence(rs, "best_fitness")
-        mean = convergence(rs, "mean_fitness")
+    for ax, (title, best, mean) in zip(axes.flat, panels):
         gens = range(1, len(best) + 1)
         ax.plot(gens, mean, color="tab:gray", linewidth=1, label="mean")
         ax.plot(gens, best, color="tab:blue", linewidth=1.5, label="best")
-        ax.set_title(f"{row.instance} ({enc}), {len(rs)} seeds", fontsize=9)
+        ax.set_title(title, fontsize=9)
         ax.set_xlabel("generation", fontsize=8)
         ax.set_ylabel("fitness (median)", fontsize=8)
         ax.set_yscale("symlog", linthresh=1.0)
         ax.tick_params(labelsize=7)
         ax.legend(fontsize=7)
-    for ax in list(axes.flat)[len(groups) :]:
+    for ax in list(axes.flat)[len(panels) :]:
         ax.set_visible(False)
     fig.tight_layout()
-    fig.savefig(out / "convergence.png", dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
