@@ -57,7 +57,7 @@ from __future__ import annotations
 import heapq
 from array import array
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -172,22 +172,36 @@ class LocalSearch:
         # a Python operator without a candidates hook tries the same instantiations in every
         # state (from each type's first object, at most PROBE_CAP): listed once
         self._fixed: dict[int, list[tuple[int, ...]]] = {
-            code: list(self._candidates(binding))
+            code: self._listed(binding)
             for code, binding, _ in self._ops
             if binding is None or (binding.generator is None and binding.hook is None)
         }
 
     # -- the search ---------------------------------------------------------------------------
-    def _candidates(self, binding: Binding | None, code: int | None = None) -> Iterable[tuple[int, ...]]:
-        """The instantiations of an operator to try in the world's state (operator ``code``'s
-        fixed list, when it has one)."""
-        fixed = self._fixed.get(code) if code is not None else None
-        if fixed is not None:
-            return fixed
+    def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
+        """The instantiations of an operator to try in the world's state."""
         if binding is None:
-            return ((),)
+            return [()]
         start = tuple(lo for lo, _ in binding.ranges)
         return list(binding.candidates(self.world, start, fast=True, limit=PROBE_CAP))
+
+    def _applied(self, facts: bytes, cost: float, sizes: dict[int, int]) -> Iterator[Step]:
+        """Each action applicable in state ``facts`` (after a plan costing ``cost``), in the
+        operators' order (each operator's in the binding order); while the caller holds one, the
+        world is in the state it leads to. ``sizes`` gets each operator's number of them."""
+        world = self.world
+        for code, binding, body in self._ops:
+            world.reset(facts, cost)
+            fixed = self._fixed.get(code)
+            applied = 0
+            for objects in fixed if fixed is not None else self._listed(binding):
+                if body(world, *objects) is True:
+                    applied += 1
+                    yield code, objects
+                    world.reset(facts, cost)
+                elif world.changes:  # broke the contract: the simulator reports it, not this search
+                    world.reset(facts, cost)
+            sizes[code] = applied
 
     def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float, int]]:
         """The actions applicable in state ``facts`` (after a plan costing ``cost``), each with the
@@ -206,16 +220,8 @@ class LocalSearch:
         world = self.world
         out: list[tuple[Step, bytes, float, int]] = []
         sizes: dict[int, int] = {}
-        for code, binding, body in self._ops:
-            world.reset(facts, cost)
-            first = len(out)
-            for objects in self._candidates(binding, code):
-                if body(world, *objects) is True:
-                    out.append(((code, objects), bytes(world.facts), world.cost, len(out)))
-                    world.reset(facts, cost)
-                elif world.changes:  # broke the contract: the simulator reports it, not this search
-                    world.reset(facts, cost)
-            sizes[code] = len(out) - first
+        for step in self._applied(facts, cost, sizes):
+            out.append((step, bytes(world.facts), world.cost, len(out)))
         out.sort(key=lambda x: sizes[x[0][0]])  # stable: ties keep the operators' order
         return out
 
@@ -267,30 +273,23 @@ class LocalSearch:
             for step, _, _, h, ok, helps, _ in self._children(facts, cost, seen, goal):
                 yield step, h, (tie(world)[0] if tie is not None and h != WORST else 0.0), ok, helps
             return
+        # the goal count is a Python domain's fitness (no relaxed tie-break, no helpful actions)
+        # or the search's own goal (then best_first gives no tie-break either)
+        assert tie is None
         evaluate = fit.evaluate
-        out: list[tuple[Step, int, float, float, bool]] = []
+        out: list[tuple[Step, int, float, bool]] = []
         sizes: dict[int, int] = {}
         now = world.facts  # the one buffer reset() and the operators write
-        for code, binding, body in self._ops:
-            world.reset(facts, cost)
-            applied = 0
-            for objects in self._candidates(binding, code):
-                if body(world, *objects) is True:
-                    applied += 1
-                    key = _key(now)
-                    if key not in seen:
-                        h, ok = evaluate(world)
-                        t = tie(world)[0] if tie is not None and h != WORST else 0.0
-                        out.append(((code, objects), key, h, t, ok))
-                    world.reset(facts, cost)
-                elif world.changes:  # broke the contract: the simulator reports it, not this search
-                    world.reset(facts, cost)
-            sizes[code] = applied
+        for step in self._applied(facts, cost, sizes):
+            key = _key(now)
+            if key not in seen:
+                h, ok = evaluate(world)
+                out.append((step, key, h, ok))
         out.sort(key=lambda x: sizes[x[0][0]])  # stable: ties keep the operators' order
-        for step, key, h, t, ok in out:
+        for step, key, h, ok in out:
             if key not in seen:  # else a sibling's state
                 seen.add(key)
-                yield step, h, t, ok, True
+                yield step, h, 0.0, ok, True
 
     def climb(
         self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
