@@ -201,6 +201,82 @@ def test_compiled_schemas_behave_as_the_interpreter_on_deliver(deliver_files):
         _random_walk(task, seed, 60)
 
 
+PRUNE = """\
+(define (domain prune)
+  (:requirements :adl :typing :action-costs)
+  (:types a b c)
+  (:predicates (on) (q ?y - b) (r ?x - a ?z - c) (s ?y - b ?z - c) (mark ?x - a ?y - b ?z - c))
+  (:functions (total-cost) - number)
+  (:action go
+    :parameters (?w - b)
+    :precondition ()
+    :effect (forall (?x - a ?y - b ?z - c)
+              (when (and (on) (q ?y) (r ?x ?z) (not (= ?y ?w)) (exists (?v - c) (s ?y ?v)))
+                    (and (mark ?x ?y ?z) (not (r ?x ?z)) (increase (total-cost) 1)))))
+  (:action switch :parameters () :precondition () :effect (when (on) (not (on))))
+  (:action switch-on :parameters () :precondition () :effect (on))
+  (:action set-q :parameters (?y - b) :precondition () :effect (q ?y))
+  (:action clear-q :parameters (?y - b) :precondition () :effect (not (q ?y)))
+  (:action set-r :parameters (?x - a ?z - c) :precondition () :effect (r ?x ?z))
+  (:action set-s :parameters (?y - b ?z - c) :precondition () :effect (s ?y ?z))
+  (:action clear-s :parameters (?y - b ?z - c) :precondition () :effect (not (s ?y ?z))))
+"""
+
+PRUNE_PROBLEM = """\
+(define (problem prune-1) (:domain prune)
+  (:objects a1 a2 a3 - a b1 b2 b3 - b c1 c2 c3 c4 - c)
+  (:init (= (total-cost) 0))
+  (:goal (on)))
+"""
+
+
+class _Counted(ReferenceWorld):
+    """A reference world that counts the facts it is asked about."""
+
+    __slots__ = ("looked",)
+
+    def __init__(self, task) -> None:
+        super().__init__(task)
+        self.looked = 0
+
+    def is_fact(self, predicate, *args: int) -> bool:
+        self.looked += 1
+        return super().is_fact(predicate, *args)
+
+
+def test_the_interpreter_prunes_forall_bindings_without_changing_any_step(tmp_path, monkeypatch):
+    """A conditional forall is walked by its when's conjuncts, one variable at a time: the same
+    successors and costs as the plain walk over every binding (and the compiled body), on random
+    walks, with fewer facts looked up."""
+    from sinergy.compile import interpret
+
+    (tmp_path / "prune.pddl").write_text(PRUNE)
+    (tmp_path / "prune-1.pddl").write_text(PRUNE_PROBLEM)
+    task = deliver_task((tmp_path / "prune.pddl", tmp_path / "prune-1.pddl"), infer_types=False)
+    for seed in range(10):
+        _random_walk(task, seed, 150)  # pruned interpreter = compiled body
+
+    def walk(seed: int, bodies: dict) -> tuple[list, int]:
+        rng = random.Random(seed)
+        world = _Counted(task)
+        trace = []
+        for _ in range(150):
+            op = rng.choice(task.operators)
+            args = [rng.choice(task.objects(t)) for t in op.params]
+            trace.append((bodies[op.name](world, *args), sorted(world.facts), world.cost))
+        return trace, world.looked
+
+    def bodies() -> dict:
+        return {s.name: Interpreted(task.domain, s.body.schema) for s in task.operators}
+
+    pruned = [walk(seed, bodies()) for seed in range(10)]
+    monkeypatch.setattr(interpret, "_levels", lambda e: None)  # every binding, as itertools.product gives
+    plain = [walk(seed, bodies()) for seed in range(10)]
+    assert [t for t, _ in pruned] == [t for t, _ in plain]
+    assert sum(w[-1][2] for w, _ in pruned) > 0  # some walks paid for marks: the when did fire
+    assert sum(n for _, n in pruned) < sum(n for _, n in plain) / 2
+
+
 def test_compiled_bodies_are_generated_code_without_ground_actions(deliver_files):
     task = deliver_task(deliver_files)
     source = task.body(task.domain.operators["drive"]).__doc__

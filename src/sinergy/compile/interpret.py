@@ -23,6 +23,7 @@ from ..model.formulas import (
     Truth,
     Variables,
     Visitor,
+    free_variables,
     relevant_variables,
 )
 from ..model.language import Domain, World
@@ -46,6 +47,8 @@ class Interpreted:
         self.schema = schema
         self.variables = tuple(v for v, _ in schema.params)
         self.types = tuple(members(domain, t) for _, t in schema.params)
+        self.costly = _has_cost(schema.effects)
+        self._levels: dict[int, tuple[EffectForAll, list[list[Formula]] | None]] = {}
 
     def __call__(self, world: World, *objects: int) -> bool:
         env = self._env(world, objects)
@@ -89,6 +92,39 @@ class Interpreted:
         for combo in itertools.product(*domains):
             yield {**env, **dict(zip(names, combo))}
 
+    def _guarded(self, world: World, e: EffectForAll, env: dict[str, int]) -> Iterator[dict[str, int]]:
+        """The bindings of ``e``'s variables under which its effects may apply.
+
+        When ``e``'s body is one ``when``, a binding that falsifies a conjunct of its condition
+        changes nothing, so each conjunct is tested as soon as the variables it mentions are
+        bound, and a partial binding that falsifies it is not extended: on ``(forall (?o ?old)
+        (when (and (in ?o ?b) (at ?o ?old)) ...))`` the locations are tried only for the objects
+        in the briefcase. The bindings left are the plain ones minus those pruned; the condition
+        is still decided whole on each.
+        """
+        hit = self._levels.get(id(e))
+        if hit is None or hit[0] is not e:
+            hit = self._levels[id(e)] = (e, _levels(e))
+        levels = hit[1]
+        if levels is None:
+            yield from self._bindings(world, e.variables, env)
+            return
+        truth = _Truth(self, world)
+        domains = [self._domain_of(world, t) for _, t in e.variables]
+        names = [v for v, _ in e.variables]
+        last = len(names)
+
+        def extend(i: int, b: dict[str, int]) -> Iterator[dict[str, int]]:
+            if not all(truth.visit(c, b) for c in levels[i]):
+                return
+            if i == last:
+                yield b
+                return
+            for o in domains[i]:
+                yield from extend(i + 1, {**b, names[i]: o})
+
+        yield from extend(0, dict(env))
+
     def holds(self, world: World, f: Formula, env: dict[str, int]) -> bool:
         """Whether ``f`` holds in ``world`` with the variables of ``env``."""
         truth = _Truth(self, world)
@@ -112,12 +148,14 @@ class Interpreted:
                 case When(condition, inner):
                     if self.holds(world, condition, env):
                         self._collect(world, inner, env, deletes, adds)
-                case EffectForAll(variables, inner):
-                    for b in self._bindings(world, variables, env):
+                case EffectForAll(_, inner):
+                    for b in self._guarded(world, e, env):
                         self._collect(world, inner, b, deletes, adds)
 
     def cost(self, world: World, items: Sequence[Effect], env: dict[str, int]) -> float | None:
         """The step's cost (0 without ``total-cost`` effects); None when a cost term is undefined."""
+        if not self.costly:
+            return 0.0
         total = 0.0
         for e in items:
             if isinstance(e, Cost):
@@ -131,7 +169,7 @@ class Interpreted:
                     return None
                 total += inner
             elif isinstance(e, EffectForAll):
-                for b in self._bindings(world, e.variables, env):
+                for b in self._guarded(world, e, env):
                     inner = self.cost(world, e.effects, b)
                     if inner is None:
                         return None
@@ -171,6 +209,29 @@ class Interpreted:
 
     def _why(self, world: World, f: Formula, env: dict[str, int]) -> str | None:
         return _Why(self, world).explain(f, env)
+
+
+def _has_cost(items: Sequence[Effect]) -> bool:
+    return any(isinstance(e, Cost) or (isinstance(e, When | EffectForAll) and _has_cost(e.effects)) for e in items)
+
+
+def _conjuncts(f: Formula) -> list[Formula]:
+    return [c for p in f.parts for c in _conjuncts(p)] if isinstance(f, And) else [f]
+
+
+def _levels(e: EffectForAll) -> list[list[Formula]] | None:
+    """For :meth:`Interpreted._guarded`: per number ``i`` of ``e``'s variables bound (in their
+    order), the conjuncts of its ``when``'s condition that become decidable with the ``i``-th;
+    None when there is nothing to prune by (the body is not one ``when``, or a variable's name is
+    written twice, so that a later one rebinds it)."""
+    names = [v for v, _ in e.variables]
+    if len(e.effects) != 1 or not isinstance(e.effects[0], When) or len(set(names)) != len(names):
+        return None
+    levels: list[list[Formula]] = [[] for _ in range(len(names) + 1)]
+    for c in _conjuncts(e.effects[0].condition):
+        free = free_variables(c)
+        levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(c)
+    return levels
 
 
 class _Truth(Truth[dict[str, int]]):
