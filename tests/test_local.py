@@ -290,7 +290,7 @@ def test_the_json_log_says_whether_local_search_ran_and_paper_turns_it_off(run_c
     data = json.loads(log.read_text())
     assert data["settings"]["local_search"] == Settings().local_search > 0
     assert data["settings"]["fitness"] == "auto"
-    assert set(data["local_search"]) == {"climbs", "improvements", "evaluations"}
+    assert set(data["local_search"]) == {"climbs", "improvements", "evaluations", "goal_count_alone"}
     code, out, _ = run_cli(
         "solve", domain, problem, "--paper", "--generations", "2", "--json", str(log), "--no-progress"
     )
@@ -345,7 +345,7 @@ def test_children_evaluated_in_place_are_those_copied_and_evaluated_one_by_one(f
         seen_a, seen_b = set(), set()
         # a state seen before (the parent's) is left out by both
         copied = [(s, h, ok) for s, _, _, h, ok, _, _ in local._children(facts, cost, seen_a, goal)]
-        in_place = [(s, h, ok) for s, h, _, ok, _ in local._evaluated(facts, cost, seen_b, goal, None)]
+        in_place = [(s, h, ok) for s, h, _, ok, _, _ in local._evaluated(facts, cost, seen_b, goal, None)]
         assert in_place == copied and len(copied) > 1
         assert seen_a == seen_b
         # with the first half of the children seen already, both leave out the same ones

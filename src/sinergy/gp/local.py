@@ -77,6 +77,7 @@ __all__ = [
     "BEST_FIRST",
     "CLIMB_WIDEN",
     "COUNTED",
+    "LEAD",
     "MAX_STATES",
     "PROBE_CAP",
     "WIDEN",
@@ -110,6 +111,11 @@ COUNTED = 16
 """Under a relaxed-plan fitness, the best-first search by the goal count that comes first may
 evaluate this many times the best-first budget (its states cost about a twentieth of h_FF's on
 bp-adl; on assembly, whose successors cost more, about as much)."""
+
+LEAD = 1
+"""Under a relaxed-plan fitness, after this many improvements in a row in which the goal count's
+search found a way kept and h_FF's own best-first search did no better, the goal count's search
+runs alone (no h_FF hill-climb or search) until it finds nothing."""
 
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
@@ -150,6 +156,10 @@ class LocalSearch:
         self.exact: Fitness = relaxed.exact if relaxed is not None else self.goal
         task = encoding.task
         self.enabled = encoding.turns is None
+        # improve()s in a row in which the goal count's way was kept and h_FF's search did no better
+        # (under a relaxed-plan fitness); from LEAD on, the goal count's search runs alone
+        self.led = 0
+        self.alone = 0  # improve()s in which it did
         self.widened = 1  # the factor the budgets have been widened by (WIDEN at most; CLIMB_WIDEN for hill-climbing)
         # one entry per operator code that writes an action: (code, binding or None, body)
         self._ops: list[tuple[int, Binding | None, Callable[..., object]]] = []
@@ -255,10 +265,11 @@ class LocalSearch:
         seen: set[int],
         goal: Fitness | None,
         tie: Callable[..., tuple[float, bool]] | None,
-    ) -> Iterator[tuple[Step, float, float, bool, bool]]:
+    ) -> Iterator[tuple[Step, float, float, bool, bool, int]]:
         """The children of state ``facts`` not in ``seen`` (hashes; they are added), each
         evaluated, in the order of :meth:`successors`: (action, fitness, tie-break, every goal
-        holds, reached by a helpful action), for a search that evaluates every child of a node
+        holds, reached by a helpful action, the number of actions of its operator applicable in
+        ``facts`` — 0 under a relaxed estimate), for a search that evaluates every child of a node
         (:meth:`best_first`; one that stops at the first better child takes :meth:`_children`).
 
         By the goal count (the exact goals, a Python domain's fitness) a child is evaluated where
@@ -271,7 +282,7 @@ class LocalSearch:
         fit = goal or self.goal
         if not isinstance(fit, GoalEvaluator):
             for step, _, _, h, ok, helps, _ in self._children(facts, cost, seen, goal):
-                yield step, h, (tie(world)[0] if tie is not None and h != WORST else 0.0), ok, helps
+                yield step, h, (tie(world)[0] if tie is not None and h != WORST else 0.0), ok, helps, 0
             return
         # the goal count is a Python domain's fitness (no relaxed tie-break, no helpful actions)
         # or the search's own goal (then best_first gives no tie-break either)
@@ -289,7 +300,7 @@ class LocalSearch:
         for step, key, h, ok in out:
             if key not in seen:  # else a sibling's state
                 seen.add(key)
-                yield step, h, 0.0, ok, True
+                yield step, h, 0.0, ok, True, sizes[step[0]]
 
     def climb(
         self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
@@ -358,9 +369,18 @@ class LocalSearch:
         goal: Fitness | None = None,
     ) -> Climb:
         """Greedy best-first search from ``facts`` (lowest fitness first, then fewest open goals,
-        the children of helpful actions first, then in the order evaluated), which does not
+        the children of helpful actions first, then — by the goal count — those whose operator had
+        the fewest applicable actions in their parent, then in the order evaluated), which does not
         commit to a state as hill-climbing does: the way to the best state it evaluates (every
         goal holding, or ``budget`` states, or ``out_of_time()``, ends it).
+
+        The operators' counts break the goal count's ties across the open list as
+        :meth:`successors` orders one node's children: where every briefcase carries delivered
+        objects, so that any move undoes a goal, the way on starts with a take-out (one of a few)
+        rather than one of 500 moves. From the initial state of 100 objects and 5 briefcases over
+        100 locations it solves in 1.2 million states (bp-adl; 1.3 million in the Python
+        domain), where the order evaluated alone needed 3.0 million (Python: 3 goals open after
+        3 million); on 30 and 50 objects it needs 0.75-1.3 times as many states.
 
         The open list keeps no states: a node is its parent and the action to it, and the state
         of the node expanded is rebuilt by running its actions from ``facts`` (one replay per
@@ -387,16 +407,16 @@ class LocalSearch:
                 node = parents[node]
             return out[::-1]
 
-        frontier: list[tuple[float, float, bool, int]] = [(fitness, ties, False, 0)]
+        frontier: list[tuple[float, float, bool, int, int]] = [(fitness, ties, False, 0, 0)]
         seen = {_key(facts)}
         best, best_tie, best_node, solved = fitness, ties, 0, False
         spent = 0
         while frontier and spent < budget and not solved:
             if out_of_time is not None and out_of_time():
                 break
-            node = heapq.heappop(frontier)[3]
+            node = heapq.heappop(frontier)[4]
             self._at(facts, cost, way(node))
-            for step, h, t, ok, helps in self._evaluated(bytes(world.facts), world.cost, seen, goal, tie):
+            for step, h, t, ok, helps, rank in self._evaluated(bytes(world.facts), world.cost, seen, goal, tie):
                 spent += 1
                 if h == WORST:
                     continue
@@ -411,7 +431,7 @@ class LocalSearch:
                     best, best_tie, best_node, solved = h, t, child, ok
                     if ok:
                         break
-                heapq.heappush(frontier, (h, t, not helps, child))
+                heapq.heappush(frontier, (h, t, not helps, rank, child))
                 if spent >= budget:
                     break
         found = way(best_node)
@@ -481,48 +501,83 @@ class LocalSearch:
             return None, None
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
+        wide = BEST_FIRST * budget * self.widened
+        searched = False  # whether the goal count's search has run from this start
+        if self.tie is not None and self.led >= LEAD:
+            # the goal count has led: its search runs alone while it keeps finding a way no worse
+            # by the fitness (bp-adl, 100 objects and 5 briefcases over 100 locations: h_FF's
+            # hill-climbs and best-first searches took 70 s of 120 and found less)
+            counted = self._by_count(facts, cost, fitness, COUNTED * wide, out_of_time)
+            used += counted.evaluations
+            if counted.steps:
+                self.alone += 1
+                if not counted.solved and self.widened < WIDEN:
+                    self.widened *= 2
+                return self._found(program, plan, kept, replace(counted, evaluations=used), max_size)
+            self.led = 0  # it found nothing: h_FF's searches again from the same start (not this one)
+            searched = True
         climb = self.climb(facts, cost, fitness, budget * min(self.widened, CLIMB_WIDEN), out_of_time)
         used += climb.evaluations
         if not climb.solved:
-            wide = BEST_FIRST * budget * self.widened
             found = climb
-            if self.tie is not None:
+            counted = None
+            if self.tie is not None and not searched:
                 # under a relaxed-plan fitness, first a best-first search by the goal count, whose
                 # states cost a twentieth of h_FF's: where the relaxation is blind (a delivered
                 # object in a briefcase that moves on is not lost to it) the goal count leads
                 # (bp-adl, 30 objects and 5 briefcases over 30 locations: 91,854 states, 3 s, from
                 # the initial state; 363,271 states and 224 s by h_FF)
-                counted = self.best_first(
-                    facts, cost, self.exact.evaluate(self._at(facts, cost))[0], COUNTED * wide, out_of_time, self.exact
-                )
+                counted = self._by_count(facts, cost, found.fitness, COUNTED * wide, out_of_time)
                 used += counted.evaluations
-                if counted.solved:
+                if counted.solved or counted.steps:
                     found = counted
-                elif counted.steps:
-                    h = self.goal.evaluate(self._at(facts, cost, counted.steps))[0]
-                    used += 1
-                    if h <= found.fitness:
-                        found = replace(counted, fitness=h)
             if not found.solved:
                 # hill-climbing stopped short (a dead end, or a plateau wider than its budget, as
                 # in sokoban): a best-first search from the same start, with BEST_FIRST times its
                 # budget, keeps every way open (sokoban p01-p03 solved from the initial state,
                 # where hill-climbing alone solved none)
+                ahead = found is counted
                 wider = self.best_first(facts, cost, fitness, wide, out_of_time)
                 used += wider.evaluations
                 if wider.solved or (wider.steps and wider.fitness <= found.fitness):
                     found = wider
+                if counted is not None:
+                    # the goal count leads when its way was kept and h_FF's own search did no better
+                    better = wider.solved or (wider.steps and wider.fitness < counted.fitness)
+                    self.led = self.led + 1 if ahead and not better else 0
             if not found.solved and climb.exhausted and self.widened < WIDEN:
                 # no search found the goal, and the hill-climb ran out of budget on a plateau
                 # (five briefcases over 30 locations: three steps to the next delivery, 150
                 # moves each): the later climbs search twice as wide
                 self.widened *= 2
             climb = found
-        climb = replace(climb, evaluations=used)
+        return self._found(program, plan, kept, replace(climb, evaluations=used), max_size)
+
+    def _found(
+        self, program: Sequence[int], plan: Sequence[Step], kept: int, climb: Climb, max_size: int
+    ) -> tuple[list[int] | None, Climb]:
+        """:meth:`improve`'s answer for ``climb`` from ``plan``'s ``kept`` first steps."""
         if not climb.steps:
             return None, climb
         whole = kept == len(plan)
         return self.written(program if whole else None, plan[:kept], climb, max_size), climb
+
+    def _by_count(
+        self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None
+    ) -> Climb:
+        """Under a relaxed-plan fitness, the best-first search by the goal count from ``facts``:
+        its way, with the fitness where it ends, if it solves or ends no worse than ``fitness``;
+        else no way (its evaluations counted, the relaxed estimate of its end among them)."""
+        counted = self.best_first(
+            facts, cost, self.exact.evaluate(self._at(facts, cost))[0], budget, out_of_time, self.exact
+        )
+        if counted.solved or not counted.steps:
+            return counted
+        h = self.goal.evaluate(self._at(facts, cost, counted.steps))[0]
+        spent = counted.evaluations + 1
+        if h <= fitness:
+            return replace(counted, fitness=h, evaluations=spent)
+        return replace(counted, steps=[], rounds=(), fitness=fitness, evaluations=spent)
 
     def shorten(self, program: Sequence[int]) -> list[int] | None:
         """A solved program's plan with redundant actions removed (:func:`eliminate`), written

@@ -586,6 +586,7 @@ class Run:
             "climbed": (self._climbed, len(self._climbed)),
             "rng": self.rng.getstate(),
             "widened": self.local.widened if self.local is not None else 1,
+            "led": (self.local.led, self.local.alone) if self.local is not None else (0, 0),
             "growth": self.growth.state() if self.growth is not None else None,
             "elapsed": time.perf_counter() - self._start,
         }
@@ -631,6 +632,7 @@ class Run:
         self.rng.setstate(state["rng"])
         if self.local is not None:
             self.local.widened = state["widened"]
+            self.local.led, self.local.alone = state.get("led", (0, 0))
         if self.growth is not None and state["growth"] is not None:
             self.growth.restore(state["growth"])
         now = time.perf_counter()
@@ -673,4 +675,5 @@ class Run:
             "climbs": self.local_climbs,
             "improvements": self.local_improvements,
             "evaluations": self.local_evaluations,
+            "goal_count_alone": self.local.alone,
         }
