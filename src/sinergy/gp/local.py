@@ -507,20 +507,20 @@ class LocalSearch:
             # the goal count has led: its search runs alone while it keeps finding a way no worse
             # by the fitness (bp-adl, 100 objects and 5 briefcases over 100 locations: h_FF's
             # hill-climbs and best-first searches took 70 s of 120 and found less)
-            counted = self._by_count(facts, cost, fitness, COUNTED * wide, out_of_time)
-            used += counted.evaluations
-            if counted.steps:
+            lone = self._by_count(facts, cost, fitness, COUNTED * wide, out_of_time)
+            used += lone.evaluations
+            if lone.steps:
                 self.alone += 1
-                if not counted.solved and self.widened < WIDEN:
+                if not lone.solved and self.widened < WIDEN:
                     self.widened *= 2
-                return self._found(program, plan, kept, replace(counted, evaluations=used), max_size)
+                return self._found(program, plan, kept, replace(lone, evaluations=used), max_size)
             self.led = 0  # it found nothing: h_FF's searches again from the same start (not this one)
             searched = True
         climb = self.climb(facts, cost, fitness, budget * min(self.widened, CLIMB_WIDEN), out_of_time)
         used += climb.evaluations
         if not climb.solved:
             found = climb
-            counted = None
+            counted: Climb | None = None
             if self.tie is not None and not searched:
                 # under a relaxed-plan fitness, first a best-first search by the goal count, whose
                 # states cost a twentieth of h_FF's: where the relaxation is blind (a delivered
