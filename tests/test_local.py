@@ -3,6 +3,7 @@ written back into the program; redundant-action elimination; the settings that t
 
 from __future__ import annotations
 
+import heapq
 import json
 import random
 from pathlib import Path
@@ -13,9 +14,9 @@ from sinergy.check.reference import ReferenceSimulator
 from sinergy.check.validate import validate_plan
 from sinergy.compile import compile_task
 from sinergy.gp.encoding import Encoding
-from sinergy.gp.fitness import GoalEvaluator
+from sinergy.gp.fitness import WORST, GoalEvaluator
 from sinergy.gp.heuristics import HeuristicEvaluator
-from sinergy.gp.local import BEST_FIRST, CLIMB_WIDEN, COUNTED, WIDEN, Climb, LocalSearch, eliminate
+from sinergy.gp.local import BEST_FIRST, CLIMB_WIDEN, COUNTED, LEAD, WIDEN, Climb, LocalSearch, eliminate
 from sinergy.gp.programs import random_program
 from sinergy.gp.run import Run
 from sinergy.gp.settings import Settings
@@ -196,6 +197,19 @@ def test_under_h_ff_the_goal_count_searches_first_and_every_search_is_counted(mo
     assert [c for c, _ in calls] == ["goals", "fitness"]
     assert climb is not None and climb.steps == part and climb.fitness == h_part  # h_FF's, not the count's
     assert climb.evaluations == 1 + 7 + 20 + 1 + 30  # the end of the goal count's way evaluated by h_FF
+    # the goal count's way was kept and h_FF's search did no better: from now on it searches alone
+    assert local.led == LEAD == 1 and local.widened == 2
+    calls = _stub(local, monkeypatch, {"goals": Climb(part, 5.0, False, 20), "fitness": Climb([], 99.0, False, 30)})
+    monkeypatch.setattr(local, "climb", lambda *a, **k: pytest.fail("no hill-climb while the goal count leads"))
+    found, climb = local.improve(program, budget=7, max_size=10_000)
+    assert calls == [("goals", COUNTED * BEST_FIRST * 7 * 2)]
+    assert climb is not None and climb.steps == part and climb.evaluations == 1 + 20 + 1
+    assert found is not None and local.alone == 1 and local.widened == 4
+    # when it finds nothing, h_FF's hill-climb and search run again from the same start, not it
+    calls = _stub(local, monkeypatch, {"goals": Climb([], 5.0, False, 20), "fitness": Climb([], 99.0, False, 30)})
+    found, climb = local.improve(program, budget=7, max_size=10_000)
+    assert calls == [("goals", COUNTED * BEST_FIRST * 7 * 4), ("fitness", BEST_FIRST * 7 * 4)]
+    assert found is None and local.led == 0 and local.alone == 1
     # under the goal count itself (a Python domain's fitness) there is no second search
     plain = search_on(enc, "goals")
     calls = _stub(plain, monkeypatch, {"goals": solution, "fitness": Climb([], 9.0, False, 11)})
@@ -377,3 +391,83 @@ def test_the_one_call_goal_count_is_the_general_one():
             assert evaluator.evaluate(world) == evaluator._evaluate(world)
             values.add(evaluator.evaluate(world))
     assert {(float(m), m == 0) for m in range(len(fids) + 1)} <= values
+
+
+def _reference_best_first(local, facts, cost, budget, goal):
+    """Greedy best-first search as documented, on copies of the states: lowest goal count first,
+    then the child whose operator had the fewest applicable actions in its parent, then the one
+    evaluated first; states seen before are left out."""
+    world = local.world
+    world.reset(facts, cost)
+    h0 = goal.evaluate(world)[0]
+    nodes = [(facts, cost, [])]
+    frontier = [(h0, 0, 0)]
+    seen = {facts}
+    best, best_node, spent = h0, 0, 0
+    while frontier and spent < budget:
+        state, c, way = nodes[heapq.heappop(frontier)[2]]
+        children = local.successors(state, c)
+        sizes = {}
+        for (code, _), *_ in children:
+            sizes[code] = sizes.get(code, 0) + 1
+        for step, child, child_cost, _ in children:
+            if child in seen:
+                continue
+            seen.add(child)
+            world.reset(child, child_cost)
+            h, ok = goal.evaluate(world)
+            spent += 1
+            if h == WORST:
+                continue
+            nodes.append((child, child_cost, [*way, step]))
+            if ok or h < best:
+                best, best_node = h, len(nodes) - 1
+                if ok:
+                    return nodes[best_node][2], best, spent
+            heapq.heappush(frontier, (h, sizes[step[0]], len(nodes) - 1))
+            if spent >= budget:
+                break
+    return nodes[best_node][2], best, spent
+
+
+@pytest.mark.parametrize("case", ["python", "pddl"])
+def test_the_goal_counts_best_first_search_breaks_ties_by_the_rarest_operator(case):
+    """The search by the goal count is the plain greedy best-first search whose ties go to the
+    child of the operator with the fewest applicable actions in its parent (the take-out that
+    frees a briefcase before one of many moves): the same way, end and states evaluated as the
+    reference on copies of the states, from the initial state and from states along a walk."""
+    if case == "python":
+        loaded = load("briefcase", "BP-7")
+    else:
+        loaded = load(str(shared_path("paper/domains/bp-adl.pddl")), str(shared_path("paper/bp-adl/bp-6.pddl")))
+    enc = loaded.encoding
+    local = LocalSearch(enc, Simulator(enc, fitness="goals" if case == "python" else "hff"))
+    goal = local.exact
+    orders = set()
+    for facts, cost in _walk(local, 6, random.Random(5))[::2]:
+        for budget in (300, 3000):
+            local.world.reset(facts, cost)
+            h0 = goal.evaluate(local.world)[0]
+            found = local.best_first(facts, cost, h0, budget, goal=goal)
+            way, end, spent = _reference_best_first(local, facts, cost, budget, goal)
+            assert (found.steps, found.fitness, found.evaluations) == (way, end, spent)
+            orders.add(tuple(way))
+    assert len(orders) > 2
+
+
+def test_a_checkpointed_run_remembers_that_the_goal_count_leads():
+    """What the local search learnt (its widening, whether the goal count leads and how often
+    it searched alone) is part of a run's state, so a resumed run searches as the whole one."""
+    loaded = load(str(shared_path("paper/domains/bp-adl.pddl")), str(shared_path("paper/bp-adl/bp-4.pddl")))
+    run = Run(loaded.encoding, Settings(seed=1, population=20, generations=1))
+    run.marking = True
+    run.run()
+    assert run.local is not None
+    run.local.led, run.local.alone, run.local.widened = 1, 3, 4
+    run._marked()
+    state = run.state()
+    again = Run(loaded.encoding, Settings(seed=1, population=20, generations=1))
+    again.restore(state)
+    assert again.local is not None
+    assert (again.local.led, again.local.alone, again.local.widened) == (1, 3, 4)
+    assert again.local_stats()["goal_count_alone"] == 3
