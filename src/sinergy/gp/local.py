@@ -18,7 +18,11 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
   that is at least as good; under a relaxed-plan fitness a best-first search by the goal count
   comes first, with :data:`COUNTED` times that budget, and its way is kept if it solves or ends
   no worse by the fitness (bp-adl, 30 objects and 5 briefcases over 30 locations, seeds 0-2:
-  solved in 11-13 s, where h_FF alone solved 1 of 3 in 120 s);
+  solved in 11-13 s, where h_FF alone solved 1 of 3 in 120 s); once its way has been kept and
+  h_FF's own search did no better (:data:`LEAD` times in a row), it runs alone, without h_FF's
+  hill-climb and search, until it finds nothing (bp-adl, 100 objects and 5 briefcases over 100
+  locations: those took 70 s of 120 and found less); its ties go to the child of the operator
+  with the fewest applicable actions in its parent (:meth:`LocalSearch.best_first`);
 * when a climb ends short of the goal with its last search out of budget on a plateau, and
   neither best-first search finds the goal, the run's later climbs get twice the budget, up to
   :data:`WIDEN` times: five briefcases over 30 locations need three steps of 150 moves each to
