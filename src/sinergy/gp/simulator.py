@@ -350,7 +350,6 @@ class Simulator:
             turn += enc.turn_bound[c]
             calls.append((c, values))
             before = world.changes
-            text = enc.action_text(c, objects)
             op = enc.operators[c]
             body = self.task.body(op)
             binding = enc.rebinding[c]
@@ -360,10 +359,9 @@ class Simulator:
                     found = binding.rebind(world, body, objects, fast=True)
                     if found is not None:
                         objects, r = found, True
-                        text = enc.action_text(c, objects)
             except Exception as error:
                 where = f" ({op.source})" if op.source else ""
-                message = f"operator {text}{where} raised {type(error).__name__}: {error}"
+                message = f"operator {enc.action_text(c, objects)}{where} raised {type(error).__name__}: {error}"
                 return Trace(calls, steps, Evaluation(WORST, False, length, raised=True), message)
             stack.append(enc.node_value(c, values, objects))
             if r is True:
@@ -372,8 +370,8 @@ class Simulator:
             elif r is False:
                 if world.changes != before:
                     raise OperatorError(
-                        f"operator {text}{f' ({op.source})' if op.source else ''} changed the world but returned"
-                        " False; an operator whose preconditions fail must change nothing"
+                        f"operator {enc.action_text(c, objects)}{f' ({op.source})' if op.source else ''} changed the"
+                        " world but returned False; an operator whose preconditions fail must change nothing"
                     )
                 steps.append(TraceStep(c, objects, False))
             else:
