@@ -180,4 +180,3 @@ def test_the_json_log_records_plan_mutation_and_paper_turns_it_off(run_cli, tmp_
     assert json.loads(log.read_text())["settings"]["plan_mutation"] == 0.0
     code, _, err = run_cli("solve", "briefcase", "BP-1", "--plan-mutation", "2", "--generations", "2")
     assert code == 2 and "rates must be in [0, 1]" in err
-
