@@ -1,15 +1,14 @@
 """The search's switches side by side in one run: argument binding (sinergy.gp.binding) × fitness
-× local search (sinergy.gp.local) × goal-by-goal growth (sinergy.gp.growth) × plan-aware mutation
-(sinergy.gp.variation).
+× local search (sinergy.gp.local) × goal-by-goal growth (sinergy.gp.growth).
 
     python benchmarks/binding.py [--seeds 3] [--time-limit 20] [--jobs 2] [--cases NAME ...]
-        [--bindings paper applicable] [--local-search 0 500] [--growth 0 1] [--plan-mutation 0 1]
-        [--anytime] [--out benchmarks/results/binding]
+        [--bindings paper applicable] [--local-search 0 500] [--growth 0 1] [--anytime]
+        [--out benchmarks/results/binding]
 
 Per case (the paper's Python and PDDL instances, the README-style gripper of ``tests/data``, the
 30- and 50-object briefcase problems of ``shared/benchmarks/paper``) and configuration (binding ×
-fitness × local search budget × growth × plan mutation), ``--seeds`` runs of one island in one
-process each (``--jobs`` at a time), stopping at the first plan or at the time limit (``--anytime``: at the time limit,
+fitness × local search budget × growth), ``--seeds`` runs of one island in one process each (``--jobs``
+at a time), stopping at the first plan or at the time limit (``--anytime``: at the time limit,
 the run shortening its plan after the first), with the domain's recommended settings and no
 generation cap: solved runs, the median seconds to the first plan, its median length (with
 ``--anytime`` also the median length of the best plan at the time limit), and the evaluations
@@ -90,15 +89,14 @@ class Row:
     local: int = 0  # Settings.local_search
     growth: int = 0  # Settings.growth
     best_length: int | None = None  # --anytime: the best plan's length at the time limit
-    plan_mutation: float = 0.0  # Settings.plan_mutation
 
 
-Job = tuple[str, str, str, int, float, int, int, bool, float]
-"""case, binding, fitness, seed, time limit, local search budget, growth, anytime, plan mutation."""
+Job = tuple[str, str, str, int, float, int, int, bool]
+"""case, binding, fitness, seed, time limit, local search budget, growth, anytime."""
 
 
 def run(job: Job) -> Row:
-    case, binding, fitness, seed, limit, local, growth, anytime, planned = job
+    case, binding, fitness, seed, limit, local, growth, anytime = job
     domain, problem, encoding, _ = CASES[case]
     pddl = domain.endswith(".pddl")
     if pddl:
@@ -117,13 +115,12 @@ def run(job: Job) -> Row:
             islands=1,
             local_search=local,
             growth=growth,
-            plan_mutation=planned,
         )
         settings = replace(settings, generations=None)
         solution = solve(loaded.encoding, settings)
     except Exception as error:  # reported, not fatal to the sweep
         why = f"{type(error).__name__}: {error}"
-        return Row(case, binding, fitness, seed, False, 0.0, None, 0, 0.0, "", why, local, growth, None, planned)
+        return Row(case, binding, fitness, seed, False, 0.0, None, 0, 0.0, "", why, local, growth)
     r = solution.result
     verdict = ""
     if solution.confirmed and pddl:
@@ -145,7 +142,6 @@ def run(job: Job) -> Row:
         local=local,
         growth=growth,
         best_length=len(solution.plan) if solution.confirmed and anytime else None,
-        plan_mutation=planned,
     )
 
 
@@ -166,12 +162,7 @@ def _row(r: dict[str, str]) -> Row:
         int(r.get("local") or 0),
         int(r.get("growth") or 0),
         int(r["best_length"]) if r.get("best_length") not in (None, "", "None") else None,
-        float(r.get("plan_mutation") or 0.0),
     )
-
-
-def _what(r: Row) -> str:
-    return f"{r.case} {r.binding} {r.fitness} ls{r.local} g{r.growth} pm{r.plan_mutation:g} seed {r.seed}"
 
 
 def _median(xs: list[float], digits: int = 2) -> str:
@@ -190,22 +181,18 @@ def main() -> int:
     ap.add_argument("--local-search", nargs="+", type=int, default=[0], metavar="N", help="budgets (0: none)")
     ap.add_argument("--growth", nargs="+", type=int, default=[0], metavar="K", help="growth goals (0: none)")
     ap.add_argument(
-        "--plan-mutation", nargs="+", type=float, default=[0.0], metavar="P", help="plan-aware mutation shares"
-    )
-    ap.add_argument(
         "--anytime", action="store_true", help="run to the time limit, and report the best plan's length too"
     )
     ap.add_argument("--out", default="benchmarks/results/binding", metavar="DIR")
     ap.add_argument("--resume", action="store_true", help="keep the runs of DIR/runs.csv, run the others")
     args = ap.parse_args()
     jobs = [
-        (case, binding, fitness, seed, args.time_limit, local, growth, args.anytime, planned)
+        (case, binding, fitness, seed, args.time_limit, local, growth, args.anytime)
         for case in args.cases
         for fitness in CASES[case][3]
         for binding in args.bindings
         for local in args.local_search
         for growth in args.growth
-        for planned in args.plan_mutation
         for seed in range(args.seeds)
     ]
     out = Path(args.out)
@@ -217,10 +204,10 @@ def main() -> int:
     if resumed:  # the runs already made (of the cases asked for), as rows; only the others run
         with path.open() as f:
             rows = [_row(r) for r in csv.DictReader(f) if r["case"] in args.cases]
-        done = {(r.case, r.fitness, r.seed, r.local, r.growth, r.plan_mutation): r.binding for r in rows}
+        done = {(r.case, r.fitness, r.seed, r.local, r.growth): r.binding for r in rows}
 
         def finished(job: Job) -> bool:
-            binding = done.get((job[0], job[2], job[3], job[5], job[6], job[8]))
+            binding = done.get((job[0], job[2], job[3], job[5], job[6]))
             return binding is not None and job[1] in ("default", binding)
 
         jobs = [j for j in jobs if not finished(j)]
@@ -233,12 +220,12 @@ def main() -> int:
             writer.writerow(asdict(row))
             log.flush()
             state = "solved" if row.solved else ("ERROR " + row.error if row.error else "unsolved")
-            print(f"[{i}/{len(jobs)}] {_what(row)}: {state} {row.seconds:.2f} s {row.val}", file=sys.stderr, flush=True)
+            what = f"{row.case} {row.binding} {row.fitness} ls{row.local} g{row.growth} seed {row.seed}"
+            print(f"[{i}/{len(jobs)}] {what}: {state} {row.seconds:.2f} s {row.val}", file=sys.stderr, flush=True)
     lines = [
         f"`python benchmarks/binding.py --seeds {args.seeds} --time-limit {args.time_limit:g} --jobs {args.jobs}"
         f" --cases {' '.join(repr(c) if ' ' in c else c for c in args.cases)} --bindings {' '.join(args.bindings)}"
         f" --local-search {' '.join(map(str, args.local_search))} --growth {' '.join(map(str, args.growth))}"
-        f" --plan-mutation {' '.join(f'{p:g}' for p in args.plan_mutation)}"
         f"{' --anytime' if args.anytime else ''}`"
         f" — {len(jobs)} runs in {time.perf_counter() - start:.0f} s; one island per run, the domain's"
         " recommended settings, no generation cap, "
@@ -248,24 +235,21 @@ def main() -> int:
             else "each run stopped at its first plan."
         ),
         "",
-        "| case | fitness | binding | local search | growth | plan mutation | solved | median s to first plan"
-        " | median first length"
+        "| case | fitness | binding | local search | growth | solved | median s to first plan | median first length"
         + (" | median best length" if args.anytime else "")
         + (" | median evaluations (whole run)" if args.anytime else " | median evaluations")
         + " | median evals/s | VAL |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if args.anytime else ""),
+        "|---|---|---|---|---|---|---|---|---|---|---|" + ("---|" if args.anytime else ""),
     ]
-    groups: dict[tuple[str, str, str, int, int, float], list[Row]] = {}
+    groups: dict[tuple[str, str, str, int, int], list[Row]] = {}
     for row in rows:
-        key = (row.case, row.fitness, row.binding, row.local, row.growth, row.plan_mutation)
-        groups.setdefault(key, []).append(row)
-    for (case, fitness, binding, local, growth, planned), rs in groups.items():
+        groups.setdefault((row.case, row.fitness, row.binding, row.local, row.growth), []).append(row)
+    for (case, fitness, binding, local, growth), rs in groups.items():
         ok = [r for r in rs if r.solved]
         checked = [r for r in ok if r.val]
         val = f"{sum(r.val == 'valid' for r in checked)}/{len(checked)}" if checked else "–"
         lines.append(
-            f"| {case} | {fitness} | {binding} | {local or 'off'} | {growth or 'off'} | {planned or 'off'}"
-            f" | {len(ok)}/{len(rs)}"
+            f"| {case} | {fitness} | {binding} | {local or 'off'} | {growth or 'off'} | {len(ok)}/{len(rs)}"
             f" | {_median([r.seconds for r in ok])}"
             f" | {_median([float(r.length) for r in ok if r.length is not None], 0)}"
             + (
@@ -281,7 +265,7 @@ def main() -> int:
         lines += [
             "",
             "Errors:",
-            *(f"- {_what(r)}: {r.error}" for r in errors),
+            *(f"- {r.case} {r.binding} {r.fitness} ls{r.local} g{r.growth} seed {r.seed}: {r.error}" for r in errors),
         ]
     text = "\n".join(lines) + "\n"
     (out / f"{out.name}.md").write_text(text)

@@ -83,7 +83,6 @@ _GP_FLAGS = (
     "local_search",
     "growth",
     "backtrack",
-    "plan_mutation",
 )
 """GP settings a domain may recommend (``Domain.settings``); a flag given on the command line wins."""
 
@@ -109,7 +108,6 @@ PAPER = {
     "generations": 1000,
     "local_search": 0,
     "growth": 0,
-    "plan_mutation": 0.0,
     "fitness": "goals",
 }
 """``--paper``: the paper's GP set-up (with its encoding and binding: :func:`_paper_encoding`)."""
@@ -707,7 +705,6 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         "local_search": ("states each generation's hill-climb from the best program may evaluate, 0: none", int),
         "growth": ("goals a plan prefix must reach to be committed (programs start after it), 0: none", int),
         "backtrack": ("generations without improvement that re-open the last committed prefix", int),
-        "plan_mutation": ("share of mutations that prune dead code or insert an action applicable in the plan", float),
     }
     choices = {"selection": list(SELECTION), "fitness": list(FITNESS)}
     for name in names:

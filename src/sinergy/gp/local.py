@@ -217,11 +217,6 @@ class LocalSearch:
                     world.reset(facts, cost)
             sizes[code] = applied
 
-    def applicable(self, facts: bytes, cost: float) -> list[Step]:
-        """The actions applicable in state ``facts`` (after a plan costing ``cost``), in the
-        operators' order (each operator's in the binding order)."""
-        return list(self._applied(facts, cost, {}))
-
     def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float, int]]:
         """The actions applicable in state ``facts`` (after a plan costing ``cost``), each with the
         state it leads to and its place in the operators' order (each operator's actions in the

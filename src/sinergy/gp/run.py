@@ -37,7 +37,6 @@ from .programs import Program, ProgramTooLarge, depth, random_program, subtree_s
 from .selection import SELECTION, Key, _cumulative_weights, key_of
 from .settings import Settings
 from .simulator import Checkpoint, Evaluation, Simulator
-from .variation import PlanMutation
 
 __all__ = ["GenerationStats", "Result", "Run", "Stop", "state_digest"]
 
@@ -150,11 +149,6 @@ class Run:
         if settings.growth and encoding.turns is None:
             writer = self.local or LocalSearch(encoding, self.simulator)
             self.growth = Growth(encoding, self.simulator, writer.sequence, settings.growth, settings.backtrack)
-        # plan-aware mutation (sinergy.gp.variation)
-        self.variation: PlanMutation | None = None
-        if settings.plan_mutation and settings.mutation_rate:
-            writer = self.local or LocalSearch(encoding, self.simulator)
-            self.variation = PlanMutation(encoding, self.simulator, writer, self.rng)
         self._best_suffix: tuple[Program, list[tuple[int, tuple[int, ...]]]] = ([], [])
         self._stalled = 0  # generations since the population's best improved or the start moved
         self._population_best: Key | None = None
@@ -289,12 +283,7 @@ class Run:
         return ((c1, sa) if self._fits(c1) else (a, len(a))), ((c2, sb) if self._fits(c2) else (b, len(b)))
 
     def mutate(self, a: Program) -> tuple[Program, int]:
-        """Replace a random subtree by a random one grown to depth ≤ 4 (with the shared prefix);
-        with plan-aware mutation, ``plan_mutation`` of the time an edit of :mod:`.variation`."""
-        if self.variation is not None and self.rng.random() < self.settings.plan_mutation:
-            edited = self.variation.mutate(a)
-            if edited is not None:
-                return edited if self._fits(edited[0]) else (a, len(a))
+        """Replace a random subtree by a random one grown to depth ≤ 4 (with the shared prefix)."""
         ea = self._point(a)
         sa = subtree_start(a, ea, self._n_ops, self._arity)
         child = a[:sa] + random_program(self.rng, self.encoding, 4, full=False) + a[ea + 1 :]

@@ -99,10 +99,6 @@ class Settings:
     # last committed segment is re-opened after ``backtrack`` generations without improvement
     growth: int = 1
     backtrack: int = 50
-    # plan-aware mutation (sinergy.gp.variation): the share of mutations that prune the
-    # program's dead code or insert an action applicable at a point of its plan (0: none, every
-    # mutation a random subtree's)
-    plan_mutation: float = 0.0
 
     def __post_init__(self) -> None:
         checks = [
@@ -122,10 +118,7 @@ class Settings:
             (self.selection in SELECTION, f"selection must be one of {', '.join(SELECTION)}"),
             (self.tournament_size >= 1, "tournament size must be at least 1"),
             (self.tournament_size <= MAX_TOURNAMENT, f"tournament size must be at most {MAX_TOURNAMENT:,}"),
-            (
-                0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1 and 0 <= self.plan_mutation <= 1,
-                "rates must be in [0, 1]",
-            ),
+            (0 <= self.crossover_rate <= 1 and 0 <= self.mutation_rate <= 1, "rates must be in [0, 1]"),
             (0 <= self.elitism < self.population, "elitism must be in [0, population)"),
             (self.time_limit is None or self.time_limit > 0, "time limit must be positive"),
             (self.evaluations is None or self.evaluations >= 1, "evaluations must be at least 1"),
