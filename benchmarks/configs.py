@@ -21,7 +21,9 @@ by the first configuration's.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
+import ctypes
 import json
 import os
 import shlex
@@ -56,6 +58,15 @@ def _pair(text: str) -> tuple[str, str]:
     return name, os.path.expandvars(value)
 
 
+def _child() -> None:
+    """In the child, before it runs: SIGINT at its default (a background job's is ignored), and
+    on Linux SIGKILL when this script dies, however it dies (``PR_SET_PDEATHSIG``)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(Exception):
+            ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+
+
 def _run(domain: str, problem: str, flags: list[str], seed: int, limit: float, anytime: bool) -> Row:
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "run.json"
@@ -63,19 +74,16 @@ def _run(domain: str, problem: str, flags: list[str], seed: int, limit: float, a
         cmd += ["--seed", str(seed), "--time-limit", str(limit), "--no-progress", "--generations", "1000000"]
         cmd += ["--json", str(log), *([] if anytime else ["--stop-at-first"])]
         start = time.perf_counter()
-        # the child dies with this script (a timeout kills it), and has SIGINT at its default
-        proc = subprocess.Popen(
-            cmd,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-        )
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=_child)
         try:
             _, err = proc.communicate(timeout=limit + 300)
         except subprocess.TimeoutExpired:
             proc.kill()
             _, err = proc.communicate()
+        except BaseException:  # Ctrl-C, SIGTERM's exit: the run goes with this script
+            proc.kill()
+            proc.wait()
+            raise
         wall = time.perf_counter() - start
         if not log.exists():
             return Row("", "", seed, False, None, None, None, None, wall, (err or "no JSON log").strip()[-300:])
