@@ -13,6 +13,7 @@ is solved, validated and run as a program through the command line.
 
 from __future__ import annotations
 
+import math
 import random
 import warnings
 from typing import Any
@@ -192,6 +193,14 @@ schemas = st.builds(
 # -- comparing the two bodies ------------------------------------------------------------------
 
 
+def _same_cost(a: float, b: float) -> bool:
+    """Equal costs, up to the rounding of a sum grouped another way: the generated code adds a
+    step's cost terms one after the other, the interpreter adds each forall binding's subtotal.
+    Hypothesis found ``(forall (?q) (and (increase (total-cost) (w ?x)) (increase (total-cost)
+    (/ (w ?v) 3.0))))`` costing 5.333333333333334 one way and 5.333333333333333 the other."""
+    return math.isclose(a, b, rel_tol=1e-12, abs_tol=1e-12)
+
+
 def _compare(task, schema: Schema, seed: int, states: int = 6) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a compile failure the nesting limits did not foresee fails the test
@@ -207,7 +216,7 @@ def _compare(task, schema: Schema, seed: int, states: int = 6) -> None:
         b.reset(state)
         verdict = fast(a, *args)
         assert verdict == plain(b, *args), (show(schema.precondition), args)
-        assert a.facts == b.facts and a.cost == b.cost, (schema.effects, args)
+        assert a.facts == b.facts and _same_cost(a.cost, b.cost), (schema.effects, args)
 
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
@@ -277,7 +286,7 @@ def test_schemas_read_from_text_compile_as_the_interpreter_runs_them(schema, see
         a.reset(state)
         b.reset(state)
         assert fast(a, *args) == plain(b, *args)
-        assert a.facts == b.facts and a.cost == b.cost
+        assert a.facts == b.facts and _same_cost(a.cost, b.cost)
 
 
 # -- the shapes of issue 17, one by one ---------------------------------------------------------
