@@ -324,8 +324,11 @@ def run_sinergy(
     grace: float,
     memory_mb: int,
     check: Callable[[str], dict[str, Any]] | None = None,
+    stop_at_first: bool = True,
 ) -> dict[str, Any]:
-    """One ``sinergy solve --stop-at-first`` run; its time is the JSON's ``first_solution_seconds``.
+    """One ``sinergy solve --stop-at-first`` run (``stop_at_first=False``: on to its time limit, the
+    best plan in ``plan_length``); its time is the JSON's ``first_solution_seconds``, and
+    ``first_evaluations`` the evaluations (every island's) at the end of the first plan's generation.
 
     With ``check``, sinergy also writes its plan (``--plan-file``, in the run's temporary folder), and
     ``check(plan text)`` runs on a solved run's plan after the measured run (outside its time); the
@@ -344,7 +347,7 @@ def run_sinergy(
             str(seed),
             "--time-limit",
             f"{limit:g}",
-            "--stop-at-first",
+            *(["--stop-at-first"] if stop_at_first else []),
             "--no-progress",
             "--json",
             str(out),
@@ -366,6 +369,8 @@ def run_sinergy(
         return {**row, "status": "failed", "seconds": round(m.wall, 3), "note": f"exit {m.returncode}: {why}"}
     solved = bool(data.get("solved")) and m.returncode == 0
     first = data.get("first_solution_seconds")
+    gen = data.get("first_solution_generation")
+    first_evals = next((h["evaluations"] for h in data.get("history", []) if h["generation"] == gen), None)
     checked: dict[str, Any] = {}
     if solved and check is not None:
         checked = check(plan_text) if plan_text is not None else {"valid": None, "note": "no plan file to check"}
@@ -376,6 +381,7 @@ def run_sinergy(
         "length": data.get("first_solution_length") if solved else None,
         "plan_length": len(data.get("plan", [])) if solved else None,
         "evaluations": data.get("evaluations"),
+        "first_evaluations": first_evals if solved else None,
         "generations": data.get("generations"),
         "note": "" if solved else f"best fitness {data.get('fitness')}",
         **checked,
