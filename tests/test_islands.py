@@ -3,20 +3,25 @@
 from __future__ import annotations
 
 import json
+import os
+import pickle
 import shutil
+import signal
 import tempfile
 from dataclasses import asdict, replace
+from multiprocessing.connection import Connection
 
 import pytest
 
 from sinergy.compile import compile_task
 from sinergy.gp.encoding import make_encoding
-from sinergy.gp.run import Run
+from sinergy.gp.run import Run, Stop
 from sinergy.gp.selection import key_of
 from sinergy.gp.settings import Settings
 from sinergy.io.domains import load_domain
 from sinergy.io.instances import load_instance
 from sinergy.parallel import Island, evolve, island_seed
+from sinergy.parallel.runners import Command, Processes
 from sinergy.solving.load import Source
 
 SETTINGS = Settings(population=40, generations=25, seed=3, islands=3, migration_interval=5, migrants=2)
@@ -151,3 +156,98 @@ def test_ray_actors_give_the_process_backends_run(rnp3):
         ray.shutdown()
         shutil.rmtree(folder, ignore_errors=True)
     assert fingerprint(by_ray) == fingerprint(evolve(rnp3, SETTINGS, workers=2))
+
+
+# -- the coordinator's pipes under Ctrl-C ---------------------------------------------------------
+@pytest.fixture
+def ctrl_c():
+    """SIGINT raising ``KeyboardInterrupt`` here, whatever the suite was started with (a
+    background job inherits it ignored), and an alarm that fails a test hung on a pipe."""
+
+    def hung(signum, frame):
+        raise TimeoutError("the coordinator hung on a worker's pipe")
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    alarm = signal.signal(signal.SIGALRM, hung)
+    signal.setitimer(signal.ITIMER_REAL, 60)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, alarm)
+        signal.signal(signal.SIGINT, previous)
+
+
+def _ended_politely(runner: Processes) -> None:
+    """Closed: every worker was told to close and did (none had to be terminated)."""
+    runner.close()
+    assert [process.exitcode for process, _ in runner.workers] == [0] * len(runner.workers)
+
+
+def test_ctrl_c_in_the_middle_of_a_report_waits_for_the_whole_of_it(rnp3, ctrl_c, monkeypatch):
+    """A Ctrl-C between two reads of one report (an island's state, as checkpoints send it):
+    the report is read whole, the ``KeyboardInterrupt`` comes after it, and the interrupt gets
+    every island's report. (It used to come in the middle: the rest of the report was then read
+    as the next message's length, and the coordinator hung on it — a CI run did.)"""
+    runner = Processes([Island(rnp3, SETTINGS, i, checkpoint_every=1) for i in range(2)], 2)
+    reads: list[int] = []
+    real = Connection._recv
+
+    def in_small_reads(handle, n):
+        data = os.read(handle, min(n, 4096))
+        reads.append(len(data))
+        if len(reads) == 2:  # the first read was the length, this one is the report's first part
+            os.kill(os.getpid(), signal.SIGINT)
+        return data
+
+    try:
+        for i in range(2):
+            runner.submit(i, Command.START)
+        monkeypatch.setattr(Connection, "_recv", lambda self, size, read=None: real(self, size, in_small_reads))
+        with pytest.raises(KeyboardInterrupt):
+            runner.next()
+        assert len(reads) > 3  # the report went on being read after the signal
+        reports = runner.interrupt()
+        assert sorted(r.index for r in reports) == [0, 1]
+        for report in reports:  # each one whole: the island's state in it unpickles
+            assert report.state is not None and pickle.loads(report.state[1])["epoch"] == 0
+    finally:
+        monkeypatch.undo()
+        _ended_politely(runner)
+
+
+def test_ctrl_c_in_the_middle_of_a_command_neither_cuts_nor_loses_it(rnp3, ctrl_c, monkeypatch):
+    """A Ctrl-C while a large command (an epoch with many immigrants) is written to a worker's
+    pipe: the command reaches the worker whole, and the interrupt gets the island's report.
+    (Written from the main thread, it used to be cut where the ``KeyboardInterrupt`` came: the
+    worker read the half it got and waited for the rest, the coordinator waited for nothing.)"""
+    runner = Processes([Island(rnp3, SETTINGS, i) for i in range(2)], 2)
+    writes: list[int] = []
+    real = Connection._send
+
+    def in_small_writes(self, buf, write=None):
+        view = memoryview(buf)
+        for start in range(0, len(view), 4096):
+            real(self, view[start : start + 4096])
+            writes.append(len(view[start : start + 4096]))
+            if len(writes) == 2:  # the length went first, the command's first part now
+                os.kill(os.getpid(), signal.SIGINT)
+
+    try:
+        for i in range(2):
+            runner.submit(i, Command.START)
+        best = max((runner.next() for _ in range(2)), key=lambda r: r.index).emigrants[0]
+        immigrants = [list(best) for _ in range(1 + 20_000 // len(pickle.dumps(best)))]  # several writes' worth
+        monkeypatch.setattr(Connection, "_send", in_small_writes)
+        with pytest.raises(KeyboardInterrupt):
+            runner.submit(1, Command.EPOCH, 6, immigrants)
+            runner.next()  # the signal comes here at the latest
+        reports = runner.interrupt()
+        # the worker answered the command: its epoch bred whole, or stopped by the interrupt …
+        assert [r.index for r in reports] == [1]
+        assert reports[0].generation == 6 or reports[0].stopped is Stop.INTERRUPTED
+        assert len(writes) > 3  # it went on being written after the signal
+        # … and read it whole: the close after it, which it obeyed, came in as a message of its own
+    finally:
+        monkeypatch.undo()
+        _ended_politely(runner)

@@ -13,7 +13,9 @@ What can go wrong, and what a runner makes of it:
 * a worker dies (a process killed or out of memory, a Ray actor lost): :class:`WorkerLost`;
 * the coordinator dies, however: its worker processes end with it (:func:`die_with`);
 * an evaluation runs :data:`OVERTIME` seconds past the run's time limit (a Python operator that
-  never returns): cut short by :class:`Guard`, the island reports with ``time-limit``.
+  never returns): cut short by :class:`Guard`, the island reports with ``time-limit``;
+* Ctrl-C (a signal handler that raises) while the coordinator reads a worker's report: held
+  until the report is read whole (:func:`held`); commands are written by a thread of their own.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import multiprocessing
 import multiprocessing.connection
 import os
 import pickle
+import queue
 import signal
 import socket
 import subprocess
@@ -37,7 +40,9 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from multiprocessing.connection import Connection
+from multiprocessing.reduction import ForkingPickler
 from pathlib import Path
+from types import FrameType
 from typing import Any, NoReturn, Protocol
 
 from ..errors import InputError
@@ -58,6 +63,7 @@ __all__ = [
     "WorkerFailed",
     "WorkerLost",
     "die_with",
+    "held",
     "reap",
 ]
 
@@ -311,12 +317,49 @@ def _collect(
     return owed
 
 
+@contextlib.contextmanager
+def held() -> Iterator[None]:
+    """SIGINT and SIGTERM held back for a step of the coordinator's talk with its workers (reading
+    a message, counting it), then delivered as the step ends, each to the handler it would have
+    had. A handler that raises (Ctrl-C's ``KeyboardInterrupt``) would otherwise cut a report in
+    two, and the rest of it, read as the next message's length, would hang the coordinator; or
+    leave a message read but not counted. Only handlers that are Python functions are held
+    (the default action of SIGTERM ends the process, which cuts nothing that matters); only in
+    the main thread, the only one Python's handlers run in."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    noted: list[int] = []
+
+    def note(signum: int, frame: FrameType | None) -> None:
+        noted.append(signum)
+
+    handlers: dict[int, Any] = {s: h for s in (signal.SIGINT, signal.SIGTERM) if callable(h := signal.getsignal(s))}
+    for signum in handlers:
+        signal.signal(signum, note)
+    try:
+        yield
+    finally:
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
+        first: BaseException | None = None
+        for signum in noted:  # every one, to its handler (a second Ctrl-C hurries the end)
+            try:
+                signal.raise_signal(signum)
+            except BaseException as error:
+                first = first or error
+        if first is not None:
+            raise first
+
+
 class Processes:
     """The islands in ``workers`` forked processes (the encoding is inherited, not pickled).
 
     A worker that dies (killed, out of memory) is a :class:`WorkerLost` from :meth:`next` or
     :meth:`submit`; the others go on until :meth:`interrupt` or :meth:`close`. The workers end
-    with the coordinator, however it ends (:func:`die_with`)."""
+    with the coordinator, however it ends (:func:`die_with`). Commands are written to the
+    workers' pipes by a thread of the coordinator's (:meth:`_write`), reports read whole under
+    :func:`held`: an interrupt never cuts a message in two."""
 
     GRACE = 10.0  # seconds an interrupt waits for the islands to report before giving up on them
 
@@ -338,17 +381,31 @@ class Processes:
             self.workers.append((process, parent))
             self.indexes.append(indexes)
             self.owner.update({i: w for i in indexes})
-        self.pending = [0] * len(self.workers)
+        self.pending = [0] * len(self.workers)  # the reports each worker owes
+        self.inbox: deque[Any] = deque()  # replies read whole, not yet handed out
+        self.outbox: queue.SimpleQueue[tuple[int, bytes] | None] = queue.SimpleQueue()
+        # started once every worker is forked (a fork copies no thread but the caller's)
+        self.writer = threading.Thread(target=self._write, name="sinergy-commands", daemon=True)
+        self.writer.start()
+
+    def _write(self) -> None:
+        """The writer thread: each command written whole to its worker's pipe, in order, until
+        told to end (None). Not the main thread's job: a signal handler cannot cut a command
+        there, nor a worker busy with another of its islands (its pipe full) hold the main
+        thread, and Ctrl-C, up. A worker gone is told by its own pipe's end of file."""
+        while (item := self.outbox.get()) is not None:
+            w, data = item
+            with contextlib.suppress(OSError):
+                self.workers[w][1].send_bytes(data)
 
     def submit(self, index: int, command: Command, until: int = 0, immigrants: Sequence[Program] = ()) -> None:
         w = self.owner[index]
         if w in self.lost:
             raise self._lost(w)
-        try:
-            self.workers[w][1].send((index, command, until, list(immigrants)))
-        except OSError:
-            raise self._lost(w) from None
-        self.pending[w] += 1
+        data = bytes(ForkingPickler.dumps((index, command, until, list(immigrants))))
+        with held():  # queued and counted, or neither
+            self.outbox.put((w, data))
+            self.pending[w] += 1
 
     def next(self) -> Report:
         report = self._next(None)
@@ -356,25 +413,39 @@ class Processes:
         return report
 
     def _next(self, timeout: float | None) -> Report | None:
-        """The next report of a worker that owes one (None: none within ``timeout`` seconds)."""
-        waiting = {self.workers[w][1]: w for w in range(len(self.workers)) if self.pending[w] and w not in self.lost}
-        if not waiting:
-            raise RuntimeError("no island is running")
-        ready = multiprocessing.connection.wait(list(waiting), timeout)
-        if not ready:
-            return None
-        connection = ready[0]
-        assert isinstance(connection, Connection)
-        w = waiting[connection]
-        try:
-            reply = connection.recv()
-        except Exception:  # the end of file or half a message: it died while it answered
-            raise self._lost(w) from None
-        self.pending[w] -= 1
+        """The next report of a worker that owes one (None: none within ``timeout`` seconds).
+        Waiting can be interrupted; reading a report that has begun to come in cannot
+        (:func:`held`): an interrupt then comes once it is read, and it is handed out next."""
+        if not self.inbox:
+            waiting = {
+                self.workers[w][1]: w for w in range(len(self.workers)) if self.pending[w] and w not in self.lost
+            }
+            if not waiting:
+                raise RuntimeError("no island is running")
+            ready = multiprocessing.connection.wait(list(waiting), timeout)
+            if not ready:
+                return None
+            connection = ready[0]
+            assert isinstance(connection, Connection)
+            w = waiting[connection]
+            with held():
+                try:
+                    self.inbox.append(connection.recv())
+                    self.pending[w] -= 1
+                    dead = False
+                except Exception:  # the end of file or half a message: it died while it answered
+                    dead = True
+            if dead:
+                raise self._lost(w)
+        reply = self.inbox.popleft()
         if isinstance(reply, _Failure):
             reply.raise_()
         report: Report = reply
         return report
+
+    def owed(self) -> bool:
+        """Some report is still to come in, or to be handed out."""
+        return bool(self.inbox) or any(p for w, p in enumerate(self.pending) if w not in self.lost)
 
     def _lost(self, w: int) -> WorkerLost:
         """Worker ``w`` is gone: why, as the user is told."""
@@ -396,21 +467,25 @@ class Processes:
         """Ask every island to stop at its next generation; their reports, as they come in
         within :attr:`GRACE` seconds (or until ``hurry()`` is true: a second Ctrl-C). A worker
         that dies meanwhile, or does not answer, owes nothing (its islands keep their last report)."""
-        self.stop.set()
-        return _collect(
-            self._next, lambda: any(p for w, p in enumerate(self.pending) if w not in self.lost), hurry, self.GRACE
-        )
+        with held():
+            self.stop.set()
+        return _collect(self._next, self.owed, hurry, self.GRACE)
 
     def close(self) -> None:
-        """End the workers: told to close when they have nothing in hand, else terminated."""
-        for w, (_, connection) in enumerate(self.workers):
+        """End the workers: told to close when they have nothing in hand, else terminated; then
+        the writer thread."""
+        close = bytes(ForkingPickler.dumps((0, Command.CLOSE, 0, None)))
+        for w in range(len(self.workers)):
             if w not in self.lost and not self.pending[w]:
-                with contextlib.suppress(OSError):
-                    connection.send((0, Command.CLOSE, 0, None))
-        for w, (process, connection) in enumerate(self.workers):
+                self.outbox.put((w, close))
+        self.outbox.put(None)
+        for w, (process, _) in enumerate(self.workers):
             if self.pending[w] or w in self.lost:
-                process.terminate()
+                process.terminate()  # a command the writer still has for it then fails, and it goes on
+        for process, _ in self.workers:
             reap(process)
+        self.writer.join(timeout=5)
+        for _, connection in self.workers:
             connection.close()
 
 
