@@ -383,7 +383,7 @@ class Processes:
             self.owner.update({i: w for i in indexes})
         self.pending = [0] * len(self.workers)  # the reports each worker owes
         self.inbox: deque[Any] = deque()  # replies read whole, not yet handed out
-        self.outbox: queue.SimpleQueue[tuple[int, bytes] | None] = queue.SimpleQueue()
+        self.outbox: queue.SimpleQueue[tuple[int, memoryview] | None] = queue.SimpleQueue()
         # started once every worker is forked (a fork copies no thread but the caller's)
         self.writer = threading.Thread(target=self._write, name="sinergy-commands", daemon=True)
         self.writer.start()
@@ -402,7 +402,7 @@ class Processes:
         w = self.owner[index]
         if w in self.lost:
             raise self._lost(w)
-        data = bytes(ForkingPickler.dumps((index, command, until, list(immigrants))))
+        data = ForkingPickler.dumps((index, command, until, list(immigrants)))
         with held():  # queued and counted, or neither
             self.outbox.put((w, data))
             self.pending[w] += 1
@@ -474,7 +474,7 @@ class Processes:
     def close(self) -> None:
         """End the workers: told to close when they have nothing in hand, else terminated; then
         the writer thread."""
-        close = bytes(ForkingPickler.dumps((0, Command.CLOSE, 0, None)))
+        close = ForkingPickler.dumps((0, Command.CLOSE, 0, None))
         for w in range(len(self.workers)):
             if w not in self.lost and not self.pending[w]:
                 self.outbox.put((w, close))
