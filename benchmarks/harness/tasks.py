@@ -1,0 +1,122 @@
+"""The tasks a sweep runs: a PDDL domain and problem, or a Python domain with its PDDL twin.
+
+A :class:`Task` says how sinergy is given it (``domain_arg``, ``problem_arg``: files, or a
+built-in domain and instance) and what VAL checks a plan against (``val_domain``,
+``val_problem``, and for a Python domain the translation of its plan into the twin's actions).
+Peers run only the PDDL formulation; sinergy runs both, and ``twin`` links them, so that a Python
+domain compared with a PDDL peer always has sinergy's own PDDL row beside it.
+
+Suites (``--suite``):
+
+``ipc``        the shared IPC selection (``shared/benchmarks/ipc/<domain>/``)
+``paper-rnp``  the paper's robot instances: ``robot RNP-k`` (Python) and ``rnp.pddl rnp-k.pddl``
+``paper-bp``   the paper's briefcase instances: ``briefcase BP-k`` (Python) and ``bp-adl.pddl bp-k.pddl``
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from benchmarks._peers import parse_map, rnp_plan
+
+
+@dataclass(frozen=True)
+class Task:
+    suite: str
+    domain: str  # the name in tables: the IPC folder, or "rnp" / "bp"
+    problem: str  # prob01, rnp-3, ...
+    formulation: str  # "pddl" or "python"
+    domain_arg: str
+    problem_arg: str
+    val_domain: str = ""
+    val_problem: str = ""
+    rnp_start: tuple[int, int] | None = None  # a robot plan: the start cell its steps are followed from
+
+    @property
+    def key(self) -> str:
+        return f"{self.suite}/{self.domain}/{self.problem}/{self.formulation}"
+
+    @property
+    def twin(self) -> str:
+        """What the two formulations of one instance share."""
+        return f"{self.suite}/{self.domain}/{self.problem}"
+
+    def to_val(self) -> Callable[[str], str] | None:
+        """A plan's text as a plan of ``val_domain`` (None: no PDDL to check it against)."""
+        if not self.val_domain:
+            return None
+        start = self.rnp_start
+        if start is not None:
+            return lambda text: rnp_plan(text, start)
+        return lambda text: text
+
+
+def ipc_tasks(
+    root: Path, domains: Sequence[str] | None, problems: Sequence[str] | None, first: int | None
+) -> list[Task]:
+    """The shared IPC selection: every ``<domain>/<problem>.pddl`` (or the named ones, or the first N of each)."""
+    out = []
+    for folder in sorted(p for p in root.iterdir() if p.is_dir()):
+        if domains and folder.name not in domains:
+            continue
+        found = sorted(p for p in folder.glob("*.pddl") if "domain" not in p.name)
+        if problems:
+            found = [p for p in found if p.stem in problems]
+        for problem in found[:first] if first else found:
+            domain = folder / "domain.pddl"
+            if not domain.exists():
+                domain = folder / f"domain-{problem.name}"
+            out.append(
+                Task("ipc", folder.name, problem.stem, "pddl", str(domain), str(problem), str(domain), str(problem))
+            )
+    return out
+
+
+def _numbers(problems: Sequence[str] | None, default: Sequence[int]) -> list[int]:
+    if not problems:
+        return list(default)
+    return [int(re.sub(r"\D", "", p)) for p in problems]
+
+
+def paper_rnp_tasks(paper: Path, problems: Sequence[str] | None) -> list[Task]:
+    """RNP-k as sinergy's Python ``robot`` domain and as ``rnp.pddl``; VAL checks both against the PDDL."""
+    out = []
+    domain = paper / "domains" / "rnp.pddl"
+    for k in _numbers(problems, range(1, 9)):
+        pddl = paper / "rnp" / f"rnp-{k}.pddl"
+        start = parse_map((paper / "maps" / f"rnp-{k}.map").read_text())[2]
+        name = f"rnp-{k}"
+        out.append(Task("paper-rnp", "rnp", name, "python", "robot", f"RNP-{k}", str(domain), str(pddl), start))
+        out.append(Task("paper-rnp", "rnp", name, "pddl", str(domain), str(pddl), str(domain), str(pddl)))
+    return out
+
+
+def paper_bp_tasks(paper: Path, problems: Sequence[str] | None) -> list[Task]:
+    """BP-k as sinergy's Python ``briefcase`` domain and as ``bp-adl.pddl`` (the built-in BP-k are the shared
+    files, and the Python domain's actions are bp-adl's, names and arities); VAL checks both against bp-adl."""
+    out = []
+    domain = paper / "domains" / "bp-adl.pddl"
+    for k in _numbers(problems, range(1, 8)):
+        pddl = paper / "bp-adl" / f"bp-{k}.pddl"
+        name = f"bp-{k}"
+        out.append(Task("paper-bp", "bp", name, "python", "briefcase", f"BP-{k}", str(domain), str(pddl)))
+        out.append(Task("paper-bp", "bp", name, "pddl", str(domain), str(pddl), str(domain), str(pddl)))
+    return out
+
+
+def suite_tasks(
+    suite: str, shared: Path, domains: Sequence[str] | None, problems: Sequence[str] | None, first: int | None
+) -> list[Task]:
+    if suite == "ipc":
+        return ipc_tasks(shared / "ipc", domains, problems, first)
+    if suite == "paper-rnp":
+        return paper_rnp_tasks(shared / "paper", problems)[: 2 * first if first else None]
+    if suite == "paper-bp":
+        return paper_bp_tasks(shared / "paper", problems)[: 2 * first if first else None]
+    raise ValueError(f"unknown suite {suite!r} (ipc, paper-rnp, paper-bp)")
+
+
+SUITES = ("ipc", "paper-rnp", "paper-bp")
