@@ -527,10 +527,9 @@ def cmd_experiments(args: argparse.Namespace) -> int:
             raise InputError(f"none of the instances {', '.join(args.instances)} is in table {args.table}")
     if args.seeds < 1 or args.workers < 1:
         raise InputError("--seeds and --workers must be at least 1")
-    # the paper's set-up by default: 200 individuals (the domains' recommended populations are
-    # for solving quickly, not for reproducing the tables), one island per run, GP without local
-    # search or growth (the tables measure the paper's system; --local-search N, --growth N measure them)
-    paper = {"population": Settings().population, "local_search": 0, "growth": 0}
+    # the paper's set-up by default (proportionate selection, no mutation, 200 x 1000, no local search or
+    # growth: experiments.PAPER_SETUP), one island per run; --sinergy-gp: sinergy's GP operators instead
+    paper = ex.setup(args.sinergy_gp)
     given = {k: v for k, v in _given(args).items() if v is not None}
     settings = {**paper, **given, "time_limit": args.time_limit, "stop_at_first": args.stop_at_first}
     layered(settings)  # bad values fail here, before any run
@@ -559,7 +558,7 @@ def cmd_experiments(args: argparse.Namespace) -> int:
     wall = time.perf_counter() - start
     ex.write_results(records, out)
     peers = ex.Peers.load(r for _, r in rows)
-    text = ex.write_report(jobs, records, settings, peers, out, wall=wall, complete=complete)
+    text = ex.write_report(jobs, records, settings, peers, out, wall=wall, complete=complete, binding=args.binding)
     written = [out / "results.csv", out / "report.md"]
     for old in (out / "convergence.csv", out / "convergence.png"):
         old.unlink(missing_ok=True)  # never leave an earlier invocation's curves beside these results
@@ -797,6 +796,13 @@ def build_parser() -> argparse.ArgumentParser:
         choices=list(BINDINGS),
         default="paper",
         help="argument binding of every run (default %(default)s: the paper's tables)",
+    )
+    p.add_argument(
+        "--sinergy-gp",
+        action="store_true",
+        help="sinergy's GP operators instead of the paper's set-up: tournament selection (size 3; 7 for the robot"
+        " domains), subtree mutation 0.1, 200 individuals x 1000 generations, no local search or growth (the report"
+        " then says its generations do not compare with the paper's)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per run instead)")
     p.set_defaults(func=cmd_experiments)

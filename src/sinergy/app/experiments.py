@@ -11,6 +11,16 @@ folder:
 * ``convergence.csv`` and ``convergence.png``: best and mean fitness per generation, the
   median over seeds, one panel per instance and encoding.
 
+What runs: by default the paper's own set-up (:data:`PAPER_SETUP`, the same as ``solve --paper``):
+200 individuals × 1000 generations, fitness-proportionate selection, reproduction and crossover
+only (no mutation), the paper's argument binding, no local search and no goal-by-goal growth —
+so the first-solution generations stand beside the paper's. The paper gives no depths or size
+cap: the initial programs (ramped half-and-half, depths 4–10) and the 1000-node cap are
+sinergy's. :func:`setup` with ``sinergy_gp`` (``--sinergy-gp``) runs sinergy's GP operators
+instead — tournament selection (size 3; 7 for the robot domains, their recommendation) and
+subtree mutation 0.1 — still without local search or growth; its report says that its
+generation counts are not the paper's set-up's (:func:`paper_differences`).
+
 Optimal lengths: the robot maps are solved exactly by :mod:`sinergy.check.gridsearch` (A*) when that
 takes at most :data:`SEARCH_LIMIT` expansions, else ``meta.json``'s figure (or its lower bound)
 is used; the briefcase optima are ``meta.json``'s (BFS, ADL semantics).
@@ -52,6 +62,49 @@ from ..solving.planner import solve
 __all__ = ["TABLES", "Row", "RunRecord", "Peers", "run_experiments", "write_report"]
 
 SEARCH_LIMIT = 50_000  # enough for every paper map but 2RNP-5 (~1 s, ~100 MB there before giving up)
+
+PAPER_SETUP: dict[str, Any] = {
+    "selection": "proportionate",
+    "mutation_rate": 0.0,
+    "population": 200,
+    "generations": 1000,
+    "local_search": 0,
+    "growth": 0,
+    "fitness": "goals",
+}
+"""The paper's GP set-up, the default of the tables (``solve --paper``'s, which a test keeps equal)."""
+
+SINERGY_GP_SETUP: dict[str, Any] = {"population": 200, "local_search": 0, "growth": 0}
+"""``--sinergy-gp``: sinergy's GP operators (the :class:`Settings` defaults and the domains'
+recommendations: tournaments of 3, 7 for the robot domains; subtree mutation 0.1) on the paper's
+budget, without local search or growth."""
+
+
+def setup(sinergy_gp: bool = False) -> dict[str, Any]:
+    """The settings every run of the tables starts from (the flags given are layered on top)."""
+    return dict(SINERGY_GP_SETUP if sinergy_gp else PAPER_SETUP)
+
+
+def paper_differences(settings: dict[str, Any], domains: Iterable[str], binding: str = "paper") -> list[str]:
+    """How the runs' settings (each domain's recommendation under ``settings``) differ from the paper's
+    set-up, in words; empty when every run used it, so that its generation counts compare with the paper's."""
+    out: list[str] = []
+    for name in domains:
+        run = layered(load_domain(name).settings, settings)
+        for key, want in PAPER_SETUP.items():
+            got = getattr(run, key)
+            if key == "generations" or (key == "fitness" and {got, want} <= {"auto", "goals"}):
+                continue  # a budget (the report states it), and "auto" is "goals" for a Python domain
+            if got != want:
+                what = f"{key.replace('_', ' ')} {got}"
+                if key == "selection" and got == "tournament":
+                    what += f" (size {run.tournament_size})"
+                what = f"{name}: {what}"
+                if what not in out:
+                    out.append(what)
+    if binding != "paper":
+        out.append(f"binding {binding}")
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -463,17 +516,22 @@ def write_report(
     *,
     wall: float,
     complete: bool,
+    binding: str = "paper",
 ) -> str:
-    """Write ``report.md`` and return its text (runs lost with their worker are named, not counted)."""
+    """Write ``report.md`` and return its text (runs lost with their worker are named, not counted).
+    It says whether the runs used the paper's set-up (:func:`paper_differences`); when they did not,
+    the paper's column is headed as another set-up's, not as a comparison."""
     lost = [r for r in records if r.stopped == Stop.WORKER_DIED]
     records = [r for r in records if r.stopped != Stop.WORKER_DIED]
     domains = dict.fromkeys(row.domain for _, row, _, _ in jobs)  # each once, in job order
     recommended = {name: load_domain(name).settings for name in domains}
     extra = ""
     for name, rec in recommended.items():
-        own = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in rec.items() if k not in settings)
+        unused = {"tournament_size"} if settings.get("selection") == "proportionate" else set()
+        own = ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in rec.items() if k not in settings and k not in unused)
         if own:
             extra += f"; {name}: {own} (the domain's recommendation)"
+    differences = paper_differences(settings, domains, binding)
     lines = [
         "# SINERGY's Section 6 experiments, regenerated",
         "",
@@ -488,6 +546,7 @@ def write_report(
             else ""
         )
         + ".",
+        setup_line(differences),
         "Generations count from 1 (the initial population). Lengths and times are medians over the"
         " solved runs; 'median s' is the whole run. Peers: `shared/benchmarks/paper/RESULTS.md`"
         " (Fast Downward lama-first, pyperplan gbf+hFF; time / length, 120 s limit).",
@@ -495,7 +554,9 @@ def write_report(
     ]
     current = None
     header = (
-        "| instance | encoding | solved | first-solution gen, median (min–max) | paper | first len | best len |"
+        "| instance | encoding | solved | first-solution gen, median (min–max) |"
+        + (" paper |" if not differences else " paper (its set-up, not this one) |")
+        + " first len | best len |"
         " optimal | median s to first | median s | FD lama-first | pyperplan |"
     )
     for table, row, enc, rs in _groups(jobs, records):
@@ -514,6 +575,21 @@ def write_report(
     text = "\n".join(lines) + "\n"
     (out / "report.md").write_text(text)
     return text
+
+
+def setup_line(differences: Sequence[str]) -> str:
+    """The report's line on the set-up: the paper's, or how these runs differ from it."""
+    if not differences:
+        return (
+            "Set-up: the paper's (fitness-proportionate selection, reproduction and crossover, no mutation, the"
+            " paper's binding, no local search or growth, 200 individuals; initial depths 4–10 and the 1000-node cap"
+            " are sinergy's, the paper gives none): the first-solution generations compare with the paper's column"
+            " (up to the generation cap above; the paper's was 1000)."
+        )
+    return (
+        "Set-up: NOT the paper's — " + "; ".join(differences) + ". The paper's column is its own set-up's"
+        " (proportionate selection, no mutation): shown for reference, these generation counts do not compare with it."
+    )
 
 
 def describe(settings: dict[str, Any]) -> str:
