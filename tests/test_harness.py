@@ -152,7 +152,7 @@ def test_a_plan_val_rejects_is_invalid(tasks, tmp_path):
     )
     row = run_one(liar, tasks[0], Limits(10.0), 0)
     assert row["status"] == "invalid"
-    assert row["val"].startswith("invalid")
+    assert row["val"].startswith("invalid") and "(go r2 r1) has an unsatisfied precondition" in row["note"]
     assert row["plans"] == 1 and row["plans_valid"] == 0
 
 
@@ -164,6 +164,23 @@ def test_sinergy_solves_through_the_harness_with_a_valid_plan(tasks):
     assert row["val"] == "valid" and row["plans_valid"] == 1
     assert row["first_length"] == 2
     assert 0 < row["first_plan_s"] <= row["wall"]  # the whole process, start-up included
+
+
+@needs_val
+def test_sinergy_runs_a_python_domain_beside_its_pddl_twin_both_checked_by_val():
+    """RNP-1 as the Python ``robot`` domain (its plans written as rnp.pddl's actions for VAL) and as rnp.pddl."""
+    from benchmarks.harness.tasks import paper_rnp_tasks
+    from sinergy.io.instances import find_shared
+
+    shared = find_shared()
+    assert shared is not None, "shared/benchmarks not found: set SINERGY_SHARED"
+    python, pddl = paper_rnp_tasks(shared / "paper", ["1"])
+    assert (python.formulation, python.domain_arg, python.problem_arg) == ("python", "robot", "RNP-1")
+    assert pddl.formulation == "pddl" and pddl.domain_arg.endswith("rnp.pddl") and python.twin == pddl.twin
+    sinergy = catalogue(1)["sinergy"]
+    for task in (python, pddl):
+        row = run_one(sinergy, task, Limits(30.0, memory_mb=0), 0)
+        assert row["status"] == "solved" and row["val"] == "valid", row
 
 
 @needs_val
@@ -221,3 +238,23 @@ def test_runs_are_pinned_and_capped(tmp_path):
 def test_plan_lengths_count_actions_in_both_formats():
     assert plan_length("(a)\n(b c)\n; cost = 2 (unit cost)\n") == 2
     assert plan_length("1: (pick b r) ;[created objects: ]\n2: (move r s) ;[created objects: ]\n") == 2
+
+
+def test_a_run_started_above_the_load_threshold_is_redone_a_bounded_number_of_times(tasks, tmp_path):
+    from benchmarks.harness.sweep import measured
+
+    counter = tmp_path / "count"
+    counting = fake(
+        tmp_path,
+        "counting",
+        f"""
+        from pathlib import Path
+        counter = Path({str(counter)!r})
+        counter.write_text(str(int(counter.read_text() or 0) + 1) if counter.exists() else "1")
+        """,
+    )
+    row = measured(counting, tasks[0], Limits(10.0), 0, max_load=-1.0, retries=2, load_wait=0.0)
+    assert row["attempts"] == 3 and row["loaded"] is True  # every attempt started "above" the threshold
+    assert counter.read_text() == "3"
+    row = measured(counting, tasks[0], Limits(10.0), 0, max_load=1000.0, retries=2, load_wait=0.0)
+    assert row["attempts"] == 1 and row["loaded"] is False

@@ -250,7 +250,8 @@ class Powerlifted(Planner):
         if outcome.returncode in POWERLIFTED_STATUS:
             return POWERLIFTED_STATUS[outcome.returncode]
         if "Error during preprocessing/translation" in outcome.stderr:
-            return "unsupported", "translator refused the task: " + last_line(outcome.stdout)
+            said = [line for line in outcome.stderr.splitlines() if line.startswith("ERROR")]
+            return "unsupported", "translator: " + (said[0][:150] if said else last_line(outcome.stdout))
         return _crash(outcome)
 
 

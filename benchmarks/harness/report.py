@@ -173,7 +173,8 @@ def plots(rows: Sequence[dict[str, str]], planners: Sequence[str], limit: float,
     ax.set_xlabel("seconds to first plan (whole process)")
     ax.set_ylabel("instances solved")
     ax.set_title(f"{stem}: cactus plot (limit {limit:g} s)", fontsize=9)
-    ax.legend(fontsize=8, loc="lower right")
+    if ax.get_lines():
+        ax.legend(fontsize=8, loc="lower right")
     name = f"{stem}-cactus.png"
     fig.savefig(folder / name, dpi=110, bbox_inches="tight")
     plt.close(fig)
