@@ -1,14 +1,14 @@
 """Shared code of ``benchmarks/peers.py`` and ``benchmarks/scale.py``.
 
 * :func:`run_measured`: one command in a fresh process group, under a wall-clock limit (the whole
-  group is killed at the limit), with its wall time and peak RSS. The peak is the larger of
-  ``/usr/bin/time -v``'s "Maximum resident set size" (GNU time, when present) and the largest single
-  process RSS seen by polling the process tree with psutil every 0.1 s (when installed; the only
-  figure left for a run killed at its limit); ``os.wait4``'s ``ru_maxrss`` only when neither is there
-  (it counts the forked copy of the calling Python before the exec). It is the peak of the largest
-  single process, as ``time -v`` reports it; the polled peak of the whole tree's summed RSS is given
-  too (it differs for multi-process runs such as ``--workers 2``). The wall time is taken when the
-  process exits (``waitid`` with ``WNOWAIT``), not at the next poll.
+  group is killed at the limit), with its wall time and peak RSS, through the peer harness's runner
+  (``benchmarks/harness/runner.py``, the one place that starts a measured process): the peak is the
+  larger of ``/usr/bin/time -v``'s "Maximum resident set size" and the largest single process RSS seen
+  by polling the tree with psutil (the only figure left for a run killed at its limit); the polled
+  peak of the whole tree's summed RSS is given too (it differs for multi-process runs such as
+  ``--workers 2``). The wall time is taken when the process exits, not at the next poll. For
+  comparisons with the peers, ``python -m benchmarks.harness`` (one core each, load-gated, VAL on
+  every plan, first-plan times on one clock) supersedes this module's runners.
 * :func:`run_sinergy`, :func:`run_fd` (Fast Downward ``--alias lama-first``), :func:`run_pyperplan`
   (``-s gbf -H hff``): one run each, as a row for ``runs.csv``. The peers are GPL and optional
   (``pip install -e '.[peers]'``); they are only ever run as subprocesses, never imported. The peers'
@@ -27,7 +27,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import importlib.metadata
 import importlib.util
@@ -36,27 +35,22 @@ import os
 import platform
 import random
 import re
-import resource
 import shlex
-import signal
 import statistics
 import subprocess
 import sys
 import tempfile
-import threading
-import time
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-try:  # optional (the [peers] extra): polls the process tree, the only peak of a run killed at its limit
-    import psutil
-except ImportError:  # pragma: no cover
-    psutil = None
-
-GNU_TIME = "/usr/bin/time"
-POLL_SECONDS = 0.1
+try:  # the harness's runner: the one way a benchmark starts a measured process (benchmarks/ on sys.path, or the root)
+    from harness.runner import Limits as _Limits
+    from harness.runner import run as _run
+except ImportError:  # imported as benchmarks._peers (by the harness itself)
+    from benchmarks.harness.runner import Limits as _Limits
+    from benchmarks.harness.runner import run as _run
 
 
 # ---------------------------------------------------------------- measured subprocesses
@@ -73,156 +67,13 @@ class Measured:
     stderr: str
 
 
-_gnu_time: bool | None = None
-
-
-def have_gnu_time() -> bool:
-    global _gnu_time
-    if _gnu_time is None:
-        try:
-            done = subprocess.run(
-                [GNU_TIME, "-v", "-o", os.devnull, "true"], capture_output=True, timeout=10, check=False
-            )
-            _gnu_time = done.returncode == 0
-        except (OSError, subprocess.TimeoutExpired):
-            _gnu_time = False
-    return _gnu_time
-
-
-def _limits(memory_mb: int) -> Any:
-    def set_limits() -> None:
-        if memory_mb > 0:
-            resource.setrlimit(resource.RLIMIT_AS, (memory_mb * 1024 * 1024, memory_mb * 1024 * 1024))
-
-    return set_limits
-
-
-def _sample(root: Any, seen: dict[int, Any]) -> tuple[int, int]:
-    """(largest single RSS, summed RSS) of the tree under ``root``, in KB; remembers every descendant."""
-    try:
-        procs = [root, *root.children(recursive=True)]
-    except psutil.Error:
-        return 0, 0
-    top = total = 0
-    for p in procs:
-        seen.setdefault(p.pid, p)
-        try:
-            rss = p.memory_info().rss // 1024
-        except psutil.Error:
-            continue
-        top, total = max(top, rss), total + rss
-    return top, total
-
-
-def _kill_leftovers(seen: dict[int, Any]) -> None:
-    """Kill descendants that outlived the run (by pid; psutil refuses a pid that was reused)."""
-    for p in seen.values():
-        try:
-            if p.is_running():
-                p.kill()
-        except psutil.Error:
-            pass
-
-
-def _terminate_as_exit() -> None:
-    """SIGTERM ends the script as an exception would (so the peer it runs is killed), where it
-    would otherwise end it at once."""
-    if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-        signal.signal(signal.SIGTERM, lambda signum, frame: sys.exit(128 + signum))
-
-
 def run_measured(cmd: Sequence[str], limit: float, cwd: Path, memory_mb: int = 0) -> Measured:
-    """Run ``cmd`` in ``cwd`` in its own session; kill its process group after ``limit`` seconds,
-    or when this script is interrupted or terminated."""
-    _terminate_as_exit()
-    use_time = have_gnu_time()
-    time_file = cwd / ".time-v.txt"
-    full = [GNU_TIME, "-v", "-o", str(time_file), *cmd] if use_time else list(cmd)
-    out_path, err_path = cwd / ".stdout.txt", cwd / ".stderr.txt"
-    seen: dict[int, Any] = {}
-    peaks = [0, 0]  # largest single RSS, largest summed RSS (KB), from polling
-    timed_out = threading.Event()
-    exited = False
-    lock = threading.Lock()
-    with out_path.open("wb") as out, err_path.open("wb") as err:
-        start = time.perf_counter()
-        proc = subprocess.Popen(
-            full,
-            cwd=cwd,
-            stdin=subprocess.DEVNULL,
-            stdout=out,
-            stderr=err,
-            start_new_session=True,
-            preexec_fn=_limits(memory_mb) if memory_mb > 0 else None,
-        )
-        stop = threading.Event()
-
-        def kill() -> None:
-            """Kill the process group, and the descendants seen that left it."""
-            with contextlib.suppress(ProcessLookupError):
-                os.killpg(proc.pid, signal.SIGKILL)
-            if psutil is not None:
-                _kill_leftovers(seen)
-
-        def watch() -> None:
-            """Poll the tree's RSS; at the deadline kill the process group (while its leader is not reaped)."""
-            root = None
-            if psutil is not None:
-                with contextlib.suppress(psutil.Error):
-                    root = psutil.Process(proc.pid)
-            deadline = start + limit
-            while True:
-                if root is not None:
-                    top, total = _sample(root, seen)
-                    peaks[0], peaks[1] = max(peaks[0], top), max(peaks[1], total)
-                left = deadline - time.perf_counter()
-                if left <= 0:
-                    with lock:
-                        if not exited:
-                            timed_out.set()
-                            kill()
-                    return
-                if stop.wait(min(POLL_SECONDS, left)):
-                    return
-
-        watcher = threading.Thread(target=watch, daemon=True)
-        watcher.start()
-        # wait for the exit without reaping (the pid stays ours, so the watcher's kill cannot hit another
-        # process), take the time, stop the watcher, then reap with wait4 for the rusage; the peer has a
-        # session of its own, so when this script is interrupted or terminated it is killed here (a
-        # sweep stopped with SIGTERM left a pyperplan running)
-        try:
-            os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOWAIT)
-        except BaseException:
-            kill()
-            raise
-        wall = time.perf_counter() - start
-        with lock:
-            exited = True
-        stop.set()
-        watcher.join()
-        _, status, usage = os.wait4(proc.pid, 0)
-    proc.returncode = os.waitstatus_to_exitcode(status)  # reaped by wait4: Popen must not wait again
-    if psutil is not None and not timed_out.is_set():
-        _kill_leftovers({p: q for p, q in seen.items() if p != proc.pid})
-    polled, tree = peaks
-    peak = polled
-    m = re.search(r"Maximum resident set size \(kbytes\): (\d+)", time_file.read_text()) if use_time else None
-    if m:
-        peak = max(peak, int(m.group(1)))
-    elif not peak:
-        # the last resort: wait4's ru_maxrss (KB on Linux) also counts the forked child's copy of this
-        # process before its exec, so it is never below this process's own RSS at the fork
-        peak = usage.ru_maxrss
-    return Measured(
-        timed_out.is_set(),
-        None if timed_out.is_set() else proc.returncode,
-        wall,
-        peak,
-        tree,
-        out_path.read_text(errors="replace"),
-        err_path.read_text(errors="replace"),
-    )
+    """Run ``cmd`` in ``cwd`` in its own session, unpinned, through the harness's runner
+    (``benchmarks/harness/runner.py``: GNU time's peak RSS, psutil's tree, the process group killed at
+    ``limit`` seconds or when this script is interrupted or terminated, death with this script)."""
+    o = _run(cmd, cwd, _Limits(limit, memory_mb, ()))
+    kb = [round((mb or 0) * 1024) for mb in (o.peak_mb, o.tree_mb)]
+    return Measured(o.timed_out, o.returncode, o.wall, kb[0], kb[1], o.stdout, o.stderr)
 
 
 def _mb(kb: int) -> float | None:
