@@ -104,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     command = "python -m benchmarks.harness " + " ".join(
         shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:])
     )
-    log = RunLog(args.out, config, command, args.resume)
+    versions = {p.key: (p.missing() and "missing: " + str(p.missing())) or p.version() for p in planners}
+    log = RunLog(args.out, config, command, args.resume, versions)
     try:
         rows = sweep(
             planners,

@@ -7,7 +7,8 @@ Powerlifted is GPL-3.0: it is only ever built and run as a process, never import
 copied into this repository. The source is, in this order: ``--source`` (an existing checkout,
 copied to DEST), ``--git-dir`` (a bare clone: its HEAD is archived into DEST), or a fresh
 ``git clone`` of github.com/abcorrea/powerlifted into DEST. Then its own ``build.py`` runs in DEST
-(CMake and a C++17 compiler), niced, as it would be by hand. The harness finds the result through
+(CMake and a C++17 compiler), niced, as it would be by hand; ``DEST/COMMIT`` records the commit
+built (the harness's reports name it). The harness finds the result through
 ``--powerlifted DEST/powerlifted.py`` or ``$POWERLIFTED``.
 """
 
@@ -35,8 +36,12 @@ def checkout(dest: Path, source: Path | None, git_dir: Path | None) -> None:
         subprocess.run(["tar", "-x", "-C", str(dest)], stdin=archive.stdout, check=True)
         if archive.wait() != 0:
             raise SystemExit(f"git archive of {git_dir} failed")
+        head = subprocess.run(["git", f"--git-dir={git_dir}", "rev-parse", "HEAD"], capture_output=True, text=True)
+        (dest / "COMMIT").write_text(head.stdout.strip() + "\n")
     else:
         subprocess.run(["git", "clone", "--depth", "1", URL, str(dest)], check=True)
+        head = subprocess.run(["git", "-C", str(dest), "rev-parse", "HEAD"], capture_output=True, text=True)
+        (dest / "COMMIT").write_text(head.stdout.strip() + "\n")
 
 
 def main() -> int:

@@ -17,6 +17,7 @@ exit into one status:
 
 from __future__ import annotations
 
+import importlib.metadata
 import importlib.util
 import os
 import re
@@ -31,6 +32,13 @@ from .runner import Limits, Outcome
 from .tasks import Task
 
 MEMORY_MARKS = ("MemoryError", "std::bad_alloc", "bad_alloc", "Memory limit has been reached", "out of memory")
+
+
+def dist_version(name: str) -> str:
+    try:
+        return f"{name} {importlib.metadata.version(name)}"
+    except importlib.metadata.PackageNotFoundError:
+        return f"{name} not installed"
 
 
 def last_line(text: str) -> str:
@@ -75,6 +83,10 @@ class Planner:
         """Why this planner cannot run here (not installed), or None."""
         return None
 
+    def version(self) -> str:
+        """What version of the planner runs (for the report's head)."""
+        return ""
+
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         """The command line; ``{domain}``, ``{problem}`` and ``{seconds}`` are filled into a generic one."""
         values = {"domain": task.domain_arg, "problem": task.problem_arg, "seconds": f"{limits.seconds:g}"}
@@ -105,6 +117,11 @@ class Sinergy(Planner):
 
     workers: int = 1
     extra: tuple[str, ...] = ()
+
+    def version(self) -> str:
+        import sinergy
+
+        return f"sinergy {sinergy.__version__} from {Path(sinergy.__file__).parent}"
 
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         stop = ["--stop-at-first"] if self.mode == "first" else ["--anytime"]
@@ -175,6 +192,9 @@ class FastDownward(Planner):
     def missing(self) -> str | None:
         return None if fd_driver() else "up-fast-downward not installed (pip install -e '.[peers]')"
 
+    def version(self) -> str:
+        return dist_version("up-fast-downward")
+
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         driver = fd_driver()
         assert driver is not None
@@ -221,6 +241,12 @@ class Powerlifted(Planner):
         if powerlifted_script() is None:
             return "Powerlifted not built (python benchmarks/harness/build_powerlifted.py; or set $POWERLIFTED)"
         return None
+
+    def version(self) -> str:
+        script = powerlifted_script()
+        commit = script.parent / "COMMIT" if script else None
+        built = commit.read_text().strip()[:10] if commit and commit.exists() else "commit unknown"
+        return f"Powerlifted {built} at {script.parent if script else '-'}"
 
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         script = powerlifted_script()
@@ -280,6 +306,9 @@ class Lapkt(Planner):
             return "gringo not installed (apt-get install gringo): LAPKT's Tarski grounder needs it"
         return None
 
+    def version(self) -> str:
+        return f"{dist_version('lapkt')}, {dist_version('tarski')}"
+
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         script = lapkt_script()
         assert script is not None
@@ -307,6 +336,9 @@ class Pyperplan(Planner):
 
     def missing(self) -> str | None:
         return None if importlib.util.find_spec("pyperplan") else "pyperplan not installed (pip install -e '.[peers]')"
+
+    def version(self) -> str:
+        return dist_version("pyperplan")
 
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         for name, target in (("domain.pddl", task.domain_arg), ("problem.pddl", task.problem_arg)):

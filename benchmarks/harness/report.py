@@ -213,7 +213,8 @@ def head(meta: dict[str, Any], rows: Sequence[dict[str, str]], labels: dict[str,
     if note:
         lines += [note, ""]
     lines += ["Planners (each a subprocess; time = whole process, to its first plan file):", ""]
-    lines += [f"- `{k}`: {v}" for k, v in labels.items()]
+    versions = meta.get("versions", {})
+    lines += [f"- `{k}`: {v}" + (f" — {versions[k]}" if versions.get(k) else "") for k, v in labels.items()]
     lines += [
         "",
         "Cells: seeds solved (sinergy) · median seconds to the first plan / its length (→ the final plan's length for"

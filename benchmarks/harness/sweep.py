@@ -240,7 +240,9 @@ def run_one(planner: Planner, task: Task, limits: Limits, seed: int, keep: Path 
 class RunLog:
     """``runs.csv`` of one sweep, appended and flushed row by row; ``sweep.json`` beside it names the sweep."""
 
-    def __init__(self, folder: Path, config: SweepConfig, command: str, resume: bool) -> None:
+    def __init__(
+        self, folder: Path, config: SweepConfig, command: str, resume: bool, versions: dict[str, str] | None = None
+    ) -> None:
         self.folder, self.config = folder, config
         folder.mkdir(parents=True, exist_ok=True)
         self.path, meta = folder / "runs.csv", folder / "sweep.json"
@@ -264,6 +266,7 @@ class RunLog:
                         "command": command,
                         "config": asdict(config),
                         "machine": machine(),
+                        "versions": versions or {},
                         "started": datetime.datetime.now().isoformat(timespec="seconds"),
                     },
                     indent=2,
