@@ -157,18 +157,26 @@ def plots(rows: Sequence[dict[str, str]], planners: Sequence[str], limit: float,
         ax.set_xlim(lo, fail * 1.2)
         ax.set_ylim(lo, fail * 1.2)
         ax.set_xlabel("peer: seconds to first plan (whole process)")
-        ax.set_ylabel(f"{ours[0]}: seconds to first plan (median over seeds)")
+        ax.set_ylabel(f"{ours[0]}: seconds to first plan (whole process, median over seeds)")
+        ax.text(0.04, 0.96, "above the diagonal: the peer was faster", transform=ax.transAxes, fontsize=7, va="top")
+        ax.text(0.96, 0.04, "below: sinergy was faster", transform=ax.transAxes, fontsize=7, ha="right")
         ax.set_title(f"{stem}: time to first plan (unsolved at {fail:g} s; limit {limit:g} s dotted)", fontsize=9)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7, loc="center left")
         name = f"{stem}-scatter.png"
         fig.savefig(folder / name, dpi=110, bbox_inches="tight")
         plt.close(fig)
         made.append(name)
     fig, ax = plt.subplots(figsize=(7, 4.5))
+    most = 0
     for p in planners:
-        times = sorted(t for t in _first_times(rows, p).values() if t is not None)
-        if times:
-            ax.step(times, range(1, len(times) + 1), where="post", label=f"{p} ({len(times)})")
+        found = _first_times(rows, p)
+        most = max(most, len(found))
+        times = sorted(t for t in found.values() if t is not None)
+        if times:  # from 0 solved at the first time, a step up at each, on to the limit
+            xs, ys = [times[0], *times, limit], [0, *range(1, len(times) + 1), len(times)]
+            ax.step(xs, ys, where="post", marker=".", label=f"{p} ({len(times)} of {len(found)})")
+    ax.set_ylim(0, most + 0.5)
+    ax.yaxis.get_major_locator().set_params(integer=True)
     ax.set_xscale("log")
     ax.set_xlabel("seconds to first plan (whole process)")
     ax.set_ylabel("instances solved")
