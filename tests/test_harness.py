@@ -258,3 +258,33 @@ def test_a_run_started_above_the_load_threshold_is_redone_a_bounded_number_of_ti
     assert counter.read_text() == "3"
     row = measured(counting, tasks[0], Limits(10.0), 0, max_load=1000.0, retries=2, load_wait=0.0)
     assert row["attempts"] == 1 and row["loaded"] is False
+
+
+def test_exits_are_read_per_planner(tmp_path):
+    """The peers' exit codes and messages become statuses, never a bare "failed"."""
+    from benchmarks.harness.runner import Outcome
+
+    def outcome(code: int | None, stderr: str = "", timed_out: bool = False) -> Outcome:
+        return Outcome(code, timed_out, 1.0, None, None, "", stderr)
+
+    known = catalogue(2)
+    fd, pl, lapkt, pyperplan = (known[k] for k in ("fd-lama-first", "pl-alt-bfws1-ff", "lapkt-dual-bfws", "pyperplan"))
+    assert fd.interpret(outcome(11), tmp_path)[0] == "unsolvable"
+    assert fd.interpret(outcome(22), tmp_path)[0] == "memory"
+    assert fd.interpret(outcome(None, timed_out=True), tmp_path)[0] == "timeout"
+    assert fd.interpret(outcome(-11), tmp_path) == ("crash", "killed by signal 11")
+    assert fd.interpret(outcome(0), tmp_path) == ("crash", "exit 0 but no plan file")
+    refusal = 'ERROR: PDDL feature "imply" not supported yet.\nRuntimeError: Error during preprocessing/translation.'
+    assert pl.interpret(outcome(1, refusal), tmp_path) == (
+        "unsupported",
+        'translator: ERROR: PDDL feature "imply" not supported yet.',
+    )
+    tarski = "tarski.syntax.transform.errors.TransformationError: Error applying transformation"
+    assert lapkt.interpret(outcome(1, tarski), tmp_path)[0] == "unsupported"
+    assert lapkt.interpret(outcome(1, "Traceback ...\nMemoryError"), tmp_path)[0] == "memory"
+    unknown = "pyperplan.pddl.tree_visitor.SemanticError: 'Error unknown predicate imply used in precondition'"
+    assert pyperplan.interpret(outcome(1, unknown), tmp_path)[0] == "unsupported"
+    sinergy = known["sinergy"]
+    (tmp_path / "run.json").write_text('{"solved": false, "stopped": "time-limit"}')
+    assert sinergy.interpret(outcome(1), tmp_path) == ("timeout", "stopped at its own time limit")
+    assert sinergy.interpret(outcome(2, "sinergy: error: x.pddl:3: bad"), tmp_path)[0] == "unsupported"

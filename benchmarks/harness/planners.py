@@ -309,6 +309,15 @@ class Lapkt(Planner):
     def version(self) -> str:
         return f"{dist_version('lapkt')}, {dist_version('tarski')}"
 
+    def interpret(self, outcome: Outcome, workdir: Path) -> tuple[str, str]:
+        status, note = _generic(outcome, [p for p, _ in self.plans(outcome)])
+        if status:
+            return status, note
+        refused = [line for line in outcome.stderr.splitlines() if re.search(r"tarski\.\S*(Error|Unsupported)", line)]
+        if refused:  # Tarski's reader or grounder does not take the task (a PDDL feature it lacks)
+            return "unsupported", refused[-1].strip()[:160]
+        return _crash(outcome)
+
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         script = lapkt_script()
         assert script is not None
@@ -353,6 +362,9 @@ class Pyperplan(Planner):
             return status, note
         if outcome.returncode == 0 and "No solution could be found" in outcome.stderr + outcome.stdout:
             return "unsolvable", "gbf exhausted its search space"
+        refused = [line for line in outcome.stderr.splitlines() if re.match(r"pyperplan\.pddl\.\S*(Error)", line)]
+        if refused:  # its PDDL reader does not take the task (ADL: imply, forall, ...)
+            return "unsupported", refused[-1].strip()[:160]
         return _crash(outcome)
 
 
