@@ -137,17 +137,20 @@ def plots(rows: Sequence[dict[str, str]], planners: Sequence[str], limit: float,
         mine = _first_times(rows, ours[0])
         fig, ax = plt.subplots(figsize=(6, 6))
         fail = limit * 2
-        for peer in peers:
+        for i, peer in enumerate(peers):
+            colour = f"C{i % 10}"
             theirs = _first_times(rows, peer)
             keys = [k for k in theirs if k[2] == "pddl" and k in mine]
             xs = [theirs[k] or fail for k in keys]
             ys = [mine[k] or fail for k in keys]
-            ax.scatter(xs, ys, label=f"{peer} (sinergy on the PDDL)", alpha=0.75, s=28)
+            ax.scatter(xs, ys, label=f"{peer} (sinergy on the PDDL)", alpha=0.75, s=28, color=colour)
             twins = [k for k in theirs if k[2] == "pddl" and (k[0], k[1], "python") in mine]
             if twins:  # the same instance, sinergy on its Python domain: shown beside, never instead
                 xs = [theirs[k] or fail for k in twins]
                 ys = [mine[(k[0], k[1], "python")] or fail for k in twins]
-                ax.scatter(xs, ys, label=f"{peer} (sinergy on the Python domain)", alpha=0.75, s=36, marker="x")
+                ax.scatter(
+                    xs, ys, label=f"{peer} (sinergy on the Python domain)", alpha=0.75, s=36, marker="x", color=colour
+                )
         lo = 0.05
         ax.plot([lo, fail * 1.2], [lo, fail * 1.2], color="grey", lw=0.8)
         ax.axhline(limit, color="red", lw=0.6, ls=":")
@@ -161,7 +164,7 @@ def plots(rows: Sequence[dict[str, str]], planners: Sequence[str], limit: float,
         ax.text(0.04, 0.96, "above the diagonal: the peer was faster", transform=ax.transAxes, fontsize=7, va="top")
         ax.text(0.96, 0.04, "below: sinergy was faster", transform=ax.transAxes, fontsize=7, ha="right")
         ax.set_title(f"{stem}: time to first plan (unsolved at {fail:g} s; limit {limit:g} s dotted)", fontsize=9)
-        ax.legend(fontsize=7, loc="center left")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
         name = f"{stem}-scatter.png"
         fig.savefig(folder / name, dpi=110, bbox_inches="tight")
         plt.close(fig)
@@ -182,7 +185,7 @@ def plots(rows: Sequence[dict[str, str]], planners: Sequence[str], limit: float,
     ax.set_ylabel("instances solved")
     ax.set_title(f"{stem}: cactus plot (limit {limit:g} s)", fontsize=9)
     if ax.get_lines():
-        ax.legend(fontsize=8, loc="lower right")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     name = f"{stem}-cactus.png"
     fig.savefig(folder / name, dpi=110, bbox_inches="tight")
     plt.close(fig)
