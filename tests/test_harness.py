@@ -27,6 +27,7 @@ from benchmarks.harness.runner import Limits, run  # noqa: E402
 from benchmarks.harness.sweep import RunLog, SweepConfig, plan_length, run_one, sweep  # noqa: E402
 from benchmarks.harness.tasks import Task  # noqa: E402
 from sinergy.check.val import find_validate  # noqa: E402
+from tests.conftest import spawned  # noqa: E402
 
 DOMAIN = """(define (domain rooms)
   (:requirements :strips :typing)
@@ -120,20 +121,18 @@ def test_the_planner_dies_with_the_harness(tmp_path, monkeypatch):
         "run([sys.executable, sys.argv[2]], Path(sys.argv[3]), Limits(60.0))"
     )
     env = {**os.environ, "PIDS": str(pids)}
-    proc = subprocess.Popen([sys.executable, "-c", harness, str(ROOT), str(script), str(tmp_path / "run")], env=env)
+    args = [sys.executable, "-c", harness, str(ROOT), str(script), str(tmp_path / "run")]
     try:
-        end = time.monotonic() + 20
-        while not pids.exists() or not pids.read_text().strip():
-            assert time.monotonic() < end and proc.poll() is None, "the fake planner never started"
-            time.sleep(0.05)
-        planner = int(pids.read_text().split()[0])
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
-        assert gone(planner)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+        with spawned(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) as proc:
+            end = time.monotonic() + 20
+            while not pids.exists() or not pids.read_text().strip():
+                assert time.monotonic() < end and proc.poll() is None, "the fake planner never started"
+                time.sleep(0.05)
+            planner = int(pids.read_text().split()[0])
+            os.kill(proc.pid, signal.SIGKILL)
             proc.wait()
+            assert gone(planner)
+    finally:
         if pids.exists():  # the planner's own child has no death signal: it is this test's to end
             for pid in map(int, pids.read_text().split()):
                 if not gone(pid, 0.1):
