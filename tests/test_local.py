@@ -304,7 +304,7 @@ def test_the_json_log_says_whether_local_search_ran_and_paper_turns_it_off(run_c
     data = json.loads(log.read_text())
     assert data["settings"]["local_search"] == Settings().local_search > 0
     assert data["settings"]["fitness"] == "auto"
-    assert set(data["local_search"]) == {"climbs", "improvements", "evaluations", "goal_count_alone"}
+    assert set(data["local_search"]) == {"climbs", "improvements", "evaluations", "goal_count_alone", "width_searches"}
     code, out, _ = run_cli(
         "solve", domain, problem, "--paper", "--generations", "2", "--json", str(log), "--no-progress"
     )

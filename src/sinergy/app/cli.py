@@ -47,6 +47,8 @@ from ..model.language import Domain
 from ..model.plan import format_plan, read_plan
 from ..parallel.islands import BACKENDS, default_workers
 from ..parallel.runners import WorkerFailed
+from ..search.registry import SEARCHES
+from ..search.registry import resolve as resolve_search
 from ..solving.checkpoint import DEFAULT_EVERY, Checkpoints, check_path
 from ..solving.checkpoint import read as read_checkpoint
 from ..solving.hierarchy import HierarchySolution, solve_hierarchy
@@ -81,6 +83,7 @@ _GP_FLAGS = (
     "elitism",
     "fitness",
     "local_search",
+    "search",
     "growth",
     "backtrack",
 )
@@ -338,6 +341,7 @@ def _print_solution(
         "settings": dataclasses.asdict(settings),
         "encoding": encoding.name,
         "binding": encoding.binding,
+        "search": resolve_search(settings.search, encoding.task, settings.fitness) if settings.local_search else None,
         **result.to_json(),
     }
     if improvements is not None:  # --anytime: each PLAN.N, as written
@@ -703,10 +707,14 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         "elitism": ("best individuals kept", int),
         "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF relaxed-plan estimate", str),
         "local_search": ("states each generation's hill-climb from the best program may evaluate, 0: none", int),
+        "search": (
+            "the search local search runs (" + "; ".join(f"{k}: {v.summary}" for k, v in SEARCHES.items()) + ")",
+            str,
+        ),
         "growth": ("goals a plan prefix must reach to be committed (programs start after it), 0: none", int),
         "backtrack": ("generations without improvement that re-open the last committed prefix", int),
     }
-    choices = {"selection": list(SELECTION), "fitness": list(FITNESS)}
+    choices = {"selection": list(SELECTION), "fitness": list(FITNESS), "search": list(SEARCHES)}
     for name in names:
         what, kind = helps[name]
         extra: dict[str, Any] = {"choices": choices[name]} if name in choices else {"type": kind}

@@ -67,6 +67,9 @@ from typing import TYPE_CHECKING
 
 from xxhash import xxh64_intdigest
 
+from ..compile.interpret import Interpreted
+from ..search.probe import Guards
+from ..search.width import Found, WidthSearch
 from .binding import Binding
 from .encoding import Encoding
 from .fitness import WORST, Fitness, GoalEvaluator
@@ -76,6 +79,7 @@ from .simulator import Simulator
 if TYPE_CHECKING:
     from ..compile.task import Task
     from ..compile.world import FastWorld
+    from ..model.language import Operator
 
 __all__ = [
     "BEST_FIRST",
@@ -146,7 +150,7 @@ class Climb:
 class LocalSearch:
     """Enforced hill-climbing on the encoding's task, with the simulator's world and fitness."""
 
-    def __init__(self, encoding: Encoding, simulator: Simulator) -> None:
+    def __init__(self, encoding: Encoding, simulator: Simulator, search: str = "ehc") -> None:
         self.encoding = encoding
         self.simulator = simulator
         self.world = simulator.world
@@ -190,6 +194,16 @@ class LocalSearch:
             for code, binding, _ in self._ops
             if binding is None or (binding.generator is None and binding.hook is None)
         }
+        # those whose body is the domain's own Python function (not compiled, no processes) skip
+        # the instantiations their first read of the state shows refused (sinergy.search.probe)
+        self._guards: dict[int, Guards] = {
+            code: Guards(task, body, self._fixed[code])
+            for code, binding, body in self._ops
+            if code in self._fixed and binding is not None and _plain(encoding.operators[code], body)
+        }
+        # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
+        # of a width search of the registry, or "ehc" (the searches below)
+        self.width = _Width(self, search) if search not in ("ehc", "auto") else None
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -205,6 +219,14 @@ class LocalSearch:
         world is in the state it leads to. ``sizes`` gets each operator's number of them."""
         world = self.world
         for code, binding, body in self._ops:
+            guards = self._guards.get(code)
+            if guards is not None:
+                applied = 0
+                for objects in guards.applied(world, facts, cost):
+                    applied += 1
+                    yield code, objects
+                sizes[code] = applied
+                continue
             world.reset(facts, cost)
             fixed = self._fixed.get(code)
             applied = 0
@@ -503,6 +525,8 @@ class LocalSearch:
         better state was found; and the climb (None for a program not searched)."""
         if not self.enabled:
             return None, None
+        if self.width is not None:
+            return self.width.improve(program, BEST_FIRST * budget, max_size, out_of_time)
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
         wide = BEST_FIRST * budget * self.widened
@@ -592,6 +616,86 @@ class LocalSearch:
         if kept is None or len(kept) == len(plan):
             return None
         return self.sequence([plan[i] for i in kept])
+
+
+def _plain(op: Operator, body: Callable[..., object]) -> bool:
+    """Whether ``body`` is ``op``'s own Python function (what :class:`Guards` may learn from)."""
+    return op.compile is None and body is op.body and not isinstance(op.body, Interpreted)
+
+
+class _Width:
+    """A width-based search (:class:`~sinergy.search.width.WidthSearch`) as local search: one
+    search kept across generations, each :meth:`improve` a budget more of it.
+
+    The search starts from the best point of the program it is first given, and goes on from
+    there in every later call — whatever program is given — until a program reaches a state
+    with fewer open goals than the best the search has generated (GP or growth found better:
+    a new search starts there), growth commits a prefix (programs start elsewhere), or the search
+    runs out of states or room. What it returns is the way from where programs start to its
+    best state: the plan up to its root, then the way it found, written as one sequence."""
+
+    def __init__(self, local: LocalSearch, kind: str) -> None:
+        self.local, self.kind = local, kind
+        self.world = local.world
+        self._count = local.exact.evaluate
+        self._estimate = local.goal.evaluate
+        self._goal_facts = [f for _, _, fids in local.encoding.task.goal.groups for f in fids]
+        self.search: WidthSearch | None = None
+        self.base: object = None  # the simulator's base when the search started
+        self.prefix: list[Step] = []  # the plan from where programs start to the search's root
+        self.searches = 0  # width searches started
+
+    # -- the space the search moves through (sinergy.search.width.Space) -------------------------
+    @property
+    def facts(self) -> bytearray:
+        return self.world.facts
+
+    @property
+    def cost(self) -> float:
+        return self.world.cost
+
+    def children(self, facts: bytes, cost: float) -> Iterator[Step]:
+        return self.local._applied(facts, cost, {})
+
+    def replay(self, facts: bytes, cost: float, steps: Sequence[Step]) -> None:
+        self.local._at(facts, cost, steps)
+
+    def goals(self) -> tuple[float, bool]:
+        return self._count(self.world)
+
+    def estimate(self) -> float:
+        return self._estimate(self.world)[0]
+
+    def goal_facts(self) -> list[int]:
+        return self._goal_facts
+
+    # -- local search ------------------------------------------------------------------------
+    def improve(
+        self, program: Sequence[int], budget: int, max_size: int, out_of_time: Callable[[], bool] | None
+    ) -> tuple[list[int] | None, Climb]:
+        """:meth:`LocalSearch.improve` by the width search: the program that runs its way to its
+        best state (None when that is no better than ``program``'s best point), and the climb."""
+        local = self.local
+        plan = local.simulator.plan(program)
+        kept, facts, cost, fitness, used = local.best_prefix(plan)
+        goals = self._count(local._at(facts, cost))[0]
+        search = self.search
+        base = local.simulator.base
+        if search is None or base != self.base or goals < search.best_goals:
+            search = self.search = WidthSearch(self, facts, cost, self.kind)
+            self.base, self.prefix = base, list(plan[:kept])
+            self.searches += 1
+        found: Found = search.run(budget * local.widened, out_of_time)
+        if found.exhausted or found.full:
+            self.search = None  # nothing more to find from its root: the next call starts anew
+        if not found.solved and local.widened < WIDEN:
+            local.widened *= 2
+        used += found.evaluations
+        if not found.solved and found.goals >= goals:
+            return None, Climb([], fitness, False, used)
+        end = local.goal.evaluate(local._at(search.root, search.root_cost, found.steps))[0]
+        climb = Climb(found.steps, end, found.solved, used, (len(found.steps),))
+        return local.written(None, self.prefix, climb, max_size), climb
 
 
 def eliminate(

@@ -29,6 +29,7 @@ from enum import StrEnum
 from itertools import islice
 from typing import Any
 
+from ..search.registry import resolve
 from .encoding import Encoding
 from .fitness import WORST
 from .growth import Growth, state_digest
@@ -143,7 +144,8 @@ class Run:
         self.evals: list[Evaluation] = []
         self.checkpoints: list[list[Checkpoint] | None] = []
         # local search (sinergy.gp.local), and its counts
-        self.local = LocalSearch(encoding, self.simulator) if settings.local_search else None
+        self.search = resolve(settings.search, encoding.task, settings.fitness)  # the search local search runs
+        self.local = LocalSearch(encoding, self.simulator, self.search) if settings.local_search else None
         # goal-by-goal growth (sinergy.gp.growth): committed plan prefixes the programs start after
         self.growth: Growth | None = None
         if settings.growth and encoding.turns is None:
@@ -393,7 +395,7 @@ class Run:
                 return
             self.simulator.evaluate(program)
             state = state_digest(world.facts)
-            if state in self._climbed:
+            if state in self._climbed and local.width is None:  # a width search goes on from its own start
                 continue
             self._climbed[state] = None
             if len(self._climbed) > 100_000:
@@ -676,4 +678,5 @@ class Run:
             "improvements": self.local_improvements,
             "evaluations": self.local_evaluations,
             "goal_count_alone": self.local.alone,
+            "width_searches": self.local.width.searches if self.local.width is not None else 0,
         }

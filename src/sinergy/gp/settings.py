@@ -22,6 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from ..search.registry import check as check_search
 from .fitness import FITNESS
 from .selection import SELECTION
 
@@ -94,6 +95,9 @@ class Settings:
     # state of the best program not tried yet, at most this many states evaluated; the actions
     # found are written back into the program (0: off, the paper's GP)
     local_search: int = 500
+    # the search local search runs (sinergy.search.registry.SEARCHES): "auto" is BFWS where the
+    # fitness is only the goal count (a Python domain without fitness functions), else "ehc"
+    search: str = "auto"
     # goal-by-goal growth (sinergy.gp.growth): the best program's plan up to its best point is
     # committed (programs start after it) once it reaches this many more goals (0: off); the
     # last committed segment is re-opened after ``backtrack`` generations without improvement
@@ -136,6 +140,7 @@ class Settings:
             (self.islands == 1 or self.migrants < self.population, "migrants must be fewer than the population"),
             (self.fitness in FITNESS, f"fitness must be one of {', '.join(FITNESS)}"),
             (self.local_search >= 0, "local search budget must not be negative"),
+            (check_search(self.search) is None, check_search(self.search) or ""),
             (self.growth >= 0, "growth goals must not be negative"),
             (self.backtrack >= 1, "backtrack generations must be at least 1"),
         ]
