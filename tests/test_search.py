@@ -73,8 +73,8 @@ def test_the_registry_feeds_settings_and_auto_resolves_by_the_fitness():
         layered(search="astar")
     python = load(*TRUCKS).task
     pddl = load(str(shared_path("ipc/gripper/domain.pddl")), str(shared_path("ipc/gripper/prob01.pddl"))).task
-    assert resolve("auto", python, "auto") == "bfws"
-    assert resolve("auto", pddl, "auto") == "ehc" and resolve("auto", pddl, "goals") == "bfws"
+    assert resolve("auto", python, "auto") == "bfws-r"
+    assert resolve("auto", pddl, "auto") == "ehc" and resolve("auto", pddl, "goals") == "bfws-r"
     assert resolve("ehc", python, "auto") == "ehc"
     # a Python domain whose goals have a fitness of their own keeps hill-climbing on it
     robot = load("robot", "RNP-1").task
@@ -131,6 +131,23 @@ def test_width_searches_solve_small_python_domains_and_their_plans_validate(kind
     program = local.sequence(found.steps)
     actions = Simulator(loaded.encoding).actions(program)
     assert validate_plan(loaded.task, actions).valid
+
+
+def test_bfws_r_takes_its_relevant_facts_from_a_relaxed_plan_run_on_the_simulator():
+    loaded = load(*TRUCKS)
+    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding), "bfws-r")
+    assert local.width is not None
+    search = WidthSearch(local.width, bytes(loaded.task.init), 0.0, "bfws-r")
+    search.run(1)
+    assert search.relevant is not None
+    task = loaded.task
+    relevant = {f for f in range(len(search.relevant)) if search.relevant[f]}
+    assert set(local.width.goal_facts()) <= relevant  # every goal fact is reached by the relaxation
+    # p1 (at c1, to c6) goes by t1 (at c1, a road to c6): the relaxed plan loads it into t1
+    ids = task.object_id
+    assert task.fact_id(task.domain.predicates["in"], (ids["p1"], ids["t1"])) in relevant
+    assert task.fact_id(task.domain.predicates["in"], (ids["p1"], ids["t2"])) not in relevant
+    assert len(relevant) < len(search.relevant) / 2  # 16 of the 44 facts
 
 
 def test_a_width_search_goes_on_where_it_stopped():
@@ -195,7 +212,7 @@ def test_solve_reports_the_search_in_json_and_the_same_run_on_any_number_of_work
         )
         assert code == 0, err
         runs.append(json.loads(out.read_text()))
-    assert runs[0]["search"] == "bfws" and runs[0]["settings"]["search"] == "auto"
+    assert runs[0]["search"] == "bfws-r" and runs[0]["settings"]["search"] == "auto"
     assert runs[0]["plan"] == runs[1]["plan"] and runs[0]["evaluations"] == runs[1]["evaluations"]
     out = tmp_path / "ehc.json"
     code, _, _ = run_cli("solve", *TRUCKS, "--search", "ehc", "--generations", "3", "--json", str(out), "--no-progress")

@@ -669,6 +669,11 @@ class _Width:
     def goal_facts(self) -> list[int]:
         return self._goal_facts
 
+    def relaxed(self, facts: bytes) -> Iterator[tuple[list[int], list[int]]]:
+        # the Python operators the guards trace (others, PDDL's, have no reads to follow)
+        for guards in self.local._guards.values():
+            yield from guards.relaxed(facts)
+
     # -- local search ------------------------------------------------------------------------
     def improve(
         self, program: Sequence[int], budget: int, max_size: int, out_of_time: Callable[[], bool] | None

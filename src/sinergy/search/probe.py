@@ -19,7 +19,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
-from ..compile.world import FastWorld
+from ..compile.world import FastWorld, ones
 from ..model.language import Predicate
 
 if TYPE_CHECKING:
@@ -154,3 +154,14 @@ class Guards:
                 world.reset(facts, cost)
             elif world.changes:
                 world.reset(facts, cost)
+
+    def relaxed(self, facts: bytes) -> Iterator[tuple[list[int], list[int]]]:
+        """Each instantiation that applies in ``facts`` (a union of states: the delete
+        relaxation's), run on the tracing world: the facts it read that hold, and those it added."""
+        tracer, body, everything = self.tracer, self.body, self.all
+        for i in self.candidates(facts):
+            tracer.reset(facts)
+            tracer.reads = []
+            if body(tracer, *everything[i]) is True:
+                now = tracer.facts
+                yield [f for f in tracer.reads if f >= 0 and facts[f]], [f for f in ones(now, 0) if not facts[f]]

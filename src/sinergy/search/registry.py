@@ -1,10 +1,12 @@
 """The searches local search may run (``--search``, ``Settings.search``): name → what it is.
 
-``auto`` picks per task (:func:`resolve`): BFWS(f5) where the fitness is nothing but the goal
+``auto`` picks per task (:func:`resolve`): BFWS(R) where the fitness is nothing but the goal
 count — a Python domain whose goals have no fitness function of their own, or ``--fitness
-goals`` — since novelty tells apart the states a goal count cannot (tests/data's trucks and
-blocksworld: ``benchmarks/results/search/width.md``); else the enforced hill-climbing and greedy
-best-first search of :mod:`sinergy.gp.local` (h_FF's on PDDL, measured there).
+goals`` — since novelty and the relaxed plan's facts tell apart the states a goal count cannot
+(tests/data's trucks, 20 packages: solved in seconds, where BFWS(f5) took half a minute and
+hill-climbing found nothing in a minute; ``benchmarks/results/search/width.md``); else the
+enforced hill-climbing and greedy best-first search of :mod:`sinergy.gp.local` (h_FF's on PDDL,
+measured there).
 
 >>> sorted(SEARCHES)
 ['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc']
@@ -39,10 +41,10 @@ class SearchKind:
 SEARCHES: dict[str, SearchKind] = {
     k.name: k
     for k in (
-        SearchKind("auto", "bfws where the fitness is only the goal count, else ehc", False),
+        SearchKind("auto", "bfws-r where the fitness is only the goal count, else ehc", False),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
         SearchKind("bfws", "BFWS(f5): novelty w<=2 among states with as many open goals, then #goals", True),
-        SearchKind("bfws-r", "BFWS(R): novelty by #goals and #relevant facts (from IW(1)), then #goals", True),
+        SearchKind("bfws-r", "BFWS(R): novelty by #goals and #relaxed-plan facts not true, then #goals", True),
         SearchKind("alt-bfws", "BFWS(f5) alternated with greedy best-first search by the fitness", True),
     )
 }
@@ -70,4 +72,4 @@ def resolve(name: str, task: Task, fitness: str) -> str:
     """The search ``name`` stands for on ``task`` under fitness ``fitness`` (``auto`` resolved)."""
     if name != "auto":
         return name
-    return "bfws" if goal_count_only(task, fitness) else "ehc"
+    return "bfws-r" if goal_count_only(task, fitness) else "ehc"

@@ -7,9 +7,10 @@ operators, as a black box) and orders its open list by
 * ``bfws`` — BFWS(f5): the novelty ``w`` of a state among the states with the same number of
   open goals ``#g`` (width 2, :class:`~sinergy.search.novelty.NoveltyTable`), then ``#g``;
 * ``bfws-r`` — BFWS(R): the novelty among the states with the same ``#g`` and the same number
-  ``#r`` of *relevant* facts not true, then ``#g``; the relevant facts are those added on the
-  ways an IW(1) search from the first start finds to each goal fact (Francès et al., IJCAI 2017,
-  for simulators: no action model needed);
+  ``#r`` of *relevant* facts not true, then ``#g``; the relevant facts are those of a relaxed
+  plan from the root (Powerlifted's R_x), the relaxation run on the simulator itself — the
+  actions that apply in the union of the facts reached, layer by layer — so that it needs no
+  action model (the simulators of Francès et al., IJCAI 2017);
 * ``alt-bfws`` — two open lists popped in turn: BFWS(f5)'s and one by the space's own estimate
   (h_FF where the fitness is a relaxed-plan estimate; the goal count otherwise), as
   Powerlifted's alternated BFWS (without its preferred operators).
@@ -25,10 +26,11 @@ every goal holding when it ``solved``.
 from __future__ import annotations
 
 import heapq
+import operator
 from array import array
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 from xxhash import xxh64_intdigest
 
@@ -39,6 +41,9 @@ __all__ = ["MAX_NODES", "Found", "Space", "WidthSearch", "true_facts"]
 MAX_NODES = 5_000_000
 """The most states one search keeps (some 100 bytes each); past it, :meth:`WidthSearch.run` says
 it is ``full`` and its caller starts another."""
+
+KEPT = 4096
+"""The most states of expanded nodes a search keeps, to rebuild their children's states from."""
 
 Step = tuple[int, tuple[int, ...]]
 
@@ -83,6 +88,11 @@ class Space(Protocol):
         """The ids of the facts the goal asks for (BFWS(R)'s relevant facts lead to them)."""
         ...
 
+    def relaxed(self, facts: bytes) -> Iterator[tuple[list[int], list[int]]]:
+        """Each action that applies in ``facts`` (a union of states, for the delete relaxation):
+        the facts it read that hold there, and the facts it adds."""
+        ...
+
 
 @dataclass(frozen=True, slots=True)
 class Found:
@@ -121,6 +131,7 @@ class WidthSearch:
         self._other: list[tuple[float, int, int]] | None = [] if kind == "alt-bfws" else None  # (h, serial, node)
         self._turn = 0
         self._started = False
+        self._kept: dict[int, tuple[bytes, float]] = {}  # node -> its state, the last KEPT expanded
 
     # -- nodes -----------------------------------------------------------------------------
     def way(self, node: int) -> list[Step]:
@@ -132,15 +143,33 @@ class WidthSearch:
             node = parents[node]
         return out[::-1]
 
+    def _state(self, node: int) -> tuple[bytes, float]:
+        """The state of ``node`` (and its cost), rebuilt from its nearest ancestor whose state is
+        kept: the last :data:`KEPT` nodes expanded keep theirs, so a node whose parent was expanded
+        lately (most are, depth-first along a promising way) costs one step, not its whole way."""
+        kept = self._kept
+        steps: list[Step] = []
+        up = node
+        parents, actions, table = self.parents, self.actions, self._table
+        while up > 0 and up not in kept:
+            steps.append(table[actions[up]])
+            up = parents[up]
+        facts, cost = kept.get(up, (self.root, self.root_cost))
+        self.space.replay(facts, cost, steps[::-1])
+        state = bytes(self.space.facts), self.space.cost
+        kept[node] = state
+        if len(kept) > KEPT:
+            del kept[next(iter(kept))]
+        return state
+
     def node_of(self, facts: bytes | bytearray) -> int | None:
         """The node of state ``facts`` if the search has generated it."""
         return self.seen.get(xxh64_intdigest(facts))
 
     def _key(self, facts: bytes | bytearray, g: float) -> tuple[float, int]:
-        relevant = self.relevant
-        if relevant is None:
+        if self.relevant is None:
             return (g, 0)
-        return (g, self._n_relevant - sum(facts[f] for f in self._relevant_ids))
+        return (g, self._count_relevant(facts))
 
     def _push(self, node: int, w: float, g: float) -> None:
         self._serial += 1
@@ -198,8 +227,7 @@ class WidthSearch:
             if node is None:
                 exhausted = True
                 break
-            space.replay(self.root, self.root_cost, self.way(node))
-            state, cost = bytes(space.facts), space.cost
+            state, cost = self._state(node)
             key = keys[node]
             for step in space.children(state, cost):
                 now = space.facts
@@ -229,49 +257,45 @@ class WidthSearch:
                 self._push(child, w, g)
         return Found(self.way(self.best), self.best_goals, self.solved, self.evaluations - before, exhausted, full)
 
-    def _find_relevant(self, limit: int = 100_000) -> None:
-        """BFWS(R)'s relevant facts: IW(1) from the root (breadth-first, a state kept only if it
-        makes a fact true for the first time), and the facts added on the way to the first state
-        in which each goal fact holds (at most ``limit`` states generated, counted)."""
+    def _find_relevant(self) -> None:
+        """BFWS(R)'s relevant facts (Powerlifted's R_x): those of a relaxed plan from the root.
+
+        The relaxation is run on the simulator itself (:meth:`Space.relaxed`): every action that
+        applies in the union of the facts reached so far adds its facts (none deleted), layer by
+        layer, until every goal fact is reached or nothing new is; each fact remembers the facts
+        its first achiever read as true. The relevant facts are the goal facts and, back from them,
+        their achievers' facts read, recursively (what the plan's actions need and add)."""
         space = self.space
-        space.replay(self.root, self.root_cost, ())
-        table = NoveltyTable(len(self.root), 1)
-        table.novelty(0, true_facts(space.facts))
-        goal_facts = space.goal_facts()
-        open_goals = {f for f in goal_facts if not self.root[f]}
+        union = bytearray(self.root)
+        goals = space.goal_facts()
+        achiever: dict[int, list[int]] = {}
+        while not all(union[g] for g in goals):
+            new: dict[int, list[int]] = {}
+            for reads, adds in space.relaxed(bytes(union)):
+                self.evaluations += 1
+                for f in adds:
+                    if not union[f] and f not in new:
+                        new[f] = reads
+            if not new:
+                break
+            for f, reads in new.items():
+                union[f] = 1
+                achiever[f] = reads
         relevant = bytearray(len(self.root))
-        frontier: list[list[Step]] = [[]]
-        generated = 0
-        while frontier and open_goals and generated < limit:
-            layer: list[list[Step]] = []
-            for way in frontier:
-                space.replay(self.root, self.root_cost, way)
-                state, cost = bytes(space.facts), space.cost
-                for step in space.children(state, cost):
-                    generated += 1
-                    now = space.facts
-                    if table.novelty(0, true_facts(now)) > 1:
-                        continue
-                    reached = [f for f in open_goals if now[f]]
-                    if reached:
-                        open_goals.difference_update(reached)
-                        self._mark_way(relevant, [*way, step])
-                    layer.append([*way, step])
-            frontier = layer
-        self.evaluations += generated
+        stack = [g for g in goals if union[g]]
+        while stack:
+            f = stack.pop()
+            if not relevant[f]:
+                relevant[f] = 1
+                stack += achiever.get(f, ())
         self.relevant = relevant
         self._relevant_ids = true_facts(relevant)
         self._n_relevant = len(self._relevant_ids)
-
-    def _mark_way(self, relevant: bytearray, way: Sequence[Step]) -> None:
-        """Mark the facts each step of ``way`` adds (from the root)."""
-        space = self.space
-        space.replay(self.root, self.root_cost, ())
-        before = bytes(space.facts)
-        for i in range(len(way)):
-            space.replay(self.root, self.root_cost, way[: i + 1])
-            now = space.facts
-            for f in true_facts(now):
-                if not before[f]:
-                    relevant[f] = 1
-            before = bytes(now)
+        ids = self._relevant_ids
+        getter: Any = operator.itemgetter(*ids) if len(ids) > 1 else None
+        n = len(ids)
+        self._count_relevant = (
+            (lambda facts: n - sum(getter(facts)))
+            if getter is not None
+            else (lambda facts: n - sum(facts[f] for f in ids))
+        )
