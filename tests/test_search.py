@@ -74,11 +74,13 @@ def test_the_registry_feeds_settings_and_auto_resolves_by_the_fitness():
     python = load(*TRUCKS).task
     pddl = load(str(shared_path("ipc/gripper/domain.pddl")), str(shared_path("ipc/gripper/prob01.pddl"))).task
     assert resolve("auto", python, "auto") == "bfws-r"
-    assert resolve("auto", pddl, "auto") == "ehc" and resolve("auto", pddl, "goals") == "bfws-r"
+    assert resolve("auto", pddl, "auto") == "ehc" and resolve("auto", pddl, "goals") == "ehc"
+    assert resolve("auto", python, "hff") == "ehc"  # (refused later: no relaxed task for Python)
     assert resolve("ehc", python, "auto") == "ehc"
-    # a Python domain whose goals have a fitness of their own keeps hill-climbing on it
-    robot = load("robot", "RNP-1").task
-    assert resolve("auto", robot, "auto") == "ehc"
+    # a Python domain whose goals have a fitness of their own keeps hill-climbing on it, and so
+    # does one whose operators are compiled (the built-in briefcase)
+    assert resolve("auto", load("robot", "RNP-1").task, "auto") == "ehc"
+    assert resolve("auto", load("briefcase", "BP-4").task, "auto") == "ehc"
 
 
 # -- guarded probing --------------------------------------------------------------------------------

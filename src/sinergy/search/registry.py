@@ -1,12 +1,15 @@
 """The searches local search may run (``--search``, ``Settings.search``): name → what it is.
 
-``auto`` picks per task (:func:`resolve`): BFWS(R) where the fitness is nothing but the goal
-count — a Python domain whose goals have no fitness function of their own, or ``--fitness
-goals`` — since novelty and the relaxed plan's facts tell apart the states a goal count cannot
-(tests/data's trucks, 20 packages: solved in seconds, where BFWS(f5) took half a minute and
-hill-climbing found nothing in a minute; ``benchmarks/results/search/width.md``); else the
-enforced hill-climbing and greedy best-first search of :mod:`sinergy.gp.local` (h_FF's on PDDL,
-measured there).
+``auto`` picks per task (:func:`resolve`): BFWS(R) for a Python domain written as a black box —
+operators that are plain functions (no ``compile=`` or ``candidates=`` hook) and goals without a
+fitness function of their own, so that the fitness is nothing but the goal count — since novelty
+and the relaxed plan's facts (found by running those functions) tell apart the states a goal
+count cannot: tests/data's trucks, 20 packages, solved in seconds, where BFWS(f5) took half a
+minute and hill-climbing found nothing in a minute (``benchmarks/results/search/width.md``).
+Everywhere else the enforced hill-climbing and greedy best-first search of
+:mod:`sinergy.gp.local`: h_FF's on PDDL; on the built-in briefcase (compiled operators, no
+relaxed plan to find by running them) BFWS left BP-6 unsolved in 30 s where hill-climbing
+solves it in 0.1 s.
 
 >>> sorted(SEARCHES)
 ['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc']
@@ -24,7 +27,7 @@ from ..compile.interpret import Interpreted
 if TYPE_CHECKING:
     from ..compile.task import Task
 
-__all__ = ["SEARCHES", "SearchKind", "check", "resolve"]
+__all__ = ["SEARCHES", "SearchKind", "black_box", "check", "resolve"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -41,7 +44,7 @@ class SearchKind:
 SEARCHES: dict[str, SearchKind] = {
     k.name: k
     for k in (
-        SearchKind("auto", "bfws-r where the fitness is only the goal count, else ehc", False),
+        SearchKind("auto", "bfws-r on a Python domain of plain operators and goal-count fitness, else ehc", False),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
         SearchKind("bfws", "BFWS(f5): novelty w<=2 among states with as many open goals, then #goals", True),
         SearchKind("bfws-r", "BFWS(R): novelty by #goals and #relaxed-plan facts not true, then #goals", True),
@@ -58,18 +61,21 @@ def check(name: str) -> str | None:
     return f"search must be one of {', '.join(SEARCHES)}"
 
 
-def goal_count_only(task: Task, fitness: str) -> bool:
-    """Whether the fitness ``fitness`` (``--fitness``) of ``task`` is the plain goal count: its
-    goals have no fitness function of their own, and it is ``goals``, or ``auto`` on a Python
-    domain (whose ``auto`` is the goals' own)."""
-    if any(p.fitness is not None for p, _, _ in task.goal.groups):
+def black_box(task: Task, fitness: str) -> bool:
+    """Whether ``task`` is a Python domain written as a black box under fitness ``fitness``
+    (``--fitness``): every operator a plain function (no ``compile=``, no ``candidates=`` hook),
+    no goal with a fitness function of its own, and the fitness ``auto`` or ``goals`` (for a
+    Python domain, both are the goals' own: the goal count)."""
+    if fitness not in ("auto", "goals") or any(p.fitness is not None for p, _, _ in task.goal.groups):
         return False
-    python = not all(isinstance(op.body, Interpreted) for op in task.operators)
-    return fitness == "goals" or (fitness == "auto" and python)
+    return all(
+        op.compile is None and op.candidates is None and not isinstance(op.body, Interpreted)
+        for op in task.operators
+    )
 
 
 def resolve(name: str, task: Task, fitness: str) -> str:
     """The search ``name`` stands for on ``task`` under fitness ``fitness`` (``auto`` resolved)."""
     if name != "auto":
         return name
-    return "bfws-r" if goal_count_only(task, fitness) else "ehc"
+    return "bfws-r" if black_box(task, fitness) else "ehc"
