@@ -69,8 +69,7 @@ def black_box(task: Task, fitness: str) -> bool:
     if fitness not in ("auto", "goals") or any(p.fitness is not None for p, _, _ in task.goal.groups):
         return False
     return all(
-        op.compile is None and op.candidates is None and not isinstance(op.body, Interpreted)
-        for op in task.operators
+        op.compile is None and op.candidates is None and not isinstance(op.body, Interpreted) for op in task.operators
     )
 
 
