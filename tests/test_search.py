@@ -5,6 +5,7 @@ flag, and the default search solving the Python domains of tests/data."""
 from __future__ import annotations
 
 import json
+import pickle
 import random
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import pytest
 
 from sinergy.check.validate import validate_plan
 from sinergy.errors import InputError
-from sinergy.gp.local import LocalSearch
+from sinergy.gp.local import FALLBACK, LocalSearch
 from sinergy.gp.run import Run
 from sinergy.gp.settings import Settings, layered
 from sinergy.gp.simulator import Simulator
@@ -67,7 +68,7 @@ def test_pairs_past_the_memory_bound_fall_back_to_width_one():
 
 # -- the registry and the flag ---------------------------------------------------------------------
 def test_the_registry_feeds_settings_and_auto_resolves_by_the_fitness():
-    assert set(SEARCHES) >= {"auto", "ehc", "bfws", "bfws-r", "alt-bfws"}
+    assert set(SEARCHES) >= {"auto", "ehc", "bfws", "bfws-r", "alt-bfws", "ehc+alt-bfws"}
     assert layered(search="bfws").search == "bfws"
     with pytest.raises(InputError, match="search must be one of"):
         layered(search="astar")
@@ -222,3 +223,30 @@ def test_solve_reports_the_search_in_json_and_the_same_run_on_any_number_of_work
     out = tmp_path / "paper.json"
     code, _, _ = run_cli("solve", *BLOCKS, "--paper", "--generations", "2", "--json", str(out), "--no-progress")
     assert json.loads(out.read_text())["search"] is None  # --paper: no local search at all
+
+
+def test_hill_climbing_gives_way_to_the_width_search_after_failing():
+    loaded = load(str(shared_path("ipc/gripper/domain.pddl")), str(shared_path("ipc/gripper/prob01.pddl")))
+    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding), "ehc+alt-bfws")
+    assert local.width is None and local.fallback == "alt-bfws"
+    program = local.sequence([])  # nothing: the search starts from the initial state
+    local.widened = FALLBACK
+    found, climb = local.improve(program, 500, 1000)
+    assert local.width is not None and local.width.kind == "alt-bfws" and climb is not None and climb.solved
+    assert found is not None and Simulator(loaded.encoding).evaluate(found).solved
+
+
+@pytest.mark.parametrize("files", [TRUCKS, BLOCKS])
+def test_a_run_resumed_from_a_mark_goes_on_as_the_uninterrupted_run_with_its_width_search(files):
+    loaded = load(*files)
+    settings = Settings(population=30, generations=6, seed=4, local_search=20)  # small: several calls
+    whole = Run(loaded.encoding, settings)
+    whole.marking = True
+    marks = []
+    whole.on_mark = lambda run: marks.append(run.state()) if run.generation == 2 else None
+    a = whole.run()
+    assert marks and marks[0]["width"] is not None
+    again = Run(loaded.encoding, settings)
+    again.restore(pickle.loads(pickle.dumps(marks[0])))
+    b = again.run()
+    assert a.program == b.program and a.evaluations == b.evaluations

@@ -63,7 +63,7 @@ from array import array
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from xxhash import xxh64_intdigest
 
@@ -84,6 +84,7 @@ if TYPE_CHECKING:
 __all__ = [
     "BEST_FIRST",
     "CLIMB_WIDEN",
+    "FALLBACK",
     "COUNTED",
     "LEAD",
     "MAX_STATES",
@@ -124,6 +125,11 @@ LEAD = 1
 """Under a relaxed-plan fitness, after this many improvements in a row in which the goal count's
 search found a way kept and h_FF's own best-first search did no better, the goal count's search
 runs alone (no h_FF hill-climb or search) until it finds nothing."""
+
+FALLBACK = 8
+"""Under ``--search ehc+NAME`` (``auto`` on PDDL), hill-climbing gives way to the width search
+NAME once its budget has been widened this many times (three climbs that found no goal on a
+plateau). Measured in ``benchmarks/results/search/width.md``."""
 
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
@@ -203,7 +209,9 @@ class LocalSearch:
         }
         # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
         # of a width search of the registry, or "ehc" (the searches below)
-        self.width = _Width(self, search) if search not in ("ehc", "auto") else None
+        # (or "ehc+NAME": hill-climbing until it has widened its budget FALLBACK times, then NAME)
+        ehc, _, self.fallback = search.partition("+")
+        self.width = _Width(self, search) if ehc not in ("ehc", "auto") else None
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -525,6 +533,8 @@ class LocalSearch:
         better state was found; and the climb (None for a program not searched)."""
         if not self.enabled:
             return None, None
+        if self.width is None and self.fallback and self.widened >= FALLBACK:
+            self.width = _Width(self, self.fallback)  # hill-climbing failed: the width search from now on
         if self.width is not None:
             return self.width.improve(program, BEST_FIRST * budget, max_size, out_of_time)
         plan = self.simulator.plan(program)
@@ -580,6 +590,17 @@ class LocalSearch:
                 self.widened *= 2
             climb = found
         return self._found(program, plan, kept, replace(climb, evaluations=used), max_size)
+
+    def restore_width(self, state: dict[str, Any] | None) -> None:
+        """The width search as a checkpoint kept it (:meth:`_Width.state`; None: no width search
+        had started, or hill-climbing had not yet given way to one)."""
+        if state is None:
+            if self.fallback:
+                self.width = None
+            return
+        if self.width is None:
+            self.width = _Width(self, state["kind"])
+        self.width.restore(state)
 
     def _found(
         self, program: Sequence[int], plan: Sequence[Step], kept: int, climb: Climb, max_size: int
@@ -644,6 +665,28 @@ class _Width:
         self.base: object = None  # the simulator's base when the search started
         self.prefix: list[Step] = []  # the plan from where programs start to the search's root
         self.searches = 0  # width searches started
+
+    def state(self) -> dict[str, object] | None:
+        """What a checkpoint keeps of the search: its root and the states it has generated (the
+        search is rebuilt by :meth:`restore` running that many again: a search cut in pieces is
+        the same search)."""
+        search = self.search
+        if search is None:
+            return {"kind": self.kind, "searches": self.searches, "search": None}
+        return {
+            "kind": self.kind,
+            "searches": self.searches,
+            "search": (search.root, search.root_cost, search.evaluations, self.base, list(self.prefix)),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """The search as :meth:`state` left it."""
+        self.searches = state["searches"]
+        self.search = None
+        if state["search"] is not None:
+            root, cost, evaluations, self.base, self.prefix = state["search"]
+            self.search = WidthSearch(self, root, cost, self.kind)
+            self.search.run(evaluations)
 
     # -- the space the search moves through (sinergy.search.width.Space) -------------------------
     @property

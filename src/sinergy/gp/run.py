@@ -589,6 +589,8 @@ class Run:
             "rng": self.rng.getstate(),
             "widened": self.local.widened if self.local is not None else 1,
             "led": (self.local.led, self.local.alone) if self.local is not None else (0, 0),
+            # the width search kept across generations (sinergy.gp.local._Width): rebuilt on restore
+            "width": self.local.width.state() if self.local is not None and self.local.width is not None else None,
             "growth": self.growth.state() if self.growth is not None else None,
             "elapsed": time.perf_counter() - self._start,
         }
@@ -635,6 +637,7 @@ class Run:
         if self.local is not None:
             self.local.widened = state["widened"]
             self.local.led, self.local.alone = state.get("led", (0, 0))
+            self.local.restore_width(state.get("width"))
         if self.growth is not None and state["growth"] is not None:
             self.growth.restore(state["growth"])
         now = time.perf_counter()
