@@ -1,7 +1,7 @@
 """Width-based search (sinergy.search) against the search it replaces, side by side in one run.
 
     python benchmarks/width.py [--seeds 3] [--time-limit 60] [--before /work/main/src]
-        [--searches bfws alt-bfws ehc] [--pddl] [--pddl-searches bfws alt-bfws]
+        [--searches bfws alt-bfws ehc] [--pddl] [--pddl-searches ehc+alt-bfws alt-bfws] [--no-python]
         [--out benchmarks/results/search]
 
 Cases: the Python domains written the README's way under tests/data/ (no hooks, no fitness of
@@ -110,7 +110,12 @@ def main() -> int:
     ap.add_argument("--before", type=Path, default=Path("/work/main/src"), help="the sinergy source to compare to")
     ap.add_argument("--searches", nargs="*", default=["bfws", "alt-bfws", "ehc"])
     ap.add_argument("--pddl", action="store_true", help="also a handful of the shared IPC problems")
-    ap.add_argument("--pddl-searches", nargs="*", default=["bfws", "alt-bfws"])
+    ap.add_argument("--no-python", action="store_true", help="not the Python cases (with --pddl: only the IPC ones)")
+    ap.add_argument(
+        "--pddl-all", action="store_true", help="with --pddl: every problem of the shared IPC selection, not a handful"
+    )
+    ap.add_argument("--no-before", action="store_true", help="with --pddl: not the --before sinergy on PDDL")
+    ap.add_argument("--pddl-searches", nargs="*", default=["ehc+alt-bfws", "alt-bfws"])
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "search")
     args = ap.parse_args()
     after = ROOT / "src"
@@ -119,7 +124,7 @@ def main() -> int:
     log = P.RunLog(args.out / "runs.csv", FIELDS, resume=False)
     configs = [("before", args.before, []), ("after", after, [])]
     configs += [(f"after --search {s}", after, ["--search", s]) for s in args.searches]
-    for case, domain, problem, twin in PYTHON_CASES:
+    for case, domain, problem, twin in [] if args.no_python else PYTHON_CASES:
         for seed in range(args.seeds):
             for name, src, flags in configs:
                 row = run(str(domain), problem, seed, args.time_limit, flags, src)
@@ -138,9 +143,18 @@ def main() -> int:
             print("width.py: shared benchmarks not found (set SINERGY_SHARED)", file=sys.stderr)
             return 2
         ipc = shared / "ipc"
-        pddl_configs = [("before", args.before, []), ("after", after, [])]
+        pddl_configs = [] if args.no_before else [("before", args.before, [])]
+        pddl_configs.append(("after", after, []))
         pddl_configs += [(f"after --search {s}", after, ["--search", s]) for s in args.pddl_searches]
-        for rel in PDDL_CASES:
+        cases = PDDL_CASES
+        if args.pddl_all:
+            cases = [
+                f"{d.name}/{p.name}"
+                for d in sorted(x for x in ipc.iterdir() if x.is_dir())
+                for p in sorted(d.glob("*.pddl"))
+                if "domain" not in p.name
+            ]
+        for rel in cases:
             problem = ipc / rel
             domain = problem.parent / "domain.pddl"
             for name, src, flags in pddl_configs:

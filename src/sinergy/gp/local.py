@@ -67,19 +67,17 @@ from typing import TYPE_CHECKING, Any
 
 from xxhash import xxh64_intdigest
 
-from ..compile.interpret import Interpreted
 from ..search.probe import Guards
-from ..search.width import Found, WidthSearch
 from .binding import Binding
 from .encoding import Encoding
 from .fitness import WORST, Fitness, GoalEvaluator
 from .heuristics import HeuristicEvaluator
 from .simulator import Simulator
+from .width import Width, plain
 
 if TYPE_CHECKING:
     from ..compile.task import Task
     from ..compile.world import FastWorld
-    from ..model.language import Operator
 
 __all__ = [
     "BEST_FIRST",
@@ -205,13 +203,13 @@ class LocalSearch:
         self._guards: dict[int, Guards] = {
             code: Guards(task, body, self._fixed[code])
             for code, binding, body in self._ops
-            if code in self._fixed and binding is not None and _plain(encoding.operators[code], body)
+            if code in self._fixed and binding is not None and plain(encoding.operators[code], body)
         }
         # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
         # of a width search of the registry, or "ehc" (the searches below)
         # (or "ehc+NAME": hill-climbing until it has widened its budget FALLBACK times, then NAME)
         ehc, _, self.fallback = search.partition("+")
-        self.width = _Width(self, search) if ehc not in ("ehc", "auto") else None
+        self.width = Width(self, search) if ehc not in ("ehc", "auto") else None
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -534,9 +532,9 @@ class LocalSearch:
         if not self.enabled:
             return None, None
         if self.width is None and self.fallback and self.widened >= FALLBACK:
-            self.width = _Width(self, self.fallback)  # hill-climbing failed: the width search from now on
+            self.width = Width(self, self.fallback)  # hill-climbing failed: the width search from now on
         if self.width is not None:
-            return self.width.improve(program, BEST_FIRST * budget, max_size, out_of_time)
+            return self._improve_width(self.width, program, BEST_FIRST * budget, max_size, out_of_time)
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
         wide = BEST_FIRST * budget * self.widened
@@ -591,15 +589,47 @@ class LocalSearch:
             climb = found
         return self._found(program, plan, kept, replace(climb, evaluations=used), max_size)
 
+    def _improve_width(
+        self,
+        width: Width,
+        program: Sequence[int],
+        budget: int,
+        max_size: int,
+        out_of_time: Callable[[], bool] | None,
+    ) -> tuple[list[int] | None, Climb]:
+        """:meth:`improve` by the width search kept across generations (:class:`Width`: it goes on
+        from where it stopped, whatever ``program`` is, but for one that reaches a state with fewer
+        open goals than its best, or after growth moved where programs start: a new search from
+        there): the program that runs the way to its best state (None when that is no better than
+        ``program``'s best point), and the climb."""
+        plan = self.simulator.plan(program)
+        kept, facts, cost, fitness, used = self.best_prefix(plan)
+        goals = self.exact.evaluate(self._at(facts, cost))[0]
+        search = width.search
+        base = self.simulator.base
+        if search is None or base != width.base or goals < search.best_goals:
+            search = width.start(facts, cost, base, plan[:kept])
+        found = search.run(budget * self.widened, out_of_time)
+        if found.exhausted or found.full:
+            width.search = None  # nothing more to find from its root: the next call starts anew
+        if not found.solved and self.widened < WIDEN:
+            self.widened *= 2
+        used += found.evaluations
+        if not found.solved and found.goals >= goals:
+            return None, Climb([], fitness, False, used)
+        end = self.goal.evaluate(self._at(search.root, search.root_cost, found.steps))[0]
+        climb = Climb(found.steps, end, found.solved, used, (len(found.steps),))
+        return self.written(None, width.prefix, climb, max_size), climb
+
     def restore_width(self, state: dict[str, Any] | None) -> None:
-        """The width search as a checkpoint kept it (:meth:`_Width.state`; None: no width search
-        had started, or hill-climbing had not yet given way to one)."""
+        """The width search as a checkpoint kept it (:meth:`sinergy.gp.width.Width.state`; None:
+        hill-climbing had not yet given way to one)."""
         if state is None:
             if self.fallback:
                 self.width = None
             return
         if self.width is None:
-            self.width = _Width(self, state["kind"])
+            self.width = Width(self, state["kind"])
         self.width.restore(state)
 
     def _found(
@@ -637,113 +667,6 @@ class LocalSearch:
         if kept is None or len(kept) == len(plan):
             return None
         return self.sequence([plan[i] for i in kept])
-
-
-def _plain(op: Operator, body: Callable[..., object]) -> bool:
-    """Whether ``body`` is ``op``'s own Python function (what :class:`Guards` may learn from)."""
-    return op.compile is None and body is op.body and not isinstance(op.body, Interpreted)
-
-
-class _Width:
-    """A width-based search (:class:`~sinergy.search.width.WidthSearch`) as local search: one
-    search kept across generations, each :meth:`improve` a budget more of it.
-
-    The search starts from the best point of the program it is first given, and goes on from
-    there in every later call — whatever program is given — until a program reaches a state
-    with fewer open goals than the best the search has generated (GP or growth found better:
-    a new search starts there), growth commits a prefix (programs start elsewhere), or the search
-    runs out of states or room. What it returns is the way from where programs start to its
-    best state: the plan up to its root, then the way it found, written as one sequence."""
-
-    def __init__(self, local: LocalSearch, kind: str) -> None:
-        self.local, self.kind = local, kind
-        self.world = local.world
-        self._count = local.exact.evaluate
-        self._estimate = local.goal.evaluate
-        self._goal_facts = [f for _, _, fids in local.encoding.task.goal.groups for f in fids]
-        self.search: WidthSearch | None = None
-        self.base: object = None  # the simulator's base when the search started
-        self.prefix: list[Step] = []  # the plan from where programs start to the search's root
-        self.searches = 0  # width searches started
-
-    def state(self) -> dict[str, object] | None:
-        """What a checkpoint keeps of the search: its root and the states it has generated (the
-        search is rebuilt by :meth:`restore` running that many again: a search cut in pieces is
-        the same search)."""
-        search = self.search
-        if search is None:
-            return {"kind": self.kind, "searches": self.searches, "search": None}
-        return {
-            "kind": self.kind,
-            "searches": self.searches,
-            "search": (search.root, search.root_cost, search.evaluations, self.base, list(self.prefix)),
-        }
-
-    def restore(self, state: dict[str, Any]) -> None:
-        """The search as :meth:`state` left it."""
-        self.searches = state["searches"]
-        self.search = None
-        if state["search"] is not None:
-            root, cost, evaluations, self.base, self.prefix = state["search"]
-            self.search = WidthSearch(self, root, cost, self.kind)
-            self.search.run(evaluations)
-
-    # -- the space the search moves through (sinergy.search.width.Space) -------------------------
-    @property
-    def facts(self) -> bytearray:
-        return self.world.facts
-
-    @property
-    def cost(self) -> float:
-        return self.world.cost
-
-    def children(self, facts: bytes, cost: float) -> Iterator[Step]:
-        return self.local._applied(facts, cost, {})
-
-    def replay(self, facts: bytes, cost: float, steps: Sequence[Step]) -> None:
-        self.local._at(facts, cost, steps)
-
-    def goals(self) -> tuple[float, bool]:
-        return self._count(self.world)
-
-    def estimate(self) -> float:
-        return self._estimate(self.world)[0]
-
-    def goal_facts(self) -> list[int]:
-        return self._goal_facts
-
-    def relaxed(self, facts: bytes) -> Iterator[tuple[list[int], list[int]]]:
-        # the Python operators the guards trace (others, PDDL's, have no reads to follow)
-        for guards in self.local._guards.values():
-            yield from guards.relaxed(facts)
-
-    # -- local search ------------------------------------------------------------------------
-    def improve(
-        self, program: Sequence[int], budget: int, max_size: int, out_of_time: Callable[[], bool] | None
-    ) -> tuple[list[int] | None, Climb]:
-        """:meth:`LocalSearch.improve` by the width search: the program that runs its way to its
-        best state (None when that is no better than ``program``'s best point), and the climb."""
-        local = self.local
-        plan = local.simulator.plan(program)
-        kept, facts, cost, fitness, used = local.best_prefix(plan)
-        goals = self._count(local._at(facts, cost))[0]
-        search = self.search
-        base = local.simulator.base
-        if search is None or base != self.base or goals < search.best_goals:
-            search = self.search = WidthSearch(self, facts, cost, self.kind)
-            self.base, self.prefix = base, list(plan[:kept])
-            self.searches += 1
-        found: Found = search.run(budget * local.widened, out_of_time)
-        if found.exhausted or found.full:
-            self.search = None  # nothing more to find from its root: the next call starts anew
-        if not found.solved and local.widened < WIDEN:
-            local.widened *= 2
-        used += found.evaluations
-        if not found.solved and found.goals >= goals:
-            return None, Climb([], fitness, False, used)
-        end = local.goal.evaluate(local._at(search.root, search.root_cost, found.steps))[0]
-        climb = Climb(found.steps, end, found.solved, used, (len(found.steps),))
-        return local.written(None, self.prefix, climb, max_size), climb
 
 
 def eliminate(

@@ -1,0 +1,109 @@
+"""A width-based search (:mod:`sinergy.search.width`) as GP's local search: the adapter between
+:class:`~sinergy.gp.local.LocalSearch` (its successors, its goal count and fitness, how it writes
+steps into programs) and a :class:`~sinergy.search.width.WidthSearch` kept across generations."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any
+
+from ..compile.interpret import Interpreted
+from ..search.width import WidthSearch
+
+if TYPE_CHECKING:
+    from ..model.language import Operator
+    from .local import LocalSearch
+
+__all__ = ["Width", "plain"]
+
+Step = tuple[int, tuple[int, ...]]
+
+
+def plain(op: Operator, body: Callable[..., object]) -> bool:
+    """Whether ``body`` is ``op``'s own Python function (what :class:`~sinergy.search.probe.Guards`
+    may learn from)."""
+    return op.compile is None and body is op.body and not isinstance(op.body, Interpreted)
+
+
+class Width:
+    """A width-based search (:class:`~sinergy.search.width.WidthSearch`) as local search: the
+    :class:`~sinergy.search.width.Space` of :class:`~sinergy.gp.local.LocalSearch`'s states, and
+    the one search kept across generations (:meth:`LocalSearch._improve_width
+    <sinergy.gp.local.LocalSearch._improve_width>` gives it a budget more each generation).
+
+    The search starts from the best point of the program it is first given, and goes on from
+    there in every later call — whatever program is given — until a program reaches a state
+    with fewer open goals than the best the search has generated (GP or growth found better:
+    a new search starts there), growth commits a prefix (programs start elsewhere), or the search
+    runs out of states or room. What it finds is written as the way from where programs start
+    to its best state: the plan up to its root (:attr:`prefix`), then the way it found."""
+
+    def __init__(self, local: LocalSearch, kind: str) -> None:
+        self.local, self.kind = local, kind
+        self.world = local.world
+        self._count = local.exact.evaluate
+        self._estimate = local.goal.evaluate
+        self._goal_facts = [f for _, _, fids in local.encoding.task.goal.groups for f in fids]
+        self.search: WidthSearch | None = None
+        self.base: object = None  # the simulator's base when the search started
+        self.prefix: list[Step] = []  # the plan from where programs start to the search's root
+        self.searches = 0  # width searches started
+
+    def start(self, facts: bytes, cost: float, base: object, prefix: Sequence[Step]) -> WidthSearch:
+        """A new search from state ``facts``, reached by ``prefix`` from where programs start (the
+        simulator's ``base``)."""
+        self.search = WidthSearch(self, facts, cost, self.kind)
+        self.base, self.prefix = base, list(prefix)
+        self.searches += 1
+        return self.search
+
+    def state(self) -> dict[str, object] | None:
+        """What a checkpoint keeps of the search: its root and the states it has generated (the
+        search is rebuilt by :meth:`restore` running that many again: a search cut in pieces is
+        the same search)."""
+        search = self.search
+        if search is None:
+            return {"kind": self.kind, "searches": self.searches, "search": None}
+        return {
+            "kind": self.kind,
+            "searches": self.searches,
+            "search": (search.root, search.root_cost, search.evaluations, self.base, list(self.prefix)),
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """The search as :meth:`state` left it."""
+        self.searches = state["searches"]
+        self.search = None
+        if state["search"] is not None:
+            root, cost, evaluations, self.base, self.prefix = state["search"]
+            self.search = WidthSearch(self, root, cost, self.kind)
+            self.search.run(evaluations)
+
+    # -- the space the search moves through (sinergy.search.width.Space) -------------------------
+    @property
+    def facts(self) -> bytearray:
+        return self.world.facts
+
+    @property
+    def cost(self) -> float:
+        return self.world.cost
+
+    def children(self, facts: bytes, cost: float) -> Iterator[Step]:
+        return self.local._applied(facts, cost, {})
+
+    def replay(self, facts: bytes, cost: float, steps: Sequence[Step]) -> None:
+        self.local._at(facts, cost, steps)
+
+    def goals(self) -> tuple[float, bool]:
+        return self._count(self.world)
+
+    def estimate(self) -> float:
+        return self._estimate(self.world)[0]
+
+    def goal_facts(self) -> list[int]:
+        return self._goal_facts
+
+    def relaxed(self, facts: bytes) -> Iterator[tuple[list[int], list[int]]]:
+        # the Python operators the guards trace (others, PDDL's, have no reads to follow)
+        for guards in self.local._guards.values():
+            yield from guards.relaxed(facts)
