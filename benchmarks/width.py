@@ -1,7 +1,7 @@
 """Width-based search (sinergy.search) against the search it replaces, side by side in one run.
 
     python benchmarks/width.py [--seeds 3] [--time-limit 60] [--before /work/main/src]
-        [--searches bfws alt-bfws ehc] [--pddl] [--pddl-searches ehc+alt-bfws alt-bfws] [--no-python]
+        [--searches bfws alt-bfws ehc] [--pddl] [--pddl-searches alt-bfws] [--no-python]
         [--out benchmarks/results/search]
 
 Cases: the Python domains written the README's way under tests/data/ (no hooks, no fitness of
@@ -115,7 +115,7 @@ def main() -> int:
         "--pddl-all", action="store_true", help="with --pddl: every problem of the shared IPC selection, not a handful"
     )
     ap.add_argument("--no-before", action="store_true", help="with --pddl: not the --before sinergy on PDDL")
-    ap.add_argument("--pddl-searches", nargs="*", default=["ehc+alt-bfws", "alt-bfws"])
+    ap.add_argument("--pddl-searches", nargs="*", default=["alt-bfws"])
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "search")
     args = ap.parse_args()
     after = ROOT / "src"

@@ -13,7 +13,7 @@ import pytest
 
 from sinergy.check.validate import validate_plan
 from sinergy.errors import InputError
-from sinergy.gp.local import FALLBACK, LocalSearch
+from sinergy.gp.local import LocalSearch
 from sinergy.gp.run import Run
 from sinergy.gp.settings import Settings, layered
 from sinergy.gp.simulator import Simulator
@@ -68,7 +68,7 @@ def test_pairs_past_the_memory_bound_fall_back_to_width_one():
 
 # -- the registry and the flag ---------------------------------------------------------------------
 def test_the_registry_feeds_settings_and_auto_resolves_by_the_fitness():
-    assert set(SEARCHES) >= {"auto", "ehc", "bfws", "bfws-r", "alt-bfws", "ehc+alt-bfws"}
+    assert set(SEARCHES) >= {"auto", "ehc", "bfws", "bfws-r", "alt-bfws"}
     assert layered(search="bfws").search == "bfws"
     with pytest.raises(InputError, match="search must be one of"):
         layered(search="astar")
@@ -223,17 +223,6 @@ def test_solve_reports_the_search_in_json_and_the_same_run_on_any_number_of_work
     out = tmp_path / "paper.json"
     code, _, _ = run_cli("solve", *BLOCKS, "--paper", "--generations", "2", "--json", str(out), "--no-progress")
     assert json.loads(out.read_text())["search"] is None  # --paper: no local search at all
-
-
-def test_hill_climbing_gives_way_to_the_width_search_after_failing():
-    loaded = load(str(shared_path("ipc/gripper/domain.pddl")), str(shared_path("ipc/gripper/prob01.pddl")))
-    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding), "ehc+alt-bfws")
-    assert local.width is None and local.fallback == "alt-bfws"
-    program = local.sequence([])  # nothing: the search starts from the initial state
-    local.widened = FALLBACK
-    found, climb = local.improve(program, 500, 1000)
-    assert local.width is not None and local.width.kind == "alt-bfws" and climb is not None and climb.solved
-    assert found is not None and Simulator(loaded.encoding).evaluate(found).solved
 
 
 @pytest.mark.parametrize("files", [TRUCKS, BLOCKS])

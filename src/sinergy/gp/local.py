@@ -82,7 +82,6 @@ if TYPE_CHECKING:
 __all__ = [
     "BEST_FIRST",
     "CLIMB_WIDEN",
-    "FALLBACK",
     "COUNTED",
     "LEAD",
     "MAX_STATES",
@@ -123,11 +122,6 @@ LEAD = 1
 """Under a relaxed-plan fitness, after this many improvements in a row in which the goal count's
 search found a way kept and h_FF's own best-first search did no better, the goal count's search
 runs alone (no h_FF hill-climb or search) until it finds nothing."""
-
-FALLBACK = 8
-"""Under ``--search ehc+NAME`` (``auto`` on PDDL), hill-climbing gives way to the width search
-NAME once its budget has been widened this many times (three climbs that found no goal on a
-plateau). Measured in ``benchmarks/results/search/width.md``."""
 
 Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
@@ -207,9 +201,7 @@ class LocalSearch:
         }
         # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
         # of a width search of the registry, or "ehc" (the searches below)
-        # (or "ehc+NAME": hill-climbing until it has widened its budget FALLBACK times, then NAME)
-        ehc, _, self.fallback = search.partition("+")
-        self.width = Width(self, search) if ehc not in ("ehc", "auto") else None
+        self.width = Width(self, search) if search not in ("ehc", "auto") else None
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -531,8 +523,6 @@ class LocalSearch:
         better state was found; and the climb (None for a program not searched)."""
         if not self.enabled:
             return None, None
-        if self.width is None and self.fallback and self.widened >= FALLBACK:
-            self.width = Width(self, self.fallback)  # hill-climbing failed: the width search from now on
         if self.width is not None:
             return self._improve_width(self.width, program, BEST_FIRST * budget, max_size, out_of_time)
         plan = self.simulator.plan(program)
@@ -622,15 +612,9 @@ class LocalSearch:
         return self.written(None, width.prefix, climb, max_size), climb
 
     def restore_width(self, state: dict[str, Any] | None) -> None:
-        """The width search as a checkpoint kept it (:meth:`sinergy.gp.width.Width.state`; None:
-        hill-climbing had not yet given way to one)."""
-        if state is None:
-            if self.fallback:
-                self.width = None
-            return
-        if self.width is None:
-            self.width = Width(self, state["kind"])
-        self.width.restore(state)
+        """The width search as a checkpoint kept it (:meth:`sinergy.gp.width.Width.state`)."""
+        if state is not None and self.width is not None:
+            self.width.restore(state)
 
     def _found(
         self, program: Sequence[int], plan: Sequence[Step], kept: int, climb: Climb, max_size: int

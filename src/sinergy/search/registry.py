@@ -49,7 +49,6 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind("bfws", "BFWS(f5): novelty w<=2 among states with as many open goals, then #goals", True),
         SearchKind("bfws-r", "BFWS(R): novelty by #goals and #relaxed-plan facts not true, then #goals", True),
         SearchKind("alt-bfws", "BFWS(f5) alternated with greedy best-first search by the fitness", True),
-        SearchKind("ehc+alt-bfws", "ehc until it has failed on plateaus three times, then alt-bfws", False),
     )
 }
 """Every search, by name (the command line's choices)."""
