@@ -50,9 +50,16 @@ elimination (:func:`eliminate`, Nakhost & Müller) before it joins the populatio
 every new best solving program. Everything is deterministic: the successors of a state come in
 the binding order of :mod:`sinergy.gp.binding`, from each type's first object.
 
+With ``Settings.search`` naming a width-based search (``--search bfws``, ``bfws-r``, ``alt-bfws``;
+``auto`` on a Python domain of plain operators), :meth:`LocalSearch.improve` runs that search
+instead (:mod:`sinergy.search.width`, kept across generations by :class:`~sinergy.gp.width.Width`)
+and writes its way back the same way.
+
 The applicable actions of a state come from each operator's :class:`~sinergy.gp.binding.Binding`:
 a PDDL action's lifted successor generator, a Python operator's ``candidates`` hook, or every
-instantiation of its parameters (at most :data:`PROBE_CAP` per operator and state). Encodings
+instantiation of its parameters (at most :data:`PROBE_CAP` per operator and state; those of a
+plain Python function skipped where their first read of the state says they are refused:
+:mod:`sinergy.search.probe`). Encodings
 whose operators take an object from the turn (the paper's 2RNP) are not searched.
 """
 
