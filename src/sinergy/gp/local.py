@@ -50,9 +50,16 @@ elimination (:func:`eliminate`, Nakhost & Müller) before it joins the populatio
 every new best solving program. Everything is deterministic: the successors of a state come in
 the binding order of :mod:`sinergy.gp.binding`, from each type's first object.
 
+With ``Settings.search`` naming a width-based search (``--search bfws``, ``bfws-r``, ``alt-bfws``;
+``auto`` on a Python domain of plain operators), :meth:`LocalSearch.improve` runs that search
+instead (:mod:`sinergy.search.width`, kept across generations by :class:`~sinergy.gp.width.Width`)
+and writes its way back the same way.
+
 The applicable actions of a state come from each operator's :class:`~sinergy.gp.binding.Binding`:
 a PDDL action's lifted successor generator, a Python operator's ``candidates`` hook, or every
-instantiation of its parameters (at most :data:`PROBE_CAP` per operator and state). Encodings
+instantiation of its parameters (at most :data:`PROBE_CAP` per operator and state; those of a
+plain Python function skipped where their first read of the state says they are refused:
+:mod:`sinergy.search.probe`). Encodings
 whose operators take an object from the turn (the paper's 2RNP) are not searched.
 """
 
@@ -63,15 +70,17 @@ from array import array
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from xxhash import xxh64_intdigest
 
+from ..search.probe import Guards
 from .binding import Binding
 from .encoding import Encoding
 from .fitness import WORST, Fitness, GoalEvaluator
 from .heuristics import HeuristicEvaluator
 from .simulator import Simulator
+from .width import Width, plain
 
 if TYPE_CHECKING:
     from ..compile.task import Task
@@ -146,7 +155,7 @@ class Climb:
 class LocalSearch:
     """Enforced hill-climbing on the encoding's task, with the simulator's world and fitness."""
 
-    def __init__(self, encoding: Encoding, simulator: Simulator) -> None:
+    def __init__(self, encoding: Encoding, simulator: Simulator, search: str = "ehc") -> None:
         self.encoding = encoding
         self.simulator = simulator
         self.world = simulator.world
@@ -190,6 +199,16 @@ class LocalSearch:
             for code, binding, _ in self._ops
             if binding is None or (binding.generator is None and binding.hook is None)
         }
+        # those whose body is the domain's own Python function (not compiled, no processes) skip
+        # the instantiations their first read of the state shows refused (sinergy.search.probe)
+        self._guards: dict[int, Guards] = {
+            code: Guards(task, body, self._fixed[code])
+            for code, binding, body in self._ops
+            if code in self._fixed and binding is not None and plain(encoding.operators[code], body)
+        }
+        # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
+        # of a width search of the registry, or "ehc" (the searches below)
+        self.width = Width(self, search) if search not in ("ehc", "auto") else None
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -205,6 +224,14 @@ class LocalSearch:
         world is in the state it leads to. ``sizes`` gets each operator's number of them."""
         world = self.world
         for code, binding, body in self._ops:
+            guards = self._guards.get(code)
+            if guards is not None:
+                applied = 0
+                for objects in guards.applied(world, facts, cost):
+                    applied += 1
+                    yield code, objects
+                sizes[code] = applied
+                continue
             world.reset(facts, cost)
             fixed = self._fixed.get(code)
             applied = 0
@@ -503,6 +530,8 @@ class LocalSearch:
         better state was found; and the climb (None for a program not searched)."""
         if not self.enabled:
             return None, None
+        if self.width is not None:
+            return self._improve_width(self.width, program, BEST_FIRST * budget, max_size, out_of_time)
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
         wide = BEST_FIRST * budget * self.widened
@@ -556,6 +585,43 @@ class LocalSearch:
                 self.widened *= 2
             climb = found
         return self._found(program, plan, kept, replace(climb, evaluations=used), max_size)
+
+    def _improve_width(
+        self,
+        width: Width,
+        program: Sequence[int],
+        budget: int,
+        max_size: int,
+        out_of_time: Callable[[], bool] | None,
+    ) -> tuple[list[int] | None, Climb]:
+        """:meth:`improve` by the width search kept across generations (:class:`Width`: it goes on
+        from where it stopped, whatever ``program`` is, but for one that reaches a state with fewer
+        open goals than its best, or after growth moved where programs start: a new search from
+        there): the program that runs the way to its best state (None when that is no better than
+        ``program``'s best point), and the climb."""
+        plan = self.simulator.plan(program)
+        kept, facts, cost, fitness, used = self.best_prefix(plan)
+        goals = self.exact.evaluate(self._at(facts, cost))[0]
+        search = width.search
+        base = self.simulator.base
+        if search is None or base != width.base or goals < search.best_goals:
+            search = width.start(facts, cost, base, plan[:kept])
+        found = search.run(budget * self.widened, out_of_time)
+        if found.exhausted or found.full:
+            width.search = None  # nothing more to find from its root: the next call starts anew
+        if not found.solved and self.widened < WIDEN:
+            self.widened *= 2
+        used += found.evaluations
+        if not found.solved and found.goals >= goals:
+            return None, Climb([], fitness, False, used)
+        end = self.goal.evaluate(self._at(search.root, search.root_cost, found.steps))[0]
+        climb = Climb(found.steps, end, found.solved, used, (len(found.steps),))
+        return self.written(None, width.prefix, climb, max_size), climb
+
+    def restore_width(self, state: dict[str, Any] | None) -> None:
+        """The width search as a checkpoint kept it (:meth:`sinergy.gp.width.Width.state`)."""
+        if state is not None and self.width is not None:
+            self.width.restore(state)
 
     def _found(
         self, program: Sequence[int], plan: Sequence[Step], kept: int, climb: Climb, max_size: int

@@ -29,6 +29,7 @@ from enum import StrEnum
 from itertools import islice
 from typing import Any
 
+from ..search.registry import resolve
 from .encoding import Encoding
 from .fitness import WORST
 from .growth import Growth, state_digest
@@ -143,7 +144,8 @@ class Run:
         self.evals: list[Evaluation] = []
         self.checkpoints: list[list[Checkpoint] | None] = []
         # local search (sinergy.gp.local), and its counts
-        self.local = LocalSearch(encoding, self.simulator) if settings.local_search else None
+        self.search = resolve(settings.search, encoding.task, settings.fitness)  # the search local search runs
+        self.local = LocalSearch(encoding, self.simulator, self.search) if settings.local_search else None
         # goal-by-goal growth (sinergy.gp.growth): committed plan prefixes the programs start after
         self.growth: Growth | None = None
         if settings.growth and encoding.turns is None:
@@ -393,7 +395,7 @@ class Run:
                 return
             self.simulator.evaluate(program)
             state = state_digest(world.facts)
-            if state in self._climbed:
+            if state in self._climbed and local.width is None:  # a width search goes on from its own start
                 continue
             self._climbed[state] = None
             if len(self._climbed) > 100_000:
@@ -587,6 +589,8 @@ class Run:
             "rng": self.rng.getstate(),
             "widened": self.local.widened if self.local is not None else 1,
             "led": (self.local.led, self.local.alone) if self.local is not None else (0, 0),
+            # the width search kept across generations (sinergy.gp.local._Width): rebuilt on restore
+            "width": self.local.width.state() if self.local is not None and self.local.width is not None else None,
             "growth": self.growth.state() if self.growth is not None else None,
             "elapsed": time.perf_counter() - self._start,
         }
@@ -633,6 +637,7 @@ class Run:
         if self.local is not None:
             self.local.widened = state["widened"]
             self.local.led, self.local.alone = state.get("led", (0, 0))
+            self.local.restore_width(state.get("width"))
         if self.growth is not None and state["growth"] is not None:
             self.growth.restore(state["growth"])
         now = time.perf_counter()
@@ -676,4 +681,5 @@ class Run:
             "improvements": self.local_improvements,
             "evaluations": self.local_evaluations,
             "goal_count_alone": self.local.alone,
+            "width_searches": self.local.width.searches if self.local.width is not None else 0,
         }
