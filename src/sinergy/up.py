@@ -59,6 +59,7 @@ from .api import Result as SinergyResult
 from .api import solve as sinergy_solve
 from .errors import InputError, SinergyWarning
 from .gp.settings import Settings
+from .heuristics.registry import names as fitness_names
 from .io.from_up import Converted, convert
 from .model.language import Domain
 from .model.problem import Problem
@@ -126,6 +127,8 @@ class SinergyEngine(engines.Engine, mixins.OneshotPlannerMixin, mixins.AnytimePl
             raise UPUsageError(
                 f"sinergy: unknown parameter(s) {', '.join(unknown)} (known: {', '.join(sorted(_PARAMS))})"
             )
+        if "fitness" in params and params["fitness"] not in fitness_names():
+            raise UPUsageError(f"sinergy: unknown fitness {params['fitness']!r} (known: {', '.join(fitness_names())})")
         self.params = dict(params)
 
     @property

@@ -34,7 +34,8 @@ from ..compile.task import Task
 from ..errors import InputError, SinergyWarning
 from ..gp.binding import BINDINGS
 from ..gp.encoding import DEFAULT_BINDING, Encoding
-from ..gp.fitness import FITNESS, WORST
+from ..gp.fitness import WORST
+from ..heuristics.registry import names as fitness_names
 from ..gp.run import Result
 from ..gp.selection import SELECTION
 from ..gp.settings import Settings, layered
@@ -701,12 +702,12 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         "crossover_rate": ("crossover probability", float),
         "mutation_rate": ("mutation probability", float),
         "elitism": ("best individuals kept", int),
-        "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF relaxed-plan estimate", str),
+        "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF / h_max relaxed-plan estimate", str),
         "local_search": ("states each generation's hill-climb from the best program may evaluate, 0: none", int),
         "growth": ("goals a plan prefix must reach to be committed (programs start after it), 0: none", int),
         "backtrack": ("generations without improvement that re-open the last committed prefix", int),
     }
-    choices = {"selection": list(SELECTION), "fitness": list(FITNESS)}
+    choices = {"selection": list(SELECTION), "fitness": list(fitness_names())}
     for name in names:
         what, kind = helps[name]
         extra: dict[str, Any] = {"choices": choices[name]} if name in choices else {"type": kind}

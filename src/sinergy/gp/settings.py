@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
-from .fitness import FITNESS
+from ..heuristics.registry import names as fitness_names
 from .selection import SELECTION
 
 __all__ = ["Settings", "layered"]
@@ -86,8 +86,8 @@ class Settings:
     islands: int = 1
     migration_interval: int = 10
     migrants: int = 2
-    # fitness of PDDL problems: "goals" (unsatisfied goal atoms), "hadd" or "hff" (relaxed-plan
-    # estimates, sinergy.gp.heuristics), "auto" (hff where the relaxed task can be built);
+    # fitness of PDDL problems: "goals" (unsatisfied goal atoms), "hadd", "hff" or "hmax" (relaxed-plan
+    # estimates; the names: sinergy.heuristics.registry), "auto" (hff where a relaxation can be built);
     # Python domains use their predicates' fitness functions ("goals"; "auto" is that too)
     fitness: str = "auto"
     # local search (sinergy.gp.local): each generation, enforced hill-climbing from the final
@@ -134,7 +134,7 @@ class Settings:
             (self.migration_interval >= 1, "migration interval must be at least 1"),
             (self.migrants >= 0, "migrants must not be negative"),
             (self.islands == 1 or self.migrants < self.population, "migrants must be fewer than the population"),
-            (self.fitness in FITNESS, f"fitness must be one of {', '.join(FITNESS)}"),
+            (self.fitness in fitness_names(), f"fitness must be one of {', '.join(fitness_names())}"),
             (self.local_search >= 0, "local search budget must not be negative"),
             (self.growth >= 0, "growth goals must not be negative"),
             (self.backtrack >= 1, "backtrack generations must be at least 1"),

@@ -69,7 +69,7 @@ class Simulator:
 
     def __init__(self, encoding: Encoding, *, fitness: str = "goals", compiled: bool = True) -> None:
         """``fitness``: ``goals`` (the predicates' fitness functions; by default unsatisfied goal
-        atoms), or ``hadd`` / ``hff`` (PDDL domains: :mod:`sinergy.gp.heuristics`). ``compiled``:
+        atoms), or ``hadd`` / ``hff`` (PDDL domains: :mod:`sinergy.heuristics`). ``compiled``:
         run the operators' compiled bodies (PDDL schemas, a Python domain's ``compile``), else
         their plain bodies on the same integer-coded world (to measure what compiling gains);
         either way the task's processes run after every applied step (compiled or plain)."""

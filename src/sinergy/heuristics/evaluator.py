@@ -1,0 +1,98 @@
+"""Fitness by a relaxed-plan heuristic (h_add, h_FF, h_max) of the goal from a program's final state."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+from ..compile.task import GoalSet, Task
+from ..compile.world import FastWorld
+from ..errors import InputError
+from .goals import Fitness
+from .ground import RelaxedTask
+
+__all__ = ["KINDS", "HeuristicEvaluator", "Relaxation"]
+
+KINDS = ("hadd", "hff", "hmax")
+"""The relaxed-plan heuristics :class:`HeuristicEvaluator` computes."""
+
+_INF = float("inf")
+
+
+class Relaxation(Protocol):
+    """What a relaxation gives the evaluator: :class:`~sinergy.heuristics.ground.RelaxedTask`,
+    or a lifted one (``sinergy.heuristics.lifted.LiftedRelaxation``) where grounding is too
+    large. ``actions``: the ground actions' text (may be empty)."""
+
+    actions: list[str]
+
+    def h_add(
+        self, facts: bytearray | bytes, goals: Sequence[int], *, ff: bool = False, helpful: set[int] | None = None
+    ) -> float: ...
+
+
+class HeuristicEvaluator:
+    """Fitness by h_add, h_FF or h_max of the goal from the final state (0 exactly when every
+    goal holds).
+
+    Same interface as :class:`~sinergy.heuristics.goals.GoalEvaluator`: the exact goal test
+    decides ``solved``; negative goals count one each; a disjunction counts its best alternative.
+    A goal atom the relaxation cannot reach counts a penalty (more than any relaxed plan), so
+    that GP can still rank such states; :attr:`dead_end` says whether the last state
+    :meth:`evaluate` was given is one: some positive goal atom (or every alternative of a
+    disjunctive goal) is unreachable even under the relaxation, so no plan from it reaches the
+    goal and a search need not go on from it.
+    """
+
+    def __init__(self, task: Task, kind: str, exact: Fitness, relaxed: Relaxation | None = None) -> None:
+        if kind not in KINDS:
+            raise InputError(f"unknown fitness {kind!r} (known: {', '.join(KINDS)})")
+        self.relaxed: Any = relaxed if relaxed is not None else RelaxedTask(task)
+        self.kind = kind
+        self.ff = kind == "hff"
+        self.exact = exact
+        self.goal = task.goal
+        # an unreachable goal atom: more than any relaxed plan (a lifted relaxation may list no actions)
+        self.penalty = float((len(self.relaxed.actions) or len(task.init)) + 1)
+        self.dead_end = False
+        if kind == "hmax" and not hasattr(self.relaxed, "h_max"):
+            raise InputError("--fitness hmax needs a relaxation with h_max")
+
+    def _of(self, facts: bytearray | bytes, goals: Sequence[int]) -> float:
+        if self.kind == "hmax":
+            return float(self.relaxed.h_max(facts, goals))
+        return float(self.relaxed.h_add(facts, goals, ff=self.ff))
+
+    def _h(self, facts: bytearray | bytes, goal: GoalSet) -> tuple[float, bool]:
+        """The estimate of ``goal`` from ``facts``, and whether the relaxation cannot reach it."""
+        positive = [f for _, _, fids in goal.groups for f in fids]
+        h = self._of(facts, positive)
+        dead = h == _INF
+        if dead:  # some goal atom is unreachable: the reachable ones' estimates, a penalty for the others
+            each = [self._of(facts, [g]) for g in positive if not facts[g]]
+            each = [x if x != _INF else self.penalty for x in each]
+            h = (max(each) if self.kind == "hmax" else sum(each)) if each else 0.0
+        h += sum(1 for _, fid in goal.negative if facts[fid]) + goal.constant_false * self.penalty
+        for choice in goal.choices:
+            found = [self._h(facts, alt) for alt in choice]
+            h += min((x for x, _ in found), default=self.penalty)
+            dead = dead or (bool(found) and all(d for _, d in found))
+        return h, dead
+
+    def evaluate(self, world: FastWorld) -> tuple[float, bool]:
+        _, solved = self.exact.evaluate(world)
+        if solved:
+            self.dead_end = False
+            return 0.0, True
+        h, self.dead_end = self._h(world.facts, self.goal)
+        return max(1.0, h), False
+
+    def helpful(self, world: FastWorld) -> set[int]:
+        """The facts of h_FF's relaxed plan (for the positive goal atoms) that one applicable
+        action reaches: an action adding one of them is *helpful* (:mod:`sinergy.gp.local`).
+        Empty under h_add and h_max, and when the relaxation reaches no open goal."""
+        out: set[int] = set()
+        if self.ff:
+            positive = [f for _, _, fids in self.goal.groups for f in fids]
+            self.relaxed.h_add(world.facts, positive, ff=True, helpful=out)
+        return out

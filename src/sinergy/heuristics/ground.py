@@ -1,0 +1,701 @@
+"""The ground delete relaxation of a PDDL task, and h_add, h_max and h_FF on it.
+
+``--fitness goals`` counts unsatisfied goal atoms and needs nothing but the lifted task.
+``--fitness hadd``, ``hff`` and ``hmax`` estimate how far the final state of a program is from
+the goal by the classical relaxed-plan heuristics (Bonet & Geffner's h_add and h_max, Hoffmann &
+Nebel's h_FF). They need the *relaxed* task ground, so it is built once, and kept small:
+
+* only bindings that satisfy the schema's static preconditions are enumerated (parameter by
+  parameter, each static atom tested as soon as its variables are bound, and a parameter that a
+  static atom holds read from the task's index of static facts);
+* only actions reachable from the initial state under the delete relaxation are kept;
+* only actions relevant to the goal (backwards from the goal atoms) are kept;
+* preconditions are relaxed to the positive atoms they need, static atoms decided exactly and
+  quantifiers expanded (negated dynamic atoms are assumed satisfiable); a disjunction or an
+  existential is relaxed exactly, each of its ways a unit of its own (:class:`_Relax`, up to
+  :data:`MAX_ALTERNATIVES` ways), so that a goal the relaxation cannot reach is h = ∞: a dead
+  end; each conditional effect is a unit of its own with its condition's needs added to the
+  action's.
+
+The relaxed task is handed once, as flat int arrays (:class:`_Tables`), to the compiled core
+(:mod:`sinergy.heuristics._relaxed`, C, built by ``pip install``) or, where it was not built,
+to :class:`Reference`, the pure-Python implementation it is tested against: the same values,
+supporters, helpful facts and relaxed plans. The GP search itself still runs lifted; the
+relaxed task is only the heuristic's. It is refused (with the number reached) past
+:data:`MAX_UNITS` units — use ``--fitness goals`` there. Costs are unit costs: the heuristics
+estimate plan length.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import heapq
+import itertools
+import warnings
+from array import array
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from typing import Any
+
+from ..compile.interpret import Interpreted
+from ..compile.task import GoalSet, Task
+from ..errors import InputError, SinergyWarning
+from ..model.formulas import (
+    And,
+    Atom,
+    Exists,
+    ForAll,
+    Formula,
+    Not,
+    Or,
+    Variables,
+    Visitor,
+    conjuncts,
+    nnf,
+    relevant_variables,
+)
+from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
+
+__all__ = ["ADD", "FF", "MAX", "MAX_ALTERNATIVES", "MAX_UNITS", "Reference", "RelaxedTask", "compiled_core"]
+
+MAX_UNITS = 300_000
+"""The most relaxed action units (ground actions and conditional effects) h_add / h_FF build."""
+
+MAX_BINDINGS = 3_000_000
+"""The most statically consistent bindings enumerated while grounding the relaxation."""
+
+MAX_ALTERNATIVES = 64
+"""The most ways (disjunctive normal form) a precondition is relaxed into; past it, a formula needs
+what all its ways need (the relaxation before disjunctions were exact)."""
+
+_INF = float("inf")
+
+Alternatives = tuple[frozenset[int], ...]
+"""The ways a formula can hold under the delete relaxation, each the dynamic atoms it needs."""
+
+_ALWAYS: Alternatives = (frozenset(),)
+_NEVER: Alternatives = ()
+
+_core: list[Callable[..., Any] | None] = []  # the compiled core's class once looked for (None: not built)
+
+
+def compiled_core() -> Callable[..., Any] | None:
+    """The compiled core's class (:mod:`sinergy.heuristics._relaxed`), or None when the
+    extension was not built (an install without a C compiler), which is said once, with a
+    :class:`~sinergy.errors.SinergyWarning`: the heuristics then run in Python, some 10-50 times
+    slower."""
+    if not _core:
+        try:
+            from ._relaxed import Core
+        except ImportError:
+            warnings.warn(
+                "sinergy's compiled heuristics (sinergy.heuristics._relaxed) are not built: h_add / h_FF"
+                " run in pure Python, much slower (reinstall with a C compiler: pip install .)",
+                SinergyWarning,
+                stacklevel=3,
+            )
+            _core.append(None)
+        else:
+            _core.append(Core)
+    return _core[0]
+
+
+class _TooLarge(Exception):
+    pass
+
+
+class RelaxedTask:
+    """The delete relaxation of a task, ground on the reachable, relevant part.
+
+    ``units``: (action index, precondition fact ids, added fact ids); an action has a unit for
+    each way its precondition holds and each conditional effect. ``actions``: the ground
+    actions' text (for inspection and tests). ``core``: what computes the heuristics (the
+    compiled core, or :attr:`reference` when it is not built or ``compiled`` is False).
+    """
+
+    def __init__(self, task: Task, *, max_units: int = MAX_UNITS, compiled: bool = True) -> None:
+        self.task = task
+        self._compiled = compiled  # False: always the Python reference (benchmarks, tests)
+        self.domain = task.domain
+        self.actions: list[str] = []
+        self.units: list[tuple[int, tuple[int, ...], tuple[int, ...]]] = []
+        self._bindings = 0
+        self._max_units = max_units
+        self._relaxer = _Relax(self)
+        try:
+            for op in task.operators:
+                body = op.body
+                if not isinstance(body, Interpreted):
+                    raise InputError(
+                        f"--fitness hadd/hff needs a PDDL domain (operator {op.name} of {self.domain.name}"
+                        " is Python code)"
+                    )
+                self._ground(body.schema)
+        except _TooLarge:
+            raise InputError(
+                f"--fitness hadd/hff: the relaxed task of {task.problem.name} passes {max_units:,} units"
+                f" ({self._bindings:,} bindings enumerated); use --fitness goals"
+            ) from None
+        self._prune(task)
+        self._index()
+
+    # -- grounding ------------------------------------------------------------------------
+    def _domain_of(self, type_name: str) -> list[int]:
+        out: dict[int, None] = {}
+        for t in members(self.domain, type_name):
+            out.update(dict.fromkeys(self.task.objects(t)))
+        return list(out)
+
+    def _id(self, arg: str, env: dict[str, int]) -> int:
+        return env[arg] if arg.startswith("?") else self.task.object_id[arg]
+
+    def _fid(self, a: Atom, env: dict[str, int]) -> int | None:
+        """The fact id of a bound atom, or None when an argument is outside the predicate's type."""
+        p = self.domain.predicates[a.predicate]
+        args = tuple(self._id(x, env) for x in a.args)
+        for o, t in zip(args, p.params):
+            lo, hi = self.task.type_range[t]
+            if not lo <= o < hi:
+                return None
+        return self.task.fact_id(p, args)
+
+    def _static_true(self, a: Atom, env: dict[str, int]) -> bool:
+        if a.predicate == EQUALITY:
+            return self._id(a.args[0], env) == self._id(a.args[1], env)
+        fid = self._fid(a, env)
+        return fid is not None and fid in self.task.static_facts
+
+    def _is_static(self, a: Atom) -> bool:
+        return a.predicate == EQUALITY or self.domain.predicates[a.predicate].static
+
+    def _ground(self, schema: Schema) -> None:
+        precondition = nnf(schema.precondition, True)
+        effects = _adding(schema.effects)
+        static = [(a, pos) for a, pos in conjuncts(precondition) if self._is_static(a)]
+        # bind the parameters in an order that tests static literals early: next, the one that
+        # completes the most static literals, then the one with the fewest objects
+        sizes = {v: len(self._domain_of(t)) for v, t in schema.params}
+        order: list[str] = []
+        while len(order) < len(sizes):
+            bound = set(order)
+
+            def completes(v: str, bound: set[str] = bound) -> int:
+                return sum(
+                    1
+                    for a, _ in static
+                    if v in a.args and all(x in bound or x == v for x in a.args if x.startswith("?"))
+                )
+
+            order.append(min((v for v in sizes if v not in bound), key=lambda v: (-completes(v), sizes[v])))
+        types = dict(schema.params)
+        variables = order
+        domains = [self._domain_of(types[v]) for v in order]
+        # each static literal is tested at the first parameter position binding all its variables
+        position = {v: i for i, v in enumerate(variables)}
+        checks: list[list[tuple[Atom, bool]]] = [[] for _ in variables]
+        always: list[tuple[Atom, bool]] = []
+        for a, pos in static:
+            needed = [position[x] for x in a.args if x.startswith("?") and x in position]
+            (checks[max(needed)] if needed else always).append((a, pos))
+        if any(self._static_true(a, {}) != pos for a, pos in always):
+            return
+        # a positive static atom that holds a parameter once, its other arguments bound before it,
+        # produces that parameter's values from the task's static index (not every object tried)
+        index = self.task.static_index
+        producers: list[tuple[dict[tuple[int, ...], list[int]], list[str], set[int]] | None] = []
+        for i, v in enumerate(variables):
+            found = None
+            for a, pos in checks[i]:
+                if pos and a.predicate != EQUALITY and a.args.count(v) == 1:
+                    j = a.args.index(v)
+                    found = (index.get(a.predicate, j), [x for k, x in enumerate(a.args) if k != j], set(domains[i]))
+                    break
+            producers.append(found)
+        env: dict[str, int] = {}
+
+        def values(i: int) -> Sequence[int]:
+            producer = producers[i]
+            if producer is None:
+                return domains[i]
+            table, others, allowed = producer
+            key = tuple(self._id(x, env) for x in others)
+            return [o for o in table.get(key, ()) if o in allowed]
+
+        def bind(i: int) -> None:
+            if i == len(variables):
+                self._instance(schema, precondition, effects, env)
+                return
+            for o in values(i):
+                env[variables[i]] = o
+                self._bindings += 1
+                if self._bindings > MAX_BINDINGS:
+                    raise _TooLarge
+                if all(self._static_true(a, env) == pos for a, pos in checks[i]):
+                    bind(i + 1)
+            env.pop(variables[i], None)
+
+        bind(0)
+
+    def _instance(self, schema: Schema, precondition: Formula, effects: Sequence[Any], env: dict[str, int]) -> None:
+        alternatives = self._relax(precondition, env)
+        if not alternatives:
+            return
+        index = len(self.actions)
+        names = self.task.names
+        self.actions.append("(" + " ".join((schema.name, *(names[env[v]] for v, _ in schema.params))) + ")")
+        adds: list[int] = []
+        conditional: list[tuple[Alternatives, list[int]]] = []
+        self._effects(effects, dict(env), adds, conditional)
+        for pre in alternatives:  # one unit (and one per conditional effect) for each way to apply it
+            for extras, own in conditional:
+                for extra in extras:
+                    self._unit(index, tuple(pre | extra), tuple(own))
+            if adds:
+                self._unit(index, tuple(pre), tuple(adds))
+
+    def _relax(self, f: Formula, env: dict[str, int]) -> Alternatives:
+        """The ways a formula (in negation normal form) can hold under the delete relaxation, each
+        the positive dynamic atoms it needs, static atoms decided exactly: none when it can never
+        hold (:class:`_Relax`)."""
+        return self._relaxer.visit(f, env)
+
+    def _quantified(self, variables: Variables, env: dict[str, int]) -> Iterator[dict[str, int]]:
+        """Every binding of a quantifier's ``variables``, counted against :data:`MAX_BINDINGS`
+        by the variables bound (a quantifier over many variables is as large as a ground action
+        set)."""
+        domains = [[(v, o) for o in self._domain_of(t)] for v, t in variables]
+        for combo in itertools.product(*domains):
+            self._bindings += max(1, len(variables))  # a binding costs as much as it binds
+            if self._bindings > MAX_BINDINGS:
+                raise _TooLarge
+            yield {**env, **dict(combo)}
+
+    def _unit(self, index: int, pre: tuple[int, ...], adds: tuple[int, ...]) -> None:
+        self.units.append((index, tuple(sorted(set(pre))), tuple(sorted(set(adds)))))
+        if len(self.units) > self._max_units:
+            raise _TooLarge
+
+    def _effects(
+        self,
+        items: Sequence[Any],
+        env: dict[str, int],
+        adds: list[int],
+        conditional: list[tuple[Alternatives, list[int]]],
+    ) -> None:
+        """The atoms ``items`` add (into ``adds``) and their conditional effects (into
+        ``conditional``: the ways their condition holds, and what they add), a nested
+        conditional effect before the one holding it (the units' order breaks h_FF's ties)."""
+        for e in items:
+            match e:
+                case Literal(a, True):
+                    fid = self._fid(a, env)
+                    if fid is not None:
+                        adds.append(fid)
+                case When(condition, inner):
+                    extras = self._relax(nnf(condition, True), env)
+                    if extras:
+                        own: list[int] = []
+                        nested: list[tuple[Alternatives, list[int]]] = []
+                        self._effects(inner, env, own, nested)
+                        conditional.extend((_both(extras, more), their) for more, their in nested)
+                        if own:
+                            conditional.append((extras, own))
+                case EffectForAll(variables, inner):
+                    for scope in self._quantified(variables, env):
+                        self._effects(inner, scope, adds, conditional)
+
+    # -- pruning ---------------------------------------------------------------------------------
+    def _prune(self, task: Task) -> None:
+        """Keep the units reachable from the initial state, then those relevant to the goal."""
+        reached = {f for f, b in enumerate(task.init) if b}
+        waiting: dict[int, list[int]] = {}
+        missing = []
+        for u, (_, pre, _) in enumerate(self.units):
+            left = [f for f in pre if f not in reached]
+            missing.append(len(left))
+            for f in left:
+                waiting.setdefault(f, []).append(u)
+        queue = [u for u, m in enumerate(missing) if m == 0]
+        alive = set()
+        while queue:
+            u = queue.pop()
+            alive.add(u)
+            for f in self.units[u][2]:
+                if f not in reached:
+                    reached.add(f)
+                    for v in waiting.get(f, ()):
+                        missing[v] -= 1
+                        if missing[v] == 0:
+                            queue.append(v)
+        achievers: dict[int, list[int]] = {}
+        for u in alive:
+            for f in self.units[u][2]:
+                achievers.setdefault(f, []).append(u)
+        relevant = set(_goal_facts(task.goal))
+        stack = list(relevant)
+        keep: set[int] = set()
+        while stack:
+            for u in achievers.get(stack.pop(), ()):
+                if u not in keep:
+                    keep.add(u)
+                    for f in self.units[u][1]:
+                        if f not in relevant:
+                            relevant.add(f)
+                            stack.append(f)
+        self.units = [self.units[u] for u in sorted(keep)]
+
+    def _index(self) -> None:
+        """The tables the heuristics run on, as flat arrays (CSR): each unit's preconditions and
+        adds, each fact's consumers; handed once to the compiled core (when built) or to the
+        Python reference."""
+        n_facts = len(self.task.init)
+        consumers: dict[int, list[int]] = {}
+        for u, (_, pre, _) in enumerate(self.units):
+            for f in pre:
+                consumers.setdefault(f, []).append(u)
+        tables = _Tables(n_facts, len(self.actions))
+        for a, pre, adds in self.units:
+            tables.action.append(a)
+            tables.pre.extend(pre)
+            tables.pre_start.append(len(tables.pre))
+            tables.add.extend(adds)
+            tables.add_start.append(len(tables.add))
+        for f in range(n_facts):
+            tables.consumer.extend(consumers.get(f, ()))
+            tables.consumer_start.append(len(tables.consumer))
+        tables.free.extend(u for u, (_, pre, _) in enumerate(self.units) if not pre)
+        tables.consumed.extend(consumers)  # the facts some unit needs, in the order first needed
+        self.tables = tables
+        self.reference = Reference(tables)
+        self.core: Reference | Any = self.reference
+        if self._compiled:
+            core = compiled_core()
+            if core is not None:
+                self.core = core(*tables.arguments())
+
+    # -- the heuristics ----------------------------------------------------------------------
+    def h_add(
+        self, facts: bytearray | bytes, goals: Sequence[int], *, ff: bool = False, helpful: set[int] | None = None
+    ) -> float:
+        """h_add (or, ``ff``, the size of the h_add relaxed plan: h_FF) of ``goals`` from ``facts``;
+        ``inf`` when some goal is unreachable under the relaxation.
+
+        ``helpful`` (with ``ff``): receives the facts the relaxed plan needs that an action
+        applicable in ``facts`` reaches (its first layer; Hoffmann & Nebel's helpful actions are
+        the actions that add one of them). Computed by the compiled core when it is built, else
+        by :class:`Reference` (the same values, supporters and relaxed plans)."""
+        return self.core.evaluate(facts, goals, FF if ff else ADD, helpful, None)
+
+    def h_max(self, facts: bytearray | bytes, goals: Sequence[int]) -> float:
+        """h_max of ``goals`` from ``facts`` (the costliest goal's cost, a unit's cost being its
+        costliest precondition's plus one): admissible; ``inf`` exactly when h_add is."""
+        return self.core.evaluate(facts, goals, MAX, None, None)
+
+    def h_ff(
+        self,
+        facts: bytearray | bytes,
+        goals: Sequence[int],
+        helpful: set[int] | None = None,
+        plan: set[int] | None = None,
+    ) -> float:
+        """h_FF, as :meth:`h_add` with ``ff``; ``plan`` receives the relaxed plan's actions (indexes
+        into :attr:`actions`)."""
+        return self.core.evaluate(facts, goals, FF, helpful, plan)
+
+
+ADD, MAX, FF = 0, 1, 2
+"""What :meth:`Reference.evaluate` (and the compiled core's) computes: h_add, h_max, h_FF."""
+
+
+class _Tables:
+    """A relaxed task as flat int arrays: unit ``u``'s preconditions are
+    ``pre[pre_start[u]:pre_start[u + 1]]``, its adds likewise, fact ``f``'s consumers (the units
+    needing it, in unit order) ``consumer[consumer_start[f]:consumer_start[f + 1]]``; ``free``:
+    the units needing nothing; ``consumed``: the facts some unit needs, in the order first needed
+    (the order the facts of a state are taken in, which breaks h_FF's ties)."""
+
+    def __init__(self, n_facts: int, n_actions: int) -> None:
+        self.n_facts = n_facts
+        self.n_actions = n_actions
+        self.action = array("i")
+        self.pre, self.pre_start = array("i"), array("i", [0])
+        self.add, self.add_start = array("i"), array("i", [0])
+        self.consumer, self.consumer_start = array("i"), array("i", [0])
+        self.free = array("i")
+        self.consumed = array("i")
+
+    def arguments(self) -> tuple[Any, ...]:
+        """The compiled core's constructor arguments."""
+        return (
+            self.n_facts, self.n_actions, self.action, self.pre_start, self.pre, self.add_start, self.add,
+            self.consumer_start, self.consumer, self.free, self.consumed,
+        )  # fmt: skip
+
+    def nbytes(self) -> int:
+        """The arrays' size in bytes."""
+        arrays = (self.action, self.pre, self.pre_start, self.add, self.add_start, self.consumer)
+        return sum(a.itemsize * len(a) for a in (*arrays, self.consumer_start, self.free, self.consumed))
+
+
+class Reference:
+    """The heuristics in pure Python over :class:`_Tables`: the reference the compiled core
+    (:mod:`sinergy.heuristics._relaxed`) is tested against, and the fallback where it is not built.
+
+    Dijkstra over facts from those of the state: a unit's cost is the sum (h_max: the maximum)
+    of its preconditions' costs plus one, a fact's the cheapest unit adding it. Ties are broken
+    the same way in both: facts are settled in the order (cost, fact id), a fact's supporter is
+    the first unit to reach it at its cost (units reached in the order their last precondition
+    is settled, each fact's consumers in unit order; the state's facts first, in
+    :attr:`_Tables.consumed` order, after the units needing nothing)."""
+
+    def __init__(self, tables: _Tables) -> None:
+        self.n_facts = tables.n_facts
+        starts, pre, add = tables.pre_start, tables.pre, tables.add
+        n_units = len(tables.action)
+        self._pres = [tuple(pre[starts[u] : starts[u + 1]]) for u in range(n_units)]
+        self._adds = [tuple(add[tables.add_start[u] : tables.add_start[u + 1]]) for u in range(n_units)]
+        cs, c = tables.consumer_start, tables.consumer
+        self._consumers = [tuple(c[cs[f] : cs[f + 1]]) for f in range(tables.n_facts)]
+        self.n_pre = [len(p) for p in self._pres]
+        self.free = list(tables.free)
+        self._consumed = list(tables.consumed)
+        self._action = list(tables.action)
+
+    def evaluate(
+        self,
+        facts: bytearray | bytes,
+        goals: Sequence[int],
+        kind: int = ADD,
+        helpful: set[int] | None = None,
+        plan: set[int] | None = None,
+    ) -> float:
+        """h_add, h_max or h_FF (``kind``) of ``goals`` from ``facts``; ``inf`` when some goal is
+        unreachable. Under h_FF, ``helpful`` receives the relaxed plan's facts that an action
+        applicable in ``facts`` reaches, ``plan`` its actions."""
+        open_goals = [g for g in goals if not facts[g]]
+        if not open_goals:
+            return 0.0
+        found = self._max(facts, open_goals) if kind == MAX else self._add(facts, open_goals)
+        if found is None:
+            return _INF
+        cost, best = found
+        if kind == ADD:
+            return sum(cost[g] for g in open_goals)
+        if kind == MAX:
+            return max(cost[g] for g in open_goals)
+        pres, action = self._pres, self._action
+        chosen: set[int] = set()
+        stack = list(open_goals)
+        seen = bytearray(self.n_facts)
+        while stack:
+            f = stack.pop()
+            if seen[f] or facts[f]:
+                continue
+            seen[f] = 1
+            u = best[f]
+            chosen.add(action[u])
+            stack.extend(pres[u])
+            if helpful is not None and all(facts[g] for g in pres[u]):
+                helpful.add(f)
+        if plan is not None:
+            plan |= chosen
+        return float(len(chosen))
+
+    def _add(self, facts: bytearray | bytes, open_goals: list[int]) -> tuple[list[float], list[int]] | None:
+        """The h_add costs and best supporters of the facts, up to the last open goal settled
+        (None when one is unreachable): written out in one loop, without helper calls (it is
+        the run's hot loop under ``--fitness hff`` where the core is not built)."""
+        n_facts = self.n_facts
+        cost = [_INF] * n_facts
+        best = [-1] * n_facts  # fact -> the unit that reached it cheapest
+        heap: list[tuple[float, int]] = []
+        push, pop = heapq.heappush, heapq.heappop
+        left = self.n_pre[:]
+        adds_of = self._adds
+        consumers = self._consumers
+        unit_cost = [0.0] * len(left)
+        for u in self.free:
+            for g in adds_of[u]:
+                if not facts[g] and cost[g] > 1.0:
+                    cost[g] = 1.0
+                    best[g] = u
+                    push(heap, (1.0, g))
+        for f in self._consumed:
+            if facts[f]:
+                for u in consumers[f]:
+                    left[u] -= 1
+                    if left[u] == 0:
+                        cu = unit_cost[u] + 1.0
+                        for g in adds_of[u]:
+                            if not facts[g] and cu < cost[g]:
+                                cost[g] = cu
+                                best[g] = u
+                                push(heap, (cu, g))
+        wanted = bytearray(n_facts)
+        for g in open_goals:
+            wanted[g] = 1
+        remaining = sum(wanted)
+        done = bytearray(n_facts)
+        while heap and remaining:
+            c, f = pop(heap)
+            if done[f] or c > cost[f]:
+                continue
+            done[f] = 1
+            if wanted[f]:
+                remaining -= 1
+            for u in consumers[f]:
+                left[u] -= 1
+                unit_cost[u] += c
+                if left[u] == 0:
+                    cu = unit_cost[u] + 1.0
+                    for g in adds_of[u]:
+                        if not facts[g] and cu < cost[g]:
+                            cost[g] = cu
+                            best[g] = u
+                            push(heap, (cu, g))
+        return None if remaining else (cost, best)
+
+    def _max(self, facts: bytearray | bytes, open_goals: list[int]) -> tuple[list[float], list[int]] | None:
+        """:meth:`_add` with a unit's cost its costliest precondition's plus one."""
+        cost = [_INF] * self.n_facts
+        best = [-1] * self.n_facts
+        heap: list[tuple[float, int]] = []
+        left = self.n_pre[:]
+        unit_cost = [0.0] * len(left)
+
+        def reached(u: int) -> None:
+            cu = unit_cost[u] + 1.0
+            for g in self._adds[u]:
+                if not facts[g] and cu < cost[g]:
+                    cost[g], best[g] = cu, u
+                    heapq.heappush(heap, (cu, g))
+
+        for u in self.free:
+            reached(u)
+        for f in self._consumed:
+            if facts[f]:
+                for u in self._consumers[f]:
+                    left[u] -= 1
+                    if left[u] == 0:
+                        reached(u)
+        wanted = set(open_goals)
+        done = bytearray(self.n_facts)
+        while heap and wanted:
+            c, f = heapq.heappop(heap)
+            if done[f] or c > cost[f]:
+                continue
+            done[f] = 1
+            wanted.discard(f)
+            for u in self._consumers[f]:
+                left[u] -= 1
+                unit_cost[u] = max(unit_cost[u], c)
+                if left[u] == 0:
+                    reached(u)
+        return None if wanted else (cost, best)
+
+
+class _Relax(Visitor[Alternatives, dict[str, int]]):
+    """The ways a precondition in negation normal form can hold under the delete relaxation (its
+    disjunctive normal form): each the positive dynamic atoms it needs, static atoms decided
+    exactly (no way at all: it can never hold). Negative dynamic literals are assumed
+    satisfiable; quantifiers are expanded over their objects; a disjunction (and an existential)
+    is each of its alternatives, a conjunction each combination of its parts' ways. Ways that
+    need a superset of another's are dropped (they never cost less), and past
+    :data:`MAX_ALTERNATIVES` ways the formula needs only what all of them need (an
+    over-approximation: the relaxation then no longer sees every dead end)."""
+
+    def __init__(self, relaxed: RelaxedTask) -> None:
+        self.relaxed = relaxed
+
+    def atom(self, f: Atom, env: dict[str, int]) -> Alternatives:
+        r = self.relaxed
+        if r._is_static(f):
+            return _ALWAYS if r._static_true(f, env) else _NEVER
+        fid = r._fid(f, env)
+        return _NEVER if fid is None else (frozenset((fid,)),)
+
+    def negation(self, f: Not, env: dict[str, int]) -> Alternatives:
+        assert isinstance(f.body, Atom), "relaxed in negation normal form"
+        if self.relaxed._is_static(f.body):
+            return _NEVER if self.relaxed._static_true(f.body, env) else _ALWAYS
+        return _ALWAYS
+
+    def _all(self, parts: Iterable[tuple[Formula, dict[str, int]]]) -> Alternatives:
+        ways = _ALWAYS
+        for part, env in parts:
+            ways = _both(ways, self.visit(part, env))
+            if not ways:
+                return _NEVER
+        return ways
+
+    def conjunction(self, f: And, env: dict[str, int]) -> Alternatives:
+        return self._all((p, env) for p in f.parts)
+
+    def _inhabited(self, variables: Variables) -> bool:
+        return all(self.relaxed._domain_of(t) for _, t in variables)
+
+    def forall(self, f: ForAll, env: dict[str, int]) -> Alternatives:
+        used, unused = relevant_variables(f)
+        if not self._inhabited(unused):
+            return _ALWAYS
+        return self._all((f.body, b) for b in self.relaxed._quantified(used, env))
+
+    def disjunction(self, f: Or, env: dict[str, int]) -> Alternatives:
+        return _either(self.visit(p, env) for p in f.parts)
+
+    def exists(self, f: Exists, env: dict[str, int]) -> Alternatives:
+        used, unused = relevant_variables(f)
+        if not self._inhabited(unused):
+            return _NEVER
+        return _either(self.visit(f.body, b) for b in self.relaxed._quantified(used, env))
+
+
+def _minimal(ways: Iterable[frozenset[int]]) -> Alternatives:
+    """``ways`` without repeats and without those needing a superset of another's, in the order
+    first seen; past :data:`MAX_ALTERNATIVES`, the one way needing what all of them need."""
+    seen = list(dict.fromkeys(ways))
+    if len(seen) <= 1:
+        return tuple(seen)
+    kept: set[frozenset[int]] = set()
+    for way in sorted(seen, key=len):  # a way is kept unless a smaller one is kept
+        if not any(other <= way for other in kept):
+            kept.add(way)
+    if len(kept) > MAX_ALTERNATIVES:
+        return (frozenset.intersection(*kept),)
+    return tuple(way for way in seen if way in kept)
+
+
+def _either(alternatives: Iterable[Alternatives]) -> Alternatives:
+    """The ways of a disjunction of formulas with those ways."""
+    return _minimal(way for ways in alternatives for way in ways)
+
+
+def _both(a: Alternatives, b: Alternatives) -> Alternatives:
+    """The ways of a conjunction of two formulas with ways ``a`` and ``b``."""
+    if len(a) == 1 and len(b) == 1:  # the common case, a conjunction of atoms: no search
+        return (a[0] | b[0],)
+    return _minimal(x | y for x in a for y in b)
+
+
+def _adding(effects: Sequence[Any]) -> tuple[Any, ...]:
+    """A schema's effects as the delete relaxation sees them: those that add an atom, the
+    delete-only (and cost) parts dropped, once per schema. A delete-only effect is not ground:
+    bp-adl's ``(forall (?o - obj ?old - location) (when … (not (at ?o ?old))))`` made 625,000
+    bindings per briefcase at 50 objects (relaxed task built in 23.4 s, now 1.9 s)."""
+    out: list[Any] = []
+    for e in effects:
+        match e:
+            case Literal(_, True):
+                out.append(e)
+            case When(_, inner) | EffectForAll(_, inner):
+                kept = _adding(inner)
+                if kept:
+                    out.append(dataclasses.replace(e, effects=kept))
+    return tuple(out)
+
+
+def _goal_facts(goal: GoalSet) -> Iterator[int]:
+    for _, _, fids in goal.groups:
+        yield from fids
+    for choice in goal.choices:
+        for alt in choice:
+            yield from _goal_facts(alt)
