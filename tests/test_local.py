@@ -323,6 +323,7 @@ def test_auto_fitness_is_hff_for_pddl_goals_for_python_and_falls_back_with_a_war
     assert isinstance(found, HeuristicEvaluator) and found.ff
     assert isinstance(fitness_of(fig3.task, "auto"), GoalEvaluator)  # a Python domain: its own fitness
     monkeypatch.setattr(heuristics, "MAX_BINDINGS", 1)  # the relaxed task is "too large"
+    monkeypatch.setitem(__import__("sys").modules, "sinergy.heuristics.lifted", None)  # and no lifted one
     with pytest.warns(SinergyWarning, match="no h_FF fitness: .*the goals' own fitness instead"):
         fallback = fitness_of(enc.task, "auto")
     assert isinstance(fallback, GoalEvaluator)

@@ -35,7 +35,10 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
 * under h_FF (``--fitness hff``, and ``auto`` for PDDL) the children of *helpful* actions are
   searched first (those that add a fact of the relaxed plan's first
   layer: :meth:`HeuristicEvaluator.helpful`), and a state of equal h_FF with fewer open goals
-  counts as better (h_FF stays flat on a visitall robot's first moves into unvisited cells).
+  counts as better (h_FF stays flat on a visitall robot's first moves into unvisited cells);
+* under a relaxed-plan fitness a child from which the relaxation reaches no goal (h = ∞: a
+  dead end, :attr:`HeuristicEvaluator.dead_end`) is pruned: no search expands it or ends in it,
+  and the goal count's way is not kept if it ends in one.
 
 The actions found are written back into the program as a subtree after it,
 ``(prog2 PROGRAM (prog2 a1 (prog2 a2 …)))``, each action ``(op t_i t_j …)`` with the terminals
@@ -158,6 +161,9 @@ class LocalSearch:
         self.tie: Callable[..., tuple[float, bool]] | None = relaxed.exact.evaluate if relaxed is not None else None
         # whether a plan reaches the goal (for elimination): the exact goal test, without an estimate
         self.exact: Fitness = relaxed.exact if relaxed is not None else self.goal
+        # dead ends: a state from which the relaxation reaches no goal (h = inf) is pruned, never
+        # committed to (HeuristicEvaluator.dead_end: whether the state it last evaluated is one)
+        self.dead_end: Callable[[], bool] = (lambda: relaxed.dead_end) if relaxed is not None else (lambda: False)
         task = encoding.task
         self.enabled = encoding.turns is None
         # improve()s in a row in which the goal count's way was kept and h_FF's search did no better
@@ -260,6 +266,8 @@ class LocalSearch:
             seen.add(key)
             world.reset(child, child_cost)
             h, ok = evaluate(world)
+            if goal is None and self.dead_end():
+                continue  # a dead end: pruned
             yield step, child, child_cost, h, ok, wanted is None or any(child[f] for f in wanted), place
 
     def _evaluated(
@@ -579,7 +587,7 @@ class LocalSearch:
             return counted
         h = self.goal.evaluate(self._at(facts, cost, counted.steps))[0]
         spent = counted.evaluations + 1
-        if h <= fitness:
+        if h <= fitness and not self.dead_end():  # never a way into a dead end
             return replace(counted, fitness=h, evaluations=spent)
         return replace(counted, steps=[], rounds=(), fitness=fitness, evaluations=spent)
 

@@ -1,0 +1,421 @@
+/* h_add, h_max and h_FF over a ground relaxed task in flat arrays: the compiled core of
+ * sinergy.heuristics.ground (whose class Reference is the pure-Python implementation this one is
+ * tested against: the same values, the same supporters, helpful facts and relaxed plans).
+ *
+ * The task comes once, at construction, as int arrays (CSR): each unit's preconditions and
+ * adds, each fact's consumer units, each unit's action, the units needing nothing, and the
+ * facts some unit needs in the order first needed. Per state: Dijkstra over facts from those of
+ * the state. Ties are broken exactly as the reference breaks them: facts are settled in the order
+ * (cost, fact id) (a binary heap of distinct (cost, fact) keys pops them in that order, whatever
+ * its layout), and a fact's supporter is the first unit reaching it at its cost, units being
+ * reached in the order the reference reaches them.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+typedef struct {
+    double cost;
+    int fact;
+} Entry;
+
+typedef struct {
+    PyObject_HEAD
+    int n_facts, n_units, n_actions, n_free, n_consumed;
+    int *action, *pre_start, *pre, *add_start, *add, *cons_start, *cons, *free_units, *consumed, *n_pre;
+    /* scratch, one state at a time */
+    double *cost, *unit_cost;
+    int *best, *left, *stack;
+    Py_ssize_t stack_cap;
+    unsigned char *done, *wanted, *seen, *chosen;
+    int *chosen_list;
+    Entry *heap;
+    Py_ssize_t heap_len, heap_cap;
+} Core;
+
+static void Core_dealloc(Core *self) {
+    PyMem_Free(self->action); PyMem_Free(self->pre_start); PyMem_Free(self->pre);
+    PyMem_Free(self->add_start); PyMem_Free(self->add); PyMem_Free(self->cons_start);
+    PyMem_Free(self->cons); PyMem_Free(self->free_units); PyMem_Free(self->consumed);
+    PyMem_Free(self->n_pre); PyMem_Free(self->cost); PyMem_Free(self->unit_cost);
+    PyMem_Free(self->best); PyMem_Free(self->left); PyMem_Free(self->stack);
+    PyMem_Free(self->done); PyMem_Free(self->wanted); PyMem_Free(self->seen);
+    PyMem_Free(self->chosen); PyMem_Free(self->chosen_list); PyMem_Free(self->heap);
+    Py_TYPE(self)->tp_free((PyObject *)self);
+}
+
+/* A copy of an int buffer (array('i')) of `expected` items (-1: any number, stored in *n). */
+static int *copy_ints(PyObject *obj, Py_ssize_t expected, int *n, const char *what) {
+    Py_buffer view;
+    if (PyObject_GetBuffer(obj, &view, PyBUF_FORMAT | PyBUF_C_CONTIGUOUS) < 0) return NULL;
+    if (view.itemsize != sizeof(int) || (view.format && strcmp(view.format, "i") != 0)) {
+        PyErr_Format(PyExc_TypeError, "%s: an array('i') is needed", what);
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    Py_ssize_t items = view.len / (Py_ssize_t)sizeof(int);
+    if (expected >= 0 && items != expected) {
+        PyErr_Format(PyExc_ValueError, "%s: %zd items, %zd expected", what, items, expected);
+        PyBuffer_Release(&view);
+        return NULL;
+    }
+    int *out = PyMem_Malloc((size_t)(items ? items : 1) * sizeof(int));
+    if (out == NULL) {
+        PyBuffer_Release(&view);
+        PyErr_NoMemory();
+        return NULL;
+    }
+    if (items) memcpy(out, view.buf, (size_t)items * sizeof(int));
+    if (n) *n = (int)items;
+    PyBuffer_Release(&view);
+    return out;
+}
+
+static int in_range(const int *xs, int n, int hi, const char *what) {
+    for (int i = 0; i < n; i++)
+        if (xs[i] < 0 || xs[i] >= hi) {
+            PyErr_Format(PyExc_ValueError, "%s: item %d (%d) out of range", what, i, xs[i]);
+            return 0;
+        }
+    return 1;
+}
+
+static int starts_ok(const int *starts, int n, int total, const char *what) {
+    if (starts[0] != 0 || starts[n] != total) goto bad;
+    for (int i = 0; i < n; i++)
+        if (starts[i] > starts[i + 1]) goto bad;
+    return 1;
+bad:
+    PyErr_Format(PyExc_ValueError, "%s: not the offsets of %d items", what, total);
+    return 0;
+}
+
+static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
+    (void)kwds;
+    int n_facts, n_actions, n_pre_items, n_add_items, n_cons_items;
+    PyObject *action, *pre_start, *pre, *add_start, *add, *cons_start, *cons, *free_units, *consumed;
+    if (!PyArg_ParseTuple(args, "iiOOOOOOOOO", &n_facts, &n_actions, &action, &pre_start, &pre, &add_start,
+                          &add, &cons_start, &cons, &free_units, &consumed))
+        return -1;
+    if (self->action != NULL) {
+        PyErr_SetString(PyExc_RuntimeError, "Core is initialised once");
+        return -1;
+    }
+    if (n_facts < 0 || n_actions < 0) {
+        PyErr_SetString(PyExc_ValueError, "negative sizes");
+        return -1;
+    }
+    self->n_facts = n_facts;
+    self->n_actions = n_actions;
+    if (!(self->action = copy_ints(action, -1, &self->n_units, "action"))) return -1;
+    int nu = self->n_units;
+    if (!(self->pre_start = copy_ints(pre_start, nu + 1, NULL, "pre_start"))) return -1;
+    if (!(self->pre = copy_ints(pre, -1, &n_pre_items, "pre"))) return -1;
+    if (!(self->add_start = copy_ints(add_start, nu + 1, NULL, "add_start"))) return -1;
+    if (!(self->add = copy_ints(add, -1, &n_add_items, "add"))) return -1;
+    if (!(self->cons_start = copy_ints(cons_start, n_facts + 1, NULL, "consumer_start"))) return -1;
+    if (!(self->cons = copy_ints(cons, -1, &n_cons_items, "consumer"))) return -1;
+    if (!(self->free_units = copy_ints(free_units, -1, &self->n_free, "free"))) return -1;
+    if (!(self->consumed = copy_ints(consumed, -1, &self->n_consumed, "consumed"))) return -1;
+    if (!in_range(self->action, nu, n_actions, "action") || !in_range(self->pre, n_pre_items, n_facts, "pre") ||
+        !in_range(self->add, n_add_items, n_facts, "add") || !in_range(self->cons, n_cons_items, nu, "consumer") ||
+        !in_range(self->free_units, self->n_free, nu, "free") ||
+        !in_range(self->consumed, self->n_consumed, n_facts, "consumed") ||
+        !starts_ok(self->pre_start, nu, n_pre_items, "pre_start") ||
+        !starts_ok(self->add_start, nu, n_add_items, "add_start") ||
+        !starts_ok(self->cons_start, n_facts, n_cons_items, "consumer_start"))
+        return -1;
+    size_t nf = (size_t)(n_facts ? n_facts : 1), nun = (size_t)(nu ? nu : 1);
+    self->n_pre = PyMem_Malloc(nun * sizeof(int));
+    self->cost = PyMem_Malloc(nf * sizeof(double));
+    self->unit_cost = PyMem_Malloc(nun * sizeof(double));
+    self->best = PyMem_Malloc(nf * sizeof(int));
+    self->left = PyMem_Malloc(nun * sizeof(int));
+    self->done = PyMem_Malloc(nf);
+    self->wanted = PyMem_Malloc(nf);
+    self->seen = PyMem_Malloc(nf);
+    self->chosen = PyMem_Calloc((size_t)(n_actions ? n_actions : 1), 1);
+    self->chosen_list = PyMem_Malloc((size_t)(n_actions ? n_actions : 1) * sizeof(int));
+    self->heap_cap = 1024;
+    self->heap = PyMem_Malloc((size_t)self->heap_cap * sizeof(Entry));
+    self->stack_cap = 1024;
+    self->stack = PyMem_Malloc((size_t)self->stack_cap * sizeof(int));
+    if (!self->n_pre || !self->cost || !self->unit_cost || !self->best || !self->left || !self->done ||
+        !self->wanted || !self->seen || !self->chosen || !self->chosen_list || !self->heap || !self->stack) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (int u = 0; u < nu; u++) self->n_pre[u] = self->pre_start[u + 1] - self->pre_start[u];
+    return 0;
+}
+
+/* (cost, fact) ordering, lexicographic */
+static inline int less(Entry a, Entry b) { return a.cost < b.cost || (a.cost == b.cost && a.fact < b.fact); }
+
+static int push(Core *self, double cost, int fact) {
+    if (self->heap_len == self->heap_cap) {
+        Py_ssize_t cap = self->heap_cap * 2;
+        Entry *grown = PyMem_Realloc(self->heap, (size_t)cap * sizeof(Entry));
+        if (grown == NULL) return -1;
+        self->heap = grown;
+        self->heap_cap = cap;
+    }
+    Entry *h = self->heap, e = {cost, fact};
+    Py_ssize_t i = self->heap_len++;
+    while (i > 0) {
+        Py_ssize_t parent = (i - 1) / 2;
+        if (!less(e, h[parent])) break;
+        h[i] = h[parent];
+        i = parent;
+    }
+    h[i] = e;
+    return 0;
+}
+
+static Entry pop(Core *self) {
+    Entry *h = self->heap, top = h[0], last = h[--self->heap_len];
+    Py_ssize_t n = self->heap_len, i = 0;
+    for (;;) {
+        Py_ssize_t c = 2 * i + 1;
+        if (c >= n) break;
+        if (c + 1 < n && less(h[c + 1], h[c])) c++;
+        if (!less(h[c], last)) break;
+        h[i] = h[c];
+        i = c;
+    }
+    if (n) h[i] = last;
+    return top;
+}
+
+/* A unit all of whose preconditions are reached: its adds get cost `cu` where that is cheaper. */
+static inline int reach(Core *self, const unsigned char *facts, int u, double cu) {
+    for (int k = self->add_start[u]; k < self->add_start[u + 1]; k++) {
+        int g = self->add[k];
+        if (!facts[g] && cu < self->cost[g]) {
+            self->cost[g] = cu;
+            self->best[g] = u;
+            if (push(self, cu, g) < 0) return -1;
+        }
+    }
+    return 0;
+}
+
+/* Dijkstra from `facts` until every wanted fact is settled: 1 when they all are, 0 when one is
+ * unreachable, -1 on error (no memory). `maximum`: h_max's unit cost, else h_add's. */
+static int settle(Core *self, const unsigned char *facts, const int *goals, Py_ssize_t n_goals, int maximum) {
+    int nf = self->n_facts, nu = self->n_units;
+    for (int f = 0; f < nf; f++) {
+        self->cost[f] = INFINITY;
+        self->best[f] = -1;
+    }
+    memcpy(self->left, self->n_pre, (size_t)nu * sizeof(int));
+    for (int u = 0; u < nu; u++) self->unit_cost[u] = 0.0;
+    memset(self->done, 0, (size_t)nf);
+    memset(self->wanted, 0, (size_t)nf);
+    self->heap_len = 0;
+    for (int i = 0; i < self->n_free; i++)
+        if (reach(self, facts, self->free_units[i], 1.0) < 0) return -1;
+    for (int i = 0; i < self->n_consumed; i++) {
+        int f = self->consumed[i];
+        if (!facts[f]) continue;
+        for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
+            int u = self->cons[k];
+            if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + 1.0) < 0) return -1;
+        }
+    }
+    Py_ssize_t remaining = 0;
+    for (Py_ssize_t i = 0; i < n_goals; i++)
+        if (!self->wanted[goals[i]]) {
+            self->wanted[goals[i]] = 1;
+            remaining++;
+        }
+    while (self->heap_len && remaining) {
+        Entry e = pop(self);
+        int f = e.fact;
+        double c = e.cost;
+        if (self->done[f] || c > self->cost[f]) continue;
+        self->done[f] = 1;
+        if (self->wanted[f]) remaining--;
+        for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
+            int u = self->cons[k];
+            if (maximum) {
+                if (c > self->unit_cost[u]) self->unit_cost[u] = c;
+            } else {
+                self->unit_cost[u] += c;
+            }
+            if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + 1.0) < 0) return -1;
+        }
+    }
+    return remaining == 0;
+}
+
+static int stack_push(Core *self, Py_ssize_t *n, int f) {
+    if (*n == self->stack_cap) {
+        Py_ssize_t cap = self->stack_cap * 2;
+        int *grown = PyMem_Realloc(self->stack, (size_t)cap * sizeof(int));
+        if (grown == NULL) return -1;
+        self->stack = grown;
+        self->stack_cap = cap;
+    }
+    self->stack[(*n)++] = f;
+    return 0;
+}
+
+static int add_int(PyObject *set, int x) {
+    PyObject *v = PyLong_FromLong(x);
+    if (v == NULL) return -1;
+    int r = PySet_Add(set, v);
+    Py_DECREF(v);
+    return r;
+}
+
+/* The relaxed plan from the best supporters, back from the open goals: its number of distinct
+ * actions (-1 on error); `helpful` gets the facts whose supporter is applicable in `facts`,
+ * `plan` the actions. */
+static long relaxed_plan(Core *self, const unsigned char *facts, const int *open, Py_ssize_t n_open,
+                         PyObject *helpful, PyObject *plan) {
+    long count = 0, result = -1;
+    Py_ssize_t n = 0;
+    memset(self->seen, 0, (size_t)self->n_facts);
+    for (Py_ssize_t i = 0; i < n_open; i++)
+        if (stack_push(self, &n, open[i]) < 0) goto done;
+    while (n) {
+        int f = self->stack[--n];
+        if (self->seen[f] || facts[f]) continue;
+        self->seen[f] = 1;
+        int u = self->best[f], a = self->action[u], applicable = 1;
+        if (!self->chosen[a]) {
+            self->chosen[a] = 1;
+            self->chosen_list[count++] = a;
+        }
+        for (int k = self->pre_start[u]; k < self->pre_start[u + 1]; k++) {
+            int g = self->pre[k];
+            if (!facts[g]) applicable = 0;
+            if (stack_push(self, &n, g) < 0) goto done;
+        }
+        if (helpful != NULL && applicable && add_int(helpful, f) < 0) goto done;
+    }
+    result = count;
+    if (plan != NULL)
+        for (long i = 0; i < count; i++)
+            if (add_int(plan, self->chosen_list[i]) < 0) {
+                result = -1;
+                break;
+            }
+done:
+    for (long i = 0; i < count; i++) self->chosen[self->chosen_list[i]] = 0;
+    if (result < 0 && !PyErr_Occurred()) PyErr_NoMemory();
+    return result;
+}
+
+static PyObject *Core_evaluate(Core *self, PyObject *args) {
+    PyObject *facts_obj, *goals_obj, *helpful = Py_None, *plan = Py_None;
+    int kind = 0;
+    if (!PyArg_ParseTuple(args, "OO|iOO", &facts_obj, &goals_obj, &kind, &helpful, &plan)) return NULL;
+    if (kind < 0 || kind > 2) return PyErr_Format(PyExc_ValueError, "kind %d: 0 (h_add), 1 (h_max) or 2 (h_FF)", kind);
+    if ((helpful != Py_None && !PySet_Check(helpful)) || (plan != Py_None && !PySet_Check(plan)))
+        return PyErr_Format(PyExc_TypeError, "helpful and plan must be sets or None");
+    Py_buffer view;
+    if (PyObject_GetBuffer(facts_obj, &view, PyBUF_SIMPLE) < 0) return NULL;
+    PyObject *result = NULL, *seq = NULL;
+    int *open = NULL;
+    if (view.len < self->n_facts) {
+        PyErr_Format(PyExc_ValueError, "a state of %zd facts, %d expected", view.len, self->n_facts);
+        goto done;
+    }
+    const unsigned char *facts = view.buf;
+    seq = PySequence_Fast(goals_obj, "goals must be a sequence of fact ids");
+    if (seq == NULL) goto done;
+    Py_ssize_t n_goals = PySequence_Fast_GET_SIZE(seq), n_open = 0;
+    open = PyMem_Malloc((size_t)(n_goals ? n_goals : 1) * sizeof(int));
+    if (open == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (Py_ssize_t i = 0; i < n_goals; i++) {
+        long g = PyLong_AsLong(PySequence_Fast_GET_ITEM(seq, i));
+        if (g == -1 && PyErr_Occurred()) goto done;
+        if (g < 0 || g >= self->n_facts) {
+            PyErr_Format(PyExc_IndexError, "goal fact %ld out of range", g);
+            goto done;
+        }
+        if (!facts[g]) open[n_open++] = (int)g;
+    }
+    if (n_open == 0) {
+        result = PyFloat_FromDouble(0.0);
+        goto done;
+    }
+    int reached = settle(self, facts, open, n_open, kind == 1);
+    if (reached < 0) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    if (!reached) {
+        result = PyFloat_FromDouble(INFINITY);
+        goto done;
+    }
+    double h = 0.0;
+    if (kind == 0) {
+        for (Py_ssize_t i = 0; i < n_open; i++) h += self->cost[open[i]];
+    } else if (kind == 1) {
+        for (Py_ssize_t i = 0; i < n_open; i++)
+            if (self->cost[open[i]] > h) h = self->cost[open[i]];
+    } else {
+        long count = relaxed_plan(self, facts, open, n_open, helpful == Py_None ? NULL : helpful,
+                                  plan == Py_None ? NULL : plan);
+        if (count < 0) goto done;
+        h = (double)count;
+    }
+    result = PyFloat_FromDouble(h);
+done:
+    PyMem_Free(open);
+    Py_XDECREF(seq);
+    PyBuffer_Release(&view);
+    return result;
+}
+
+static PyObject *Core_nbytes(Core *self, PyObject *Py_UNUSED(ignored)) {
+    size_t nu = (size_t)self->n_units, nf = (size_t)self->n_facts, na = (size_t)self->n_actions;
+    size_t items = (size_t)self->pre_start[nu] + (size_t)self->add_start[nu] + (size_t)self->cons_start[nf];
+    size_t ints = items + nu * 4 + 2 + nf + 1 + (size_t)self->n_free + (size_t)self->n_consumed + na;
+    size_t bytes = ints * sizeof(int) + nu * sizeof(double) + nf * (sizeof(double) + sizeof(int) + 3) + na;
+    bytes += (size_t)self->heap_cap * sizeof(Entry) + (size_t)self->stack_cap * sizeof(int);
+    return PyLong_FromSize_t(bytes);
+}
+
+static PyMethodDef Core_methods[] = {
+    {"evaluate", (PyCFunction)Core_evaluate, METH_VARARGS,
+     "evaluate(facts, goals, kind=0, helpful=None, plan=None) -> float: h_add (0), h_max (1) or h_FF (2)"},
+    {"nbytes", (PyCFunction)Core_nbytes, METH_NOARGS, "the bytes the core holds (tables and scratch)"},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject CoreType = {
+    PyVarObject_HEAD_INIT(NULL, 0).tp_name = "sinergy.heuristics._relaxed.Core",
+    .tp_doc = PyDoc_STR("A ground relaxed task in flat arrays, and h_add / h_max / h_FF on it."),
+    .tp_basicsize = sizeof(Core),
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_new = PyType_GenericNew,
+    .tp_init = (initproc)Core_init,
+    .tp_dealloc = (destructor)Core_dealloc,
+    .tp_methods = Core_methods,
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "_relaxed", "The compiled core of sinergy.heuristics.ground.", -1, NULL,
+};
+
+PyMODINIT_FUNC PyInit__relaxed(void) {
+    if (PyType_Ready(&CoreType) < 0) return NULL;
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL) return NULL;
+    Py_INCREF(&CoreType);
+    if (PyModule_AddObject(m, "Core", (PyObject *)&CoreType) < 0) {
+        Py_DECREF(&CoreType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
