@@ -22,13 +22,15 @@ The relaxed task is handed once, as flat int arrays (:class:`_Tables`), to the c
 to :class:`Reference`, the pure-Python implementation it is tested against: the same values,
 supporters, helpful facts and relaxed plans. The GP search itself still runs lifted; the
 relaxed task is only the heuristic's. It is refused (with the number reached) past
-:data:`MAX_UNITS` units — use ``--fitness goals`` there. Costs are unit costs: the heuristics
+:data:`MAX_UNITS` units (:data:`MAX_MEMORY` while it is built) — ``auto`` then turns to a lifted
+relaxation where there is one, else to the goals' own fitness. Costs are unit costs: the heuristics
 estimate plan length.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import heapq
 import itertools
 import warnings
@@ -55,10 +57,22 @@ from ..model.formulas import (
 )
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
 
-__all__ = ["ADD", "FF", "MAX", "MAX_ALTERNATIVES", "MAX_UNITS", "Reference", "RelaxedTask", "compiled_core"]
+__all__ = ["ADD", "FF", "MAX", "MAX_ALTERNATIVES", "MAX_MEMORY", "MAX_UNITS", "Reference", "RelaxedTask", "compiled_core"]
 
-MAX_UNITS = 300_000
-"""The most relaxed action units (ground actions and conditional effects) h_add / h_FF build."""
+MAX_MEMORY = 512 * 2**20
+"""The most memory (bytes) the ground relaxed task may take while it is built: a memory figure,
+not a unit count, as units differ in size; past it, ``auto`` turns to a lifted relaxation (or the
+goals' own fitness) instead."""
+
+BYTES_PER_UNIT = 900
+"""A unit's memory at the build's peak, measured with tracemalloc (rnp-8: 78,666 units, 893 bytes
+each; grid prob02: 4,500 units, 660 bytes each; 1,220 and 1,140 when the units stayed Python
+tuples after the build); once built, some 300 bytes a unit stay, 65-76 of them the compiled
+core's."""
+
+MAX_UNITS = MAX_MEMORY // BYTES_PER_UNIT
+"""The most relaxed action units (ground actions and conditional effects) h_add / h_FF build:
+:data:`MAX_MEMORY` at :data:`BYTES_PER_UNIT` (596,523; 300,000 before the compiled core)."""
 
 MAX_BINDINGS = 3_000_000
 """The most statically consistent bindings enumerated while grounding the relaxation."""
@@ -112,13 +126,18 @@ class RelaxedTask:
     compiled core, or :attr:`reference` when it is not built or ``compiled`` is False).
     """
 
-    def __init__(self, task: Task, *, max_units: int = MAX_UNITS, compiled: bool = True) -> None:
+    def __init__(
+        self, task: Task, *, max_units: int | None = None, max_memory: int = MAX_MEMORY, compiled: bool = True
+    ) -> None:
         self.task = task
         self._compiled = compiled  # False: always the Python reference (benchmarks, tests)
         self.domain = task.domain
         self.actions: list[str] = []
-        self.units: list[tuple[int, tuple[int, ...], tuple[int, ...]]] = []
+        # the units as grounded, until they are laid out in flat arrays (_index)
+        self._units: list[tuple[int, tuple[int, ...], tuple[int, ...]]] = []
         self._bindings = 0
+        self._layouts: dict[Atom, tuple[int, tuple[tuple[int, str | None, int, int, int], ...]]] = {}
+        max_units = max_units if max_units is not None else max_memory // BYTES_PER_UNIT
         self._max_units = max_units
         self._relaxer = _Relax(self)
         try:
@@ -133,6 +152,7 @@ class RelaxedTask:
         except _TooLarge:
             raise InputError(
                 f"--fitness hadd/hff: the relaxed task of {task.problem.name} passes {max_units:,} units"
+                f" ({max_units * BYTES_PER_UNIT / 2**20:,.0f} MB)"
                 f" ({self._bindings:,} bindings enumerated); use --fitness goals"
             ) from None
         self._prune(task)
@@ -149,14 +169,32 @@ class RelaxedTask:
         return env[arg] if arg.startswith("?") else self.task.object_id[arg]
 
     def _fid(self, a: Atom, env: dict[str, int]) -> int | None:
-        """The fact id of a bound atom, or None when an argument is outside the predicate's type."""
-        p = self.domain.predicates[a.predicate]
-        args = tuple(self._id(x, env) for x in a.args)
-        for o, t in zip(args, p.params):
-            lo, hi = self.task.type_range[t]
+        """The fact id of a bound atom, or None when an argument is outside the predicate's type.
+
+        Each atom is laid out once (:meth:`_layout`): grounding asks some 600,000 times on rnp-8."""
+        code = self._layouts.get(a)
+        if code is None:
+            code = self._layouts[a] = self._layout(a)
+        fid, terms = code
+        for stride, var, o, lo, hi in terms:
+            if var is not None:
+                o = env[var]
             if not lo <= o < hi:
                 return None
-        return self.task.fact_id(p, args)
+            fid += o * stride
+        return fid
+
+    def _layout(self, a: Atom) -> tuple[int, tuple[tuple[int, str | None, int, int, int], ...]]:
+        """An atom's fact id as ``base + Σ object · stride``: (base, per argument (stride, its
+        variable or None, its object when constant, the predicate's type range))."""
+        p = self.domain.predicates[a.predicate]
+        layout = self.task.layouts[p.index]
+        terms = []
+        for x, t, stride in zip(a.args, p.params, layout.strides):
+            lo, hi = self.task.type_range[t]
+            var = x if x.startswith("?") else None
+            terms.append((stride, var, 0 if var else self.task.object_id[x], lo, hi))
+        return layout.base, tuple(terms)
 
     def _static_true(self, a: Atom, env: dict[str, int]) -> bool:
         if a.predicate == EQUALITY:
@@ -270,8 +308,8 @@ class RelaxedTask:
             yield {**env, **dict(combo)}
 
     def _unit(self, index: int, pre: tuple[int, ...], adds: tuple[int, ...]) -> None:
-        self.units.append((index, tuple(sorted(set(pre))), tuple(sorted(set(adds)))))
-        if len(self.units) > self._max_units:
+        self._units.append((index, tuple(sorted(set(pre))), tuple(sorted(set(adds)))))
+        if len(self._units) > self._max_units:
             raise _TooLarge
 
     def _effects(
@@ -309,7 +347,7 @@ class RelaxedTask:
         reached = {f for f, b in enumerate(task.init) if b}
         waiting: dict[int, list[int]] = {}
         missing = []
-        for u, (_, pre, _) in enumerate(self.units):
+        for u, (_, pre, _) in enumerate(self._units):
             left = [f for f in pre if f not in reached]
             missing.append(len(left))
             for f in left:
@@ -319,7 +357,7 @@ class RelaxedTask:
         while queue:
             u = queue.pop()
             alive.add(u)
-            for f in self.units[u][2]:
+            for f in self._units[u][2]:
                 if f not in reached:
                     reached.add(f)
                     for v in waiting.get(f, ()):
@@ -328,7 +366,7 @@ class RelaxedTask:
                             queue.append(v)
         achievers: dict[int, list[int]] = {}
         for u in alive:
-            for f in self.units[u][2]:
+            for f in self._units[u][2]:
                 achievers.setdefault(f, []).append(u)
         relevant = set(_goal_facts(task.goal))
         stack = list(relevant)
@@ -337,11 +375,11 @@ class RelaxedTask:
             for u in achievers.get(stack.pop(), ()):
                 if u not in keep:
                     keep.add(u)
-                    for f in self.units[u][1]:
+                    for f in self._units[u][1]:
                         if f not in relevant:
                             relevant.add(f)
                             stack.append(f)
-        self.units = [self.units[u] for u in sorted(keep)]
+        self._units = [self._units[u] for u in sorted(keep)]
 
     def _index(self) -> None:
         """The tables the heuristics run on, as flat arrays (CSR): each unit's preconditions and
@@ -349,11 +387,11 @@ class RelaxedTask:
         Python reference."""
         n_facts = len(self.task.init)
         consumers: dict[int, list[int]] = {}
-        for u, (_, pre, _) in enumerate(self.units):
+        for u, (_, pre, _) in enumerate(self._units):
             for f in pre:
                 consumers.setdefault(f, []).append(u)
         tables = _Tables(n_facts, len(self.actions))
-        for a, pre, adds in self.units:
+        for a, pre, adds in self._units:
             tables.action.append(a)
             tables.pre.extend(pre)
             tables.pre_start.append(len(tables.pre))
@@ -362,15 +400,27 @@ class RelaxedTask:
         for f in range(n_facts):
             tables.consumer.extend(consumers.get(f, ()))
             tables.consumer_start.append(len(tables.consumer))
-        tables.free.extend(u for u, (_, pre, _) in enumerate(self.units) if not pre)
+        tables.free.extend(u for u, (_, pre, _) in enumerate(self._units) if not pre)
         tables.consumed.extend(consumers)  # the facts some unit needs, in the order first needed
         self.tables = tables
-        self.reference = Reference(tables)
-        self.core: Reference | Any = self.reference
-        if self._compiled:
-            core = compiled_core()
-            if core is not None:
-                self.core = core(*tables.arguments())
+        self._units = []  # the tables hold them now (units reads them back)
+        core = compiled_core() if self._compiled else None
+        self.core: Reference | Any = core(*tables.arguments()) if core is not None else self.reference
+
+    @functools.cached_property
+    def reference(self) -> Reference:
+        """The pure-Python implementation (built when first asked for where the core runs)."""
+        return Reference(self.tables)
+
+    @property
+    def units(self) -> list[tuple[int, tuple[int, ...], tuple[int, ...]]]:
+        """The units: (action index, precondition fact ids, added fact ids), read from the tables."""
+        t = self.tables
+        return [
+            (a, tuple(t.pre[t.pre_start[u] : t.pre_start[u + 1]]), tuple(t.add[t.add_start[u] : t.add_start[u + 1]]))
+            for u, a in enumerate(t.action)
+        ]
+
 
     # -- the heuristics ----------------------------------------------------------------------
     def h_add(
