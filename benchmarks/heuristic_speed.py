@@ -1,6 +1,6 @@
 """Per-state cost of h_FF and h_add: the pure-Python reference against the compiled core, side by side.
 
-    python benchmarks/heuristic_speed.py [--states 40] [--runs] [--seeds 3] [--out benchmarks/results/speed/heuristics.md]
+    python benchmarks/heuristic_speed.py [--states 40] [--runs] [--seeds 3] [--out FILE]
 
 On the largest problem (by file size) of each shared IPC domain and on rnp-5…8.pddl: the
 relaxed task is built once (its build time reported, the compiled core's share apart), then
@@ -9,7 +9,7 @@ each state the reference (:class:`sinergy.heuristics.ground.Reference`, the Pyth
 heuristics ran on before the core) and the core (:mod:`sinergy.heuristics._relaxed`) are timed
 in turn, each call repeated until it has taken 2 ms; the values, helpful facts and relaxed plans
 of the two are checked equal on every state. Reported: medians over the states in µs, and the
-ratio reference / core.
+ratio reference / core. Written to ``benchmarks/results/speed/heuristics.md`` (``--out``).
 
 ``--runs``: also the whole-process wall time to a first plan of ``sinergy solve robot RNP-N``
 (the Python robot domain) against ``sinergy solve rnp.pddl rnp-N.pddl`` (PDDL, h_FF through the
@@ -128,7 +128,9 @@ def runs(seeds: int) -> list[str]:
             s, ok = first_plan_seconds(["robot", f"RNP-{n}"], seed)
             py.append(s)
             ok_py += ok
-            s, ok = first_plan_seconds([str(PAPER / "domains" / "rnp.pddl"), str(PAPER / "rnp" / f"rnp-{n}.pddl")], seed)
+            s, ok = first_plan_seconds(
+                [str(PAPER / "domains" / "rnp.pddl"), str(PAPER / "rnp" / f"rnp-{n}.pddl")], seed
+            )
             pddl.append(s)
             ok_pddl += ok
         a, b = statistics.median(py), statistics.median(pddl)

@@ -187,7 +187,9 @@ def test_a_disjunction_is_relaxed_exactly_each_way_its_own_unit():
     finishes = [u for u in relaxed.units if relaxed.actions[u[0]].startswith("(finish")]
     assert len(finishes) == 3 * 2  # each cell but the pit, lit or warm
     # from c1: light c1 (or heat it), finish
-    assert relaxed.h_add(task.init, [done]) == 2.0 == relaxed.h_ff(task.init, [done]) == relaxed.h_max(task.init, [done])
+    assert (
+        relaxed.h_add(task.init, [done]) == 2.0 == relaxed.h_ff(task.init, [done]) == relaxed.h_max(task.init, [done])
+    )
     # in the pit nothing is reachable: the relaxation sees the dead end (the over-approximation
     # of before, which needed only (at ?c) — what both ways share — reached (done) at once)
     in_pit = _state(task, ("at", "p"))

@@ -315,8 +315,8 @@ def test_the_json_log_says_whether_local_search_ran_and_paper_turns_it_off(run_c
 
 def test_auto_fitness_is_hff_for_pddl_goals_for_python_and_falls_back_with_a_warning(fig3, monkeypatch):
     from sinergy.errors import SinergyWarning
-    from sinergy.heuristics import ground as heuristics
     from sinergy.gp.heuristics import fitness_of
+    from sinergy.heuristics import ground as heuristics
 
     enc = corridor()
     found = fitness_of(enc.task, "auto")

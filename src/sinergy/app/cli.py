@@ -35,11 +35,11 @@ from ..errors import InputError, SinergyWarning
 from ..gp.binding import BINDINGS
 from ..gp.encoding import DEFAULT_BINDING, Encoding
 from ..gp.fitness import WORST
-from ..heuristics.registry import names as fitness_names
 from ..gp.run import Result
 from ..gp.selection import SELECTION
 from ..gp.settings import Settings, layered
 from ..gp.simulator import Simulator
+from ..heuristics.registry import names as fitness_names
 from ..io.domains import BUILTIN as BUILTIN_DOMAINS
 from ..io.domains import load_domain
 from ..io.instances import BUILTIN as BUILTIN_INSTANCES

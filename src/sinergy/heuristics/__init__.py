@@ -18,4 +18,14 @@ from .goals import WORST, Fitness, GoalEvaluator
 from .ground import RelaxedTask
 from .registry import FITNESS, REGISTRY, fitness_of, names
 
-__all__ = ["FITNESS", "REGISTRY", "WORST", "Fitness", "GoalEvaluator", "HeuristicEvaluator", "RelaxedTask", "fitness_of", "names"]
+__all__ = [
+    "FITNESS",
+    "REGISTRY",
+    "WORST",
+    "Fitness",
+    "GoalEvaluator",
+    "HeuristicEvaluator",
+    "RelaxedTask",
+    "fitness_of",
+    "names",
+]

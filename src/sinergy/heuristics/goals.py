@@ -24,6 +24,7 @@ __all__ = ["WORST", "Fitness", "GoalEvaluator", "goal_counter"]
 WORST = float("inf")
 """The fitness of a program whose simulation raised."""
 
+
 class Fitness(Protocol):
     """Fitness and goal test of a world: ``(fitness, every goal holds)``."""
 

@@ -57,7 +57,17 @@ from ..model.formulas import (
 )
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
 
-__all__ = ["ADD", "FF", "MAX", "MAX_ALTERNATIVES", "MAX_MEMORY", "MAX_UNITS", "Reference", "RelaxedTask", "compiled_core"]
+__all__ = [
+    "ADD",
+    "FF",
+    "MAX",
+    "MAX_ALTERNATIVES",
+    "MAX_MEMORY",
+    "MAX_UNITS",
+    "Reference",
+    "RelaxedTask",
+    "compiled_core",
+]
 
 MAX_MEMORY = 512 * 2**20
 """The most memory (bytes) the ground relaxed task may take while it is built: a memory figure,
@@ -420,7 +430,6 @@ class RelaxedTask:
             (a, tuple(t.pre[t.pre_start[u] : t.pre_start[u + 1]]), tuple(t.add[t.add_start[u] : t.add_start[u + 1]]))
             for u, a in enumerate(t.action)
         ]
-
 
     # -- the heuristics ----------------------------------------------------------------------
     def h_add(

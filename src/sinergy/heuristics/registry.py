@@ -53,7 +53,10 @@ def _relaxed(task: Task, exact: Fitness, *, kind: str) -> Fitness:
 
 register(
     Heuristic(
-        "goals", "unsatisfied goal atoms (a Python domain's fitness functions)", GoalEvaluator, lambda task, exact: exact
+        "goals",
+        "unsatisfied goal atoms (a Python domain's fitness functions)",
+        GoalEvaluator,
+        lambda task, exact: exact,
     )
 )
 for _name, _what in (
@@ -75,7 +78,10 @@ FITNESS = names()
 
 def describe() -> str:
     """One line per fitness name: the help text of ``--fitness``."""
-    return "; ".join([f"{AUTO}: h_FF for PDDL, the goals' own for Python"] + [f"{h.name}: {h.description}" for h in REGISTRY.values()])
+    return "; ".join(
+        [f"{AUTO}: h_FF for PDDL, the goals' own for Python"]
+        + [f"{h.name}: {h.description}" for h in REGISTRY.values()]
+    )
 
 
 def _lifted(task: Task) -> Any | None:
