@@ -13,7 +13,8 @@ ratio reference / core. Written to ``benchmarks/results/speed/heuristics.md`` (`
 
 ``--runs``: also the whole-process wall time to a first plan of ``sinergy solve robot RNP-N``
 (the Python robot domain) against ``sinergy solve rnp.pddl rnp-N.pddl`` (PDDL, h_FF through the
-core), N = 5…8, ``--stop-at-first --workers 1``, seeds 0…``--seeds``-1, medians.
+core), N = 5…8, ``--stop-at-first --workers 1``, seeds 0…``--seeds``-1, medians; and where the
+PDDL run's time goes: reading and compiling the problem, building the relaxed task.
 """
 
 from __future__ import annotations
@@ -112,15 +113,32 @@ def first_plan_seconds(args: list[str], seed: int) -> tuple[float, bool]:
     return time.perf_counter() - t, proc.returncode == 0 and "; cost" in proc.stdout
 
 
+def phases(n: int) -> tuple[float, float, float]:
+    """In this process: seconds to load (read, compile) robot RNP-``n`` and rnp-``n``.pddl, and to
+    build the latter's relaxed task (where the PDDL run's time goes before its search)."""
+    t = time.perf_counter()
+    load("robot", f"RNP-{n}")
+    python = time.perf_counter() - t
+    t = time.perf_counter()
+    loaded = load(str(PAPER / "domains" / "rnp.pddl"), str(PAPER / "rnp" / f"rnp-{n}.pddl"))
+    pddl = time.perf_counter() - t
+    t = time.perf_counter()
+    RelaxedTask(loaded.task)
+    return python, pddl, time.perf_counter() - t
+
+
 def runs(seeds: int) -> list[str]:
     lines = [
         "",
         "## First plans: the Python robot domain against rnp.pddl",
         "",
-        f"`sinergy solve … --stop-at-first --workers 1`, seeds 0-{seeds - 1}, whole-process wall, medians.",
+        f"`sinergy solve … --stop-at-first --workers 1`, seeds 0-{seeds - 1}, whole-process wall, medians;"
+        " then, measured apart in one process, the seconds to load each (read and compile) and to build"
+        " the PDDL task's relaxation (h_FF's, before any search).",
         "",
-        "| N | robot RNP-N (s) | rnp.pddl rnp-N (s) | PDDL / Python | solved (Python, PDDL) |",
-        "|---|---|---|---|---|",
+        "| N | robot RNP-N (s) | rnp.pddl rnp-N (s) | PDDL / Python | solved (Python, PDDL)"
+        " | load Python (s) | load PDDL (s) | relaxed task (s) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for n in range(5, 9):
         py, pddl, ok_py, ok_pddl = [], [], 0, 0
@@ -134,7 +152,11 @@ def runs(seeds: int) -> list[str]:
             pddl.append(s)
             ok_pddl += ok
         a, b = statistics.median(py), statistics.median(pddl)
-        lines.append(f"| {n} | {a:.2f} | {b:.2f} | {b / a:.2f} | {ok_py}/{seeds}, {ok_pddl}/{seeds} |")
+        load_py, load_pddl, build = phases(n)
+        lines.append(
+            f"| {n} | {a:.2f} | {b:.2f} | {b / a:.2f} | {ok_py}/{seeds}, {ok_pddl}/{seeds}"
+            f" | {load_py:.2f} | {load_pddl:.2f} | {build:.2f} |"
+        )
         print(lines[-1], flush=True)
     return lines
 

@@ -219,6 +219,13 @@ class RelaxedTask:
         precondition = nnf(schema.precondition, True)
         effects = _adding(schema.effects)
         static = [(a, pos) for a, pos in conjuncts(precondition) if self._is_static(a)]
+        # a conjunction of literals (STRIPS) needs its positive dynamic atoms, its static ones
+        # being tested while binding: no relaxation to walk per binding (a third of rnp-8's build)
+        literals = (
+            [a for a, pos in conjuncts(precondition) if pos and not self._is_static(a)]
+            if _literals_only(precondition)
+            else None
+        )
         # bind the parameters in an order that tests static literals early: next, the one that
         # completes the most static literals, then the one with the fewest objects
         sizes = {v: len(self._domain_of(t)) for v, t in schema.params}
@@ -270,7 +277,7 @@ class RelaxedTask:
 
         def bind(i: int) -> None:
             if i == len(variables):
-                self._instance(schema, precondition, effects, env)
+                self._instance(schema, precondition, effects, env, literals)
                 return
             for o in values(i):
                 env[variables[i]] = o
@@ -283,10 +290,26 @@ class RelaxedTask:
 
         bind(0)
 
-    def _instance(self, schema: Schema, precondition: Formula, effects: Sequence[Any], env: dict[str, int]) -> None:
-        alternatives = self._relax(precondition, env)
-        if not alternatives:
-            return
+    def _instance(
+        self,
+        schema: Schema,
+        precondition: Formula,
+        effects: Sequence[Any],
+        env: dict[str, int],
+        literals: list[Atom] | None,
+    ) -> None:
+        if literals is None:
+            alternatives = self._relax(precondition, env)
+            if not alternatives:
+                return
+        else:  # a conjunction of literals whose static ones hold (bind tested them)
+            need = []
+            for a in literals:
+                fid = self._fid(a, env)
+                if fid is None:
+                    return
+                need.append(fid)
+            alternatives = (frozenset(need),)
         index = len(self.actions)
         names = self.task.names
         self.actions.append("(" + " ".join((schema.name, *(names[env[v]] for v, _ in schema.params))) + ")")
@@ -706,6 +729,13 @@ class _Relax(Visitor[Alternatives, dict[str, int]]):
         if not self._inhabited(unused):
             return _NEVER
         return _either(self.visit(f.body, b) for b in self.relaxed._quantified(used, env))
+
+
+def _literals_only(f: Formula) -> bool:
+    """Whether ``f`` (in negation normal form) is a conjunction of literals."""
+    if isinstance(f, And):
+        return all(_literals_only(p) for p in f.parts)
+    return isinstance(f, Atom) or (isinstance(f, Not) and isinstance(f.body, Atom))
 
 
 def _minimal(ways: Iterable[frozenset[int]]) -> Alternatives:
