@@ -7,7 +7,8 @@ relaxed task is built once (its build time reported, the compiled core's share a
 random walks from the initial state (0-40 applicable actions, seeded) give the states, and on
 each state the reference (:class:`sinergy.heuristics.ground.Reference`, the Python loop the
 heuristics ran on before the core) and the core (:mod:`sinergy.heuristics._relaxed`) are timed
-in turn, each call repeated until it has taken 2 ms; the values, helpful facts and relaxed plans
+in turn, each call repeated until it has taken 2 ms, the fastest of :data:`ROUNDS` such turns
+kept (the machine is shared); the values, helpful facts and relaxed plans
 of the two are checked equal on every state. Reported: medians over the states in µs, and the
 ratio reference / core. Written to ``benchmarks/results/speed/heuristics.md`` (``--out``).
 
@@ -37,6 +38,10 @@ from sinergy.solving.load import load
 SHARED = Path(find_shared() or "/work/shared/benchmarks")
 IPC = SHARED / "ipc"
 PAPER = SHARED / "paper"
+
+
+ROUNDS = 5
+"""Each state's timings are the fastest of this many, the reference and the core in turn."""
 
 
 def tasks() -> list[tuple[str, Path, Path]]:
@@ -97,8 +102,13 @@ def measure(name: str, domain: Path, problem: Path, n_states: int) -> dict:
         for kind in (ADD, FF):
             got = [(h := set(), p := set(), impl.evaluate(state, goals, kind, h, p)) for impl in (reference, core)]
             assert got[0] == got[1], f"{name}: the core and the reference differ"
-            times["ref", kind].append(per_call(reference.evaluate, state, goals, kind))
-            times["core", kind].append(per_call(core.evaluate, state, goals, kind))
+            # the two in turn, ROUNDS times, the fastest of each kept: the machine is shared
+            ref, fast = [], []
+            for _ in range(ROUNDS):
+                ref.append(per_call(reference.evaluate, state, goals, kind))
+                fast.append(per_call(core.evaluate, state, goals, kind))
+            times["ref", kind].append(min(ref))
+            times["core", kind].append(min(fast))
     med = {key: statistics.median(v) * 1e6 for key, v in times.items()}
     return {
         "name": name, "units": len(relaxed.units), "facts": relaxed.tables.n_facts, "build": build,
@@ -177,8 +187,10 @@ def main() -> None:
         f"Load average (1, 5, 15 min) at the start: {load_before[0]:.2f}, {load_before[1]:.2f}, {load_before[2]:.2f}"
         f" on {os.cpu_count()} cores.",
         "",
-        f"{args.states} states per task (random walks of 0-40 actions from the initial state); medians in µs per"
-        " state; the two agree on every state (values, helpful facts, relaxed plans).",
+        f"{args.states} states per task (random walks of 0-40 actions from the initial state); per state the"
+        f" fastest of {ROUNDS} turns of each (calls repeated for 2 ms); medians over the states in µs; the two"
+        " agree on every state (values, helpful facts, relaxed plans). Build: the relaxed task in Python (s);"
+        " core build: the compiled core made from its arrays (ms); core: its memory (kB).",
         "",
         "| task | units | facts | build (s) | core build (ms) | core (kB) | h_add ref | h_add C | ratio"
         " | h_FF ref | h_FF C | ratio |",

@@ -96,6 +96,9 @@ _INF = float("inf")
 Alternatives = tuple[frozenset[int], ...]
 """The ways a formula can hold under the delete relaxation, each the dynamic atoms it needs."""
 
+_Layout = tuple[int, tuple[tuple[int, str | None, int, int, int], ...]]
+"""An atom's fact id as ``base + Σ object · stride`` (:meth:`RelaxedTask._layout`)."""
+
 _ALWAYS: Alternatives = (frozenset(),)
 _NEVER: Alternatives = ()
 
@@ -146,7 +149,7 @@ class RelaxedTask:
         # the units as grounded, until they are laid out in flat arrays (_index)
         self._units: list[tuple[int, tuple[int, ...], tuple[int, ...]]] = []
         self._bindings = 0
-        self._layouts: dict[Atom, tuple[int, tuple[tuple[int, str | None, int, int, int], ...]]] = {}
+        self._layouts: dict[Atom, _Layout] = {}
         max_units = max_units if max_units is not None else max_memory // BYTES_PER_UNIT
         self._max_units = max_units
         self._relaxer = _Relax(self)
@@ -194,7 +197,7 @@ class RelaxedTask:
             fid += o * stride
         return fid
 
-    def _layout(self, a: Atom) -> tuple[int, tuple[tuple[int, str | None, int, int, int], ...]]:
+    def _layout(self, a: Atom) -> _Layout:
         """An atom's fact id as ``base + Σ object · stride``: (base, per argument (stride, its
         variable or None, its object when constant, the predicate's type range))."""
         p = self.domain.predicates[a.predicate]
@@ -222,7 +225,7 @@ class RelaxedTask:
         # a conjunction of literals (STRIPS) needs its positive dynamic atoms, its static ones
         # being tested while binding: no relaxation to walk per binding (a third of rnp-8's build)
         literals = (
-            [a for a, pos in conjuncts(precondition) if pos and not self._is_static(a)]
+            [self._layout(a) for a, pos in conjuncts(precondition) if pos and not self._is_static(a)]
             if _literals_only(precondition)
             else None
         )
@@ -296,18 +299,21 @@ class RelaxedTask:
         precondition: Formula,
         effects: Sequence[Any],
         env: dict[str, int],
-        literals: list[Atom] | None,
+        literals: list[_Layout] | None,
     ) -> None:
         if literals is None:
             alternatives = self._relax(precondition, env)
             if not alternatives:
                 return
-        else:  # a conjunction of literals whose static ones hold (bind tested them)
+        else:  # a conjunction of literals whose static ones hold (bind tested them): as _fid does
             need = []
-            for a in literals:
-                fid = self._fid(a, env)
-                if fid is None:
-                    return
+            for fid, terms in literals:
+                for stride, var, o, lo, hi in terms:
+                    if var is not None:
+                        o = env[var]
+                    if not lo <= o < hi:
+                        return
+                    fid += o * stride
                 need.append(fid)
             alternatives = (frozenset(need),)
         index = len(self.actions)
