@@ -124,6 +124,9 @@ def test_the_sub_packages_depend_on_each_other_without_a_cycle():
     assert not any("sinergy.app" in deps for p, deps in packages.items() if p != "sinergy.app")
     assert packages["sinergy.model"] <= {"sinergy.errors"}
     assert not packages["sinergy.gp"] & {"sinergy.io", "sinergy.solving", "sinergy.parallel", "sinergy.check"}
+    # the heuristics sit between compile and gp: gp imports them, never the other way round
+    assert "sinergy.heuristics" in packages["sinergy.gp"]
+    assert packages["sinergy.heuristics"] <= {"sinergy.errors", "sinergy.model", "sinergy.compile"}
 
 
 def test_the_domain_language_does_not_load_the_engine():

@@ -314,6 +314,8 @@ def test_the_json_log_says_whether_local_search_ran_and_paper_turns_it_off(run_c
 
 
 def test_auto_fitness_is_hff_for_pddl_goals_for_python_and_falls_back_with_a_warning(fig3, monkeypatch):
+    import sys
+
     from sinergy.errors import SinergyWarning
     from sinergy.gp.heuristics import fitness_of
     from sinergy.heuristics import ground as heuristics
@@ -323,7 +325,7 @@ def test_auto_fitness_is_hff_for_pddl_goals_for_python_and_falls_back_with_a_war
     assert isinstance(found, HeuristicEvaluator) and found.ff
     assert isinstance(fitness_of(fig3.task, "auto"), GoalEvaluator)  # a Python domain: its own fitness
     monkeypatch.setattr(heuristics, "MAX_BINDINGS", 1)  # the relaxed task is "too large"
-    monkeypatch.setitem(__import__("sys").modules, "sinergy.heuristics.lifted", None)  # and no lifted one
+    monkeypatch.setitem(sys.modules, "sinergy.heuristics.lifted", None)  # and no lifted relaxation
     with pytest.warns(SinergyWarning, match="no h_FF fitness: .*the goals' own fitness instead"):
         fallback = fitness_of(enc.task, "auto")
     assert isinstance(fallback, GoalEvaluator)
