@@ -308,3 +308,41 @@ def test_the_unified_planning_engine_reads_the_fitness_names_from_the_registry()
     assert SinergyEngine(fitness="hmax").params["fitness"] == "hmax"
     with pytest.raises(UPUsageError, match="unknown fitness 'hfff' .*hmax"):
         SinergyEngine(fitness="hfff")
+
+
+def _doubling(n: int) -> ground._Tables:
+    """Facts x0, y0 … xn, yn: a free unit adds x0 and y0; for each i one unit needing xi and yi
+    adds x(i+1), another y(i+1): h_add(xi) = 2^(i+1) - 1, past the core's bucket levels for large n."""
+    tables = ground._Tables(2 * (n + 1), 2 * n + 1)
+    units = [(0, (), (0, 1))]
+    for i in range(n):
+        units += [(1 + 2 * i, (2 * i, 2 * i + 1), (2 * i + 2,)), (2 + 2 * i, (2 * i, 2 * i + 1), (2 * i + 3,))]
+    consumers: dict[int, list[int]] = {}
+    for u, (a, pre, adds) in enumerate(units):
+        tables.action.append(a)
+        tables.pre.extend(pre)
+        tables.pre_start.append(len(tables.pre))
+        tables.add.extend(adds)
+        tables.add_start.append(len(tables.add))
+        for f in pre:
+            consumers.setdefault(f, []).append(u)
+    for f in range(tables.n_facts):
+        tables.consumer.extend(consumers.get(f, ()))
+        tables.consumer_start.append(len(tables.consumer))
+    tables.free.append(0)
+    tables.consumed.extend(consumers)
+    return tables
+
+
+@pytest.mark.parametrize("n", [10, 20])  # costs up to 2,047; up to 2,097,151 (the heap's, past the buckets)
+def test_the_core_agrees_with_the_reference_on_costs_of_any_size(n):
+    _needs_core()
+    core_class = ground.compiled_core()
+    assert core_class is not None
+    tables = _doubling(n)
+    core, reference = core_class(*tables.arguments()), Reference(tables)
+    state = bytes(tables.n_facts)
+    for kind in (ADD, MAX, FF):
+        assert _everything(core, state, [2 * n], kind) == _everything(reference, state, [2 * n], kind)
+    assert core.evaluate(state, [2 * n], ADD) == 2 ** (n + 1) - 1
+    assert core.evaluate(state, [2 * n], MAX) == n + 1

@@ -21,6 +21,19 @@ typedef struct {
     int fact;
 } Entry;
 
+/* The facts reached at one integer cost (a level of the bucket queue). */
+typedef struct {
+    int *items;
+    int len, cap;
+} Bucket;
+
+/* Costs are integers (unit costs, sums and maxima of them), and a fact settled at cost c only
+ * reaches facts at c + 1 or more, so the queue is a bucket per cost, each sorted by fact id when
+ * its turn comes: the same (cost, fact) order a binary heap pops in, at a fraction of the cost
+ * (rnp-8: 30,000 facts). Past MAX_LEVEL (an h_add of sums that large) the evaluation is done
+ * again with the heap. */
+#define MAX_LEVEL 65536
+
 typedef struct {
     PyObject_HEAD
     int n_facts, n_units, n_actions, n_free, n_consumed;
@@ -33,6 +46,8 @@ typedef struct {
     int *chosen_list;
     Entry *heap;
     Py_ssize_t heap_len, heap_cap;
+    Bucket *buckets;
+    int n_buckets, top_level, use_buckets, overflow;
 } Core;
 
 static void Core_dealloc(Core *self) {
@@ -43,6 +58,8 @@ static void Core_dealloc(Core *self) {
     PyMem_Free(self->best); PyMem_Free(self->left); PyMem_Free(self->stack);
     PyMem_Free(self->done); PyMem_Free(self->wanted); PyMem_Free(self->seen);
     PyMem_Free(self->chosen); PyMem_Free(self->chosen_list); PyMem_Free(self->heap);
+    for (int i = 0; i < self->n_buckets; i++) PyMem_Free(self->buckets[i].items);
+    PyMem_Free(self->buckets);
     Py_TYPE(self)->tp_free((PyObject *)self);
 }
 
@@ -154,7 +171,36 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
 /* (cost, fact) ordering, lexicographic */
 static inline int less(Entry a, Entry b) { return a.cost < b.cost || (a.cost == b.cost && a.fact < b.fact); }
 
+static int push_bucket(Core *self, double cost, int fact) {
+    if (!(cost <= MAX_LEVEL) || cost != (double)(int)cost) {
+        self->overflow = 1; /* the caller evaluates again with the heap */
+        return 0;
+    }
+    int level = (int)cost;
+    if (level >= self->n_buckets) {
+        int n = self->n_buckets ? self->n_buckets : 64;
+        while (n <= level) n *= 2;
+        Bucket *grown = PyMem_Realloc(self->buckets, (size_t)n * sizeof(Bucket));
+        if (grown == NULL) return -1;
+        memset(grown + self->n_buckets, 0, (size_t)(n - self->n_buckets) * sizeof(Bucket));
+        self->buckets = grown;
+        self->n_buckets = n;
+    }
+    Bucket *b = &self->buckets[level];
+    if (b->len == b->cap) {
+        int cap = b->cap ? 2 * b->cap : 16;
+        int *items = PyMem_Realloc(b->items, (size_t)cap * sizeof(int));
+        if (items == NULL) return -1;
+        b->items = items;
+        b->cap = cap;
+    }
+    b->items[b->len++] = fact;
+    if (level > self->top_level) self->top_level = level;
+    return 0;
+}
+
 static int push(Core *self, double cost, int fact) {
+    if (self->use_buckets) return push_bucket(self, cost, fact);
     if (self->heap_len == self->heap_cap) {
         Py_ssize_t cap = self->heap_cap * 2;
         Entry *grown = PyMem_Realloc(self->heap, (size_t)cap * sizeof(Entry));
@@ -202,10 +248,32 @@ static inline int reach(Core *self, const unsigned char *facts, int u, double cu
     return 0;
 }
 
+/* Fact f settled at cost c: its consumers get it; those it completes reach their adds. */
+static inline int expand(Core *self, const unsigned char *facts, int f, double c, int maximum) {
+    for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
+        int u = self->cons[k];
+        if (maximum) {
+            if (c > self->unit_cost[u]) self->unit_cost[u] = c;
+        } else {
+            self->unit_cost[u] += c;
+        }
+        if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + 1.0) < 0) return -1;
+    }
+    return 0;
+}
+
+static int compare_ints(const void *a, const void *b) {
+    int x = *(const int *)a, y = *(const int *)b;
+    return (x > y) - (x < y);
+}
+
 /* Dijkstra from `facts` until every wanted fact is settled: 1 when they all are, 0 when one is
  * unreachable, -1 on error (no memory). `maximum`: h_max's unit cost, else h_add's. */
-static int settle(Core *self, const unsigned char *facts, const int *goals, Py_ssize_t n_goals, int maximum) {
+static int settle_with(Core *self, const unsigned char *facts, const int *goals, Py_ssize_t n_goals, int maximum) {
     int nf = self->n_facts, nu = self->n_units;
+    for (int level = 0; level <= self->top_level && level < self->n_buckets; level++) self->buckets[level].len = 0;
+    self->top_level = 0;
+    self->overflow = 0;
     for (int f = 0; f < nf; f++) {
         self->cost[f] = INFINITY;
         self->best[f] = -1;
@@ -231,6 +299,23 @@ static int settle(Core *self, const unsigned char *facts, const int *goals, Py_s
             self->wanted[goals[i]] = 1;
             remaining++;
         }
+    if (self->use_buckets) {
+        /* pushes go to later levels only, so a level is complete when its turn comes */
+        for (int level = 1; level <= self->top_level && remaining && !self->overflow; level++) {
+            int len = self->buckets[level].len;
+            if (len == 0) continue;
+            qsort(self->buckets[level].items, (size_t)len, sizeof(int), compare_ints);
+            double c = (double)level;
+            for (int i = 0; i < len && remaining; i++) {
+                int f = self->buckets[level].items[i]; /* the array of buckets may move, not a level's items */
+                if (self->done[f] || c > self->cost[f]) continue;
+                self->done[f] = 1;
+                if (self->wanted[f]) remaining--;
+                if (expand(self, facts, f, c, maximum) < 0) return -1;
+            }
+        }
+        return remaining == 0;
+    }
     while (self->heap_len && remaining) {
         Entry e = pop(self);
         int f = e.fact;
@@ -238,17 +323,20 @@ static int settle(Core *self, const unsigned char *facts, const int *goals, Py_s
         if (self->done[f] || c > self->cost[f]) continue;
         self->done[f] = 1;
         if (self->wanted[f]) remaining--;
-        for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
-            int u = self->cons[k];
-            if (maximum) {
-                if (c > self->unit_cost[u]) self->unit_cost[u] = c;
-            } else {
-                self->unit_cost[u] += c;
-            }
-            if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + 1.0) < 0) return -1;
-        }
+        if (expand(self, facts, f, c, maximum) < 0) return -1;
     }
     return remaining == 0;
+}
+
+/* settle_with by buckets, or by the heap where a cost passes MAX_LEVEL. */
+static int settle(Core *self, const unsigned char *facts, const int *goals, Py_ssize_t n_goals, int maximum) {
+    self->use_buckets = 1;
+    int reached = settle_with(self, facts, goals, n_goals, maximum);
+    if (reached >= 0 && self->overflow) {
+        self->use_buckets = 0;
+        reached = settle_with(self, facts, goals, n_goals, maximum);
+    }
+    return reached;
 }
 
 static int stack_push(Core *self, Py_ssize_t *n, int f) {
