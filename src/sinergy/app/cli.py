@@ -34,11 +34,12 @@ from ..compile.task import Task
 from ..errors import InputError, SinergyWarning
 from ..gp.binding import BINDINGS
 from ..gp.encoding import DEFAULT_BINDING, Encoding
-from ..gp.fitness import FITNESS, WORST
+from ..gp.fitness import WORST
 from ..gp.run import Result
 from ..gp.selection import SELECTION
 from ..gp.settings import Settings, layered
 from ..gp.simulator import Simulator
+from ..heuristics.registry import names as fitness_names
 from ..io.domains import BUILTIN as BUILTIN_DOMAINS
 from ..io.domains import load_domain
 from ..io.instances import BUILTIN as BUILTIN_INSTANCES
@@ -704,7 +705,7 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         "crossover_rate": ("crossover probability", float),
         "mutation_rate": ("mutation probability", float),
         "elitism": ("best individuals kept", int),
-        "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF relaxed-plan estimate", str),
+        "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF / h_max relaxed-plan estimate", str),
         "local_search": ("states each generation's hill-climb from the best program may evaluate, 0: none", int),
         "search": (
             "the search local search runs (" + "; ".join(f"{k}: {v.summary}" for k, v in SEARCHES.items()) + ")",
@@ -713,7 +714,7 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         "growth": ("goals a plan prefix must reach to be committed (programs start after it), 0: none", int),
         "backtrack": ("generations without improvement that re-open the last committed prefix", int),
     }
-    choices = {"selection": list(SELECTION), "fitness": list(FITNESS), "search": list(SEARCHES)}
+    choices = {"selection": list(SELECTION), "fitness": list(fitness_names()), "search": list(SEARCHES)}
     for name in names:
         what, kind = helps[name]
         extra: dict[str, Any] = {"choices": choices[name]} if name in choices else {"type": kind}
