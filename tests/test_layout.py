@@ -132,7 +132,7 @@ def test_the_domain_language_does_not_load_the_engine():
     out = run_process([sys.executable, "-c", code], timeout=60)
     assert out.returncode == 0, out.stderr
     loaded = set(eval(out.stdout))
-    assert loaded and all(m.startswith(("sinergy.model", "sinergy.errors")) for m in loaded), loaded
+    assert loaded and all(m.startswith(("sinergy.model", "sinergy.errors", "sinergy._startup")) for m in loaded), loaded
 
 
 def _import_alone(name: str) -> tuple[str, int, str]:

@@ -21,6 +21,7 @@ domain file's ``from sinergy import Domain`` loads the domain language only. ``s
 engine's own, on a compiled encoding, is :func:`sinergy.solving.planner.solve`.
 """
 
+from . import _startup  # noqa: F401, I001  (first: the command's Ctrl-C during the imports below is one line)
 from typing import TYPE_CHECKING, Any
 
 from .errors import DomainError, InputError, SinergyWarning

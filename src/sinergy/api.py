@@ -21,6 +21,7 @@ True
 from __future__ import annotations
 
 import dataclasses
+import math
 import os
 import time
 from collections.abc import Callable, Generator, Iterable, Iterator
@@ -153,7 +154,10 @@ def prepare(
     domain: str | os.PathLike[str] | Domain, problem: str | os.PathLike[str] | Problem, **options: Any
 ) -> tuple[Loaded, Settings, int]:
     """The loaded task, the settings and the worker count :func:`solve` runs with (see there)."""
+    _check_arguments(domain, problem)
     given = {k: v for k, v in options.items() if k not in _OPTIONS and k != "settings"}
+    if "time_limit" in given:
+        given["time_limit"] = time_limit(given["time_limit"])
     if isinstance(domain, os.PathLike):
         domain = os.fspath(domain)
     if isinstance(problem, os.PathLike):
@@ -170,6 +174,8 @@ def prepare(
         if not isinstance(base, Settings):
             raise InputError(f"settings must be a sinergy.Settings, not {type(base).__name__}")
         settings = layered(dataclasses.asdict(base), given)
+        if settings.time_limit is not None and time_limit(settings.time_limit) is None:  # inf: no limit
+            settings = layered(dataclasses.asdict(settings) | {"time_limit": None}, where="settings")
     else:
         recommended = loaded.task.domain.settings
         settings = layered(recommended, {"islands": workers}, given)
@@ -180,6 +186,39 @@ def prepare(
         ):
             settings = dataclasses.replace(settings, generations=None)  # as the command line: the time decides
     return loaded, settings, workers
+
+
+MAX_SECONDS = 1e9
+"""The longest finite time limit (about 31 years): a larger one is surely a mistake."""
+
+
+def time_limit(value: Any) -> float | None:
+    """A ``time_limit`` setting checked: None or ``math.inf``, no limit (None); else a positive
+    number of seconds up to :data:`MAX_SECONDS` (an :class:`~sinergy.InputError` if not)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise InputError(f"time_limit must be a number of seconds, not {value!r}")
+    if math.isinf(value) and value > 0:
+        return None
+    if not 0 < value <= MAX_SECONDS:  # nan too
+        raise InputError(f"time_limit must be a positive number of seconds (at most 1e9, or inf), not {value!r}")
+    return float(value)
+
+
+def _check_arguments(domain: Any, problem: Any) -> None:
+    """``domain`` and ``problem`` of the kinds :func:`solve` takes: else a :class:`TypeError`
+    saying which kinds (not an ``AttributeError`` from deep inside the loading)."""
+    if not isinstance(domain, str | os.PathLike | Domain):
+        raise TypeError(f"domain must be a built-in name, a file path or a sinergy.Domain, not {type(domain).__name__}")
+    if not isinstance(problem, str | os.PathLike | Problem):
+        raise TypeError(
+            f"problem must be a built-in instance, a file path, PDDL text or a sinergy.Problem,"
+            f" not {type(problem).__name__}"
+        )
+    for name, value in (("domain", domain), ("problem", problem)):
+        if isinstance(value, os.PathLike) and not isinstance(os.fspath(value), str):
+            raise TypeError(f"{name} must be a text path, not {type(os.fspath(value)).__name__}")
 
 
 def _result(loaded: Loaded, settings: Settings, solution: Solution, found: list[Improvement]) -> Result:

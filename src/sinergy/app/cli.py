@@ -4,8 +4,10 @@ Exit status: 0 when the printed plan reaches every goal (or, for ``validate``, t
 valid), 1 when no solution was found within the budget (or the plan is invalid), 2 on bad
 input — one line naming the file, the line and what is wrong, never a traceback — 3 on an
 internal error (a bug: one line, the traceback in a file it names, or on stderr with
-``--debug``), 130 / 143 when SIGINT / SIGTERM stopped it before its run (during a run they end
-it with the best plan: :mod:`sinergy.app.signals`). The library's warnings
+``--debug``), 4 when it solved (``validate``: the plan is valid) but not all of its output could
+be written (a file or stdout failed: one line names each), 130 / 143 / 129 when SIGINT /
+SIGTERM / SIGHUP stopped it before its run (during a run they end it with the best plan:
+:mod:`sinergy.app.signals`). The library's warnings
 (:class:`~sinergy.errors.SinergyWarning`) are printed on stderr as ``sinergy: warning:``.
 """
 
@@ -16,8 +18,8 @@ import contextlib
 import dataclasses
 import datetime
 import json
+import math
 import os
-import signal
 import sys
 import tempfile
 import time
@@ -25,9 +27,9 @@ import traceback
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
-from .. import __version__
+from .. import __version__, _startup
 from ..api import Tracker
 from ..check.validate import validate_plan
 from ..compile.task import Task
@@ -41,6 +43,7 @@ from ..gp.settings import Settings, layered
 from ..gp.simulator import Simulator
 from ..io.domains import BUILTIN as BUILTIN_DOMAINS
 from ..io.domains import load_domain
+from ..io.files import check_input, check_output
 from ..io.instances import BUILTIN as BUILTIN_INSTANCES
 from ..io.maps import GridMap, read_map
 from ..model.language import Domain
@@ -61,6 +64,9 @@ from .output import (
     levels_text,
     plan_text,
     prepare_outputs,
+    print_failure,
+    report_failures,
+    standard_streams,
     stdout_for_the_plan,
     summary,
     write_outputs,
@@ -183,6 +189,10 @@ def _check_counts(args: argparse.Namespace) -> None:
         raise InputError(f"--workers must be at least 1, not {args.workers}")
     if args.islands is not None and args.islands < 1:
         raise InputError(f"--islands must be at least 1, not {args.islands}")
+    if args.max_replans < 0:
+        raise InputError(f"--max-replans must not be negative, not {args.max_replans}")
+    if args.address is not None and args.backend != "ray":
+        raise InputError(f"--address {args.address}: a Ray cluster's address, only with --backend ray")
 
 
 def _checkpoints(args: argparse.Namespace, outputs: Outputs) -> Checkpoints | None:
@@ -293,7 +303,7 @@ def _solve_and_print(
             bar.close()
         if tracker is not None and anytime is not None:
             solution = _best_found(tracker, anytime, solution)
-            return _print_solution(encoding, settings, outputs, solution, label, grid, plan_stream, anytime.written)
+            return _print_solution(encoding, settings, outputs, solution, label, grid, plan_stream, anytime)
         return _print_solution(encoding, settings, outputs, solution, label, grid, plan_stream)
 
 
@@ -312,7 +322,7 @@ def _best_found(tracker: Tracker, anytime: AnytimePlans, solution: Solution) -> 
     (a plan as good found later is not a better one)."""
     if solution.confirmed:
         tracker.offer(solution.plan, solution.result.generations)
-    for found in tracker.found[len(anytime.written) :]:
+    for found in tracker.found[anytime.offered :]:
         anytime(found)
     if not tracker.found:
         return solution
@@ -328,7 +338,7 @@ def _print_solution(
     label: tuple[str, str],
     grid: GridMap | None,
     stdout: Any,
-    improvements: list[dict[str, Any]] | None = None,
+    anytime: AnytimePlans | None = None,
 ) -> int:
     result, plan, confirmed, why = solution.result, solution.plan, solution.confirmed, solution.reason
     cost = solution.cost if encoding.task.has_costs else None
@@ -340,17 +350,35 @@ def _print_solution(
         "binding": encoding.binding,
         **result.to_json(),
     }
-    if improvements is not None:  # --anytime: each PLAN.N, as written
-        json_fields["improvements"] = improvements
+    if anytime is not None:  # --anytime: each PLAN.N, as written
+        json_fields["improvements"] = anytime.written
+    failures = write_outputs(outputs, label, text, line, plan, confirmed, solution.cost, json_fields, stdout)
     if grid is not None and outputs.draw:
-        from .draw import draw_actions  # matplotlib: only when drawing
-        from .output import write_atomically
+        failures += report_failures([_draw(grid, plan, outputs.draw)])
+    if anytime is not None:
+        failures += report_failures(anytime.failures)
+    return _status(confirmed, failures)
 
-        write_atomically(outputs.draw, lambda path: draw_actions(grid, plan, path))
-    write_outputs(outputs, label, text, line, plan, confirmed, solution.cost, json_fields, stdout)
-    if grid is not None:
-        emit(sys.stderr, f"drawn: {outputs.draw}\n")
-    return 0 if confirmed else 1
+
+def _draw(grid: GridMap, plan: list[Any], path: str) -> str | None:
+    """``--draw``: the drawing written (and said so on stderr), or why it could not be."""
+    from .draw import draw_actions  # matplotlib: only when drawing
+    from .output import write_atomically
+
+    try:
+        write_atomically(path, lambda file: draw_actions(grid, plan, file))
+    except OSError as error:
+        return f"--draw {path}: cannot write it ({error.strerror or error})"
+    emit(sys.stderr, f"drawn: {path}\n")
+    return None
+
+
+def _status(confirmed: bool, failures: Sequence[str]) -> int:
+    """The exit status of a printed plan: solved (0), not solved (1), or solved but not all of
+    it written (4: a file or stdout failed, ``failures`` says which)."""
+    if not confirmed:
+        return EXIT_NOT_SOLVED
+    return EXIT_NOT_WRITTEN if failures else EXIT_SOLVED
 
 
 def _levels_task(domain: Domain, args: argparse.Namespace) -> Task:
@@ -435,8 +463,9 @@ def _print_levels(
         line = f"not solved level by level ({names}): plan so far {len(plan)} steps; {tail}"
     settings = overrides | {"seed": args.seed, "evaluations": args.evaluations, "time_limit": args.time_limit}
     json_fields = {"settings": settings, "hierarchy": solution.to_json()}
-    write_outputs(outputs, (args.domain, args.problem), text, line, plan, confirmed, solution.cost, json_fields)
-    return 0 if confirmed else 1
+    label = (args.domain, args.problem)
+    failures = write_outputs(outputs, label, text, line, plan, confirmed, solution.cost, json_fields)
+    return _status(confirmed, failures)
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -500,6 +529,7 @@ def cmd_program(args: argparse.Namespace) -> int:
 def cmd_validate(args: argparse.Namespace) -> int:
     task = load(args.domain, args.problem).task
     path = Path(args.plan)
+    check_input(path, "plan")
     try:
         text = path.read_text(encoding="utf-8-sig")
     except OSError as error:
@@ -543,6 +573,9 @@ def cmd_experiments(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise InputError(f"cannot create the output folder: {error.strerror}", file=str(out)) from None
+    # before any run: a folder that refuses them, a folder or a FIFO of their names
+    for name in ("results.csv", "report.md", "convergence.csv", "convergence.png"):
+        check_output("--out", str(out / name), null_ok=False)
     print(
         f"sinergy experiments: {len(jobs)} runs ({len(rows)} instance(s), {args.seeds} seed(s)),"
         f" {ex.describe(settings)}, {args.binding} binding, {args.workers} worker(s) -> {out}",
@@ -586,7 +619,7 @@ def cmd_experiments(args: argparse.Namespace) -> int:
 def _add_run_options(p: argparse.ArgumentParser) -> None:
     d = Settings()
     p.add_argument("--seed", type=int, default=d.seed, help="random seed (default %(default)s)")
-    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop after S seconds")
+    p.add_argument("--time-limit", type=seconds, default=None, metavar="S", help="stop after S seconds")
     p.add_argument("--stop-at-first", action="store_true", help="stop at the first solution")
     p.add_argument(
         "--after-first", type=int, default=None, metavar="G", help="stop G generations after the first solution"
@@ -734,16 +767,50 @@ def _add_encoding_option(p: argparse.ArgumentParser, binding_default: str) -> No
     )
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, with a malformed command line told in one line (``sinergy: error: …``, and
+    where the usage is), exit status 2, not the usage's many lines."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"sinergy: error: {message} (usage: {self.prog} --help)\n")
+
+
+EXIT_HELP = (
+    "exit status: 0 solved (validate: valid), 1 not solved (invalid), 2 bad input, 3 internal error,"
+    " 4 solved but a file or stdout could not be written (one line names each),"
+    " 130/143/129 SIGINT/SIGTERM/SIGHUP before the run"
+)
+
+MAX_SECONDS = 1e9
+"""The longest time limit (about 31 years): a larger finite one is surely a typing error."""
+
+
+def seconds(text: str) -> float | None:
+    """A ``--time-limit``: a positive number of seconds, at most :data:`MAX_SECONDS`; ``inf``:
+    no limit (None)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if math.isinf(value) and value > 0:
+        return None
+    if not 0 < value <= MAX_SECONDS:  # nan too
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds (at most 1e9, or inf), not {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     domains = ", ".join(sorted(BUILTIN_DOMAINS))
     instances = ", ".join(BUILTIN_INSTANCES)
-    parser = argparse.ArgumentParser(
-        prog="sinergy", description="A linear planner based on genetic programming (Muslea, SINERGY)."
+    parser = _Parser(
+        prog="sinergy",
+        description="A linear planner based on genetic programming (Muslea, SINERGY).",
+        epilog=EXIT_HELP,
     )
     parser.add_argument("--version", action="version", version=f"sinergy {__version__}")
     debug_help = "on an internal error, show the traceback on stderr (else it goes to a file the error names)"
     parser.add_argument("--debug", action="store_true", help=debug_help)
-    common = argparse.ArgumentParser(add_help=False)  # --debug after the command too
+    common = _Parser(add_help=False)  # --debug after the command too
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug_help)
     sub = parser.add_subparsers(dest="command", required=True)
     domain_help = f"built-in domain ({domains}) or a Python domain file"
@@ -756,6 +823,7 @@ def build_parser() -> argparse.ArgumentParser:
         return p
 
     p = problem_parser("solve", "solve a problem with GP and print the plan")
+    p.epilog = EXIT_HELP
     _add_run_options(p)
     _add_encoding_option(p, DEFAULT_BINDING)
     p.add_argument(
@@ -789,7 +857,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="LIST",
         help="comma-separated encodings, or 'all' (default: every encoding for 2RNP and BP, the default for RNP)",
     )
-    p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop each run after S seconds")
+    p.add_argument("--time-limit", type=seconds, default=None, metavar="S", help="stop each run after S seconds")
     p.add_argument("--stop-at-first", action="store_true", help="stop each run at its first solution")
     _add_gp_options(p, *_GP_FLAGS[2:])
     p.add_argument(
@@ -805,7 +873,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=1, help="random seed (default %(default)s)")
     p.add_argument("--generations", type=int, default=300, help="generations (default %(default)s)")
     p.add_argument(
-        "--time-limit", type=float, default=10.0, metavar="S", help="stop after S seconds (default %(default)s)"
+        "--time-limit", type=seconds, default=10.0, metavar="S", help="stop after S seconds (default %(default)s)"
     )
     p.set_defaults(func=cmd_demo)
     return parser
@@ -824,8 +892,12 @@ def _show_warning(
         _SHOW_WARNING(message, category, filename, lineno, file, line)
 
 
-EXIT_SOLVED, EXIT_NOT_SOLVED, EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR = 0, 1, 2, 3
-"""The exit statuses (and 128 + the signal's number when SIGINT or SIGTERM stops a command before its run)."""
+EXIT_SOLVED, EXIT_NOT_SOLVED, EXIT_BAD_INPUT, EXIT_INTERNAL_ERROR, EXIT_NOT_WRITTEN = 0, 1, 2, 3, 4
+"""The exit statuses (and 128 + the signal's number when SIGINT, SIGTERM or SIGHUP stops a
+command before its run). 4: solved (``validate``: valid), but not all of the output could be
+written — a file (``--plan-file``, ``--json``, ``--draw``, an ``--anytime`` ``PLAN.N``) or
+stdout failed (a full disk, a file-size limit, a folder removed, stdout closed or full); one
+line on stderr names each, and what could be written was."""
 
 
 def _internal_error(error: BaseException, debug: bool) -> int:
@@ -853,12 +925,36 @@ def _internal_error(error: BaseException, debug: bool) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """The command ``argv`` (None: this process's own, ``sys.argv``); its exit status."""
     started = time.perf_counter()
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    func: Callable[[argparse.Namespace], int] = args.func
+    own = argv is None
+    saved = sys.stdout, sys.stderr
     signals = Signals()
-    args.signals, args.started = signals, started
-    signals.install()
+    signals.install(own)
+    _startup.restore()  # a Ctrl-C from here on is the handler's
+    status = EXIT_INTERNAL_ERROR
+    args: argparse.Namespace | None = None
+    try:
+        if own:
+            standard_streams()  # closed ones on the null device, a failing stderr never fatal
+        args = build_parser().parse_args(argv)
+        args.signals, args.started = signals, started
+        status = _run(args)
+    except KeyboardInterrupt:  # while the command line was read
+        emit(sys.stderr, f"sinergy: {signals.what}\n")
+        status = signals.status
+    finally:
+        status = _flush_stdout(status)
+        if own:  # this process's own command: a signal now would only blur its exit status
+            signals.done()
+        else:  # called in a process that goes on
+            signals.restore()
+            sys.stdout, sys.stderr = saved
+    return status
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The command of ``args``, its errors turned into their exit statuses (see the module's docstring)."""
+    func: Callable[[argparse.Namespace], int] = args.func
+    signals: Signals = args.signals
     try:
         with warnings.catch_warnings():  # restores the filters and showwarning after the command
             warnings.simplefilter("default", SinergyWarning)  # each distinct warning once
@@ -872,20 +968,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         emit(sys.stderr, f"sinergy: not solved: the time limit ({limit} s) passed before the run began\n")
         return EXIT_NOT_SOLVED
     except KeyboardInterrupt:
-        terminated = signals.status == 128 + signal.SIGTERM
-        emit(sys.stderr, "sinergy: terminated\n" if terminated else "sinergy: interrupted\n")
+        emit(sys.stderr, f"sinergy: {signals.what}\n")
         return signals.status
     except BrokenPipeError:  # stdout's reader is gone (`sinergy validate … | head -1`): as a shell's SIGPIPE
         emit(sys.stdout, "")  # points it at the null device: nothing fails on it at exit
         return 128 + 13
     except Exception as error:  # a bug, not the user's input
         return _internal_error(error, args.debug)
-    finally:
-        emit(sys.stdout, "")
-        if argv is None:  # this process's own command: a signal now would only blur its exit status
-            signals.done()
-        else:  # called in a process that goes on
-            signals.restore()
+
+
+def _flush_stdout(status: int) -> int:
+    """``status`` once stdout is flushed: 4 instead of 0 when what was printed could not be
+    written (a full device; a closed pipe's reader left on purpose, its status unchanged)."""
+    failure = print_failure(sys.stdout, "")
+    if failure is not None and status == EXIT_SOLVED:
+        emit(sys.stderr, f"sinergy: error: stdout: cannot print the output ({failure})\n")
+        return EXIT_NOT_WRITTEN
+    return status
 
 
 if __name__ == "__main__":  # pragma: no cover

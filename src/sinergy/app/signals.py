@@ -1,7 +1,7 @@
-"""What SIGINT (Ctrl-C) and SIGTERM do to a command: the same thing, in three phases.
+"""What SIGINT (Ctrl-C), SIGTERM and SIGHUP do to a command: the same thing, in three phases.
 
 * Before a run (reading, compiling) and after its files are written: the command stops at once,
-  exit status 130 (SIGINT) or 143 (SIGTERM), nothing written.
+  exit status 130 (SIGINT), 143 (SIGTERM) or 129 (SIGHUP: the terminal closed), nothing written.
 * During a run (:meth:`Signals.running`): the first signal ends the run with the best plan found
   so far (a ``KeyboardInterrupt`` the engine catches); a second one only hurries the end along
   (:meth:`Signals.hurry`: stop waiting for the islands to report), it never loses the plan.
@@ -10,13 +10,16 @@
 
 A signal the command was started with ignored (``nohup``, a background job of a shell without
 job control) stays ignored. SIGKILL cannot be caught: the plan is lost, and so is nothing else
-(files are written atomically, workers end with their coordinator).
+(files are written atomically, workers end with their coordinator). In the command's own process
+SIGXFSZ is ignored: a file-size limit (``ulimit -f``) fails the write that passes it (a failure
+the command reports and survives) instead of killing the process with its plan.
 """
 
 from __future__ import annotations
 
 import contextlib
 import enum
+import os
 import signal
 import threading
 from collections.abc import Iterator
@@ -25,7 +28,8 @@ from typing import Any
 
 __all__ = ["Signals", "TimeUp"]
 
-CAUGHT = (signal.SIGINT, signal.SIGTERM)
+CAUGHT = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
+WORDS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated", getattr(signal, "SIGHUP", -1): "hung up"}
 
 
 class TimeUp(KeyboardInterrupt):
@@ -41,18 +45,22 @@ class _Phase(enum.Enum):
 
 
 class Signals:
-    """The command line's handler of SIGINT and SIGTERM (see the module's docstring)."""
+    """The command line's handler of SIGINT, SIGTERM and SIGHUP (see the module's docstring)."""
 
     def __init__(self) -> None:
         self.received: list[int] = []
         self._phase = _Phase.FREE
         self._previous: dict[int, Any] = {}
         self._done = False
+        self._pid = os.getpid()
 
-    def install(self) -> None:
-        """Handle SIGINT and SIGTERM in this process (the main thread only; ignored ones stay ignored)."""
+    def install(self, own: bool = False) -> None:
+        """Handle SIGINT, SIGTERM and SIGHUP in this process (the main thread only; ignored ones
+        stay ignored); ``own``: the process is the command's own, SIGXFSZ is ignored too."""
         if threading.current_thread() is not threading.main_thread():
             return
+        if own and hasattr(signal, "SIGXFSZ"):
+            signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         for signum in CAUGHT:
             previous = signal.getsignal(signum)
             if previous == signal.SIG_IGN:
@@ -77,6 +85,8 @@ class Signals:
         self._previous.clear()
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
+        if os.getpid() != self._pid:  # a forked worker that kept the handler: its coordinator decides
+            return
         self.received.append(signum)
         if self._phase is _Phase.FREE or (self._phase is _Phase.RUN and len(self.received) == 1):
             raise KeyboardInterrupt
@@ -84,6 +94,11 @@ class Signals:
     def hurry(self) -> bool:
         """A second signal came: an interrupted run should stop waiting for its islands."""
         return len(self.received) >= 2
+
+    @property
+    def what(self) -> str:
+        """What the first signal did, in a word: interrupted, terminated, hung up."""
+        return WORDS.get(self.received[0] if self.received else signal.SIGINT, "interrupted")
 
     @property
     def status(self) -> int:

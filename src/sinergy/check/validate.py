@@ -10,8 +10,10 @@ Every plan sinergy prints as a solution has passed :func:`validate_plan`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from fractions import Fraction
 
 from ..compile.task import Task
 from ..errors import DomainError
@@ -28,11 +30,12 @@ class ReferenceWorld(World):
     """Facts as a set of tuples of names; type-checked; no caching (``value``/``subjects``
     read plain look-up tables of the same facts by name, kept with every add and delete)."""
 
-    __slots__ = ("task", "facts", "static", "_last", "_first", "cost")
+    __slots__ = ("task", "facts", "static", "_last", "_first", "cost", "_exact")
 
     def __init__(self, task: Task) -> None:
         self.task = task
         self.cost = 0.0
+        self._exact = Fraction(0)  # the same sum without rounding: ``cost`` may overflow to inf
         self.facts: set[FactTuple] = set()
         self.static: set[FactTuple] = set()
         # plain lookups by name for value()/subjects(): (predicate, all args but the last) ->
@@ -146,6 +149,15 @@ class ReferenceWorld(World):
 
     def add_cost(self, amount: float) -> None:
         self.cost += amount
+        if math.isfinite(amount):
+            self._exact += Fraction(amount)
+
+    def exact_cost(self) -> float | int:
+        """The cost added: ``cost``, or, when that sum overflowed the floats (each amount
+        finite), the exact one as a Python int (a sum that large is a whole number)."""
+        if math.isfinite(self.cost) or self._exact == 0:
+            return self.cost
+        return round(self._exact)
 
 
 class _GoalTruth(Truth[dict[str, str]]):
@@ -226,7 +238,7 @@ def validate_plan(task: Task, plan: Sequence[tuple[str, Sequence[str]]]) -> Plan
                 return PlanCheck(False, i, f"step {i} {text}: operator changed the world but reported failure")
             why = op.explain(world, *objects) if op.explain else "preconditions do not hold"
             return PlanCheck(False, i, f"step {i} {text}: {why}")
-    cost = world.cost if task.has_costs else float(len(plan))
+    cost = world.exact_cost() if task.has_costs else float(len(plan))
     if not goal_holds(domain, task.problem, world.facts, world.static, task):
         missing = unreached_goals(domain, task.problem, world.facts, world.static, task)
         detail = f": {', '.join(missing[:5])}{', ...' if len(missing) > 5 else ''}" if missing else ""

@@ -17,6 +17,7 @@ from types import ModuleType
 
 from ..errors import InputError
 from ..model.language import Domain
+from .files import check_input
 from .pddl import is_pddl_file, read_domain
 
 __all__ = ["BUILTIN", "load_domain", "load_domain_file"]
@@ -34,6 +35,7 @@ def load_domain(name_or_path: str) -> Domain:
     if name_or_path in BUILTIN:
         return _domain_of(importlib.import_module(BUILTIN[name_or_path]), name_or_path)
     path = Path(name_or_path)
+    check_input(path, "domain file")  # a device or a FIFO: refused before anything reads it
     if path.suffix.lower() == ".pddl" or (path.is_file() and path.suffix != ".py" and is_pddl_file(path)):
         return read_domain(path)
     if path.suffix == ".py" or path.exists():

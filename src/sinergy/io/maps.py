@@ -62,6 +62,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from ..errors import InputError
+from .files import check_input
 
 __all__ = [
     "MAX_CELLS",
@@ -471,6 +472,7 @@ def _mobiles(
 def read_text(path: str | Path, what: str) -> str:
     """The text of a UTF-8 file (a byte-order mark is skipped); an unreadable one raises
     :class:`InputError` ("cannot read the ``what``: reason", naming the file)."""
+    check_input(path, what)
     try:
         return Path(path).read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as error:

@@ -31,7 +31,8 @@ def format_plan(plan: Sequence[Action], cost: float | None = None) -> str:
     if cost is None:
         lines.append(f"; cost = {len(plan)} (unit cost)")
     else:
-        lines.append(f"; cost = {int(cost) if float(cost).is_integer() else cost} (general cost)")
+        exact = cost if isinstance(cost, int) else int(cost) if float(cost).is_integer() else cost
+        lines.append(f"; cost = {exact} (general cost)")
     return "\n".join(lines) + "\n"
 
 

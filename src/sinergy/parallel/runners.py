@@ -334,7 +334,8 @@ def held() -> Iterator[None]:
     def note(signum: int, frame: FrameType | None) -> None:
         noted.append(signum)
 
-    handlers: dict[int, Any] = {s: h for s in (signal.SIGINT, signal.SIGTERM) if callable(h := signal.getsignal(s))}
+    caught = (signal.SIGINT, signal.SIGTERM, *((signal.SIGHUP,) if hasattr(signal, "SIGHUP") else ()))
+    handlers: dict[int, Any] = {s: h for s in caught if callable(h := signal.getsignal(s))}
     for signum in handlers:
         signal.signal(signum, note)
     try:

@@ -34,6 +34,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import hashlib
+import math
 import os
 import pickle
 import stat
@@ -46,6 +47,7 @@ from typing import Any
 from ..errors import InputError, SinergyWarning
 from ..gp.encoding import Encoding
 from ..gp.settings import Settings
+from ..io.files import MAX_INPUT_BYTES, check_input, check_output, replace_checked
 
 __all__ = ["BUDGETS", "DEFAULT_EVERY", "VERSION", "Checkpoints", "Saved", "check_path", "identity_of", "read"]
 
@@ -89,6 +91,8 @@ class Checkpoints:
     failed: bool = False  # a write failed (warned once)
 
     def __post_init__(self) -> None:
+        if type(self.every) is not int:
+            raise InputError(f"checkpoint_every must be a whole number of generations, not {self.every!r}")
         if self.every < 1:
             raise InputError(f"--checkpoint-every must be at least 1, not {self.every}")
 
@@ -98,6 +102,7 @@ class Checkpoints:
         self.settings = dataclasses.asdict(settings)
         if self.resume is not None:
             _check_compatible(self.resume, self.identity, self.settings)
+            _try_state(self.resume, encoding, settings)
 
     def write(self, kind: str, generation: int, state: Any, seconds: float) -> None:
         """Write a checkpoint (atomically); a failure is a warning, once, and the run goes on."""
@@ -132,6 +137,7 @@ class Checkpoints:
 def read(path: str) -> Saved:
     """The checkpoint at ``path``, to resume (``Checkpoints.resume``); an :class:`InputError`
     in one line when it is missing, of another format version, truncated or corrupted."""
+    check_input(path, "checkpoint")
     try:
         data = Path(path).read_bytes()
     except FileNotFoundError:
@@ -154,7 +160,7 @@ def read(path: str) -> Saved:
         raise InputError(f"{path}: corrupted checkpoint (its checksum does not match)")
     try:
         saved = pickle.loads(payload)
-        return Saved(
+        found = Saved(
             path,
             saved["kind"],
             saved["generation"],
@@ -165,6 +171,39 @@ def read(path: str) -> Saved:
         )
     except Exception as error:  # the checksum matched: written by another sinergy, or by hand
         raise InputError(f"{path}: unreadable checkpoint ({type(error).__name__}: {error})") from None
+    _check_shape(found)
+    return found
+
+
+def _check_shape(saved: Saved) -> None:
+    """The fields of a checkpoint read are of the kinds a sinergy writes (a file with a right
+    checksum may still have been written by hand): else an :class:`InputError`. The state
+    itself is tried when the run is known (:meth:`Checkpoints.bind`)."""
+    state = saved.state
+    checks = (
+        saved.kind in ("run", "islands"),
+        type(saved.generation) is int and saved.generation >= 0,
+        isinstance(saved.seconds, int | float) and math.isfinite(saved.seconds) and saved.seconds >= 0,
+        all(isinstance(k, str) and isinstance(v, str) for k, v in saved.identity.items()),
+        all(isinstance(k, str) for k in saved.settings),
+        isinstance(state, dict),
+        saved.kind != "islands"
+        or (
+            isinstance(state, dict)
+            and isinstance(state.get("islands"), dict)
+            and all(
+                type(i) is int
+                and isinstance(v, tuple)
+                and len(v) == 2
+                and type(v[0]) is int
+                and isinstance(v[1], bytes)
+                for i, v in state["islands"].items()
+            )
+            and "reports" in state
+        ),
+    )
+    if not all(checks):
+        raise InputError(f"{saved.path}: unreadable checkpoint (its fields are not a sinergy checkpoint's)")
 
 
 def identity_of(encoding: Encoding) -> dict[str, str]:
@@ -191,7 +230,23 @@ def identity_of(encoding: Encoding) -> dict[str, str]:
         "encoding": str(encoding.name),
         "binding": str(encoding.binding),
         "task": digest.hexdigest(),
+        "sources": _sources_digest(encoding),
     }
+
+
+def _sources_digest(encoding: Encoding) -> str:
+    """A digest of the text of the files the domain's operators were read from (a PDDL domain
+    file, a Python domain's file): the compiled task holds the problem's content but only the
+    operators' names, and an action's effect edited in its file is another run."""
+    files = {encoding.task.domain.source} | {op.source.rpartition(":")[0] for op in encoding.operators if op.source}
+    digest = hashlib.sha256()
+    for name in sorted(f for f in files if f):
+        try:
+            if os.path.isfile(name) and os.path.getsize(name) <= MAX_INPUT_BYTES:
+                digest.update(hashlib.sha256(Path(name).read_bytes()).digest())
+        except OSError:
+            digest.update(b"unreadable")
+    return digest.hexdigest()
 
 
 def _goal_key(goal: Any) -> tuple[Any, ...]:
@@ -205,6 +260,22 @@ def _goal_key(goal: Any) -> tuple[Any, ...]:
     )
 
 
+def _try_state(saved: Saved, encoding: Encoding, settings: Settings) -> None:
+    """A checkpoint's state restored into a throwaway run first: a state a run cannot take (a
+    file written by hand with a right checksum) is an :class:`InputError`, not a crash later."""
+    from ..gp.run import Run  # the engine: only when a run resumes
+
+    try:
+        if saved.kind == "run":
+            Run(encoding, settings).restore(saved.state)
+        else:
+            single = dataclasses.replace(settings, islands=1)
+            for _, blob in saved.state["islands"].values():
+                Run(encoding, single).restore(pickle.loads(blob)["run"])
+    except Exception as error:
+        raise InputError(f"{saved.path}: unreadable checkpoint state ({type(error).__name__}: {error})") from None
+
+
 def _check_compatible(saved: Saved, identity: dict[str, str], settings: dict[str, Any]) -> None:
     path, theirs = saved.path, saved.identity
     for key, what in (("domain", "domain"), ("problem", "problem"), ("encoding", "encoding"), ("binding", "binding")):
@@ -213,6 +284,10 @@ def _check_compatible(saved: Saved, identity: dict[str, str], settings: dict[str
     if theirs.get("task") != identity["task"]:
         raise InputError(
             f"{path}: a checkpoint of another problem {identity['problem']} (the same name, another content)"
+        )
+    if "sources" in theirs and theirs["sources"] != identity["sources"]:  # (checkpoints before it: not told)
+        raise InputError(
+            f"{path}: a checkpoint of another domain {identity['domain']} (the same name, its file edited since)"
         )
     differ = [
         f"{name} {saved.settings.get(name)!r} (this run: {value!r})"
@@ -225,20 +300,12 @@ def _check_compatible(saved: Saved, identity: dict[str, str], settings: dict[str
 
 def check_path(path: str, inputs: Iterable[str] = ()) -> None:
     """Before a run: ``--checkpoint PATH`` can be written (an :class:`InputError` if not: a
-    folder, a missing folder, one of the inputs, a folder that refuses a new file)."""
-    target = Path(os.path.realpath(path))
-    if Path(path).is_dir():
-        raise InputError(f"--checkpoint: {path} is a folder, not a file")
+    name ending in ``/``, an existing path that is not a regular file — the null device too,
+    a FIFO, a device, a folder —, a missing folder, one of the inputs, a folder that refuses a
+    new file: :func:`~sinergy.io.files.check_output`)."""
+    target = check_output("--checkpoint", path, null_ok=False)
     if any(Path(i).is_file() and os.path.realpath(i) == str(target) for i in inputs):
         raise InputError(f"--checkpoint: {path} is an input of this command: it would be overwritten")
-    if not target.parent.is_dir():
-        raise InputError(f"--checkpoint: {path}: no such folder {target.parent}")
-    probe = _temporary(target)
-    try:
-        os.close(os.open(probe, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o600))
-        os.unlink(probe)
-    except OSError as error:
-        raise InputError(f"--checkpoint: cannot write {path}: {error.strerror}") from None
 
 
 def _temporary(target: Path) -> Path:
@@ -255,7 +322,7 @@ def _write_atomically(path: Path, data: bytes) -> None:
             out.flush()
             if stat.S_ISREG(os.fstat(out.fileno()).st_mode):
                 os.fsync(out.fileno())
-        os.replace(temporary, target)
+        replace_checked(temporary, target)  # never over a FIFO or a device made since the check
     except BaseException:
         with contextlib.suppress(OSError):
             temporary.unlink()

@@ -32,6 +32,7 @@ from pathlib import Path
 from ...errors import InputError
 from ...model.language import Domain
 from ...model.problem import Problem
+from ..files import check_input
 from ..pddl import is_pddl_file, read_problem
 
 __all__ = ["BUILTIN", "find_shared", "instance_path", "load_instance", "load_problem", "packaged_file"]
@@ -150,6 +151,7 @@ def load_instance(name_or_path: str, domain: Domain) -> Problem:
                 raise InputError(f"no such file: {name_or_path}")
             names = ", ".join(BUILTIN)
             raise InputError(f"unknown problem {name_or_path!r}: give a PDDL file or a built-in instance ({names})")
+        check_input(path, "problem file")  # a device or a FIFO: refused before anything reads it
         return load_problem(path, domain)
     problem = load_problem(path, domain)
     inst = _lookup(name_or_path)
