@@ -333,6 +333,8 @@ def flag_value(rng: random.Random, folder: Path) -> Case:
         args += [flag, rng.choice(FLAGS[flag])]
     if "--checkpoint-every" in flags:
         args += ["--checkpoint", str(folder / "run.ckpt")]
+    if "--time-limit" not in flags:  # a huge --generations, asked for, is not a hang
+        args += ["--time-limit", "10"]
     return Case(" ".join(flags), args, {0, 1, 2}, solves=False)
 
 
@@ -375,7 +377,8 @@ def device_input(rng: random.Random, folder: Path) -> Case:
         args = [*SINERGY, "validate", "briefcase", "fig3", name]
     else:
         args = [*SINERGY, "solve", "briefcase", "fig3", *SMALL, "--resume", name]
-    return Case(f"{what} {kind}", args, {2}, during=during, solves=False)
+    allowed = {1, 2} if kind == "empty" and what == "plan" else {2}  # an empty plan reaches no goal: invalid
+    return Case(f"{what} {kind}", args, allowed, during=during, solves=False)
 
 
 CLASSES: dict[str, Callable[[random.Random, Path], Case]] = {

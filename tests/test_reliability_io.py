@@ -373,6 +373,21 @@ def test_sighup_during_the_run_prints_and_writes_the_best_plan(tmp_path):
     assert "stopped: interrupted" in err
 
 
+@pytest.mark.parametrize("delay", [0.3, 0.5, 0.7, 0.9, 1.1, 1.3])
+@pytest.mark.parametrize("signum", [signal.SIGHUP, signal.SIGTERM])
+def test_a_signal_while_workers_start_never_hangs_the_exit(tmp_path, delay, signum):
+    """A SIGHUP or SIGTERM as the two workers are forked: the command ends (its workers too,
+    though forked with the coordinator's handler: they die by it, they are not waited for
+    forever), with a clean status."""
+    args = [*SINERGY, "solve", "briefcase", "fig3", "--workers", "2", "--no-progress", "--time-limit", "2"]
+    with _started([*args, "--plan-file", str(tmp_path / "plan.txt")]) as proc:
+        time.sleep(delay)
+        proc.send_signal(signum)
+        out, err = proc.communicate(timeout=60)  # a hang fails here
+    assert proc.returncode in (0, 1, 128 + signum, -signum), err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+
+
 # -- 21. an overflowing cost -------------------------------------------------------------------
 
 _HUGE = "1" + "0" * 308  # 1e308: each cost is a float, their sum is not
@@ -473,3 +488,15 @@ def test_a_checkpoint_of_a_domain_edited_since_is_refused(tmp_path):
     assert out.returncode == 2
     (error,) = _one_error_line(out.stderr)
     assert "edited" in error
+
+
+# -- the campaign, a few cases of each class ------------------------------------------------------
+
+
+def test_a_few_cases_of_each_class_of_the_io_campaign_pass():
+    """``benchmarks/fuzz_io.py`` (output faults, path kinds, signals at random moments, flag
+    values, device inputs), two cases of each: no internal error, hang, lost plan or wrong status."""
+    script = Path(__file__).resolve().parent.parent / "benchmarks" / "fuzz_io.py"
+    out = _run([sys.executable, str(script), "--cases", "10", "--seed", "7", "--hang", "120"], timeout=1200)
+    assert out.returncode == 0, out.stdout[-3000:]
+    assert "cases: 10 " in out.stdout

@@ -26,7 +26,7 @@ from collections.abc import Iterator
 from types import FrameType
 from typing import Any
 
-__all__ = ["Signals", "TimeUp"]
+__all__ = ["Signals", "TimeUp", "as_a_worker"]
 
 CAUGHT = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 WORDS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated", getattr(signal, "SIGHUP", -1): "hung up"}
@@ -36,6 +36,17 @@ class TimeUp(KeyboardInterrupt):
     """The command's time limit passed before its run began (:meth:`Signals.time_bound`): a
     ``KeyboardInterrupt``, so that nothing that catches ``Exception`` while reading a problem
     swallows it."""
+
+
+def as_a_worker(signum: int) -> None:
+    """A signal in a process forked from the command's before it set its own handlers (a
+    worker starting): SIGINT is its coordinator's to decide (ignored), SIGTERM and SIGHUP end
+    it as their default action would — a coordinator ending terminates its workers, and one
+    that ignored the signal would be waited for forever."""
+    if signum == signal.SIGINT:
+        return
+    signal.signal(signum, signal.SIG_DFL)
+    os.kill(os.getpid(), signum)
 
 
 class _Phase(enum.Enum):
@@ -85,7 +96,8 @@ class Signals:
         self._previous.clear()
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
-        if os.getpid() != self._pid:  # a forked worker that kept the handler: its coordinator decides
+        if os.getpid() != self._pid:  # a worker forked with this handler, before it sets its own
+            as_a_worker(signum)
             return
         self.received.append(signum)
         if self._phase is _Phase.FREE or (self._phase is _Phase.RUN and len(self.received) == 1):

@@ -330,8 +330,14 @@ def held() -> Iterator[None]:
         yield
         return
     noted: list[int] = []
+    me = os.getpid()
 
     def note(signum: int, frame: FrameType | None) -> None:
+        if os.getpid() != me:  # a worker forked meanwhile, before its own handlers: SIGTERM ends it
+            if signum != signal.SIGINT:
+                signal.signal(signum, signal.SIG_DFL)
+                os.kill(os.getpid(), signum)
+            return
         noted.append(signum)
 
     caught = (signal.SIGINT, signal.SIGTERM, *((signal.SIGHUP,) if hasattr(signal, "SIGHUP") else ()))
@@ -377,7 +383,8 @@ class Processes:
             mine = {i: islands[i] for i in indexes}
             inherited = [c for _, c in self.workers] + [parent]
             process = context.Process(target=_serve, args=(child, mine, self.stop, me, inherited), daemon=True)
-            process.start()
+            with held():  # a Ctrl-C in the middle of the fork (in its at-fork hooks) would be ignored, not raised
+                process.start()
             child.close()
             self.workers.append((process, parent))
             self.indexes.append(indexes)
