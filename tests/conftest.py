@@ -8,7 +8,7 @@ import os
 import signal
 import subprocess
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -67,18 +67,26 @@ def _default_signals() -> None:
     """In the child, before it runs: SIGINT and SIGTERM at their defaults, whatever pytest was
     started with (a background job of a non-interactive shell has SIGINT ignored, and a child
     inherits that)."""
-    for signum in (signal.SIGINT, signal.SIGTERM):
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(signum, signal.SIG_DFL)
 
 
 @contextlib.contextmanager
-def spawned(args: Sequence[str], **kwargs: Any) -> Iterator[subprocess.Popen[str]]:
-    """A subprocess for a test, in a session of its own with SIGINT and SIGTERM at their
-    defaults; when the test ends (passed, failed or interrupted), it and every process it
-    started (its process group) are killed if still running. Text pipes for stdout and stderr
-    unless told otherwise."""
+def spawned(
+    args: Sequence[str], before: Callable[[], None] | None = None, **kwargs: Any
+) -> Iterator[subprocess.Popen[str]]:
+    """A subprocess for a test, in a session of its own with SIGINT, SIGTERM and SIGHUP at
+    their defaults (then ``before`` run in the child: close a stream, set a limit); when the
+    test ends (passed, failed or interrupted), it and every process it started (its process
+    group) are killed if still running. Text pipes for stdout and stderr unless told otherwise."""
+
+    def child() -> None:
+        _default_signals()
+        if before is not None:
+            before()
+
     kwargs = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True, **kwargs}
-    proc = subprocess.Popen(list(args), preexec_fn=_default_signals, start_new_session=True, **kwargs)
+    proc = subprocess.Popen(list(args), preexec_fn=child, start_new_session=True, **kwargs)
     try:
         yield proc
     finally:

@@ -33,7 +33,7 @@ import sinergy
 from sinergy import InputError
 from sinergy.app.output import write_atomically
 from sinergy.solving.checkpoint import MAGIC, VERSION, Checkpoints
-from tests.conftest import SINERGY, shared_path
+from tests.conftest import SINERGY, shared_path, spawned
 
 BUDGET = ["--workers", "1", "--no-progress", "--generations", "30", "--seed", "1"]
 """A small solve of fig3 (it solves it: a plan of two steps)."""
@@ -43,26 +43,11 @@ FIG3_PLAN = "(put-in o1 b1)\n(move-briefcase b1 l2)\n"
 
 @contextlib.contextmanager
 def _started(args: Sequence[str], before: Callable[[], None] | None = None, **kwargs: Any) -> Iterator[Any]:
-    """The command in a process of its own session, SIGINT, SIGTERM and SIGHUP at their
-    defaults, ``before`` run in the child first (close a stream, set a limit); killed with its
-    group when the test ends."""
-
-    def child() -> None:
-        for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-            signal.signal(signum, signal.SIG_DFL)
-        if before is not None:
-            before()
-
+    """The command as :func:`tests.conftest.spawned` runs it, ``before`` run in the child first
+    (close a stream, set a limit), no bytecode written (a file-size limit would stop that)."""
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", **kwargs.pop("env", {})}
-    kwargs = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True, **kwargs}
-    proc = subprocess.Popen(list(args), preexec_fn=child, start_new_session=True, env=env, **kwargs)
-    try:
+    with spawned(args, before, env=env, **kwargs) as proc:
         yield proc
-    finally:
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.killpg(proc.pid, signal.SIGKILL)
-        with contextlib.suppress(Exception):
-            proc.communicate(timeout=30)
 
 
 def _run(args: Sequence[str], before: Callable[[], None] | None = None, timeout: float = 120, **kwargs: Any) -> Any:
