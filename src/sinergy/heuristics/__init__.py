@@ -1,0 +1,1 @@
+"""Domain-independent heuristics (the lifted delete relaxation: :mod:`.lifted`)."""
