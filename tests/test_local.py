@@ -323,9 +323,10 @@ def test_auto_fitness_is_hff_for_pddl_goals_for_python_and_falls_back_with_a_war
     assert isinstance(found, HeuristicEvaluator) and found.ff
     assert isinstance(fitness_of(fig3.task, "auto"), GoalEvaluator)  # a Python domain: its own fitness
     monkeypatch.setattr(heuristics, "MAX_BINDINGS", 1)  # the relaxed task is "too large"
-    with pytest.warns(SinergyWarning, match="no h_FF fitness: .*the goals' own fitness instead"):
+    with pytest.warns(SinergyWarning, match="ground h_FF refused: .*the lifted relaxation instead"):
         fallback = fitness_of(enc.task, "auto")
-    assert isinstance(fallback, GoalEvaluator)
+    assert isinstance(fallback, HeuristicEvaluator) and type(fallback.relaxed).__name__ == "LiftedRelaxation"
+    assert fallback.evaluate(enc.task.world()) == found.evaluate(enc.task.world())
     with pytest.raises(Exception, match="passes"):
         fitness_of(enc.task, "hff")  # asked for by name: refused, not replaced
 

@@ -487,14 +487,15 @@ class HeuristicEvaluator:
     ``solved``; negative goals count one each; a disjunction counts its best alternative.
     """
 
-    def __init__(self, task: Task, kind: str, exact: Fitness) -> None:
+    def __init__(self, task: Task, kind: str, exact: Fitness, relaxed: Any = None) -> None:
         if kind not in ("hadd", "hff"):
             raise InputError(f"unknown fitness {kind!r} (known: {', '.join(FITNESS)})")
-        self.relaxed = RelaxedTask(task)
+        self.relaxed = RelaxedTask(task) if relaxed is None else relaxed
         self.ff = kind == "hff"
         self.exact = exact
         self.goal = task.goal
-        self.penalty = float(len(self.relaxed.actions) + 1)  # an unreachable goal atom
+        # an unreachable goal atom: more than any h_FF (a lifted relaxed plan adds distinct facts)
+        self.penalty = float(len(self.relaxed.actions) + 1) if relaxed is None else float(task.n_facts + 1)
 
     def _h(self, facts: bytearray, goal: GoalSet) -> float:
         positive = [f for _, _, fids in goal.groups for f in fids]
@@ -536,8 +537,11 @@ def fitness_of(task: Task, kind: str = "goals") -> Fitness:
             return HeuristicEvaluator(task, "hff", exact)
         except InputError as error:
             why = str(error).removeprefix("--fitness hadd/hff: ").replace("; use --fitness goals", "")
-            warnings.warn(f"no h_FF fitness: {why}; the goals' own fitness instead", SinergyWarning, stacklevel=2)
-            return exact
+            # temporary hook (branch lifted): the lifted relaxation where the ground one is refused
+            from ..heuristics.lifted import LiftedRelaxation
+
+            warnings.warn(f"ground h_FF refused: {why}; the lifted relaxation instead", SinergyWarning, stacklevel=2)
+            return HeuristicEvaluator(task, "hff", exact, relaxed=LiftedRelaxation(task))
     if kind == "goals":
         return exact
     if kind not in FITNESS:

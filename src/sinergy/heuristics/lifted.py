@@ -90,6 +90,7 @@ class _Stage:
     dupes: list[tuple[Arg, ...]] = field(default_factory=list)  # earlier atoms of right's predicate
     variables: tuple[str, ...] = ()  # the binding recorded for h_FF (set by the generator)
     sid: int = 0
+    params: tuple[int, ...] | None = None  # final stage: each action parameter's place in the binding
 
 
 def _subst(f: Formula, m: dict[str, str]) -> Formula:
@@ -391,6 +392,9 @@ class LiftedRelaxation:
         self._handler_of = {p.name: p.index for p in task.domain.predicates.values()}
         self._final_stage = {st.rid: st.sid for st in self.stages if st.out is None}
         self._factories, self._readers = _Generator(self, arities).build()
+        for st in self.stages:  # where a final stage's binding holds each parameter, if it does
+            if st.out is None and all(p in st.variables for p in st.rule.params):
+                st.params = tuple(st.variables.index(p) for p in st.rule.params)
         self._decoded: dict[int, tuple[int, ...]] = {}
         self._residual_memo: dict[tuple[int, tuple[int, ...]], frozenset[int] | None] = {}
 
@@ -419,7 +423,7 @@ class LiftedRelaxation:
         done: set[int] = set()
         waiting: dict[int, list[list[Any]]] = {}
         fire = self._residual_firing(facts, cost, heap, best, done, waiting, mode)
-        handlers, start = self._factories[mode](facts, cost, heap, best, fire)
+        handlers, start = self._factories[mode](facts, cost, heap, best, fire, frozenset(open_goals))
         start()
         for h, args, fid in self._true_facts(facts):
             handlers[h](args, fid, 0.0)
@@ -506,6 +510,16 @@ class LiftedRelaxation:
         its binding gathered back through the intermediate facts it joined."""
         sid, values, left, right = best[f]
         stage = self.stages[sid]
+        if stage.params is not None and left != -2:  # the final stage binds every parameter
+            key = (stage.rule.schema, tuple(map(values.__getitem__, stage.params)))
+            if left == -1:
+                return key, (right,) if right >= 0 else ()
+            found = [right] if right >= 0 else []
+            while left >= 0:
+                _, _, left, right = best[left]
+                if right >= 0:
+                    found.append(right)
+            return key, tuple(dict.fromkeys(found))
         binding = dict(zip(stage.variables, values))
         if left == -2:  # a rule with ground foralls: the instance's whole precondition recorded
             pres = list(right)
@@ -887,7 +901,7 @@ class _Generator:
             k = len(ov)
             terms = [f"{names[v]} * {n ** (k - 1 - i)}" for i, v in enumerate(ov)]
             b.add(f"i = {' + '.join([str(self.r.rel_offset[rel]), *terms])}")
-            b.open("if cu < cost_get(i, INF):")
+            b.open("if cu < B and cu < cost_get(i, INF):")
             b.add("cost[i] = cu")
             b.add(f"push(heap, (cu, i, {self.n_preds + rel}, {self.tup([names[v] for v in ov])}))")
             if mode == "add":
@@ -925,8 +939,9 @@ class _Generator:
             lay = self.task.layout(self.task.domain.predicates[p])
             terms = [f"{self.value(names, a)} * {s}" for a, s in zip(args, lay.strides)]
             b.add(f"h = {' + '.join([str(lay.base), *terms])}")
-            b.open("if not facts[h] and cw < cost_get(h, INF):")
+            b.open("if (cw < B or h in wanted) and not facts[h] and cw < cost_get(h, INF):")
             b.add("cost[h] = cw")
+            b.add("if h in wanted: rebound(h)")
             pushed = self.tup([self.value(names, a) for a in args])
             b.add(f"push(heap, (cw, h, {self.task.domain.predicates[p].index}, {pushed}))")
             if mode == "add":
@@ -1000,7 +1015,22 @@ class _Generator:
                 body.append(f"        {self.tup([f'a{i}' for i in range(arity[h])])} = a")
             body += inserts + blocks.get(h, [])
             body.append("        return")
-        head = ["def make(facts, cost, heap, best, fire):", "    cost_get = cost.get"]
+        # B: an upper bound on every open goal's cost once each has one (the largest tentative
+        # cost when the last one got one; costs only fall); a fact costing B or more is never
+        # popped before the goals are, so it is not pushed, unless it is a goal (a goal costing
+        # B is reached from facts costing less)
+        head = [
+            "def make(facts, cost, heap, best, fire, wanted):",
+            "    cost_get = cost.get",
+            "    B = INF",
+            "    known = set()",
+            "    def rebound(h):",
+            "        nonlocal B",
+            "        if h not in known:",
+            "            known.add(h)",
+            "            if len(known) == len(wanted):",
+            "                B = max([cost_get(g, INF) for g in wanted])",
+        ]
         head += [f"    I{n} = {{}}" for n in self.indexes.values()]
         source = "\n".join(
             [*head, *body, "    def start():", *start_lines, "        return",
