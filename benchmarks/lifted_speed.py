@@ -107,8 +107,11 @@ def measure(name: str, domain: Path, problem: Path, n: int, repeats: int) -> lis
     except Exception as error:  # refused: too large
         ground, ground_s = None, time.process_time() - t0 - compile_s
         print(f"  {name}: ground refused ({str(error)[:80]})", file=sys.stderr)
-    lifted_s, lifted = timed(LiftedRelaxation, task)
     goals = [f for _, _, fids in task.goal.groups for f in fids]
+    t = time.process_time()
+    lifted = LiftedRelaxation(task)
+    lifted._program(goals)  # the rules' code, generated for the goal's predicates on first use
+    lifted_s = time.process_time() - t
     per: dict[str, list[float]] = {k: [] for k in ("g_ff", "l_ff", "g_add", "l_add", "l_max")}
     agree = 0
     for facts in states(loaded, n, seed=1):

@@ -40,6 +40,7 @@ body atoms counts once, as in a ground precondition set.
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import itertools
 from collections.abc import Callable, Iterator, Sequence
@@ -85,6 +86,7 @@ class _Stage:
     rid: int
     left: tuple[int, tuple[str, ...]] | None  # intermediate relation id and its variables
     right: tuple[str, tuple[Arg, ...]] | None  # a dynamic atom
+    left_atom: tuple[str, tuple[Arg, ...]] | None = None  # or, instead of ``left``, a dynamic atom
     statics: list[tuple[str, tuple[Arg, ...]]] = field(default_factory=list)
     out: tuple[int, tuple[str, ...]] | None = None  # intermediate produced, None: the rule's heads
     dupes: list[tuple[Arg, ...]] = field(default_factory=list)  # earlier atoms of right's predicate
@@ -264,6 +266,14 @@ class _Compiler:
         return rule
 
 
+def _predicates(f: Formula) -> set[str]:
+    if isinstance(f, Atom):
+        return {f.predicate}
+    if isinstance(f, Not | Exists | ForAll):
+        return _predicates(f.body)
+    return set().union(*(_predicates(p) for p in f.parts))
+
+
 def _vars(args: Sequence[Arg]) -> set[str]:
     return {a for a in args if isinstance(a, str)}
 
@@ -339,7 +349,17 @@ def _plan(rule: _Rule, rid: int, relations: list[int]) -> list[_Stage]:
     seen_dynamic: list[tuple[str, tuple[Arg, ...]]] = []
     for i, (dynamic, p, args) in enumerate(order):
         if dynamic:
-            if stage.right is not None or stage.statics or (stage.left is None and i > 0):
+            first = stage.right
+            if (
+                stage.left is None
+                and stage.left_atom is None
+                and first is not None
+                and all(_vars(a) <= _vars(first[1]) for _, a in stage.statics)
+            ):
+                # the first atom only filtered (no variable added, none projected away): the
+                # join reads that atom's facts themselves, no intermediate copy of them
+                stage = _Stage(rule, rid, None, None, left_atom=first, statics=stage.statics)
+            elif stage.right is not None or stage.statics or (stage.left is None and i > 0):
                 stage = _close(stage, stages, relations, tuple(sorted(bound)), rid)
             stage.right = (p, args)
             stage.dupes = [a for q, a in seen_dynamic if q == p]
@@ -391,24 +411,65 @@ class LiftedRelaxation:
             offset += self.n_objects**k
         self._handler_of = {p.name: p.index for p in task.domain.predicates.values()}
         self._final_stage = {st.rid: st.sid for st in self.stages if st.out is None}
-        self._factories, self._readers = _Generator(self, arities).build()
-        for st in self.stages:  # where a final stage's binding holds each parameter, if it does
-            if st.out is None and all(p in st.variables for p in st.rule.params):
-                st.params = tuple(st.variables.index(p) for p in st.rule.params)
+        self._arities = arities
+        dynamic = sorted(
+            (lay.offset, lay.predicate.name) for lay in task.layouts if not lay.predicate.static and lay.size
+        )
+        self._offsets = [o for o, _ in dynamic]
+        self._offset_names = [n for _, n in dynamic]
+        self._programs: dict[frozenset[str], Any] = {}
+        self._by_goals: dict[tuple[int, ...], Any] = {}
         self._decoded: dict[int, tuple[int, ...]] = {}
         self._residual_memo: dict[tuple[int, tuple[int, ...]], frozenset[int] | None] = {}
 
+    # -- the rules a goal needs -----------------------------------------------------------------
+    def _program(self, goals: Sequence[int]) -> Any:
+        """The generated code (factories, readers) of the rules relevant to ``goals``: those with
+        a head of a predicate the goals' predicates need, backwards through rule bodies (a
+        predicate-level relevance analysis: the ground relaxation prunes its units the same way,
+        fact by fact), built once per set of goal predicates."""
+        key = tuple(goals)
+        found = self._by_goals.get(key)
+        if found is not None:
+            return found
+        wanted = {self._offset_names[bisect.bisect_right(self._offsets, g) - 1] for g in goals}
+        relevant = set(wanted)
+        while True:
+            more = set(relevant)
+            for rule in self.rules:
+                if any(p in relevant for p, _ in rule.heads):
+                    more.update(p for p, _ in rule.dynamic)
+                    for f, _ in rule.residual:
+                        more.update(_predicates(f))
+            if more == relevant:
+                break
+            relevant = more
+        preds = frozenset(relevant)
+        program = self._programs.get(preds)
+        if program is None:
+            keep = {rid for rid, rule in enumerate(self.rules) if any(p in preds for p, _ in rule.heads)}
+            program = self._programs[preds] = _Generator(self, self._arities, keep, preds).build()
+            for st in self.stages:  # where a final stage's binding holds each parameter, if it does
+                if st.out is None and all(p in st.variables for p in st.rule.params):
+                    st.params = tuple(st.variables.index(p) for p in st.rule.params)
+        if len(self._by_goals) > 256:
+            self._by_goals.clear()
+        self._by_goals[key] = program
+        return program
+
     # -- evaluation ---------------------------------------------------------------------------
-    def _true_facts(self, facts: bytes | bytearray) -> Iterator[tuple[Callable[..., None], tuple[int, ...], int]]:
+    def _true_facts(
+        self, facts: bytes | bytearray, readers: list[tuple[int, Any, int, int]]
+    ) -> Iterator[tuple[int, tuple[int, ...], int]]:
         decoded = self._decoded
         find = facts.find
-        for handler_index, predicate, start, end in self._readers:
+        for handler_index, predicate, start, end in readers:
             k = find(1, start, end)
             while k >= 0:
                 args = decoded.get(k)
                 if args is None:
                     args = decoded[k] = self.task.fact_args(predicate, k)
-                yield handler_index, args, k  # type: ignore[misc]
+                yield handler_index, args, k
                 k = find(1, k + 1, end)
 
     def _evaluate(
@@ -423,9 +484,10 @@ class LiftedRelaxation:
         done: set[int] = set()
         waiting: dict[int, list[list[Any]]] = {}
         fire = self._residual_firing(facts, cost, heap, best, done, waiting, mode)
-        handlers, start = self._factories[mode](facts, cost, heap, best, fire, frozenset(open_goals))
+        factories, readers = self._program(goals)
+        handlers, start = factories[mode](facts, cost, heap, best, fire, frozenset(open_goals), done)
         start()
-        for h, args, fid in self._true_facts(facts):
+        for h, args, fid in self._true_facts(facts, readers):
             handlers[h](args, fid, 0.0)
         wanted = set(open_goals)
         remaining = len(wanted)
@@ -516,7 +578,11 @@ class LiftedRelaxation:
                 return key, (right,) if right >= 0 else ()
             found = [right] if right >= 0 else []
             while left >= 0:
-                _, _, left, right = best[left]
+                if stage.left_atom is not None:  # left: the atom's own fact
+                    found.append(left)
+                    break
+                sid, _, left, right = best[left]
+                stage = self.stages[sid]
                 if right >= 0:
                     found.append(right)
             return key, tuple(dict.fromkeys(found))
@@ -525,9 +591,14 @@ class LiftedRelaxation:
             pres = list(right)
         else:
             pres = [right] if right >= 0 else []
+            at = stage
             while left >= 0:
+                if at.left_atom is not None:
+                    pres.append(left)
+                    break
                 sid, values, left, right = best[left]
-                binding.update(zip(self.stages[sid].variables, values))
+                at = self.stages[sid]
+                binding.update(zip(at.variables, values))
                 if right >= 0:
                     pres.append(right)
         rule = stage.rule
@@ -715,8 +786,10 @@ class _Generator:
     files the fact in the relation's indexes and runs every stage it triggers; and ``start``, the
     rules without dynamic atoms. Compiled once, for h_add (achievers recorded) and for h_max."""
 
-    def __init__(self, relaxation: LiftedRelaxation, arities: list[int]) -> None:
+    def __init__(self, relaxation: LiftedRelaxation, arities: list[int], keep: set[int], heads: frozenset[str]) -> None:
         self.r = relaxation
+        self.keep = keep  # the rules generated
+        self.heads = heads  # the head predicates pushed
         self.task = relaxation.task
         self.c = relaxation._compiler
         self.arities = arities
@@ -740,6 +813,15 @@ class _Generator:
 
     def static_set(self, predicate: str) -> str:
         return self.constant(("set", predicate), lambda: frozenset(self._static_sets.get(predicate, ())))
+
+    def member(self, predicate: str, values: list[str]) -> str:
+        """A static atom's test: ``(x, y) in K`` (a unary predicate's set holds the ids themselves)."""
+        if len(values) == 1:
+            name = self.constant(
+                ("set1", predicate), lambda: frozenset(a for (a,) in self._static_sets.get(predicate, ()))
+            )
+            return f"{values[0]} in {name}"
+        return f"{self.tup(values)} in {self.static_set(predicate)}"
 
     def static_table(self, predicate: str, key: tuple[int, ...]) -> str:
         def make() -> dict[tuple[int, ...], list[tuple[int, ...]]]:
@@ -806,15 +888,14 @@ class _Generator:
             elif c[0] == "neq":
                 b.open(f"if {self.value(names, c[1])} != {self.value(names, c[2])}:")
             else:
-                key = self.tup([self.value(names, a) for a in c[2]])
-                b.open(f"if {key} not in {self.static_set(c[1])}:")
+                b.open(f"if not {self.member(c[1], [self.value(names, a) for a in c[2]])}:")
 
     def statics(self, b: _Block, names: dict[str, str], stage: _Stage, pending: list[Leaf]) -> None:
         rule = stage.rule
         for p, args in stage.statics:
             key = tuple(i for i, a in enumerate(args) if isinstance(a, int) or a in names)
             if len(key) == len(args):
-                b.open(f"if {self.tup([self.value(names, a) for a in args])} in {self.static_set(p)}:")
+                b.open(f"if {self.member(p, [self.value(names, a) for a in args])}:")
             else:
                 free = [i for i in range(len(args)) if i not in key]
                 loop = [f"s{next(self._gensym)}" for _ in free]
@@ -841,7 +922,10 @@ class _Generator:
             p, args = stage.right
             self.bind(b, names, rule, args, [f"a{i}" for i in range(len(args))], self.param_ranges(p))
             right_id, cost = "f", "c"
-            if stage.left is not None:
+            if stage.left_atom is not None:
+                self.probe(b, names, rule, stage.left_atom)
+                left_id, cost = "g", self._join("d", "c", stage, names, mode)
+            elif stage.left is not None:
                 rel, lv = stage.left
                 key = tuple(i for i, v in enumerate(lv) if v in names)
                 free = [v for v in lv if v not in names]
@@ -853,28 +937,36 @@ class _Generator:
                 names.update(zip(free, loop))
                 left_id, cost = "g", self._join("d", "c", stage, names, mode)
         elif trigger == "left":
-            assert stage.left is not None
-            rel, lv = stage.left
-            for i, v in enumerate(lv):
-                names[v] = f"a{i}"
+            if stage.left_atom is not None:
+                p, args = stage.left_atom
+                self.bind(b, names, rule, args, [f"a{i}" for i in range(len(args))], self.param_ranges(p))
+            else:
+                assert stage.left is not None
+                for i, v in enumerate(stage.left[1]):
+                    names[v] = f"a{i}"
             left_id, cost = "f", "c"
             if stage.right is not None:
-                p, args = stage.right
-                key = tuple(i for i, a in enumerate(args) if isinstance(a, int) or a in names)
-                free = [i for i in range(len(args)) if i not in key]
-                loop = [f"w{next(self._gensym)}" for _ in free]
-                b.open(
-                    f"for {self.tup([*loop, 'g', 'd'])} in {self.index('pred', p, key)}.get("
-                    f"{self.tup([self.value(names, args[i]) for i in key])}, ()):"
-                )
-                spans = self.param_ranges(p)
-                self.bind(b, names, rule, [args[i] for i in free], loop, [spans[i] for i in free])
+                self.probe(b, names, rule, stage.right)
                 right_id, cost = "g", self._join("c", "d", stage, names, mode)
         self.checks(b, names, rule, pending)
         self.statics(b, names, stage, pending)
         b.add(f"cu = {cost}")
         self.output(b, names, stage, pending, left_id, right_id, mode)
         return b.lines
+
+    def probe(self, b: _Block, names: dict[str, str], rule: _Rule, atom: tuple[str, tuple[Arg, ...]]) -> None:
+        """Loop over the reached facts of a dynamic atom (``g``: id, ``d``: cost) that agree with
+        the bound variables, binding the others."""
+        p, args = atom
+        key = tuple(i for i, a in enumerate(args) if isinstance(a, int) or a in names)
+        free = [i for i in range(len(args)) if i not in key]
+        loop = [f"w{next(self._gensym)}" for _ in free]
+        b.open(
+            f"for {self.tup([*loop, 'g', 'd'])} in {self.index('pred', p, key)}.get("
+            f"{self.tup([self.value(names, args[i]) for i in key])}, ()):"
+        )
+        spans = self.param_ranges(p)
+        self.bind(b, names, rule, [args[i] for i in free], loop, [spans[i] for i in free])
 
     def _join(self, left_cost: str, right_cost: str, stage: _Stage, names: dict[str, str], mode: str) -> str:
         if mode == "max":
@@ -903,9 +995,16 @@ class _Generator:
             b.add(f"i = {' + '.join([str(self.r.rel_offset[rel]), *terms])}")
             b.open("if cu < B and cu < cost_get(i, INF):")
             b.add("cost[i] = cu")
-            b.add(f"push(heap, (cu, i, {self.n_preds + rel}, {self.tup([names[v] for v in ov])}))")
             if mode == "add":
                 b.add(f"best[i] = ({stage.sid}, {self.tup([names[v] for v in stage.variables])}, {left}, {right})")
+            # at the cost being popped, the fact is final (nothing cheaper is left): handled now,
+            # not through the heap
+            b.open("if cu == c:")
+            b.add("done_add(i)")
+            b.add(f"h{self.n_preds + rel}({self.tup([names[v] for v in ov])}, i, cu)")
+            b.depth -= 1
+            b.open("else:")
+            b.add(f"push(heap, (cu, i, {self.n_preds + rel}, {self.tup([names[v] for v in ov])}))")
             return
         # the final stage: variables no atom bound, over their types; then the last checks
         wanted = {v for _, args in rule.heads for v in _vars(args)} | _residual_vars(rule)
@@ -932,6 +1031,8 @@ class _Generator:
             return
         b.add("cw = cu + 1.0")
         for p, args in rule.heads:
+            if p not in self.heads:
+                continue
             spans = self.param_ranges(p)
             for a, allowed in zip(args, spans):
                 if isinstance(a, str) and not self.within(rule.types[a], allowed):
@@ -961,11 +1062,15 @@ class _Generator:
         triggers: dict[int, list[tuple[_Stage, str]]] = {}
         starts: list[_Stage] = []
         for st in self.r.stages:
+            if st.rid not in self.keep:
+                continue
             if st.right is not None:
                 triggers.setdefault(self.task.domain.predicates[st.right[0]].index, []).append((st, "right"))
             if st.left is not None:
                 triggers.setdefault(self.n_preds + st.left[0], []).append((st, "left"))
-            if st.right is None and st.left is None:
+            if st.left_atom is not None:
+                triggers.setdefault(self.task.domain.predicates[st.left_atom[0]].index, []).append((st, "left"))
+            if st.right is None and st.left is None and st.left_atom is None:
                 starts.append(st)
         factories = {mode: self._factory(mode, triggers, starts) for mode in ("add", "max")}
         readers = []
@@ -986,7 +1091,7 @@ class _Generator:
             for st, trigger in uses:
                 lines += self.block(st, trigger, mode, 2)
             blocks[h] = lines
-        start_lines: list[str] = []
+        start_lines: list[str] = ["        c = 0.0"]
         for st in starts:
             start_lines += self.block(st, "start", mode, 2)
         # the indexes each relation's reached facts are filed in (known once the blocks exist)
@@ -1020,8 +1125,9 @@ class _Generator:
         # popped before the goals are, so it is not pushed, unless it is a goal (a goal costing
         # B is reached from facts costing less)
         head = [
-            "def make(facts, cost, heap, best, fire, wanted):",
+            "def make(facts, cost, heap, best, fire, wanted, done):",
             "    cost_get = cost.get",
+            "    done_add = done.add",
             "    B = INF",
             "    known = set()",
             "    def rebound(h):",
