@@ -42,7 +42,8 @@ HTG = [
     "blocksworld-large-simple/goal-2/domain.pddl blocksworld-large-simple/goal-2/p-1100-2.pddl",
     "rovers-large-simple/goal-2/domain.pddl rovers-large-simple/goal-2/p-r1-w1000-o1-1-g2.pddl",
     "childsnack-contents/parsize1-cham3/domain.pddl childsnack-contents/parsize1-cham3/contentam1-p10.pddl",
-    "visitall-multidimensional/3-dim-visitall-CLOSE-g1/domain.pddl visitall-multidimensional/3-dim-visitall-CLOSE-g1/p9.pddl",
+    "visitall-multidimensional/3-dim-visitall-CLOSE-g1/domain.pddl"
+    " visitall-multidimensional/3-dim-visitall-CLOSE-g1/p9.pddl",
     "organic-synthesis-alkene/domain.pddl organic-synthesis-alkene/p10.pddl",
 ]
 
@@ -77,9 +78,8 @@ def states(task_loaded, n: int, seed: int) -> list[bytes]:
     while len(out) < n:
         facts = out[0]
         for _ in range(rng.randrange(1, 15)):
-            chosen, seen = None, 0
-            for _step in local._applied(facts, 0.0, {}):
-                seen += 1
+            chosen = None
+            for seen, _step in enumerate(local._applied(facts, 0.0, {}), 1):
                 if rng.randrange(seen) == 0:
                     chosen = bytes(local.world.facts)
                 if seen == 50:

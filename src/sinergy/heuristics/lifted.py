@@ -419,6 +419,7 @@ class LiftedRelaxation:
         self._offset_names = [n for _, n in dynamic]
         self._programs: dict[frozenset[str], Any] = {}
         self._by_goals: dict[tuple[int, ...], Any] = {}
+        self.sources: dict[str, str] = {}  # the last generated code, by mode (for inspection)
         self._decoded: dict[int, tuple[int, ...]] = {}
         self._residual_memo: dict[tuple[int, tuple[int, ...]], frozenset[int] | None] = {}
 
@@ -790,6 +791,7 @@ class _Generator:
         self.r = relaxation
         self.keep = keep  # the rules generated
         self.heads = heads  # the head predicates pushed
+        self.mode = "add"  # the factory being generated: "add" (achievers recorded) or "max"
         self.task = relaxation.task
         self.c = relaxation._compiler
         self.arities = arities
@@ -985,7 +987,6 @@ class _Generator:
     def output(
         self, b: _Block, names: dict[str, str], stage: _Stage, pending: list[Leaf], left: str, right: str, mode: str
     ) -> None:
-        rule = stage.rule
         if stage.out is not None:
             rel, ov = stage.out
             stage.variables = tuple(sorted(names))
@@ -1006,20 +1007,25 @@ class _Generator:
             b.open("else:")
             b.add(f"push(heap, (cu, i, {self.n_preds + rel}, {self.tup([names[v] for v in ov])}))")
             return
-        # the final stage: variables no atom bound, over their types; then the last checks
+        self.final(b, names, stage, pending, left, right)
+
+    def final(
+        self, b: _Block, names: dict[str, str], stage: _Stage, pending: list[Leaf], left: str, right: str
+    ) -> None:
+        """A rule's last stage: the variables no atom bound, over their types; the last checks;
+        then the heads pushed at the instance's cost plus one (or, with ground foralls, ``fire``)."""
+        rule = stage.rule
         wanted = {v for _, args in rule.heads for v in _vars(args)} | _residual_vars(rule)
         for c in pending:
             wanted |= _check_vars(c)
         for v in sorted(wanted - set(names)):
             name = names[v] = f"e{next(self._gensym)}"
             spans = self.c.ranges(rule.types[v])
-            source = (
-                f"range({spans[0][0]}, {spans[0][1]})"
-                if len(spans) == 1
-                else self.constant(
-                    ("span", v, tuple(spans)), lambda spans=spans: tuple(o for lo, hi in spans for o in range(lo, hi))
-                )
-            )
+            if len(spans) == 1:
+                source = f"range({spans[0][0]}, {spans[0][1]})"
+            else:
+                objects = tuple(o for lo, hi in spans for o in range(lo, hi))
+                source = self.constant(("span", objects), lambda objects=objects: objects)  # type: ignore[misc]
             b.open(f"for {name} in {source}:")
             self.checks(b, names, rule, pending)
         self.checks(b, names, rule, pending)
@@ -1031,31 +1037,27 @@ class _Generator:
             return
         b.add("cw = cu + 1.0")
         for p, args in rule.heads:
-            if p not in self.heads:
-                continue
-            spans = self.param_ranges(p)
-            for a, allowed in zip(args, spans):
-                if isinstance(a, str) and not self.within(rule.types[a], allowed):
-                    b.open("if " + " or ".join(f"{lo} <= {names[a]} < {hi}" for lo, hi in allowed) + ":")
-            lay = self.task.layout(self.task.domain.predicates[p])
-            terms = [f"{self.value(names, a)} * {s}" for a, s in zip(args, lay.strides)]
-            b.add(f"h = {' + '.join([str(lay.base), *terms])}")
-            b.open("if (cw < B or h in wanted) and not facts[h] and cw < cost_get(h, INF):")
-            b.add("cost[h] = cw")
-            b.add("if h in wanted: rebound(h)")
-            pushed = self.tup([self.value(names, a) for a in args])
-            b.add(f"push(heap, (cw, h, {self.task.domain.predicates[p].index}, {pushed}))")
-            if mode == "add":
-                b.add(f"best[h] = ({stage.sid}, {values}, {left}, {right})")
-            b.depth = (
-                b.depth
-                - 1
-                - sum(
-                    1
-                    for a, allowed in zip(args, spans)
-                    if isinstance(a, str) and not self.within(rule.types[a], allowed)
-                )
-            )
+            if p in self.heads:
+                self.head(b, names, rule, p, args, f"best[h] = ({stage.sid}, {values}, {left}, {right})")
+
+    def head(self, b: _Block, names: dict[str, str], rule: _Rule, p: str, args: tuple[Arg, ...], record: str) -> None:
+        """Push the head ``(p args)`` at cost ``cw`` if that improves it (an argument whose variable's
+        type is wider than the predicate's position tested first)."""
+        depth = b.depth
+        for a, allowed in zip(args, self.param_ranges(p)):
+            if isinstance(a, str) and not self.within(rule.types[a], allowed):
+                b.open("if " + " or ".join(f"{lo} <= {names[a]} < {hi}" for lo, hi in allowed) + ":")
+        lay = self.task.layout(self.task.domain.predicates[p])
+        terms = [f"{self.value(names, a)} * {s}" for a, s in zip(args, lay.strides)]
+        b.add(f"h = {' + '.join([str(lay.base), *terms])}")
+        b.open("if (cw < B or h in wanted) and not facts[h] and cw < cost_get(h, INF):")
+        b.add("cost[h] = cw")
+        b.add("if h in wanted: rebound(h)")
+        pushed = self.tup([self.value(names, a) for a in args])
+        b.add(f"push(heap, (cw, h, {self.task.domain.predicates[p].index}, {pushed}))")
+        if self.mode == "add":
+            b.add(record)
+        b.depth = depth
 
     # -- the whole ------------------------------------------------------------------------------
     def build(self) -> tuple[dict[str, Callable[..., Any]], list[tuple[int, Any, int, int]]]:
@@ -1083,6 +1085,7 @@ class _Generator:
     def _factory(
         self, mode: str, triggers: dict[int, list[tuple[_Stage, str]]], starts: list[_Stage]
     ) -> Callable[..., Any]:
+        self.mode = mode
         handlers: list[str] = []
         body: list[str] = []
         blocks: dict[int, list[str]] = {}
@@ -1107,10 +1110,15 @@ class _Generator:
                 if hid != h:
                     continue
                 rest = [f"a{i}" for i in range(arity[h]) if i not in key]
-                k = self.tup([f"a{i}" for i in key])
+                at = self.tup([f"a{i}" for i in key])
                 entry = self.tup([*rest, "f", "c"])
-                inserts += [f"        t = I{n}.get({k})", "        if t is None:", f"            I{n}[{k}] = [{entry}]",
-                            "        else:", f"            t.append({entry})"]  # fmt: skip
+                inserts += [
+                    f"        t = I{n}.get({at})",
+                    "        if t is None:",
+                    f"            I{n}[{at}] = [{entry}]",
+                    "        else:",
+                    f"            t.append({entry})",
+                ]
             if not inserts and h not in blocks:
                 handlers.append("NOOP")
                 continue
@@ -1145,5 +1153,6 @@ class _Generator:
         namespace = dict(self.globals)
         namespace["NOOP"] = lambda a, f, c: None
         exec(compile(source, f"<lifted relaxation: {mode}>", "exec"), namespace)
-        self.r.__dict__.setdefault("sources", {})[mode] = source
-        return namespace["make"]  # type: ignore[no-any-return]
+        self.r.sources[mode] = source
+        make: Callable[..., Any] = namespace["make"]
+        return make
