@@ -367,7 +367,8 @@ def _plan(rule: _Rule, rid: int, relations: list[int]) -> list[_Stage]:
         else:
             stage.statics.append((p, args))
         bound |= _vars(args)
-        if i + 1 < len(order) and not keep_all:
+        # projected only where a later atom binds more variables (a mere test needs no copy)
+        if not keep_all and any(not _vars(x[2]) <= bound for x in order[i + 1 :]):
             kept = bound & needed_after(i, bound)
             if kept != bound:
                 bound = kept
@@ -892,9 +893,20 @@ class _Generator:
             else:
                 b.open(f"if not {self.member(c[1], [self.value(names, a) for a in c[2]])}:")
 
-    def statics(self, b: _Block, names: dict[str, str], stage: _Stage, pending: list[Leaf]) -> None:
+    def tests(self, b: _Block, names: dict[str, str], stage: _Stage, pending: list[Leaf], tested: set[int]) -> None:
+        """The checks and the static atoms (membership tests) whose variables are all bound, as
+        early as that (before a join's loop: most facts a trigger reaches fail a type-like test)."""
+        self.checks(b, names, stage.rule, pending)
+        for n, (p, args) in enumerate(stage.statics):
+            if n not in tested and _vars(args) <= set(names):
+                tested.add(n)
+                b.open(f"if {self.member(p, [self.value(names, a) for a in args])}:")
+
+    def statics(self, b: _Block, names: dict[str, str], stage: _Stage, pending: list[Leaf], tested: set[int]) -> None:
         rule = stage.rule
-        for p, args in stage.statics:
+        for n, (p, args) in enumerate(stage.statics):
+            if n in tested:
+                continue
             key = tuple(i for i, a in enumerate(args) if isinstance(a, int) or a in names)
             if len(key) == len(args):
                 b.open(f"if {self.member(p, [self.value(names, a) for a in args])}:")
@@ -919,10 +931,12 @@ class _Generator:
         before = set(stage.left[1]) if stage.left is not None else None
         pending = [c for c in rule.checks if before is None or not _check_vars(c) <= before]
         left_id, right_id, cost = "-1", "-1", "0.0"
+        tested: set[int] = set()
         if trigger == "right":
             assert stage.right is not None
             p, args = stage.right
             self.bind(b, names, rule, args, [f"a{i}" for i in range(len(args))], self.param_ranges(p))
+            self.tests(b, names, stage, pending, tested)
             right_id, cost = "f", "c"
             if stage.left_atom is not None:
                 self.probe(b, names, rule, stage.left_atom)
@@ -946,12 +960,13 @@ class _Generator:
                 assert stage.left is not None
                 for i, v in enumerate(stage.left[1]):
                     names[v] = f"a{i}"
+            self.tests(b, names, stage, pending, tested)
             left_id, cost = "f", "c"
             if stage.right is not None:
                 self.probe(b, names, rule, stage.right)
                 right_id, cost = "g", self._join("c", "d", stage, names, mode)
         self.checks(b, names, rule, pending)
-        self.statics(b, names, stage, pending)
+        self.statics(b, names, stage, pending, tested)
         b.add(f"cu = {cost}")
         self.output(b, names, stage, pending, left_id, right_id, mode)
         return b.lines
