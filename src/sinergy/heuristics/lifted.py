@@ -423,6 +423,7 @@ class LiftedRelaxation:
         self.sources: dict[str, str] = {}  # the last generated code, by mode (for inspection)
         self._decoded: dict[int, tuple[int, ...]] = {}
         self._residual_memo: dict[tuple[int, tuple[int, ...]], frozenset[int] | None] = {}
+        self._instances: dict[tuple[int, tuple[int, ...]], tuple[Any, ...]] = {}
 
     # -- the rules a goal needs -----------------------------------------------------------------
     def _program(self, goals: Sequence[int]) -> Any:
@@ -649,17 +650,16 @@ class LiftedRelaxation:
         stage ``sid``), reached through its joins: it fires now if the foralls' facts are all
         reached, else (``first``) when the last one is."""
         push = heapq.heappush
-        fids = self._fid_of
+
+        instances = self._instances
 
         def fire(sid: int, values: tuple[int, ...], first: bool) -> None:
-            stage = self.stages[sid]
-            rule = stage.rule
-            env = dict(zip(stage.variables, values))
-            res = self.residual_needs(sid, values)
-            if res is None:
-                return
-            body = [fids(p, args, env) for p, args in rule.dynamic]
-            need = tuple(dict.fromkeys([b for b in body if b is not None] + sorted(res)))
+            found = instances.get((sid, values))
+            if found is None:
+                found = instances[(sid, values)] = self._instance(sid, values)
+            if not found:
+                return  # the foralls never hold
+            res, need, heads = found
             if first:  # wait for the foralls' facts not reached yet
                 missing = [g for g in res if not facts[g] and g not in done]
                 if missing:
@@ -669,14 +669,33 @@ class LiftedRelaxation:
                     return
             costs = [0.0 if facts[g] else cost[g] for g in need]
             cu = (max(costs, default=0.0) if mode == "max" else sum(costs)) + 1.0
-            for p, args in rule.heads:
-                h = fids(p, args, env)
-                if h is not None and not facts[h] and cu < cost.get(h, _INF):
+            for h, handler, args in heads:
+                if not facts[h] and cu < cost.get(h, _INF):
                     cost[h] = cu
-                    push(heap, (cu, h, self._handler_of[p], tuple(env[a] if isinstance(a, str) else a for a in args)))
+                    push(heap, (cu, h, handler, args))
                     best[h] = (sid, values, -2, need)
 
         return fire
+
+    def _instance(self, sid: int, values: tuple[int, ...]) -> tuple[Any, ...]:
+        """A ground-forall rule's instance, ground once: the foralls' facts, the whole
+        precondition, the heads (id, handler, arguments); ``()`` when the foralls never hold."""
+        if len(self._instances) > 1_000_000:
+            self._instances.clear()
+        res = self.residual_needs(sid, values)
+        if res is None:
+            return ()
+        stage = self.stages[sid]
+        rule = stage.rule
+        env = dict(zip(stage.variables, values))
+        body = [self._fid_of(p, args, env) for p, args in rule.dynamic]
+        need = tuple(dict.fromkeys([b for b in body if b is not None] + sorted(res)))
+        heads = []
+        for p, args in rule.heads:
+            h = self._fid_of(p, args, env)
+            if h is not None:
+                heads.append((h, self._handler_of[p], tuple(env[a] if isinstance(a, str) else a for a in args)))
+        return res, need, heads
 
     def _fid_of(self, predicate: str, args: tuple[Arg, ...], env: dict[str, int]) -> int | None:
         p = self.task.domain.predicates[predicate]
@@ -965,9 +984,13 @@ class _Generator:
             if stage.right is not None:
                 self.probe(b, names, rule, stage.right)
                 right_id, cost = "g", self._join("c", "d", stage, names, mode)
+        b.add(f"cu = {cost}")
+        if "g" in (left_id, right_id) and not stage.dupes:
+            # a reached relation's facts are filed in the order they are reached, cheapest first:
+            # past B here, every later one is too, and nothing it gives is pushed
+            b.add(f"if cu {'' if stage.out is not None else '+ 1.0 '}>= B: break")
         self.checks(b, names, rule, pending)
         self.statics(b, names, stage, pending, tested)
-        b.add(f"cu = {cost}")
         self.output(b, names, stage, pending, left_id, right_id, mode)
         return b.lines
 
@@ -1065,7 +1088,7 @@ class _Generator:
         lay = self.task.layout(self.task.domain.predicates[p])
         terms = [f"{self.value(names, a)} * {s}" for a, s in zip(args, lay.strides)]
         b.add(f"h = {' + '.join([str(lay.base), *terms])}")
-        b.open("if (cw < B or h in wanted) and not facts[h] and cw < cost_get(h, INF):")
+        b.open("if cw < B and not facts[h] and cw < cost_get(h, INF):")
         b.add("cost[h] = cw")
         b.add("if h in wanted: rebound(h)")
         pushed = self.tup([self.value(names, a) for a in args])
@@ -1144,9 +1167,9 @@ class _Generator:
             body += inserts + blocks.get(h, [])
             body.append("        return")
         # B: an upper bound on every open goal's cost once each has one (the largest tentative
-        # cost when the last one got one; costs only fall); a fact costing B or more is never
-        # popped before the goals are, so it is not pushed, unless it is a goal (a goal costing
-        # B is reached from facts costing less)
+        # cost when the last one got one; costs only fall, so each goal's stays at most B): a
+        # fact costing B or more is not needed (never popped before the goals are, and not a
+        # goal's improvement), so it is not pushed
         head = [
             "def make(facts, cost, heap, best, fire, wanted, done):",
             "    cost_get = cost.get",
