@@ -488,10 +488,14 @@ class LiftedRelaxation:
         waiting: dict[int, list[list[Any]]] = {}
         fire = self._residual_firing(facts, cost, heap, best, done, waiting, mode)
         factories, readers = self._program(goals)
-        handlers, start = factories[mode](facts, cost, heap, best, fire, frozenset(open_goals), done)
+        make = factories[mode]
+        handlers, start, filers, starters = make(facts, cost, heap, best, fire, frozenset(open_goals), done)
+        true = list(self._true_facts(facts, readers))
+        for h, args, fid in true:
+            filers[h](args, fid, 0.0)
         start()
-        for h, args, fid in self._true_facts(facts, readers):
-            handlers[h](args, fid, 0.0)
+        for h, args, fid in true:
+            starters[h](args, fid, 0.0)
         wanted = set(open_goals)
         remaining = len(wanted)
         pop = heapq.heappop
@@ -1124,13 +1128,22 @@ class _Generator:
         self, mode: str, triggers: dict[int, list[tuple[_Stage, str]]], starts: list[_Stage]
     ) -> Callable[..., Any]:
         self.mode = mode
-        handlers: list[str] = []
+        handlers: list[str] = []  # a fact reached at its cost, popped
+        filers: list[str] = []  # a fact of the state, filed in its indexes
+        starters: list[str] = []  # the same fact then, the stages it starts
         body: list[str] = []
         blocks: dict[int, list[str]] = {}
+        # a fact of the state: filed first (all of them), then only the stages it starts itself
+        # or as a join's first atom run for it — a join's other side comes later and finds it
+        state_blocks: dict[int, list[str]] = {}
         for h, uses in sorted(triggers.items()):
             lines: list[str] = []
             for st, trigger in uses:
-                lines += self.block(st, trigger, mode, 2)
+                code = self.block(st, trigger, mode, 2)
+                lines += code
+                alone = st.left is None and st.left_atom is None
+                if alone or (trigger == "left" and st.left_atom is not None):
+                    state_blocks.setdefault(h, []).extend(code)
             blocks[h] = lines
         start_lines: list[str] = ["        c = 0.0"]
         for st in starts:
@@ -1157,15 +1170,15 @@ class _Generator:
                     "        else:",
                     f"            t.append({entry})",
                 ]
-            if not inserts and h not in blocks:
-                handlers.append("NOOP")
-                continue
-            handlers.append(f"h{h}")
-            body.append(f"    def h{h}(a, f, c):")
-            if arity[h]:
-                body.append(f"        {self.tup([f'a{i}' for i in range(arity[h])])} = a")
-            body += inserts + blocks.get(h, [])
-            body.append("        return")
+            unpack = [f"        {self.tup([f'a{i}' for i in range(arity[h])])} = a"] if arity[h] else []
+            for prefix, names, lines in (("h", handlers, inserts + blocks.get(h, [])), ("f", filers, inserts),
+                                         ("s", starters, state_blocks.get(h, []))):  # fmt: skip
+                if not lines:
+                    names.append("NOOP")
+                    continue
+                name = f"{prefix}{h}"
+                names.append(name)
+                body += [f"    def {name}(a, f, c):", *unpack, *lines, "        return"]
         # B: an upper bound on every open goal's cost once each has one (the largest tentative
         # cost when the last one got one; costs only fall, so each goal's stays at most B): a
         # fact costing B or more is not needed (never popped before the goals are, and not a
@@ -1186,7 +1199,7 @@ class _Generator:
         head += [f"    I{n} = {{}}" for n in self.indexes.values()]
         source = "\n".join(
             [*head, *body, "    def start():", *start_lines, "        return",
-             f"    return [{', '.join(handlers)}], start", ""]
+             f"    return [{', '.join(handlers)}], start, [{', '.join(filers)}], [{', '.join(starters)}]", ""]
         )  # fmt: skip
         namespace = dict(self.globals)
         namespace["NOOP"] = lambda a, f, c: None
