@@ -28,8 +28,17 @@ extends the binding through static tables, and *projects* onto the variables sti
 intermediate fact of its own. So logistics' ``drive`` (``at ?t ?from``, ``in-city ?from ?c``,
 ``in-city ?to ?c``) reaches ``(?t ?c)`` once per city instead of once per pair of locations.
 Projection keeps h_add and h_max exact (the projected variable appears in no later atom, so the
-minimum over it distributes). Each stage is generated Python code (nested loops over
-dictionaries keyed by the bound arguments), compiled once per task.
+minimum over it distributes). A first atom that its stage only tests is joined directly (no
+copy of its facts), and no copy is made where only tests follow. Each stage is generated Python
+code (nested loops over dictionaries keyed by the bound arguments, static tests before a loop),
+compiled once per task and set of goal predicates: only the rules whose heads the goals need
+(backwards through rule bodies, by predicate) are generated.
+
+**Less work per state.** The state's facts are filed first; then only the stages they start
+themselves run for them (a join's other side is reached later and finds them). Once every goal
+has a cost, the largest, ``B``, bounds them all: a fact costing ``B`` or more is never needed, so
+it is not pushed, and a join's loop stops there (reached facts are filed cheapest first). On
+blocksworld with 1,100 blocks this cut h_add from 4 s to 0.04 s a state.
 
 **h_FF.** Every derived fact remembers its best achiever (stage, binding, the two facts joined);
 the relaxed plan follows them back through the intermediate facts to the ground action (all its
