@@ -280,3 +280,45 @@ def test_a_dead_end_is_infinite():
     at_b = bytearray(task.n_facts)
     at_b[task.fact_id(p["at"], (ids["b"],))] = 1
     assert lifted.h_max(at_b, [at_a]) == math.inf and lifted.h_add(task.init, [at_a]) == 0.0
+
+
+def test_the_deliver_domain_by_hand(tmp_path):
+    """test_pddl's DELIVER (either, constants, a static or, =, imply, forall/when, a 0-ary action):
+    the values worked out by hand for the ground relaxation, and the ground values on every
+    single fact from random states."""
+    from sinergy.compile import compile_task
+    from sinergy.io.domains import load_domain
+    from sinergy.io.instances import load_instance
+
+    from .test_pddl import DELIVER, DELIVER_PROBLEM
+
+    (tmp_path / "d.pddl").write_text(DELIVER)
+    (tmp_path / "p.pddl").write_text(DELIVER_PROBLEM)
+    domain = load_domain(str(tmp_path / "d.pddl"))
+    task = compile_task(domain, load_instance(str(tmp_path / "p.pddl"), domain))
+    lifted, relaxed = LiftedRelaxation(task), RelaxedTask(task)
+    p, ids = task.domain.predicates, task.object_id
+    delivered = task.fact_id(p["delivered"], (ids["box"],))
+    at_depot = task.fact_id(p["at"], (ids["t1"], ids["depot"]))
+    assert lifted.h_add(task.init, [delivered]) == 5.0
+    assert lifted.h_add(task.init, [delivered], ff=True) == 5.0
+    assert lifted.h_add(task.init, [at_depot]) == 3.0
+    assert lifted.h_add(task.init, [delivered, at_depot], ff=True) == 5.0  # the drives are shared
+    assert lifted.h_add(task.init, [delivered, at_depot]) == 8.0
+    plan = lifted.relaxed_plan(task.init, [at_depot])
+    assert plan is not None and {a for a, _, _ in plan} == {"(drive t1 a b)", "(drive t1 b depot)", "(open-gates)"}
+    rng = random.Random(0)
+    for _ in range(30):
+        facts = bytearray(task.n_facts)
+        for f in rng.sample(range(task.n_facts), rng.randrange(1, 4)):
+            facts[f] = 1
+        for g in range(task.n_facts):
+            assert lifted.h_add(facts, [g]) == relaxed.h_add(facts, [g])
+            assert lifted.h_max(facts, [g]) == _ground_hmax(relaxed, facts, [g])
+
+
+def test_a_python_domain_is_refused_with_a_clear_message(fig3):
+    from sinergy.errors import InputError
+
+    with pytest.raises(InputError, match="needs a PDDL domain"):
+        LiftedRelaxation(fig3.task)
