@@ -63,7 +63,7 @@ def cases(shared: Path, htg: Path | None) -> list[tuple[str, Path, Path]]:
     for line in HTG if htg else ():
         domain, problem = (htg / x for x in line.split())  # type: ignore[operator]
         if problem.exists():
-            out.append((f"htg {problem.parent.parent.name} {problem.stem}", domain, problem))
+            out.append((f"htg {problem.relative_to(htg).parts[0]} {problem.stem}", domain, problem))
     return out
 
 

@@ -1001,7 +1001,7 @@ class _Generator:
         if "g" in (left_id, right_id) and not stage.dupes:
             # a reached relation's facts are filed in the order they are reached, cheapest first:
             # past B here, every later one is too, and nothing it gives is pushed
-            b.add(f"if cu {'' if stage.out is not None else '+ 1.0 '}>= B: break")
+            b.add("if cu >= B1: break" if stage.out is not None else "if cu + 1.0 >= B: break")
         self.checks(b, names, rule, pending)
         self.statics(b, names, stage, pending, tested)
         self.output(b, names, stage, pending, left_id, right_id, mode)
@@ -1045,7 +1045,7 @@ class _Generator:
             k = len(ov)
             terms = [f"{names[v]} * {n ** (k - 1 - i)}" for i, v in enumerate(ov)]
             b.add(f"i = {' + '.join([str(self.r.rel_offset[rel]), *terms])}")
-            b.open("if cu < B and cu < cost_get(i, INF):")
+            b.open("if cu < B1 and cu < cost_get(i, INF):")
             b.add("cost[i] = cu")
             if mode == "add":
                 b.add(f"best[i] = ({stage.sid}, {self.tup([names[v] for v in stage.variables])}, {left}, {right})")
@@ -1101,7 +1101,7 @@ class _Generator:
         lay = self.task.layout(self.task.domain.predicates[p])
         terms = [f"{self.value(names, a)} * {s}" for a, s in zip(args, lay.strides)]
         b.add(f"h = {' + '.join([str(lay.base), *terms])}")
-        b.open("if cw < B and not facts[h] and cw < cost_get(h, INF):")
+        b.open("if (cw < B1 or (cw < B and h in wanted)) and not facts[h] and cw < cost_get(h, INF):")
         b.add("cost[h] = cw")
         b.add("if h in wanted: rebound(h)")
         pushed = self.tup([self.value(names, a) for a in args])
@@ -1189,21 +1189,23 @@ class _Generator:
                 names.append(name)
                 body += [f"    def {name}(a, f, c):", *unpack, *lines, "        return"]
         # B: an upper bound on every open goal's cost once each has one (the largest tentative
-        # cost when the last one got one; costs only fall, so each goal's stays at most B): a
-        # fact costing B or more is not needed (never popped before the goals are, and not a
-        # goal's improvement), so it is not pushed
+        # cost when the last one got one; costs only fall, so each goal's stays at most B). A
+        # goal improves only below B; anything derived from a fact costing x costs x + 1 or
+        # more, so a fact that is not a goal is needed only below B1 = B - 1 (an intermediate
+        # fact too): the others are not pushed
         head = [
             "def make(facts, cost, heap, best, fire, wanted, done):",
             "    cost_get = cost.get",
             "    done_add = done.add",
-            "    B = INF",
+            "    B = B1 = INF",
             "    known = set()",
             "    def rebound(h):",
-            "        nonlocal B",
+            "        nonlocal B, B1",
             "        if h not in known:",
             "            known.add(h)",
             "            if len(known) == len(wanted):",
             "                B = max([cost_get(g, INF) for g in wanted])",
+            "                B1 = B - 1.0",
         ]
         head += [f"    I{n} = {{}}" for n in self.indexes.values()]
         source = "\n".join(
