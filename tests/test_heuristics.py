@@ -290,7 +290,8 @@ def test_auto_falls_back_to_the_lifted_relaxation_where_it_exists(monkeypatch):
     lifted = types.ModuleType("sinergy.heuristics.lifted")
     lifted.LiftedRelaxation = LiftedRelaxation  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "sinergy.heuristics.lifted", lifted)
-    found = registry.fitness_of(task, "auto")
+    with pytest.warns(SinergyWarning, match="ground h_FF refused: .*the lifted relaxation instead"):
+        found = registry.fitness_of(task, "auto")
     assert isinstance(found, HeuristicEvaluator) and isinstance(found.relaxed, LiftedRelaxation)
     assert found.evaluate(task.world()) == (7.0, False)  # the lifted relaxation's h_FF of the goal atoms
     assert found.penalty == len(task.init) + 1  # no ground actions listed

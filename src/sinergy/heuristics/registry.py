@@ -109,9 +109,12 @@ def fitness_of(task: Task, kind: str = "goals") -> Fitness:
                 lifted = _lifted(task)
             except InputError:
                 lifted = None
-            if lifted is not None:
-                return HeuristicEvaluator(task, "hff", exact, relaxed=lifted)
             why = str(error).removeprefix("--fitness hadd/hff: ").replace("; use --fitness goals", "")
+            if lifted is not None:
+                warnings.warn(
+                    f"ground h_FF refused: {why}; the lifted relaxation instead", SinergyWarning, stacklevel=2
+                )
+                return HeuristicEvaluator(task, "hff", exact, relaxed=lifted)
             warnings.warn(f"no h_FF fitness: {why}; the goals' own fitness instead", SinergyWarning, stacklevel=2)
             return exact
     entry = REGISTRY.get(kind)
