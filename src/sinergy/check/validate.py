@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from ..compile.task import Task
 from ..errors import DomainError
 from ..model.formulas import And, Atom, ForAll, Formula, Not, Truth, Variables
+from ..model.axioms import close
 from ..model.language import Domain, Object, Predicate, World
 from ..model.problem import Problem
 
@@ -45,6 +46,8 @@ class ReferenceWorld(World):
             if fact not in target:
                 target.add(fact)
                 self._index(fact)
+        if task.domain.axioms:  # derived facts: the plain naive fixpoint of their rules
+            close(task.domain, self)
 
     @staticmethod
     def _keys(fact: FactTuple) -> tuple[FactTuple, FactTuple]:

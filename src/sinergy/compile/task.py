@@ -38,6 +38,8 @@ from ..model.formulas import (
 from ..model.language import ROOT_TYPE, Domain, Object, Operator, Predicate, Process
 from ..model.problem import Problem, check_problem
 from ..model.schema import Cost, Effect, EffectForAll, When
+from ..model.axioms import close, strata
+from .axioms import ground_axioms
 from .interpret import Interpreted
 from .types import refine_types
 from .world import Body, FastWorld
@@ -159,8 +161,14 @@ class Task:
                     static_args.add((p.index, ids))
             else:
                 init[fid] = 1
-        self.init = bytes(init)
         self.static_facts = frozenset(static)
+        # derived predicates: ground rules appending their auxiliary facts to the state, and the
+        # initial state closed under them (sinergy.compile.axioms)
+        self.axioms = ground_axioms(self) if domain.axioms else None
+        if self.axioms is not None:
+            self.n_facts += self.axioms.n_aux
+            init.extend(bytes(self.axioms.n_aux))
+        self.init = bytes(init)
         # (predicate, all arguments but the last) -> the last arguments, in id order
         self.static_values: dict[tuple[int, tuple[int, ...]], list[int]] = {}
         for index, ids in sorted(static_args):
@@ -186,11 +194,37 @@ class Task:
         # followed by the active processes after every applied step
         fast_runs = [fast for _, fast in self.processes]
         plain_runs = [process.body for process, _ in self.processes]
+        if domain.axioms:  # derived facts follow every applied step (after the processes)
+            fast_axioms, plain_axioms = self._axiom_runs()
+            fast_runs.append(fast_axioms)
+            plain_runs.append(plain_axioms)
+            world = FastWorld(self)
+            fast_axioms(world)
+            self.init = bytes(world.facts)
         self.bodies: list[Body] = [
             with_processes(op.compile(self) if op.compile else op.body, fast_runs) for op in self.operators
         ]
         # the plain bodies (for validation, the reference simulator and plain simulation)
         self.plain_bodies: list[Body] = [with_processes(op.body, plain_runs) for op in self.operators]
+
+    def _axiom_runs(self) -> tuple[Callable[[Any], None], Callable[[Any], None]]:
+        """The fast and the plain evaluation of the derived predicates after a step: the ground
+        rules on the state's bytes (Python rule functions: called on the FastWorld), and the
+        plain naive fixpoint of :func:`sinergy.model.axioms.close` on any world."""
+        domain = self.domain
+        layers = strata(domain)
+        ground = self.axioms
+
+        def plain(world: Any) -> None:
+            close(domain, world, layers)
+
+        if ground is None:
+            return plain, plain
+
+        def fast(world: Any) -> None:
+            ground.close(world.facts)
+
+        return fast, plain
 
     @functools.cached_property
     def static_init(self) -> tuple[Fact, ...]:

@@ -30,6 +30,7 @@ import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
+from ..compile.axioms import relaxed_axiom_units  # [axioms]
 from ..compile.interpret import Interpreted
 from ..compile.task import GoalSet, Task
 from ..compile.world import FastWorld
@@ -90,6 +91,10 @@ class RelaxedTask:
                         " is Python code)"
                     )
                 self._ground(body.schema)
+            # [axioms] derived predicates (sinergy.compile.axioms): each ground rule a unit of
+            # cost 0 with action index -1, never counted as an action of a relaxed plan
+            for pre, adds in relaxed_axiom_units(task):
+                self._unit(-1, pre, adds)
         except _TooLarge:
             raise InputError(
                 f"--fitness hadd/hff: the relaxed task of {task.problem.name} passes {max_units:,} units"
@@ -304,6 +309,7 @@ class RelaxedTask:
         self._adds = [adds for _, _, adds in self.units]
         self._pres = [pre for _, pre, _ in self.units]
         self._action = [a for a, _, _ in self.units]
+        self._base = [0.0 if a < 0 else 1.0 for a in self._action]  # [axioms] a rule's unit costs 0
 
     # -- the heuristics ----------------------------------------------------------------------
     def h_add(
@@ -331,18 +337,19 @@ class RelaxedTask:
         adds_of = self._adds
         consumers = self._consumers
         unit_cost = [0.0] * len(left)
+        base = self._base
         for u in self.free:
             for g in adds_of[u]:
-                if not facts[g] and cost[g] > 1.0:
-                    cost[g] = 1.0
+                if not facts[g] and cost[g] > base[u]:
+                    cost[g] = base[u]
                     best[g] = u
-                    push(heap, (1.0, g))
+                    push(heap, (base[u], g))
         for f in self._consumed:
             if facts[f]:
                 for u in consumers[f]:
                     left[u] -= 1
                     if left[u] == 0:
-                        cu = unit_cost[u] + 1.0
+                        cu = unit_cost[u] + base[u]
                         for g in adds_of[u]:
                             if not facts[g] and cu < cost[g]:
                                 cost[g] = cu
@@ -364,7 +371,7 @@ class RelaxedTask:
                 left[u] -= 1
                 unit_cost[u] += c
                 if left[u] == 0:
-                    cu = unit_cost[u] + 1.0
+                    cu = unit_cost[u] + base[u]
                     for g in adds_of[u]:
                         if not facts[g] and cu < cost[g]:
                             cost[g] = cu
@@ -384,7 +391,8 @@ class RelaxedTask:
                 continue
             seen[f] = 1
             u = best[f]
-            chosen.add(action[u])
+            if action[u] >= 0:  # [axioms] a derived fact's rule is not an action
+                chosen.add(action[u])
             stack.extend(pres[u])
             if helpful is not None and all(facts[g] for g in pres[u]):
                 helpful.add(f)

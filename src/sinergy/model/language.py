@@ -52,11 +52,12 @@ import inspect
 import re
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar, overload
 
 from ..errors import DomainError, InputError
+from .axioms import Axiom, RuleFunction
 
 if TYPE_CHECKING:
     from ..compile.task import Task
@@ -118,6 +119,9 @@ class Predicate:
     fitness: FitnessFunction | None = None
     weight: float = 1.0
     static: bool = False
+    # a derived predicate (an axiom's head): its facts are computed from the others after every
+    # applied step (sinergy.model.axioms), never written by an operator
+    derived: bool = False
 
     @property
     def arity(self) -> int:
@@ -322,6 +326,8 @@ class Domain:
     # whether operators have costs ((increase (total-cost) ...)): then plans are ranked by cost
     functions: dict[str, tuple[str, ...]] = field(default_factory=dict)
     costs: bool = False
+    # derived predicates' rules (sinergy.model.axioms.Axiom), in declaration order
+    axioms: list[Axiom] = field(default_factory=list)
     _classes: dict[type, str] = field(default_factory=dict, repr=False)
 
     def _known_encodings(self) -> dict[str, dict[str, Any]]:
@@ -554,6 +560,32 @@ class Domain:
         op = Operator(name, params, body, len(self.operators), source, compile, explain, needed, candidates)
         self.operators[name] = op
         return op
+
+    # -- derived predicates ---------------------------------------------------------------
+    def derived(
+        self, name: str, *params: type[Object] | str, rule: RuleFunction | None = None, weight: float = 1.0
+    ) -> Any:
+        """Declare a derived predicate with its rule ``rule(world, *args) -> bool`` (see
+        :mod:`sinergy.model.axioms`): its facts are recomputed after every applied step, never
+        written by an operator. As a decorator, it returns the :class:`Predicate` (so the rule
+        may read its own predicate, recursively)::
+
+            @domain.derived("above", Block, Block)
+            def above(w: World, x: Block, y: Block) -> bool:
+                return w.is_fact(on, x, y) or any(w.is_fact(on, x, z) and w.is_fact(above, z, y) for z in w.objects(Block))
+
+        With ``rule=``, the predicate is declared at once and returned."""
+        p = self.predicate(name, *params, weight=weight)
+        self.predicates[name] = p = replace(p, derived=True)
+
+        def register(function: RuleFunction) -> Predicate:
+            if not callable(function):
+                raise DomainError(f"derived predicate {name}: its rule must be a function f(world, *args) -> bool")
+            variables = tuple((f"?x{i}", t) for i, t in enumerate(p.params))
+            self.axioms.append(Axiom(name, variables, rule=function, source=_where(function)))
+            return p
+
+        return register(rule) if rule is not None else register
 
     # -- processes --------------------------------------------------------------------
     def process(self, name: str, *, compile: ProcessCompiler | None = None) -> Callable[[ProcessBody], ProcessBody]:

@@ -13,18 +13,23 @@ from typing import Any
 
 from ...errors import InputError
 from ...model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Rewrite, ScopeWalk, Variables
+from ...model.axioms import Axiom, strata
 from ...model.language import Domain
 from ...model.schema import EQUALITY, Cost, Effect, EffectForAll, Literal, Schema, When, members
 
-__all__ = ["check_schema", "predicates_as_types"]
+__all__ = ["check_schema", "check_axioms", "predicates_as_types"]
 
 
-def check_schema(domain: Domain, schema: Schema, file: str | None, numeric: dict[str, int]) -> None:
+def check_schema(
+    domain: Domain, schema: Schema, file: str | None, numeric: dict[str, int], what: str = "action"
+) -> None:
     """Check every name in ``schema`` against ``domain``: predicates, arities, variables, types,
-    constants; raise an :class:`InputError` at the first problem, with its line."""
+    constants; raise an :class:`InputError` at the first problem, with its line. ``what`` names
+    the schema in messages (``action``; ``derived predicate`` for a rule read as a schema
+    without effects); an action's effect on a derived predicate is refused."""
 
     def fail(message: str, line: int | None) -> InputError:
-        return InputError(f"action {schema.name}: {message}", file=file, line=line or schema.line)
+        return InputError(f"{what} {schema.name}: {message}", file=file, line=line or schema.line)
 
     def check_type(type_name: str, line: int | None) -> None:
         for t in members(domain, type_name):
@@ -65,6 +70,12 @@ def check_schema(domain: Domain, schema: Schema, file: str | None, numeric: dict
                     atom(a, scope)
                     if a.predicate == EQUALITY:
                         raise fail("= cannot be an effect", a.line)
+                    if getattr(domain.predicates[a.predicate], "derived", False):
+                        raise fail(
+                            f"changes the derived predicate {a.predicate} in {a} (a derived predicate holds"
+                            " exactly where its rules derive it; no action may set or delete it)",
+                            a.line,
+                        )
                 case When(condition, inner):
                     formula(condition, scope)
                     effects(inner, scope)
@@ -166,3 +177,31 @@ def predicates_as_types(domain: Domain, schema: Schema) -> tuple[Schema, list[st
         pre = And((*guards, pre), schema.line)
     result = Schema(schema.name, params, pre, effects(schema.effects), schema.line)
     return result, sorted(set(used))
+
+
+def check_axioms(domain: Domain, axioms: Sequence[Axiom], file: str | None) -> None:
+    """Check each rule of a derived predicate like an action's precondition (names, arities,
+    variables: the body's free variables must be the head's), its head against the predicate's
+    declaration, then the rules' stratification; raise an :class:`InputError` with the line."""
+    for axiom in axioms:
+        p = domain.predicates[axiom.predicate]
+        if len(axiom.variables) != p.arity:
+            raise InputError(
+                f"derived predicate {axiom.predicate} takes {p.arity} argument(s), its rule has {len(axiom.variables)}",
+                file=file,
+                line=axiom.line,
+            )
+        assert axiom.body is not None
+        schema = Schema(axiom.predicate, axiom.variables, axiom.body, (), axiom.line)
+        check_schema(domain, schema, file, {}, what="derived predicate")
+    try:
+        strata(domain)
+    except ValueError as error:
+        p, q, culprit = error.args
+        how = "itself under a negation" if p == q else f"{q} under a negation, and {q} depends on {p}"
+        raise InputError(
+            f"derived predicate {p} is not stratified: its rule reads {how} (a rule may negate only"
+            " predicates that do not depend on its own)",
+            file=file,
+            line=culprit.line,
+        ) from None

@@ -15,6 +15,7 @@ recursively.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import re
@@ -31,6 +32,7 @@ from pddl.parser import GRAMMAR_FILE
 from ...compile.codegen import compile_schema
 from ...compile.interpret import Interpreted
 from ...errors import InputError, SinergyWarning
+from ...model.axioms import Axiom
 from ...model.formulas import And, Atom, Exists, Fact, ForAll, Formula, Not, Or
 from ...model.language import ROOT_TYPE, Domain
 from ...model.problem import Problem
@@ -46,7 +48,7 @@ from ...model.schema import (
     has_cost,
     members,
 )
-from .check import check_schema, predicates_as_types
+from .check import check_axioms, check_schema, predicates_as_types
 
 __all__ = [
     "read_problem",
@@ -347,10 +349,9 @@ class _ProblemTransformer(Transformer[Any, Any]):
     def functions(self, children: list[Any]) -> tuple[str, Any]:
         return "functions", children[2]
 
-    def derived_predicates(self, children: list[Any]) -> Any:
-        raise InputError(
-            "unsupported requirement :derived-predicates (a :derived rule is defined here)", line=children[0].line
-        )
+    def derived_predicates(self, children: list[Any]) -> Axiom:
+        name, variables, line = children[2]
+        return Axiom(name, tuple(("?" + n, t) for n, t, _ in variables), children[3], line=line)
 
     def action_parameters(self, children: list[Any]) -> list[Any]:
         return children[1]
@@ -447,9 +448,12 @@ class _ProblemTransformer(Transformer[Any, Any]):
 
     def domain(self, children: list[Any]) -> dict[str, Any]:
         parts: dict[str, Any] = {"actions": []}
+        parts["axioms"] = []
         for c in children:
             if isinstance(c, Schema):
                 parts["actions"].append(c)
+            elif isinstance(c, Axiom):
+                parts["axioms"].append(c)
             elif isinstance(c, tuple):
                 parts[c[0]] = c[1]
         return parts
@@ -531,12 +535,13 @@ SUPPORTED_REQUIREMENTS = frozenset(
         ":conditional-effects",
         ":adl",
         ":action-costs",
+        ":derived-predicates",
     }
 )
 """PDDL requirements sinergy plans with; any other is refused before parsing."""
 
 _REQUIREMENTS = re.compile(r"\(\s*:requirements((?:\s+:[a-z0-9_\-]+)*)\s*\)")
-_SECTIONS = {":durative-action": ":durative-actions", ":derived": ":derived-predicates"}
+_SECTIONS = {":durative-action": ":durative-actions"}
 
 
 def _check_requirements(text: str, file: str | None) -> None:
@@ -579,6 +584,7 @@ def _build_domain(parts: dict[str, Any], file: str | None) -> Domain:
         predicates=parts.get("predicates") or [],
         functions=parts.get("functions") or [],
         actions=parts["actions"],
+        axioms=parts.get("axioms") or [],
         file=file,
     )
 
@@ -595,12 +601,14 @@ def build_domain(
     predicates: Sequence[tuple[str, Declared, int | None]],
     actions: Sequence[Schema],
     functions: Sequence[tuple[str, Declared, int | None]] = (),
+    axioms: Sequence[Axiom] = (),
     file: str | None = None,
 ) -> Domain:
     """The :class:`Domain` of a PDDL domain's parts, checked: ``types`` as ``(type, parent,
     line)`` in any order (a parent never declared is a type under ``object``), ``constants``,
     ``predicates`` as ``(name, parameters, line)``, ``functions`` alike (``total-cost`` is
-    implied), ``actions`` as :class:`Schema` s. The PDDL reader builds its domains here, and so
+    implied), ``actions`` as :class:`Schema` s, ``axioms`` the rules of derived predicates
+    (:class:`~sinergy.model.axioms.Axiom`, each predicate declared in ``predicates``). The PDDL reader builds its domains here, and so
     does every other front end that has a domain's parts (:mod:`sinergy.io.from_up`): checks,
     static predicates, compiled bodies and the connectives are the same whoever read them."""
     domain = Domain(name, source=file)
@@ -647,11 +655,15 @@ def build_domain(
     changed: set[str] = set()
     for schema in schemas:
         changed |= changed_predicates(schema.effects)
+    derived = {a.predicate for a in axioms}
     for pred, variables, line in predicates:
         if pred in domain.predicates:
             raise fail(f"predicate {pred} is declared twice", line)
         params = tuple(known_type(t, line, f"predicate {pred}") for _, t, _ in variables)
-        domain.predicate(pred, *params, static=pred not in changed)
+        p = domain.predicate(pred, *params, static=pred not in changed and pred not in derived)
+        if pred in derived:
+            domain.predicates[pred] = dataclasses.replace(p, derived=True)
+    _add_axioms(domain, axioms, known_type, file)
     for fname, variables, line in functions:
         if fname == "total-cost":
             continue
@@ -689,6 +701,22 @@ def build_domain(
         # connective a program could contain only one of them (movie: rewind, then reset)
         domain.connectives = ("prog2",)
     return domain
+
+
+def _add_axioms(domain: Domain, axioms: Sequence[Axiom], known_type: Any, file: str | None) -> None:
+    """The rules of the derived predicates, checked (names, types, stratification), with
+    their sources; a derived predicate must be declared in ``:predicates``."""
+    for axiom in axioms:
+        if axiom.predicate not in domain.predicates:
+            raise InputError(
+                f"derived predicate {axiom.predicate} is not declared in :predicates", file=file, line=axiom.line
+            )
+        for _, t in axiom.variables:
+            known_type(t, axiom.line, f"derived predicate {axiom.predicate}")
+        check_depth([axiom.body], f"derived predicate {axiom.predicate}", file, axiom.line)
+        source = f"{file}:{axiom.line}" if file else None
+        domain.axioms.append(dataclasses.replace(axiom, source=source))
+    check_axioms(domain, domain.axioms, file)
 
 
 def read_domain(path: Path | str) -> Domain:

@@ -1,0 +1,365 @@
+"""Derived predicates, ground: the rules of a compiled task as propagation over fact ids.
+
+The rules of :mod:`sinergy.model.axioms` are ground once per task (the way Fast Downward's
+translator grounds axioms, but without its reachability analysis): each head binding's body, in
+negation normal form, with static atoms and equalities decided and quantifiers expanded over
+their objects, becomes rules ``head <- l1 & ... & lk`` over literals on state fact ids. A
+disjunction inside a conjunction gets an *auxiliary fact* of its own (one slot appended to the
+state after the predicates' facts, shared by every rule that needs the same disjunction), as
+FD's translator introduces new derived predicates; so nothing is expanded to a normal form.
+Static conjuncts are tested while a quantifier's variables are bound, one at a time, so a
+``(con ?z side1 ?y ?sy)`` prunes the bindings of ``?z`` before the rest of the body is ground.
+
+:class:`GroundAxioms` evaluates them after every applied step (:meth:`GroundAxioms.close`):
+stratum by stratum (the strongly connected components of the dependency graph, lower first),
+the stratum's facts cleared, then counter-based forward chaining (a rule fires once its
+literals on other strata hold, and its positive literals inside the stratum have all been
+derived). A stratum none of whose inputs changed since the last evaluation keeps its previous
+facts (inputs compared as one big integer per stratum: a C-speed test). The plain meaning
+(:func:`sinergy.model.axioms.close`) is the reference it is tested against.
+
+:func:`relaxed_axiom_units` gives the same rules to the delete relaxation (h_add, h_FF): one
+unit ``body's positive literals -> head`` per rule, negative literals dropped (assumed
+satisfiable, as the relaxation treats negative preconditions of actions).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator, Sequence
+from typing import TYPE_CHECKING, Any
+
+from ..errors import InputError
+from ..model.axioms import Axiom, strata
+from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, free_variables, nnf, relevant_variables
+from ..model.schema import EQUALITY, members
+
+if TYPE_CHECKING:
+    from .task import Task
+
+__all__ = ["GroundAxioms", "ground_axioms", "relaxed_axiom_units", "MAX_AXIOM_NODES"]
+
+MAX_AXIOM_NODES = 4_000_000
+"""The most ground literals the rules of a task's derived predicates may take; past it the task
+is refused (at compile time, with the number)."""
+
+# ground formula nodes: True, False, a literal (fid, positive), ("and", parts), ("or", parts)
+Node = Any
+_TRUE: Node = True
+_FALSE: Node = False
+
+
+class _TooMany(Exception):
+    pass
+
+
+class _Grounder:
+    """Grounds rule bodies of one task into nodes (simplified: static atoms decided)."""
+
+    def __init__(self, task: Task) -> None:
+        self.task = task
+        self.domain = task.domain
+        self.size = 0
+
+    def objects(self, type_name: str) -> list[int]:
+        out: dict[int, None] = {}
+        for t in members(self.domain, type_name):
+            out.update(dict.fromkeys(self.task.objects(t)))
+        return list(out)
+
+    def literal(self, a: Atom, env: dict[str, int], positive: bool) -> Node:
+        task = self.task
+        args = tuple(env[x] if x.startswith("?") else task.object_id[x] for x in a.args)
+        if a.predicate == EQUALITY:
+            return _TRUE if (args[0] == args[1]) == positive else _FALSE
+        p = self.domain.predicates[a.predicate]
+        for o, t in zip(args, p.params):
+            lo, hi = task.type_range[t]
+            if not lo <= o < hi:  # outside the predicate's type: the atom is false
+                return _FALSE if positive else _TRUE
+        fid = task.fact_id(p, args)
+        if p.static:
+            return _TRUE if (fid in task.static_facts) == positive else _FALSE
+        self.size += 1
+        if self.size > MAX_AXIOM_NODES:
+            raise _TooMany
+        return (fid, positive)
+
+    def ground(self, f: Formula, env: dict[str, int]) -> Node:
+        match f:
+            case Atom():
+                return self.literal(f, env, True)
+            case Not(Atom() as a):
+                return self.literal(a, env, False)
+            case And(parts):
+                return _and(self.ground(p, env) for p in parts)
+            case Or(parts):
+                return _or(self.ground(p, env) for p in parts)
+            case Exists():
+                used, unused = relevant_variables(f)
+                if not all(self.objects(t) for _, t in unused):
+                    return _FALSE
+                return _or(self.ground(f.body, b) for b in self.bindings(used, f.body, env, True))
+            case ForAll():
+                used, unused = relevant_variables(f)
+                if not all(self.objects(t) for _, t in unused):
+                    return _TRUE
+                return _and(self.ground(f.body, b) for b in self.bindings(used, f.body, env, False))
+        raise AssertionError(f"not in negation normal form: {f!r}")  # pragma: no cover
+
+    def bindings(
+        self, variables: Sequence[tuple[str, str]], body: Formula, env: dict[str, int], conjunctive: bool
+    ) -> Iterator[dict[str, int]]:
+        """The bindings of ``variables`` extending ``env``, pruned by static parts of ``body``:
+        under ``exists`` (``conjunctive``) a binding that falsifies a static conjunct of the body
+        is skipped; under ``forall`` one that makes a static disjunct true (its instance is true)."""
+        names = [v for v, _ in variables]
+        if len(set(names)) != len(names):
+            yield from self._plain(variables, env)
+            return
+        parts = _top(body, And if conjunctive else Or)
+        static = [c for c in parts if self._is_static(c)]
+        levels: list[list[Formula]] = [[] for _ in range(len(names) + 1)]
+        for c in static:
+            free = free_variables(c)
+            levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(c)
+        domains = [self.objects(t) for _, t in variables]
+        want = _TRUE if conjunctive else _FALSE
+
+        def extend(i: int, b: dict[str, int]) -> Iterator[dict[str, int]]:
+            if any(self.ground(c, b) is not want for c in levels[i]):
+                return
+            if i == len(names):
+                yield b
+                return
+            for o in domains[i]:
+                yield from extend(i + 1, {**b, names[i]: o})
+
+        yield from extend(0, dict(env))
+
+    def _plain(self, variables: Sequence[tuple[str, str]], env: dict[str, int]) -> Iterator[dict[str, int]]:
+        names = [v for v, _ in variables]
+        for combo in itertools.product(*(self.objects(t) for _, t in variables)):
+            yield {**env, **dict(zip(names, combo))}
+
+    def _is_static(self, f: Formula) -> bool:
+        """Whether ``f`` is a literal on a static predicate or an equality."""
+        if isinstance(f, Not):
+            f = f.body
+        return isinstance(f, Atom) and (f.predicate == EQUALITY or self.domain.predicates[f.predicate].static)
+
+
+def _top(f: Formula, kind: type[And] | type[Or]) -> tuple[Formula, ...]:
+    return f.parts if isinstance(f, kind) else (f,)
+
+
+def _and(parts: Iterator[Node]) -> Node:
+    out: list[Node] = []
+    for p in parts:
+        if p is _FALSE:
+            return _FALSE
+        if p is _TRUE:
+            continue
+        if isinstance(p, tuple) and p[0] == "and":
+            out.extend(p[1])
+        else:
+            out.append(p)
+    if not out:
+        return _TRUE
+    return out[0] if len(out) == 1 else ("and", tuple(dict.fromkeys(out)))
+
+
+def _or(parts: Iterator[Node]) -> Node:
+    out: list[Node] = []
+    for p in parts:
+        if p is _TRUE:
+            return _TRUE
+        if p is _FALSE:
+            continue
+        if isinstance(p, tuple) and p[0] == "or":
+            out.extend(p[1])
+        else:
+            out.append(p)
+    if not out:
+        return _FALSE
+    return out[0] if len(out) == 1 else ("or", tuple(dict.fromkeys(out)))
+
+
+class _Stratum:
+    """The ground rules of one stratum and what :meth:`GroundAxioms.close` needs of them."""
+
+    def __init__(self) -> None:
+        self.rules: list[tuple[int, list[tuple[int, bool]]]] = []  # (head, literals)
+        self.nodes: set[int] = set()  # the heads: derived facts and auxiliary ones
+        self.ranges: list[tuple[int, int]] = []  # the slots of its facts, to clear or restore
+
+    def finish(self, n_facts: int) -> None:
+        """The evaluation tables: per rule the literals on other strata (positive, negative)
+        and the count of positive literals inside; per fact inside, the rules waiting on it."""
+        self.heads = [h for h, _ in self.rules]
+        self.outside_pos: list[tuple[int, ...]] = []
+        self.outside_neg: list[tuple[int, ...]] = []
+        self.inside: list[int] = []
+        self.watchers: dict[int, list[int]] = {}
+        inputs = bytearray(n_facts)
+        for r, (_, lits) in enumerate(self.rules):
+            pos = tuple(f for f, s in lits if s and f not in self.nodes)
+            neg = tuple(f for f, s in lits if not s)
+            assert not any(f in self.nodes for f in neg), "stratified: negation only on lower strata"
+            inner = [f for f, s in lits if s and f in self.nodes]
+            self.outside_pos.append(pos)
+            self.outside_neg.append(neg)
+            self.inside.append(len(inner))
+            for f in inner:
+                self.watchers.setdefault(f, []).append(r)
+            for f in (*pos, *neg):
+                inputs[f] = 1
+        self.input_mask = int.from_bytes(inputs, "little")
+
+
+class GroundAxioms:
+    """The ground rules of a task's derived predicates (see the module's text).
+
+    ``n_aux``: the auxiliary facts the rules need, numbered from ``first_aux`` on (the task
+    appends them to its state); ``strata``: the rules by stratum, in evaluation order."""
+
+    def __init__(self, task: Task) -> None:
+        self.first_aux = task.n_facts
+        self.n_aux = 0
+        self.strata: list[_Stratum] = []
+        self._aux: dict[Node, int] = {}
+        grounder = _Grounder(task)
+        by_predicate: dict[str, list[Axiom]] = {}
+        for axiom in task.domain.axioms:
+            by_predicate.setdefault(axiom.predicate, []).append(axiom)
+        try:
+            for names in strata(task.domain):
+                stratum = _Stratum()
+                for name in names:
+                    p = task.domain.predicates[name]
+                    lay = task.layout(p)
+                    stratum.ranges.append((lay.offset, lay.offset + lay.size))
+                    for axiom in by_predicate.get(name, ()):
+                        self._ground(task, grounder, stratum, p, axiom)
+                for name in names:
+                    lay = task.layout(task.domain.predicates[name])
+                    stratum.nodes.update(range(lay.offset, lay.offset + lay.size))
+                stratum.nodes.update(h for h, _ in stratum.rules)
+                self.strata.append(stratum)
+        except _TooMany:
+            raise InputError(
+                f"the derived predicates of {task.problem.name} ground to more than {MAX_AXIOM_NODES:,} literals",
+                file=task.domain.source,
+            ) from None
+        n_facts = self.first_aux + self.n_aux
+        for stratum in self.strata:
+            aux = sorted(h for h in stratum.nodes if h >= self.first_aux)
+            if aux:
+                stratum.ranges.append((aux[0], aux[-1] + 1))
+            stratum.finish(n_facts)
+        self._last: bytes | None = None
+        self._last_int = 0
+        self.evaluations = 0  # strata evaluated (for measurements)
+        self.skipped = 0  # strata kept because none of their inputs changed
+
+    def _ground(self, task: Task, grounder: _Grounder, stratum: _Stratum, p: Any, axiom: Axiom) -> None:
+        assert axiom.body is not None
+        body = nnf(axiom.body)
+        for env in grounder.bindings(axiom.variables, body, {}, True):
+            args = tuple(env[v] for v, _ in axiom.variables)
+            if not all(task.type_range[t][0] <= o < task.type_range[t][1] for o, t in zip(args, p.params)):
+                continue
+            self._rules(stratum, task.fact_id(p, args), grounder.ground(body, env))
+
+    def _rules(self, stratum: _Stratum, head: int, node: Node) -> None:
+        """The rules making ``head`` hold where ``node`` does."""
+        if node is _FALSE:
+            return
+        if node is _TRUE:
+            stratum.rules.append((head, []))
+        elif isinstance(node[0], int):
+            stratum.rules.append((head, [node]))
+        elif node[0] == "or":
+            for part in node[1]:
+                self._rules(stratum, head, part)
+        else:  # and: literals, and disjunctions through an auxiliary fact each
+            stratum.rules.append((head, [self._literal(stratum, part) for part in node[1]]))
+
+    def _literal(self, stratum: _Stratum, node: Node) -> tuple[int, bool]:
+        if isinstance(node[0], int):
+            return node  # type: ignore[no-any-return]
+        found = self._aux.get(node)
+        if found is None:
+            found = self._aux[node] = self.first_aux + self.n_aux
+            self.n_aux += 1
+            stratum.nodes.add(found)
+            self._rules(stratum, found, node)
+        return (found, True)
+
+    def close(self, facts: bytearray) -> None:
+        """Set the derived and auxiliary facts of ``facts`` (a state of the task) to what the
+        rules derive from the others."""
+        last = self._last
+        for stratum in self.strata:
+            if last is not None:
+                now = int.from_bytes(facts, "little")
+                if not (now ^ self._last_int) & stratum.input_mask:
+                    for a, b in stratum.ranges:
+                        facts[a:b] = last[a:b]
+                    self.skipped += 1
+                    continue
+            self.evaluations += 1
+            _fixpoint(stratum, facts)
+        self._last = bytes(facts)
+        self._last_int = int.from_bytes(self._last, "little")
+
+    def relaxed_units(self) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+        """The rules as relaxed units: (positive literals, (head,))."""
+        out = []
+        for stratum in self.strata:
+            for head, lits in stratum.rules:
+                out.append((tuple(sorted({f for f, s in lits if s})), (head,)))
+        return out
+
+
+def _fixpoint(stratum: _Stratum, facts: bytearray) -> None:
+    """One stratum's facts, from scratch: cleared, then forward chaining to the fixpoint."""
+    for a, b in stratum.ranges:
+        facts[a:b] = bytes(b - a)
+    heads = stratum.heads
+    left = stratum.inside[:]
+    queue = []
+    dead = len(heads) + 1 << 30
+    for r, (pos, neg) in enumerate(zip(stratum.outside_pos, stratum.outside_neg)):
+        if all(facts[f] for f in pos) and not any(facts[f] for f in neg):
+            if not left[r]:
+                queue.append(heads[r])
+        else:
+            left[r] = dead
+    watchers = stratum.watchers
+    while queue:
+        f = queue.pop()
+        if facts[f]:
+            continue
+        facts[f] = 1
+        for r in watchers.get(f, ()):
+            left[r] -= 1
+            if not left[r]:
+                queue.append(heads[r])
+
+
+def ground_axioms(task: Task) -> GroundAxioms | None:
+    """The ground rules of ``task``'s derived predicates; None when it has none or when they
+    are Python rule functions (those run as they are, :func:`sinergy.model.axioms.close`)."""
+    axioms = task.domain.axioms
+    if not axioms or any(a.rule is not None for a in axioms):
+        return None
+    return GroundAxioms(task)
+
+
+def relaxed_axiom_units(task: Task) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
+    """The delete relaxation's units of ``task``'s derived predicates: (precondition fact ids,
+    added fact ids), one per ground rule, negative literals dropped (see the module's text).
+    Empty without derived predicates (or with Python rule functions, which are not ground)."""
+    ground = getattr(task, "axioms", None)
+    return ground.relaxed_units() if ground is not None else []

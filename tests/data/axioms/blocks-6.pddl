@@ -1,0 +1,5 @@
+(define (problem blocks-derived-6)
+  (:domain blocks-derived)
+  (:objects a b c d e f - block)
+  (:init (on a b) (on b c) (ontable c) (on d e) (ontable e) (ontable f))
+  (:goal (and (above f a) (above a e) (above e c) (clear f))))

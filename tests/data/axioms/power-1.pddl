@@ -1,0 +1,6 @@
+(define (problem power-1)
+  (:domain power)
+  (:objects n0 n1 n2 n3 n4 - node s1 s2 s3 s4 - switch)
+  (:init (source n0) (link s1 n0 n1) (link s2 n1 n2) (link s3 n2 n3) (link s4 n1 n4)
+         (faulty n1) (faulty n3))
+  (:goal (all-fed)))

@@ -1,0 +1,7 @@
+(define (domain unstratified)
+  (:requirements :strips :derived-predicates :negative-preconditions)
+  (:predicates (p) (q) (r))
+  (:derived (p) (r))
+  (:derived (q) (p))
+  (:derived (p) (not (q)))
+  (:action set-r :parameters () :precondition (not (r)) :effect (r)))
