@@ -454,8 +454,8 @@ def test_syntax_error_gives_line_column_and_what_was_expected():
             "d.pddl:1: unsupported requirement :durative-actions",
         ),
         (
-            "(define (domain x) (:requirements :strips)\n (:predicates (p))\n (:derived (p) (p)))",
-            "d.pddl:3: unsupported requirement :derived-predicates",
+            "(define (domain x) (:requirements :strips)\n (:predicates (p))\n (:derived (p) (not (p))))",
+            "d.pddl:3: derived predicate p is not stratified",
         ),
         (
             "(define (domain x) (:requirements :numeric-fluents) (:predicates (p)))",
@@ -525,7 +525,8 @@ def test_domain_errors_exit_2_through_the_cli(deliver_files, run_cli):
     assert code == 2
     assert err.strip() == (
         f"sinergy: error: {deliver_files[0]}:2: unsupported requirement :timed-initial-literals"
-        " (sinergy supports :action-costs, :adl, :conditional-effects, :disjunctive-preconditions, :equality,"
+        " (sinergy supports :action-costs, :adl, :conditional-effects, :derived-predicates,"
+        " :disjunctive-preconditions, :equality,"
         " :existential-preconditions, :negative-preconditions, :quantified-preconditions, :strips, :typing,"
         " :universal-preconditions)"
     )

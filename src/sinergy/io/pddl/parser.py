@@ -589,6 +589,71 @@ def _build_domain(parts: dict[str, Any], file: str | None) -> Domain:
     )
 
 
+def _one_parent_each(types: Declared, fail: Any, file: str | None) -> dict[str, tuple[str, int | None]]:
+    """Each declared type's parent and line (a parent never declared: a type under object).
+
+    A type declared more than once (storage's ``area``, under ``object`` and again under
+    ``surface``) is read as Fast Downward's translator reads it: a subtype of every parent named
+    (its ``set_supertypes`` takes the transitive closure of all the declarations). When one of
+    them descends from all the others, that is one type under the most specific parent, and a
+    :class:`SinergyWarning` says so once, with the line; parents that are not on one chain
+    would need a type with two parents, and are refused."""
+    parents: dict[str, list[tuple[str, int | None]]] = {}
+    for type_name, parent, line in types:
+        if type_name != ROOT_TYPE:
+            parents.setdefault(type_name, []).append((parent, line))
+    for named in list(parents.values()):
+        for parent, line in named:
+            if parent != ROOT_TYPE and parent not in parents:
+                parents[parent] = [(ROOT_TYPE, line)]
+    chosen: dict[str, tuple[str, int | None]] = {}
+
+    def ancestors(type_name: str, path: tuple[str, ...]) -> set[str]:
+        out: set[str] = set()
+        start = type_name
+        while type_name != ROOT_TYPE:
+            type_name = choose(type_name, path)
+            if type_name in out or type_name == start:
+                raise fail(f"type {type_name} descends from itself", chosen[type_name][1])
+            out.add(type_name)
+        return out
+
+    def choose(type_name: str, path: tuple[str, ...]) -> str:
+        if type_name in chosen:
+            return chosen[type_name][0]
+        named = parents[type_name]
+        distinct = list(dict.fromkeys(p for p, _ in named))
+        for parent, line in named:
+            if parent == type_name or parent in path:
+                raise fail(f"type {type_name} descends from itself", line)
+        pick = distinct[0]
+        if len(distinct) > 1:
+            above = {p: ancestors(p, (*path, type_name)) for p in distinct}
+            best = [p for p in distinct if all(q == p or q in above[p] for q in distinct)]
+            if not best:
+                raise fail(
+                    f"type {type_name} is declared under {' and '.join(distinct)}, which are not on one chain"
+                    " (sinergy's types form a tree: a type has one parent)",
+                    named[1][1],
+                )
+            pick = best[0]
+        if len(named) > 1:
+            where = f"{file}:{named[1][1]}: " if file else ""
+            lines = ", ".join(str(line) for _, line in named)
+            warnings.warn(
+                f"{where}type {type_name} is declared {len(named)} times (under {', '.join(p for p, _ in named)};"
+                f" lines {lines}): read as Fast Downward reads it, a subtype of every parent named, i.e. of {pick}",
+                SinergyWarning,
+                stacklevel=4,
+            )
+        chosen[type_name] = (pick, named[0][1])
+        return pick
+
+    for type_name in parents:
+        choose(type_name, ())
+    return chosen
+
+
 Declared = Sequence[tuple[str, str, int | None]]
 """Typed names as declared, in order: ``(name, type, line)`` (a type ``either:a:b`` for ``(either a b)``)."""
 
@@ -617,16 +682,7 @@ def build_domain(
         return InputError(message, file=file, line=line)
 
     # types: declared in any order; a parent never declared is a type under object
-    declared: dict[str, tuple[str, int | None]] = {}
-    for type_name, parent, line in types:
-        if type_name == ROOT_TYPE:
-            continue
-        if type_name in declared:
-            raise fail(f"type {type_name} is declared twice", line)
-        declared[type_name] = (parent, line)
-    for parent, line in list(declared.values()):
-        if parent != ROOT_TYPE and parent not in declared:
-            declared[parent] = (ROOT_TYPE, line)
+    declared = _one_parent_each(types, fail, file)
 
     def add(type_name: str, path: tuple[str, ...]) -> None:
         if type_name == ROOT_TYPE or type_name in domain.types:

@@ -1,0 +1,235 @@
+"""Derived predicates (PDDL 2.2 axioms) through the whole engine.
+
+The compiled task's ground rules (:mod:`sinergy.compile.axioms`) against the plain fixpoint
+(:func:`sinergy.model.axioms.close`) on random states; the fast simulator against the reference
+simulator on random programs (PDDL and Python rules); the checks (stratification, actions that
+write a derived predicate); the relaxation's rules; plans that print, re-simulate and pass VAL.
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from sinergy.check.reference import ReferenceSimulator
+from sinergy.check.val import find_validate, val_validate
+from sinergy.check.validate import ReferenceWorld, validate_plan
+from sinergy.compile import compile_task
+from sinergy.compile.axioms import relaxed_axiom_units
+from sinergy.errors import InputError
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.heuristics import RelaxedTask
+from sinergy.gp.programs import random_program
+from sinergy.gp.simulator import Simulator
+from sinergy.io.domains import load_domain
+from sinergy.io.instances import load_instance
+from sinergy.io.pddl import parse_domain_text, read_domain
+from sinergy.model.axioms import close, strata
+
+DATA = Path(__file__).parent / "data" / "axioms"
+
+CASES = [
+    ("blocks-domain.pddl", "blocks-4.pddl"),
+    ("blocks-domain.pddl", "blocks-6.pddl"),
+    ("power-domain.pddl", "power-1.pddl"),
+    ("blocks_derived.py", "blocks-4.pddl"),
+    ("blocks_derived.py", "blocks-6.pddl"),
+]
+
+_TASKS: dict[tuple[str, str], object] = {}
+
+
+def task_of(case):
+    if case not in _TASKS:
+        domain = load_domain(str(DATA / case[0]))
+        _TASKS[case] = compile_task(domain, load_instance(str(DATA / case[1]), domain))
+    return _TASKS[case]
+
+
+def derived_facts(task, state):
+    return {(p.name, args) for p, args in task.state_facts(state) if p.derived}
+
+
+def test_derived_predicates_are_read_with_their_strata():
+    domain = read_domain(DATA / "power-domain.pddl")
+    derived = {name for name, p in domain.predicates.items() if p.derived}
+    assert derived == {"fed", "dark", "safe", "all-fed"}
+    assert not any(p.static for p in domain.predicates.values() if p.derived)
+    layers = strata(domain)
+    order = [name for layer in layers for name in layer]
+    assert order.index("fed") < order.index("dark") < order.index("all-fed")  # negation: strictly lower
+    assert len(domain.axioms) == 5 and domain.axioms[0].source.endswith("power-domain.pddl:11")
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c[0]}-{c[1]}")
+def test_initial_state_is_closed_as_the_reference_closes_it(case):
+    task = task_of(case)
+    world = ReferenceWorld(task)
+    by_name = {(name, tuple(task.object_id[a] for a in args)) for name, *args in world.facts}
+    expected = {(n, a) for n, a in by_name if task.domain.predicates[n].derived}
+    assert derived_facts(task, task.init) == expected
+    assert expected  # the cases have derived facts in their initial states
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c[0].endswith(".pddl")], ids=lambda c: f"{c[0]}-{c[1]}")
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), density=st.floats(0.05, 0.6))
+def test_ground_rules_agree_with_the_plain_fixpoint_on_random_states(case, seed, density):
+    """Random basic facts (derived ones random too, to be overwritten); the ground evaluation,
+    run twice in a row on related states (its 'inputs unchanged' shortcut), against the plain one."""
+    task = task_of(case)
+    rng = random.Random(seed)
+    basic = [
+        fid
+        for lay in task.layouts
+        if not lay.predicate.static
+        for fid in range(lay.offset, lay.offset + lay.size)
+        if not lay.predicate.derived
+    ]
+    for _ in range(3):
+        world = task.world()
+        for fid in range(task.n_facts):
+            world.facts[fid] = rng.random() < density
+        task.axioms.close(world.facts)
+        plain = task.world()
+        plain.facts[:] = world.facts
+        close(task.domain, plain)
+        assert derived_facts(task, world.facts) == derived_facts(task, plain.facts)
+        fid = rng.choice(basic)  # one basic fact flipped, then closed again
+        world.facts[fid] ^= 1
+        plain.facts[fid] ^= 1
+        task.axioms.close(world.facts)
+        close(task.domain, plain)
+        assert derived_facts(task, world.facts) == derived_facts(task, plain.facts)
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c[0]}-{c[1]}")
+@pytest.mark.parametrize("binding", ["paper", "applicable"])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(seed=st.integers(0, 2**32 - 1), depth=st.integers(1, 8), full=st.booleans())
+def test_fast_and_reference_simulation_agree_on_random_programs(case, binding, seed, depth, full):
+    enc = make_encoding(task_of(case), None, binding=binding)
+    program = random_program(random.Random(seed), enc, depth, full=full)
+    evaluation, plan, world = ReferenceSimulator(enc).run(program)
+    fast = Simulator(enc)
+    assert fast.evaluate(program) == evaluation
+    assert fast.plan(program) == plan
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        (
+            "(define (domain x) (:predicates (p) (q) (r))\n (:derived (p) (r))\n (:derived (q) (p))\n"
+            " (:derived (p) (not (q)))\n (:action a :parameters () :effect (r)))",
+            "d.pddl:4: derived predicate p is not stratified: its rule reads q under a negation, and q depends on p",
+        ),
+        (
+            "(define (domain x) (:predicates (p) (q))\n (:derived (p) (q))\n (:action a :parameters ()\n"
+            " :effect (and (q) (not (p)))))",
+            "d.pddl:4: action a: changes the derived predicate p in (p)",
+        ),
+        (
+            "(define (domain x) (:predicates (p) (q))\n (:derived (r) (q))\n (:action a :parameters () :effect (q)))",
+            "d.pddl:2: derived predicate r is not declared in :predicates",
+        ),
+        (
+            "(define (domain x) (:predicates (p) (q ?a))\n (:derived (p) (q ?z))\n (:action a :parameters () :effect (p)))",
+            "d.pddl:2: derived predicate p: unbound variable ?z in (q ?z)",
+        ),
+        (
+            "(define (domain x) (:predicates (p ?a) (q ?a))\n (:derived (p) (q ?z))\n"
+            " (:action a :parameters (?a) :effect (q ?a)))",
+            "d.pddl:2: derived predicate p takes 1 argument(s), its rule has 0",
+        ),
+    ],
+)
+def test_rule_errors_are_one_clear_line(text, expected):
+    with pytest.raises(InputError) as raised:
+        parse_domain_text(text, file="d.pddl")
+    assert str(raised.value).startswith(expected)
+
+
+def test_an_unstratified_domain_exits_2_with_file_and_line(run_cli):
+    code, out, err = run_cli(
+        "validate", str(DATA / "unstratified-domain.pddl"), str(DATA / "power-1.pddl"), "/dev/null"
+    )
+    assert code == 2
+    assert err.strip().endswith(
+        "unstratified-domain.pddl:6: derived predicate p is not stratified: its rule reads q under a negation,"
+        " and q depends on p (a rule may negate only predicates that do not depend on its own)"
+    )
+    assert "Traceback" not in err
+
+
+def test_relaxed_rules_reach_derived_goals_and_are_not_counted_as_actions():
+    task = task_of(("blocks-domain.pddl", "blocks-4.pddl"))
+    units = relaxed_axiom_units(task)
+    assert units and all(len(adds) == 1 for _, adds in units)
+    relaxed = RelaxedTask(task)
+    goals = [f for _, _, fids in task.goal.groups for f in fids]
+    above = task.domain.predicates["above"]
+    assert any(p is above for p, _, _ in task.goal.groups)  # the goal is on a derived predicate
+    h = relaxed.h_add(task.init, goals, ff=True)
+    # (above c a) (above b c) (on d a): at least pick-up d, stack d a, and a move of c or b;
+    # an action count (the rules cost nothing and are not actions)
+    assert 3 <= h <= 8 and h == int(h)
+    assert any(u[0] == -1 for u in relaxed.units)  # the rules kept as units
+    assert relaxed.h_add(task.init, goals, ff=False) >= h
+
+
+def test_a_derived_goal_that_already_holds_has_heuristic_zero():
+    task = task_of(("blocks-domain.pddl", "blocks-4.pddl"))
+    relaxed = RelaxedTask(task)
+    above = task.domain.predicates["above"]
+    ids = task.object_id
+    holds = task.fact_id(above, (ids["a"], ids["c"]))  # a on b on c
+    assert task.init[holds] and relaxed.h_add(task.init, [holds], ff=True) == 0.0
+
+
+def test_python_rules_are_refused_by_the_relaxation_grounding_but_plan(run_cli, tmp_path):
+    task = task_of(("blocks_derived.py", "blocks-4.pddl"))
+    assert task.axioms is None and relaxed_axiom_units(task) == []
+    plan = tmp_path / "plan"
+    code, out, err = run_cli(
+        "solve",
+        str(DATA / "blocks_derived.py"),
+        str(DATA / "blocks-4.pddl"),
+        "--workers",
+        "1",
+        "--seed",
+        "1",
+        "--stop-at-first",
+        "--time-limit",
+        "60",
+        "--no-progress",
+        "--plan-file",
+        str(plan),
+    )
+    assert code == 0, err
+    steps = [line for line in plan.read_text().splitlines() if line.startswith("(")]
+    named = [(s[1:-1].split()[0], tuple(s[1:-1].split()[1:])) for s in steps]
+    assert validate_plan(task, named).valid
+
+
+@pytest.mark.parametrize("case", [c for c in CASES if c[0].endswith(".pddl")], ids=lambda c: f"{c[0]}-{c[1]}")
+def test_pddl_plans_with_derived_predicates_print_validate_and_pass_val(run_cli, tmp_path, case):
+    plan = tmp_path / "plan"
+    domain, problem = str(DATA / case[0]), str(DATA / case[1])
+    code, out, err = run_cli(
+        "solve", domain, problem, "--workers", "1", "--seed", "2", "--stop-at-first", "--time-limit", "60",
+        "--no-progress", "--plan-file", str(plan),
+    )  # fmt: skip
+    assert code == 0, err
+    text = plan.read_text()
+    steps = [line for line in text.splitlines() if line.startswith("(")]
+    assert steps
+    code, out, err = run_cli("validate", domain, problem, str(plan))
+    assert code == 0, out + err
+    if find_validate() is not None:
+        verdict = val_validate(domain, problem, text)
+        assert verdict.valid, verdict.report
