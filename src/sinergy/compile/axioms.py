@@ -14,8 +14,11 @@ Static conjuncts are tested while a quantifier's variables are bound, one at a t
 stratum by stratum (the strongly connected components of the dependency graph, lower first),
 the stratum's facts cleared, then counter-based forward chaining (a rule fires once its
 literals on other strata hold, and its positive literals inside the stratum have all been
-derived). A stratum none of whose inputs changed since the last evaluation keeps its previous
-facts (inputs compared as one big integer per stratum: a C-speed test). The plain meaning
+derived). Both are kept from one evaluation to the next: a stratum none of whose inputs
+changed since the last evaluation keeps its facts (inputs compared as one big integer per
+stratum: a C-speed test), and each rule's count of literals on other strata that fail is
+updated from the facts that changed only, so an evaluation touches the rules that can fire,
+not all of them. The plain meaning
 (:func:`sinergy.model.axioms.close`) is the reference it is tested against.
 
 :func:`relaxed_axiom_units` gives the same rules to the delete relaxation (h_add, h_FF): one
@@ -60,6 +63,8 @@ class _Grounder:
         self.task = task
         self.domain = task.domain
         self.size = 0
+        self._predicates: dict[str, tuple[bool, tuple[tuple[int, int], ...], Any]] = {}
+        self._order: dict[int, tuple[Formula, tuple[Formula, ...]]] = {}
 
     def objects(self, type_name: str) -> list[int]:
         out: dict[int, None] = {}
@@ -67,23 +72,47 @@ class _Grounder:
             out.update(dict.fromkeys(self.task.objects(t)))
         return list(out)
 
+    def _predicate(self, name: str) -> tuple[bool, tuple[tuple[int, int], ...], Any]:
+        """(static, the argument types' id ranges, fact id function) of a predicate, once."""
+        found = self._predicates.get(name)
+        if found is None:
+            p = self.domain.predicates[name]
+            lay = self.task.layout(p)
+            ranges = tuple(self.task.type_range[t] for t in p.params)
+            found = self._predicates[name] = (p.static, ranges, lay.fid)
+        return found
+
     def literal(self, a: Atom, env: dict[str, int], positive: bool) -> Node:
         task = self.task
-        args = tuple(env[x] if x.startswith("?") else task.object_id[x] for x in a.args)
+        args = tuple(env[x] if x[0] == "?" else task.object_id[x] for x in a.args)
         if a.predicate == EQUALITY:
             return _TRUE if (args[0] == args[1]) == positive else _FALSE
-        p = self.domain.predicates[a.predicate]
-        for o, t in zip(args, p.params):
-            lo, hi = task.type_range[t]
+        static, ranges, fid_of = self._predicate(a.predicate)
+        for o, (lo, hi) in zip(args, ranges):
             if not lo <= o < hi:  # outside the predicate's type: the atom is false
                 return _FALSE if positive else _TRUE
-        fid = task.fact_id(p, args)
-        if p.static:
+        fid = fid_of(*args)
+        if static:
             return _TRUE if (fid in task.static_facts) == positive else _FALSE
         self.size += 1
         if self.size > MAX_AXIOM_NODES:
             raise _TooMany
         return (fid, positive)
+
+    def _ordered(self, f: And | Or) -> tuple[Formula, ...]:
+        """``f``'s parts, static literals first, then compound ones, dynamic literals last: a
+        part decided false (true under ``or``) ends the grounding of the rest, and dynamic
+        literals are the ones that cost."""
+        found = self._order.get(id(f))
+        if found is None or found[0] is not f:
+
+            def rank(part: Formula) -> int:
+                if self._is_static(part):
+                    return 0
+                return 2 if isinstance(part, Atom | Not) and isinstance(getattr(part, "body", part), Atom) else 1
+
+            found = self._order[id(f)] = (f, tuple(sorted(f.parts, key=rank)))
+        return found[1]
 
     def ground(self, f: Formula, env: dict[str, int]) -> Node:
         match f:
@@ -91,10 +120,10 @@ class _Grounder:
                 return self.literal(f, env, True)
             case Not(Atom() as a):
                 return self.literal(a, env, False)
-            case And(parts):
-                return _and(self.ground(p, env) for p in parts)
-            case Or(parts):
-                return _or(self.ground(p, env) for p in parts)
+            case And():
+                return _and(self.ground(p, env) for p in self._ordered(f))
+            case Or():
+                return _or(self.ground(p, env) for p in self._ordered(f))
             case Exists():
                 used, unused = relevant_variables(f)
                 if not all(self.objects(t) for _, t in unused):
@@ -125,6 +154,19 @@ class _Grounder:
             levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(c)
         domains = [self.objects(t) for _, t in variables]
         want = _TRUE if conjunctive else _FALSE
+        producers = self._producers(parts, names, set(env)) if conjunctive else [None] * len(names)
+        members = [set(d) for d in domains]
+
+        def values(i: int, b: dict[str, int]) -> Sequence[int]:
+            alternatives = producers[i]
+            if alternatives is None:
+                return domains[i]
+            out: set[int] = set()
+            ids = self.task.object_id
+            for predicate, position, args in alternatives:
+                key = tuple(b[a] if a[0] == "?" else ids[a] for k, a in enumerate(args) if k != position)
+                out.update(self.task.static_index.get(predicate, position).get(key, ()))
+            return sorted(out & members[i])
 
         def extend(i: int, b: dict[str, int]) -> Iterator[dict[str, int]]:
             if any(self.ground(c, b) is not want for c in levels[i]):
@@ -132,10 +174,49 @@ class _Grounder:
             if i == len(names):
                 yield b
                 return
-            for o in domains[i]:
+            for o in values(i, b):
                 yield from extend(i + 1, {**b, names[i]: o})
 
         yield from extend(0, dict(env))
+
+    def _producers(
+        self, parts: Sequence[Formula], names: Sequence[str], bound: set[str]
+    ) -> list[list[tuple[str, int, tuple[str, ...]]] | None]:
+        """Per variable of an ``exists`` (in binding order), where its values can come from: a
+        static atom of the body's conjunction with the variable once and every other argument
+        bound before it, or a disjunction each of whose alternatives has one (the union of
+        theirs); the values are read from the task's index of static facts. None: every object
+        of its type."""
+        out: list[list[tuple[str, int, tuple[str, ...]]] | None] = []
+        for i, v in enumerate(names):
+            known = bound | set(names[:i])
+
+            def producer(f: Formula, v: str = v, known: set[str] = known) -> tuple[str, int, tuple[str, ...]] | None:
+                for c in _top(f, And):
+                    if (
+                        isinstance(c, Atom)
+                        and self._is_static(c)
+                        and c.predicate != EQUALITY
+                        and c.args.count(v) == 1
+                        and all(a == v or a[0] != "?" or a in known for a in c.args)
+                    ):
+                        return (c.predicate, c.args.index(v), c.args)
+                return None
+
+            found: list[tuple[str, int, tuple[str, ...]]] | None = None
+            for part in parts:
+                if isinstance(part, Or):
+                    alternatives = [producer(alt) for alt in part.parts]
+                    if all(a is not None for a in alternatives):
+                        found = [a for a in alternatives if a is not None]
+                        break
+                else:
+                    single = producer(part)
+                    if single is not None:
+                        found = [single]
+                        break
+            out.append(found)
+        return out
 
     def _plain(self, variables: Sequence[tuple[str, str]], env: dict[str, int]) -> Iterator[dict[str, int]]:
         names = [v for v, _ in variables]
@@ -194,27 +275,62 @@ class _Stratum:
         self.ranges: list[tuple[int, int]] = []  # the slots of its facts, to clear or restore
 
     def finish(self, n_facts: int) -> None:
-        """The evaluation tables: per rule the literals on other strata (positive, negative)
-        and the count of positive literals inside; per fact inside, the rules waiting on it."""
+        """The evaluation tables: per rule its head, its literals on other strata (watched:
+        ``miss[r]`` counts those that do not hold, kept up to date from the facts that change)
+        and the count of its positive literals inside; per fact inside, the rules waiting on it."""
         self.heads = [h for h, _ in self.rules]
-        self.outside_pos: list[tuple[int, ...]] = []
-        self.outside_neg: list[tuple[int, ...]] = []
+        self.literals: list[tuple[tuple[int, ...], tuple[int, ...]]] = []  # outside (positive, negative)
         self.inside: list[int] = []
         self.watchers: dict[int, list[int]] = {}
+        self.watch_pos: dict[int, list[int]] = {}
+        self.watch_neg: dict[int, list[int]] = {}
         inputs = bytearray(n_facts)
         for r, (_, lits) in enumerate(self.rules):
             pos = tuple(f for f, s in lits if s and f not in self.nodes)
             neg = tuple(f for f, s in lits if not s)
             assert not any(f in self.nodes for f in neg), "stratified: negation only on lower strata"
             inner = [f for f, s in lits if s and f in self.nodes]
-            self.outside_pos.append(pos)
-            self.outside_neg.append(neg)
+            self.literals.append((pos, neg))
             self.inside.append(len(inner))
             for f in inner:
                 self.watchers.setdefault(f, []).append(r)
-            for f in (*pos, *neg):
+            for f in pos:
+                self.watch_pos.setdefault(f, []).append(r)
+                inputs[f] = 1
+            for f in neg:
+                self.watch_neg.setdefault(f, []).append(r)
                 inputs[f] = 1
         self.input_mask = int.from_bytes(inputs, "little")
+        self.miss = [0] * len(self.rules)
+        self.ready: set[int] = set()  # the rules with miss 0
+
+    def sync(self, facts: bytearray, changed: bytes | None) -> None:
+        """``miss`` for ``facts``: from scratch (``changed`` None), or from the last state synced
+        given ``changed``, a byte per fact set where the two differ."""
+        miss, ready = self.miss, self.ready
+        if changed is None:
+            for r, (pos, neg) in enumerate(self.literals):
+                miss[r] = sum(1 for f in pos if not facts[f]) + sum(1 for f in neg if facts[f])
+            ready.clear()
+            ready.update(r for r, m in enumerate(miss) if not m)
+            return
+        watch_pos, watch_neg = self.watch_pos, self.watch_neg
+        f = changed.find(1)
+        while f >= 0:
+            step = -1 if facts[f] else 1  # a positive literal on f now holds (-1) or not (+1)
+            for r in watch_pos.get(f, ()):
+                miss[r] += step
+                if miss[r]:
+                    ready.discard(r)
+                else:
+                    ready.add(r)
+            for r in watch_neg.get(f, ()):
+                miss[r] -= step
+                if miss[r]:
+                    ready.discard(r)
+                else:
+                    ready.add(r)
+            f = changed.find(1, f + 1)
 
 
 class GroundAxioms:
@@ -300,14 +416,18 @@ class GroundAxioms:
         """Set the derived and auxiliary facts of ``facts`` (a state of the task) to what the
         rules derive from the others."""
         last = self._last
+        n = len(facts)
         for stratum in self.strata:
-            if last is not None:
-                now = int.from_bytes(facts, "little")
-                if not (now ^ self._last_int) & stratum.input_mask:
+            if last is None:
+                stratum.sync(facts, None)
+            else:
+                changed = (int.from_bytes(facts, "little") ^ self._last_int) & stratum.input_mask
+                if not changed:
                     for a, b in stratum.ranges:
                         facts[a:b] = last[a:b]
                     self.skipped += 1
                     continue
+                stratum.sync(facts, changed.to_bytes(n, "little"))
             self.evaluations += 1
             _fixpoint(stratum, facts)
         self._last = bytes(facts)
@@ -323,19 +443,13 @@ class GroundAxioms:
 
 
 def _fixpoint(stratum: _Stratum, facts: bytearray) -> None:
-    """One stratum's facts, from scratch: cleared, then forward chaining to the fixpoint."""
+    """One stratum's facts, from scratch: cleared, then forward chaining from the rules whose
+    literals on other strata hold (``stratum.ready``) to the fixpoint."""
     for a, b in stratum.ranges:
         facts[a:b] = bytes(b - a)
-    heads = stratum.heads
+    heads, miss = stratum.heads, stratum.miss
     left = stratum.inside[:]
-    queue = []
-    dead = len(heads) + 1 << 30
-    for r, (pos, neg) in enumerate(zip(stratum.outside_pos, stratum.outside_neg)):
-        if all(facts[f] for f in pos) and not any(facts[f] for f in neg):
-            if not left[r]:
-                queue.append(heads[r])
-        else:
-            left[r] = dead
+    queue = [heads[r] for r in stratum.ready if not left[r]]
     watchers = stratum.watchers
     while queue:
         f = queue.pop()
@@ -344,7 +458,7 @@ def _fixpoint(stratum: _Stratum, facts: bytearray) -> None:
         facts[f] = 1
         for r in watchers.get(f, ()):
             left[r] -= 1
-            if not left[r]:
+            if not left[r] and not miss[r]:
                 queue.append(heads[r])
 
 
