@@ -114,7 +114,8 @@ def report(rows: list[dict[str, str]], out: Path, took: float, load: tuple[float
             f" | {r['length'] or '-'} | {r['valid'] or '-'} | {f.get('status', '-')} | {fmt_s(_num(f.get('wall', '')))}"
             f" | {f.get('length') or '-'} |"
         )
-    lines += ["", "| domain | sinergy solved | VAL-valid | FD solved | median wall sinergy / FD |", "|---|---|---|---|---|"]
+    lines += ["", "| domain | sinergy solved | VAL-valid | FD solved | median wall sinergy / FD |"]
+    lines += ["|---|---|---|---|---|"]
     for name in dict.fromkeys(r["domain"] for r in sin):
         mine = [r for r in sin if r["domain"] == name]
         theirs = [f for (d, _), f in fd.items() if d == name]
@@ -128,7 +129,8 @@ def report(rows: list[dict[str, str]], out: Path, took: float, load: tuple[float
         ratio = f"{statistics.median(walls):.2f}" if walls else "-"
         lines.append(
             f"| {name} | {sum(r['status'] == 'solved' for r in mine)}/{len(mine)}"
-            f" | {sum(r['valid'] == 'True' for r in mine)} | {sum(f['status'] == 'solved' for f in theirs)}/{len(theirs)}"
+            f" | {sum(r['valid'] == 'True' for r in mine)}"
+            f" | {sum(f['status'] == 'solved' for f in theirs)}/{len(theirs)}"
             f" | {ratio} |"
         )
     (out / "axioms.md").write_text("\n".join(lines) + "\n")

@@ -225,7 +225,8 @@ def report(rows: list[dict[str, Any]], out: Path, took: float, load: tuple[float
         f"{len(by_folder)} folders; domain files read {domains_read} of {domains}; files in all: "
         + ", ".join(f"{k} {v}" for k, v in counts.items()),
         "",
-        "| folder | domain files read | problems read | refused, slow or crashed (and FD's translator on them) | warnings |",
+        "| folder | domain files read | problems read | refused, slow or crashed (and FD's translator on them)"
+        " | warnings |",
         "|---|---|---|---|---|",
     ]
     for folder, group in by_folder.items():
@@ -238,7 +239,8 @@ def report(rows: list[dict[str, Any]], out: Path, took: float, load: tuple[float
         notes = sorted({r["message"] for r in group if r["status"] == "read" and r["message"]})
         lines.append(
             f"| {folder} | {sum(r['status'] == 'read' for r in doms)}/{len(doms)}"
-            f" | {sum(r['status'] == 'read' for r in probs)}/{len(probs)} | {said or '-'} | {'; '.join(notes)[:300] or '-'} |"
+            f" | {sum(r['status'] == 'read' for r in probs)}/{len(probs)} | {said or '-'}"
+            f" | {'; '.join(notes)[:300] or '-'} |"
         )
     (out / "sweep.md").write_text("\n".join(lines) + "\n")
 
@@ -265,7 +267,8 @@ def main() -> int:
             f.flush()
             rows += got
             bad = [r for r in got if r["status"] not in ("read", "skipped")]
-            print(f"{name}: {len(got) - len(bad)} read" + (f", {len(bad)} not: {bad[0]['message'][:80]}" if bad else ""))
+            first = f", {len(bad)} not: {bad[0]['message'][:80]}" if bad else ""
+            print(f"{name}: {len(got) - len(bad)} read{first}")
             sys.stdout.flush()
     report(rows, args.out, time.time() - start, (load0, load_average()))
     crashed = [r for r in rows if r["status"] == "crashed"]

@@ -138,7 +138,8 @@ def test_fast_and_reference_simulation_agree_on_random_programs(case, binding, s
             "d.pddl:2: derived predicate r is not declared in :predicates",
         ),
         (
-            "(define (domain x) (:predicates (p) (q ?a))\n (:derived (p) (q ?z))\n (:action a :parameters () :effect (p)))",
+            "(define (domain x) (:predicates (p) (q ?a))\n (:derived (p) (q ?z))\n"
+            " (:action a :parameters () :effect (p)))",
             "d.pddl:2: derived predicate p: unbound variable ?z in (q ?z)",
         ),
         (

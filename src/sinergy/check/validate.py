@@ -15,8 +15,8 @@ from dataclasses import dataclass
 
 from ..compile.task import Task
 from ..errors import DomainError
-from ..model.formulas import And, Atom, ForAll, Formula, Not, Truth, Variables
 from ..model.axioms import close
+from ..model.formulas import And, Atom, ForAll, Formula, Not, Truth, Variables
 from ..model.language import Domain, Object, Predicate, World
 from ..model.problem import Problem
 

@@ -403,7 +403,7 @@ class GroundAxioms:
 
     def _literal(self, stratum: _Stratum, node: Node) -> tuple[int, bool]:
         if isinstance(node[0], int):
-            return node  # type: ignore[no-any-return]
+            return (node[0], node[1])
         found = self._aux.get(node)
         if found is None:
             found = self._aux[node] = self.first_aux + self.n_aux
@@ -435,7 +435,7 @@ class GroundAxioms:
 
     def relaxed_units(self) -> list[tuple[tuple[int, ...], tuple[int, ...]]]:
         """The rules as relaxed units: (positive literals, (head,))."""
-        out = []
+        out: list[tuple[tuple[int, ...], tuple[int, ...]]] = []
         for stratum in self.strata:
             for head, lits in stratum.rules:
                 out.append((tuple(sorted({f for f, s in lits if s})), (head,)))

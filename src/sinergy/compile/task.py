@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..errors import InputError
+from ..model.axioms import close, strata
 from ..model.formulas import (
     And,
     Atom,
@@ -38,7 +39,6 @@ from ..model.formulas import (
 from ..model.language import ROOT_TYPE, Domain, Object, Operator, Predicate, Process
 from ..model.problem import Problem, check_problem
 from ..model.schema import Cost, Effect, EffectForAll, When
-from ..model.axioms import close, strata
 from .axioms import ground_axioms
 from .interpret import Interpreted
 from .types import refine_types

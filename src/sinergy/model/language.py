@@ -572,7 +572,8 @@ class Domain:
 
             @domain.derived("above", Block, Block)
             def above(w: World, x: Block, y: Block) -> bool:
-                return w.is_fact(on, x, y) or any(w.is_fact(on, x, z) and w.is_fact(above, z, y) for z in w.objects(Block))
+                blocks = w.objects(Block)
+                return w.is_fact(on, x, y) or any(w.is_fact(on, x, z) and w.is_fact(above, z, y) for z in blocks)
 
         With ``rule=``, the predicate is declared at once and returned."""
         p = self.predicate(name, *params, weight=weight)

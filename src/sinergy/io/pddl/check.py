@@ -12,8 +12,8 @@ from collections.abc import Sequence
 from typing import Any
 
 from ...errors import InputError
-from ...model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Rewrite, ScopeWalk, Variables
 from ...model.axioms import Axiom, strata
+from ...model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, Rewrite, ScopeWalk, Variables
 from ...model.language import Domain
 from ...model.schema import EQUALITY, Cost, Effect, EffectForAll, Literal, Schema, When, members
 

@@ -673,9 +673,10 @@ def build_domain(
     line)`` in any order (a parent never declared is a type under ``object``), ``constants``,
     ``predicates`` as ``(name, parameters, line)``, ``functions`` alike (``total-cost`` is
     implied), ``actions`` as :class:`Schema` s, ``axioms`` the rules of derived predicates
-    (:class:`~sinergy.model.axioms.Axiom`, each predicate declared in ``predicates``). The PDDL reader builds its domains here, and so
-    does every other front end that has a domain's parts (:mod:`sinergy.io.from_up`): checks,
-    static predicates, compiled bodies and the connectives are the same whoever read them."""
+    (:class:`~sinergy.model.axioms.Axiom`, each predicate declared in ``predicates``). The PDDL
+    reader builds its domains here, and so does every other front end that has a domain's parts
+    (:mod:`sinergy.io.from_up`): checks, static predicates, compiled bodies and the connectives
+    are the same whoever read them."""
     domain = Domain(name, source=file)
 
     def fail(message: str, line: int | None) -> InputError:
@@ -716,9 +717,7 @@ def build_domain(
         if pred in domain.predicates:
             raise fail(f"predicate {pred} is declared twice", line)
         params = tuple(known_type(t, line, f"predicate {pred}") for _, t, _ in variables)
-        p = domain.predicate(pred, *params, static=pred not in changed and pred not in derived)
-        if pred in derived:
-            domain.predicates[pred] = dataclasses.replace(p, derived=True)
+        domain.predicate(pred, *params, static=pred not in changed and pred not in derived)
     _add_axioms(domain, axioms, known_type, file)
     for fname, variables, line in functions:
         if fname == "total-cost":
@@ -763,12 +762,15 @@ def _add_axioms(domain: Domain, axioms: Sequence[Axiom], known_type: Any, file: 
     """The rules of the derived predicates, checked (names, types, stratification), with
     their sources; a derived predicate must be declared in ``:predicates``."""
     for axiom in axioms:
-        if axiom.predicate not in domain.predicates:
+        p = domain.predicates.get(axiom.predicate)
+        if p is None:
             raise InputError(
                 f"derived predicate {axiom.predicate} is not declared in :predicates", file=file, line=axiom.line
             )
+        domain.predicates[axiom.predicate] = dataclasses.replace(p, derived=True)
         for _, t in axiom.variables:
             known_type(t, axiom.line, f"derived predicate {axiom.predicate}")
+        assert axiom.body is not None
         check_depth([axiom.body], f"derived predicate {axiom.predicate}", file, axiom.line)
         source = f"{file}:{axiom.line}" if file else None
         domain.axioms.append(dataclasses.replace(axiom, source=source))
