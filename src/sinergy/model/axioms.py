@@ -203,15 +203,62 @@ class _Holds(Truth[dict[str, int]]):
             free = free_variables(part)
             levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(part)
         domains = [self.objects(t) for _, t in used]
+        sources = [self._source(parts, v, {*env, *names[:i]}) if some else None for i, v in enumerate(names)]
 
         def found(i: int, b: dict[str, int]) -> bool:  # a binding that decides the quantifier
             if not all(self.visit(part, b) == some for part in levels[i]):
                 return False
             if i == len(names):
                 return True
-            return any(found(i + 1, {**b, names[i]: o}) for o in domains[i])
+            return any(found(i + 1, {**b, names[i]: o}) for o in self._values(sources[i], domains[i], b))
 
         return found(0, env) == some
+
+    def _source(self, parts: Sequence[Formula], v: str, known: set[str]) -> list[tuple[Any, bool, Atom]] | None:
+        """Where an ``exists`` variable's values can come from: an atom (a join: two arguments or
+        more) of the body's conjunction on a predicate that is not derived, with ``v`` first or
+        last and every other argument bound, read by ``world.subjects`` / ``world.values`` (or a
+        disjunction each of whose alternatives has one: the union); None: every object of its
+        type."""
+
+        def atom_source(f: Formula) -> tuple[Any, bool, Atom] | None:
+            for c in f.parts if isinstance(f, And) else (f,):
+                if not isinstance(c, Atom) or c.predicate == "=" or len(c.args) < 2 or c.args.count(v) != 1:
+                    continue
+                p = self.domain.predicates[c.predicate]
+                if p.derived or not all(a == v or not a.startswith("?") or a in known for a in c.args):
+                    continue
+                if c.args[0] == v or c.args[-1] == v:
+                    return (p, c.args[0] == v, c)
+            return None
+
+        for part in parts:
+            if isinstance(part, Or):
+                alternatives = [atom_source(alt) for alt in part.parts]
+                if alternatives and all(a is not None for a in alternatives):
+                    return [a for a in alternatives if a is not None]
+            else:
+                single = atom_source(part)
+                if single is not None:
+                    return [single]
+        return None
+
+    def _values(
+        self, source: list[tuple[Any, bool, Atom]] | None, domain: Sequence[int], b: dict[str, int]
+    ) -> Sequence[int]:
+        """The objects of ``domain`` a source allows under ``b`` (all of them without one)."""
+        if source is None:
+            return domain
+        world = self.world
+        out: set[int] = set()
+        for p, first, a in source:
+            others = a.args[1:] if first else a.args[:-1]
+            rest = [b[x] if x.startswith("?") else world.object_named(x) for x in others]
+            if not all(o in self.objects(t) for o, t in zip(rest, p.params[1:] if first else p.params[:-1])):
+                continue
+            out.update(world.subjects(p, *rest) if first else world.values(p, *rest))
+        members = set(domain)
+        return [o for o in sorted(out) if o in members]
 
     def atom(self, f: Atom, env: dict[str, int]) -> bool:
         world = self.world
