@@ -29,6 +29,7 @@ from sinergy.io.domains import load_domain
 from sinergy.io.instances import load_instance
 from sinergy.io.pddl import parse_domain_text, read_domain
 from sinergy.model.axioms import close, strata
+from sinergy.model.formulas import Atom
 
 DATA = Path(__file__).parent / "data" / "axioms"
 
@@ -234,3 +235,30 @@ def test_pddl_plans_with_derived_predicates_print_validate_and_pass_val(run_cli,
     if find_validate() is not None:
         verdict = val_validate(domain, problem, text)
         assert verdict.valid, verdict.report
+
+
+def test_a_python_operator_that_writes_a_derived_fact_fails_validation():
+    from sinergy import Domain, Object
+    from sinergy.model.problem import Problem
+
+    domain = Domain("cheat")
+
+    @domain.concept
+    class Thing(Object): ...
+
+    done = domain.predicate("done", Thing)
+
+    @domain.derived("all-done")
+    def all_done(w) -> bool:
+        return all(w.is_fact(done, t) for t in w.objects(Thing))
+
+    @domain.operator
+    def finish(w, t: Thing) -> bool:
+        w.add_fact(done, t)
+        w.add_fact(all_done)  # not allowed: all-done is derived
+        return True
+
+    problem = Problem(name="p", domain_name="cheat", objects=(("a", "thing"),), init=(), goal=Atom("all-done", ()))
+    task = compile_task(domain, problem)
+    check = validate_plan(task, [("finish", ("a",))])
+    assert not check.valid and "all-done is derived" in check.reason

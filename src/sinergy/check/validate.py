@@ -29,11 +29,12 @@ class ReferenceWorld(World):
     """Facts as a set of tuples of names; type-checked; no caching (``value``/``subjects``
     read plain look-up tables of the same facts by name, kept with every add and delete)."""
 
-    __slots__ = ("task", "facts", "static", "_last", "_first", "cost")
+    __slots__ = ("task", "facts", "static", "_last", "_first", "cost", "deriving")
 
     def __init__(self, task: Task) -> None:
         self.task = task
         self.cost = 0.0
+        self.deriving = False  # True while derived facts are set (sinergy.model.axioms.close)
         self.facts: set[FactTuple] = set()
         self.static: set[FactTuple] = set()
         # plain lookups by name for value()/subjects(): (predicate, all args but the last) ->
@@ -86,6 +87,8 @@ class ReferenceWorld(World):
     def add_fact(self, predicate: Predicate, *args: int) -> None:
         if predicate.static:
             raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
+        if predicate.derived and not self.deriving:
+            raise DomainError(f"predicate {predicate.name} is derived (set by its rules) and cannot be changed")
         fact = self._fact(predicate, args)
         if fact not in self.facts:
             self.facts.add(fact)
@@ -94,6 +97,8 @@ class ReferenceWorld(World):
     def delete_fact(self, predicate: Predicate, *args: int) -> None:
         if predicate.static:
             raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
+        if predicate.derived and not self.deriving:
+            raise DomainError(f"predicate {predicate.name} is derived (set by its rules) and cannot be changed")
         fact = self._fact(predicate, args)
         if fact in self.facts:
             self.facts.remove(fact)

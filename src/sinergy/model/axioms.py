@@ -299,9 +299,22 @@ def close(domain: Domain, world: World, layers: Sequence[Sequence[str]] | None =
     once, and decided again only when an atom of its stratum it read false has since been
     derived (nothing else changes during a stratum), into a plain set written to the world at
     the end. Python rules read the world, so they are applied to every binding, pass after
-    pass, each derived fact written as soon as found, until a pass derives nothing."""
+    pass, each derived fact written as soon as found, until a pass derives nothing. A world
+    with a ``deriving`` flag (the reference world) has it set meanwhile: it refuses writes of
+    derived facts otherwise, i.e. by operators."""
     if not domain.axioms:
         return
+    guarded = hasattr(world, "deriving")  # a world that refuses operators' writes of derived facts
+    if guarded:
+        setattr(world, "deriving", True)  # noqa: B010
+    try:
+        _close(domain, world, layers)
+    finally:
+        if guarded:
+            setattr(world, "deriving", False)  # noqa: B010
+
+
+def _close(domain: Domain, world: World, layers: Sequence[Sequence[str]] | None) -> None:
     by_predicate: dict[str, list[Axiom]] = {}
     for axiom in domain.axioms:
         by_predicate.setdefault(axiom.predicate, []).append(axiom)
