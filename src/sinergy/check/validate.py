@@ -17,6 +17,7 @@ from fractions import Fraction
 
 from ..compile.task import Task
 from ..errors import DomainError
+from ..model.axioms import close
 from ..model.formulas import And, Atom, ForAll, Formula, Not, Truth, Variables
 from ..model.language import Domain, Object, Predicate, World
 from ..model.problem import Problem
@@ -30,12 +31,13 @@ class ReferenceWorld(World):
     """Facts as a set of tuples of names; type-checked; no caching (``value``/``subjects``
     read plain look-up tables of the same facts by name, kept with every add and delete)."""
 
-    __slots__ = ("task", "facts", "static", "_last", "_first", "cost", "_exact")
+    __slots__ = ("task", "facts", "static", "_last", "_first", "cost", "_exact", "deriving")
 
     def __init__(self, task: Task) -> None:
         self.task = task
         self.cost = 0.0
         self._exact = Fraction(0)  # the same sum without rounding: ``cost`` may overflow to inf
+        self.deriving = False  # True while derived facts are set (sinergy.model.axioms.close)
         self.facts: set[FactTuple] = set()
         self.static: set[FactTuple] = set()
         # plain lookups by name for value()/subjects(): (predicate, all args but the last) ->
@@ -48,6 +50,8 @@ class ReferenceWorld(World):
             if fact not in target:
                 target.add(fact)
                 self._index(fact)
+        if task.domain.axioms:  # derived facts: the plain naive fixpoint of their rules
+            close(task.domain, self)
 
     @staticmethod
     def _keys(fact: FactTuple) -> tuple[FactTuple, FactTuple]:
@@ -86,6 +90,8 @@ class ReferenceWorld(World):
     def add_fact(self, predicate: Predicate, *args: int) -> None:
         if predicate.static:
             raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
+        if predicate.derived and not self.deriving:
+            raise DomainError(f"predicate {predicate.name} is derived (set by its rules) and cannot be changed")
         fact = self._fact(predicate, args)
         if fact not in self.facts:
             self.facts.add(fact)
@@ -94,6 +100,8 @@ class ReferenceWorld(World):
     def delete_fact(self, predicate: Predicate, *args: int) -> None:
         if predicate.static:
             raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
+        if predicate.derived and not self.deriving:
+            raise DomainError(f"predicate {predicate.name} is derived (set by its rules) and cannot be changed")
         fact = self._fact(predicate, args)
         if fact in self.facts:
             self.facts.remove(fact)

@@ -38,6 +38,7 @@ from array import array
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
+from ..compile.axioms import relaxed_axiom_units
 from ..compile.interpret import Interpreted
 from ..compile.task import GoalSet, Task
 from ..errors import InputError, SinergyWarning
@@ -162,6 +163,7 @@ class RelaxedTask:
                         " is Python code)"
                     )
                 self._ground(body.schema)
+            self._derived(task)
         except _TooLarge:
             raise InputError(
                 f"--fitness hadd/hff: the relaxed task of {task.problem.name} passes {max_units:,} units"
@@ -172,6 +174,19 @@ class RelaxedTask:
         self._index()
 
     # -- grounding ------------------------------------------------------------------------
+    def _derived(self, task: Task) -> None:
+        """The derived predicates' ground rules (:func:`sinergy.compile.axioms.relaxed_axiom_units`,
+        negative literals dropped as FD's ``approximate_negative``), each a unit of one action of
+        its own, ``(derived predicates)``, that every rule shares: a relaxed plan counts it once
+        however many rules it uses, and h_add counts each rule it uses as one step (an
+        over-estimate where FD counts rules as free)."""
+        units = relaxed_axiom_units(task)
+        if units:
+            index = len(self.actions)
+            self.actions.append("(derived predicates)")
+            for pre, adds in units:
+                self._unit(index, pre, adds)
+
     def _domain_of(self, type_name: str) -> list[int]:
         out: dict[int, None] = {}
         for t in members(self.domain, type_name):

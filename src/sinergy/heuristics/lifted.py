@@ -401,6 +401,8 @@ class LiftedRelaxation:
     nothing is ground)."""
 
     def __init__(self, task: Task) -> None:
+        if task.domain.axioms:  # its rules would not derive them: every derived goal a false dead end
+            raise InputError(f"the lifted relaxation has no rules for {task.domain.name}'s derived predicates")
         self.task = task
         self.actions: list[str] = []
         compiler = _Compiler(task)

@@ -15,6 +15,7 @@ recursively.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 import re
@@ -31,6 +32,7 @@ from pddl.parser import GRAMMAR_FILE
 from ...compile.codegen import compile_schema
 from ...compile.interpret import Interpreted
 from ...errors import InputError, SinergyWarning
+from ...model.axioms import Axiom
 from ...model.formulas import And, Atom, Exists, Fact, ForAll, Formula, Not, Or
 from ...model.language import ROOT_TYPE, Domain
 from ...model.problem import Problem
@@ -46,7 +48,7 @@ from ...model.schema import (
     has_cost,
     members,
 )
-from .check import check_schema, predicates_as_types
+from .check import check_axioms, check_schema, predicates_as_types
 
 __all__ = [
     "read_problem",
@@ -347,10 +349,9 @@ class _ProblemTransformer(Transformer[Any, Any]):
     def functions(self, children: list[Any]) -> tuple[str, Any]:
         return "functions", children[2]
 
-    def derived_predicates(self, children: list[Any]) -> Any:
-        raise InputError(
-            "unsupported requirement :derived-predicates (a :derived rule is defined here)", line=children[0].line
-        )
+    def derived_predicates(self, children: list[Any]) -> Axiom:
+        name, variables, line = children[2]
+        return Axiom(name, tuple(("?" + n, t) for n, t, _ in variables), children[3], line=line)
 
     def action_parameters(self, children: list[Any]) -> list[Any]:
         return children[1]
@@ -447,9 +448,12 @@ class _ProblemTransformer(Transformer[Any, Any]):
 
     def domain(self, children: list[Any]) -> dict[str, Any]:
         parts: dict[str, Any] = {"actions": []}
+        parts["axioms"] = []
         for c in children:
             if isinstance(c, Schema):
                 parts["actions"].append(c)
+            elif isinstance(c, Axiom):
+                parts["axioms"].append(c)
             elif isinstance(c, tuple):
                 parts[c[0]] = c[1]
         return parts
@@ -531,12 +535,13 @@ SUPPORTED_REQUIREMENTS = frozenset(
         ":conditional-effects",
         ":adl",
         ":action-costs",
+        ":derived-predicates",
     }
 )
 """PDDL requirements sinergy plans with; any other is refused before parsing."""
 
 _REQUIREMENTS = re.compile(r"\(\s*:requirements((?:\s+:[a-z0-9_\-]+)*)\s*\)")
-_SECTIONS = {":durative-action": ":durative-actions", ":derived": ":derived-predicates"}
+_SECTIONS = {":durative-action": ":durative-actions"}
 
 
 def _check_requirements(text: str, file: str | None) -> None:
@@ -579,8 +584,74 @@ def _build_domain(parts: dict[str, Any], file: str | None) -> Domain:
         predicates=parts.get("predicates") or [],
         functions=parts.get("functions") or [],
         actions=parts["actions"],
+        axioms=parts.get("axioms") or [],
         file=file,
     )
+
+
+def _one_parent_each(types: Declared, fail: Any, file: str | None) -> dict[str, tuple[str, int | None]]:
+    """Each declared type's parent and line (a parent never declared: a type under object).
+
+    A type declared more than once (storage's ``area``, under ``object`` and again under
+    ``surface``) is read as Fast Downward's translator reads it: a subtype of every parent named
+    (its ``set_supertypes`` takes the transitive closure of all the declarations). When one of
+    them descends from all the others, that is one type under the most specific parent, and a
+    :class:`SinergyWarning` says so once, with the line; parents that are not on one chain
+    would need a type with two parents, and are refused."""
+    parents: dict[str, list[tuple[str, int | None]]] = {}
+    for type_name, parent, line in types:
+        if type_name != ROOT_TYPE:
+            parents.setdefault(type_name, []).append((parent, line))
+    for named in list(parents.values()):
+        for parent, line in named:
+            if parent != ROOT_TYPE and parent not in parents:
+                parents[parent] = [(ROOT_TYPE, line)]
+    chosen: dict[str, tuple[str, int | None]] = {}
+
+    def ancestors(type_name: str, path: tuple[str, ...]) -> set[str]:
+        out: set[str] = set()
+        start = type_name
+        while type_name != ROOT_TYPE:
+            type_name = choose(type_name, path)
+            if type_name in out or type_name == start:
+                raise fail(f"type {type_name} descends from itself", chosen[type_name][1])
+            out.add(type_name)
+        return out
+
+    def choose(type_name: str, path: tuple[str, ...]) -> str:
+        if type_name in chosen:
+            return chosen[type_name][0]
+        named = parents[type_name]
+        distinct = list(dict.fromkeys(p for p, _ in named))
+        for parent, line in named:
+            if parent == type_name or parent in path:
+                raise fail(f"type {type_name} descends from itself", line)
+        pick = distinct[0]
+        if len(distinct) > 1:
+            above = {p: ancestors(p, (*path, type_name)) for p in distinct}
+            best = [p for p in distinct if all(q == p or q in above[p] for q in distinct)]
+            if not best:
+                raise fail(
+                    f"type {type_name} is declared under {' and '.join(distinct)}, which are not on one chain"
+                    " (sinergy's types form a tree: a type has one parent)",
+                    named[1][1],
+                )
+            pick = best[0]
+        if len(named) > 1:
+            where = f"{file}:{named[1][1]}: " if file else ""
+            lines = ", ".join(str(line) for _, line in named)
+            warnings.warn(
+                f"{where}type {type_name} is declared {len(named)} times (under {', '.join(p for p, _ in named)};"
+                f" lines {lines}): read as Fast Downward reads it, a subtype of every parent named, i.e. of {pick}",
+                SinergyWarning,
+                stacklevel=4,
+            )
+        chosen[type_name] = (pick, named[0][1])
+        return pick
+
+    for type_name in parents:
+        choose(type_name, ())
+    return chosen
 
 
 Declared = Sequence[tuple[str, str, int | None]]
@@ -595,30 +666,24 @@ def build_domain(
     predicates: Sequence[tuple[str, Declared, int | None]],
     actions: Sequence[Schema],
     functions: Sequence[tuple[str, Declared, int | None]] = (),
+    axioms: Sequence[Axiom] = (),
     file: str | None = None,
 ) -> Domain:
     """The :class:`Domain` of a PDDL domain's parts, checked: ``types`` as ``(type, parent,
     line)`` in any order (a parent never declared is a type under ``object``), ``constants``,
     ``predicates`` as ``(name, parameters, line)``, ``functions`` alike (``total-cost`` is
-    implied), ``actions`` as :class:`Schema` s. The PDDL reader builds its domains here, and so
-    does every other front end that has a domain's parts (:mod:`sinergy.io.from_up`): checks,
-    static predicates, compiled bodies and the connectives are the same whoever read them."""
+    implied), ``actions`` as :class:`Schema` s, ``axioms`` the rules of derived predicates
+    (:class:`~sinergy.model.axioms.Axiom`, each predicate declared in ``predicates``). The PDDL
+    reader builds its domains here, and so does every other front end that has a domain's parts
+    (:mod:`sinergy.io.from_up`): checks, static predicates, compiled bodies and the connectives
+    are the same whoever read them."""
     domain = Domain(name, source=file)
 
     def fail(message: str, line: int | None) -> InputError:
         return InputError(message, file=file, line=line)
 
     # types: declared in any order; a parent never declared is a type under object
-    declared: dict[str, tuple[str, int | None]] = {}
-    for type_name, parent, line in types:
-        if type_name == ROOT_TYPE:
-            continue
-        if type_name in declared:
-            raise fail(f"type {type_name} is declared twice", line)
-        declared[type_name] = (parent, line)
-    for parent, line in list(declared.values()):
-        if parent != ROOT_TYPE and parent not in declared:
-            declared[parent] = (ROOT_TYPE, line)
+    declared = _one_parent_each(types, fail, file)
 
     def add(type_name: str, path: tuple[str, ...]) -> None:
         if type_name == ROOT_TYPE or type_name in domain.types:
@@ -647,11 +712,13 @@ def build_domain(
     changed: set[str] = set()
     for schema in schemas:
         changed |= changed_predicates(schema.effects)
+    derived = {a.predicate for a in axioms}
     for pred, variables, line in predicates:
         if pred in domain.predicates:
             raise fail(f"predicate {pred} is declared twice", line)
         params = tuple(known_type(t, line, f"predicate {pred}") for _, t, _ in variables)
-        domain.predicate(pred, *params, static=pred not in changed)
+        domain.predicate(pred, *params, static=pred not in changed and pred not in derived)
+    _add_axioms(domain, axioms, known_type, file)
     for fname, variables, line in functions:
         if fname == "total-cost":
             continue
@@ -689,6 +756,25 @@ def build_domain(
         # connective a program could contain only one of them (movie: rewind, then reset)
         domain.connectives = ("prog2",)
     return domain
+
+
+def _add_axioms(domain: Domain, axioms: Sequence[Axiom], known_type: Any, file: str | None) -> None:
+    """The rules of the derived predicates, checked (names, types, stratification), with
+    their sources; a derived predicate must be declared in ``:predicates``."""
+    for axiom in axioms:
+        p = domain.predicates.get(axiom.predicate)
+        if p is None:
+            raise InputError(
+                f"derived predicate {axiom.predicate} is not declared in :predicates", file=file, line=axiom.line
+            )
+        domain.predicates[axiom.predicate] = dataclasses.replace(p, derived=True)
+        for _, t in axiom.variables:
+            known_type(t, axiom.line, f"derived predicate {axiom.predicate}")
+        assert axiom.body is not None
+        check_depth([axiom.body], f"derived predicate {axiom.predicate}", file, axiom.line)
+        source = f"{file}:{axiom.line}" if file else None
+        domain.axioms.append(dataclasses.replace(axiom, source=source))
+    check_axioms(domain, domain.axioms, file)
 
 
 def read_domain(path: Path | str) -> Domain:
