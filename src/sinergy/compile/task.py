@@ -255,16 +255,19 @@ class Task:
         for name, type_name in (*self.domain.constants.items(), *self.problem.objects):
             own[type_name].append(name)
 
-        def visit(type_name: str) -> None:
-            lo = len(self.names)
+        # depth first, a type's own objects before its subtypes' (each type's objects contiguous),
+        # with a stack of its own: a chain of 990 types would pass Python's recursion limit
+        todo: list[tuple[str, int]] = [(ROOT_TYPE, -1)]  # (type, lo): lo -1 on the way in
+        while todo:
+            type_name, lo = todo.pop()
+            if lo >= 0:  # on the way out: its subtypes are numbered
+                self.type_range[type_name] = (lo, len(self.names))
+                continue
+            todo.append((type_name, len(self.names)))
             for name in own[type_name]:
                 self.names.append(name)
                 self.object_type.append(type_name)
-            for child in children[type_name]:
-                visit(child)
-            self.type_range[type_name] = (lo, len(self.names))
-
-        visit(ROOT_TYPE)
+            todo.extend((child, -1) for child in reversed(children[type_name]))
 
     def objects(self, concept: type[Object] | str) -> range:
         """The ids of a concept's instances."""

@@ -106,6 +106,26 @@ class Result:
         }
 
 
+def program_packer(codes: int) -> Callable[[Program], bytes]:
+    """How programs of codes ``0 … codes-1`` are packed into a cache key: 2, 4 or 8 bytes a code,
+    the smallest that holds them. ``codes`` counts the terminals, the lcm of the instance counts
+    (:mod:`sinergy.gp.encoding`), which six types of 71…97 objects already take past 2^32 and more
+    prime-sized types past 2^64: then each code is written in as many bytes as it needs, after
+    its length (a code of ``k`` bytes is at most 2^(8k)), which is as unique."""
+    for typecode in "HIQ":
+        if codes <= 1 << 8 * array(typecode).itemsize:
+            return lambda program, t=typecode: array(t, program).tobytes()  # type: ignore[misc]
+
+    def varied(program: Program) -> bytes:
+        out = bytearray()
+        for c in program:
+            k = (c.bit_length() + 7) // 8
+            out += k.to_bytes(2, "little") + c.to_bytes(k, "little")
+        return bytes(out)
+
+    return varied
+
+
 class Run:
     """One GP run on an encoding. ``run()`` evolves until the budget ends."""
 
@@ -129,10 +149,10 @@ class Run:
         self.first_solution_generation: int | None = None
         self.first_solution_length: int | None = None
         self.first_solution_seconds: float | None = None
-        # programs already evaluated, keyed by their codes packed in 2 (or 4) bytes each: a
+        # programs already evaluated, keyed by their codes packed in 2 (4, 8) bytes each: a
         # quarter (a half) of a tuple's memory, which dominated a long run's footprint
         self._cache: dict[bytes, Evaluation] = {}
-        self._code_type = "H" if encoding.n_ops + encoding.n_terminals < 1 << 16 else "I"
+        self._pack = program_packer(encoding.n_ops + encoding.n_terminals)
         self._cache_bytes = 0
         self._cache_budget = settings.cache_megabytes << 20
         self._n_ops = encoding.n_ops
@@ -175,7 +195,7 @@ class Run:
         the simulation resumes from the last of them at or before ``shared``. Returns the
         evaluation and this program's checkpoints (``None`` for a cache hit).
         """
-        key = array(self._code_type, program).tobytes() if self.settings.cache_size else b""
+        key = self._pack(program) if self.settings.cache_size else b""
         ev = self._cache.get(key) if key else None
         checkpoints: list[Checkpoint] | None = None
         if ev is None:
