@@ -5,7 +5,11 @@ budget, and type systems that are large or deep."""
 from __future__ import annotations
 
 import math
+import os
+import subprocess
 from pathlib import Path
+
+import pytest
 
 from sinergy.compile import compile_task
 from sinergy.gp.encoding import Encoding
@@ -110,3 +114,178 @@ def test_objects_are_numbered_depth_first_each_type_contiguous():
     assert task.type_range == {
         "object": (0, 6), "a": (1, 5), "a1": (2, 4), "a11": (3, 4), "a2": (4, 5), "b": (5, 6),
     }  # fmt: skip
+
+
+# -- domain code that misbehaves -----------------------------------------------------------------
+
+BAD_DOMAIN = '''
+import os, sys
+from sinergy import Domain, Object, World
+
+domain = Domain("bad")
+
+@domain.concept
+class Ball(Object): ...
+
+@domain.concept
+class Room(Object): ...
+
+WHAT = os.environ.get("BAD", "exit")
+WHERE = os.environ.get("BAD_IN", "operator")
+
+
+def misbehave():
+    if WHAT == "exit":
+        sys.exit(3)
+    if WHAT == "interrupt":
+        raise KeyboardInterrupt
+    if WHAT == "recursion":
+        misbehave()
+    if WHAT == "memory":
+        raise MemoryError
+    raise ValueError("no")
+
+
+def far(w, goals):
+    if WHERE == "fitness" and any(w.is_fact(at, b, r) for b, r in goals if w.name(b) == "b2" and w.name(r) == "r3"):
+        misbehave()
+    return sum(not w.is_fact(at, b, r) for b, r in goals)
+
+
+def hook(w):
+    if WHERE == "hook":
+        misbehave()
+    return [(b, r) for b in w.objects(Ball) for r in w.objects(Room)]
+
+
+at = domain.predicate("at", Ball, Room, fitness=far)
+
+
+@domain.operator(candidates=hook)
+def move(w: World, b: Ball, r: Room) -> bool:
+    if w.is_fact(at, b, r):
+        return False
+    if WHERE == "operator" and w.name(b) == "b2" and w.name(r) == "r2":
+        misbehave()
+    for s in list(w.values(at, b)):
+        w.delete_fact(at, b, s)
+    w.add_fact(at, b, r)
+    return True
+'''
+
+BAD_PROBLEM = """(define (problem p) (:domain bad) (:objects b1 b2 b3 - ball r1 r2 r3 - room)
+ (:init (at b1 r1) (at b2 r1) (at b3 r1)) (:goal (and (at b1 r2) (at b3 r3) (at b2 r3))))"""
+
+
+def _bad(tmp_path: Path) -> tuple[str, str]:
+    return str(_write(tmp_path, "bad.py", BAD_DOMAIN)), str(_write(tmp_path, "bad.pddl", BAD_PROBLEM))
+
+
+def _solve_bad(tmp_path: Path, what: str, where: str, *flags: str) -> subprocess.CompletedProcess[str]:
+    domain, problem = _bad(tmp_path)
+    env = {**os.environ, "BAD": what, "BAD_IN": where}
+    args = [*SINERGY, "solve", domain, problem, "--generations", "30", "--no-progress", *flags]
+    return run_process(args, env=env, timeout=120)
+
+
+FATAL_CASES = {
+    "exit": "called sys.exit(3): domain code must return",
+    "interrupt": "raised KeyboardInterrupt: domain code must return",
+    "recursion": "raised RecursionError",
+    "memory": "ran out of memory (MemoryError)",
+}
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+@pytest.mark.parametrize("what", sorted(FATAL_CASES))
+def test_an_operator_that_exits_interrupts_recurses_or_runs_out_of_memory_is_one_clear_error(tmp_path, what, workers):
+    """Under the defaults (local search on: it called operators unguarded), with one worker as
+    with two (there: an internal error, 'an island's worker failed'); sys.exit(3) was sinergy's
+    exit status."""
+    proc = _solve_bad(tmp_path, what, "operator", "--workers", workers)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.stderr.startswith("sinergy: error: operator (move b2 r2) (")
+    assert FATAL_CASES[what] in proc.stderr
+    assert proc.stdout == ""
+
+
+@pytest.mark.parametrize("flags", [(), ("--local-search", "0"), ("--workers", "2"), ("--binding", "applicable")])
+def test_an_operator_that_raises_fails_its_call_in_every_phase(tmp_path, flags):
+    """Any other exception is the call's failure (the program gets the worst fitness, local
+    search skips the action), said once; the run goes on and plans around it."""
+    proc = _solve_bad(tmp_path, "value", "operator", *flags)
+    assert proc.returncode == 0, proc.stderr
+    warnings = [line for line in proc.stderr.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "operator (move b2 r2)" in warnings[0] and "ValueError: no" in warnings[0]
+    assert "(move b2 r2)" not in proc.stdout
+
+
+@pytest.mark.parametrize("where", ["hook", "fitness"])
+@pytest.mark.parametrize("what", ["exit", "interrupt", "value"])
+def test_hooks_and_fitness_functions_that_fail_are_one_clear_error(tmp_path, what, where):
+    flags = ("--binding", "applicable", "--workers", "2") if where == "hook" else ("--workers", "2")
+    proc = _solve_bad(tmp_path, what, where, *flags)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr
+    named = "the candidates hook of operator move" if where == "hook" else "fitness function far raised"
+    assert named in proc.stderr
+
+
+@pytest.mark.parametrize("what", ["exit", "interrupt", "value"])
+def test_validation_guards_the_operators_too(tmp_path, what):
+    domain, problem = _bad(tmp_path)
+    plan = _write(tmp_path, "plan.txt", "(move b1 r2)\n(move b2 r2)\n")
+    env = {**os.environ, "BAD": what, "BAD_IN": "operator"}
+    proc = run_process([*SINERGY, "validate", domain, problem, str(plan)], env=env, timeout=60)
+    if what == "value":
+        assert proc.returncode == 1 and "step 2 (move b2 r2): operator raised ValueError: no" in proc.stdout + proc.stderr
+    else:
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.startswith("sinergy: error: operator (move b2 r2)") and proc.stderr.count("\n") == 1
+
+
+def test_the_re_trace_and_a_library_caller_get_the_same_error(tmp_path, monkeypatch):
+    from sinergy.gp.simulator import OperatorError, Simulator
+    from sinergy.io.domains import load_domain
+
+    domain_file, problem_file = _bad(tmp_path)
+    monkeypatch.setenv("BAD", "exit")
+    domain = load_domain(domain_file)
+    encoding = Encoding(compile_task(domain, read_problem(Path(problem_file), domain)))
+    program = encoding.parse_program("(move t2 t2)")  # b2 into r2
+    simulator = Simulator(encoding)
+    for run in (simulator.evaluate, simulator.trace):
+        with pytest.raises(OperatorError, match=r"operator \(move b2 r2\) .* called sys.exit\(3\)"):
+            run(program)
+
+
+@pytest.mark.parametrize(
+    ("source", "expected"),
+    [
+        ("import sys\nfrom sinergy import Domain\ndomain = Domain('x')\nsys.exit(0)\n", ":4: domain file called sys.exit(0)"),
+        ("import sys\nsys.exit('bye')\n", ":2: domain file called sys.exit('bye')"),
+        ("raise KeyboardInterrupt\n", ":1: domain file raised KeyboardInterrupt"),
+    ],
+    ids=["exit-0", "exit-text", "interrupt"],
+)
+def test_a_domain_file_that_exits_at_import_is_bad_input(tmp_path, source, expected):
+    """sys.exit(0) at import was sinergy's exit status: 0, and no plan."""
+    path = _write(tmp_path, "dom.py", source)
+    proc = run_process([*SINERGY, "solve", str(path), "fig3", "--generations", "1"], timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert expected in proc.stderr and proc.stderr.count("\n") == 1
+
+
+def test_a_thread_a_domain_file_leaves_running_does_not_keep_the_process(tmp_path):
+    source = (
+        "import threading, time\nfrom sinergy.domains.briefcase import domain\n"
+        "threading.Thread(target=time.sleep, args=(3600,)).start()\n"
+    )
+    path = _write(tmp_path, "dom.py", source)
+    plan = tmp_path / "plan.txt"
+    args = [*SINERGY, "solve", str(path), "fig3", "--generations", "5", "--no-progress", "--plan-file", str(plan)]
+    proc = run_process(args, timeout=120)  # it waited for the thread: an hour
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == "; cost = 2 (unit cost)"  # flushed before the end
+    assert plan.read_text() == proc.stdout

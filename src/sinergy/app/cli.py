@@ -40,7 +40,7 @@ from ..gp.selection import SELECTION
 from ..gp.settings import Settings, layered
 from ..gp.simulator import Simulator
 from ..io.domains import BUILTIN as BUILTIN_DOMAINS
-from ..io.domains import load_domain
+from ..io.domains import end_with_stray_threads, load_domain
 from ..io.instances import BUILTIN as BUILTIN_INSTANCES
 from ..io.maps import GridMap, read_map
 from ..model.language import Domain
@@ -851,7 +851,16 @@ def _internal_error(error: BaseException, debug: bool) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command ``argv`` (None: this process's own, ``sys.argv``); its exit status."""
+    """The command ``argv`` (None: this process's own, ``sys.argv``); its exit status. This
+    process's own command ends it when it is over, even if a domain file left a thread running
+    (:func:`~sinergy.io.domains.end_with_stray_threads`)."""
+    status = _main(argv)
+    if argv is None:
+        end_with_stray_threads(status)
+    return status
+
+
+def _main(argv: Sequence[str] | None) -> int:
     started = time.perf_counter()
     parser = build_parser()
     args = parser.parse_args(argv)

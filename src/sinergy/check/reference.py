@@ -20,6 +20,7 @@ from ..compile.task import GoalSet
 from ..gp.encoding import Encoding
 from ..gp.fitness import WORST
 from ..gp.simulator import Evaluation
+from ..model.language import DomainCodeError, code_error, fatal
 from .validate import ReferenceWorld
 
 __all__ = ["ReferenceSimulator"]
@@ -67,7 +68,13 @@ class ReferenceSimulator:
                     found = binding.rebind(world, body, objects, fast=False)
                     if found is not None:
                         objects, applied = found, True
-            except Exception:
+            except DomainCodeError:
+                raise
+            except BaseException as error:
+                if fatal(error):
+                    raise code_error(enc.call_text(c, objects), error) from None
+                if not isinstance(error, Exception):
+                    raise  # an interrupt
                 return Evaluation(WORST, False, len(plan), raised=True), plan, world
             stack.append(enc.node_value(c, values, objects))
             if applied is True:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ..compile.task import Task
 from ..errors import DomainError
 from ..model.formulas import And, Atom, ForAll, Formula, Not, Truth, Variables
-from ..model.language import Domain, Object, Predicate, World
+from ..model.language import Domain, DomainCodeError, Object, Predicate, World, code_error, fatal
 from ..model.problem import Problem
 
 __all__ = ["ReferenceWorld", "PlanCheck", "validate_plan", "goal_holds"]
@@ -217,9 +217,16 @@ def validate_plan(task: Task, plan: Sequence[tuple[str, Sequence[str]]]) -> Plan
         before = set(world.facts)
         try:
             applied = task.plain_body(op)(world, *objects)
+        except DomainCodeError:
+            raise
         except DomainError as error:
             return PlanCheck(False, i, f"step {i} {text}: {error}")
-        except Exception as error:
+        except BaseException as error:  # the domain's code, guarded as in every phase
+            if fatal(error):
+                where = f" ({op.source})" if op.source else ""
+                raise code_error(f"operator {text}{where}", error) from None
+            if not isinstance(error, Exception):
+                raise  # an interrupt (a signal, the time limit's timer)
             return PlanCheck(False, i, f"step {i} {text}: operator raised {type(error).__name__}: {error}")
         if applied is not True:
             if world.facts != before:

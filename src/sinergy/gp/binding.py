@@ -48,7 +48,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..compile.interpret import Interpreted
 from ..compile.successors import SuccessorGenerator
-from ..model.language import Operator, World
+from ..model.language import DomainCodeError, Operator, World, code_error, fatal
 
 if TYPE_CHECKING:
     from ..compile.task import Task
@@ -107,8 +107,16 @@ class Binding:
     def _hooked(self, world: World, start: tuple[int, ...]) -> list[tuple[int, ...]]:
         assert self.hook is not None
         fixed = [i for i in range(len(start)) if i not in self.free]
-        found = {tuple(x) for x in self.hook(world) if all(x[i] == start[i] for i in fixed)}
-        return sorted(found, key=self._key(start))
+        try:
+            found = {tuple(x) for x in self.hook(world) if all(x[i] == start[i] for i in fixed)}
+            return sorted(found, key=self._key(start))
+        except DomainCodeError:
+            raise
+        except BaseException as error:  # the domain's code: any failure is its contract broken
+            if not isinstance(error, Exception) and not fatal(error):
+                raise  # an interrupt (a signal, the time limit's timer)
+            where = f" ({self.op.source})" if self.op.source else ""
+            raise code_error(f"the candidates hook of operator {self.op.name}{where}", error) from None
 
     def _in_range(self, x: Sequence[int]) -> bool:
         return all(lo <= o < lo + n for o, (lo, n) in zip(x, self.ranges))

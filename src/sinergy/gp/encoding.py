@@ -247,6 +247,11 @@ class Encoding:
         names = self.task.names
         return "(" + " ".join((self.operators[code].name, *(names[o] for o in objects))) + ")"
 
+    def call_text(self, code: int, objects: Sequence[int]) -> str:
+        """An operator call as messages name it: ``operator (put-in o1 b1) (file.py:12)``."""
+        source = self.operators[code].source
+        return f"operator {self.action_text(code, objects)}" + (f" ({source})" if source else "")
+
     def program_text(self, program: Sequence[int]) -> str:
         """A post-order program as the paper writes it: ``(move-briefcase (put-in t1 t2) t2)``."""
         stack: list[str] = []

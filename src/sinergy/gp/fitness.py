@@ -17,6 +17,7 @@ from typing import Any, Protocol
 from ..compile.task import GoalSet
 from ..compile.world import FastWorld
 from ..errors import DomainError
+from ..model.language import DomainCodeError, fatal
 
 __all__ = ["FITNESS", "WORST", "Fitness", "GoalEvaluator", "goal_counter"]
 
@@ -59,7 +60,7 @@ def _counted(weight: float, fids: Sequence[int]) -> Callable[[FastWorld], tuple[
     return evaluate
 
 
-def _fitness_error(function: Callable[..., Any], error: Exception) -> DomainError:
+def _fitness_error(function: Callable[..., Any], error: BaseException) -> DomainError:
     """A fitness function that raised, as an error naming it and where it is defined (and the
     line of the domain file that raised, when the traceback passes through that file)."""
     code = getattr(function, "__code__", None)
@@ -69,7 +70,7 @@ def _fitness_error(function: Callable[..., Any], error: Exception) -> DomainErro
     for frame in traceback.extract_tb(error.__traceback__):
         if frame.filename == file:
             line = frame.lineno
-    return DomainError(f"fitness function {name} raised {type(error).__name__}: {error}", file=file, line=line)
+    return DomainCodeError(f"fitness function {name} raised {type(error).__name__}: {error}", file=file, line=line)
 
 
 class GoalEvaluator:
@@ -109,7 +110,9 @@ class GoalEvaluator:
                 solved = False
             try:
                 fitness += weight * function(world, args)
-            except Exception as error:  # the domain's own code: named, as bad input
+            except BaseException as error:  # the domain's own code: named, as bad input
+                if not isinstance(error, Exception) and not fatal(error):
+                    raise  # an interrupt (a signal, the time limit's timer)
                 raise _fitness_error(function, error) from None
         for weight, fid in self._negative:
             if facts[fid]:

@@ -67,6 +67,7 @@ from typing import TYPE_CHECKING
 
 from xxhash import xxh64_intdigest
 
+from ..model.language import DomainCodeError, code_error, fatal
 from .binding import Binding
 from .encoding import Encoding
 from .fitness import WORST, Fitness, GoalEvaluator
@@ -209,7 +210,12 @@ class LocalSearch:
             fixed = self._fixed.get(code)
             applied = 0
             for objects in fixed if fixed is not None else self._listed(binding):
-                if body(world, *objects) is True:
+                try:  # free unless it raises (Python 3.11): a raising action is not applied
+                    applied_here = body(world, *objects) is True
+                except BaseException as error:
+                    self.simulator.call_failed(code, objects, error)
+                    applied_here = False
+                if applied_here:
                     applied += 1
                     yield code, objects
                     world.reset(facts, cost)
@@ -594,6 +600,13 @@ class LocalSearch:
         return self.sequence([plan[i] for i in kept])
 
 
+def _step_error(task: Task, body: Callable[..., object], objects: Sequence[int], error: BaseException) -> Exception:
+    if isinstance(error, DomainCodeError):
+        return error
+    name = next((op.name for op in task.operators if task.body(op) is body), "?")
+    return code_error(f"operator ({' '.join((name, *(task.names[o] for o in objects)))})", error)
+
+
 def eliminate(
     task: Task, steps: Sequence[tuple[Callable[..., object], tuple[int, ...]]], goal: Fitness
 ) -> list[int] | None:
@@ -608,7 +621,19 @@ def eliminate(
         kept = []
         for i in among:
             body, objects = steps[i]
-            if i != skip and body(world, *objects) is True:
+            if i == skip:
+                continue
+            try:
+                applied = body(world, *objects) is True
+            except Exception as error:  # a step that raises, in a state the plan never had: not applied
+                if isinstance(error, DomainCodeError) or fatal(error):
+                    raise _step_error(task, body, objects, error) from None
+                applied = False
+            except BaseException as error:
+                if fatal(error):
+                    raise _step_error(task, body, objects, error) from None
+                raise
+            if applied:
                 kept.append(i)
         if not goal.evaluate(world)[1]:
             return None

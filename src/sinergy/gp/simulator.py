@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Any
 
-from ..errors import DomainError, SinergyWarning
+from ..errors import SinergyWarning
+from ..model.language import FATAL, DomainCodeError, code_error, fatal
 from .encoding import Encoding
 from .fitness import WORST, Fitness
 from .heuristics import fitness_of
@@ -28,9 +29,10 @@ Checkpoint = tuple[int, bytes, tuple[int, ...], int, float]
 """The simulation state before code ``position``: (position, facts, value stack, applied steps, cost)."""
 
 
-class OperatorError(DomainError):
+class OperatorError(DomainCodeError):
     """An operator broke the domain contract (returned a non-bool, or changed the world and
-    then reported that its preconditions failed)."""
+    then reported that its preconditions failed, or exited, interrupted, recursed too deep or ran
+    out of memory: :func:`sinergy.model.language.fatal`)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -114,7 +116,14 @@ class Simulator:
         self.reset()
         best = (0, bytes(world.facts), world.cost, goal.evaluate(world)[0])
         for i, (code, objects) in enumerate(plan, 1):
-            task.body(ops[code])(world, *objects)
+            try:
+                task.body(ops[code])(world, *objects)
+            except BaseException as error:  # it applied before: a failure now is the domain's
+                self.call_failed(code, objects, error)
+                raise OperatorError(
+                    f"{self.encoding.call_text(code, objects)} raised {type(error).__name__} on a step it had"
+                    " applied in the same state: an operator must do the same in the same state"
+                ) from None
             f = goal.evaluate(world)[0]
             if f < best[3]:
                 best = (i, bytes(world.facts), world.cost, f)
@@ -263,8 +272,10 @@ class Simulator:
                 pos = end
                 if checkpoints is not None and pos < n:
                     checkpoints.append((pos, bytes(world.facts), tuple(stack), length, world.cost))
-        except OperatorError:
+        except DomainCodeError:
             raise
+        except FATAL as error:  # one try around the whole program: a call costs nothing more
+            raise self._fatal(program, error) from None
         except Exception:
             return self._raised(program)
         return self._measure(length)
@@ -298,8 +309,10 @@ class Simulator:
                 pos = end
                 if checkpoints is not None and pos < n:
                     checkpoints.append((pos, bytes(world.facts), (), length, world.cost))
-        except OperatorError:
+        except DomainCodeError:
             raise
+        except FATAL as error:  # one try around the whole program: a call costs nothing more
+            raise self._fatal(program, error) from None
         except Exception:
             return self._raised(program)
         return self._measure(length)
@@ -313,6 +326,34 @@ class Simulator:
     def _contract_error(self, program: Sequence[int]) -> OperatorError:
         trace = self.trace(program)
         return OperatorError(trace.error or "operator broke the domain contract")
+
+    def _fatal(self, program: Sequence[int], error: BaseException) -> BaseException:
+        """What ends the run when an operator of ``program`` raised ``error`` (:data:`FATAL`): the
+        interrupt itself when a signal raised it, else the domain's error, naming the call
+        (found by tracing the program again)."""
+        if not fatal(error):
+            return error
+        self.trace(program)  # raises the DomainCodeError naming the call if it raises again
+        return code_error(f"an operator of program {self.encoding.program_text(program)}", error)
+
+    def call_failed(self, code: int, objects: Sequence[int], error: BaseException) -> None:
+        """An operator call made outside a program (local search's successors, a replayed plan)
+        raised ``error``: a :data:`FATAL` error ends the run (:class:`OperatorError` naming the
+        call), an interrupt goes on up, any other exception is that call's failure (it is not
+        applied), said once, as a program's in :meth:`evaluate`."""
+        if isinstance(error, DomainCodeError) or not isinstance(error, Exception) and not fatal(error):
+            raise error
+        what = self.encoding.call_text(code, objects)
+        if fatal(error):
+            raise OperatorError(code_error(what, error).message) from None
+        self.errors += 1
+        if self.first_error is None:
+            self.first_error = f"{what} raised {type(error).__name__}: {error}"
+            warnings.warn(
+                f"{self.first_error}; programs and steps whose simulation raises get the worst fitness",
+                SinergyWarning,
+                stacklevel=2,
+            )
 
     def _raised(self, program: Sequence[int]) -> Evaluation:
         self.errors += 1
@@ -359,9 +400,14 @@ class Simulator:
                     found = binding.rebind(world, body, objects, fast=True)
                     if found is not None:
                         objects, r = found, True
-            except Exception as error:
-                where = f" ({op.source})" if op.source else ""
-                message = f"operator {enc.action_text(c, objects)}{where} raised {type(error).__name__}: {error}"
+            except DomainCodeError:
+                raise
+            except BaseException as error:
+                if fatal(error):
+                    raise OperatorError(code_error(enc.call_text(c, objects), error).message) from None
+                if not isinstance(error, Exception):
+                    raise  # an interrupt (a signal, the time limit's timer)
+                message = f"{enc.call_text(c, objects)} raised {type(error).__name__}: {error}"
                 return Trace(calls, steps, Evaluation(WORST, False, length, raised=True), message)
             stack.append(enc.node_value(c, values, objects))
             if r is True:

@@ -10,16 +10,18 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import os
 import sys
+import threading
 import traceback
 from pathlib import Path
 from types import ModuleType
 
 from ..errors import InputError
-from ..model.language import Domain
+from ..model.language import Domain, code_error, fatal
 from .pddl import is_pddl_file, read_domain
 
-__all__ = ["BUILTIN", "load_domain", "load_domain_file"]
+__all__ = ["BUILTIN", "end_with_stray_threads", "load_domain", "load_domain_file"]
 
 BUILTIN: dict[str, str] = {
     "briefcase": "sinergy.domains.briefcase",
@@ -58,8 +60,8 @@ def load_domain_file(path: Path) -> Domain:
     except SyntaxError as error:
         raise InputError(f"syntax error: {error.msg}", file=file, line=error.lineno, column=error.offset) from None
     except BaseException as error:  # the domain file raised: report where, in that file
-        if isinstance(error, KeyboardInterrupt | SystemExit):
-            raise
+        if isinstance(error, KeyboardInterrupt) and not fatal(error):
+            raise  # Ctrl-C, or the time limit, while the file ran
         line = None
         resolved = str(path.resolve())
         for frame in traceback.extract_tb(error.__traceback__):
@@ -67,6 +69,8 @@ def load_domain_file(path: Path) -> Domain:
                 line = frame.lineno
         if isinstance(error, InputError):  # a domain-language error, e.g. an unknown concept
             message = error.message
+        elif isinstance(error, SystemExit | KeyboardInterrupt):  # not the file's to end the command with
+            message = code_error("domain file", error).message
         else:
             message = f"domain file raised {type(error).__name__}: {error}"
         raise InputError(message, file=file, line=line) from None
@@ -86,3 +90,20 @@ def _domain_of(module: ModuleType, file: str) -> Domain:
         names = ", ".join(d.name for d in found)
         raise InputError(f"defines several domains ({names}); name the one to use `domain`", file=file)
     return found[0]
+
+
+def end_with_stray_threads(status: int) -> None:
+    """End this process now with ``status`` if a thread that is not a daemon is still running
+    (one a domain file started): Python would wait for it at exit, forever if it never ends,
+    after the plan was out. Its output flushed first; nothing else of sinergy's is left to do
+    at that point (files are written and renamed, workers end with their coordinator). With
+    no such thread, the process ends as usual."""
+    main = threading.main_thread()
+    if not any(t.is_alive() and not t.daemon and t is not main for t in threading.enumerate()):
+        return
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError, AttributeError):  # closed or gone: nothing more can reach it
+            pass
+    os._exit(status)

@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import inspect
 import re
+import signal
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
@@ -66,6 +67,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ROOT_TYPE",
     "Domain",
+    "DomainCodeError",
     "FitnessFunction",
     "Object",
     "Operator",
@@ -73,6 +75,8 @@ __all__ = [
     "Process",
     "Type",
     "World",
+    "code_error",
+    "fatal",
     "unsatisfied_goals",
 ]
 
@@ -80,6 +84,65 @@ ROOT_TYPE = "object"
 """PDDL's root type: every concept descends from it."""
 
 _NAME = re.compile(r"^[a-z][a-z0-9_\-]*$")
+
+
+class DomainCodeError(DomainError):
+    """The domain's own code (an operator, a ``candidates`` hook, a fitness function, a process)
+    broke its contract or cannot run here: it exited, interrupted, recursed or ran out of memory
+    (:func:`fatal`). One line naming the code and its arguments; the run ends with it (exit 2),
+    in every phase and in a worker process as in one process."""
+
+
+FATAL: tuple[type[BaseException], ...] = (SystemExit, KeyboardInterrupt, RecursionError, MemoryError)
+"""What domain code raises that ends the run as :class:`DomainCodeError` (not only the program):
+``sys.exit()`` and ``KeyboardInterrupt`` are not the domain's to give, and a RecursionError or
+MemoryError says its code cannot run within this Python's limits. Any other exception in an
+operator's body is the call's failure: the program gets the worst fitness (and the search skips
+that action), as in every phase."""
+
+
+def _by_signal(error: KeyboardInterrupt) -> bool:
+    """Whether a KeyboardInterrupt came from a signal (Ctrl-C, SIGTERM, a time limit's timer),
+    not from the domain's code: raised in the frame of the Python handler installed for SIGINT,
+    SIGTERM or SIGALRM — the command line's and the workers' handlers all raise there. Under
+    Python's own SIGINT handler (a library caller's) a Ctrl-C cannot be told from a ``raise``:
+    it is taken as the Ctrl-C."""
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        return True
+    tb = error.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    if tb is None:
+        return True
+    code = tb.tb_frame.f_code
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGALRM):
+        handler = signal.getsignal(signum)
+        if getattr(getattr(handler, "__func__", handler), "__code__", None) is code:
+            return True
+    return False
+
+
+def fatal(error: BaseException) -> bool:
+    """Whether ``error``, raised while the domain's code ran, ends the run (see :data:`FATAL`);
+    an interrupt by a signal is not the domain's: it goes on up as an interrupt."""
+    if not isinstance(error, FATAL):
+        return False
+    return not (isinstance(error, KeyboardInterrupt) and _by_signal(error))
+
+
+def code_error(what: str, error: BaseException) -> DomainCodeError:
+    """The one-line error for domain code ``what`` (``operator (put-in o1 b1) (file:line)``) that
+    raised ``error``."""
+    if isinstance(error, SystemExit):
+        why = f"called sys.exit({error.code!r}): domain code must return, not end the planner"
+    elif isinstance(error, KeyboardInterrupt):
+        why = "raised KeyboardInterrupt: domain code must return, not interrupt the planner"
+    elif isinstance(error, MemoryError):
+        why = "ran out of memory (MemoryError)" + (f": {error}" if str(error) else "")
+    else:
+        text = str(error).splitlines()[0] if str(error) else ""
+        why = f"raised {type(error).__name__}" + (f": {text}" if text else "")
+    return DomainCodeError(f"{what} {why}")
 
 
 class Object(int):
