@@ -58,7 +58,10 @@ def test_program_keys_hold_codes_past_two_to_the_32_and_64():
 def test_six_prime_sized_types_taken_by_one_action_plan(tmp_path):
     """89·83·79·73·71·67 terminals and a second action over 2 objects: the lcm is past 2^32 (the
     cache's keys were unsigned ints: OverflowError); twelve prime counts put it past 2^64."""
-    for counts, extra in (([97, 89, 83, 79, 73, 71, 67], True), ([97, 89, 83, 79, 73, 71, 67, 61, 59, 53, 47, 43, 41], False)):
+    for counts, extra in (
+        ([97, 89, 83, 79, 73, 71, 67], True),
+        ([97, 89, 83, 79, 73, 71, 67, 61, 59, 53, 47, 43, 41], False),
+    ):
         domain_file, problem_file = prime_types_task(tmp_path, counts, extra=extra)
         domain = read_domain(domain_file)
         encoding = Encoding(compile_task(domain, read_problem(problem_file, domain)))
@@ -73,7 +76,17 @@ def test_six_prime_sized_types_taken_by_one_action_plan(tmp_path):
 def test_six_prime_sized_types_from_the_command_line_with_two_workers(tmp_path):
     domain_file, problem_file = prime_types_task(tmp_path, [97, 89, 83, 79, 73, 71], extra=True)
     proc = run_process(
-        [*SINERGY, "solve", str(domain_file), str(problem_file), "--generations", "5", "--workers", "2", "--no-progress"],
+        [
+            *SINERGY,
+            "solve",
+            str(domain_file),
+            str(problem_file),
+            "--generations",
+            "5",
+            "--workers",
+            "2",
+            "--no-progress",
+        ],
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
@@ -118,7 +131,7 @@ def test_objects_are_numbered_depth_first_each_type_contiguous():
 
 # -- domain code that misbehaves -----------------------------------------------------------------
 
-BAD_DOMAIN = '''
+BAD_DOMAIN = """
 import os, sys
 from sinergy import Domain, Object, World
 
@@ -171,7 +184,7 @@ def move(w: World, b: Ball, r: Room) -> bool:
         w.delete_fact(at, b, s)
     w.add_fact(at, b, r)
     return True
-'''
+"""
 
 BAD_PROBLEM = """(define (problem p) (:domain bad) (:objects b1 b2 b3 - ball r1 r2 r3 - room)
  (:init (at b1 r1) (at b2 r1) (at b3 r1)) (:goal (and (at b1 r2) (at b3 r3) (at b2 r3))))"""
@@ -216,8 +229,10 @@ def test_an_operator_that_raises_fails_its_call_in_every_phase(tmp_path, flags):
     search skips the action), said once; the run goes on and plans around it."""
     proc = _solve_bad(tmp_path, "value", "operator", *flags)
     assert proc.returncode == 0, proc.stderr
-    warnings = [line for line in proc.stderr.splitlines() if "warning" in line]
-    assert len(warnings) == 1 and "operator (move b2 r2)" in warnings[0] and "ValueError: no" in warnings[0]
+    warnings = {line for line in proc.stderr.splitlines() if "warning" in line}  # once a process
+    assert len(warnings) == 1, warnings
+    (warning,) = warnings
+    assert "operator (move b2 r2)" in warning and "ValueError: no" in warning
     assert "(move b2 r2)" not in proc.stdout
 
 
@@ -239,7 +254,9 @@ def test_validation_guards_the_operators_too(tmp_path, what):
     env = {**os.environ, "BAD": what, "BAD_IN": "operator"}
     proc = run_process([*SINERGY, "validate", domain, problem, str(plan)], env=env, timeout=60)
     if what == "value":
-        assert proc.returncode == 1 and "step 2 (move b2 r2): operator raised ValueError: no" in proc.stdout + proc.stderr
+        assert (
+            proc.returncode == 1 and "step 2 (move b2 r2): operator raised ValueError: no" in proc.stdout + proc.stderr
+        )
     else:
         assert proc.returncode == 2, proc.stderr
         assert proc.stderr.startswith("sinergy: error: operator (move b2 r2)") and proc.stderr.count("\n") == 1
@@ -263,7 +280,10 @@ def test_the_re_trace_and_a_library_caller_get_the_same_error(tmp_path, monkeypa
 @pytest.mark.parametrize(
     ("source", "expected"),
     [
-        ("import sys\nfrom sinergy import Domain\ndomain = Domain('x')\nsys.exit(0)\n", ":4: domain file called sys.exit(0)"),
+        (
+            "import sys\nfrom sinergy import Domain\ndomain = Domain('x')\nsys.exit(0)\n",
+            ":4: domain file called sys.exit(0)",
+        ),
         ("import sys\nsys.exit('bye')\n", ":2: domain file called sys.exit('bye')"),
         ("raise KeyboardInterrupt\n", ":1: domain file raised KeyboardInterrupt"),
     ],
@@ -289,3 +309,126 @@ def test_a_thread_a_domain_file_leaves_running_does_not_keep_the_process(tmp_pat
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "; cost = 2 (unit cost)"  # flushed before the end
     assert plan.read_text() == proc.stdout
+
+
+# -- the time limit holds in every phase ---------------------------------------------------------
+
+HANG_DOMAIN = """
+import os, signal, time, multiprocessing
+from sinergy import Domain, Object, World
+
+domain = Domain("hang")
+START = time.time()
+MODE = os.environ["HANG"]
+AFTER = float(os.environ.get("HANG_AFTER", "1"))
+
+@domain.concept
+class Ball(Object): ...
+
+@domain.concept
+class Room(Object): ...
+
+at = domain.predicate("at", Ball, Room)
+
+
+@domain.operator
+def move(w: World, b: Ball, r: Room) -> bool:
+    if time.time() > START + AFTER:  # hidden state: from then on, every call misbehaves
+        worker = multiprocessing.parent_process() is not None
+        if MODE == "loop":
+            while True:
+                pass
+        if MODE == "stop" and worker:
+            os.kill(os.getpid(), signal.SIGSTOP)
+        if MODE == "c" and worker:  # as C code that never returns to Python: no handler runs
+            signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
+            time.sleep(3600)
+    if w.is_fact(at, b, r):
+        return False
+    for s in list(w.values(at, b)):
+        w.delete_fact(at, b, s)
+    w.add_fact(at, b, r)
+    return True
+"""
+
+LIMIT = 3.0
+SLACK = 0.5  # the bound is a second past the limit; this much more for a loaded machine's scheduling
+
+
+def _hang(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, mode: str, run_cli, *flags: str
+) -> tuple[int, str, str, float]:
+    import time
+
+    monkeypatch.setenv("HANG", mode)
+    domain = _write(tmp_path, "hang.py", HANG_DOMAIN)
+    start = time.perf_counter()  # as the command's own clock: after Python's start-up and imports
+    code, out, err = run_cli("solve", str(domain), str(_write(tmp_path, "p.pddl", BAD_PROBLEM.replace("bad", "hang"))),
+                             "--time-limit", str(LIMIT), "--no-progress", *flags)  # fmt: skip
+    return code, out, err, time.perf_counter() - start
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_an_operator_that_hangs_in_the_re_trace_ends_the_command_within_a_second_of_its_limit(
+    tmp_path, monkeypatch, run_cli, workers
+):
+    """The best program's re-trace and the plan's re-check had no time guard: an operator with
+    hidden state looped there forever (deaf to SIGINT and SIGTERM too)."""
+    code, out, err, seconds = _hang(tmp_path, monkeypatch, "loop", run_cli, "--workers", workers)
+    assert code == 1, err
+    assert "its re-check was cut short" in err
+    assert out.strip().splitlines()[-1].startswith("; cost = ")
+    assert seconds < LIMIT + 1 + SLACK, seconds
+
+
+@pytest.mark.parametrize("mode", ["stop", "c"])
+def test_a_stuck_worker_is_killed_and_does_not_keep_the_run_past_its_limit(tmp_path, monkeypatch, run_cli, mode):
+    """A worker SIGSTOPped, or in C code whose timer cannot fire, was waited on forever."""
+    import multiprocessing
+
+    code, out, err, seconds = _hang(tmp_path, monkeypatch, mode, run_cli, "--workers", "2", "--islands", "2")
+    assert code in (0, 1), err
+    assert "did not answer 0.75 s past the time limit: killed" in err and "stopped: worker-died" in err
+    assert out.strip().splitlines()[-1].startswith("; cost = ")
+    assert seconds < LIMIT + 1 + SLACK, seconds
+    assert not multiprocessing.active_children()
+
+
+def _slow_simulators(monkeypatch: pytest.MonkeyPatch, seconds: float) -> None:
+    """Every run's simulator takes ``seconds`` to build (as goals of 2^18 bindings, or a large
+    relaxed task, did)."""
+    import time
+
+    import sinergy.gp.run
+
+    class Slow(sinergy.gp.run.Simulator):
+        def __init__(self, *args, **kwargs):
+            time.sleep(seconds)
+            super().__init__(*args, **kwargs)
+
+    monkeypatch.setattr(sinergy.gp.run, "Simulator", Slow)
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_building_the_runs_simulators_counts_in_the_time_limit(run_cli, monkeypatch, workers):
+    import time
+
+    _slow_simulators(monkeypatch, 30)
+    start = time.perf_counter()
+    code, out, err = run_cli(
+        "solve", "briefcase", "fig3", "--time-limit", "1", "--workers", workers, "--islands", workers
+    )
+    assert code == 1 and out == "", err
+    assert "the time limit (1 s) passed before the run began" in err
+    assert time.perf_counter() - start < 1 + 1 + SLACK
+
+
+def test_a_run_whose_set_up_is_slow_gets_what_is_left_of_its_limit(run_cli, monkeypatch):
+    """The relaxed task was built before the run's clock started: 30 s took 32.1 s."""
+    import time
+
+    _slow_simulators(monkeypatch, 1.5)
+    start = time.perf_counter()
+    code, out, err = run_cli("solve", "briefcase", "BP-6", "--time-limit", "2.5", "--no-progress", "--workers", "1")
+    assert code in (0, 1) and "stopped: time-limit" in err, err
+    assert time.perf_counter() - start < 2.5 + 1 + SLACK  # it stopped after 4 s and more

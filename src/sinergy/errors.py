@@ -3,7 +3,7 @@ warnings the library gives (through :mod:`warnings`; the command line prints the
 
 from __future__ import annotations
 
-__all__ = ["InputError", "DomainError", "SinergyWarning"]
+__all__ = ["InputError", "DomainError", "SinergyWarning", "TimeUp"]
 
 
 class InputError(Exception):
@@ -53,3 +53,10 @@ class SinergyWarning(UserWarning):
     """Something the user should know that does not stop the run (an operator left out, a
     problem written for another domain, a simulation that raised): the library says it with
     ``warnings.warn(text, SinergyWarning)`` and never prints."""
+
+
+class TimeUp(KeyboardInterrupt):
+    """The command's time limit passed before its run began (while reading, compiling, building
+    what the run needs: :meth:`sinergy.app.signals.Signals.time_bound`, and the watchdog of
+    :func:`sinergy.parallel.islands.evolve`): a ``KeyboardInterrupt``, so that nothing that
+    catches ``Exception`` while reading a problem swallows it."""

@@ -23,15 +23,11 @@ from collections.abc import Iterator
 from types import FrameType
 from typing import Any
 
+from ..errors import TimeUp  # defined below the app layer: the run's set-up raises it too
+
 __all__ = ["Signals", "TimeUp"]
 
 CAUGHT = (signal.SIGINT, signal.SIGTERM)
-
-
-class TimeUp(KeyboardInterrupt):
-    """The command's time limit passed before its run began (:meth:`Signals.time_bound`): a
-    ``KeyboardInterrupt``, so that nothing that catches ``Exception`` while reading a problem
-    swallows it."""
 
 
 class _Phase(enum.Enum):

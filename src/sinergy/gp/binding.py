@@ -42,6 +42,7 @@ applicable [('put-in', ('o1', 'b1'))]
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
@@ -142,8 +143,13 @@ class Binding:
     ) -> tuple[int, ...] | None:
         """Bind a call refused on ``start``: the first other instantiation ``body`` applies to."""
         for x in self.candidates(world, start, fast=fast):
-            if x != start and body(world, *x) is True:
-                return x
+            try:
+                if x != start and body(world, *x) is True:
+                    return x
+            except BaseException as error:  # the call that raised, for the message that names it
+                with contextlib.suppress(AttributeError, TypeError):
+                    error.sinergy_objects = x  # type: ignore[attr-defined]
+                raise
         return None
 
     def fast(self, world: Any, body: Callable[..., Any]) -> Rebind:

@@ -80,6 +80,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BEST_FIRST",
+    "CHILD_BYTES",
     "CLIMB_WIDEN",
     "COUNTED",
     "LEAD",
@@ -104,6 +105,11 @@ CLIMB_WIDEN = 8
 breadth-first search does not reach a level deeper for twice the states where a state has
 hundreds of children, and past 8 × no climb improved on the Python briefcase (50 objects and 5
 briefcases over 50 or 100 locations), where the widest took 17 of a run's 120 s."""
+
+CHILD_BYTES = 64 << 20
+"""The most bytes of child states :meth:`LocalSearch.successors` keeps for one node; the children
+past them carry no state (``None``) and are rebuilt from their parent when taken. 100,000 objects
+over 10 locations (1 MB states, 10,000 children a node) took all of 23 GB otherwise."""
 
 MAX_STATES = 5_000_000
 """The most states one best-first search evaluates, whatever its budget (some 250 bytes each: 1.3 GB)."""
@@ -223,7 +229,7 @@ class LocalSearch:
                     world.reset(facts, cost)
             sizes[code] = applied
 
-    def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float, int]]:
+    def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes | None, float, int]]:
         """The actions applicable in state ``facts`` (after a plan costing ``cost``), each with the
         state it leads to and its place in the operators' order (each operator's actions in the
         binding order); listed with the operators that have the fewest applicable actions first.
@@ -238,10 +244,11 @@ class LocalSearch:
         and 1 solved after 326,525 and 423,457 (operators' order: seed 1 only, after 762,249, in
         120 s); bp-s50 and bp-s100 as before (10,218-10,481 and 52,206-52,430)."""
         world = self.world
-        out: list[tuple[Step, bytes, float, int]] = []
+        out: list[tuple[Step, bytes | None, float, int]] = []
         sizes: dict[int, int] = {}
+        room = CHILD_BYTES // max(len(facts), 1)  # children kept with their state; the rest are rebuilt
         for step in self._applied(facts, cost, sizes):
-            out.append((step, bytes(world.facts), world.cost, len(out)))
+            out.append((step, bytes(world.facts) if len(out) < room else None, world.cost, len(out)))
         out.sort(key=lambda x: sizes[x[0][0]])  # stable: ties keep the operators' order
         return out
 
@@ -259,7 +266,8 @@ class LocalSearch:
         if goal is None and self.helpful is not None:
             world.reset(state, cost)
             wanted = self.helpful(world)
-        for step, child, child_cost, place in self.successors(state, cost):
+        for step, kept, child_cost, place in self.successors(state, cost):
+            child = kept if kept is not None else bytes(self._at(state, cost, (step,)).facts)
             key = _key(child)
             if key in seen:
                 continue

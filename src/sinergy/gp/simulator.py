@@ -99,6 +99,7 @@ class Simulator:
         # where programs start: the initial state, or the state a committed plan prefix reached
         # (sinergy.gp.growth): (facts, cost, applied steps) — programs then count its steps too
         self.base: tuple[bytes, float, int] | None = None
+        self.traced: list[TraceStep] = []  # the steps of the last :meth:`trace`, as far as it went
 
     def reset(self) -> int:
         """The world back to where programs start (:attr:`base`); returns the steps applied to get there."""
@@ -350,7 +351,7 @@ class Simulator:
         if self.first_error is None:
             self.first_error = f"{what} raised {type(error).__name__}: {error}"
             warnings.warn(
-                f"{self.first_error}; programs and steps whose simulation raises get the worst fitness",
+                f"{self.first_error}; programs whose simulation raises get the worst fitness",
                 SinergyWarning,
                 stacklevel=2,
             )
@@ -376,6 +377,7 @@ class Simulator:
         stack: list[Any] = []
         calls: list[tuple[int, tuple[Any, ...]]] = []
         steps: list[TraceStep] = []
+        self.traced = steps  # the steps so far, for a caller that cuts the trace short (a watchdog)
         turn = 0
         for c in program:
             k = enc.code_arity(c)
@@ -403,6 +405,7 @@ class Simulator:
             except DomainCodeError:
                 raise
             except BaseException as error:
+                objects = getattr(error, "sinergy_objects", objects)  # rebound: the call that raised
                 if fatal(error):
                     raise OperatorError(code_error(enc.call_text(c, objects), error).message) from None
                 if not isinstance(error, Exception):

@@ -8,6 +8,7 @@ convention named ``domain`` (or the only ``Domain`` it defines).
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.util
 import os
@@ -102,8 +103,6 @@ def end_with_stray_threads(status: int) -> None:
     if not any(t.is_alive() and not t.daemon and t is not main for t in threading.enumerate()):
         return
     for stream in (sys.stdout, sys.stderr):
-        try:
+        with contextlib.suppress(OSError, ValueError, AttributeError):  # closed or gone: nothing can reach it
             stream.flush()
-        except (OSError, ValueError, AttributeError):  # closed or gone: nothing more can reach it
-            pass
     os._exit(status)

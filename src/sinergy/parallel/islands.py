@@ -35,6 +35,7 @@ import sys
 import time
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from typing import TYPE_CHECKING, Protocol
 
 from ..errors import InputError, SinergyWarning
@@ -46,7 +47,7 @@ from ..gp.selection import Key
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
 from .island import Island, Report
-from .runners import Command, EncodingSource, Guard, Processes, Ray, Runner, Serial, WorkerLost
+from .runners import Command, EncodingSource, Guard, Processes, Ray, Runner, Serial, WorkerLost, setting_up
 
 if TYPE_CHECKING:
     from ..solving.checkpoint import Checkpoints
@@ -145,7 +146,10 @@ def _evolve_one(
             seen[0] = run.best
             on_best(run.best[1], run.best[2], stats.generation)
 
-    run = Run(encoding, settings, on_generation=tell if on_best is not None else on_generation)
+    with setting_up(deadline):  # building its simulator (goals, relaxed task) counts
+        run = Run(encoding, settings, on_generation=tell if on_best is not None else on_generation)
+    if deadline is not None:  # the run gets what is left of the limit
+        run.settings = replace(run.settings, time_limit=max(deadline - time.time(), 1e-3))
     written: list[int | None] = [None]
 
     def save(run: Run) -> None:
@@ -208,7 +212,8 @@ def _evolve_islands(
             raise InputError("the ray backend needs the run's Source (domain and problem as given)")
         runner = Ray(source, settings, workers, address, deadline, every, {i: b for i, (_, b) in blobs.items()})
     else:
-        islands = [Island(encoding, settings, i, deadline, every) for i in range(n)]
+        with setting_up(deadline):  # building their simulators counts
+            islands = [Island(encoding, settings, i, deadline, every) for i in range(n)]
         for i, state in states.items():
             islands[i].restore(state)
         runner = Serial(islands) if workers == 1 else Processes(islands, workers)

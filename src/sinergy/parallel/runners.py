@@ -45,7 +45,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, NoReturn, Protocol
 
-from ..errors import InputError
+from ..errors import InputError, TimeUp
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
 from ..gp.settings import Settings
@@ -65,6 +65,7 @@ __all__ = [
     "die_with",
     "held",
     "reap",
+    "setting_up",
 ]
 
 
@@ -169,8 +170,15 @@ class _Failure:
         raise WorkerFailed(f"an island's worker failed: {self.summary}", self.details)
 
 
-OVERTIME = 2.0
-"""Seconds past the run's time limit after which an evaluation still running is cut short."""
+OVERTIME = 0.5
+"""Seconds past the run's time limit after which an evaluation still running is cut short (then
+every as many seconds, until the island stops): with the re-check of the plan, also bounded
+(:data:`sinergy.solving.planner.CHECK_GRACE`), the command ends within a second of its limit."""
+
+STUCK = 0.25
+"""Seconds past :data:`OVERTIME` the coordinator waits for a worker's report before it takes the
+worker for stuck (SIGSTOPped, or in C code that never returns to Python, whose timer cannot
+fire) and kills it: the run ends with what the others have."""
 
 
 class Overtime(KeyboardInterrupt):
@@ -181,12 +189,12 @@ class Overtime(KeyboardInterrupt):
 
 class Guard:
     """The per-evaluation guard: in the main thread of a process that evaluates programs, a
-    real-time timer (SIGALRM) raises :class:`Overtime` :data:`OVERTIME` seconds past
+    real-time timer (SIGALRM) raises :class:`Overtime` ``grace`` (:data:`OVERTIME`) seconds past
     ``deadline`` (the run's end on the wall clock), and every :data:`OVERTIME` seconds after,
     but only inside :meth:`evaluating` — never while the process talks to its coordinator. No
     deadline, no timer (nor off the main thread, nor without ``setitimer``)."""
 
-    def __init__(self, deadline: float | None) -> None:
+    def __init__(self, deadline: float | None, grace: float = OVERTIME) -> None:
         self.armed = False
         self.fired = False
         self.active = (
@@ -198,7 +206,8 @@ class Guard:
         if self.active:
             assert deadline is not None
             self._previous = signal.signal(signal.SIGALRM, self._fire)
-            signal.setitimer(signal.ITIMER_REAL, max(deadline - time.time(), 0.0) + OVERTIME, OVERTIME)
+            # ``grace`` past the deadline, however late the guard starts (at once if later)
+            signal.setitimer(signal.ITIMER_REAL, max(deadline + grace - time.time(), 1e-3), OVERTIME)
 
     def _fire(self, signum: int, frame: Any) -> None:
         if self.armed:
@@ -219,6 +228,21 @@ class Guard:
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, self._previous if self._previous is not None else signal.SIG_DFL)
             self.active = False
+
+
+@contextlib.contextmanager
+def setting_up(deadline: float | None) -> Iterator[None]:
+    """A run's set-up (its islands' simulators: goals compiled, relaxed tasks built, which took
+    25 s on a goal of 2^18 bindings) within the time limit: past ``deadline``, :class:`TimeUp`
+    (the time limit passed before the run began)."""
+    guard = Guard(deadline, grace=0.0)
+    try:
+        with guard.evaluating():
+            yield
+    except Overtime:
+        raise TimeUp from None
+    finally:
+        guard.close()
 
 
 def _deadline(islands: Iterable[Island]) -> float | None:
@@ -382,6 +406,9 @@ class Processes:
             self.indexes.append(indexes)
             self.owner.update({i: w for i in indexes})
         self.pending = [0] * len(self.workers)  # the reports each worker owes
+        # past the run's time limit, how long a report is waited for (:data:`OVERTIME`, :data:`STUCK`)
+        deadline = _deadline(islands)
+        self.give_up: float | None = None if deadline is None else deadline + OVERTIME + STUCK
         self.inbox: deque[Any] = deque()  # replies read whole, not yet handed out
         self.outbox: queue.SimpleQueue[tuple[int, memoryview] | None] = queue.SimpleQueue()
         # started once every worker is forked (a fork copies no thread but the caller's)
@@ -408,9 +435,24 @@ class Processes:
             self.pending[w] += 1
 
     def next(self) -> Report:
-        report = self._next(None)
-        assert report is not None
+        """The next report; past the time limit by :data:`OVERTIME` and :data:`STUCK`, the
+        workers that owe one are taken for stuck: killed, a :class:`WorkerLost`."""
+        wait = None if self.give_up is None else max(self.give_up - time.time(), 0.0)
+        report = self._next(wait)
+        if report is None:
+            raise self._stuck()
         return report
+
+    def _stuck(self) -> WorkerLost:
+        """The workers that owe a report past the time limit, killed (SIGKILL reaches a stopped
+        process, and one in C code), as one :class:`WorkerLost`."""
+        stuck = [w for w in range(len(self.workers)) if self.pending[w] and w not in self.lost]
+        for w in stuck:
+            with contextlib.suppress(OSError):
+                self.workers[w][0].kill()
+        late = round(OVERTIME + STUCK, 2)
+        lost = [str(self._lost(w)).replace(" was killed by SIGKILL", "") for w in stuck]
+        return WorkerLost(f"{'; '.join(lost)} did not answer {late} s past the time limit: killed")
 
     def _next(self, timeout: float | None) -> Report | None:
         """The next report of a worker that owes one (None: none within ``timeout`` seconds).
@@ -469,7 +511,8 @@ class Processes:
         that dies meanwhile, or does not answer, owes nothing (its islands keep their last report)."""
         with held():
             self.stop.set()
-        return _collect(self._next, self.owed, hurry, self.GRACE)
+        grace = self.GRACE if self.give_up is None else min(self.GRACE, max(self.give_up - time.time(), 0.05))
+        return _collect(self._next, self.owed, hurry, grace)
 
     def close(self) -> None:
         """End the workers: told to close when they have nothing in hand, else terminated; then
@@ -482,6 +525,8 @@ class Processes:
         for w, (process, _) in enumerate(self.workers):
             if self.pending[w] or w in self.lost:
                 process.terminate()  # a command the writer still has for it then fails, and it goes on
+                with contextlib.suppress(OSError, TypeError):  # a stopped process gets SIGTERM once continued
+                    os.kill(process.pid, signal.SIGCONT)
         for process, _ in self.workers:
             reap(process)
         self.writer.join(timeout=5)

@@ -6,6 +6,7 @@ re-simulated it from the initial state, without the GP machinery, and found ever
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -16,7 +17,7 @@ from ..gp.settings import Settings
 from ..gp.simulator import Simulator
 from ..model.plan import Action
 from ..parallel.islands import BestHook, Interrupts, evolve
-from ..parallel.runners import EncodingSource
+from ..parallel.runners import EncodingSource, Guard, Overtime
 from .checkpoint import Checkpoints
 
 __all__ = ["Solution", "solution_of", "solve"]
@@ -51,6 +52,7 @@ def solve(
     Ray actors); an interrupt ends the run with the best so far (``interrupts``: as ``evolve``'s;
     ``on_best`` is told of each new best program; ``checkpoints``: where the run writes its
     state and the state it goes on from, :mod:`sinergy.solving.checkpoint`)."""
+    deadline = None if settings.time_limit is None else time.time() + settings.time_limit
     result = evolve(
         encoding,
         settings,
@@ -63,14 +65,37 @@ def solve(
         on_best=on_best,
         checkpoints=checkpoints,
     )
-    return solution_of(encoding, result)
+    return solution_of(encoding, result, deadline)
 
 
-def solution_of(encoding: Encoding, result: Result) -> Solution:
-    """A run's result as a :class:`Solution`: its best plan, re-simulated from the initial state."""
-    # the plan is the program's applied steps, whatever the fitness: no relaxed task to build again
-    plan = Simulator(encoding).actions(result.program) if result.program else []
-    check = validate_plan(encoding.task, plan)
+CHECK_GRACE = 0.85
+"""Seconds past the run's time limit (its wall-clock ``deadline``) by which the best program's
+re-trace and the plan's re-check must be over: an operator with hidden state may loop there."""
+
+
+def solution_of(encoding: Encoding, result: Result, deadline: float | None = None) -> Solution:
+    """A run's result as a :class:`Solution`: its best plan, re-simulated from the initial state.
+
+    With a ``deadline`` (the time limit's end on the wall clock), re-tracing the program and
+    re-checking its plan end :data:`CHECK_GRACE` seconds past it at the latest, in the main
+    thread (a SIGALRM timer, :class:`~sinergy.parallel.runners.Guard`): cut short, the plan is
+    the steps traced so far, not a solution."""
+    guard = Guard(deadline, grace=CHECK_GRACE)
+    simulator: Simulator | None = None
+    try:
+        with guard.evaluating():
+            # the plan is the program's applied steps, whatever the fitness: no relaxed task to build again
+            simulator = Simulator(encoding)
+            plan = simulator.actions(result.program) if result.program else []
+            check = validate_plan(encoding.task, plan)
+    except Overtime:
+        names, ops = encoding.task.names, encoding.operators
+        traced = simulator.traced if simulator is not None else []
+        plan = [(ops[s.code].name, tuple(names[o] for o in s.objects)) for s in traced if s.applied]
+        why = f"its re-check was cut short {CHECK_GRACE} s past the time limit (an operator that does not return?)"
+        return Solution(result, plan, False, why, float(len(plan)))
+    finally:
+        guard.close()
     reason = check.reason
     if result.solved and not check.valid:
         reason = f"the plan found did not survive re-simulation from the initial state: {reason}"
