@@ -2,6 +2,7 @@
 plan files and programs (``tests/fuzzing.py``), each run in-process through the CLI's main.
 
     python benchmarks/fuzz.py [--cases 3000] [--seconds 300] [--seed 0] [--hang 30]
+    python benchmarks/fuzz.py --domain-code [--jobs 2] [--only CLASS ...]   (fuzz_domain_code.py)
 
 Prints the number of cases run, by command and exit status, the tracebacks and the hangs
 (every failing case's command line and stderr, its files in ``--keep DIR`` if given). Exit
@@ -16,8 +17,10 @@ import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))  # the repository's tests package
+REPO = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(REPO))  # the repository's tests package
 
+import fuzz_domain_code  # noqa: E402  (beside this file)
 from hypothesis import (  # noqa: E402
     HealthCheck,
     Phase,  # noqa: E402
@@ -41,7 +44,15 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0, help="Hypothesis seed (default %(default)s)")
     ap.add_argument("--hang", type=float, default=30.0, help="a case running this long is a hang (default %(default)s)")
     ap.add_argument("--keep", metavar="DIR", help="write each failing case's files and stderr here")
+    ap.add_argument(
+        "--domain-code",
+        action="store_true",
+        help="instead: the campaign of misbehaving domain code and odd type systems (fuzz_domain_code.py)",
+    )
+    fuzz_domain_code.add_arguments(ap)
     args = ap.parse_args()
+    if args.domain_code:
+        return fuzz_domain_code.domain_campaign(REPO / "src", args.jobs, args.only, args.case_hang)
     counts: collections.Counter[tuple[str, int | None]] = collections.Counter()
     failures: list[tuple[Case, str]] = []
     slowest = [0.0]

@@ -17,7 +17,7 @@ from sinergy.gp.run import Run, program_packer
 from sinergy.gp.settings import Settings
 from sinergy.io.pddl import read_domain, read_problem
 
-from .conftest import SINERGY, run_process
+from .conftest import SINERGY, run_process, shared_path
 
 
 def _write(tmp_path: Path, name: str, text: str) -> Path:
@@ -432,3 +432,118 @@ def test_a_run_whose_set_up_is_slow_gets_what_is_left_of_its_limit(run_cli, monk
     code, out, err = run_cli("solve", "briefcase", "BP-6", "--time-limit", "2.5", "--no-progress", "--workers", "1")
     assert code in (0, 1) and "stopped: time-limit" in err, err
     assert time.perf_counter() - start < 2.5 + 1 + SLACK  # it stopped after 4 s and more
+
+
+# -- memory ---------------------------------------------------------------------------------------
+
+
+def _big_briefcase(tmp_path: Path, objects: int, locations: int) -> Path:
+    """A briefcase-adl problem of ``objects`` objects over ``locations`` locations (30,000 over 10:
+    1.1 MB, states of 330 kB and 3,000 children a node)."""
+    import random
+
+    rng = random.Random(1)
+    init = " ".join(f"(at o{i} l{rng.randrange(locations)})" for i in range(objects))
+    goal = " ".join(f"(at o{i} l{rng.randrange(locations)})" for i in range(objects))
+    text = f"""(define (problem bp-big) (:domain briefcase-adl)
+      (:objects {" ".join(f"l{i}" for i in range(locations))} - location b1 - briefcase
+                {" ".join(f"o{i}" for i in range(objects))} - obj)
+      (:init (at b1 l0) {init}) (:goal (and {goal})))"""
+    return _write(tmp_path, "bp-big.pddl", text)
+
+
+def _with_data_limit(megabytes: int, *args: str) -> list[str]:
+    """The command line ``sinergy ARGS`` in a process whose data size the kernel bounds (as a
+    machine with that much memory would, cheaply)."""
+    import sys
+
+    boot = (
+        "import os, resource, sys;"
+        f"resource.setrlimit(resource.RLIMIT_DATA, ({megabytes << 20}, resource.RLIM_INFINITY));"
+        "os.execv(sys.executable, [sys.executable, '-m', 'sinergy', *sys.argv[1:]])"
+    )
+    return [sys.executable, "-c", boot, *args]
+
+
+def test_a_large_problem_under_the_default_flags_stays_within_a_small_memory(tmp_path):
+    """Local search kept a copy of every child state of a node: 100,000 objects took all of
+    23 GB; 30,000 here need 1.1 GB that way, and 210 MB now."""
+    problem = _big_briefcase(tmp_path, 30_000, 10)
+    domain = str(shared_path("paper/domains/bp-adl.pddl"))
+    args = ["solve", domain, str(problem), "--generations", "2", "--workers", "1", "--no-progress"]
+    proc = run_process(_with_data_limit(400, *args), timeout=600)
+    assert proc.returncode in (0, 1), proc.stderr  # was 3: MemoryError, in the first generation's climb
+    assert "Traceback" not in proc.stderr and "stopped: generations" in proc.stderr
+    assert proc.stdout.strip().splitlines()[-1].startswith("; cost = ")
+
+
+def test_memory_limit_too_small_for_the_problem_is_one_clear_error(tmp_path):
+    problem = _big_briefcase(tmp_path, 30_000, 10)
+    domain = str(shared_path("paper/domains/bp-adl.pddl"))
+    args = [*SINERGY, "solve", domain, str(problem), "--memory-limit", "100M", "--workers", "1", "--no-progress"]
+    proc = run_process(args, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert (
+        proc.stderr
+        == "sinergy: error: out of memory: this problem needs more than the memory limit of 100 MB (--memory-limit)\n"
+    )
+
+
+@pytest.mark.parametrize("value", ["lots", "-5", "12", "3X"])
+def test_bad_memory_limits_are_bad_input(run_cli, value):
+    code, _, err = run_cli("solve", "briefcase", "fig3", "--memory-limit", value)
+    assert code == 2 and err.startswith("sinergy: error: --memory-limit: ") and err.count("\n") == 1
+
+
+def test_memory_limit_sizes():
+    from sinergy.app.memory import MINIMUM, default_limit, parse_size
+
+    assert parse_size("512") == parse_size("512M") == parse_size("512mb") == 512 << 20
+    assert parse_size("2G") == 2 << 30 and parse_size("1.5g") == 3 << 29 and parse_size("100000k") == 100000 << 10
+    assert parse_size("0") is None and parse_size("none") is None
+    limit = default_limit(2)
+    assert limit is None or limit >= MINIMUM
+
+
+def test_the_limit_is_set_for_the_command_and_put_back(run_cli):
+    import resource
+
+    before = resource.getrlimit(resource.RLIMIT_DATA)
+    seen = []
+    import sinergy.app.cli as cli
+
+    original = cli._solve
+
+    def spy(args):
+        seen.append(resource.getrlimit(resource.RLIMIT_DATA)[0])
+        return original(args)
+
+    cli._solve = spy
+    try:
+        code, _, _ = run_cli("solve", "briefcase", "fig3", "--memory-limit", "3G", "--generations", "2")
+    finally:
+        cli._solve = original
+    assert code == 0 and seen == [min(3 << 30, before[0]) if before[0] != resource.RLIM_INFINITY else 3 << 30]
+    assert resource.getrlimit(resource.RLIMIT_DATA) == before
+
+
+@pytest.mark.parametrize("islands", [1, 2])
+def test_running_out_of_memory_in_a_run_ends_it_with_the_best_plan_so_far(monkeypatch, islands):
+    """As at a time limit: ``stopped: memory-limit``, the best plan so far (the domain's own code
+    running out is its error instead: above)."""
+    import sinergy
+    from sinergy.gp.run import Run
+
+    original = Run._climb
+    calls = [0]
+
+    def climb(self, *args, **kwargs):
+        calls[0] += 1
+        if self.generation >= 3:
+            raise MemoryError
+        return original(self, *args, **kwargs)
+
+    monkeypatch.setattr(Run, "_climb", climb)
+    result = sinergy.solve("briefcase", "BP-4", seed=1, generations=50, islands=islands, workers=1)
+    assert result.stats.stopped == "memory-limit"
+    assert result.stats.generations == 3 and result.plan is not None

@@ -52,6 +52,7 @@ from ..solving.checkpoint import read as read_checkpoint
 from ..solving.hierarchy import HierarchySolution, solve_hierarchy
 from ..solving.load import Source, load
 from ..solving.planner import Solution, solve
+from .memory import default_limit, limited, parse_size
 from .output import (
     AnytimePlans,
     Outputs,
@@ -202,7 +203,15 @@ def _checkpoints(args: argparse.Namespace, outputs: Outputs) -> Checkpoints | No
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
+    """``solve``, within the memory budget (:mod:`sinergy.app.memory`)."""
     _check_counts(args)
+    given = getattr(args, "memory_limit", None)
+    limit = parse_size(given) if given is not None else default_limit(args.workers)
+    with limited(limit if args.backend == "process" else None) as args.memory_budget:
+        return _solve(args)
+
+
+def _solve(args: argparse.Namespace) -> int:
     if args.anytime and not args.plan_file:
         raise InputError("--anytime needs --plan-file PLAN: it writes each better plan to PLAN.1, PLAN.2, ...")
     outputs = _outputs(args)
@@ -587,6 +596,13 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     d = Settings()
     p.add_argument("--seed", type=int, default=d.seed, help="random seed (default %(default)s)")
     p.add_argument("--time-limit", type=float, default=None, metavar="S", help="stop after S seconds")
+    p.add_argument(
+        "--memory-limit",
+        default=None,
+        metavar="SIZE",
+        help="each process's memory, in MB or with a suffix (512M, 2G; 0: none; default: 3/4 of the memory"
+        " available at start, shared among the workers)",
+    )
     p.add_argument("--stop-at-first", action="store_true", help="stop at the first solution")
     p.add_argument(
         "--after-first", type=int, default=None, metavar="G", help="stop G generations after the first solution"
@@ -884,6 +900,11 @@ def _main(argv: Sequence[str] | None) -> int:
         terminated = signals.status == 128 + signal.SIGTERM
         emit(sys.stderr, "sinergy: terminated\n" if terminated else "sinergy: interrupted\n")
         return signals.status
+    except MemoryError:  # outside a run (which ends with its best plan so far): the input is too large
+        budget = getattr(args, "memory_budget", None)
+        limit = f"the memory limit of {budget >> 20} MB (--memory-limit)" if budget else "the memory available"
+        emit(sys.stderr, f"sinergy: error: out of memory: this problem needs more than {limit}\n")
+        return EXIT_BAD_INPUT
     except BrokenPipeError:  # stdout's reader is gone (`sinergy validate … | head -1`): as a shell's SIGPIPE
         emit(sys.stdout, "")  # points it at the null device: nothing fails on it at exit
         return 128 + 13

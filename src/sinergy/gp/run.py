@@ -50,6 +50,7 @@ class Stop(StrEnum):
     FIRST_SOLUTION = "first-solution"
     INTERRUPTED = "interrupted"
     WORKER_DIED = "worker-died"  # a worker process or Ray actor running islands died: the best so far
+    MEMORY_LIMIT = "memory-limit"  # the process's memory budget ran out (--memory-limit): the best so far
 
 
 # -- a run -----------------------------------------------------------------------------
@@ -339,6 +340,8 @@ class Run:
             stopped = self.advance(cap if cap is not None else sys.maxsize)
         except KeyboardInterrupt:
             stopped = Stop.INTERRUPTED
+        except MemoryError:  # sinergy's own memory (the domain's code raises a DomainCodeError): as a limit
+            stopped = Stop.MEMORY_LIMIT
         return self.result(stopped or Stop.GENERATIONS)
 
     def start(self) -> None:

@@ -108,13 +108,14 @@ class Island:
         """What the island has, as it stops."""
         return self._report(Stop.INTERRUPTED)
 
-    def overtime(self) -> Report:
+    def overtime(self, stopped: Stop = Stop.TIME_LIMIT) -> Report:
         """What the island has when an evaluation ran too far past the time limit and was cut
-        short (its last whole generation, and the best program evaluated)."""
+        short (its last whole generation, and the best program evaluated); ``stopped``
+        ``memory-limit``: when the process ran out of memory."""
         run = self.run
         if len(run.evals) != len(run.population):  # cut short in its first generation: none is whole
             run.population, run.evals, run.checkpoints = [], [], []
-        return self._report(Stop.TIME_LIMIT)
+        return self._report(stopped)
 
     def _report(self, stopped: Stop | None) -> Report:
         run = self.run

@@ -62,6 +62,7 @@ BestHook = Callable[[Program, Evaluation, int], None]
 _STOP_ORDER = (
     Stop.INTERRUPTED,
     Stop.WORKER_DIED,
+    Stop.MEMORY_LIMIT,
     Stop.FIRST_SOLUTION,
     Stop.TIME_LIMIT,
     Stop.EVALUATIONS,

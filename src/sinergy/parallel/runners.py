@@ -48,6 +48,7 @@ from typing import Any, NoReturn, Protocol
 from ..errors import InputError, TimeUp
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
+from ..gp.run import Stop
 from ..gp.settings import Settings
 from .island import Island, Report
 
@@ -257,6 +258,8 @@ def _guarded(guard: Guard, island: Island, command: Command, until: int, immigra
             return _execute(island, command, until, immigrants)
     except Overtime:
         return island.overtime()
+    except MemoryError:  # the process's budget (--memory-limit): the island ends with its best so far
+        return island.overtime(Stop.MEMORY_LIMIT)
 
 
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
