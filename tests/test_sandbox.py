@@ -547,3 +547,65 @@ def test_running_out_of_memory_in_a_run_ends_it_with_the_best_plan_so_far(monkey
     result = sinergy.solve("briefcase", "BP-4", seed=1, generations=50, islands=islands, workers=1)
     assert result.stats.stopped == "memory-limit"
     assert result.stats.generations == 3 and result.plan is not None
+
+
+def test_local_search_without_its_children_states_searches_the_same(monkeypatch):
+    """Children past CHILD_BYTES carry no state and are rebuilt when taken: the same climb."""
+    import sinergy.gp.local
+    from sinergy.gp.local import LocalSearch
+    from sinergy.gp.simulator import Simulator
+    from sinergy.solving.load import load
+
+    encoding = load("briefcase", "BP-6").encoding
+
+    def climb() -> tuple:
+        local = LocalSearch(encoding, Simulator(encoding))
+        local.world.reset()
+        facts = bytes(local.world.facts)
+        start = local.goal.evaluate(local.world)[0]
+        found = local.climb(facts, 0.0, start, 2000)
+        return found.steps, found.fitness, found.evaluations, [s[1] is None for s in local.successors(facts, 0.0)]
+
+    kept = climb()
+    monkeypatch.setattr(sinergy.gp.local, "CHILD_BYTES", 1)  # no child keeps its state
+    rebuilt = climb()
+    assert kept[:3] == rebuilt[:3] and kept[2] > 0
+    assert not any(kept[3]) and all(rebuilt[3])
+
+
+def _big_goal(tmp_path: Path) -> tuple[Path, Path]:
+    """A goal of 2^18 bindings (two variables over 512 objects): 25.7 s compiling at a 10 s limit."""
+    domain = """(define (domain big-goal) (:requirements :strips :typing :universal-preconditions)
+      (:types t) (:predicates (p ?a - t) (q ?a ?b - t))
+      (:action go :parameters (?x ?y - t) :precondition (p ?x) :effect (q ?x ?y)))"""
+    objects = " ".join(f"o{i}" for i in range(512))
+    problem = f"""(define (problem bg) (:domain big-goal) (:objects {objects} - t) (:init (p o0))
+      (:goal (forall (?a ?b - t) (q ?a ?b))))"""
+    return _write(tmp_path, "d.pddl", domain), _write(tmp_path, "p.pddl", problem)
+
+
+def _nested_foralls(tmp_path: Path) -> tuple[Path, Path]:
+    """An effect of 13 nested foralls (8,192 bindings a step): 16 s at a 10 s limit."""
+    effect = "(q ?x)"
+    for i in range(13):
+        effect = f"(forall (?w{i} - t) {effect})"
+    domain = f"""(define (domain nested) (:requirements :strips :typing :conditional-effects)
+      (:types t) (:predicates (p ?a - t) (q ?a - t))
+      (:action go :parameters (?x - t) :precondition (p ?x) :effect {effect}))"""
+    problem = "(define (problem ne) (:domain nested) (:objects a b - t) (:init (p a) (p b)) (:goal (and (q a) (q b))))"
+    return _write(tmp_path, "d.pddl", domain), _write(tmp_path, "p.pddl", problem)
+
+
+@pytest.mark.parametrize("task", [_big_goal, _nested_foralls], ids=["2^18-goal", "13-nested-foralls"])
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_large_goals_and_effects_end_within_a_second_of_the_limit(tmp_path, run_cli, task, workers):
+    import time
+
+    domain, problem = task(tmp_path)
+    start = time.perf_counter()
+    code, out, err = run_cli(
+        "solve", str(domain), str(problem), "--time-limit", "3", "--workers", workers, "--no-progress"
+    )
+    seconds = time.perf_counter() - start
+    assert code in (0, 1) and "Traceback" not in err, err
+    assert seconds < 3 + 1 + SLACK, seconds

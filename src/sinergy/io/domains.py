@@ -8,6 +8,7 @@ convention named ``domain`` (or the only ``Domain`` it defines).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import importlib
 import importlib.util
@@ -96,12 +97,13 @@ def _domain_of(module: ModuleType, file: str) -> Domain:
 def end_with_stray_threads(status: int) -> None:
     """End this process now with ``status`` if a thread that is not a daemon is still running
     (one a domain file started): Python would wait for it at exit, forever if it never ends,
-    after the plan was out. Its output flushed first; nothing else of sinergy's is left to do
-    at that point (files are written and renamed, workers end with their coordinator). With
-    no such thread, the process ends as usual."""
+    after the plan was out. The exit handlers run and the output is flushed first; nothing else
+    of sinergy's is left to do at that point (files are written and renamed, workers end with
+    their coordinator). With no such thread, the process ends as usual."""
     main = threading.main_thread()
     if not any(t.is_alive() and not t.daemon and t is not main for t in threading.enumerate()):
         return
+    atexit._run_exitfuncs()  # what Python would run at exit after the threads (Ray's shutdown, ...)
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(OSError, ValueError, AttributeError):  # closed or gone: nothing can reach it
             stream.flush()
