@@ -44,6 +44,7 @@ from sinergy import Domain, Object, World
 
 WHAT, WHERE = os.environ["BAD"], os.environ["BAD_IN"]
 START = time.time()
+STARTED = []
 
 
 def deep(n):
@@ -66,7 +67,9 @@ def misbehave():
         while True:
             pass
     if WHAT == "sleep": time.sleep(3600)
-    if WHAT == "thread": threading.Thread(target=time.sleep, args=(3600,)).start()
+    if WHAT == "thread" and not STARTED:  # one thread left running (a thousand: no more threads)
+        STARTED.append(threading.Thread(target=time.sleep, args=(3600,)))
+        STARTED[0].start()
     if WHAT == "stop" and worker: os.kill(os.getpid(), signal.SIGSTOP)
     if WHAT == "c" and worker:
         signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
@@ -142,7 +145,9 @@ class Case:
     args: list[str]
     env: dict[str, str]
     files: dict[str, str]
-    expect: str  # "error" (exit 2, one line naming ``named``), "plan" (exit 0/1), "late" (exit 1, set-up cut)
+    # "error" (exit 2, one line naming ``named``), "plan" (exit 0/1), "either" (one of those two: code that
+    # may not run), "late" (exit 1, set-up cut)
+    expect: str
     named: str = ""
     limit: float = 3.0
 
@@ -172,8 +177,10 @@ def _expected(what: str, where: str) -> tuple[str, str]:
     if where == "operator":
         if what in FAILS_THE_CALL:
             return "plan", ""
+        if what == "none":
+            return "error", "operator move ("  # the contract's message: returned None
         return "error", "operator (move b2 "
-    if where == "hook":
+    if where == "hook":  # under paper binding only local search asks it, and maybe never after 1 s
         return "error", "the candidates hook of operator move"
     return "error", "fitness function far"
 
@@ -184,7 +191,7 @@ def domain_cases(seeds: int = 2) -> Iterator[Case]:
         for what in MODES:
             if where == "import" and what == "none":
                 continue
-            expect, named = _expected(what, where)
+            expected, named = _expected(what, where)
             grid = itertools.product(("1", "2"), ("paper", "applicable"), ("500", "0"), range(seeds))
             for workers, binding, local, seed in grid:
                 if what in ("stop", "c") and workers == "1":
@@ -198,6 +205,7 @@ def domain_cases(seeds: int = 2) -> Iterator[Case]:
                 args += ["--time-limit", "3", "--no-progress"]
                 name = f"{where}/{what} w{workers} {binding} ls{local} s{seed}"
                 env = {"BAD": what, "BAD_IN": where}
+                expect = "either" if where == "hook" and binding == "paper" and expected == "error" else expected
                 yield Case(where, name, args, env, {"bad.py": DOMAIN, "bad.pddl": PROBLEM}, expect, named)
 
 
@@ -291,6 +299,8 @@ def _judge(o: Outcome) -> str | None:
         return "hang"
     if o.code == 3 or "Traceback" in err or "internal error" in err:
         return "internal error"
+    if case.expect == "either" and o.code == 2:  # the error, if the code ran at all
+        return None if err.count("\n") == 1 and case.named in err else "wrong status: a bad error line"
     if case.expect == "error":
         if o.code != 2 or err.count("\n") != 1 or case.named not in err:
             return f"wrong status: expected exit 2 naming {case.named!r}"

@@ -609,3 +609,50 @@ def test_large_goals_and_effects_end_within_a_second_of_the_limit(tmp_path, run_
     seconds = time.perf_counter() - start
     assert code in (0, 1) and "Traceback" not in err, err
     assert seconds < 3 + 1 + SLACK, seconds
+
+
+LATE_DOMAIN = BAD_DOMAIN.replace(
+    """    if WHERE == "operator" and w.name(b) == "b2" and w.name(r) == "r2":""",
+    """    CALLS[0] += 1
+    if WHERE == "operator" and CALLS[0] > int(os.environ.get("BAD_AFTER", "0")) and w.name(b) == "b2":""",
+).replace('WHAT = os.environ.get("BAD", "exit")', 'WHAT = os.environ.get("BAD", "exit")\nCALLS = [0]')
+
+
+@pytest.mark.parametrize("after", ["300", "3000"])
+@pytest.mark.parametrize(
+    "flags", [("--workers", "2", "--binding", "applicable"), ("--workers", "1"), ("--workers", "2")]
+)
+def test_an_operator_with_hidden_state_that_exits_later_is_one_clear_error_in_every_phase(tmp_path, flags, after):
+    """Its call applied once and exited when replayed (local search rebuilding a state: an
+    internal error, 'an island's worker failed: SystemExit: 3')."""
+    domain = _write(tmp_path, "late.py", LATE_DOMAIN)
+    problem = _write(tmp_path, "late.pddl", BAD_PROBLEM)
+    env = {**os.environ, "BAD": "exit", "BAD_IN": "operator", "BAD_AFTER": after}
+    args = [*SINERGY, "solve", str(domain), str(problem), "--time-limit", "5", "--no-progress", *flags]
+    proc = run_process(args, env=env, timeout=120)
+    assert proc.returncode in (0, 1, 2), proc.stderr
+    if proc.returncode == 2:
+        assert proc.stderr.count("\n") == 1 and "operator (move b2 " in proc.stderr and "sys.exit(3)" in proc.stderr
+    assert "internal error" not in proc.stderr
+
+
+def test_a_thread_an_operator_leaves_running_in_a_worker_does_not_hold_its_end(tmp_path, run_cli, monkeypatch):
+    import time
+
+    source = HANG_DOMAIN.replace(
+        """        if MODE == "loop":""",
+        """        if MODE == "thread" and worker and not STARTED:
+            import threading
+            STARTED.append(threading.Thread(target=time.sleep, args=(3600,)))
+            STARTED[0].start()
+        if MODE == "loop":""",
+    ).replace("START = time.time()", "START = time.time()\nSTARTED = []")
+    monkeypatch.setenv("HANG", "thread")
+    domain = _write(tmp_path, "thread.py", source)
+    problem = _write(tmp_path, "p.pddl", BAD_PROBLEM.replace("bad", "hang"))
+    start = time.perf_counter()
+    code, out, err = run_cli(
+        "solve", str(domain), str(problem), "--time-limit", str(LIMIT), "--workers", "2", "--no-progress"
+    )
+    assert code in (0, 1), err
+    assert time.perf_counter() - start < LIMIT + 1 + SLACK  # each worker was waited on 5 s, then killed

@@ -64,13 +64,24 @@ def available() -> int | None:
     return None
 
 
+def _data_size() -> int:
+    """This process's data size now (``VmData``, bytes; 0 where the system does not say)."""
+    with contextlib.suppress(OSError, ValueError):
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmData:"):
+                return int(line.split()[1]) << 10
+    return 0
+
+
 def default_limit(workers: int) -> int | None:
     """Each process's budget by default: :data:`DEFAULT_SHARE` of :func:`available`, divided among
-    ``workers`` processes (None where the memory available is not known)."""
+    ``workers`` processes, and never less than what this process already holds and
+    :data:`MINIMUM` more (a library caller's process may be large already); None where the
+    memory available is not known."""
     free = available()
     if free is None:
         return None
-    return max(int(free * DEFAULT_SHARE) // max(workers, 1), MINIMUM)
+    return max(int(free * DEFAULT_SHARE) // max(workers, 1), _data_size() + MINIMUM)
 
 
 @contextlib.contextmanager

@@ -460,7 +460,11 @@ class LocalSearch:
         world = self.world
         world.reset(facts, cost)
         for code, objects in steps:
-            self._bodies[code](world, *objects)
+            try:
+                self._bodies[code](world, *objects)
+            except BaseException as error:  # it applied before: a failure now is the domain's
+                self.simulator.call_failed(code, objects, error)
+                raise self.simulator.replay_error(code, objects, error) from None
         return world
 
     def best_prefix(self, plan: Sequence[Step]) -> tuple[int, bytes, float, float, int]:

@@ -121,10 +121,7 @@ class Simulator:
                 task.body(ops[code])(world, *objects)
             except BaseException as error:  # it applied before: a failure now is the domain's
                 self.call_failed(code, objects, error)
-                raise OperatorError(
-                    f"{self.encoding.call_text(code, objects)} raised {type(error).__name__} on a step it had"
-                    " applied in the same state: an operator must do the same in the same state"
-                ) from None
+                raise self.replay_error(code, objects, error) from None
             f = goal.evaluate(world)[0]
             if f < best[3]:
                 best = (i, bytes(world.facts), world.cost, f)
@@ -355,6 +352,14 @@ class Simulator:
                 SinergyWarning,
                 stacklevel=2,
             )
+
+    def replay_error(self, code: int, objects: Sequence[int], error: BaseException) -> OperatorError:
+        """A step replayed in a state where it applied before raised ``error`` (an operator
+        with hidden state): the domain's contract broken."""
+        return OperatorError(
+            f"{self.encoding.call_text(code, objects)} raised {type(error).__name__} on a step it had applied in"
+            " the same state: an operator must do the same in the same state"
+        )
 
     def _raised(self, program: Sequence[int]) -> Evaluation:
         self.errors += 1

@@ -94,16 +94,18 @@ def _domain_of(module: ModuleType, file: str) -> Domain:
     return found[0]
 
 
-def end_with_stray_threads(status: int) -> None:
+def end_with_stray_threads(status: int, *, exit_handlers: bool = True) -> None:
     """End this process now with ``status`` if a thread that is not a daemon is still running
     (one a domain file started): Python would wait for it at exit, forever if it never ends,
     after the plan was out. The exit handlers run and the output is flushed first; nothing else
     of sinergy's is left to do at that point (files are written and renamed, workers end with
-    their coordinator). With no such thread, the process ends as usual."""
+    their coordinator). With no such thread, the process ends as usual. ``exit_handlers``
+    False: a forked worker's (its handlers are its coordinator's)."""
     main = threading.main_thread()
     if not any(t.is_alive() and not t.daemon and t is not main for t in threading.enumerate()):
         return
-    atexit._run_exitfuncs()  # what Python would run at exit after the threads (Ray's shutdown, ...)
+    if exit_handlers:  # what Python would run at exit after the threads (Ray's shutdown, ...)
+        atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
         with contextlib.suppress(OSError, ValueError, AttributeError):  # closed or gone: nothing can reach it
             stream.flush()

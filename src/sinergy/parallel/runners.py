@@ -50,6 +50,7 @@ from ..gp.encoding import Encoding
 from ..gp.programs import Program
 from ..gp.run import Stop
 from ..gp.settings import Settings
+from ..io.domains import end_with_stray_threads
 from .island import Island, Report
 
 __all__ = [
@@ -324,6 +325,15 @@ def _serve(
             return
 
 
+def _serve_and_end(*args: Any) -> None:
+    """:func:`_serve`, then the worker ends at once even if a domain's operator left a thread
+    running (Python would wait for it, and the coordinator 5 s for the worker)."""
+    try:
+        _serve(*args)
+    finally:
+        end_with_stray_threads(0, exit_handlers=False)
+
+
 def _collect(
     next_report: Callable[[float], Report | None],
     pending: Callable[[], bool],
@@ -402,7 +412,7 @@ class Processes:
             parent, child = context.Pipe()
             mine = {i: islands[i] for i in indexes}
             inherited = [c for _, c in self.workers] + [parent]
-            process = context.Process(target=_serve, args=(child, mine, self.stop, me, inherited), daemon=True)
+            process = context.Process(target=_serve_and_end, args=(child, mine, self.stop, me, inherited), daemon=True)
             process.start()
             child.close()
             self.workers.append((process, parent))
