@@ -26,16 +26,12 @@ from collections.abc import Iterator
 from types import FrameType
 from typing import Any
 
+from ..errors import TimeUp  # defined below the app layer: the run's set-up raises it too
+
 __all__ = ["Signals", "TimeUp", "as_a_worker"]
 
 CAUGHT = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP") if hasattr(signal, name))
 WORDS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated", getattr(signal, "SIGHUP", -1): "hung up"}
-
-
-class TimeUp(KeyboardInterrupt):
-    """The command's time limit passed before its run began (:meth:`Signals.time_bound`): a
-    ``KeyboardInterrupt``, so that nothing that catches ``Exception`` while reading a problem
-    swallows it."""
 
 
 def as_a_worker(signum: int) -> None:

@@ -42,13 +42,14 @@ applicable [('put-in', ('o1', 'b1'))]
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
 from ..compile.interpret import Interpreted
 from ..compile.successors import SuccessorGenerator
-from ..model.language import Operator, World
+from ..model.language import DomainCodeError, Operator, World, code_error, fatal
 
 if TYPE_CHECKING:
     from ..compile.task import Task
@@ -107,8 +108,16 @@ class Binding:
     def _hooked(self, world: World, start: tuple[int, ...]) -> list[tuple[int, ...]]:
         assert self.hook is not None
         fixed = [i for i in range(len(start)) if i not in self.free]
-        found = {tuple(x) for x in self.hook(world) if all(x[i] == start[i] for i in fixed)}
-        return sorted(found, key=self._key(start))
+        try:
+            found = {tuple(x) for x in self.hook(world) if all(x[i] == start[i] for i in fixed)}
+            return sorted(found, key=self._key(start))
+        except DomainCodeError:
+            raise
+        except BaseException as error:  # the domain's code: any failure is its contract broken
+            if not isinstance(error, Exception) and not fatal(error):
+                raise  # an interrupt (a signal, the time limit's timer)
+            where = f" ({self.op.source})" if self.op.source else ""
+            raise code_error(f"the candidates hook of operator {self.op.name}{where}", error) from None
 
     def _in_range(self, x: Sequence[int]) -> bool:
         return all(lo <= o < lo + n for o, (lo, n) in zip(x, self.ranges))
@@ -134,8 +143,13 @@ class Binding:
     ) -> tuple[int, ...] | None:
         """Bind a call refused on ``start``: the first other instantiation ``body`` applies to."""
         for x in self.candidates(world, start, fast=fast):
-            if x != start and body(world, *x) is True:
-                return x
+            try:
+                if x != start and body(world, *x) is True:
+                    return x
+            except BaseException as error:  # the call that raised, for the message that names it
+                with contextlib.suppress(AttributeError, TypeError):
+                    error.sinergy_objects = x  # type: ignore[attr-defined]
+                raise
         return None
 
     def fast(self, world: Any, body: Callable[..., Any]) -> Rebind:

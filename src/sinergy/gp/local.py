@@ -77,6 +77,7 @@ from typing import TYPE_CHECKING, Any
 
 from xxhash import xxh64_intdigest
 
+from ..model.language import DomainCodeError, code_error, fatal
 from ..search.probe import Guards
 from .binding import Binding
 from .encoding import Encoding
@@ -91,6 +92,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "BEST_FIRST",
+    "CHILD_BYTES",
     "CLIMB_WIDEN",
     "COUNTED",
     "LEAD",
@@ -115,6 +117,11 @@ CLIMB_WIDEN = 8
 breadth-first search does not reach a level deeper for twice the states where a state has
 hundreds of children, and past 8 × no climb improved on the Python briefcase (50 objects and 5
 briefcases over 50 or 100 locations), where the widest took 17 of a run's 120 s."""
+
+CHILD_BYTES = 64 << 20
+"""The most bytes of child states :meth:`LocalSearch.successors` keeps for one node; the children
+past them carry no state (``None``) and are rebuilt from their parent when taken. 100,000 objects
+over 10 locations (1 MB states, 10,000 children a node) took all of 23 GB otherwise."""
 
 MAX_STATES = 5_000_000
 """The most states one best-first search evaluates, whatever its budget (some 250 bytes each: 1.3 GB)."""
@@ -242,7 +249,12 @@ class LocalSearch:
             fixed = self._fixed.get(code)
             applied = 0
             for objects in fixed if fixed is not None else self._listed(binding):
-                if body(world, *objects) is True:
+                try:  # free unless it raises (Python 3.11): a raising action is not applied
+                    applied_here = body(world, *objects) is True
+                except BaseException as error:
+                    self.simulator.call_failed(code, objects, error)
+                    applied_here = False
+                if applied_here:
                     applied += 1
                     yield code, objects
                     world.reset(facts, cost)
@@ -250,7 +262,7 @@ class LocalSearch:
                     world.reset(facts, cost)
             sizes[code] = applied
 
-    def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes, float, int]]:
+    def successors(self, facts: bytes, cost: float) -> list[tuple[Step, bytes | None, float, int]]:
         """The actions applicable in state ``facts`` (after a plan costing ``cost``), each with the
         state it leads to and its place in the operators' order (each operator's actions in the
         binding order); listed with the operators that have the fewest applicable actions first.
@@ -265,10 +277,11 @@ class LocalSearch:
         and 1 solved after 326,525 and 423,457 (operators' order: seed 1 only, after 762,249, in
         120 s); bp-s50 and bp-s100 as before (10,218-10,481 and 52,206-52,430)."""
         world = self.world
-        out: list[tuple[Step, bytes, float, int]] = []
+        out: list[tuple[Step, bytes | None, float, int]] = []
         sizes: dict[int, int] = {}
+        room = CHILD_BYTES // max(len(facts), 1)  # children kept with their state; the rest are rebuilt
         for step in self._applied(facts, cost, sizes):
-            out.append((step, bytes(world.facts), world.cost, len(out)))
+            out.append((step, bytes(world.facts) if len(out) < room else None, world.cost, len(out)))
         out.sort(key=lambda x: sizes[x[0][0]])  # stable: ties keep the operators' order
         return out
 
@@ -286,7 +299,8 @@ class LocalSearch:
         if goal is None and self.helpful is not None:
             world.reset(state, cost)
             wanted = self.helpful(world)
-        for step, child, child_cost, place in self.successors(state, cost):
+        for step, kept, child_cost, place in self.successors(state, cost):
+            child = kept if kept is not None else bytes(self._at(state, cost, (step,)).facts)
             key = _key(child)
             if key in seen:
                 continue
@@ -481,7 +495,11 @@ class LocalSearch:
         world = self.world
         world.reset(facts, cost)
         for code, objects in steps:
-            self._bodies[code](world, *objects)
+            try:
+                self._bodies[code](world, *objects)
+            except BaseException as error:  # it applied before: a failure now is the domain's
+                self.simulator.call_failed(code, objects, error)
+                raise self.simulator.replay_error(code, objects, error) from None
         return world
 
     def best_prefix(self, plan: Sequence[Step]) -> tuple[int, bytes, float, float, int]:
@@ -668,6 +686,13 @@ class LocalSearch:
         return self.sequence([plan[i] for i in kept])
 
 
+def _step_error(task: Task, body: Callable[..., object], objects: Sequence[int], error: BaseException) -> Exception:
+    if isinstance(error, DomainCodeError):
+        return error
+    name = next((op.name for op in task.operators if task.body(op) is body), "?")
+    return code_error(f"operator ({' '.join((name, *(task.names[o] for o in objects)))})", error)
+
+
 def eliminate(
     task: Task, steps: Sequence[tuple[Callable[..., object], tuple[int, ...]]], goal: Fitness
 ) -> list[int] | None:
@@ -682,7 +707,19 @@ def eliminate(
         kept = []
         for i in among:
             body, objects = steps[i]
-            if i != skip and body(world, *objects) is True:
+            if i == skip:
+                continue
+            try:
+                applied = body(world, *objects) is True
+            except Exception as error:  # a step that raises, in a state the plan never had: not applied
+                if isinstance(error, DomainCodeError) or fatal(error):
+                    raise _step_error(task, body, objects, error) from None
+                applied = False
+            except BaseException as error:
+                if fatal(error):
+                    raise _step_error(task, body, objects, error) from None
+                raise
+            if applied:
                 kept.append(i)
         if not goal.evaluate(world)[1]:
             return None

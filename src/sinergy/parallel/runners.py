@@ -45,10 +45,12 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, NoReturn, Protocol
 
-from ..errors import InputError
+from ..errors import InputError, TimeUp
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
+from ..gp.run import Stop
 from ..gp.settings import Settings
+from ..io.domains import end_with_stray_threads
 from .island import Island, Report
 
 __all__ = [
@@ -65,6 +67,7 @@ __all__ = [
     "die_with",
     "held",
     "reap",
+    "setting_up",
 ]
 
 
@@ -169,8 +172,15 @@ class _Failure:
         raise WorkerFailed(f"an island's worker failed: {self.summary}", self.details)
 
 
-OVERTIME = 2.0
-"""Seconds past the run's time limit after which an evaluation still running is cut short."""
+OVERTIME = 0.5
+"""Seconds past the run's time limit after which an evaluation still running is cut short (then
+every as many seconds, until the island stops): with the re-check of the plan, also bounded
+(:data:`sinergy.solving.planner.CHECK_GRACE`), the command ends within a second of its limit."""
+
+STUCK = 0.25
+"""Seconds past :data:`OVERTIME` the coordinator waits for a worker's report before it takes the
+worker for stuck (SIGSTOPped, or in C code that never returns to Python, whose timer cannot
+fire) and kills it: the run ends with what the others have."""
 
 
 class Overtime(KeyboardInterrupt):
@@ -181,12 +191,12 @@ class Overtime(KeyboardInterrupt):
 
 class Guard:
     """The per-evaluation guard: in the main thread of a process that evaluates programs, a
-    real-time timer (SIGALRM) raises :class:`Overtime` :data:`OVERTIME` seconds past
+    real-time timer (SIGALRM) raises :class:`Overtime` ``grace`` (:data:`OVERTIME`) seconds past
     ``deadline`` (the run's end on the wall clock), and every :data:`OVERTIME` seconds after,
     but only inside :meth:`evaluating` — never while the process talks to its coordinator. No
     deadline, no timer (nor off the main thread, nor without ``setitimer``)."""
 
-    def __init__(self, deadline: float | None) -> None:
+    def __init__(self, deadline: float | None, grace: float = OVERTIME) -> None:
         self.armed = False
         self.fired = False
         self.active = (
@@ -198,7 +208,8 @@ class Guard:
         if self.active:
             assert deadline is not None
             self._previous = signal.signal(signal.SIGALRM, self._fire)
-            signal.setitimer(signal.ITIMER_REAL, max(deadline - time.time(), 0.0) + OVERTIME, OVERTIME)
+            # ``grace`` past the deadline, however late the guard starts (at once if later)
+            signal.setitimer(signal.ITIMER_REAL, max(deadline + grace - time.time(), 1e-3), OVERTIME)
 
     def _fire(self, signum: int, frame: Any) -> None:
         if self.armed:
@@ -221,6 +232,21 @@ class Guard:
             self.active = False
 
 
+@contextlib.contextmanager
+def setting_up(deadline: float | None) -> Iterator[None]:
+    """A run's set-up (its islands' simulators: goals compiled, relaxed tasks built, which took
+    25 s on a goal of 2^18 bindings) within the time limit: past ``deadline``, :class:`TimeUp`
+    (the time limit passed before the run began)."""
+    guard = Guard(deadline, grace=0.0)
+    try:
+        with guard.evaluating():
+            yield
+    except Overtime:
+        raise TimeUp from None
+    finally:
+        guard.close()
+
+
 def _deadline(islands: Iterable[Island]) -> float | None:
     """The run's end on the wall clock, as its islands know it (None: no time limit)."""
     return min((i.deadline for i in islands if i.deadline is not None), default=None)
@@ -233,6 +259,8 @@ def _guarded(guard: Guard, island: Island, command: Command, until: int, immigra
             return _execute(island, command, until, immigrants)
     except Overtime:
         return island.overtime()
+    except MemoryError:  # the process's budget (--memory-limit): the island ends with its best so far
+        return island.overtime(Stop.MEMORY_LIMIT)
 
 
 PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
@@ -295,6 +323,15 @@ def _serve(
             connection.send(reply)
         except OSError:  # the coordinator is gone
             return
+
+
+def _serve_and_end(*args: Any) -> None:
+    """:func:`_serve`, then the worker ends at once even if a domain's operator left a thread
+    running (Python would wait for it, and the coordinator 5 s for the worker)."""
+    try:
+        _serve(*args)
+    finally:
+        end_with_stray_threads(0, exit_handlers=False)
 
 
 def _collect(
@@ -382,7 +419,7 @@ class Processes:
             parent, child = context.Pipe()
             mine = {i: islands[i] for i in indexes}
             inherited = [c for _, c in self.workers] + [parent]
-            process = context.Process(target=_serve, args=(child, mine, self.stop, me, inherited), daemon=True)
+            process = context.Process(target=_serve_and_end, args=(child, mine, self.stop, me, inherited), daemon=True)
             with held():  # a Ctrl-C in the middle of the fork (in its at-fork hooks) would be ignored, not raised
                 process.start()
             child.close()
@@ -390,6 +427,9 @@ class Processes:
             self.indexes.append(indexes)
             self.owner.update({i: w for i in indexes})
         self.pending = [0] * len(self.workers)  # the reports each worker owes
+        # past the run's time limit, how long a report is waited for (:data:`OVERTIME`, :data:`STUCK`)
+        deadline = _deadline(islands)
+        self.give_up: float | None = None if deadline is None else deadline + OVERTIME + STUCK
         self.inbox: deque[Any] = deque()  # replies read whole, not yet handed out
         self.outbox: queue.SimpleQueue[tuple[int, memoryview] | None] = queue.SimpleQueue()
         # started once every worker is forked (a fork copies no thread but the caller's)
@@ -416,9 +456,24 @@ class Processes:
             self.pending[w] += 1
 
     def next(self) -> Report:
-        report = self._next(None)
-        assert report is not None
+        """The next report; past the time limit by :data:`OVERTIME` and :data:`STUCK`, the
+        workers that owe one are taken for stuck: killed, a :class:`WorkerLost`."""
+        wait = None if self.give_up is None else max(self.give_up - time.time(), 0.0)
+        report = self._next(wait)
+        if report is None:
+            raise self._stuck()
         return report
+
+    def _stuck(self) -> WorkerLost:
+        """The workers that owe a report past the time limit, killed (SIGKILL reaches a stopped
+        process, and one in C code), as one :class:`WorkerLost`."""
+        stuck = [w for w in range(len(self.workers)) if self.pending[w] and w not in self.lost]
+        for w in stuck:
+            with contextlib.suppress(OSError):
+                self.workers[w][0].kill()
+        late = round(OVERTIME + STUCK, 2)
+        lost = [str(self._lost(w)).replace(" was killed by SIGKILL", "") for w in stuck]
+        return WorkerLost(f"{'; '.join(lost)} did not answer {late} s past the time limit: killed")
 
     def _next(self, timeout: float | None) -> Report | None:
         """The next report of a worker that owes one (None: none within ``timeout`` seconds).
@@ -477,7 +532,8 @@ class Processes:
         that dies meanwhile, or does not answer, owes nothing (its islands keep their last report)."""
         with held():
             self.stop.set()
-        return _collect(self._next, self.owed, hurry, self.GRACE)
+        grace = self.GRACE if self.give_up is None else min(self.GRACE, max(self.give_up - time.time(), 0.05))
+        return _collect(self._next, self.owed, hurry, grace)
 
     def close(self) -> None:
         """End the workers: told to close when they have nothing in hand, else terminated; then
@@ -490,6 +546,8 @@ class Processes:
         for w, (process, _) in enumerate(self.workers):
             if self.pending[w] or w in self.lost:
                 process.terminate()  # a command the writer still has for it then fails, and it goes on
+                with contextlib.suppress(OSError, TypeError):  # a stopped process gets SIGTERM once continued
+                    os.kill(process.pid, signal.SIGCONT)
         for process, _ in self.workers:
             reap(process)
         self.writer.join(timeout=5)
