@@ -25,6 +25,7 @@ from sinergy.gp.encoding import make_encoding
 from sinergy.gp.heuristics import RelaxedTask
 from sinergy.gp.programs import random_program
 from sinergy.gp.simulator import Simulator
+from sinergy.heuristics.ground import RULE
 from sinergy.io.domains import load_domain
 from sinergy.io.instances import load_instance
 from sinergy.io.pddl import parse_domain_text, read_domain
@@ -180,9 +181,17 @@ def test_relaxed_rules_reach_derived_goals_and_are_not_counted_as_actions():
     # (above c a) (above b c) (on d a): at least pick-up d, stack d a, and a move of c or b;
     # an action count (the rules cost nothing and are not actions)
     assert 3 <= h <= 8 and h == int(h)
-    rules = relaxed.actions.index("(derived predicates)")  # the one action every rule's unit belongs to
-    assert any(u[0] == rules for u in relaxed.units)  # the rules kept as units
-    assert relaxed.h_add(task.init, goals, ff=False) >= h
+    rules = [u for u in relaxed.units if u[0] == RULE]
+    assert rules and len(rules) <= len(units)  # the rules kept as units of no action (-1)
+    assert all(0 <= u[0] < len(relaxed.actions) for u in relaxed.units if u[0] != RULE)
+    assert not any(a.startswith("(derived") for a in relaxed.actions)  # no pseudo-action
+    helpful: set[int] = set()
+    plan: set[int] = set()
+    assert relaxed.h_ff(task.init, goals, helpful, plan) == h == len(plan)  # actions only
+    assert all(0 <= a < len(relaxed.actions) for a in plan)
+    # a derived goal is a rule's fact: never helpful itself, the facts actions reach for it are
+    assert helpful and not helpful & {f for p, _, fids in task.goal.groups if p.derived for f in fids}
+    assert relaxed.h_add(task.init, goals, ff=False) >= h >= relaxed.h_max(task.init, goals)
 
 
 def test_a_derived_goal_that_already_holds_has_heuristic_zero():

@@ -3,12 +3,14 @@ exactly (dead ends seen), h_max, the registry, and the dead ends the local searc
 
 from __future__ import annotations
 
+import itertools
 import os
 import random
 import sys
 import types
 import warnings
 from functools import cache
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -29,6 +31,8 @@ from sinergy.solving.load import load
 
 from .conftest import shared_path
 
+AXIOMS = Path(__file__).parent / "data" / "axioms"
+
 TASKS = [
     ("ipc/gripper/domain.pddl", "ipc/gripper/prob04.pddl"),
     ("ipc/logistics00/domain.pddl", "ipc/logistics00/probLOGISTICS-5-0.pddl"),
@@ -40,11 +44,21 @@ TASKS = [
     ("paper/domains/rnp.pddl", "paper/rnp/rnp-3.pddl"),
 ]
 
+DERIVED = [  # tasks with derived predicates: their rules are units of no action (-1), of cost 0
+    (str(AXIOMS / "blocks-domain.pddl"), str(AXIOMS / "blocks-4.pddl")),
+    (str(AXIOMS / "blocks-domain.pddl"), str(AXIOMS / "blocks-6.pddl")),
+    (str(AXIOMS / "power-domain.pddl"), str(AXIOMS / "power-1.pddl")),
+]
+
+ALL = TASKS + DERIVED
+
 
 @cache
 def _loaded(index: int):
-    domain, problem = TASKS[index]
-    loaded = load(str(shared_path(domain)), str(shared_path(problem)))
+    domain, problem = ALL[index]
+    if index < len(TASKS):
+        domain, problem = str(shared_path(domain)), str(shared_path(problem))
+    loaded = load(domain, problem)
     relaxed = RelaxedTask(loaded.task)
     return loaded, relaxed, LocalSearch(loaded.encoding, Simulator(loaded.encoding, fitness="goals"))
 
@@ -84,7 +98,7 @@ def test_ci_builds_the_compiled_core_and_uses_it():
     assert isinstance(relaxed.core, core) and relaxed.core is not relaxed.reference
 
 
-@pytest.mark.parametrize("index", range(len(TASKS)), ids=[p.rsplit("/", 1)[-1] for _, p in TASKS])
+@pytest.mark.parametrize("index", range(len(ALL)), ids=[p.rsplit("/", 1)[-1] for _, p in ALL])
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), steps=st.integers(0, 40), subset=st.booleans())
 def test_the_compiled_core_gives_the_references_values_helpful_facts_and_relaxed_plans(index, seed, steps, subset):
@@ -347,3 +361,98 @@ def test_the_core_agrees_with_the_reference_on_costs_of_any_size(n):
         assert _everything(core, state, [2 * n], kind) == _everything(reference, state, [2 * n], kind)
     assert core.evaluate(state, [2 * n], ADD) == 2 ** (n + 1) - 1
     assert core.evaluate(state, [2 * n], MAX) == n + 1
+
+
+def _tables(n_facts: int, units: list[tuple[int, tuple[int, ...], tuple[int, ...]]], n_actions: int) -> ground._Tables:
+    """Tables of hand-made (or random) units, laid out as RelaxedTask._index lays them out."""
+    tables = ground._Tables(n_facts, n_actions)
+    consumers: dict[int, list[int]] = {}
+    for u, (a, pre, adds) in enumerate(units):
+        tables.action.append(a)
+        tables.pre.extend(pre)
+        tables.pre_start.append(len(tables.pre))
+        tables.add.extend(adds)
+        tables.add_start.append(len(tables.add))
+        for f in pre:
+            consumers.setdefault(f, []).append(u)
+    for f in range(n_facts):
+        tables.consumer.extend(consumers.get(f, ()))
+        tables.consumer_start.append(len(tables.consumer))
+    tables.free.extend(u for u, (_, pre, _) in enumerate(units) if not pre)
+    tables.consumed.extend(consumers)
+    return tables
+
+
+def test_rules_cost_nothing_are_no_action_and_settle_within_their_cost():
+    """Facts 0-7. Action 0 (free) adds 2 and 4 at cost 1; settling 2 (before 4), rule 2 -> 3
+    reaches 3 at cost 1 too, smaller than 4: settled next, so action 1 (needing 3) reaches 7
+    before action 2 (needing 4) does, both at cost 2. Rules 6 -> 5 -> 1 carry action 3's fact 6
+    to 1 at no cost; a rule needing nothing makes 0 hold at cost 0."""
+    units = [
+        (0, (), (2, 4)),
+        (ground.RULE, (2,), (3,)),
+        (2, (4,), (7,)),
+        (1, (3,), (7,)),
+        (3, (7,), (6,)),
+        (ground.RULE, (6,), (5,)),
+        (ground.RULE, (5,), (1,)),
+        (ground.RULE, (), (0,)),
+    ]
+    tables = _tables(8, units, 4)
+    reference = Reference(tables)
+    cores = [reference]
+    if ground.compiled_core() is not None:
+        core_class = ground.compiled_core()
+        assert core_class is not None
+        cores.append(core_class(*tables.arguments()))
+    state = bytes(8)
+    for core in cores:
+        assert core.evaluate(state, [1], ADD) == 3.0  # actions 0, 1 and 3; the rules free
+        assert core.evaluate(state, [1], MAX) == 3.0
+        assert core.evaluate(state, [0], ADD) == core.evaluate(state, [0], FF) == 0.0
+        assert core.evaluate(state, [1, 3], ADD) == 4.0
+        assert _everything(core, state, [1], FF) == (3.0, {2}, {0, 1, 3})  # action 1, not 2
+        assert _everything(core, state, [3], FF) == (1.0, {2}, {0})  # 3 is a rule's: not helpful
+        # 3's rule's body holds: 3 costs 0, is no step, and no action is helpful for it
+        assert _everything(core, bytes([0, 0, 1, 0, 0, 0, 0, 0]), [3], FF) == (0.0, set(), set())
+        # action 1 needs 3, which the state lacks (a rule reaches it): not applicable, as in FD
+        assert _everything(core, bytes([0, 0, 1, 0, 0, 0, 0, 0]), [1], FF) == (2.0, set(), {1, 3})
+    assert ground.compiled_core() is None or all(
+        _everything(cores[1], bytes(s), g, k) == _everything(reference, bytes(s), g, k)
+        for s in ([0] * 8, [0, 0, 1, 0, 0, 0, 0, 0], [0, 0, 0, 0, 1, 0, 0, 0])
+        for g in ([1], [7], [0, 1, 5])
+        for k in (ADD, MAX, FF)
+    )
+
+
+@settings(max_examples=300, deadline=None)
+@given(data=st.data(), n_facts=st.integers(1, 6), n_units=st.integers(1, 30), rules=st.floats(0, 1))
+def test_the_compiled_core_agrees_with_the_reference_on_random_tasks_with_rules(data, n_facts, n_units, rules):
+    """Random units, a share ``rules`` of them rules (action -1, cost 0), on every state, each
+    fact a goal and all of them: the same values, helpful facts and relaxed plans (ties
+    included: rules reach facts at the cost being settled, of any id)."""
+    _needs_core()
+    core_class = ground.compiled_core()
+    assert core_class is not None
+    fact = st.integers(0, n_facts - 1)
+    units = []
+    for _ in range(n_units):
+        pre = tuple(sorted(set(data.draw(st.lists(fact, max_size=2)))))
+        adds = tuple(sorted(set(data.draw(st.lists(fact, min_size=1, max_size=3)))))
+        rule = data.draw(st.floats(0, 1)) < rules
+        units.append((ground.RULE if rule else data.draw(st.integers(0, 7)), pre, adds))
+    tables = _tables(n_facts, units, 8)
+    core, reference = core_class(*tables.arguments()), Reference(tables)
+    for state in itertools.product(b"\0\1", repeat=n_facts):
+        for goals in [*([g] for g in range(n_facts)), list(range(n_facts))]:
+            for kind in (ADD, MAX, FF):
+                assert _everything(core, bytes(state), goals, kind) == _everything(reference, bytes(state), goals, kind)
+
+
+def test_the_core_accepts_rules_but_no_other_negative_action():
+    _needs_core()
+    core_class = ground.compiled_core()
+    assert core_class is not None
+    core_class(*_tables(2, [(ground.RULE, (0,), (1,))], 0).arguments())  # a rule, no action at all
+    with pytest.raises(ValueError, match="action: item 0 \\(-2\\) out of range"):
+        core_class(*_tables(2, [(-2, (0,), (1,))], 1).arguments())

@@ -9,6 +9,9 @@
  * (cost, fact id) (a binary heap of distinct (cost, fact) keys pops them in that order, whatever
  * its layout), and a fact's supporter is the first unit reaching it at its cost, units being
  * reached in the order the reference reaches them.
+ *
+ * A unit's action is -1 for a derived predicate's rule: its base cost is 0 (an action's is 1), it
+ * is never counted in a relaxed plan (its body is still followed) and never makes a fact helpful.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -27,16 +30,19 @@ typedef struct {
     int len, cap;
 } Bucket;
 
-/* Costs are integers (unit costs, sums and maxima of them), and a fact settled at cost c only
- * reaches facts at c + 1 or more, so the queue is a bucket per cost, each sorted by fact id when
- * its turn comes: the same (cost, fact) order a binary heap pops in, at a fraction of the cost
- * (rnp-8: 30,000 facts). Past MAX_LEVEL (an h_add of sums that large) the evaluation is done
- * again with the heap. */
+/* Costs are integers (unit costs, sums and maxima of them), so the queue is a bucket per cost,
+ * each sorted by fact id when its turn comes: the same (cost, fact) order a binary heap pops in,
+ * at a fraction of the cost (rnp-8: 30,000 facts). A fact settled at cost c reaches facts at
+ * c + 1 or more through actions, but at c itself through a rule (cost 0): those go to `late`, a
+ * heap of the current level, and the next fact settled is the smaller of the sorted bucket's next
+ * and late's top, as the binary heap would pop them. Past MAX_LEVEL (an h_add of sums that
+ * large) the evaluation is done again with the heap. */
 #define MAX_LEVEL 65536
 
 typedef struct {
     PyObject_HEAD
     int n_facts, n_units, n_actions, n_free, n_consumed;
+    double *base; /* each unit's own cost: 1 for an action's, 0 for a rule's (action -1) */
     int *action, *pre_start, *pre, *add_start, *add, *cons_start, *cons, *free_units, *consumed, *n_pre;
     /* scratch, one state at a time */
     double *cost, *unit_cost;
@@ -48,13 +54,16 @@ typedef struct {
     Py_ssize_t heap_len, heap_cap;
     Bucket *buckets;
     int n_buckets, top_level, use_buckets, overflow;
+    int level;   /* the level being settled (-1: none yet), whose late pushes go to `late` */
+    int *late;   /* a binary min-heap of fact ids reached at `level` while it is settled */
+    int late_len, late_cap;
 } Core;
 
 static void Core_dealloc(Core *self) {
     PyMem_Free(self->action); PyMem_Free(self->pre_start); PyMem_Free(self->pre);
     PyMem_Free(self->add_start); PyMem_Free(self->add); PyMem_Free(self->cons_start);
     PyMem_Free(self->cons); PyMem_Free(self->free_units); PyMem_Free(self->consumed);
-    PyMem_Free(self->n_pre); PyMem_Free(self->cost); PyMem_Free(self->unit_cost);
+    PyMem_Free(self->n_pre); PyMem_Free(self->base); PyMem_Free(self->late); PyMem_Free(self->cost); PyMem_Free(self->unit_cost);
     PyMem_Free(self->best); PyMem_Free(self->left); PyMem_Free(self->stack);
     PyMem_Free(self->done); PyMem_Free(self->wanted); PyMem_Free(self->seen);
     PyMem_Free(self->chosen); PyMem_Free(self->chosen_list); PyMem_Free(self->heap);
@@ -136,7 +145,12 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     if (!(self->cons = copy_ints(cons, -1, &n_cons_items, "consumer"))) return -1;
     if (!(self->free_units = copy_ints(free_units, -1, &self->n_free, "free"))) return -1;
     if (!(self->consumed = copy_ints(consumed, -1, &self->n_consumed, "consumed"))) return -1;
-    if (!in_range(self->action, nu, n_actions, "action") || !in_range(self->pre, n_pre_items, n_facts, "pre") ||
+    for (int u = 0; u < nu; u++)
+        if (self->action[u] < -1 || self->action[u] >= n_actions) {
+            PyErr_Format(PyExc_ValueError, "action: item %d (%d) out of range", u, self->action[u]);
+            return -1;
+        }
+    if (!in_range(self->pre, n_pre_items, n_facts, "pre") ||
         !in_range(self->add, n_add_items, n_facts, "add") || !in_range(self->cons, n_cons_items, nu, "consumer") ||
         !in_range(self->free_units, self->n_free, nu, "free") ||
         !in_range(self->consumed, self->n_consumed, n_facts, "consumed") ||
@@ -146,6 +160,9 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
         return -1;
     size_t nf = (size_t)(n_facts ? n_facts : 1), nun = (size_t)(nu ? nu : 1);
     self->n_pre = PyMem_Malloc(nun * sizeof(int));
+    self->base = PyMem_Malloc(nun * sizeof(double));
+    self->late_cap = 64;
+    self->late = PyMem_Malloc((size_t)self->late_cap * sizeof(int));
     self->cost = PyMem_Malloc(nf * sizeof(double));
     self->unit_cost = PyMem_Malloc(nun * sizeof(double));
     self->best = PyMem_Malloc(nf * sizeof(int));
@@ -159,17 +176,54 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     self->heap = PyMem_Malloc((size_t)self->heap_cap * sizeof(Entry));
     self->stack_cap = 1024;
     self->stack = PyMem_Malloc((size_t)self->stack_cap * sizeof(int));
-    if (!self->n_pre || !self->cost || !self->unit_cost || !self->best || !self->left || !self->done ||
+    if (!self->n_pre || !self->base || !self->late || !self->cost || !self->unit_cost || !self->best || !self->left || !self->done ||
         !self->wanted || !self->seen || !self->chosen || !self->chosen_list || !self->heap || !self->stack) {
         PyErr_NoMemory();
         return -1;
     }
-    for (int u = 0; u < nu; u++) self->n_pre[u] = self->pre_start[u + 1] - self->pre_start[u];
+    for (int u = 0; u < nu; u++) {
+        self->n_pre[u] = self->pre_start[u + 1] - self->pre_start[u];
+        self->base[u] = self->action[u] < 0 ? 0.0 : 1.0;
+    }
     return 0;
 }
 
 /* (cost, fact) ordering, lexicographic */
 static inline int less(Entry a, Entry b) { return a.cost < b.cost || (a.cost == b.cost && a.fact < b.fact); }
+
+/* `fact` into the heap of facts reached at the level being settled. */
+static int push_late(Core *self, int fact) {
+    if (self->late_len == self->late_cap) {
+        int cap = 2 * self->late_cap;
+        int *grown = PyMem_Realloc(self->late, (size_t)cap * sizeof(int));
+        if (grown == NULL) return -1;
+        self->late = grown;
+        self->late_cap = cap;
+    }
+    int *h = self->late, i = self->late_len++;
+    while (i > 0) {
+        int parent = (i - 1) / 2;
+        if (h[parent] <= fact) break;
+        h[i] = h[parent];
+        i = parent;
+    }
+    h[i] = fact;
+    return 0;
+}
+
+static int pop_late(Core *self) {
+    int *h = self->late, top = h[0], last = h[--self->late_len], n = self->late_len, i = 0;
+    for (;;) {
+        int c = 2 * i + 1;
+        if (c >= n) break;
+        if (c + 1 < n && h[c + 1] < h[c]) c++;
+        if (h[c] >= last) break;
+        h[i] = h[c];
+        i = c;
+    }
+    if (n) h[i] = last;
+    return top;
+}
 
 static int push_bucket(Core *self, double cost, int fact) {
     if (!(cost <= MAX_LEVEL) || cost != (double)(int)cost) {
@@ -177,6 +231,7 @@ static int push_bucket(Core *self, double cost, int fact) {
         return 0;
     }
     int level = (int)cost;
+    if (level == self->level) return push_late(self, fact); /* reached by a rule at the current cost */
     if (level >= self->n_buckets) {
         int n = self->n_buckets ? self->n_buckets : 64;
         while (n <= level) n *= 2;
@@ -257,9 +312,18 @@ static inline int expand(Core *self, const unsigned char *facts, int f, double c
         } else {
             self->unit_cost[u] += c;
         }
-        if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + 1.0) < 0) return -1;
+        if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + self->base[u]) < 0) return -1;
     }
     return 0;
+}
+
+/* Fact f popped at cost c: settled (and expanded) unless settled before or since reached cheaper. */
+static inline int settle_one(Core *self, const unsigned char *facts, int f, double c, int maximum,
+                             Py_ssize_t *remaining) {
+    if (self->done[f] || c > self->cost[f]) return 0;
+    self->done[f] = 1;
+    if (self->wanted[f]) (*remaining)--;
+    return expand(self, facts, f, c, maximum);
 }
 
 static int compare_ints(const void *a, const void *b) {
@@ -274,6 +338,8 @@ static int settle_with(Core *self, const unsigned char *facts, const int *goals,
     for (int level = 0; level <= self->top_level && level < self->n_buckets; level++) self->buckets[level].len = 0;
     self->top_level = 0;
     self->overflow = 0;
+    self->level = -1;
+    self->late_len = 0;
     for (int f = 0; f < nf; f++) {
         self->cost[f] = INFINITY;
         self->best[f] = -1;
@@ -284,13 +350,13 @@ static int settle_with(Core *self, const unsigned char *facts, const int *goals,
     memset(self->wanted, 0, (size_t)nf);
     self->heap_len = 0;
     for (int i = 0; i < self->n_free; i++)
-        if (reach(self, facts, self->free_units[i], 1.0) < 0) return -1;
+        if (reach(self, facts, self->free_units[i], self->base[self->free_units[i]]) < 0) return -1;
     for (int i = 0; i < self->n_consumed; i++) {
         int f = self->consumed[i];
         if (!facts[f]) continue;
         for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
             int u = self->cons[k];
-            if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + 1.0) < 0) return -1;
+            if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + self->base[u]) < 0) return -1;
         }
     }
     Py_ssize_t remaining = 0;
@@ -300,30 +366,30 @@ static int settle_with(Core *self, const unsigned char *facts, const int *goals,
             remaining++;
         }
     if (self->use_buckets) {
-        /* pushes go to later levels only, so a level is complete when its turn comes */
-        for (int level = 1; level <= self->top_level && remaining && !self->overflow; level++) {
-            int len = self->buckets[level].len;
-            if (len == 0) continue;
-            qsort(self->buckets[level].items, (size_t)len, sizeof(int), compare_ints);
+        /* a level's bucket is complete when its turn comes but for the facts rules reach at that
+         * level meanwhile (into `late`); level 0 holds what rules reach from the state */
+        for (int level = 0; level <= self->top_level && remaining && !self->overflow; level++) {
+            int len = level < self->n_buckets ? self->buckets[level].len : 0;
+            if (len) qsort(self->buckets[level].items, (size_t)len, sizeof(int), compare_ints);
+            self->level = level;
             double c = (double)level;
-            for (int i = 0; i < len && remaining; i++) {
-                int f = self->buckets[level].items[i]; /* the array of buckets may move, not a level's items */
-                if (self->done[f] || c > self->cost[f]) continue;
-                self->done[f] = 1;
-                if (self->wanted[f]) remaining--;
-                if (expand(self, facts, f, c, maximum) < 0) return -1;
+            int i = 0;
+            while (remaining && !self->overflow && (i < len || self->late_len)) {
+                int f; /* the array of buckets may move, not a level's items */
+                if (i < len && (!self->late_len || self->buckets[level].items[i] < self->late[0]))
+                    f = self->buckets[level].items[i++];
+                else
+                    f = pop_late(self);
+                if (settle_one(self, facts, f, c, maximum, &remaining) < 0) return -1;
             }
+            self->late_len = 0;
         }
+        self->level = -1;
         return remaining == 0;
     }
     while (self->heap_len && remaining) {
         Entry e = pop(self);
-        int f = e.fact;
-        double c = e.cost;
-        if (self->done[f] || c > self->cost[f]) continue;
-        self->done[f] = 1;
-        if (self->wanted[f]) remaining--;
-        if (expand(self, facts, f, c, maximum) < 0) return -1;
+        if (settle_one(self, facts, e.fact, e.cost, maximum, &remaining) < 0) return -1;
     }
     return remaining == 0;
 }
@@ -374,7 +440,7 @@ static long relaxed_plan(Core *self, const unsigned char *facts, const int *open
         if (self->seen[f] || facts[f]) continue;
         self->seen[f] = 1;
         int u = self->best[f], a = self->action[u], applicable = 1;
-        if (!self->chosen[a]) {
+        if (a >= 0 && !self->chosen[a]) { /* a rule (-1) is not counted, its body still followed */
             self->chosen[a] = 1;
             self->chosen_list[count++] = a;
         }
@@ -383,7 +449,7 @@ static long relaxed_plan(Core *self, const unsigned char *facts, const int *open
             if (!facts[g]) applicable = 0;
             if (stack_push(self, &n, g) < 0) goto done;
         }
-        if (helpful != NULL && applicable && add_int(helpful, f) < 0) goto done;
+        if (helpful != NULL && a >= 0 && applicable && add_int(helpful, f) < 0) goto done;
     }
     result = count;
     if (plan != NULL)
@@ -468,7 +534,7 @@ static PyObject *Core_nbytes(Core *self, PyObject *Py_UNUSED(ignored)) {
     size_t nu = (size_t)self->n_units, nf = (size_t)self->n_facts, na = (size_t)self->n_actions;
     size_t items = (size_t)self->pre_start[nu] + (size_t)self->add_start[nu] + (size_t)self->cons_start[nf];
     size_t ints = items + nu * 4 + 2 + nf + 1 + (size_t)self->n_free + (size_t)self->n_consumed + na;
-    size_t bytes = ints * sizeof(int) + nu * sizeof(double) + nf * (sizeof(double) + sizeof(int) + 3) + na;
+    size_t bytes = ints * sizeof(int) + 2 * nu * sizeof(double) + (size_t)self->late_cap * sizeof(int) + nf * (sizeof(double) + sizeof(int) + 3) + na;
     bytes += (size_t)self->heap_cap * sizeof(Entry) + (size_t)self->stack_cap * sizeof(int);
     return PyLong_FromSize_t(bytes);
 }

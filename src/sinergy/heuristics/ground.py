@@ -65,6 +65,7 @@ __all__ = [
     "MAX_ALTERNATIVES",
     "MAX_MEMORY",
     "MAX_UNITS",
+    "RULE",
     "Reference",
     "RelaxedTask",
     "compiled_core",
@@ -93,6 +94,9 @@ MAX_ALTERNATIVES = 64
 what all its ways need (the relaxation before disjunctions were exact)."""
 
 _INF = float("inf")
+
+RULE = -1
+"""The action index of a derived predicate's rule's unit: a unit of cost 0 that is no action."""
 
 Alternatives = tuple[frozenset[int], ...]
 """The ways a formula can hold under the delete relaxation, each the dynamic atoms it needs."""
@@ -135,7 +139,8 @@ class RelaxedTask:
     """The delete relaxation of a task, ground on the reachable, relevant part.
 
     ``units``: (action index, precondition fact ids, added fact ids); an action has a unit for
-    each way its precondition holds and each conditional effect. ``actions``: the ground
+    each way its precondition holds and each conditional effect, a derived predicate's rule a
+    unit of action :data:`RULE` (-1). ``actions``: the ground
     actions' text (for inspection and tests). ``core``: what computes the heuristics (the
     compiled core, or :attr:`reference` when it is not built or ``compiled`` is False).
     """
@@ -176,16 +181,12 @@ class RelaxedTask:
     # -- grounding ------------------------------------------------------------------------
     def _derived(self, task: Task) -> None:
         """The derived predicates' ground rules (:func:`sinergy.compile.axioms.relaxed_axiom_units`,
-        negative literals dropped as FD's ``approximate_negative``), each a unit of one action of
-        its own, ``(derived predicates)``, that every rule shares: a relaxed plan counts it once
-        however many rules it uses, and h_add counts each rule it uses as one step (an
-        over-estimate where FD counts rules as free)."""
-        units = relaxed_axiom_units(task)
-        if units:
-            index = len(self.actions)
-            self.actions.append("(derived predicates)")
-            for pre, adds in units:
-                self._unit(index, pre, adds)
+        negative literals dropped as FD's ``approximate_negative``), each a unit of action
+        :data:`RULE` (no action): it costs 0, as in Fast Downward, so h_add and h_max count only
+        actions, a relaxed plan follows a rule's body but never counts the rule, and a fact a rule
+        reaches is never helpful by itself (FD's and LAMA's preferred operators are actions only)."""
+        for pre, adds in relaxed_axiom_units(task):
+            self._unit(RULE, pre, adds)
 
     def _domain_of(self, type_name: str) -> list[int]:
         out: dict[int, None] = {}
@@ -484,13 +485,16 @@ class RelaxedTask:
 
         ``helpful`` (with ``ff``): receives the facts the relaxed plan needs that an action
         applicable in ``facts`` reaches (its first layer; Hoffmann & Nebel's helpful actions are
-        the actions that add one of them). Computed by the compiled core when it is built, else
-        by :class:`Reference` (the same values, supporters and relaxed plans)."""
+        the actions that add one of them), never a fact a derived predicate's rule reaches (as
+        FD's and LAMA's preferred operators, which are actions only). Computed by the compiled
+        core when it is built, else by :class:`Reference` (the same values, supporters and
+        relaxed plans)."""
         return self.core.evaluate(facts, goals, FF if ff else ADD, helpful, None)
 
     def h_max(self, facts: bytearray | bytes, goals: Sequence[int]) -> float:
         """h_max of ``goals`` from ``facts`` (the costliest goal's cost, a unit's cost being its
-        costliest precondition's plus one): admissible; ``inf`` exactly when h_add is."""
+        costliest precondition's plus its base cost, 1 for an action and 0 for a rule): admissible;
+        ``inf`` exactly when h_add is."""
         return self.core.evaluate(facts, goals, MAX, None, None)
 
     def h_ff(
@@ -514,7 +518,9 @@ class _Tables:
     ``pre[pre_start[u]:pre_start[u + 1]]``, its adds likewise, fact ``f``'s consumers (the units
     needing it, in unit order) ``consumer[consumer_start[f]:consumer_start[f + 1]]``; ``free``:
     the units needing nothing; ``consumed``: the facts some unit needs, in the order first needed
-    (the order the facts of a state are taken in, which breaks h_FF's ties)."""
+    (the order the facts of a state are taken in, which breaks h_FF's ties). ``action[u]`` is an
+    index into the ``n_actions`` actions, or :data:`RULE` (-1) for a derived predicate's rule: a
+    unit's base cost (:meth:`base`) is 1 for an action's, 0 for a rule's."""
 
     def __init__(self, n_facts: int, n_actions: int) -> None:
         self.n_facts = n_facts
@@ -533,6 +539,11 @@ class _Tables:
             self.consumer_start, self.consumer, self.free, self.consumed,
         )  # fmt: skip
 
+    def base(self) -> list[float]:
+        """Each unit's own cost, added to its preconditions' (the compiled core derives the same
+        flat array from ``action``): 1 for an action's unit, 0 for a rule's."""
+        return [0.0 if a == RULE else 1.0 for a in self.action]
+
     def nbytes(self) -> int:
         """The arrays' size in bytes."""
         arrays = (self.action, self.pre, self.pre_start, self.add, self.add_start, self.consumer)
@@ -544,11 +555,14 @@ class Reference:
     (:mod:`sinergy.heuristics._relaxed`) is tested against, and the fallback where it is not built.
 
     Dijkstra over facts from those of the state: a unit's cost is the sum (h_max: the maximum)
-    of its preconditions' costs plus one, a fact's the cheapest unit adding it. Ties are broken
-    the same way in both: facts are settled in the order (cost, fact id), a fact's supporter is
+    of its preconditions' costs plus its base cost (1 for an action, 0 for a derived
+    predicate's rule), a fact's the cheapest unit adding it. Ties are broken the same way in
+    both: the next fact settled is always the least (cost, fact id) queued, a fact's supporter
     the first unit to reach it at its cost (units reached in the order their last precondition
     is settled, each fact's consumers in unit order; the state's facts first, in
-    :attr:`_Tables.consumed` order, after the units needing nothing)."""
+    :attr:`_Tables.consumed` order, after the units needing nothing). A rule reaches facts at
+    the very cost being settled, maybe of a smaller id than the fact just settled: that one is
+    then the next (the core takes it from a heap beside its bucket of that cost)."""
 
     def __init__(self, tables: _Tables) -> None:
         self.n_facts = tables.n_facts
@@ -562,6 +576,7 @@ class Reference:
         self.free = list(tables.free)
         self._consumed = list(tables.consumed)
         self._action = list(tables.action)
+        self._base = tables.base()
 
     def evaluate(
         self,
@@ -595,8 +610,10 @@ class Reference:
                 continue
             seen[f] = 1
             u = best[f]
+            stack.extend(pres[u])  # a rule's body too, though the rule is not counted
+            if action[u] == RULE:
+                continue
             chosen.add(action[u])
-            stack.extend(pres[u])
             if helpful is not None and all(facts[g] for g in pres[u]):
                 helpful.add(f)
         if plan is not None:
@@ -616,18 +633,20 @@ class Reference:
         adds_of = self._adds
         consumers = self._consumers
         unit_cost = [0.0] * len(left)
+        base = self._base
         for u in self.free:
+            cu = base[u]
             for g in adds_of[u]:
-                if not facts[g] and cost[g] > 1.0:
-                    cost[g] = 1.0
+                if not facts[g] and cu < cost[g]:
+                    cost[g] = cu
                     best[g] = u
-                    push(heap, (1.0, g))
+                    push(heap, (cu, g))
         for f in self._consumed:
             if facts[f]:
                 for u in consumers[f]:
                     left[u] -= 1
                     if left[u] == 0:
-                        cu = unit_cost[u] + 1.0
+                        cu = unit_cost[u] + base[u]
                         for g in adds_of[u]:
                             if not facts[g] and cu < cost[g]:
                                 cost[g] = cu
@@ -649,7 +668,7 @@ class Reference:
                 left[u] -= 1
                 unit_cost[u] += c
                 if left[u] == 0:
-                    cu = unit_cost[u] + 1.0
+                    cu = unit_cost[u] + base[u]
                     for g in adds_of[u]:
                         if not facts[g] and cu < cost[g]:
                             cost[g] = cu
@@ -658,7 +677,7 @@ class Reference:
         return None if remaining else (cost, best)
 
     def _max(self, facts: bytearray | bytes, open_goals: list[int]) -> tuple[list[float], list[int]] | None:
-        """:meth:`_add` with a unit's cost its costliest precondition's plus one."""
+        """:meth:`_add` with a unit's cost its costliest precondition's plus its base cost."""
         cost = [_INF] * self.n_facts
         best = [-1] * self.n_facts
         heap: list[tuple[float, int]] = []
@@ -666,7 +685,7 @@ class Reference:
         unit_cost = [0.0] * len(left)
 
         def reached(u: int) -> None:
-            cu = unit_cost[u] + 1.0
+            cu = unit_cost[u] + self._base[u]
             for g in self._adds[u]:
                 if not facts[g] and cu < cost[g]:
                     cost[g], best[g] = cu, u
