@@ -47,8 +47,7 @@ from ..model.language import Domain
 from ..model.plan import format_plan, read_plan
 from ..parallel.islands import BACKENDS, default_workers
 from ..parallel.runners import WorkerFailed
-from ..search.registry import SEARCHES
-from ..search.registry import resolve as resolve_search
+from ..search.registry import PORTFOLIO, SEARCHES, per_island
 from ..solving.checkpoint import DEFAULT_EVERY, Checkpoints, check_path
 from ..solving.checkpoint import read as read_checkpoint
 from ..solving.hierarchy import HierarchySolution, solve_hierarchy
@@ -337,11 +336,17 @@ def _print_solution(
     cost = solution.cost if encoding.task.has_costs else None
     text = plan_text(plan, confirmed, result, cost)
     line = summary(result, plan, confirmed, why, cost)
+    searches = (
+        list(per_island(settings.search, encoding.task, settings.fitness, settings.islands))
+        if settings.local_search
+        else None
+    )
     json_fields = {
         "settings": dataclasses.asdict(settings),
         "encoding": encoding.name,
         "binding": encoding.binding,
-        "search": resolve_search(settings.search, encoding.task, settings.fitness) if settings.local_search else None,
+        "search": searches[0] if searches else None,
+        "searches": searches,  # island i's search (a portfolio), None without local search
         **result.to_json(),
     }
     if improvements is not None:  # --anytime: each PLAN.N, as written
@@ -707,13 +712,16 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
         "fitness": ("PDDL fitness: unsatisfied goal atoms, or the h_add / h_FF relaxed-plan estimate", str),
         "local_search": ("states each generation's hill-climb from the best program may evaluate, 0: none", int),
         "search": (
-            "the search local search runs (" + "; ".join(f"{k}: {v.summary}" for k, v in SEARCHES.items()) + ")",
+            "the search local search runs ("
+            + "; ".join(f"{k}: {v.summary}" for k, v in SEARCHES.items())
+            + f"), or one per island: portfolio ({','.join(PORTFOLIO)}) or a comma list, island i running"
+            " the (i mod n)-th (one island: the first)",
             str,
         ),
         "growth": ("goals a plan prefix must reach to be committed (programs start after it), 0: none", int),
         "backtrack": ("generations without improvement that re-open the last committed prefix", int),
     }
-    choices = {"selection": list(SELECTION), "fitness": list(FITNESS), "search": list(SEARCHES)}
+    choices = {"selection": list(SELECTION), "fitness": list(FITNESS)}  # --search: Settings checks it
     for name in names:
         what, kind = helps[name]
         extra: dict[str, Any] = {"choices": choices[name]} if name in choices else {"type": kind}

@@ -95,8 +95,10 @@ class Settings:
     # state of the best program not tried yet, at most this many states evaluated; the actions
     # found are written back into the program (0: off, the paper's GP)
     local_search: int = 500
-    # the search local search runs (sinergy.search.registry.SEARCHES): "auto" is BFWS(R) on a
-    # Python domain of plain operators (no hooks) and no fitness functions, else "ehc"
+    # the search local search runs (sinergy.search.registry.SEARCHES), or one per island (a
+    # portfolio: "portfolio", or a comma list, island i running the (i mod n)-th): "auto" is
+    # BFWS(R) on a Python domain of plain operators (no hooks) and no fitness functions, the
+    # portfolio ehc,alt-bfws on PDDL, else "ehc"
     search: str = "auto"
     # goal-by-goal growth (sinergy.gp.growth): the best program's plan up to its best point is
     # committed (programs start after it) once it reaches this many more goals (0: off); the

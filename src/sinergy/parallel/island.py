@@ -14,6 +14,7 @@ from ..gp.run import GenerationStats, Run, Stop
 from ..gp.selection import Key
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
+from ..search.registry import resolve as resolve_search
 
 __all__ = ["Island", "Report", "island_seed"]
 
@@ -61,7 +62,9 @@ class Island:
     ) -> None:
         self.index = index
         self.settings = settings
-        self.run = Run(encoding, replace(settings, seed=island_seed(settings.seed, index)))
+        # a portfolio (Settings.search) gives each island its own search, by its index alone
+        search = resolve_search(settings.search, encoding.task, settings.fitness, index)
+        self.run = Run(encoding, replace(settings, seed=island_seed(settings.seed, index), search=search))
         self.deadline = deadline
         self.stop: Callable[[], bool] = lambda: False
         self._reported = 0

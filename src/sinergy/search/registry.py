@@ -11,10 +11,22 @@ Everywhere else the enforced hill-climbing and greedy best-first search of
 relaxed plan to find by running them) BFWS left BP-6 unsolved in 30 s where hill-climbing
 solves it in 0.1 s.
 
+The islands (``Settings.islands``) are a portfolio: ``--search`` may name one search per island,
+a comma list (``ehc,alt-bfws``: island ``i`` runs the ``(i mod n)``-th) or ``portfolio``
+(:data:`PORTFOLIO`); the islands exchange their best programs by migration as ever, so a plan
+one island's search finds reaches the other, which goes on shortening it. On PDDL ``auto`` is that
+portfolio: hill-climbing misses depot p05 and sokoban p04/p05 of the shared IPC selection,
+which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases (bp-adl 30/30/5, 50/50/1)
+hill-climbing solves in seconds (``benchmarks/results/portfolio/``). One island runs the first.
+
 >>> sorted(SEARCHES)
 ['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc']
 >>> SEARCHES["bfws"].width
 True
+>>> entries("ehc, alt-bfws")
+('ehc', 'alt-bfws')
+>>> check("ehc,nope")
+'search: unknown nope in the portfolio ehc,nope (each one of ehc, bfws, bfws-r, alt-bfws)'
 """
 
 from __future__ import annotations
@@ -27,7 +39,7 @@ from ..compile.interpret import Interpreted
 if TYPE_CHECKING:
     from ..compile.task import Task
 
-__all__ = ["SEARCHES", "SearchKind", "black_box", "check", "resolve"]
+__all__ = ["PORTFOLIO", "SEARCHES", "SearchKind", "black_box", "check", "entries", "per_island", "resolve"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,7 +56,11 @@ class SearchKind:
 SEARCHES: dict[str, SearchKind] = {
     k.name: k
     for k in (
-        SearchKind("auto", "bfws-r on a Python domain of plain operators and goal-count fitness, else ehc", False),
+        SearchKind(
+            "auto",
+            "bfws-r on a Python domain of plain operators and goal-count fitness; on PDDL the portfolio; else ehc",
+            False,
+        ),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
         SearchKind("bfws", "BFWS(f5): novelty w<=2 among states with as many open goals, then #goals", True),
         SearchKind("bfws-r", "BFWS(R): novelty by #goals and #relaxed-plan facts not true, then #goals", True),
@@ -54,11 +70,31 @@ SEARCHES: dict[str, SearchKind] = {
 """Every search, by name (the command line's choices)."""
 
 
-def check(name: str) -> str | None:
-    """Why ``name`` is no search (a message), or None."""
-    if name in SEARCHES:
+PORTFOLIO: tuple[str, ...] = ("ehc", "alt-bfws")
+"""``--search portfolio``, and ``auto``'s on PDDL: island 0 hill-climbs, island 1 runs alt-BFWS."""
+
+_CONCRETE = tuple(k for k in SEARCHES if k != "auto")
+
+
+def entries(spec: str) -> tuple[str, ...]:
+    """The searches ``spec`` names, one per island in turn (not validated): a name, ``portfolio``,
+    or a comma list."""
+    if spec == "portfolio":
+        return PORTFOLIO
+    return tuple(part.strip() for part in spec.split(","))
+
+
+def check(spec: str) -> str | None:
+    """Why ``spec`` is no search or portfolio (a message), or None."""
+    if spec in SEARCHES or spec == "portfolio":
         return None
-    return f"search must be one of {', '.join(SEARCHES)}"
+    if "," not in spec:
+        return f"search must be one of {', '.join(SEARCHES)}, portfolio, or a comma list of {', '.join(_CONCRETE)}"
+    for name in entries(spec):
+        if name not in _CONCRETE:
+            what = f"unknown {name}" if name else "an empty name"
+            return f"search: {what} in the portfolio {spec} (each one of {', '.join(_CONCRETE)})"
+    return None
 
 
 def black_box(task: Task, fitness: str) -> bool:
@@ -73,8 +109,22 @@ def black_box(task: Task, fitness: str) -> bool:
     )
 
 
-def resolve(name: str, task: Task, fitness: str) -> str:
-    """The search ``name`` stands for on ``task`` under fitness ``fitness`` (``auto`` resolved)."""
-    if name != "auto":
-        return name
-    return "bfws-r" if black_box(task, fitness) else "ehc"
+def _pddl(task: Task) -> bool:
+    """Whether ``task``'s operators are PDDL schemas (interpreted or compiled from them)."""
+    return bool(task.operators) and all(isinstance(op.body, Interpreted) for op in task.operators)
+
+
+def per_island(spec: str, task: Task, fitness: str, islands: int) -> tuple[str, ...]:
+    """The search each of ``islands`` islands runs under ``spec`` on ``task`` (``auto`` and
+    ``portfolio`` resolved): island ``i`` the ``(i mod n)``-th of the ``n`` named."""
+    if spec == "auto":
+        names: tuple[str, ...] = ("bfws-r",) if black_box(task, fitness) else PORTFOLIO if _pddl(task) else ("ehc",)
+    else:
+        names = entries(spec)
+    return tuple(names[i % len(names)] for i in range(islands))
+
+
+def resolve(name: str, task: Task, fitness: str, island: int = 0) -> str:
+    """The search island ``island`` runs under ``name`` on ``task`` with fitness ``fitness``
+    (``auto`` and portfolios resolved; one island: the first)."""
+    return per_island(name, task, fitness, island + 1)[island]
