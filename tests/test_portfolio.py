@@ -4,6 +4,7 @@ own search, by its index alone (sinergy.search.registry, sinergy.parallel.island
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -11,6 +12,8 @@ import pytest
 
 import sinergy
 from sinergy.compile import compile_task
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.run import Stop
 from sinergy.gp.settings import Settings
 from sinergy.io.domains import load_domain
 from sinergy.io.instances import load_instance
@@ -147,3 +150,24 @@ def test_a_portfolio_resumes_from_its_checkpoint_to_the_uninterrupted_run(tmp_pa
     assert resumed.stats.evaluations == whole.stats.evaluations
     assert resumed.stats.generations == whole.stats.generations
     assert resumed.stats.first_solution_generation == whole.stats.first_solution_generation
+
+
+def test_when_the_clock_ends_the_run_what_every_island_reached_counts(monkeypatch):
+    """An island slow per generation (hill-climbing's first may take the whole minute) must not
+    hide a plan its neighbour found in later generations: under the time limit the run is read
+    where each island got, not at the slowest one's epoch."""
+    domain = load_domain("robot")
+    rnp3 = make_encoding(compile_task(domain, load_instance("RNP-3", domain)))
+    start = Island.start
+
+    def slow(self):
+        if self.index == 0:
+            time.sleep(3)  # past the run's 2 s: island 0 ends its first generation out of time
+        return start(self)
+
+    monkeypatch.setattr(Island, "start", slow)
+    settings = Settings(population=40, generations=None, time_limit=2, seed=3, islands=2, migration_interval=2)
+    result = evolve(rnp3, settings, workers=2)
+    assert result.stopped is Stop.TIME_LIMIT
+    # island 0 stopped in epoch 0 (generation 1); island 1 had bred its epoch 1, up to generation 3
+    assert result.generations == 3

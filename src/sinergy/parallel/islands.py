@@ -245,10 +245,16 @@ def _evolve_islands(
                 bests.tell(min(schedule.completed))
                 for i, until, immigrants in schedule.next_epochs():
                     runner.submit(i, Command.EPOCH, until, immigrants)
-            final = schedule.final_reports()
+            final, upto = schedule.final_reports(), schedule.final
+            if any(r.stopped is Stop.TIME_LIMIT for r in schedule.latest.values()):
+                # the clock ended the run (never the same twice): what every island reached counts,
+                # so that a plan an island found past the epoch its slower neighbour was stopped in
+                # is kept (a portfolio: alt-BFWS solves depot p05 in its 2nd generation while
+                # hill-climbing spends the whole minute in its 1st)
+                final, upto = [schedule.latest[i] for i in range(n)], None
             stopped = _Merge.stopped(final)
-            merged.finish(schedule.final)
-            bests.tell(schedule.final)
+            merged.finish(upto)
+            bests.tell(upto)
         except (KeyboardInterrupt, WorkerLost) as why:
             if isinstance(why, WorkerLost):
                 stopped = Stop.WORKER_DIED
