@@ -17,7 +17,7 @@ from sinergy.gp.run import Stop
 from sinergy.gp.settings import Settings
 from sinergy.io.domains import load_domain
 from sinergy.io.instances import load_instance
-from sinergy.parallel import Island, evolve
+from sinergy.parallel import Island, evolve, island_seed
 from sinergy.search.registry import PORTFOLIO, check, entries, per_island, resolve
 from sinergy.solving.checkpoint import read
 from sinergy.solving.load import load
@@ -80,23 +80,33 @@ def test_island_i_runs_the_i_mod_n_th_search(blocks):
     assert [Island(blocks, settings, i).run.search for i in range(3)] == ["bfws-r", "ehc", "bfws-r"]
 
 
-def test_auto_is_the_portfolio_on_pddl_bfws_r_on_a_black_box_and_ehc_on_the_briefcase(blocks):
+def test_auto_is_a_portfolio_on_pddl_and_on_a_black_box_and_ehc_on_the_briefcase(blocks):
     assert per_island("auto", blocks.task, "auto", 2) == PORTFOLIO
     assert resolve("auto", blocks.task, "auto") == "ehc"  # one island: the portfolio's first
     python = _encoding(*PY_BLOCKS)
-    assert per_island("auto", python.task, "auto", 2) == ("bfws-r", "bfws-r")
+    assert per_island("auto", python.task, "auto", 3) == ("bfws-r", "bfws", "bfws-r")
+    assert resolve("auto", python.task, "auto") == "bfws-r"
     domain = load_domain("briefcase")
     briefcase = compile_task(domain, load_instance("BP-3", domain))
     assert per_island("auto", briefcase, "auto", 2) == ("ehc", "ehc")
 
 
-def test_an_island_of_a_portfolio_is_the_island_of_its_own_search(blocks):
-    """Island 1 of ``ehc,alt-bfws`` starts as island 1 of an all-alt-bfws run: the same seed, the same search."""
-    settings = Settings(**SMALL, islands=2, search="ehc,alt-bfws")
-    mixed, alone = Island(blocks, settings, 1), Island(blocks, replace(settings, search="alt-bfws"), 1)
+def test_the_first_island_of_each_search_is_that_searchs_run_alone(blocks):
+    """Island 1 of ``ehc,alt-bfws`` starts as alt-bfws alone does, with the run's own seed; the
+    islands of one search differ by seed as ever."""
+    settings = Settings(**SMALL, islands=4, search="ehc,alt-bfws")
+    mixed, alone = Island(blocks, settings, 1), Island(blocks, replace(settings, search="alt-bfws", islands=1), 0)
     a, b = mixed.start(), alone.start()
     assert mixed.run.local is not None and mixed.run.local.width is not None  # a width search runs there
     assert (a.evaluations, a.best, a.emigrants) == (b.evaluations, b.best, b.emigrants)
+    assert [Island(blocks, settings, i).run.settings.seed for i in range(4)] == [
+        island_seed(5, 0),
+        island_seed(5, 0),
+        island_seed(5, 1),
+        island_seed(5, 1),
+    ]
+    same = Settings(**SMALL, islands=3, search="ehc")
+    assert [Island(blocks, same, i).run.settings.seed for i in range(3)] == [island_seed(5, i) for i in range(3)]
     hill = Island(blocks, settings, 0)
     assert hill.run.search == "ehc" and hill.run.local is not None and hill.run.local.width is None
 

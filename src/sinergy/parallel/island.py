@@ -14,7 +14,7 @@ from ..gp.run import GenerationStats, Run, Stop
 from ..gp.selection import Key
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
-from ..search.registry import resolve as resolve_search
+from ..search.registry import per_island
 
 __all__ = ["Island", "Report", "island_seed"]
 
@@ -62,9 +62,14 @@ class Island:
     ) -> None:
         self.index = index
         self.settings = settings
-        # a portfolio (Settings.search) gives each island its own search, by its index alone
-        search = resolve_search(settings.search, encoding.task, settings.fitness, index)
-        self.run = Run(encoding, replace(settings, seed=island_seed(settings.seed, index), search=search))
+        # a portfolio (Settings.search) gives each island its own search, by its index alone, and
+        # the seed of its rank among the islands of that search: the first island of each search
+        # starts as that search's run alone would (the run's own seed), so that the portfolio
+        # holds each search's own run, not a run of another seed (depot p05: alt-BFWS solves it
+        # with seeds 0 and 1, not 2)
+        searches = per_island(settings.search, encoding.task, settings.fitness, index + 1)
+        seed = island_seed(settings.seed, searches.count(searches[index]) - 1)
+        self.run = Run(encoding, replace(settings, seed=seed, search=searches[index]))
         self.deadline = deadline
         self.stop: Callable[[], bool] = lambda: False
         self._reported = 0

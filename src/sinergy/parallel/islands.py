@@ -5,7 +5,7 @@ of ``migration_interval`` generations. Island ``i`` starts its epoch ``k`` by ta
 of the ``migrants`` best programs island ``i-1`` (a ring) had after its epoch ``k-2``; they
 replace its worst. (One epoch of slack: neighbours may run an epoch apart rather than wait for
 each other at every migration.) Island 0 has the run's seed; island ``i`` a seed derived from it
-(:func:`island_seed`).
+(:func:`island_seed`; in a portfolio, by ``i``'s rank among the islands of its search).
 
 What a run computes depends on the settings alone: the islands, their seeds, the epochs and the
 migrations are the same whatever runs them —

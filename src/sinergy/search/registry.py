@@ -17,7 +17,8 @@ a comma list (``ehc,alt-bfws``: island ``i`` runs the ``(i mod n)``-th) or ``por
 one island's search finds reaches the other, which goes on shortening it. On PDDL ``auto`` is that
 portfolio: hill-climbing misses depot p05 and sokoban p04/p05 of the shared IPC selection,
 which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases (bp-adl 30/30/5, 50/50/1)
-hill-climbing solves in seconds (``benchmarks/results/portfolio/``). One island runs the first.
+hill-climbing solves in seconds (``benchmarks/results/portfolio/``). On a Python black box ``auto``
+is :data:`BLACK_BOX`. One island runs the first search named.
 
 >>> sorted(SEARCHES)
 ['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc']
@@ -39,7 +40,7 @@ from ..compile.interpret import Interpreted
 if TYPE_CHECKING:
     from ..compile.task import Task
 
-__all__ = ["PORTFOLIO", "SEARCHES", "SearchKind", "black_box", "check", "entries", "per_island", "resolve"]
+__all__ = ["BLACK_BOX", "PORTFOLIO", "SEARCHES", "SearchKind", "black_box", "check", "entries", "per_island", "resolve"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,7 +59,7 @@ SEARCHES: dict[str, SearchKind] = {
     for k in (
         SearchKind(
             "auto",
-            "bfws-r on a Python domain of plain operators and goal-count fitness; on PDDL the portfolio; else ehc",
+            "bfws-r,bfws on a Python domain of plain operators and goal-count fitness; on PDDL the portfolio; else ehc",
             False,
         ),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
@@ -72,6 +73,10 @@ SEARCHES: dict[str, SearchKind] = {
 
 PORTFOLIO: tuple[str, ...] = ("ehc", "alt-bfws")
 """``--search portfolio``, and ``auto``'s on PDDL: island 0 hill-climbs, island 1 runs alt-BFWS."""
+
+BLACK_BOX: tuple[str, ...] = ("bfws-r", "bfws")
+"""``auto``'s portfolio on a Python domain written as a black box: BFWS(R) solves the sparse-road
+trucks, BFWS(f5) the 16 blocks sooner and a third shorter."""
 
 _CONCRETE = tuple(k for k in SEARCHES if k != "auto")
 
@@ -118,7 +123,7 @@ def per_island(spec: str, task: Task, fitness: str, islands: int) -> tuple[str, 
     """The search each of ``islands`` islands runs under ``spec`` on ``task`` (``auto`` and
     ``portfolio`` resolved): island ``i`` the ``(i mod n)``-th of the ``n`` named."""
     if spec == "auto":
-        names: tuple[str, ...] = ("bfws-r",) if black_box(task, fitness) else PORTFOLIO if _pddl(task) else ("ehc",)
+        names: tuple[str, ...] = BLACK_BOX if black_box(task, fitness) else PORTFOLIO if _pddl(task) else ("ehc",)
     else:
         names = entries(spec)
     return tuple(names[i % len(names)] for i in range(islands))
