@@ -5,7 +5,7 @@ of ``migration_interval`` generations. Island ``i`` starts its epoch ``k`` by ta
 of the ``migrants`` best programs island ``i-1`` (a ring) had after its epoch ``k-2``; they
 replace its worst. (One epoch of slack: neighbours may run an epoch apart rather than wait for
 each other at every migration.) Island 0 has the run's seed; island ``i`` a seed derived from it
-(:func:`island_seed`).
+(:func:`island_seed`; in a portfolio, by ``i``'s rank among the islands of its search).
 
 What a run computes depends on the settings alone: the islands, their seeds, the epochs and the
 migrations are the same whatever runs them —
@@ -251,10 +251,16 @@ def _evolve_islands(
                 bests.tell(min(schedule.completed))
                 for i, until, immigrants in schedule.next_epochs():
                     runner.submit(i, Command.EPOCH, until, immigrants)
-            final = schedule.final_reports()
+            final, upto = schedule.final_reports(), schedule.final
+            if any(r.stopped is Stop.TIME_LIMIT for r in schedule.latest.values()):
+                # the clock ended the run (never the same twice): what every island reached counts,
+                # so that a plan an island found past the epoch its slower neighbour was stopped in
+                # is kept (a portfolio: alt-BFWS solves depot p05 in its 2nd generation while
+                # hill-climbing spends the whole minute in its 1st)
+                final, upto = [schedule.latest[i] for i in range(n)], None
             stopped = _Merge.stopped(final)
-            merged.finish(schedule.final)
-            bests.tell(schedule.final)
+            merged.finish(upto)
+            bests.tell(upto)
         except (KeyboardInterrupt, WorkerLost) as why:
             if isinstance(why, WorkerLost):
                 stopped = Stop.WORKER_DIED
