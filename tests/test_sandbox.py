@@ -470,7 +470,9 @@ def test_a_large_problem_under_the_default_flags_stays_within_a_small_memory(tmp
     23 GB; 30,000 here need 1.1 GB that way, and 210 MB now."""
     problem = _big_briefcase(tmp_path, 30_000, 10)
     domain = str(shared_path("paper/domains/bp-adl.pddl"))
-    args = ["solve", domain, str(problem), "--generations", "2", "--workers", "1", "--no-progress"]
+    # the goals' own fitness: the ground h_FF of 30,000 objects passes its cap, and the lifted one
+    # costs seconds a state here (the local search's child states are what this test measures)
+    args = ["solve", domain, str(problem), "--generations", "2", "--workers", "1", "--no-progress", "--fitness", "goals"]
     proc = run_process(_with_data_limit(400, *args), timeout=600)
     assert proc.returncode in (0, 1), proc.stderr  # was 3: MemoryError, in the first generation's climb
     assert "Traceback" not in proc.stderr and "stopped: generations" in proc.stderr
