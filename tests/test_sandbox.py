@@ -472,7 +472,8 @@ def test_a_large_problem_under_the_default_flags_stays_within_a_small_memory(tmp
     domain = str(shared_path("paper/domains/bp-adl.pddl"))
     # the goals' own fitness: the ground h_FF of 30,000 objects passes its cap, and the lifted one
     # costs seconds a state here (the local search's child states are what this test measures)
-    args = ["solve", domain, str(problem), "--generations", "2", "--workers", "1", "--no-progress", "--fitness", "goals"]
+    args = ["solve", domain, str(problem), "--generations", "2", "--workers", "1", "--no-progress"]
+    args += ["--fitness", "goals"]
     proc = run_process(_with_data_limit(400, *args), timeout=600)
     assert proc.returncode in (0, 1), proc.stderr  # was 3: MemoryError, in the first generation's climb
     assert "Traceback" not in proc.stderr and "stopped: generations" in proc.stderr
