@@ -4,10 +4,15 @@ sinergy's GP operators and its report says that they are not the paper's."""
 from __future__ import annotations
 
 from sinergy.app import cli, experiments
+from sinergy.gp.settings import layered
+from sinergy.io.domains import load_domain
 
 
 def test_the_tables_default_is_solve_paper_set_up():
-    assert experiments.setup() == cli.PAPER
+    for name, problem in (("robot", "RNP-1"), ("two-robots", "2RNP-1"), ("briefcase", "BP-1")):
+        domain = load_domain(name)
+        args = cli.build_parser().parse_args(["solve", name, problem, "--paper"])
+        assert cli._settings(args, domain) == layered(domain.settings, experiments.setup(), islands=1)
     assert experiments.paper_differences(experiments.setup(), ["robot", "two-robots", "briefcase"]) == []
 
 

@@ -39,7 +39,7 @@ from ..gp.encoding import DEFAULT_BINDING, Encoding
 from ..gp.fitness import WORST
 from ..gp.run import Result
 from ..gp.selection import SELECTION
-from ..gp.settings import Settings, layered
+from ..gp.settings import PAPER_SETUP, Settings, layered
 from ..gp.simulator import Simulator
 from ..heuristics.registry import names as fitness_names
 from ..io.domains import BUILTIN as BUILTIN_DOMAINS
@@ -111,18 +111,6 @@ def _given(args: argparse.Namespace) -> dict[str, Any]:
     return {k: getattr(args, k, None) for k in _GP_FLAGS}
 
 
-PAPER = {
-    "selection": "proportionate",
-    "mutation_rate": 0.0,
-    "population": 200,
-    "generations": 1000,
-    "local_search": 0,
-    "growth": 0,
-    "fitness": "goals",
-}
-"""``--paper``: the paper's GP set-up (with its encoding and binding: :func:`_paper_encoding`)."""
-
-
 def _paper_encoding(args: argparse.Namespace, domain: Domain) -> tuple[str | None, str | None]:
     """The encoding and binding the flags ask for: ``--encoding`` and ``--binding`` as given,
     else with ``--paper`` the domain's ``paper`` encoding (if it has one) and paper binding."""
@@ -138,7 +126,7 @@ def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
     """Settings: the defaults, then the domain's recommendations (then ``--paper``'s), then the
     flags given. A time limit without a generation cap (neither a flag nor the domain's) lets
     the run use its time: no generation cap."""
-    paper = PAPER if args.paper else {}
+    paper = PAPER_SETUP if args.paper else {}
     settings = layered(
         domain.settings,
         paper,
@@ -577,7 +565,7 @@ def cmd_experiments(args: argparse.Namespace) -> int:
     if args.seeds < 1 or args.workers < 1:
         raise InputError("--seeds and --workers must be at least 1")
     # the paper's set-up by default (proportionate selection, no mutation, 200 x 1000, no local search or
-    # growth: experiments.PAPER_SETUP), one island per run; --sinergy-gp: sinergy's GP operators instead
+    # growth: gp.settings.PAPER_SETUP), one island per run; --sinergy-gp: sinergy's GP operators instead
     paper = ex.setup(args.sinergy_gp)
     given = {k: v for k, v in _given(args).items() if v is not None}
     settings = {**paper, **given, "time_limit": args.time_limit, "stop_at_first": args.stop_at_first}

@@ -11,7 +11,7 @@ folder:
 * ``convergence.csv`` and ``convergence.png``: best and mean fitness per generation, the
   median over seeds, one panel per instance and encoding.
 
-What runs: by default the paper's own set-up (:data:`PAPER_SETUP`, the same as ``solve --paper``):
+What runs: by default the paper's own set-up (:data:`sinergy.gp.settings.PAPER_SETUP`, the same as ``solve --paper``):
 200 individuals × 1000 generations, fitness-proportionate selection, reproduction and crossover
 only (no mutation), the paper's argument binding, no local search and no goal-by-goal growth —
 so the first-solution generations stand beside the paper's. The paper gives no depths or size
@@ -51,7 +51,7 @@ from typing import Any
 from ..check.gridsearch import search
 from ..errors import InputError, SinergyWarning
 from ..gp.run import Stop
-from ..gp.settings import Settings, layered
+from ..gp.settings import PAPER_SETUP, Settings, layered
 from ..io.domains import load_domain
 from ..io.instances import instance_path, packaged_file
 from ..io.maps import read_map
@@ -62,17 +62,6 @@ from ..solving.planner import solve
 __all__ = ["TABLES", "Row", "RunRecord", "Peers", "run_experiments", "write_report"]
 
 SEARCH_LIMIT = 50_000  # enough for every paper map but 2RNP-5 (~1 s, ~100 MB there before giving up)
-
-PAPER_SETUP: dict[str, Any] = {
-    "selection": "proportionate",
-    "mutation_rate": 0.0,
-    "population": 200,
-    "generations": 1000,
-    "local_search": 0,
-    "growth": 0,
-    "fitness": "goals",
-}
-"""The paper's GP set-up, the default of the tables (``solve --paper``'s, which a test keeps equal)."""
 
 SINERGY_GP_SETUP: dict[str, Any] = {"population": 200, "local_search": 0, "growth": 0}
 """``--sinergy-gp``: sinergy's GP operators (the :class:`Settings` defaults and the domains'

@@ -26,7 +26,7 @@ from ..heuristics.registry import names as fitness_names
 from ..search.registry import check as check_search
 from .selection import SELECTION
 
-__all__ = ["Settings", "layered"]
+__all__ = ["PAPER_SETUP", "Settings", "layered"]
 
 
 MAX_PROGRAMS = 1_000_000
@@ -152,6 +152,18 @@ class Settings:
 
 
 _FIELDS = frozenset(f.name for f in dataclasses.fields(Settings))
+
+PAPER_SETUP: dict[str, Any] = {
+    "selection": "proportionate",
+    "mutation_rate": 0.0,
+    "population": 200,
+    "generations": 1000,
+    "local_search": 0,
+    "growth": 0,
+    "fitness": "goals",
+}
+"""The paper's GP set-up: ``solve --paper`` layers it over the domain's recommendations (with the
+domain's ``paper`` encoding and paper binding), and ``sinergy experiments`` runs it by default."""
 
 
 _DEFAULT = Settings()
