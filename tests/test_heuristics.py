@@ -328,25 +328,10 @@ def test_the_unified_planning_engine_reads_the_fitness_names_from_the_registry()
 def _doubling(n: int) -> ground._Tables:
     """Facts x0, y0 … xn, yn: a free unit adds x0 and y0; for each i one unit needing xi and yi
     adds x(i+1), another y(i+1): h_add(xi) = 2^(i+1) - 1, past the core's bucket levels for large n."""
-    tables = ground._Tables(2 * (n + 1), 2 * n + 1)
     units = [(0, (), (0, 1))]
     for i in range(n):
         units += [(1 + 2 * i, (2 * i, 2 * i + 1), (2 * i + 2,)), (2 + 2 * i, (2 * i, 2 * i + 1), (2 * i + 3,))]
-    consumers: dict[int, list[int]] = {}
-    for u, (a, pre, adds) in enumerate(units):
-        tables.action.append(a)
-        tables.pre.extend(pre)
-        tables.pre_start.append(len(tables.pre))
-        tables.add.extend(adds)
-        tables.add_start.append(len(tables.add))
-        for f in pre:
-            consumers.setdefault(f, []).append(u)
-    for f in range(tables.n_facts):
-        tables.consumer.extend(consumers.get(f, ()))
-        tables.consumer_start.append(len(tables.consumer))
-    tables.free.append(0)
-    tables.consumed.extend(consumers)
-    return tables
+    return _tables(2 * (n + 1), units, 2 * n + 1)
 
 
 @pytest.mark.parametrize("n", [10, 20])  # costs up to 2,047; up to 2,097,151 (the heap's, past the buckets)
