@@ -659,3 +659,16 @@ def test_a_thread_an_operator_leaves_running_in_a_worker_does_not_hold_its_end(t
     )
     assert code in (0, 1), err
     assert time.perf_counter() - start < LIMIT + 1 + SLACK  # each worker was waited on 5 s, then killed
+
+
+def test_a_domain_compiled_under_another_file_name_still_builds():
+    """An operator's ``file:line`` comes from its code object: reading the source of code compiled
+    under a name that is not its file (a notebook, ``exec``) gave a wrong line or raised
+    ``tokenize.TokenError``."""
+    from sinergy import Domain
+
+    source = "domain = Domain('x')\n@domain.operator\ndef noop(w) -> bool:\n    return True\n"
+    namespace: dict[str, object] = {"Domain": Domain}
+    exec(compile(source, __file__, "exec"), namespace)  # under this file's name, whose lines differ
+    domain = namespace["domain"]
+    assert isinstance(domain, Domain) and domain.operators["noop"].source == f"{__file__}:2"

@@ -348,10 +348,11 @@ def _pddl_name(python_name: str) -> str:
 
 
 def _where(function: Callable[..., Any]) -> str | None:
-    try:
-        return f"{inspect.getsourcefile(function)}:{inspect.getsourcelines(function)[1]}"
-    except (OSError, TypeError):
-        return None
+    """``file:line`` of a function's definition (its first decorator's line, as tracebacks and
+    ``inspect.getsourcelines`` give it), from its code object: reading the source could fail or
+    raise anything (a file compiled under another name, edited since, or absent)."""
+    code = getattr(inspect.unwrap(function), "__code__", None)
+    return None if code is None else f"{code.co_filename}:{code.co_firstlineno}"
 
 
 @dataclass(eq=False)
