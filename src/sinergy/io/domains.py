@@ -27,6 +27,7 @@ from .pddl import is_pddl_file, read_domain
 __all__ = ["BUILTIN", "end_with_stray_threads", "load_domain", "load_domain_file"]
 
 BUILTIN: dict[str, str] = {
+    "blocks": "sinergy.domains.blocks",  # the README's "Writing a domain" example
     "briefcase": "sinergy.domains.briefcase",
     "brnp": "sinergy.domains.brnp",
     "robot": "sinergy.domains.robot",

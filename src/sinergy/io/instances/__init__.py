@@ -88,6 +88,9 @@ BUILTIN: dict[str, Instance] = {
             ("large", "100x100, RNP-8's 18 blocks, 10 objects"),
         )
     },
+    # the README's example domain (sinergy.domains.blocks), copies of tests/data/blocks-user-*.pddl
+    "BLOCKS-6": Instance("BLOCKS-6", "blocks", packaged="blocks-6.pddl", description="6 blocks, 3 goals"),
+    "BLOCKS-16": Instance("BLOCKS-16", "blocks", packaged="blocks-16.pddl", description="16 blocks"),
     # dynamic environments (mobile blocks), made by benchmarks/make_dynamic_maps.py
     "DRNP-3": Instance("DRNP-3", "robot", packaged="drnp-3.map", description="RNP-3 with 3 mobile blocks"),
     "DRNP-8": Instance("DRNP-8", "robot", packaged="drnp-8.map", description="RNP-8 with 5 mobile blocks"),

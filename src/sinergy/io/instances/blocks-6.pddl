@@ -1,0 +1,17 @@
+(define (problem blocks-6)
+  (:domain blocks)
+  (:objects b1 b2 b3 b4 b5 b6 - block)
+  (:init
+    (handempty)
+    (ontable b3)
+    (on b4 b3)
+    (on b6 b4)
+    (on b1 b6)
+    (clear b1)
+    (ontable b5)
+    (on b2 b5)
+    (clear b2))
+  (:goal (and
+    (on b1 b5)
+    (on b2 b1)
+    (on b6 b2))))
