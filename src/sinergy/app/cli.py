@@ -746,8 +746,10 @@ def _add_island_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
-    """GP flags; each defaults to the domain's recommendation, else to :class:`Settings`'."""
+def _add_gp_options(p: argparse.ArgumentParser, *names: str, paper: bool = False) -> None:
+    """GP flags; each defaults to the domain's recommendation, else to :class:`Settings`'.
+    ``paper``: ``experiments``' flags, whose runs start from the paper's set-up (:data:`PAPER`),
+    and from :class:`Settings`' with ``--sinergy-gp``: the help says both."""
     d = Settings()
     helps = {
         "population": ("individuals", int),
@@ -775,12 +777,14 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str) -> None:
     for name in names:
         what, kind = helps[name]
         extra: dict[str, Any] = {"choices": choices[name]} if name in choices else {"type": kind}
-        p.add_argument(
-            "--" + name.replace("_", "-"),
-            default=None,
-            help=f"{what} (default {getattr(d, name)}, or the domain's recommendation)",
-            **extra,
-        )
+        default = f"default {getattr(d, name)}, or the domain's recommendation"
+        if paper and name in PAPER:  # --sinergy-gp keeps the paper's budget, and runs no local search or growth
+            default = f"default {PAPER[name]}: the paper's set-up"
+            if name in ("population", "generations", "local_search", "growth"):
+                default += ", --sinergy-gp too"
+            else:
+                default += f"; with --sinergy-gp {getattr(d, name)}, or the domain's recommendation"
+        p.add_argument("--" + name.replace("_", "-"), default=None, help=f"{what} ({default})", **extra)
 
 
 def _add_encoding_option(p: argparse.ArgumentParser, binding_default: str) -> None:
@@ -845,7 +849,7 @@ def build_parser() -> argparse.ArgumentParser:
     common = _Parser(add_help=False)  # --debug after the command too
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug_help)
     sub = parser.add_subparsers(dest="command", required=True)
-    domain_help = f"built-in domain ({domains}) or a Python domain file"
+    domain_help = f"built-in domain ({domains}), a Python domain file or a PDDL domain file"
     problem_help = f"PDDL problem file or built-in instance ({instances})"
 
     def problem_parser(name: str, what: str) -> argparse.ArgumentParser:
@@ -880,7 +884,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("experiments", help="regenerate the paper's Tables 4-6 (report.md, ...)", parents=[common])
     p.add_argument("--table", default="all", choices=["4", "5", "6", "all"], help="4 RNP, 5 2RNP, 6 BP (default all)")
     p.add_argument("--seeds", type=int, default=10, help="runs per instance, seeds 0..N-1 (default %(default)s)")
-    _add_gp_options(p, "population", "generations")
+    _add_gp_options(p, "population", "generations", paper=True)
     p.add_argument("--workers", type=int, default=default_workers(), help="parallel runs (default: all cores)")
     p.add_argument("--out", default="experiments", metavar="DIR", help="output folder (default %(default)s)")
     p.add_argument("--instances", nargs="+", metavar="NAME", help="only these instances of the table(s)")
@@ -891,7 +895,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--time-limit", type=seconds, default=None, metavar="S", help="stop each run after S seconds")
     p.add_argument("--stop-at-first", action="store_true", help="stop each run at its first solution")
-    _add_gp_options(p, *_GP_FLAGS[2:])
+    _add_gp_options(p, *_GP_FLAGS[2:], paper=True)
     p.add_argument(
         "--binding",
         choices=list(BINDINGS),
