@@ -1,7 +1,4 @@
-"""Blocksworld with a hand: the README's "Writing a domain" example, shipped whole.
-
-``sinergy solve blocks BLOCKS-6`` runs this file; copy it to start a domain of your own.
-"""
+"""Blocksworld with a hand: the README's "Writing a domain" example (sinergy solve blocks BLOCKS-6)."""
 
 from sinergy import Domain, Object, World
 
