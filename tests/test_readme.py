@@ -38,6 +38,8 @@ README = ROOT / "README.md"
 TEXT = README.read_text(encoding="utf-8")
 BLOCKS = re.findall(r"^```(\w*)\n(.*?)^```$", TEXT, re.S | re.M)  # (language, code), in order
 INSTALL = ("python3 -m venv", "pip install")  # what CI runs itself (.ci/run), before this file
+HASH = r"\b(?=[0-9a-f]*\d)(?=[0-9a-f]*[a-f])[0-9a-f]{7,40}\b"  # a commit hash
+PAGES = [README, *sorted((ROOT / "docs").glob("*.md"))]
 
 
 def section(heading: str) -> str:
@@ -45,7 +47,7 @@ def section(heading: str) -> str:
     level = heading.split(" ", 1)[0]
     start = TEXT.index("\n" + heading + "\n")
     rest = TEXT[start + len(heading) + 2 :]
-    ends = [m.start() for m in re.finditer(r"^#{1,%d} " % len(level), rest, re.M)]
+    ends = [m.start() for m in re.finditer(rf"^#{{1,{len(level)}}} ", rest, re.M)]
     return rest[: ends[0]] if ends else rest
 
 
@@ -84,7 +86,7 @@ def domain_block() -> str:
 
 def test_the_readme_is_a_short_page_without_commit_hashes():
     assert len(TEXT.splitlines()) <= 300
-    assert not re.findall(r"\b(?=[0-9a-f]*\d)(?=[0-9a-f]*[a-f])[0-9a-f]{7,40}\b", TEXT)
+    assert not re.findall(HASH, TEXT)
     assert TEXT.count("PLACEHOLDER") == 1  # the one section the lead fills in
 
 
@@ -160,14 +162,26 @@ def test_the_json_table_names_every_field_json_writes(folder):
 def test_the_exit_status_table_names_every_status():
     table = section("### Exit statuses")
     statuses = {int(s) for row in re.findall(r"^\| ([\d, ;]+) \|", table, re.M) for s in re.findall(r"\d+", row)}
-    assert {cli.EXIT_SOLVED, cli.EXIT_NOT_SOLVED, cli.EXIT_BAD_INPUT, cli.EXIT_INTERNAL_ERROR, cli.EXIT_NOT_WRITTEN} <= statuses
+    codes = (cli.EXIT_SOLVED, cli.EXIT_NOT_SOLVED, cli.EXIT_BAD_INPUT, cli.EXIT_INTERNAL_ERROR, cli.EXIT_NOT_WRITTEN)
+    assert set(codes) <= statuses
     assert {130, 143, 129, 141} <= statuses
 
 
+
+
 def test_every_linked_file_exists():
-    for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", TEXT):
-        if not target.startswith("http"):
-            assert (ROOT / target).exists(), target
+    for page in PAGES:
+        for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", page.read_text(encoding="utf-8")):
+            if not target.startswith("http"):
+                assert (page.parent / target).exists(), (page.name, target)
+
+
+def test_docs_name_a_commit_only_as_where_a_result_was_measured():
+    for page in PAGES[1:]:
+        text = page.read_text(encoding="utf-8")
+        for found in re.finditer(HASH, text):
+            before = " ".join(text[max(0, found.start() - 20) : found.start()].split())
+            assert before.endswith("at commit"), (page.name, found.group())
 
 
 # -- the example domain itself ---------------------------------------------------------------
