@@ -21,7 +21,6 @@ import math
 import re
 import warnings
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -49,6 +48,8 @@ from ...model.schema import (
     members,
 )
 from .check import check_axioms, check_schema, predicates_as_types
+from .fast import Number as _Number
+from .fast import Unsure, problem_parts
 
 __all__ = [
     "read_problem",
@@ -114,16 +115,6 @@ def _syntax_error(error: UnexpectedInput, file: str | None, text: str) -> InputE
         expected = f" (expected {_expected(error.allowed)})" if error.allowed else ""
         return InputError(f"syntax error at {word!r}{expected}", file=file, line=line, column=column)
     return InputError(f"syntax error: {error}", file=file, line=line, column=column)
-
-
-@dataclass(frozen=True, slots=True)
-class _Number:
-    """``(= (f args...) value)`` in :init."""
-
-    name: str
-    args: tuple[str, ...]
-    value: float
-    line: int | None
 
 
 def _number(token: Token) -> float:
@@ -462,7 +453,11 @@ class _ProblemTransformer(Transformer[Any, Any]):
 def parse_problem_text(text: str, *, file: str | None = None) -> Problem:
     """Parse the text of a PDDL problem (syntax only; :func:`~sinergy.model.problem.check_problem`
     checks it against a domain)."""
-    parts = _parse("problem", text.lower(), file)
+    lowered = text.lower()
+    try:  # the common case, without Lark (:mod:`.fast`); anything else, and every error, is Lark's
+        parts = problem_parts(lowered)
+    except (Unsure, RecursionError):
+        parts = _parse("problem", lowered, file)
     objects = parts.get("objects", [])
     init = [el for el in parts["init"] if isinstance(el, Fact)]
     numbers = [el for el in parts["init"] if isinstance(el, _Number)]

@@ -1,0 +1,386 @@
+"""A fast reader of well-formed PDDL problems: the common case without Lark.
+
+Lark's LALR parser (:mod:`.parser`) costs about 45 µs a token and building its tables about
+0.1 s a process: the 100 × 100 robot-navigation problems (1.2 MB, 250,000 tokens) took 2.5 s
+to read, longer than planning for them. This reader splits the lowercased text with one regular
+expression and descends it by hand, building exactly what :meth:`.parser._ProblemTransformer`
+builds (the same formulas, facts and lines; the tests compare the two on every shared problem).
+
+It reads only what it is sure of: on anything else — a token that is not a plain name, number
+or parenthesis, a keyword where a name should be, a section out of place, a negative or
+numeric expression, nesting past :data:`_MAX_NESTING` — it gives up (:class:`Unsure`) and the
+Lark reader reads the text instead, so that every error message, and every reading of a
+corner of the grammar, stays the Lark reader's.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from typing import Any
+
+from ...model.formulas import And, Atom, Exists, Fact, ForAll, Formula, Not, Or
+
+__all__ = ["Number", "Unsure", "problem_parts"]
+
+_TOKENS = re.compile(r"[()]|[^\s();]+")
+_NAME = re.compile(r"[a-z][a-z0-9\-_]*\Z")
+_NUMBER = re.compile(r"[0-9]+(?:\.[0-9]+)?\Z")
+_MAX_NESTING = 200  # deeper goals go to Lark (whose reading is not recursive); the parser refuses past 64
+
+# every keyword of the grammar a problem could meet: never read as a name here (Lark's lexer
+# gives keywords priority over names; which wins where is Lark's to say)
+_KEYWORDS = frozenset(
+    (
+        "define",
+        "domain",
+        "problem",
+        "and",
+        "or",
+        "not",
+        "imply",
+        "exists",
+        "forall",
+        "when",
+        "either",
+        "object",
+        "oneof",
+        "assign",
+        "scale-up",
+        "scale-down",
+        "increase",
+        "decrease",
+        "maximize",
+        "minimize",
+        "number",
+    )
+)
+_REQUIREMENTS = frozenset(
+    (
+        ":strips",
+        ":typing",
+        ":equality",
+        ":non-deterministic",
+        ":negative-preconditions",
+        ":disjunctive-preconditions",
+        ":derived-predicates",
+        ":conditional-effects",
+        ":existential-preconditions",
+        ":universal-preconditions",
+        ":quantified-preconditions",
+        ":adl",
+        ":numeric-fluents",
+        ":fluents",
+        ":action-costs",
+    )
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Number:
+    """``(= (f args...) value)`` in :init."""
+
+    name: str
+    args: tuple[str, ...]
+    value: float
+    line: int | None
+
+
+class Unsure(Exception):
+    """The text is not in the part of the grammar this reader reads: Lark reads it."""
+
+
+class _Tokens:
+    """The text's tokens (names, numbers, parentheses) with their lines, read front to back."""
+
+    __slots__ = ("words", "lines", "i", "names")
+
+    def __init__(self, text: str) -> None:
+        words: list[str] = []
+        lines: list[int] = []
+        find = _TOKENS.findall
+        for number, line in enumerate(text.split("\n"), 1):
+            if ";" in line:
+                line = line.partition(";")[0]
+            found = find(line)
+            if found:
+                words += found
+                lines += [number] * len(found)
+        self.words = words
+        self.lines = lines
+        self.i = 0
+        self.names: set[str] = set()  # the words already found to be names
+
+    def next(self) -> str:
+        i = self.i
+        if i >= len(self.words):
+            raise Unsure
+        self.i = i + 1
+        return self.words[i]
+
+    def peek(self) -> str | None:
+        return self.words[self.i] if self.i < len(self.words) else None
+
+    def line(self) -> int:
+        """The line of the token :meth:`next` gave last."""
+        return self.lines[self.i - 1]
+
+    def expect(self, word: str) -> int:
+        if self.next() != word:
+            raise Unsure
+        return self.line()
+
+    def name(self) -> str:
+        return self.is_name(self.next())
+
+    def is_name(self, w: str) -> str:
+        """``w``, a name (not a keyword), else :class:`Unsure`."""
+        if w not in self.names:
+            if w in _KEYWORDS or not _NAME.match(w):
+                raise Unsure
+            self.names.add(w)
+        return w
+
+
+def problem_parts(text: str) -> dict[str, Any]:
+    """The parts :func:`.parser._parse` gives for the lowercased problem ``text`` (name, domain,
+    requirements, objects, init, goal, metric), or :class:`Unsure`."""
+    t = _Tokens(text)
+    parts: dict[str, Any] = {}
+    t.expect("(")
+    t.expect("define")
+    t.expect("(")
+    t.expect("problem")
+    parts["name"] = t.name()
+    t.expect(")")
+    t.expect("(")
+    t.expect(":domain")
+    parts["domain"] = (t.name(), t.line())
+    t.expect(")")
+    t.expect("(")
+    section = t.next()
+    if section == ":requirements":
+        parts["requirements"] = _requirements(t)
+        t.expect("(")
+        section = t.next()
+    if section == ":objects":
+        parts["objects"] = _typed_names(t)
+        t.expect("(")
+        section = t.next()
+    if section != ":init":
+        raise Unsure
+    parts["init"] = _init(t)
+    t.expect("(")
+    t.expect(":goal")
+    parts["goal"] = _gd(t, 0)
+    t.expect(")")
+    if t.peek() == "(":
+        t.next()
+        line = t.line()
+        t.expect(":metric")
+        direction = t.next()
+        if direction not in ("minimize", "maximize"):
+            raise Unsure
+        parts["metric"] = (f"{direction} {_metric_function(t)}", line)
+        t.expect(")")
+    t.expect(")")
+    if t.peek() is not None:
+        raise Unsure
+    return parts
+
+
+def _requirements(t: _Tokens) -> list[tuple[str, int]]:
+    out = []
+    while t.peek() != ")":
+        key = t.next()
+        if key not in _REQUIREMENTS:
+            raise Unsure
+        out.append((key, t.line()))
+    t.next()
+    if not out:
+        raise Unsure
+    return out
+
+
+def _typed_names(t: _Tokens) -> list[tuple[str, str, int | None]]:
+    """``a b - t c )`` → [(a, t, line), (b, t, line), (c, object, line)], the ``)`` read."""
+    out: list[tuple[str, str, int | None]] = []
+    pending: list[tuple[str, int | None]] = []
+    while True:
+        w = t.peek()
+        if w == ")":
+            t.next()
+            break
+        if w == "-":
+            t.next()
+            if not pending:
+                raise Unsure
+            type_name = t.next()
+            if type_name != "object" and (type_name in _KEYWORDS or not _NAME.match(type_name)):
+                raise Unsure
+            out.extend((n, type_name, line) for n, line in pending)
+            pending = []
+            continue
+        pending.append((t.name(), t.lines[t.i - 1]))
+    out.extend((n, "object", line) for n, line in pending)
+    return out
+
+
+def _init(t: _Tokens) -> list[Fact | Number]:
+    """The facts and numbers (``(= (f a) 1)``) of ``(:init ...)`` (its ``(:init`` read), the
+    closing ``)`` read; negative literals go to Lark (which refuses them). The hot loop of a
+    large problem (50,000 facts in rnp-8): a fact is the words up to the next ``)``."""
+    out: list[Fact | Number] = []
+    words, lines, names, is_name = t.words, t.lines, t.names, t.is_name
+    i = t.i
+    try:
+        while True:
+            w = words[i]
+            if w == ")":
+                t.i = i + 1
+                return out
+            if w != "(":
+                raise Unsure
+            line = lines[i]
+            j = words.index(")", i + 1)
+            fact = words[i + 1 : j]
+            if fact and fact[0] == "=":
+                t.i = i + 2
+                out.append(_number_fact(t, line))
+                i = t.i
+                continue
+            if not fact:
+                raise Unsure
+            for w in fact:
+                if w not in names:
+                    is_name(w)  # "(" (a nested literal) and keywords are no names
+            out.append(Fact(fact[0], tuple(fact[1:]), line))
+            i = j + 1
+    except (IndexError, ValueError):  # the text ends first
+        raise Unsure from None
+
+
+def _number_fact(t: _Tokens, line: int) -> Number:
+    """``(= (f a b) 1.5)`` or ``(= f 1.5)``, its ``(=`` read."""
+    if t.peek() == "(":
+        t.next()
+        names = [t.name()]
+        while t.peek() != ")":
+            names.append(t.name())
+        t.next()
+    else:
+        names = [t.name()]
+    value = _number(t.next())
+    t.expect(")")
+    return Number(names[0], tuple(names[1:]), value, line)
+
+
+def _term(t: _Tokens) -> str | None:
+    """A goal atom's argument (a constant, or ``?x`` as ``?x``), or None at its ``)``."""
+    w = t.next()
+    if w == ")":
+        return None
+    if w[0] == "?":
+        name = w[1:]
+        # "? x": Lark reads it; so do we
+        return "?" + (t.is_name(name) if name else t.name())
+    return t.is_name(w)
+
+
+def _gd(t: _Tokens, depth: int) -> Formula:
+    """A goal description, its ``(`` not yet read."""
+    if depth > _MAX_NESTING:
+        raise Unsure
+    t.expect("(")
+    line = t.line()
+    head = t.next()
+    if head == "and" or head == "or":
+        body = []
+        while t.peek() != ")":
+            body.append(_gd(t, depth + 1))
+        t.next()
+        kind = And if head == "and" else Or
+        return kind(tuple(q for p in body for q in (p.parts if isinstance(p, kind) else (p,))), line)
+    if head == "not":
+        inner = _gd(t, depth + 1)
+        t.expect(")")
+        return inner.body if isinstance(inner, Not) else Not(inner, line)
+    if head == "imply":
+        a = _gd(t, depth + 1)
+        b = _gd(t, depth + 1)
+        t.expect(")")
+        return Or((Not(a, line), *(b.parts if isinstance(b, Or) else (b,))), line)
+    if head == "exists" or head == "forall":
+        t.expect("(")
+        variables = tuple(("?" + n, ty) for n, ty, _ in _typed_variables(t))
+        inner = _gd(t, depth + 1)
+        t.expect(")")
+        quantifier = Exists if head == "exists" else ForAll
+        if isinstance(inner, quantifier) and not {v for v, _ in inner.variables} & {v for v, _ in variables}:
+            return quantifier((*variables, *inner.variables), inner.body, line)
+        return quantifier(variables, inner, line)
+    if head == "=":
+        return _equality(t, line)
+    t.is_name(head)
+    args = []
+    while (arg := _term(t)) is not None:
+        args.append(arg)
+    return Atom(head, tuple(args), line)
+
+
+def _equality(t: _Tokens, line: int) -> Atom:
+    """``(= a b)`` of two constants or variables (anything else, a numeric comparison, is Lark's)."""
+    a, b = _term(t), _term(t)
+    if a is None or b is None or t.next() != ")":
+        raise Unsure
+    return Atom("=", (a, b), line)
+
+
+def _typed_variables(t: _Tokens) -> list[tuple[str, str, int | None]]:
+    """``?x ?y - t ?z )`` (no ``either`` types: those go to Lark), the ``)`` read."""
+    out: list[tuple[str, str, int | None]] = []
+    pending: list[tuple[str, int | None]] = []
+    while True:
+        w = t.peek()
+        if w == ")":
+            t.next()
+            break
+        if w == "-":
+            t.next()
+            if not pending:
+                raise Unsure
+            type_name = t.next()
+            if type_name != "object" and (type_name in _KEYWORDS or not _NAME.match(type_name)):
+                raise Unsure
+            out.extend((n, type_name, line) for n, line in pending)
+            pending = []
+            continue
+        term = _term(t)
+        if term is None or term[0] != "?":
+            raise Unsure
+        pending.append((term[1:], t.line()))
+    out.extend((n, "object", line) for n, line in pending)
+    return out
+
+
+def _metric_function(t: _Tokens) -> str:
+    """``(f a b)`` or ``f`` as the Lark reader writes it: ``(f a b)``; other expressions are Lark's."""
+    w = t.next()
+    if w != "(":
+        return f"({t.is_name(w)})"
+    names = [t.name()]
+    while t.peek() != ")":
+        names.append(t.name())
+    t.next()
+    return f"({' '.join(names)})"
+
+
+def _number(text: str) -> float:
+    """A plain number (digits, at most one decimal point) that is finite, else :class:`Unsure`."""
+    if not _NUMBER.match(text):
+        raise Unsure
+    value = float(text)
+    if not math.isfinite(value):
+        raise Unsure
+    return value
