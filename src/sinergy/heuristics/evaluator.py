@@ -47,7 +47,7 @@ class HeuristicEvaluator:
     def __init__(self, task: Task, kind: str, exact: Fitness, relaxed: Relaxation | None = None) -> None:
         if kind not in KINDS:
             raise InputError(f"unknown fitness {kind!r} (known: {', '.join(KINDS)})")
-        self.relaxed: Any = relaxed if relaxed is not None else RelaxedTask(task)
+        self.relaxed: Any = relaxed if relaxed is not None else RelaxedTask.shared(task)
         self.kind = kind
         self.ff = kind == "hff"
         self.exact = exact

@@ -34,6 +34,7 @@ import functools
 import heapq
 import itertools
 import warnings
+import weakref
 from array import array
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
@@ -131,6 +132,10 @@ def compiled_core() -> Callable[..., Any] | None:
     return _core[0]
 
 
+_SHARED: weakref.WeakKeyDictionary[Task, RelaxedTask | InputError] = weakref.WeakKeyDictionary()
+""":meth:`RelaxedTask.shared`'s relaxations, by task."""
+
+
 class _TooLarge(Exception):
     pass
 
@@ -144,6 +149,27 @@ class RelaxedTask:
     actions' text (for inspection and tests). ``core``: what computes the heuristics (the
     compiled core, or :attr:`reference` when it is not built or ``compiled`` is False).
     """
+
+    @classmethod
+    def shared(cls, task: Task) -> RelaxedTask:
+        """The relaxation of ``task`` with the defaults, built once per task (or its refusal,
+        raised again).
+
+        Every island of a portfolio and every simulator of a run evaluate the same task, and each
+        built its own: on rnp-5 the grounding (2.3 s) was done twice before the first step, and a
+        refused one enumerated its bindings up to the cap each time. Evaluating with a relaxation
+        changes nothing in it, so sharing one changes no value; islands in other processes
+        inherit it forked, or build their own."""
+        found = _SHARED.get(task)
+        if found is None:
+            try:
+                found = cls(task)
+            except InputError as error:
+                found = error
+            _SHARED[task] = found
+        if isinstance(found, InputError):
+            raise found
+        return found
 
     def __init__(
         self, task: Task, *, max_units: int | None = None, max_memory: int = MAX_MEMORY, compiled: bool = True

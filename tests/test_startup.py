@@ -1,0 +1,80 @@
+"""What the command does before its search starts: work done once, not once per island, and
+imports only of what the run needs."""
+
+from __future__ import annotations
+
+import random
+import subprocess
+import sys
+
+import pytest
+
+from sinergy.errors import InputError
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.simulator import Simulator
+from sinergy.heuristics.ground import RelaxedTask
+from sinergy.solving.load import load
+from tests.conftest import shared_path
+
+
+@pytest.fixture(scope="module")
+def blocks():
+    folder = shared_path("ipc/blocks")
+    return load(str(folder / "domain.pddl"), str(folder / "probBLOCKS-5-1.pddl")).task
+
+
+def test_the_islands_simulators_share_one_relaxation_with_the_values_of_a_fresh_one(blocks):
+    encoding = make_encoding(blocks)
+    one, two = Simulator(encoding, fitness="hff"), Simulator(encoding, fitness="auto")
+    assert one.goal.relaxed is two.goal.relaxed  # type: ignore[attr-defined]
+    fresh = RelaxedTask(blocks)
+    shared = one.goal.relaxed  # type: ignore[attr-defined]
+    assert shared.actions == fresh.actions
+    rng = random.Random(0)
+    goals = [f for _, _, fids in blocks.goal.groups for f in fids]
+    assert goals
+    for _ in range(30):
+        facts = bytearray(blocks.init)
+        for f in rng.sample(range(len(facts)), k=5):
+            facts[f] ^= 1
+        assert shared.h_add(facts, goals, ff=True) == fresh.h_add(facts, goals, ff=True)
+
+
+def test_a_refused_relaxation_is_refused_again_without_grounding_again(blocks, monkeypatch):
+    built = []
+    original = RelaxedTask.__init__
+
+    def small(self, task, **options):
+        built.append(task)
+        original(self, task, max_units=3)
+
+    task = load(str(shared_path("ipc/blocks/domain.pddl")), str(shared_path("ipc/blocks/probBLOCKS-4-0.pddl"))).task
+    monkeypatch.setattr(RelaxedTask, "__init__", small)
+    for _ in range(2):
+        with pytest.raises(InputError, match="passes 3 units"):
+            RelaxedTask.shared(task)
+    assert built == [task]
+
+
+def test_solving_a_pddl_problem_imports_no_plotting_cluster_or_unified_planning_module(tmp_path):
+    """matplotlib, ray, unified_planning, numpy and tqdm cost a whole-process start-up 0.1-1 s
+    each and serve only --draw, --backend ray, the UP engine and the experiments."""
+    folder = shared_path("ipc/blocks")
+    code = (
+        "import sys, runpy\n"
+        "sys.argv = ['sinergy', 'solve', sys.argv[1], sys.argv[2], '--stop-at-first', '--no-progress']\n"
+        "try:\n"
+        "    runpy.run_module('sinergy', run_name='__main__')\n"
+        "except SystemExit:\n"
+        "    pass\n"
+        "heavy = ('matplotlib', 'ray', 'unified_planning', 'numpy', 'tqdm', 'PIL')\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in heavy))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, str(folder / "domain.pddl"), str(folder / "probBLOCKS-4-0.pddl")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[]"
