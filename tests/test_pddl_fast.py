@@ -8,15 +8,15 @@ from pathlib import Path
 import pytest
 
 from sinergy.errors import InputError
-from sinergy.io.pddl import parse_problem_text
-from sinergy.io.pddl.fast import Unsure, problem_parts
-from sinergy.io.pddl.parser import _parse
+from sinergy.io.pddl import parse_domain_text, parse_problem_text
+from sinergy.io.pddl.fast import Unsure, domain_parts, problem_parts
+from sinergy.io.pddl.parser import _parse, _strip_comments
 from tests.conftest import shared_path
 
 
-def _problems() -> list[Path]:
-    """Every PDDL problem of the shared selection and of tests/data, but the 1 MB grid ones
-    (Lark takes seconds on each; their small siblings are here)."""
+def _files(domains: bool) -> list[Path]:
+    """Every PDDL problem (or domain) of the shared selection and of tests/data, but the 1 MB
+    grid problems (Lark takes seconds on each; their small siblings are here)."""
     roots = [shared_path("ipc"), shared_path("paper"), Path(__file__).parent / "data"]
     out = []
     for root in roots:
@@ -24,16 +24,26 @@ def _problems() -> list[Path]:
             if path.stat().st_size > 300_000:
                 continue
             text = path.read_text(encoding="utf-8-sig", errors="replace").lower()
-            if "(problem" in text and "(domain " not in text.replace("(:domain", ""):
+            is_domain = "(domain " in text.replace("(:domain", "")
+            if is_domain == domains and (domains or "(problem" in text):
                 out.append(path)
     return out
 
 
-PROBLEMS = _problems()
+PROBLEMS = _files(domains=False)
+DOMAINS = _files(domains=True)
 
 
-def test_there_are_problems_to_compare():
+def test_there_are_problems_and_domains_to_compare():
     assert len(PROBLEMS) > 100
+    assert len(DOMAINS) > 20
+
+
+@pytest.mark.parametrize("path", DOMAINS, ids=lambda p: f"{p.parent.name}/{p.name}")
+def test_every_shared_domain_reads_the_same_as_with_lark(path):
+    text = _strip_comments(path.read_text(encoding="utf-8-sig").lower())
+    # axioms compare by identity: their reprs hold every field
+    assert repr(domain_parts(text)) == repr(_parse("domain", text, str(path)))
 
 
 @pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: f"{p.parent.name}/{p.name}")
@@ -66,6 +76,7 @@ CORNERS = {
           (:goal (p a))
           (:metric minimize (total-cost)))""",
     "bare metric": "(define (problem p) (:domain d) (:init) (:goal (and)) (:metric minimize total-cost))",
+    "either type": "(define (problem p) (:domain d) (:init) (:goal (exists (?x - (either a b)) (p ?x))))",
     "maximize": "(define (problem p) (:domain d) (:init) (:goal (p)) (:metric maximize (f a b)))",
 }
 
@@ -83,7 +94,6 @@ UNSURE = {
     "bad token": ("(define (problem p) (:domain d) (:init (p a$)) (:goal (p a)))", "syntax error"),
     "keyword name": ("(define (problem p) (:domain d) (:objects and) (:init) (:goal (p)))", None),
     "two points": ("(define (problem p) (:domain d) (:init (= (f) 1.2.3)) (:goal (p)))", "not a number"),
-    "either type": ("(define (problem p) (:domain d) (:init) (:goal (exists (?x - (either a b)) (p ?x))))", None),
     "sum metric": ("(define (problem p) (:domain d) (:init) (:goal (p)) (:metric minimize (+ (f) 1)))", "metric"),
     "unknown requirement": ("(define (problem p) (:domain d) (:requirements :foo) (:init) (:goal (p)))", "syntax"),
     "text after": ("(define (problem p) (:domain d) (:init) (:goal (p))) (p)", "syntax error"),
@@ -113,3 +123,49 @@ def test_a_large_grid_problem_reads_the_same_as_with_lark():
     path = shared_path("paper/rnp/rnp-5.pddl")
     text = path.read_text(encoding="utf-8-sig").lower()
     assert problem_parts(text) == _parse("problem", text, str(path))
+
+
+DOMAIN_CORNERS = {
+    "every section and construct": """(define (domain d)
+          (:requirements :adl :action-costs :derived-predicates)
+          (:types a b - object c - a)
+          (:constants k1 k2 - a k3)
+          (:predicates (p ?x - a) (q ?x ?y - (either a b)) (r) (s ?z - (either c)))
+          (:functions (total-cost) - number (f ?x - a) (g) - number)
+          (:derived (r) (exists (?x - a) (p ?x)))
+          (:action one
+            :parameters (?x - a ?y)
+            :precondition (and (p ?x) (not (= ?x ?y)) (imply (r) (q ?x k1)))
+            :effect (and (not (p ?x)) (p ?y)
+                         (forall (?z - a) (forall (?w) (when (and (p ?z) (q ?z ?w)) (and (r) (not (p ?w))))))
+                         (when (r) (p k2))
+                         (increase (total-cost) 2)))
+          (:action two :parameters () :precondition () :effect ())
+          (:action three :parameters (?x) :effect (increase (total-cost) (f ?x)))
+          (:action four :parameters (?x) :precondition (p ?x))
+          (:derived (s ?z - c) (and (p ?z) (r))))""",
+}
+
+DOMAIN_UNSURE = {
+    "numeric effect": "(define (domain d) (:action a :parameters () :effect (decrease (f) 1)))",
+    "sections out of order": "(define (domain d) (:predicates (p)) (:types t))",
+    "oneof": "(define (domain d) (:predicates (p)) (:action a :parameters () :effect (oneof (p) (not (p)))))",
+    "durative": "(define (domain d) (:durative-action a :parameters ()))",
+    "nested when": "(define (domain d) (:predicates (p)) (:action a :parameters () :effect (when (p) (when (p) (p)))))",
+}
+
+
+@pytest.mark.parametrize("name", DOMAIN_CORNERS)
+def test_corners_of_the_domain_grammar_read_the_same(name):
+    text = DOMAIN_CORNERS[name].lower()
+    assert repr(domain_parts(text)) == repr(_parse("domain", text, None))
+
+
+@pytest.mark.parametrize("name", DOMAIN_UNSURE)
+def test_domains_the_fast_reader_is_unsure_of_get_lark_s_message(name):
+    text = DOMAIN_UNSURE[name]
+    with pytest.raises(Unsure):
+        domain_parts(text)
+    with pytest.raises(InputError) as caught:
+        parse_domain_text(text, file="d.pddl")
+    assert str(caught.value).startswith("d.pddl:")

@@ -56,9 +56,10 @@ def test_a_refused_relaxation_is_refused_again_without_grounding_again(blocks, m
     assert built == [task]
 
 
-def test_solving_a_pddl_problem_imports_no_plotting_cluster_or_unified_planning_module(tmp_path):
+def test_solving_a_pddl_problem_imports_no_plotting_cluster_unified_planning_or_lark_module(tmp_path):
     """matplotlib, ray, unified_planning, numpy and tqdm cost a whole-process start-up 0.1-1 s
-    each and serve only --draw, --backend ray, the UP engine and the experiments."""
+    each and serve only --draw, --backend ray, the UP engine and the experiments; Lark (and the
+    ``pddl`` package's grammar) about 0.2 s, and serve only texts the fast reader is not sure of."""
     folder = shared_path("ipc/blocks")
     code = (
         "import sys, runpy\n"
@@ -67,7 +68,7 @@ def test_solving_a_pddl_problem_imports_no_plotting_cluster_or_unified_planning_
         "    runpy.run_module('sinergy', run_name='__main__')\n"
         "except SystemExit:\n"
         "    pass\n"
-        "heavy = ('matplotlib', 'ray', 'unified_planning', 'numpy', 'tqdm', 'PIL')\n"
+        "heavy = ('matplotlib', 'ray', 'unified_planning', 'numpy', 'tqdm', 'PIL', 'lark', 'pddl')\n"
         "print(sorted(m for m in sys.modules if m.split('.')[0] in heavy))\n"
     )
     out = subprocess.run(

@@ -1,5 +1,6 @@
-"""The PDDL front end: the reader (:mod:`.parser`, on the ``pddl`` package's Lark grammar) and
-the checks and rewrites of action schemas as read (:mod:`.check`)."""
+"""The PDDL front end: the reader (:mod:`.parser`: by hand, :mod:`.fast`, or on the ``pddl``
+package's Lark grammar, :mod:`.grammar`) and the checks and rewrites of action schemas as read
+(:mod:`.check`)."""
 
 from .parser import (
     SUPPORTED_REQUIREMENTS,

@@ -20,9 +20,11 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+from ...model.axioms import Axiom
 from ...model.formulas import And, Atom, Exists, Fact, ForAll, Formula, Not, Or
+from ...model.schema import Cost, Effect, EffectForAll, Literal, Schema, When
 
-__all__ = ["Number", "Unsure", "problem_parts"]
+__all__ = ["Number", "Unsure", "domain_parts", "problem_parts"]
 
 _TOKENS = re.compile(r"[()]|[^\s();]+")
 _NAME = re.compile(r"[a-z][a-z0-9\-_]*\Z")
@@ -216,9 +218,7 @@ def _typed_names(t: _Tokens) -> list[tuple[str, str, int | None]]:
             t.next()
             if not pending:
                 raise Unsure
-            type_name = t.next()
-            if type_name != "object" and (type_name in _KEYWORDS or not _NAME.match(type_name)):
-                raise Unsure
+            type_name = _primitive(t)
             out.extend((n, type_name, line) for n, line in pending)
             pending = []
             continue
@@ -337,8 +337,27 @@ def _equality(t: _Tokens, line: int) -> Atom:
     return Atom("=", (a, b), line)
 
 
+def _primitive(t: _Tokens) -> str:
+    """A type's name (``object`` too)."""
+    w = t.next()
+    return w if w == "object" else t.is_name(w)
+
+
+def _type(t: _Tokens) -> str:
+    """A variable's type: a name, or ``(either a b)`` as ``either:a:b`` (``(either a)`` as ``a``)."""
+    if t.peek() != "(":
+        return _primitive(t)
+    t.next()
+    t.expect("either")
+    names = [_primitive(t)]
+    while t.peek() != ")":
+        names.append(_primitive(t))
+    t.next()
+    return names[0] if len(names) == 1 else "either:" + ":".join(names)
+
+
 def _typed_variables(t: _Tokens) -> list[tuple[str, str, int | None]]:
-    """``?x ?y - t ?z )`` (no ``either`` types: those go to Lark), the ``)`` read."""
+    """``?x ?y - t ?z - (either a b) )``, the ``)`` read."""
     out: list[tuple[str, str, int | None]] = []
     pending: list[tuple[str, int | None]] = []
     while True:
@@ -350,9 +369,7 @@ def _typed_variables(t: _Tokens) -> list[tuple[str, str, int | None]]:
             t.next()
             if not pending:
                 raise Unsure
-            type_name = t.next()
-            if type_name != "object" and (type_name in _KEYWORDS or not _NAME.match(type_name)):
-                raise Unsure
+            type_name = _type(t)
             out.extend((n, type_name, line) for n, line in pending)
             pending = []
             continue
@@ -384,3 +401,215 @@ def _number(text: str) -> float:
     if not math.isfinite(value):
         raise Unsure
     return value
+
+
+# -- domains -------------------------------------------------------------------------------------
+
+_DOMAIN_SECTIONS = (":requirements", ":types", ":constants", ":predicates", ":functions")
+
+
+def domain_parts(text: str) -> dict[str, Any]:
+    """The parts :func:`.parser._parse` gives for the lowercased, comment-blanked domain
+    ``text`` (name, requirements, types, constants, predicates, functions, actions, axioms),
+    or :class:`Unsure`."""
+    t = _Tokens(text)
+    parts: dict[str, Any] = {"actions": [], "axioms": []}
+    t.expect("(")
+    t.expect("define")
+    t.expect("(")
+    t.expect("domain")
+    parts["name"] = (t.name(), t.line())
+    t.expect(")")
+    done = -1  # the sections come in their order, each at most once
+    while t.peek() == "(":
+        t.next()
+        section = t.next()
+        if section in _DOMAIN_SECTIONS:
+            k = _DOMAIN_SECTIONS.index(section)
+            if k <= done:
+                raise Unsure
+            done = k
+            parts[section[1:]] = _section(t, section)
+        elif section == ":action":
+            done = len(_DOMAIN_SECTIONS)
+            parts["actions"].append(_action(t))
+        elif section == ":derived":
+            done = len(_DOMAIN_SECTIONS)
+            name, variables, line = _skeleton(t)
+            body = _gd(t, 0)
+            t.expect(")")
+            parts["axioms"].append(Axiom(name, tuple(("?" + n, ty) for n, ty, _ in variables), body, line=line))
+        else:
+            raise Unsure
+    t.expect(")")
+    if t.peek() is not None:
+        raise Unsure
+    return parts
+
+
+def _section(t: _Tokens, section: str) -> Any:
+    """One of :data:`_DOMAIN_SECTIONS`, its ``(:section`` read, its ``)`` read."""
+    if section == ":requirements":
+        return _requirements(t)
+    if section in (":types", ":constants"):
+        return _typed_names(t)
+    if section == ":predicates":
+        out = []
+        while t.peek() != ")":
+            out.append(_skeleton(t))
+        t.next()
+        if not out:
+            raise Unsure
+        return out
+    functions: list[tuple[str, list[tuple[str, str, int | None]], int]] = []
+    typed = 0  # skeletons before the last "- number"
+    while t.peek() != ")":
+        if t.peek() == "-":
+            t.next()
+            if len(functions) == typed or t.next() != "number":
+                raise Unsure
+            typed = len(functions)
+            continue
+        functions.append(_skeleton(t))
+    t.next()
+    if not functions:
+        raise Unsure
+    return functions
+
+
+def _skeleton(t: _Tokens) -> tuple[str, list[tuple[str, str, int | None]], int]:
+    """``(name ?x - t ...)``: (name, typed variables, the name's line)."""
+    t.expect("(")
+    name = t.name()
+    line = t.line()
+    return name, _typed_variables(t), line
+
+
+def _action(t: _Tokens) -> Schema:
+    """``(:action name :parameters (...) :precondition gd :effect effect)``, its ``(:action`` read."""
+    name = t.name()
+    line = t.line()
+    t.expect(":parameters")
+    t.expect("(")
+    params = tuple(("?" + n, ty) for n, ty, _ in _typed_variables(t))
+    precondition: Formula = And(())
+    effects: tuple[Effect, ...] = ()
+    if t.peek() == ":precondition":
+        t.next()
+        if t.words[t.i : t.i + 2] == ["(", ")"]:
+            t.next()
+            precondition = And((), t.line())
+            t.next()
+        else:
+            precondition = _gd(t, 0)
+    if t.peek() == ":effect":
+        t.next()
+        if t.words[t.i : t.i + 2] == ["(", ")"]:
+            t.next()
+            t.next()
+        else:
+            effects = _effect(t, 0)
+    t.expect(")")
+    return Schema(name, params, precondition, effects, line)
+
+
+def _effect(t: _Tokens, depth: int) -> tuple[Effect, ...]:
+    """``(and c_effect*)`` or one c_effect, its ``(`` not yet read."""
+    if depth > _MAX_NESTING:
+        raise Unsure
+    if t.words[t.i + 1 : t.i + 2] == ["and"]:
+        t.next()
+        t.next()
+        out: list[Effect] = []
+        while t.peek() != ")":
+            out += _c_effect(t, depth + 1)
+        t.next()
+        return tuple(out)
+    return tuple(_c_effect(t, depth))
+
+
+def _c_effect(t: _Tokens, depth: int) -> list[Effect]:
+    """``(forall (...) effect)``, ``(when gd cond_effect)`` or a literal or cost, its ``(`` not yet read."""
+    if depth > _MAX_NESTING:
+        raise Unsure
+    head = t.words[t.i + 1] if t.i + 1 < len(t.words) else None
+    if head == "forall":
+        t.next()
+        line = t.line()
+        t.next()
+        t.expect("(")
+        variables = tuple(("?" + n, ty) for n, ty, _ in _typed_variables(t))
+        inner = _effect(t, depth + 1)
+        t.expect(")")
+        if (
+            len(inner) == 1
+            and isinstance(inner[0], EffectForAll)
+            and not {v for v, _ in inner[0].variables} & {v for v, _ in variables}
+        ):
+            return [EffectForAll((*variables, *inner[0].variables), inner[0].effects, line)]
+        return [EffectForAll(variables, inner, line)]
+    if head == "when":
+        t.next()
+        line = t.line()
+        t.next()
+        condition = _gd(t, depth + 1)
+        if t.words[t.i + 1 : t.i + 2] == ["and"]:
+            t.next()
+            t.next()
+            effects: list[Effect] = []
+            while t.peek() != ")":
+                effects += _p_effect(t)
+            t.next()
+        else:
+            effects = _p_effect(t)
+        t.expect(")")
+        return [When(condition, tuple(effects), line)]
+    return _p_effect(t)
+
+
+def _p_effect(t: _Tokens) -> list[Effect]:
+    """``(not atom)``, ``atom`` or ``(increase (total-cost) amount)``, its ``(`` not yet read."""
+    head = t.words[t.i + 1] if t.i + 1 < len(t.words) else None
+    if head == "not":
+        t.next()
+        t.next()
+        atom = _effect_atom(t)
+        t.expect(")")
+        return [Literal(atom, False)]
+    if head == "increase":
+        t.next()
+        line = t.line()
+        t.next()
+        if _f_head(t) != ("total-cost", ()):
+            raise Unsure
+        amount = _amount(t)
+        t.expect(")")
+        return [Cost(amount, line)]
+    return [Literal(_effect_atom(t), True)]
+
+
+def _effect_atom(t: _Tokens) -> Atom:
+    atom = _gd(t, 0)
+    if not isinstance(atom, Atom) or atom.predicate == "=":
+        raise Unsure
+    return atom
+
+
+def _f_head(t: _Tokens) -> tuple[str, tuple[str, ...]]:
+    """``f`` or ``(f a ?x)``: (f, (a, ?x))."""
+    if t.peek() != "(":
+        return t.name(), ()
+    t.next()
+    name = t.name()
+    args = []
+    while (arg := _term(t)) is not None:
+        args.append(arg)
+    return name, tuple(args)
+
+
+def _amount(t: _Tokens) -> Any:
+    """A cost's amount: a number, or a function term (anything else is Lark's)."""
+    w = t.peek()
+    if w is not None and w[0].isdigit():
+        return _number(t.next())
+    return _f_head(t)
