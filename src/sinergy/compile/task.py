@@ -151,14 +151,23 @@ class Task:
         init = bytearray(self.n_facts)
         static: set[int] = set()
         static_args: set[tuple[int, tuple[int, ...]]] = set()
+        # the fact ids inline, each predicate's layout looked up once (rnp-5 has 50,000 facts)
+        object_id = self.object_id
+        known: dict[str, tuple[bool, int, int, tuple[int, ...]]] = {}
         for fact in problem.init:
-            p = domain.predicates[fact.predicate]
-            ids = tuple(self.object_id[a] for a in fact.args)
-            fid = self.fact_id(p, ids)
-            if p.static:
+            entry = known.get(fact.predicate)
+            if entry is None:
+                p = domain.predicates[fact.predicate]
+                lay = self.layouts[p.index]
+                entry = known[fact.predicate] = (p.static, p.index, lay.base, lay.strides)
+            is_static, index, fid, strides = entry
+            ids = tuple([object_id[a] for a in fact.args])
+            for a, stride in zip(ids, strides):
+                fid += a * stride
+            if is_static:
                 static.add(fid)
                 if ids:
-                    static_args.add((p.index, ids))
+                    static_args.add((index, ids))
             else:
                 init[fid] = 1
         self.static_facts = frozenset(static)
@@ -170,9 +179,12 @@ class Task:
             init.extend(bytes(self.axioms.n_aux))
         self.init = bytes(init)
         # (predicate, all arguments but the last) -> the last arguments, in id order
+        # (looked up by key only: each list sorted, not the 40,000 facts of a grid)
         self.static_values: dict[tuple[int, tuple[int, ...]], list[int]] = {}
-        for index, ids in sorted(static_args):
+        for index, ids in static_args:
             self.static_values.setdefault((index, ids[:-1]), []).append(ids[-1])
+        for values in self.static_values.values():
+            values.sort()
         self.goal = self._compile_goal(problem.goal)
         self.operators = list(domain.operators.values())
         # static numeric function values, by function: argument ids -> value
