@@ -151,6 +151,7 @@ DOMAIN_UNSURE = {
     "sections out of order": "(define (domain d) (:predicates (p)) (:types t))",
     "oneof": "(define (domain d) (:predicates (p)) (:action a :parameters () :effect (oneof (p) (not (p)))))",
     "durative": "(define (domain d) (:durative-action a :parameters ()))",
+    "bare word effect": "(define (domain d) (:predicates (p)) (:action a :parameters () :effect x and (p)))",
     "nested when": "(define (domain d) (:predicates (p)) (:action a :parameters () :effect (when (p) (when (p) (p)))))",
 }
 

@@ -3,9 +3,11 @@ imports only of what the run needs."""
 
 from __future__ import annotations
 
+import gc
 import random
 import subprocess
 import sys
+import weakref
 
 import pytest
 
@@ -79,3 +81,13 @@ def test_solving_a_pddl_problem_imports_no_plotting_cluster_unified_planning_or_
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_a_shared_relaxation_goes_with_its_task():
+    folder = shared_path("ipc/blocks")
+    task = load(str(folder / "domain.pddl"), str(folder / "probBLOCKS-4-1.pddl")).task
+    relaxed = weakref.ref(RelaxedTask.shared(task))
+    gone = weakref.ref(task)
+    del task
+    gc.collect()
+    assert gone() is None and relaxed() is None

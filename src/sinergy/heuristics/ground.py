@@ -34,7 +34,6 @@ import functools
 import heapq
 import itertools
 import warnings
-import weakref
 from array import array
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
@@ -132,8 +131,8 @@ def compiled_core() -> Callable[..., Any] | None:
     return _core[0]
 
 
-_SHARED: weakref.WeakKeyDictionary[Task, RelaxedTask | InputError] = weakref.WeakKeyDictionary()
-""":meth:`RelaxedTask.shared`'s relaxations, by task."""
+_SHARED = "_shared_relaxation"
+"""The task's attribute :meth:`RelaxedTask.shared` keeps its relaxation (or refusal) in."""
 
 
 class _TooLarge(Exception):
@@ -160,13 +159,14 @@ class RelaxedTask:
         refused one enumerated its bindings up to the cap each time. Evaluating with a relaxation
         changes nothing in it, so sharing one changes no value; islands in other processes
         inherit it forked, or build their own."""
-        found = _SHARED.get(task)
+        held = vars(task)  # kept on the task, so that it goes with it (it refers to the task)
+        found = held.get(_SHARED)
         if found is None:
             try:
                 found = cls(task)
             except InputError as error:
                 found = error
-            _SHARED[task] = found
+            held[_SHARED] = found
         if isinstance(found, InputError):
             raise found
         return found

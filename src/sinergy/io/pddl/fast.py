@@ -1,10 +1,11 @@
-"""A fast reader of well-formed PDDL problems: the common case without Lark.
+"""A fast reader of well-formed PDDL domains and problems: the common case without Lark.
 
-Lark's LALR parser (:mod:`.parser`) costs about 45 µs a token and building its tables about
-0.1 s a process: the 100 × 100 robot-navigation problems (1.2 MB, 250,000 tokens) took 2.5 s
-to read, longer than planning for them. This reader splits the lowercased text with one regular
-expression and descends it by hand, building exactly what :meth:`.parser._ProblemTransformer`
-builds (the same formulas, facts and lines; the tests compare the two on every shared problem).
+Lark's LALR parser (:mod:`.grammar`) costs about 45 µs a token, and importing it and building
+its tables about 0.2 s a process: the 100 × 100 robot-navigation problems (1.2 MB, 250,000
+tokens) took 2.5 s to read, longer than planning for them, and a small IPC domain 0.1 s. This
+reader splits the lowercased text with one regular expression and descends it by hand, building
+exactly what :class:`.grammar._ProblemTransformer` builds (the same formulas, effects, schemas,
+facts and lines; the tests compare the two on every shared domain and problem).
 
 It reads only what it is sure of: on anything else — a token that is not a plain name, number
 or parenthesis, a keyword where a name should be, a section out of place, a negative or
@@ -513,11 +514,17 @@ def _action(t: _Tokens) -> Schema:
     return Schema(name, params, precondition, effects, line)
 
 
+def _head(t: _Tokens) -> str | None:
+    """The word after the next one when the next one is ``(``: what the form there is."""
+    i = t.i
+    return t.words[i + 1] if i + 1 < len(t.words) and t.words[i] == "(" else None
+
+
 def _effect(t: _Tokens, depth: int) -> tuple[Effect, ...]:
     """``(and c_effect*)`` or one c_effect, its ``(`` not yet read."""
     if depth > _MAX_NESTING:
         raise Unsure
-    if t.words[t.i + 1 : t.i + 2] == ["and"]:
+    if _head(t) == "and":
         t.next()
         t.next()
         out: list[Effect] = []
@@ -532,7 +539,7 @@ def _c_effect(t: _Tokens, depth: int) -> list[Effect]:
     """``(forall (...) effect)``, ``(when gd cond_effect)`` or a literal or cost, its ``(`` not yet read."""
     if depth > _MAX_NESTING:
         raise Unsure
-    head = t.words[t.i + 1] if t.i + 1 < len(t.words) else None
+    head = _head(t)
     if head == "forall":
         t.next()
         line = t.line()
@@ -553,7 +560,7 @@ def _c_effect(t: _Tokens, depth: int) -> list[Effect]:
         line = t.line()
         t.next()
         condition = _gd(t, depth + 1)
-        if t.words[t.i + 1 : t.i + 2] == ["and"]:
+        if _head(t) == "and":
             t.next()
             t.next()
             effects: list[Effect] = []
@@ -569,7 +576,7 @@ def _c_effect(t: _Tokens, depth: int) -> list[Effect]:
 
 def _p_effect(t: _Tokens) -> list[Effect]:
     """``(not atom)``, ``atom`` or ``(increase (total-cost) amount)``, its ``(`` not yet read."""
-    head = t.words[t.i + 1] if t.i + 1 < len(t.words) else None
+    head = _head(t)
     if head == "not":
         t.next()
         t.next()
