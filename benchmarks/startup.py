@@ -231,11 +231,16 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
                 cells = [kind] + [_ratio(walls[k, t], walls[k + 1, t]) for t in trees]
                 out.append("| " + " | ".join(cells) + " |")
     out += ["", "Before the search (one more fresh process per task and tree, seconds):", ""]
-    out += ["| task | tree | imports | domain | problem | compile | ground relaxation |", "|---|---|---|---|---|---|---|"]
+    out += [
+        "| task | tree | imports | domain | problem | compile | ground relaxation |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for k, (domain, problem, _) in enumerate(tasks):
         for n, t in zip(names, trees):
             s = split[k, t]
-            cells = [_label(domain, problem), n] + [_f(s.get(x), 3) for x in ("imports", "domain", "problem", "compile")]
+            cells = [_label(domain, problem), n] + [
+                _f(s.get(x), 3) for x in ("imports", "domain", "problem", "compile")
+            ]
             cells.append(_f(s.get("relax"), 3))
             out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
