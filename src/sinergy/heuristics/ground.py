@@ -132,7 +132,7 @@ def compiled_core() -> Callable[..., Any] | None:
 
 
 _SHARED = "_shared_relaxation"
-"""The task's attribute :meth:`RelaxedTask.shared` keeps its relaxation (or refusal) in."""
+"""The task's attribute :meth:`RelaxedTask.shared` keeps its relaxations (or refusals) in."""
 
 
 class _TooLarge(Exception):
@@ -159,14 +159,17 @@ class RelaxedTask:
         refused one enumerated its bindings up to the cap each time. Evaluating with a relaxation
         changes nothing in it, so sharing one changes no value; islands in other processes
         inherit it forked, or build their own."""
-        held = vars(task)  # kept on the task, so that it goes with it (it refers to the task)
-        found = held.get(_SHARED)
+        # kept on the task, so that it goes with it (it refers to the task), by the limits and
+        # core it was built with (tests change them)
+        held: dict[tuple[Any, ...], RelaxedTask | InputError] = vars(task).setdefault(_SHARED, {})
+        key = (MAX_BINDINGS, MAX_ALTERNATIVES, MAX_MEMORY, BYTES_PER_UNIT, compiled_core())
+        found = held.get(key)
         if found is None:
             try:
                 found = cls(task)
             except InputError as error:
                 found = error
-            held[_SHARED] = found
+            held[key] = found
         if isinstance(found, InputError):
             raise found
         return found
