@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import gc
 import random
-import subprocess
 import sys
 import weakref
 
@@ -16,7 +15,7 @@ from sinergy.gp.encoding import make_encoding
 from sinergy.gp.simulator import Simulator
 from sinergy.heuristics.ground import RelaxedTask
 from sinergy.solving.load import load
-from tests.conftest import shared_path
+from tests.conftest import run_process, shared_path
 
 
 @pytest.fixture(scope="module")
@@ -73,11 +72,8 @@ def test_solving_a_pddl_problem_imports_no_plotting_cluster_unified_planning_or_
         "heavy = ('matplotlib', 'ray', 'unified_planning', 'numpy', 'tqdm', 'PIL', 'lark', 'pddl')\n"
         "print(sorted(m for m in sys.modules if m.split('.')[0] in heavy))\n"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code, str(folder / "domain.pddl"), str(folder / "probBLOCKS-4-0.pddl")],
-        capture_output=True,
-        text=True,
-        timeout=120,
+    out = run_process(
+        [sys.executable, "-c", code, str(folder / "domain.pddl"), str(folder / "probBLOCKS-4-0.pddl")], timeout=120
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "[]"
