@@ -131,6 +131,10 @@ def compiled_core() -> Callable[..., Any] | None:
     return _core[0]
 
 
+_SHARED = "_shared_relaxation"
+"""The task's attribute :meth:`RelaxedTask.shared` keeps its relaxations (or refusals) in."""
+
+
 class _TooLarge(Exception):
     pass
 
@@ -144,6 +148,31 @@ class RelaxedTask:
     actions' text (for inspection and tests). ``core``: what computes the heuristics (the
     compiled core, or :attr:`reference` when it is not built or ``compiled`` is False).
     """
+
+    @classmethod
+    def shared(cls, task: Task) -> RelaxedTask:
+        """The relaxation of ``task`` with the defaults, built once per task (or its refusal,
+        raised again).
+
+        Every island of a portfolio and every simulator of a run evaluate the same task, and each
+        built its own: on rnp-5 the grounding (2.3 s) was done twice before the first step, and a
+        refused one enumerated its bindings up to the cap each time. Evaluating with a relaxation
+        changes nothing in it, so sharing one changes no value; islands in other processes
+        inherit it forked, or build their own."""
+        # kept on the task, so that it goes with it (it refers to the task), by the limits and
+        # core it was built with (tests change them)
+        held: dict[tuple[Any, ...], RelaxedTask | InputError] = vars(task).setdefault(_SHARED, {})
+        key = (MAX_BINDINGS, MAX_ALTERNATIVES, MAX_MEMORY, BYTES_PER_UNIT, compiled_core())
+        found = held.get(key)
+        if found is None:
+            try:
+                found = cls(task)
+            except InputError as error:
+                found = error
+            held[key] = found
+        if isinstance(found, InputError):
+            raise found
+        return found
 
     def __init__(
         self, task: Task, *, max_units: int | None = None, max_memory: int = MAX_MEMORY, compiled: bool = True
