@@ -52,6 +52,11 @@ _TRUE: Node = True
 _FALSE: Node = False
 
 
+_AtomCode = tuple[bool | None, int, tuple[tuple[int, str | None, int, int, int], ...]]
+_Producer = list[tuple[str, int, tuple[str, ...]]] | None
+_Plan = tuple[list[list[Formula]], list[list[int]], list[_Producer], list[set[int]]]
+
+
 class _TooMany(Exception):
     pass
 
@@ -63,37 +68,54 @@ class _Grounder:
         self.task = task
         self.domain = task.domain
         self.size = 0
-        self._predicates: dict[str, tuple[bool, tuple[tuple[int, int], ...], Any]] = {}
         self._order: dict[int, tuple[Formula, tuple[Formula, ...]]] = {}
+        self._atoms: dict[int, tuple[Atom, _AtomCode]] = {}
+        self._objects: dict[str, list[int]] = {}
+        self._plans: dict[tuple[Any, ...], tuple[Formula, _Plan]] = {}
 
     def objects(self, type_name: str) -> list[int]:
-        out: dict[int, None] = {}
-        for t in members(self.domain, type_name):
-            out.update(dict.fromkeys(self.task.objects(t)))
-        return list(out)
-
-    def _predicate(self, name: str) -> tuple[bool, tuple[tuple[int, int], ...], Any]:
-        """(static, the argument types' id ranges, fact id function) of a predicate, once."""
-        found = self._predicates.get(name)
+        found = self._objects.get(type_name)
         if found is None:
-            p = self.domain.predicates[name]
-            lay = self.task.layout(p)
-            ranges = tuple(self.task.type_range[t] for t in p.params)
-            found = self._predicates[name] = (p.static, ranges, lay.fid)
+            out: dict[int, None] = {}
+            for t in members(self.domain, type_name):
+                out.update(dict.fromkeys(self.task.objects(t)))
+            found = self._objects[type_name] = list(out)
         return found
 
-    def literal(self, a: Atom, env: dict[str, int], positive: bool) -> Node:
+    def _code(self, a: Atom) -> _AtomCode:
+        """An atom's fact id as ``base + Σ object · stride`` (as the relaxation's grounding lays
+        atoms out): (static, or None for an equality; base; per argument (stride, its variable
+        or None, its object when constant, its type's id range)), worked out once per atom: a
+        large task asks for some 600,000 literals."""
         task = self.task
-        args = tuple(env[x] if x[0] == "?" else task.object_id[x] for x in a.args)
         if a.predicate == EQUALITY:
-            return _TRUE if (args[0] == args[1]) == positive else _FALSE
-        static, ranges, fid_of = self._predicate(a.predicate)
-        for o, (lo, hi) in zip(args, ranges):
+            return None, 0, tuple((0, x if x[0] == "?" else None, task.object_id.get(x, -1), 0, 0) for x in a.args)
+        p = self.domain.predicates[a.predicate]
+        lay = task.layout(p)
+        terms = []
+        for x, t, stride in zip(a.args, p.params, lay.strides):
+            lo, hi = task.type_range[t]
+            var = x if x[0] == "?" else None
+            terms.append((stride, var, 0 if var else task.object_id[x], lo, hi))
+        return p.static, lay.base, tuple(terms)
+
+    def literal(self, a: Atom, env: dict[str, int], positive: bool) -> Node:
+        found = self._atoms.get(id(a))
+        if found is None or found[0] is not a:
+            found = self._atoms[id(a)] = (a, self._code(a))
+        static, fid, terms = found[1]
+        if static is None:  # an equality
+            (_, v, o, _, _), (_, w, q, _, _) = terms
+            same = (env[v] if v is not None else o) == (env[w] if w is not None else q)
+            return _TRUE if same == positive else _FALSE
+        for stride, var, o, lo, hi in terms:
+            if var is not None:
+                o = env[var]
             if not lo <= o < hi:  # outside the predicate's type: the atom is false
                 return _FALSE if positive else _TRUE
-        fid = fid_of(*args)
+            fid += o * stride
         if static:
-            return _TRUE if (fid in task.static_facts) == positive else _FALSE
+            return _TRUE if (fid in self.task.static_facts) == positive else _FALSE
         self.size += 1
         if self.size > MAX_AXIOM_NODES:
             raise _TooMany
@@ -121,19 +143,19 @@ class _Grounder:
             case Not(Atom() as a):
                 return self.literal(a, env, False)
             case And():
-                return _and(self.ground(p, env) for p in self._ordered(f))
+                return _junction("and", (self.ground(p, env) for p in self._ordered(f)))
             case Or():
-                return _or(self.ground(p, env) for p in self._ordered(f))
+                return _junction("or", (self.ground(p, env) for p in self._ordered(f)))
             case Exists():
                 used, unused = relevant_variables(f)
                 if not all(self.objects(t) for _, t in unused):
                     return _FALSE
-                return _or(self.ground(f.body, b) for b in self.bindings(used, f.body, env, True))
+                return _junction("or", (self.ground(f.body, b) for b in self.bindings(used, f.body, env, True)))
             case ForAll():
                 used, unused = relevant_variables(f)
                 if not all(self.objects(t) for _, t in unused):
                     return _TRUE
-                return _and(self.ground(f.body, b) for b in self.bindings(used, f.body, env, False))
+                return _junction("and", (self.ground(f.body, b) for b in self.bindings(used, f.body, env, False)))
         raise AssertionError(f"not in negation normal form: {f!r}")  # pragma: no cover
 
     def bindings(
@@ -146,16 +168,12 @@ class _Grounder:
         if len(set(names)) != len(names):
             yield from self._plain(variables, env)
             return
-        parts = _top(body, And if conjunctive else Or)
-        static = [c for c in parts if self._is_static(c)]
-        levels: list[list[Formula]] = [[] for _ in range(len(names) + 1)]
-        for c in static:
-            free = free_variables(c)
-            levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(c)
-        domains = [self.objects(t) for _, t in variables]
+        key = (id(body), tuple(variables), frozenset(env), conjunctive)
+        found = self._plans.get(key)
+        if found is None or found[0] is not body:
+            found = self._plans[key] = (body, self._plan(variables, body, set(env), conjunctive))
+        levels, domains, producers, members = found[1]
         want = _TRUE if conjunctive else _FALSE
-        producers = self._producers(parts, names, set(env)) if conjunctive else [None] * len(names)
-        members = [set(d) for d in domains]
 
         def values(i: int, b: dict[str, int]) -> Sequence[int]:
             alternatives = producers[i]
@@ -178,6 +196,22 @@ class _Grounder:
                 yield from extend(i + 1, {**b, names[i]: o})
 
         yield from extend(0, dict(env))
+
+    def _plan(self, variables: Sequence[tuple[str, str]], body: Formula, bound: set[str], conjunctive: bool) -> _Plan:
+        """How :meth:`bindings` binds ``variables`` (the same for every binding of the variables
+        bound before, ``bound``, so worked out once: psr-large's ``upstream`` asks 190,000
+        times): the static parts of ``body`` tested after each variable, the variables' objects,
+        where their values come from (:meth:`_producers`), and the objects as sets."""
+        names = [v for v, _ in variables]
+        parts = _top(body, And if conjunctive else Or)
+        levels: list[list[Formula]] = [[] for _ in range(len(names) + 1)]
+        for c in parts:
+            if self._is_static(c):
+                free = free_variables(c)
+                levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(c)
+        domains = [self.objects(t) for _, t in variables]
+        producers = self._producers(parts, names, bound) if conjunctive else [None] * len(names)
+        return levels, domains, producers, [set(d) for d in domains]
 
     def _producers(
         self, parts: Sequence[Formula], names: Sequence[str], bound: set[str]
@@ -234,36 +268,25 @@ def _top(f: Formula, kind: type[And] | type[Or]) -> tuple[Formula, ...]:
     return f.parts if isinstance(f, kind) else (f,)
 
 
-def _and(parts: Iterator[Node]) -> Node:
+def _junction(kind: str, parts: Iterator[Node]) -> Node:
+    """The simplified conjunction (``kind`` "and") or disjunction ("or") of ground nodes, the
+    duals of each other: a part equal to the absorbing constant (false under "and", true under
+    "or") decides it at once, the neutral one is dropped, nested parts of the same kind are
+    flattened, repeats dropped; no parts left is the neutral constant."""
+    absorbing, neutral = (_FALSE, _TRUE) if kind == "and" else (_TRUE, _FALSE)
     out: list[Node] = []
     for p in parts:
-        if p is _FALSE:
-            return _FALSE
-        if p is _TRUE:
+        if p is absorbing:
+            return absorbing
+        if p is neutral:
             continue
-        if isinstance(p, tuple) and p[0] == "and":
+        if isinstance(p, tuple) and p[0] == kind:
             out.extend(p[1])
         else:
             out.append(p)
     if not out:
-        return _TRUE
-    return out[0] if len(out) == 1 else ("and", tuple(dict.fromkeys(out)))
-
-
-def _or(parts: Iterator[Node]) -> Node:
-    out: list[Node] = []
-    for p in parts:
-        if p is _TRUE:
-            return _TRUE
-        if p is _FALSE:
-            continue
-        if isinstance(p, tuple) and p[0] == "or":
-            out.extend(p[1])
-        else:
-            out.append(p)
-    if not out:
-        return _FALSE
-    return out[0] if len(out) == 1 else ("or", tuple(dict.fromkeys(out)))
+        return neutral
+    return out[0] if len(out) == 1 else (kind, tuple(dict.fromkeys(out)))
 
 
 class _Stratum:
