@@ -272,3 +272,118 @@ def test_a_python_operator_that_writes_a_derived_fact_fails_validation():
     task = compile_task(domain, problem)
     check = validate_plan(task, [("finish", ("a",))])
     assert not check.valid and "all-done is derived" in check.reason
+
+
+NEGATED_DOMAIN = """
+(define (domain grid-safety)
+  (:requirements :adl :derived-predicates)
+  (:types dev)
+  (:predicates (closed ?d - dev) (faulty ?d - dev) (link ?d ?e - dev) (unsafe ?d - dev) (warm ?d - dev))
+  (:derived (unsafe ?d - dev) (and (closed ?d) (faulty ?d)))
+  (:derived (warm ?d - dev)
+     (and (closed ?d) (or (faulty ?d) (exists (?e - dev) (and (link ?d ?e) (warm ?e))))))
+  (:action open :parameters (?d - dev) :precondition (closed ?d) :effect (not (closed ?d)))
+  (:action close :parameters (?d - dev)
+     :precondition (and (not (closed ?d)) (forall (?e - dev) (not (unsafe ?e))))
+     :effect (closed ?d)))
+"""
+
+NEGATED_PROBLEM = """
+(define (problem p) (:domain grid-safety)
+  (:objects a b c d - dev)
+  (:init (closed a) (closed b) (closed c) (faulty a) (faulty b) (link c a) (link a c) (link c d) (link d c))
+  (:goal (and (forall (?d - dev) (not (unsafe ?d))) (closed d) (not (warm c)))))
+"""
+
+
+def _negated_task():
+    from sinergy.compile import compile_task as compile_
+    from sinergy.io.pddl import parse_problem_text
+
+    domain = parse_domain_text(NEGATED_DOMAIN, file="d.pddl")
+    return compile_(domain, parse_problem_text(NEGATED_PROBLEM, file="p.pddl"))
+
+
+def _apply(task, world, text):
+    name, *args = text.strip("()").split()
+    i = next(k for k, op in enumerate(task.operators) if op.name == name)
+    assert task.bodies[i](world, *[task.object_id[a] for a in args]) is True, text
+
+
+def test_negative_goals_and_preconditions_on_derived_atoms_are_not_facts_of_the_relaxation():
+    """As FD's translator compiles them: ``(not (unsafe a))`` is a not- fact that the negated rule
+    reaches once ``(closed a)``'s not- fact is (an action deleting it: open a); before, negative
+    goals were left to the goal count and the relaxation's h was 0 on them."""
+    from sinergy.heuristics.evaluator import HeuristicEvaluator
+    from sinergy.heuristics.goals import GoalEvaluator
+
+    task = _negated_task()
+    relaxed = RelaxedTask(task, compiled=False)
+    compiled = RelaxedTask(task)
+    negated = relaxed.negated(task.goal)
+    ids, unsafe, warm = task.object_id, task.domain.predicates["unsafe"], task.domain.predicates["warm"]
+    assert set(negated) == {task.fact_id(unsafe, (ids[x],)) for x in "abcd"} | {task.fact_id(warm, (ids["c"],))}
+    positive = [f for _, _, fids in task.goal.groups for f in fids]
+    goals = positive + list(negated.values())
+    world = task.world()
+    assert world.facts[task.fact_id(warm, (ids["c"],))]  # through (warm a): a is faulty and closed
+    # (warm c) reads (warm d) and (warm d) reads (warm c) back: c's rule is cyclic, assumed to fail
+    # (its not- fact costs nothing), as FD assumes a negated derived atom of a cycle reachable
+    assert any(cyclic for _, _, cyclic in task.axioms.rules())
+    for r in (relaxed, compiled):  # open a, open b (the unsafe ones), then close d (its precondition)
+        plan: set[int] = set()
+        assert r.h_ff(world.facts, goals, None, plan) == 3.0
+        assert sorted(r.actions[a] for a in plan) == ["(close d)", "(open a)", "(open b)"]
+        assert r.h_max(world.facts, goals) == 2.0  # close d after open a (or b)
+        assert r.h_add(world.facts, goals) == 5.0  # 1 + 1 for the unsafe ones, close d 1 + (1 + 1)
+    fitness = HeuristicEvaluator(task, "hff", GoalEvaluator(task.goal), compiled)
+    assert fitness.evaluate(world) == (3.0, False)  # the not- facts' estimate, not counted again
+    _apply(task, world, "(open a)")
+    assert relaxed.h_ff(world.facts, goals) == compiled.h_ff(world.facts, goals) == 2.0
+    _apply(task, world, "(open b)")
+    # the not- facts live after the task's facts: a relaxed task's states are extended; a helpful
+    # fact is a fact of the task's (an action reaching a not- fact is not told helpful: the
+    # searches test helpful facts on states)
+    assert len(relaxed.state(world.facts)) == relaxed.tables.n_facts > len(task.init)
+    for r in (relaxed, compiled):
+        helpful: set[int] = set()
+        r.h_ff(world.facts, goals, helpful)
+        assert helpful == {task.fact_id(task.domain.predicates["closed"], (ids["d"],))}
+    _apply(task, world, "(close d)")
+    assert not world.facts[task.fact_id(warm, (ids["c"],))]  # the least fixpoint: c and d stay cold
+    assert fitness.evaluate(world) == (0.0, True)
+
+
+@pytest.mark.parametrize("case", [("power-domain.pddl", "power-1.pddl"), "negated"])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1))
+def test_the_negated_rules_never_make_a_reachable_state_a_dead_end(case, seed):
+    """Over-approximations only: from any state of a random walk, the relaxation reaches every
+    fact and every not- fact of any later state of it that it keeps (relevant to the goal; h_max
+    finite), and the compiled core agrees with the pure-Python reference on the extended states."""
+    from sinergy.gp.local import LocalSearch
+
+    task = _negated_task() if case == "negated" else task_of(case)
+    relaxed, reference = RelaxedTask(task), RelaxedTask(task, compiled=False)
+    local = LocalSearch(make_encoding(task), Simulator(make_encoding(task), fitness="goals"))
+    rng = random.Random(seed)
+    local.world.reset()
+    states = [bytes(local.world.facts)]
+    for _ in range(12):
+        children = local.successors(states[-1], 0.0)
+        if not children:
+            break
+        states.append(children[rng.randrange(len(children))][1])
+    neg = relaxed._neg
+    added = {f for _, _, adds in relaxed.units for f in adds}  # the facts kept (relevant to the goal)
+    for i, s in enumerate(states):
+        for later in states[i:]:
+            want = [f for f in range(len(later)) if later[f] and f in added]
+            want += [n for f, n in neg.of.items() if not later[f] and n in added]
+            assert relaxed.h_max(s, want) < float("inf")
+        goals = [rng.randrange(relaxed.tables.n_facts) for _ in range(4)]
+        for kind in ("h_add", "h_max"):
+            assert getattr(relaxed, kind)(s, goals) == getattr(reference, kind)(s, goals)
+        plans: tuple[set[int], set[int]] = (set(), set())
+        assert relaxed.h_ff(s, goals, None, plans[0]) == reference.h_ff(s, goals, None, plans[1])
+        assert plans[0] == plans[1]

@@ -105,7 +105,7 @@ def test_the_compiled_core_gives_the_references_values_helpful_facts_and_relaxed
     _needs_core()
     loaded, relaxed, local = _loaded(index)
     rng = random.Random(seed)
-    facts = _walk(local, rng, steps)
+    facts = relaxed.state(_walk(local, rng, steps))  # with its not- facts (if any)
     goals = [f for _, _, fids in loaded.task.goal.groups for f in fids]
     if subset:  # some of the goals, repeated, and facts of no goal
         goals = [rng.randrange(len(facts)) for _ in range(rng.randrange(1, 6))] + goals[: rng.randrange(len(goals) + 1)]

@@ -465,6 +465,70 @@ class GroundAxioms:
         return out
 
 
+    def rules(self) -> Iterator[tuple[int, tuple[tuple[int, bool], ...], bool]]:
+        """Every ground rule as (head, literals (fact id, positive), cyclic), stratum by stratum:
+        ``cyclic`` when a positive literal's fact depends on the head again through the rules of
+        the stratum (the two are in one strongly connected component of the ground dependency
+        graph), so that the rule cannot say by itself when the head is false: the relaxation's
+        negated rules skip it (:mod:`sinergy.heuristics.ground`)."""
+        for stratum in self.strata:
+            component = _ground_components(stratum) if any(stratum.inside) else {}
+            for head, lits in stratum.rules:
+                c = component.get(head)
+                cyclic = c is not None and any(s and component.get(f) == c for f, s in lits)
+                yield head, tuple(lits), cyclic
+
+
+def _ground_components(stratum: _Stratum) -> dict[int, int]:
+    """The strongly connected components of a stratum's ground dependency graph (a head on the
+    facts of the stratum its rules read positively): fact -> component number, for the facts in
+    a component of more than one fact or reading itself (Tarjan's, iterative)."""
+    edges: dict[int, list[int]] = {}
+    for head, lits in stratum.rules:
+        inner = [f for f, s in lits if s and f in stratum.nodes]
+        if inner:
+            edges.setdefault(head, []).extend(inner)
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    on_stack: set[int] = set()
+    stack: list[int] = []
+    out: dict[int, int] = {}
+    for root in edges:
+        if root in index:
+            continue
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        work = [(root, iter(edges.get(root, ())))]
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is not None:
+                if child not in index:
+                    index[child] = low[child] = len(index)
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(edges.get(child, ()))))
+                elif child in on_stack:
+                    low[node] = min(low[node], index[child])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                members = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    members.append(member)
+                    if member == node:
+                        break
+                if len(members) > 1 or node in edges.get(node, ()):
+                    for member in members:
+                        out[member] = node
+    return out
+
+
 def _fixpoint(stratum: _Stratum, facts: bytearray) -> None:
     """One stratum's facts, from scratch: cleared, then forward chaining from the rules whose
     literals on other strata hold (``stratum.ready``) to the fixpoint."""

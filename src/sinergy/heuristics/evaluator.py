@@ -55,6 +55,7 @@ class HeuristicEvaluator:
         # an unreachable goal atom: more than any relaxed plan (a lifted relaxation may list no actions)
         self.penalty = float((len(self.relaxed.actions) or len(task.init)) + 1)
         self.dead_end = False
+        self._negated = getattr(self.relaxed, "negated", None)
         if kind == "hmax" and not hasattr(self.relaxed, "h_max"):
             raise InputError("--fitness hmax needs a relaxation with h_max")
 
@@ -66,13 +67,17 @@ class HeuristicEvaluator:
     def _h(self, facts: bytearray | bytes, goal: GoalSet) -> tuple[float, bool]:
         """The estimate of ``goal`` from ``facts``, and whether the relaxation cannot reach it."""
         positive = [f for _, _, fids in goal.groups for f in fids]
-        h = self._of(facts, positive)
+        # negative goals the relaxation sees as not- facts (the ground one's) are goals like the others
+        negated = self._negated(goal) if self._negated is not None else {}
+        h = self._of(facts, positive + list(negated.values()))
         dead = h == _INF
         if dead:  # some goal atom is unreachable: the reachable ones' estimates, a penalty for the others
             each = [self._of(facts, [g]) for g in positive if not facts[g]]
+            each += [self._of(facts, [n]) for f, n in negated.items() if facts[f]]
             each = [x if x != _INF else self.penalty for x in each]
             h = (max(each) if self.kind == "hmax" else sum(each)) if each else 0.0
-        h += sum(1 for _, fid in goal.negative if facts[fid]) + goal.constant_false * self.penalty
+        h += sum(1 for _, fid in goal.negative if facts[fid] and fid not in negated)
+        h += goal.constant_false * self.penalty
         for choice in goal.choices:
             found = [self._h(facts, alt) for alt in choice]
             h += min((x for x, _ in found), default=self.penalty)
@@ -88,11 +93,14 @@ class HeuristicEvaluator:
         return max(1.0, h), False
 
     def helpful(self, world: FastWorld) -> set[int]:
-        """The facts of h_FF's relaxed plan (for the positive goal atoms) that one applicable
-        action reaches: an action adding one of them is *helpful* (:mod:`sinergy.gp.local`).
+        """The facts of h_FF's relaxed plan (for the positive goal atoms, and the negative ones the
+        relaxation has not- facts for) that one applicable action reaches: an action adding one
+        of them is *helpful* (:mod:`sinergy.gp.local`).
         Empty under h_add and h_max, and when the relaxation reaches no open goal."""
         out: set[int] = set()
         if self.ff:
             positive = [f for _, _, fids in self.goal.groups for f in fids]
+            if self._negated is not None:
+                positive += self._negated(self.goal).values()
             self.relaxed.h_add(world.facts, positive, ff=True, helpful=out)
         return out

@@ -38,7 +38,6 @@ from array import array
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
-from ..compile.axioms import relaxed_axiom_units
 from ..compile.interpret import Interpreted
 from ..compile.task import GoalSet, Task
 from ..errors import InputError, SinergyWarning
@@ -56,6 +55,7 @@ from ..model.formulas import (
     nnf,
     relevant_variables,
 )
+from ..model.axioms import polarities
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
 
 __all__ = [
@@ -159,6 +159,9 @@ class RelaxedTask:
         max_units = max_units if max_units is not None else max_memory // BYTES_PER_UNIT
         self._max_units = max_units
         self._relaxer = _Relax(self)
+        self._neg = _Negations(task)
+        # the not- facts of the negative goals, first (their ids do not depend on the actions)
+        self._negated_goals = {fid: self._neg.id(fid) for fid in _negative_goal_facts(task.goal)}
         try:
             for op in task.operators:
                 body = op.body
@@ -180,13 +183,58 @@ class RelaxedTask:
 
     # -- grounding ------------------------------------------------------------------------
     def _derived(self, task: Task) -> None:
-        """The derived predicates' ground rules (:func:`sinergy.compile.axioms.relaxed_axiom_units`,
-        negative literals dropped as FD's ``approximate_negative``), each a unit of action
-        :data:`RULE` (no action): it costs 0, as in Fast Downward, so h_add and h_max count only
-        actions, a relaxed plan follows a rule's body but never counts the rule, and a fact a rule
-        reaches is never helpful by itself (FD's and LAMA's preferred operators are actions only)."""
-        for pre, adds in relaxed_axiom_units(task):
-            self._unit(RULE, pre, adds)
+        """The derived predicates' ground rules (:meth:`sinergy.compile.axioms.GroundAxioms.rules`),
+        each a unit of action :data:`RULE` (no action): it costs 0, as in Fast Downward, so h_add
+        and h_max count only actions, a relaxed plan follows a rule's body but never counts the
+        rule, and a fact a rule reaches is never helpful by itself (FD's and LAMA's preferred
+        operators are actions only). A negative literal needs its atom's not- fact
+        (:class:`_Negations`); then the negated rules of the derived facts whose not- facts
+        are needed (:meth:`_negated_rules`)."""
+        ground = getattr(task, "axioms", None)
+        if ground is None:
+            return
+        neg = self._neg
+        rules: dict[int, list[tuple[tuple[tuple[int, bool], ...], bool]]] = {}
+        for head, lits, cyclic in ground.rules():
+            self._unit(RULE, tuple(f if positive else neg.id(f) for f, positive in lits), (head,))
+            rules.setdefault(head, []).append((lits, cyclic))
+        self._negated_rules(task, rules)
+
+    def _negated_rules(self, task: Task, rules: dict[int, list[tuple[tuple[tuple[int, bool], ...], bool]]]) -> None:
+        """The rules of the not- facts of derived (and auxiliary) facts, as FD's translator negates
+        axioms: ``not-f`` holds where every rule of ``f`` fails, a rule failing where one of its
+        literals does (``not-f <- fail_1 & ... & fail_k``, ``fail_i <- not-l`` for each literal
+        ``l`` of rule ``i``: its atom's not- fact, or a negative literal's atom). A cyclic rule
+        (one that reads ``f`` back through the stratum's recursion) is assumed to fail — the
+        least fixpoint may leave ``f`` false though its body would hold on the facts derived —
+        as FD assumes a negated derived atom of a cycle reachable; a derived fact without rules
+        gets a not- fact at no cost, one with a rule of empty body none (it always holds).
+        Over-approximations, so a not- fact the relaxation cannot reach is false in every state
+        reachable. Needed facts' rules are negated as needed: one fact's may need others'."""
+        neg = self._neg
+        derived = [
+            (lay.offset, lay.offset + lay.size) for lay in task.layouts if getattr(lay.predicate, "derived", False)
+        ]
+        first_aux = task.axioms.first_aux if getattr(task, "axioms", None) is not None else len(task.init)
+        k = 0
+        while k < len(neg.facts):  # grows as the negated rules need not- facts of others
+            f, k = neg.facts[k], k + 1
+            if f < 0 or not (f >= first_aux or any(lo <= f < hi for lo, hi in derived)):
+                continue
+            bodies = [lits for lits, cyclic in rules.get(f, ()) if not cyclic]
+            if any(not lits for lits in bodies):
+                continue  # a rule that always holds: f never fails
+            fails = []
+            for lits in bodies:
+                ways = [neg.id(g) if positive else g for g, positive in lits]
+                if len(ways) == 1:
+                    fails.append(ways[0])
+                    continue
+                fail = neg.fresh()
+                for way in ways:
+                    self._unit(RULE, (way,), (fail,))
+                fails.append(fail)
+            self._unit(RULE, tuple(fails), (neg.of[f],))
 
     def _domain_of(self, type_name: str) -> list[int]:
         out: dict[int, None] = {}
@@ -236,13 +284,15 @@ class RelaxedTask:
 
     def _ground(self, schema: Schema) -> None:
         precondition = nnf(schema.precondition, True)
-        effects = _adding(schema.effects)
+        negated = self._neg.predicates
+        effects = _adding(schema.effects, negated)
         static = [(a, pos) for a, pos in conjuncts(precondition) if self._is_static(a)]
         # a conjunction of literals (STRIPS) needs its positive dynamic atoms, its static ones
         # being tested while binding: no relaxation to walk per binding (a third of rnp-8's build)
         literals = (
             [self._layout(a) for a, pos in conjuncts(precondition) if pos and not self._is_static(a)]
             if _literals_only(precondition)
+            and not any(not pos and a.predicate in negated for a, pos in conjuncts(precondition))
             else None
         )
         # bind the parameters in an order that tests static literals early: next, the one that
@@ -383,6 +433,10 @@ class RelaxedTask:
                     fid = self._fid(a, env)
                     if fid is not None:
                         adds.append(fid)
+                case Literal(a, False):  # kept by _adding where a not- fact may be needed
+                    fid = self._fid(a, env)
+                    if fid is not None:
+                        adds.append(self._neg.id(fid))
                 case When(condition, inner):
                     extras = self._relax(nnf(condition, True), env)
                     if extras:
@@ -399,7 +453,7 @@ class RelaxedTask:
     # -- pruning ---------------------------------------------------------------------------------
     def _prune(self, task: Task) -> None:
         """Keep the units reachable from the initial state, then those relevant to the goal."""
-        reached = {f for f, b in enumerate(task.init) if b}
+        reached = {f for f, b in enumerate(self._neg.extend(task.init)) if b}
         waiting: dict[int, list[int]] = {}
         missing = []
         for u, (_, pre, _) in enumerate(self._units):
@@ -423,7 +477,7 @@ class RelaxedTask:
         for u in alive:
             for f in self._units[u][2]:
                 achievers.setdefault(f, []).append(u)
-        relevant = set(_goal_facts(task.goal))
+        relevant = set(_goal_facts(task.goal)) | set(self._negated_goals.values())
         stack = list(relevant)
         keep: set[int] = set()
         while stack:
@@ -440,7 +494,7 @@ class RelaxedTask:
         """The tables the heuristics run on, as flat arrays (CSR): each unit's preconditions and
         adds, each fact's consumers; handed once to the compiled core (when built) or to the
         Python reference."""
-        n_facts = len(self.task.init)
+        n_facts = len(self.task.init) + len(self._neg.facts)
         consumers: dict[int, list[int]] = {}
         for u, (_, pre, _) in enumerate(self._units):
             for f in pre:
@@ -489,13 +543,30 @@ class RelaxedTask:
         FD's and LAMA's preferred operators, which are actions only). Computed by the compiled
         core when it is built, else by :class:`Reference` (the same values, supporters and
         relaxed plans)."""
-        return self.core.evaluate(facts, goals, FF if ff else ADD, helpful, None)
+        if not self._neg.facts:
+            return self.core.evaluate(facts, goals, FF if ff else ADD, helpful, None)
+        found: set[int] | None = set() if helpful is not None else None
+        h = self.core.evaluate(self._neg.extend(facts), goals, FF if ff else ADD, found, None)
+        if helpful is not None and found:  # a not- fact is no fact of the state: not helpful by itself
+            helpful.update(f for f in found if f < self._neg.first)
+        return h
+
+    def state(self, facts: bytes | bytearray) -> bytes | bytearray:
+        """A state of the task as the relaxation's: its facts followed by its not- facts' (the
+        states :attr:`core` evaluates; the task's own when there are none)."""
+        return self._neg.extend(facts)
+
+    def negated(self, goal: GoalSet) -> dict[int, int]:
+        """The negative goals of ``goal`` (its own, not its disjunctions') that the relaxation
+        sees as not- facts: fact id -> its not- fact's id, a goal the heuristics take like any
+        other (:class:`_Negations`). Empty for a goal of another task."""
+        return {fid: n for _, fid in goal.negative if (n := self._negated_goals.get(fid)) is not None}
 
     def h_max(self, facts: bytearray | bytes, goals: Sequence[int]) -> float:
         """h_max of ``goals`` from ``facts`` (the costliest goal's cost, a unit's cost being its
         costliest precondition's plus its base cost, 1 for an action and 0 for a rule): admissible;
         ``inf`` exactly when h_add is."""
-        return self.core.evaluate(facts, goals, MAX, None, None)
+        return self.core.evaluate(self._neg.extend(facts), goals, MAX, None, None)
 
     def h_ff(
         self,
@@ -506,7 +577,13 @@ class RelaxedTask:
     ) -> float:
         """h_FF, as :meth:`h_add` with ``ff``; ``plan`` receives the relaxed plan's actions (indexes
         into :attr:`actions`)."""
-        return self.core.evaluate(facts, goals, FF, helpful, plan)
+        if not self._neg.facts:
+            return self.core.evaluate(facts, goals, FF, helpful, plan)
+        found: set[int] | None = set() if helpful is not None else None
+        h = self.core.evaluate(self._neg.extend(facts), goals, FF, found, plan)
+        if helpful is not None and found:
+            helpful.update(f for f in found if f < self._neg.first)
+        return h
 
 
 ADD, MAX, FF = 0, 1, 2
@@ -737,8 +814,12 @@ class _Relax(Visitor[Alternatives, dict[str, int]]):
 
     def negation(self, f: Not, env: dict[str, int]) -> Alternatives:
         assert isinstance(f.body, Atom), "relaxed in negation normal form"
-        if self.relaxed._is_static(f.body):
-            return _NEVER if self.relaxed._static_true(f.body, env) else _ALWAYS
+        r = self.relaxed
+        if r._is_static(f.body):
+            return _NEVER if r._static_true(f.body, env) else _ALWAYS
+        if f.body.predicate in r._neg.predicates:
+            fid = r._fid(f.body, env)
+            return _ALWAYS if fid is None else (frozenset((r._neg.id(fid),)),)
         return _ALWAYS
 
     def _all(self, parts: Iterable[tuple[Formula, dict[str, int]]]) -> Alternatives:
@@ -805,18 +886,19 @@ def _both(a: Alternatives, b: Alternatives) -> Alternatives:
     return _minimal(x | y for x in a for y in b)
 
 
-def _adding(effects: Sequence[Any]) -> tuple[Any, ...]:
-    """A schema's effects as the delete relaxation sees them: those that add an atom, the
+def _adding(effects: Sequence[Any], negated: frozenset[str] = frozenset()) -> tuple[Any, ...]:
+    """A schema's effects as the delete relaxation sees them: those that add an atom, or delete
+    one of a predicate in ``negated`` (whose not- facts the relaxation may need), the other
     delete-only (and cost) parts dropped, once per schema. A delete-only effect is not ground:
     bp-adl's ``(forall (?o - obj ?old - location) (when … (not (at ?o ?old))))`` made 625,000
     bindings per briefcase at 50 objects (relaxed task built in 23.4 s, now 1.9 s)."""
     out: list[Any] = []
     for e in effects:
         match e:
-            case Literal(_, True):
+            case Literal(a, positive) if positive or a.predicate in negated:
                 out.append(e)
             case When(_, inner) | EffectForAll(_, inner):
-                kept = _adding(inner)
+                kept = _adding(inner, negated)
                 if kept:
                     out.append(dataclasses.replace(e, effects=kept))
     return tuple(out)
@@ -828,3 +910,99 @@ def _goal_facts(goal: GoalSet) -> Iterator[int]:
     for choice in goal.choices:
         for alt in choice:
             yield from _goal_facts(alt)
+
+
+def _negative_goal_facts(goal: GoalSet) -> Iterator[int]:
+    """The facts ``goal`` (and its disjunctions' alternatives) wants false."""
+    for _, fid in goal.negative:
+        yield fid
+    for choice in goal.choices:
+        for alt in choice:
+            yield from _negative_goal_facts(alt)
+
+
+_FLIP = bytes.maketrans(b"\x00\x01", b"\x01\x00")
+
+
+class _Negations:
+    """The relaxed task's *not-* facts, as Fast Downward's translator compiles negative
+    conditions: a negative literal on a dynamic atom (a negative goal, a negative precondition
+    or condition, a negative literal of a derived predicate's rule) needs the atom's not- fact,
+    which holds in a state where the atom does not, an action that deletes the atom adds it (the
+    delete relaxation of a binary variable's other value), and a derived atom's is reached by
+    the negated rules (:meth:`RelaxedTask._negated_rules`). Before them, negative dynamic
+    literals were assumed to hold: psr-large p03's goal ``(forall (?b) (not (affected ?b)))``
+    left h = 0 at a state that is no goal.
+
+    The not- facts are numbered after the task's facts (``first`` on), as they are first needed;
+    ``facts[k]``: the fact the ``k``-th negates, -1 for a negated rule's failure (no state's
+    fact: reached by rules only). ``predicates``: those whose atoms may need one (so that only
+    their deletes are ground)."""
+
+    def __init__(self, task: Task) -> None:
+        self.first = len(task.init)
+        self.of: dict[int, int] = {}
+        self.facts: list[int] = []
+        self.predicates = _negated_predicates(task)
+        self._picks: list[int] = []
+
+    def id(self, fid: int) -> int:
+        """The not- fact of fact ``fid`` (a new id the first time)."""
+        found = self.of.get(fid)
+        if found is None:
+            found = self.of[fid] = self.first + len(self.facts)
+            self.facts.append(fid)
+            self._picks.append(fid)
+        return found
+
+    def fresh(self) -> int:
+        """A new fact of the relaxation alone (a negated rule's failure): false in every state."""
+        self.facts.append(-1)
+        self._picks.append(self.first)  # the sentinel ``extend`` puts there: 1, flipped to 0
+        return self.first + len(self.facts) - 1
+
+    def extend(self, facts: bytes | bytearray) -> bytes | bytearray:
+        """A state's facts followed by its not- facts' (each its fact's negation; failures 0)."""
+        if not self.facts:
+            return facts
+        ext = bytes(facts) + b"\x01"
+        return ext[:-1] + bytes(map(ext.__getitem__, self._picks)).translate(_FLIP)
+
+
+def _negated_predicates(task: Task) -> frozenset[str]:
+    """The dynamic predicates whose atoms may need a not- fact: those the goal reads negatively,
+    the derived ones an action's precondition or condition or a rule reads negatively, and those
+    a rule of such a derived predicate reads positively (its negated rules need their not- facts),
+    to a fixpoint. A negative precondition on another predicate is still assumed to hold (as
+    before: the relaxation of domains without derived predicates or negative goals is unchanged)."""
+    domain = task.domain
+    formulas: list[Formula] = [task.problem.goal, *(a.body for a in domain.axioms if a.body is not None)]
+
+    def conditions(effects: Sequence[Any]) -> Iterator[Formula]:
+        for e in effects:
+            if isinstance(e, When):
+                yield e.condition
+                yield from conditions(e.effects)
+            elif isinstance(e, EffectForAll):
+                yield from conditions(e.effects)
+
+    for op in task.operators:
+        schema = getattr(op.body, "schema", None)
+        if schema is not None:
+            formulas.append(schema.precondition)
+            formulas.extend(conditions(schema.effects))
+    derived = {name for name, p in domain.predicates.items() if getattr(p, "derived", False)}
+    out = {p for p, signs in polarities(task.problem.goal).items() if False in signs}
+    for f in formulas:
+        out.update(p for p, signs in polarities(f).items() if False in signs and p in derived)
+    rules: dict[str, set[str]] = {}
+    for a in domain.axioms:
+        if a.body is not None:
+            rules.setdefault(a.predicate, set()).update(p for p, signs in polarities(a.body).items() if True in signs)
+    stack = list(out)
+    while stack:
+        for q in rules.get(stack.pop(), ()):
+            if q not in out:
+                out.add(q)
+                stack.append(q)
+    return frozenset(p for p in out if p != EQUALITY and p in domain.predicates and not domain.predicates[p].static)

@@ -46,7 +46,7 @@ from .formulas import (
 if TYPE_CHECKING:
     from .language import Domain, World
 
-__all__ = ["Axiom", "strata", "dependencies", "close", "RuleFunction"]
+__all__ = ["Axiom", "strata", "dependencies", "polarities", "close", "RuleFunction"]
 
 RuleFunction = Callable[..., bool]
 """``rule(world, *args) -> bool``: whether the derived fact ``(p *args)`` holds (Python domains)."""
@@ -82,9 +82,14 @@ class _Reads(ScopeWalk):
 
 def dependencies(axiom: Axiom) -> dict[str, set[bool]]:
     """The predicates a PDDL rule's body reads, with the polarities (True: positive)."""
+    return polarities(axiom.body) if axiom.body is not None else {}
+
+
+def polarities(formula: Formula) -> dict[str, set[bool]]:
+    """The predicates a formula reads, each with the polarities it reads them in, in negation
+    normal form (True: positive; ``=`` included)."""
     walk = _Reads()
-    if axiom.body is not None:
-        walk.walk(nnf(axiom.body))
+    walk.walk(nnf(formula))
     return walk.found
 
 
