@@ -210,7 +210,7 @@ class _Grounder:
                 free = free_variables(c)
                 levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(c)
         domains = [self.objects(t) for _, t in variables]
-        producers = self._producers(parts, names, bound) if conjunctive else [None] * len(names)
+        producers: list[_Producer] = self._producers(parts, names, bound) if conjunctive else [None] * len(names)
         return levels, domains, producers, [set(d) for d in domains]
 
     def _producers(
@@ -463,7 +463,6 @@ class GroundAxioms:
             for head, lits in stratum.rules:
                 out.append((tuple(sorted({f for f, s in lits if s})), (head,)))
         return out
-
 
     def rules(self) -> Iterator[tuple[int, tuple[tuple[int, bool], ...], bool]]:
         """Every ground rule as (head, literals (fact id, positive), cyclic), stratum by stratum:

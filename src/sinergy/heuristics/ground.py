@@ -41,6 +41,7 @@ from typing import Any
 from ..compile.interpret import Interpreted
 from ..compile.task import GoalSet, Task
 from ..errors import InputError, SinergyWarning
+from ..model.axioms import polarities
 from ..model.formulas import (
     And,
     Atom,
@@ -55,7 +56,6 @@ from ..model.formulas import (
     nnf,
     relevant_variables,
 )
-from ..model.axioms import polarities
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
 
 __all__ = [
@@ -215,7 +215,8 @@ class RelaxedTask:
         derived = [
             (lay.offset, lay.offset + lay.size) for lay in task.layouts if getattr(lay.predicate, "derived", False)
         ]
-        first_aux = task.axioms.first_aux if getattr(task, "axioms", None) is not None else len(task.init)
+        ground = getattr(task, "axioms", None)
+        first_aux = ground.first_aux if ground is not None else len(task.init)
         k = 0
         while k < len(neg.facts):  # grows as the negated rules need not- facts of others
             f, k = neg.facts[k], k + 1
