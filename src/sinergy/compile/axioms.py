@@ -326,10 +326,18 @@ class _Stratum:
         self.input_mask = int.from_bytes(inputs, "little")
         self.miss = [0] * len(self.rules)
         self.ready: set[int] = set()  # the rules with miss 0
+        # no rule reads a fact of the stratum: a head holds exactly where one of its rules is
+        # ready, so each head's count of ready rules and the facts are kept with miss
+        self.acyclic = not any(self.inside)
+        self.support: dict[int, int] = {}
+        self.values = bytearray(n_facts if self.acyclic else 0)
 
     def sync(self, facts: bytearray, changed: bytes | None) -> None:
         """``miss`` for ``facts``: from scratch (``changed`` None), or from the last state synced
         given ``changed``, a byte per fact set where the two differ."""
+        if self.acyclic:
+            self._sync_acyclic(facts, changed)
+            return
         miss, ready = self.miss, self.ready
         if changed is None:
             for r, (pos, neg) in enumerate(self.literals):
@@ -353,6 +361,43 @@ class _Stratum:
                     ready.discard(r)
                 else:
                     ready.add(r)
+            f = changed.find(1, f + 1)
+
+    def _sync_acyclic(self, facts: bytearray, changed: bytes | None) -> None:
+        """:meth:`sync` for an acyclic stratum: ``support`` (a head's ready rules) and ``values``
+        (the stratum's facts for the inputs synced) follow ``miss``, so that evaluating the
+        stratum is a copy of ``values`` (optical-telegraphs: 480 rules, a few change a step)."""
+        miss, heads, support, values = self.miss, self.heads, self.support, self.values
+        if changed is None:
+            support.clear()
+            values[:] = bytes(len(values))
+            for r, (pos, neg) in enumerate(self.literals):
+                miss[r] = m = sum(1 for f in pos if not facts[f]) + sum(1 for f in neg if facts[f])
+                if not m:
+                    h = heads[r]
+                    support[h] = support.get(h, 0) + 1
+                    values[h] = 1
+            return
+        watch_pos, watch_neg = self.watch_pos, self.watch_neg
+        f = changed.find(1)
+        while f >= 0:
+            step = -1 if facts[f] else 1  # a positive literal on f now holds (-1) or not (+1)
+            for rules, delta in ((watch_pos.get(f, ()), step), (watch_neg.get(f, ()), -step)):
+                for r in rules:
+                    before = miss[r]
+                    miss[r] = m = before + delta
+                    if not m:  # the rule is ready now
+                        h = heads[r]
+                        n = support.get(h, 0)
+                        support[h] = n + 1
+                        if not n:
+                            values[h] = 1
+                    elif not before:  # it was ready
+                        h = heads[r]
+                        n = support[h] - 1
+                        support[h] = n
+                        if not n:
+                            values[h] = 0
             f = changed.find(1, f + 1)
 
 
@@ -452,7 +497,12 @@ class GroundAxioms:
                     continue
                 stratum.sync(facts, changed.to_bytes(n, "little"))
             self.evaluations += 1
-            _fixpoint(stratum, facts)
+            if stratum.acyclic:
+                values = stratum.values
+                for a, b in stratum.ranges:
+                    facts[a:b] = values[a:b]
+            else:
+                _fixpoint(stratum, facts)
         self._last = bytes(facts)
         self._last_int = int.from_bytes(self._last, "little")
 
