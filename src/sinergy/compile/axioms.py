@@ -21,9 +21,10 @@ updated from the facts that changed only, so an evaluation touches the rules tha
 not all of them. The plain meaning
 (:func:`sinergy.model.axioms.close`) is the reference it is tested against.
 
-:func:`relaxed_axiom_units` gives the same rules to the delete relaxation (h_add, h_FF): one
-unit ``body's positive literals -> head`` per rule, negative literals dropped (assumed
-satisfiable, as the relaxation treats negative preconditions of actions).
+:meth:`GroundAxioms.rules` gives the same rules to the delete relaxation (h_add, h_FF), each
+with whether it is cyclic (reads its head back through the stratum's recursion), so that the
+relaxation can negate them (:mod:`sinergy.heuristics.ground`); :func:`relaxed_axiom_units` gives
+them as plain units ``body's positive literals -> head``, negative literals dropped.
 """
 
 from __future__ import annotations

@@ -11,7 +11,8 @@ Nebel's h_FF). They need the *relaxed* task ground, so it is built once, and kep
 * only actions reachable from the initial state under the delete relaxation are kept;
 * only actions relevant to the goal (backwards from the goal atoms) are kept;
 * preconditions are relaxed to the positive atoms they need, static atoms decided exactly and
-  quantifiers expanded (negated dynamic atoms are assumed satisfiable); a disjunction or an
+  quantifiers expanded (negated dynamic atoms are assumed satisfiable, except those of negative
+  goals and derived predicates: not- facts, :class:`_Negations`); a disjunction or an
   existential is relaxed exactly, each of its ways a unit of its own (:class:`_Relax`, up to
   :data:`MAX_ALTERNATIVES` ways), so that a goal the relaxation cannot reach is h = ∞: a dead
   end; each conditional effect is a unit of its own with its condition's needs added to the
@@ -971,8 +972,8 @@ class _Negations:
 
 
 def _negated_predicates(task: Task) -> frozenset[str]:
-    """The dynamic predicates whose atoms may need a not- fact: those the goal reads negatively,
-    the derived ones an action's precondition or condition or a rule reads negatively, and those
+    """The dynamic predicates whose atoms may need a not- fact: those the goal or a rule reads
+    negatively, the derived ones an action's precondition or condition reads negatively, and those
     a rule of such a derived predicate reads positively (its negated rules need their not- facts),
     to a fixpoint. A negative precondition on another predicate is still assumed to hold (as
     before: the relaxation of domains without derived predicates or negative goals is unchanged)."""
@@ -996,6 +997,9 @@ def _negated_predicates(task: Task) -> frozenset[str]:
     out = {p for p, signs in polarities(task.problem.goal).items() if False in signs}
     for f in formulas:
         out.update(p for p, signs in polarities(f).items() if False in signs and p in derived)
+    for a in domain.axioms:  # a rule's negative literal is its not- fact, whatever the predicate
+        if a.body is not None:
+            out.update(p for p, signs in polarities(a.body).items() if False in signs)
     rules: dict[str, set[str]] = {}
     for a in domain.axioms:
         if a.body is not None:
