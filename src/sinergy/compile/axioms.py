@@ -21,9 +21,10 @@ updated from the facts that changed only, so an evaluation touches the rules tha
 not all of them. The plain meaning
 (:func:`sinergy.model.axioms.close`) is the reference it is tested against.
 
-:func:`relaxed_axiom_units` gives the same rules to the delete relaxation (h_add, h_FF): one
-unit ``body's positive literals -> head`` per rule, negative literals dropped (assumed
-satisfiable, as the relaxation treats negative preconditions of actions).
+:meth:`GroundAxioms.rules` gives the same rules to the delete relaxation (h_add, h_FF), each
+with whether it is cyclic (reads its head back through the stratum's recursion), so that the
+relaxation can negate them (:mod:`sinergy.heuristics.ground`); :func:`relaxed_axiom_units` gives
+them as plain units ``body's positive literals -> head``, negative literals dropped.
 """
 
 from __future__ import annotations
@@ -52,6 +53,11 @@ _TRUE: Node = True
 _FALSE: Node = False
 
 
+_AtomCode = tuple[bool | None, int, tuple[tuple[int, str | None, int, int, int], ...]]
+_Producer = list[tuple[str, int, tuple[str, ...]]] | None
+_Plan = tuple[list[list[Formula]], list[list[int]], list[_Producer], list[set[int]]]
+
+
 class _TooMany(Exception):
     pass
 
@@ -63,37 +69,54 @@ class _Grounder:
         self.task = task
         self.domain = task.domain
         self.size = 0
-        self._predicates: dict[str, tuple[bool, tuple[tuple[int, int], ...], Any]] = {}
         self._order: dict[int, tuple[Formula, tuple[Formula, ...]]] = {}
+        self._atoms: dict[int, tuple[Atom, _AtomCode]] = {}
+        self._objects: dict[str, list[int]] = {}
+        self._plans: dict[tuple[Any, ...], tuple[Formula, _Plan]] = {}
 
     def objects(self, type_name: str) -> list[int]:
-        out: dict[int, None] = {}
-        for t in members(self.domain, type_name):
-            out.update(dict.fromkeys(self.task.objects(t)))
-        return list(out)
-
-    def _predicate(self, name: str) -> tuple[bool, tuple[tuple[int, int], ...], Any]:
-        """(static, the argument types' id ranges, fact id function) of a predicate, once."""
-        found = self._predicates.get(name)
+        found = self._objects.get(type_name)
         if found is None:
-            p = self.domain.predicates[name]
-            lay = self.task.layout(p)
-            ranges = tuple(self.task.type_range[t] for t in p.params)
-            found = self._predicates[name] = (p.static, ranges, lay.fid)
+            out: dict[int, None] = {}
+            for t in members(self.domain, type_name):
+                out.update(dict.fromkeys(self.task.objects(t)))
+            found = self._objects[type_name] = list(out)
         return found
 
-    def literal(self, a: Atom, env: dict[str, int], positive: bool) -> Node:
+    def _code(self, a: Atom) -> _AtomCode:
+        """An atom's fact id as ``base + Σ object · stride`` (as the relaxation's grounding lays
+        atoms out): (static, or None for an equality; base; per argument (stride, its variable
+        or None, its object when constant, its type's id range)), worked out once per atom: a
+        large task asks for some 600,000 literals."""
         task = self.task
-        args = tuple(env[x] if x[0] == "?" else task.object_id[x] for x in a.args)
         if a.predicate == EQUALITY:
-            return _TRUE if (args[0] == args[1]) == positive else _FALSE
-        static, ranges, fid_of = self._predicate(a.predicate)
-        for o, (lo, hi) in zip(args, ranges):
+            return None, 0, tuple((0, x if x[0] == "?" else None, task.object_id.get(x, -1), 0, 0) for x in a.args)
+        p = self.domain.predicates[a.predicate]
+        lay = task.layout(p)
+        terms = []
+        for x, t, stride in zip(a.args, p.params, lay.strides):
+            lo, hi = task.type_range[t]
+            var = x if x[0] == "?" else None
+            terms.append((stride, var, 0 if var else task.object_id[x], lo, hi))
+        return p.static, lay.base, tuple(terms)
+
+    def literal(self, a: Atom, env: dict[str, int], positive: bool) -> Node:
+        found = self._atoms.get(id(a))
+        if found is None or found[0] is not a:
+            found = self._atoms[id(a)] = (a, self._code(a))
+        static, fid, terms = found[1]
+        if static is None:  # an equality
+            (_, v, o, _, _), (_, w, q, _, _) = terms
+            same = (env[v] if v is not None else o) == (env[w] if w is not None else q)
+            return _TRUE if same == positive else _FALSE
+        for stride, var, o, lo, hi in terms:
+            if var is not None:
+                o = env[var]
             if not lo <= o < hi:  # outside the predicate's type: the atom is false
                 return _FALSE if positive else _TRUE
-        fid = fid_of(*args)
+            fid += o * stride
         if static:
-            return _TRUE if (fid in task.static_facts) == positive else _FALSE
+            return _TRUE if (fid in self.task.static_facts) == positive else _FALSE
         self.size += 1
         if self.size > MAX_AXIOM_NODES:
             raise _TooMany
@@ -121,19 +144,19 @@ class _Grounder:
             case Not(Atom() as a):
                 return self.literal(a, env, False)
             case And():
-                return _and(self.ground(p, env) for p in self._ordered(f))
+                return _junction("and", (self.ground(p, env) for p in self._ordered(f)))
             case Or():
-                return _or(self.ground(p, env) for p in self._ordered(f))
+                return _junction("or", (self.ground(p, env) for p in self._ordered(f)))
             case Exists():
                 used, unused = relevant_variables(f)
                 if not all(self.objects(t) for _, t in unused):
                     return _FALSE
-                return _or(self.ground(f.body, b) for b in self.bindings(used, f.body, env, True))
+                return _junction("or", (self.ground(f.body, b) for b in self.bindings(used, f.body, env, True)))
             case ForAll():
                 used, unused = relevant_variables(f)
                 if not all(self.objects(t) for _, t in unused):
                     return _TRUE
-                return _and(self.ground(f.body, b) for b in self.bindings(used, f.body, env, False))
+                return _junction("and", (self.ground(f.body, b) for b in self.bindings(used, f.body, env, False)))
         raise AssertionError(f"not in negation normal form: {f!r}")  # pragma: no cover
 
     def bindings(
@@ -146,16 +169,12 @@ class _Grounder:
         if len(set(names)) != len(names):
             yield from self._plain(variables, env)
             return
-        parts = _top(body, And if conjunctive else Or)
-        static = [c for c in parts if self._is_static(c)]
-        levels: list[list[Formula]] = [[] for _ in range(len(names) + 1)]
-        for c in static:
-            free = free_variables(c)
-            levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(c)
-        domains = [self.objects(t) for _, t in variables]
+        key = (id(body), tuple(variables), frozenset(env), conjunctive)
+        found = self._plans.get(key)
+        if found is None or found[0] is not body:
+            found = self._plans[key] = (body, self._plan(variables, body, set(env), conjunctive))
+        levels, domains, producers, members = found[1]
         want = _TRUE if conjunctive else _FALSE
-        producers = self._producers(parts, names, set(env)) if conjunctive else [None] * len(names)
-        members = [set(d) for d in domains]
 
         def values(i: int, b: dict[str, int]) -> Sequence[int]:
             alternatives = producers[i]
@@ -178,6 +197,22 @@ class _Grounder:
                 yield from extend(i + 1, {**b, names[i]: o})
 
         yield from extend(0, dict(env))
+
+    def _plan(self, variables: Sequence[tuple[str, str]], body: Formula, bound: set[str], conjunctive: bool) -> _Plan:
+        """How :meth:`bindings` binds ``variables`` (the same for every binding of the variables
+        bound before, ``bound``, so worked out once: psr-large's ``upstream`` asks 190,000
+        times): the static parts of ``body`` tested after each variable, the variables' objects,
+        where their values come from (:meth:`_producers`), and the objects as sets."""
+        names = [v for v, _ in variables]
+        parts = _top(body, And if conjunctive else Or)
+        levels: list[list[Formula]] = [[] for _ in range(len(names) + 1)]
+        for c in parts:
+            if self._is_static(c):
+                free = free_variables(c)
+                levels[max((i + 1 for i, v in enumerate(names) if v in free), default=0)].append(c)
+        domains = [self.objects(t) for _, t in variables]
+        producers: list[_Producer] = self._producers(parts, names, bound) if conjunctive else [None] * len(names)
+        return levels, domains, producers, [set(d) for d in domains]
 
     def _producers(
         self, parts: Sequence[Formula], names: Sequence[str], bound: set[str]
@@ -234,36 +269,25 @@ def _top(f: Formula, kind: type[And] | type[Or]) -> tuple[Formula, ...]:
     return f.parts if isinstance(f, kind) else (f,)
 
 
-def _and(parts: Iterator[Node]) -> Node:
+def _junction(kind: str, parts: Iterator[Node]) -> Node:
+    """The simplified conjunction (``kind`` "and") or disjunction ("or") of ground nodes, the
+    duals of each other: a part equal to the absorbing constant (false under "and", true under
+    "or") decides it at once, the neutral one is dropped, nested parts of the same kind are
+    flattened, repeats dropped; no parts left is the neutral constant."""
+    absorbing, neutral = (_FALSE, _TRUE) if kind == "and" else (_TRUE, _FALSE)
     out: list[Node] = []
     for p in parts:
-        if p is _FALSE:
-            return _FALSE
-        if p is _TRUE:
+        if p is absorbing:
+            return absorbing
+        if p is neutral:
             continue
-        if isinstance(p, tuple) and p[0] == "and":
+        if isinstance(p, tuple) and p[0] == kind:
             out.extend(p[1])
         else:
             out.append(p)
     if not out:
-        return _TRUE
-    return out[0] if len(out) == 1 else ("and", tuple(dict.fromkeys(out)))
-
-
-def _or(parts: Iterator[Node]) -> Node:
-    out: list[Node] = []
-    for p in parts:
-        if p is _TRUE:
-            return _TRUE
-        if p is _FALSE:
-            continue
-        if isinstance(p, tuple) and p[0] == "or":
-            out.extend(p[1])
-        else:
-            out.append(p)
-    if not out:
-        return _FALSE
-    return out[0] if len(out) == 1 else ("or", tuple(dict.fromkeys(out)))
+        return neutral
+    return out[0] if len(out) == 1 else (kind, tuple(dict.fromkeys(out)))
 
 
 class _Stratum:
@@ -303,10 +327,18 @@ class _Stratum:
         self.input_mask = int.from_bytes(inputs, "little")
         self.miss = [0] * len(self.rules)
         self.ready: set[int] = set()  # the rules with miss 0
+        # no rule reads a fact of the stratum: a head holds exactly where one of its rules is
+        # ready, so each head's count of ready rules and the facts are kept with miss
+        self.acyclic = not any(self.inside)
+        self.support: dict[int, int] = {}
+        self.values = bytearray(n_facts if self.acyclic else 0)
 
     def sync(self, facts: bytearray, changed: bytes | None) -> None:
         """``miss`` for ``facts``: from scratch (``changed`` None), or from the last state synced
         given ``changed``, a byte per fact set where the two differ."""
+        if self.acyclic:
+            self._sync_acyclic(facts, changed)
+            return
         miss, ready = self.miss, self.ready
         if changed is None:
             for r, (pos, neg) in enumerate(self.literals):
@@ -330,6 +362,43 @@ class _Stratum:
                     ready.discard(r)
                 else:
                     ready.add(r)
+            f = changed.find(1, f + 1)
+
+    def _sync_acyclic(self, facts: bytearray, changed: bytes | None) -> None:
+        """:meth:`sync` for an acyclic stratum: ``support`` (a head's ready rules) and ``values``
+        (the stratum's facts for the inputs synced) follow ``miss``, so that evaluating the
+        stratum is a copy of ``values`` (optical-telegraphs: 480 rules, a few change a step)."""
+        miss, heads, support, values = self.miss, self.heads, self.support, self.values
+        if changed is None:
+            support.clear()
+            values[:] = bytes(len(values))
+            for r, (pos, neg) in enumerate(self.literals):
+                miss[r] = m = sum(1 for f in pos if not facts[f]) + sum(1 for f in neg if facts[f])
+                if not m:
+                    h = heads[r]
+                    support[h] = support.get(h, 0) + 1
+                    values[h] = 1
+            return
+        watch_pos, watch_neg = self.watch_pos, self.watch_neg
+        f = changed.find(1)
+        while f >= 0:
+            step = -1 if facts[f] else 1  # a positive literal on f now holds (-1) or not (+1)
+            for rules, delta in ((watch_pos.get(f, ()), step), (watch_neg.get(f, ()), -step)):
+                for r in rules:
+                    before = miss[r]
+                    miss[r] = m = before + delta
+                    if not m:  # the rule is ready now
+                        h = heads[r]
+                        n = support.get(h, 0)
+                        support[h] = n + 1
+                        if not n:
+                            values[h] = 1
+                    elif not before:  # it was ready
+                        h = heads[r]
+                        n = support[h] - 1
+                        support[h] = n
+                        if not n:
+                            values[h] = 0
             f = changed.find(1, f + 1)
 
 
@@ -429,7 +498,12 @@ class GroundAxioms:
                     continue
                 stratum.sync(facts, changed.to_bytes(n, "little"))
             self.evaluations += 1
-            _fixpoint(stratum, facts)
+            if stratum.acyclic:
+                values = stratum.values
+                for a, b in stratum.ranges:
+                    facts[a:b] = values[a:b]
+            else:
+                _fixpoint(stratum, facts)
         self._last = bytes(facts)
         self._last_int = int.from_bytes(self._last, "little")
 
@@ -440,6 +514,69 @@ class GroundAxioms:
             for head, lits in stratum.rules:
                 out.append((tuple(sorted({f for f, s in lits if s})), (head,)))
         return out
+
+    def rules(self) -> Iterator[tuple[int, tuple[tuple[int, bool], ...], bool]]:
+        """Every ground rule as (head, literals (fact id, positive), cyclic), stratum by stratum:
+        ``cyclic`` when a positive literal's fact depends on the head again through the rules of
+        the stratum (the two are in one strongly connected component of the ground dependency
+        graph), so that the rule cannot say by itself when the head is false: the relaxation's
+        negated rules skip it (:mod:`sinergy.heuristics.ground`)."""
+        for stratum in self.strata:
+            component = _ground_components(stratum) if any(stratum.inside) else {}
+            for head, lits in stratum.rules:
+                c = component.get(head)
+                cyclic = c is not None and any(s and component.get(f) == c for f, s in lits)
+                yield head, tuple(lits), cyclic
+
+
+def _ground_components(stratum: _Stratum) -> dict[int, int]:
+    """The strongly connected components of a stratum's ground dependency graph (a head on the
+    facts of the stratum its rules read positively): fact -> component number, for the facts in
+    a component of more than one fact or reading itself (Tarjan's, iterative)."""
+    edges: dict[int, list[int]] = {}
+    for head, lits in stratum.rules:
+        inner = [f for f, s in lits if s and f in stratum.nodes]
+        if inner:
+            edges.setdefault(head, []).extend(inner)
+    index: dict[int, int] = {}
+    low: dict[int, int] = {}
+    on_stack: set[int] = set()
+    stack: list[int] = []
+    out: dict[int, int] = {}
+    for root in edges:
+        if root in index:
+            continue
+        index[root] = low[root] = len(index)
+        stack.append(root)
+        on_stack.add(root)
+        work = [(root, iter(edges.get(root, ())))]
+        while work:
+            node, children = work[-1]
+            child = next(children, None)
+            if child is not None:
+                if child not in index:
+                    index[child] = low[child] = len(index)
+                    stack.append(child)
+                    on_stack.add(child)
+                    work.append((child, iter(edges.get(child, ()))))
+                elif child in on_stack:
+                    low[node] = min(low[node], index[child])
+                continue
+            work.pop()
+            if work:
+                low[work[-1][0]] = min(low[work[-1][0]], low[node])
+            if low[node] == index[node]:
+                members = []
+                while True:
+                    member = stack.pop()
+                    on_stack.discard(member)
+                    members.append(member)
+                    if member == node:
+                        break
+                if len(members) > 1 or node in edges.get(node, ()):
+                    for member in members:
+                        out[member] = node
+    return out
 
 
 def _fixpoint(stratum: _Stratum, facts: bytearray) -> None:
