@@ -736,7 +736,7 @@ def _add_island_options(p: argparse.ArgumentParser) -> None:
 
 def _add_gp_options(p: argparse.ArgumentParser, *names: str, paper: bool = False) -> None:
     """GP flags; each defaults to the domain's recommendation, else to :class:`Settings`'.
-    ``paper``: ``experiments``' flags, whose runs start from the paper's set-up (:data:`PAPER`),
+    ``paper``: ``experiments``' flags, whose runs start from the paper's set-up (:data:`~sinergy.gp.settings.PAPER_SETUP`),
     and from :class:`Settings`' with ``--sinergy-gp``: the help says both."""
     d = Settings()
     helps = {
@@ -766,8 +766,8 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str, paper: bool = False
         what, kind = helps[name]
         extra: dict[str, Any] = {"choices": choices[name]} if name in choices else {"type": kind}
         default = f"default {getattr(d, name)}, or the domain's recommendation"
-        if paper and name in PAPER:  # --sinergy-gp keeps the paper's budget, and runs no local search or growth
-            default = f"default {PAPER[name]}: the paper's set-up"
+        if paper and name in PAPER_SETUP:  # --sinergy-gp keeps the paper's budget, and runs no local search or growth
+            default = f"default {PAPER_SETUP[name]}: the paper's set-up"
             if name in ("population", "generations", "local_search", "growth"):
                 default += ", --sinergy-gp too"
             else:
