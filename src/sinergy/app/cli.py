@@ -736,7 +736,7 @@ def _add_island_options(p: argparse.ArgumentParser) -> None:
 
 def _add_gp_options(p: argparse.ArgumentParser, *names: str, paper: bool = False) -> None:
     """GP flags; each defaults to the domain's recommendation, else to :class:`Settings`'.
-    ``paper``: ``experiments``' flags, whose runs start from the paper's set-up (:data:`~sinergy.gp.settings.PAPER_SETUP`),
+    ``paper``: ``experiments``' flags, whose runs start from the paper's set-up (``PAPER_SETUP``),
     and from :class:`Settings`' with ``--sinergy-gp``: the help says both."""
     d = Settings()
     helps = {
