@@ -489,6 +489,44 @@ def _span(values: Sequence[float]) -> str:
     return f"{statistics.median(values):.0f} ({min(values):.0f}–{max(values):.0f})"
 
 
+def unsolved_cell(records: Sequence[RunRecord], cap: int) -> str:
+    """What the unsolved runs reached, so that a run cut short is never read as one that searched the
+    whole budget: ``"–"`` when every run solved, else per way of ending the generations reached, e.g.
+    ``"2 cut by the time limit at gen 212, 305; 1 ran all 1000"``."""
+    unsolved = [r for r in records if not r.solved]
+    if not unsolved:
+        return "–"
+    parts = []
+    by_stop: dict[str, list[int]] = {}
+    for r in unsolved:
+        by_stop.setdefault(r.stopped, []).append(r.generations)
+    for stop, gens in by_stop.items():
+        gens.sort()
+        at = ", ".join(map(str, gens)) if len(gens) <= 4 else f"{statistics.median(gens):.0f} ({gens[0]}–{gens[-1]})"
+        if stop == Stop.GENERATIONS and all(g >= cap for g in gens):
+            parts.append(f"{len(gens)} ran all {cap}")
+        elif stop == Stop.TIME_LIMIT:
+            parts.append(f"{len(gens)} cut by the time limit at gen {at}")
+        else:
+            parts.append(f"{len(gens)} {stop or 'ended'} at gen {at}")
+    return "; ".join(parts)
+
+
+def cut_short_line(records: Sequence[RunRecord], cap: int) -> str:
+    """The report's line on runs the time limit ended before the generation cap (empty when none):
+    their 'solved' counts only what the limit left them, the 'unsolved' column gives how far they got."""
+    cut = [r for r in records if r.stopped == Stop.TIME_LIMIT and r.generations < cap]
+    if not cut:
+        return ""
+    unsolved = [r for r in cut if not r.solved]
+    return (
+        f"{len(cut)} run(s) were ended by the time limit before generation {cap}"
+        f" ({len(unsolved)} of them unsolved, reaching generations {min(r.generations for r in cut)}–"
+        f"{max(r.generations for r in cut)}): an unsolved one is unsolved within the time limit, not within"
+        f" {cap} generations; the 'unsolved runs' column gives the generation each reached."
+    )
+
+
 def write_results(records: Sequence[RunRecord], out: Path) -> None:
     with (out / "results.csv").open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=RunRecord.CSV_FIELDS)
@@ -532,6 +570,7 @@ def write_report(
         if own:
             extra += f"; {name}: {own} (the domain's recommendation)"
     differences = paper_differences(settings, domains, binding)
+    cap = int(settings.get("generations", Settings().generations))
     lines = [
         "# SINERGY's Section 6 experiments, regenerated",
         "",
@@ -547,6 +586,7 @@ def write_report(
         )
         + ".",
         setup_line(differences),
+        *([cut] if (cut := cut_short_line(records, cap)) else []),
         "Generations count from 1 (the initial population). Lengths and times are medians over the"
         " solved runs; 'median s' is the whole run. Peers: `shared/benchmarks/paper/RESULTS.md`"
         " (Fast Downward lama-first, pyperplan gbf+hFF; time / length, 120 s limit).",
@@ -554,7 +594,7 @@ def write_report(
     ]
     current = None
     header = (
-        "| instance | encoding | solved | first-solution gen, median (min–max) |"
+        "| instance | encoding | solved | unsolved runs: generations reached | first-solution gen, median (min–max) |"
         + (" paper |" if not differences else " paper (its set-up, not this one) |")
         + " first len | best len |"
         " optimal | median s to first | median s | FD lama-first | pyperplan |"
@@ -562,10 +602,10 @@ def write_report(
     for table, row, enc, rs in _groups(jobs, records):
         if table != current:
             current = table
-            lines += ["", f"## {TABLES[table][0]}", "", header, "|" + "---|" * 12]
+            lines += ["", f"## {TABLES[table][0]}", "", header, "|" + "---|" * 13]
         solved = [r for r in rs if r.solved]
         lines.append(
-            f"| {row.instance} ({row.description}) | {enc} | {len(solved)}/{len(rs)} |"
+            f"| {row.instance} ({row.description}) | {enc} | {len(solved)}/{len(rs)} | {unsolved_cell(rs, cap)} |"
             f" {_span(_values(solved, 'first_solution_generation'))} | {row.paper if row.paper else '– (unsolved)'} |"
             f" {_median(_values(solved, 'first_length'))} | {_median(_values(solved, 'best_length'))} |"
             f" {peers.optimum.get(row.instance, '?')} | {_median(_values(solved, 'first_solution_seconds'), 2)} |"
