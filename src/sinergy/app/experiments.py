@@ -570,7 +570,7 @@ def write_report(
         if own:
             extra += f"; {name}: {own} (the domain's recommendation)"
     differences = paper_differences(settings, domains, binding)
-    cap = int(settings.get("generations", Settings().generations))
+    cap = int(settings.get("generations") or PAPER_SETUP["generations"])
     lines = [
         "# SINERGY's Section 6 experiments, regenerated",
         "",
