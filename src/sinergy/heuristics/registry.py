@@ -14,12 +14,18 @@ from ..compile.task import Task
 from ..errors import InputError, SinergyWarning
 from .evaluator import HeuristicEvaluator
 from .goals import Fitness, GoalEvaluator
+from .ground import MAX_UNITS
+from .size import too_large
 
 __all__ = ["AUTO", "FITNESS", "REGISTRY", "Heuristic", "describe", "fitness_of", "names", "register"]
 
 AUTO = "auto"
 """Not a heuristic of its own: h_FF for a PDDL domain (the goals' own where its relaxation is too
 large), the goals' own for a Python domain."""
+
+AUTO_MAX_UNITS = MAX_UNITS
+"""The most units (estimated by :func:`~sinergy.heuristics.size.too_large`, before anything is
+built) for which ``auto`` builds the ground relaxation; past it, the lifted one."""
 
 
 @dataclass(frozen=True)
@@ -103,6 +109,12 @@ def fitness_of(task: Task, kind: str = "goals") -> Fitness:
         if not all(isinstance(op.body, Interpreted) for op in task.operators):
             return exact
         try:
+            estimate = too_large(task, AUTO_MAX_UNITS)
+            if estimate is not None:  # refused before anything is built (the build takes seconds to refuse)
+                raise InputError(
+                    f"the relaxed task of {task.problem.name} would have {estimate:,} units or more"
+                    f" (estimated; auto grounds at most {AUTO_MAX_UNITS:,})"
+                )
             return HeuristicEvaluator(task, "hff", exact)
         except InputError as error:
             try:

@@ -1,0 +1,173 @@
+"""How large a ground relaxed task would be, estimated without grounding it.
+
+``--fitness auto`` tries the ground h_FF (:class:`~sinergy.heuristics.ground.RelaxedTask`) and
+turns to the lifted relaxation when the ground one passes its cap; but the ground build finds
+that out only by enumerating some 600,000 bindings first (3-10 s on the hard-to-ground
+logistics and blocksworld tasks, the whole time spent before the search begins).
+:func:`estimated_units` counts, per action schema, the parameter bindings that the schema's
+types and its top-level positive static atoms allow — the bindings the ground build would
+instantiate, one unit each for a STRIPS schema — by variable elimination over the static
+facts (a join and a sum per parameter), not by enumerating them: on logistics with 1,000
+locations in one city it counts drive-truck's 1,000,000 bindings from three 1,000-row tables.
+
+It is an estimate, not a bound either way: negative static atoms and ``=`` are not counted
+(the ground build's count is at most a few per cent lower on the domains seen: ``(not (= ?x
+?y))`` removes one binding in ``n``), and a schema with disjunctions or conditional effects may
+give more units than bindings. So the pre-test refuses only what the estimate puts past the cap
+(:func:`too_large`); anything it lets through is built and may still be refused by the build.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Sequence
+
+from ..compile.interpret import Interpreted
+from ..compile.task import Task
+from ..model.formulas import Atom, conjuncts, nnf
+from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
+
+__all__ = ["MAX_FACTOR", "estimated_units", "too_large"]
+
+MAX_FACTOR = 2_000_000
+"""The most rows an intermediate table of the count may hold; past it the estimate gives up
+(None: the ground build decides, as before)."""
+
+Factor = tuple[tuple[str, ...], dict[tuple[int, ...], int]]
+
+
+class _GiveUp(Exception):
+    pass
+
+
+def estimated_units(task: Task, limit: int | None = None) -> int | None:
+    """The estimated number of units of ``task``'s ground relaxed task (the sum over action
+    schemas that add something of their statically allowed bindings); stops counting once past
+    ``limit``. None when an operator is not a PDDL schema or a count would need a table past
+    :data:`MAX_FACTOR` rows."""
+    total = 0
+    for op in task.operators:
+        if not isinstance(op.body, Interpreted):
+            return None
+        schema = op.body.schema
+        if not _adds(schema.effects):
+            continue
+        try:
+            total += _bindings(task, schema)
+        except _GiveUp:
+            return None
+        if limit is not None and total > limit:
+            break
+    return total
+
+
+def too_large(task: Task, max_units: int) -> int | None:
+    """The estimate (:func:`estimated_units`) when it passes ``max_units``, else None."""
+    n = estimated_units(task, max_units)
+    return n if n is not None and n > max_units else None
+
+
+def _adds(effects: Sequence[object]) -> bool:
+    for e in effects:
+        if isinstance(e, Literal) and e.positive:
+            return True
+        if isinstance(e, When | EffectForAll) and _adds(e.effects):
+            return True
+    return False
+
+
+def _domain(task: Task, type_name: str) -> dict[tuple[int, ...], int]:
+    out: dict[tuple[int, ...], int] = {}
+    for t in members(task.domain, type_name):
+        lo, hi = task.type_range[t]
+        for o in range(lo, hi):
+            out[(o,)] = 1
+    return out
+
+
+def _static_factor(task: Task, a: Atom, static: dict[str, list[tuple[int, ...]]]) -> Factor:
+    """The bindings of ``a``'s variables its static facts allow (constants and a variable
+    repeated in the atom tested), each once."""
+    ids = task.object_id
+    scope = tuple(dict.fromkeys(x for x in a.args if x.startswith("?")))
+    rows: dict[tuple[int, ...], int] = {}
+    for fact in static.get(a.predicate, ()):
+        env: dict[str, int] = {}
+        for x, o in zip(a.args, fact):
+            if not x.startswith("?"):
+                if ids.get(x) != o:
+                    break
+            elif env.setdefault(x, o) != o:
+                break
+        else:
+            rows[tuple(env[v] for v in scope)] = 1
+    return scope, rows
+
+
+def _bindings(task: Task, schema: Schema) -> int:
+    """The bindings of ``schema``'s parameters its types and top-level positive static atoms
+    allow, counted by variable elimination."""
+    static: dict[str, list[tuple[int, ...]]] = {}
+    ids = task.object_id
+    for fact in task.static_init:
+        static.setdefault(fact.predicate, []).append(tuple(ids[x] for x in fact.args))
+    factors: list[Factor] = [((v,), _domain(task, t)) for v, t in schema.params]
+    params = {v for v, _ in schema.params}
+    for a, positive in conjuncts(nnf(schema.precondition, True)):
+        if not positive or a.predicate == EQUALITY or not task.domain.predicates[a.predicate].static:
+            continue
+        if not all(x in params for x in a.args if x.startswith("?")):
+            continue  # a quantified variable (not expected at the top level)
+        factors.append(_static_factor(task, a, static))
+    scalar = 1
+    remaining = [v for v, _ in schema.params]
+    while remaining:
+        v = min(remaining, key=functools.partial(_width, factors=factors))  # the fewest variables joined
+        remaining.remove(v)
+        mine = sorted((f for f in factors if v in f[0]), key=lambda f: len(f[1]))
+        factors = [f for f in factors if v not in f[0]]
+        joined = mine[0]
+        for f in mine[1:]:
+            joined = _join(joined, f)
+        summed = _sum_out(joined, v)
+        if summed[0]:
+            factors.append(summed)
+        else:
+            scalar *= sum(summed[1].values())
+            if not scalar:
+                return 0
+    for _, rows in factors:
+        scalar *= sum(rows.values())
+    return scalar
+
+
+def _width(v: str, factors: list[Factor]) -> int:
+    return len({x for scope, _ in factors if v in scope for x in scope})
+
+
+def _join(a: Factor, b: Factor) -> Factor:
+    (sa, ra), (sb, rb) = a, b
+    shared = [v for v in sb if v in sa]
+    ia = [sa.index(v) for v in shared]
+    ib = [sb.index(v) for v in shared]
+    rest = [i for i, v in enumerate(sb) if v not in sa]
+    index: dict[tuple[int, ...], list[tuple[tuple[int, ...], int]]] = {}
+    for key, count in rb.items():
+        index.setdefault(tuple(key[i] for i in ib), []).append((tuple(key[i] for i in rest), count))
+    out: dict[tuple[int, ...], int] = {}
+    for key, count in ra.items():
+        for extra, other in index.get(tuple(key[i] for i in ia), ()):
+            out[key + extra] = count * other
+        if len(out) > MAX_FACTOR:
+            raise _GiveUp
+    return (*sa, *(sb[i] for i in rest)), out
+
+
+def _sum_out(f: Factor, v: str) -> Factor:
+    scope, rows = f
+    i = scope.index(v)
+    out: dict[tuple[int, ...], int] = {}
+    for key, count in rows.items():
+        k = key[:i] + key[i + 1 :]
+        out[k] = out.get(k, 0) + count
+    return scope[:i] + scope[i + 1 :], out
