@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
+import time
+from array import array
 from collections.abc import Sequence
 from typing import Any, Protocol
 
@@ -11,12 +14,33 @@ from ..errors import InputError
 from .goals import Fitness
 from .ground import RelaxedTask
 
-__all__ = ["KINDS", "HeuristicEvaluator", "Relaxation"]
+__all__ = ["KINDS", "MEMO_AFTER", "MEMO_SIZE", "HeuristicEvaluator", "Relaxation", "state_key"]
 
 KINDS = ("hadd", "hff", "hmax")
 """The relaxed-plan heuristics :class:`HeuristicEvaluator` computes."""
 
 _INF = float("inf")
+
+MEMO_AFTER = 0.002
+"""Seconds: once the estimates computed so far took this long on average, :meth:`HeuristicEvaluator.evaluate`
+remembers them by state (a lifted h_FF on logistics with 1,000 locations costs ~0.1 s a state,
+and GP's 200 initial programs there all end in the initial state); below it, the state's key
+would cost about what the estimate does."""
+
+MEMO_SIZE = 100_000
+"""The most states remembered (then forgotten all at once)."""
+
+
+def state_key(facts: bytearray | bytes) -> bytes:
+    """A state's memo key: a digest of where its true facts are (on the hard-to-ground tasks a
+    state is megabytes of mostly false facts; finding the true ones is a ``memchr``)."""
+    find = facts.find
+    where = array("q")
+    k = find(1)
+    while k >= 0:
+        where.append(k)
+        k = find(1, k + 1)
+    return hashlib.blake2b(where.tobytes(), digest_size=16).digest()
 
 
 class Relaxation(Protocol):
@@ -57,6 +81,12 @@ class HeuristicEvaluator:
         self.dead_end = False
         if kind == "hmax" and not hasattr(self.relaxed, "h_max"):
             raise InputError("--fitness hmax needs a relaxation with h_max")
+        # estimates by state (:data:`MEMO_AFTER`): an estimate is a function of the state's facts
+        # alone, so remembering one changes no result, only when it is computed
+        self._memo: dict[bytes, tuple[float, bool]] | None = None
+        self._spent = 0.0  # seconds the estimates took, until the memo is on
+        self._computed = 0
+        self.memo_hits = 0
 
     def _of(self, facts: bytearray | bytes, goals: Sequence[int]) -> float:
         if self.kind == "hmax":
@@ -84,8 +114,28 @@ class HeuristicEvaluator:
         if solved:
             self.dead_end = False
             return 0.0, True
+        memo = self._memo
+        if memo is not None:
+            key = state_key(world.facts)
+            found = memo.get(key)
+            if found is not None:
+                self.memo_hits += 1
+                h, self.dead_end = found
+                return h, False
+        else:
+            start = time.perf_counter()
         h, self.dead_end = self._h(world.facts, self.goal)
-        return max(1.0, h), False
+        h = max(1.0, h)
+        if memo is not None:
+            if len(memo) >= MEMO_SIZE:
+                memo.clear()
+            memo[key] = (h, self.dead_end)
+        else:
+            self._spent += time.perf_counter() - start
+            self._computed += 1
+            if self._computed >= 3 and self._spent > MEMO_AFTER * self._computed:
+                self._memo = {}
+        return h, False
 
     def helpful(self, world: FastWorld) -> set[int]:
         """The facts of h_FF's relaxed plan (for the positive goal atoms) that one applicable
