@@ -221,3 +221,48 @@ def test_state_key_tells_states_apart():
     assert state_key(a) != state_key(b)
     b[998], b[999] = 0, 1
     assert state_key(a) == state_key(bytes(b))
+
+
+def test_harness_htg_suite_samples_every_family_and_skips_without_a_checkout(tmp_path, monkeypatch, capsys):
+    """The benchmark's ``htg`` suite: a family per top-level folder (per sub-folder under gnad),
+    the required instances always in, the same sample every time; no checkout, no tasks, exit 0."""
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    from benchmarks.harness.__main__ import main
+    from benchmarks.harness.tasks import find_htg, htg_tasks
+
+    htg = tmp_path / "htg"
+    for folder, n in (("logistics-large-simple/goal-1", 6), ("gnad-et-al-aaai19-large-instances/tpp-large", 8),
+                      ("gnad-et-al-aaai19-large-instances/blocks-large", 3), ("labyrinth/SAT", 4)):  # fmt: skip
+        (htg / folder).mkdir(parents=True)
+        (htg / folder / "domain.pddl").write_text("(define (domain d))")
+        for i in range(n):
+            (htg / folder / f"p{i}.pddl").write_text("x" * (10 + i))
+    (htg / "logistics-large-simple/goal-1/p-a1-c1-s1000-p10-t1-g1.pddl").write_text("x" * 1000)
+    tasks = htg_tasks(htg, None, None, 1)
+    families = [t.domain for t in tasks]
+    assert sorted(set(families)) == [
+        "gnad-et-al-aaai19-large-instances/blocks-large",
+        "gnad-et-al-aaai19-large-instances/tpp-large",
+        "labyrinth",
+        "logistics-large-simple",
+    ]
+    assert "goal-1/p-a1-c1-s1000-p10-t1-g1" in [t.problem for t in tasks]
+    assert [t.problem for t in tasks if t.domain.endswith("tpp-large")] == ["p2"]  # the lower quartile by size
+    assert len([t for t in tasks if t.domain.endswith("tpp-large")]) == 1
+    assert [t.problem for t in htg_tasks(htg, None, None, 3) if t.domain.endswith("tpp-large")] == ["p2", "p4", "p5"]
+    assert all(Path(t.val_domain).name == "domain.pddl" for t in tasks)
+    assert htg_tasks(htg, ["gnad"], None, 1) == [t for t in tasks if t.domain.startswith("gnad")]
+    assert htg_tasks(None, None, None, 1) == []
+    monkeypatch.delenv("SINERGY_HTG", raising=False)
+    assert find_htg(tmp_path / "absent") is None
+    monkeypatch.setenv("SINERGY_HTG", str(htg))
+    assert find_htg() == htg
+    monkeypatch.delenv("SINERGY_HTG")
+    assert main(["--suite", "htg", "--htg", str(tmp_path / "absent"), "--out", str(tmp_path / "out")]) == 0
+    assert "suite skipped" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

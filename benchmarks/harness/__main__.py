@@ -11,6 +11,8 @@ address-space cap; every plan it writes is checked by VAL; ``DIR/runs.csv`` gets
 it ends and ``DIR/report.md`` (with its PNGs) is written at the end (``--report-only``: only that,
 from the rows there). Planners (``--list``) that are not installed are reported as missing.
 ``--suite paper-rnp`` / ``paper-bp`` run sinergy on the Python domain and on its PDDL twin.
+``--suite htg --htg DIR`` samples the hard-to-ground collection (``--first N`` a family; skipped,
+exit 0, when there is no checkout).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from .planners import catalogue
 from .report import write_report
 from .runner import Limits
 from .sweep import RunLog, SweepConfig, commit, sweep
-from .tasks import SUITES, suite_tasks
+from .tasks import SUITES, find_htg, suite_tasks
 
 DEFAULT_PLANNERS = ["sinergy", "fd-lama-first", "pl-alt-bfws1-ff", "lapkt-dual-bfws", "pyperplan"]
 
@@ -38,7 +40,10 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
         prog="python -m benchmarks.harness", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--suite", nargs="+", default=["ipc"], choices=SUITES)
-    ap.add_argument("--domains", nargs="+", help="ipc: only these domain folders")
+    ap.add_argument("--domains", nargs="+", help="ipc: only these domain folders; htg: these families")
+    ap.add_argument(
+        "--htg", type=Path, metavar="DIR", help="a checkout of abcorrea/htg-domains (else $SINERGY_HTG) for --suite htg"
+    )
     ap.add_argument("--problems", nargs="+", help="only these problems (prob01; rnp-3 or 3)")
     ap.add_argument("--first", type=int, help="only the first N problems of each domain")
     ap.add_argument("--planners", nargs="+", default=DEFAULT_PLANNERS, help="planner keys (see --list)")
@@ -86,7 +91,12 @@ def main(argv: list[str] | None = None) -> int:
     if shared is None:
         print("shared/benchmarks not found (set SINERGY_SHARED)", file=sys.stderr)
         return 2
-    tasks = [t for s in args.suite for t in suite_tasks(s, shared, args.domains, args.problems, args.first)]
+    htg = find_htg(args.htg)
+    if "htg" in args.suite and htg is None:
+        print("htg: no htg-domains checkout (give --htg DIR or set SINERGY_HTG): suite skipped", file=sys.stderr)
+        if args.suite == ["htg"]:
+            return 0
+    tasks = [t for s in args.suite for t in suite_tasks(s, shared, args.domains, args.problems, args.first, htg)]
     if not tasks:
         print("no tasks: check --domains / --problems", file=sys.stderr)
         return 2

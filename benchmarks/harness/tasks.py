@@ -11,10 +11,14 @@ Suites (``--suite``):
 ``ipc``        the shared IPC selection (``shared/benchmarks/ipc/<domain>/``)
 ``paper-rnp``  the paper's robot instances: ``robot RNP-k`` (Python) and ``rnp.pddl rnp-k.pddl``
 ``paper-bp``   the paper's briefcase instances: ``briefcase BP-k`` (Python) and ``bp-adl.pddl bp-k.pddl``
+``htg``        a sample of the hard-to-ground collection (a checkout of ``abcorrea/htg-domains``:
+               ``--htg DIR`` or ``SINERGY_HTG``; the suite is skipped when there is none), see
+               :func:`htg_tasks`
 """
 
 from __future__ import annotations
 
+import os
 import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -107,8 +111,81 @@ def paper_bp_tasks(paper: Path, problems: Sequence[str] | None) -> list[Task]:
     return out
 
 
+HTG_REQUIRED = {
+    "logistics-large-simple": "goal-1/p-a1-c1-s1000-p10-t1-g1.pddl",
+    "blocksworld-large-simple": "goal-5/p-500-5.pddl",
+}
+"""The instances of issue 28's done-when, always in the ``htg`` sample of their family."""
+
+
+def htg_families(root: Path) -> dict[str, list[Path]]:
+    """The collection's families — its top-level folders, each of ``gnad-et-al-aaai19-large-instances``'
+    sub-folders a family of its own (they are different domains) — and their problems: every
+    ``*.pddl`` but ``domain.pddl`` in a folder that has a ``domain.pddl``."""
+    out: dict[str, list[Path]] = {}
+    for domain in sorted(root.rglob("domain.pddl")):
+        rel = domain.parent.relative_to(root).parts
+        if not rel or rel[0].startswith("."):
+            continue
+        family = "/".join(rel[:2]) if rel[0].startswith("gnad") and len(rel) > 1 else rel[0]
+        out.setdefault(family, []).extend(sorted(p for p in domain.parent.glob("*.pddl") if p.name != "domain.pddl"))
+    return out
+
+
+def htg_sample(problems: Sequence[Path], per: int) -> list[Path]:
+    """``per`` problems of a family, evenly spaced between the 25th and 75th percentile of file size
+    (the smallest are easy for every planner, the largest for none; the same files every run)."""
+    ranked = sorted(problems, key=lambda p: (p.stat().st_size, str(p)))
+    n = len(ranked)
+    if n <= per:
+        return ranked
+    lo, hi = n // 4, max(n // 4, (3 * n) // 4 - 1)
+    picks = sorted({lo + round(i * (hi - lo) / max(1, per - 1)) for i in range(per)} if per > 1 else {lo})
+    return [ranked[i] for i in picks]
+
+
+def htg_tasks(
+    root: Path | None, domains: Sequence[str] | None, problems: Sequence[str] | None, first: int | None
+) -> list[Task]:
+    """The ``htg`` sample: ``first`` (1) problems of each family (:func:`htg_sample`), plus the
+    :data:`HTG_REQUIRED` ones; ``domains`` keeps the families named (or whose name starts with one
+    given), ``problems`` the problems whose stem is named (any family's, sampled or not). Empty
+    when ``root`` is None or not a directory."""
+    if root is None or not root.is_dir():
+        return []
+    out = []
+    for family, found in htg_families(root).items():
+        if domains and not any(family == d or family.startswith(d) for d in domains):
+            continue
+        if problems:
+            chosen = [p for p in found if p.stem in problems]
+        else:
+            chosen = htg_sample(found, first or 1)
+            required = HTG_REQUIRED.get(family)
+            if required is not None and (root / family / required).exists():
+                chosen = [root / family / required, *(p for p in chosen if p != root / family / required)]
+        for problem in chosen:
+            domain = problem.parent / "domain.pddl"
+            name = "/".join(problem.relative_to(root / family).with_suffix("").parts)
+            out.append(Task("htg", family, name, "pddl", str(domain), str(problem), str(domain), str(problem)))
+    return out
+
+
+def find_htg(given: Path | None = None) -> Path | None:
+    """The htg-domains checkout: ``given``, else ``$SINERGY_HTG``; None when neither is a directory."""
+    for candidate in (given, os.environ.get("SINERGY_HTG")):
+        if candidate and Path(candidate).is_dir():
+            return Path(candidate)
+    return None
+
+
 def suite_tasks(
-    suite: str, shared: Path, domains: Sequence[str] | None, problems: Sequence[str] | None, first: int | None
+    suite: str,
+    shared: Path,
+    domains: Sequence[str] | None,
+    problems: Sequence[str] | None,
+    first: int | None,
+    htg: Path | None = None,
 ) -> list[Task]:
     if suite == "ipc":
         return ipc_tasks(shared / "ipc", domains, problems, first)
@@ -116,7 +193,9 @@ def suite_tasks(
         return paper_rnp_tasks(shared / "paper", problems)[: 2 * first if first else None]
     if suite == "paper-bp":
         return paper_bp_tasks(shared / "paper", problems)[: 2 * first if first else None]
-    raise ValueError(f"unknown suite {suite!r} (ipc, paper-rnp, paper-bp)")
+    if suite == "htg":
+        return htg_tasks(htg, domains, problems, first)
+    raise ValueError(f"unknown suite {suite!r} (ipc, paper-rnp, paper-bp, htg)")
 
 
-SUITES = ("ipc", "paper-rnp", "paper-bp")
+SUITES = ("ipc", "paper-rnp", "paper-bp", "htg")
