@@ -5,6 +5,7 @@ estimates by state giving the values it would compute."""
 
 from __future__ import annotations
 
+import heapq
 import random
 import warnings
 
@@ -266,3 +267,46 @@ def test_harness_htg_suite_samples_every_family_and_skips_without_a_checkout(tmp
     assert main(["--suite", "htg", "--htg", str(tmp_path / "absent"), "--out", str(tmp_path / "out")]) == 0
     assert "suite skipped" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("domain", "problem", "fewer"),
+    [
+        (LOGISTICS, logistics_problem(1, 25, 6, seed=4), True),  # other packages' unloads at the goal's cost
+        (LOGISTICS, logistics_problem(3, 6, 5, seed=6), False),
+        (BLOCKS, blocks_problem(16, seed=7), True),
+    ],
+)
+def test_lifted_early_stop_changes_no_estimate(tmp_path, monkeypatch, domain, problem, fewer):
+    """Stopping once every fact left in the heap costs B - 1 or more gives the h_add, h_max and
+    h_FF values, the relaxed plans and the helpful facts of popping the heap to the last goal."""
+    enc = _encoding(tmp_path, domain, problem)
+    task = enc.task
+    goal = [f for _, _, fids in task.goal.groups for f in fids]
+    early, full = LiftedRelaxation(task), LiftedRelaxation(task)
+    full.stop_early = False
+    states = _walk_states(enc, 30, seed=8)
+    for s in states:
+        got = [
+            (r.h_add(s, goal), r.h_max(s, goal), r.h_add(s, goal, ff=True, helpful=(hs := set())), hs,
+             r.relaxed_plan(s, goal))
+            for r in (early, full)
+        ]  # fmt: skip
+        assert got[0] == got[1]
+    assert any(early.h_add(s, goal) > 1 for s in states)
+    # and it does stop early: fewer facts popped over the same states
+    pops = {}
+    for name, r in (("early", early), ("full", full)):
+        count = [0]
+        real = heapq.heappop
+
+        def counting(heap, count=count, real=real):
+            count[0] += 1
+            return real(heap)
+
+        monkeypatch.setattr(heapq, "heappop", counting)
+        for s in states:
+            r.h_add(s, goal, ff=True)
+        monkeypatch.setattr(heapq, "heappop", real)
+        pops[name] = count[0]
+    assert pops["early"] < pops["full"] if fewer else pops["early"] <= pops["full"]

@@ -435,6 +435,9 @@ class LiftedRelaxation:
         self._decoded: dict[int, tuple[int, ...]] = {}
         self._residual_memo: dict[tuple[int, tuple[int, ...]], frozenset[int] | None] = {}
         self._instances: dict[tuple[int, tuple[int, ...]], tuple[Any, ...]] = {}
+        # stop once every fact left costs B - 1 or more (:meth:`_evaluate`); False: pop the heap
+        # down to the last open goal, as before (the reference the tests and benchmarks compare)
+        self.stop_early = True
 
     # -- the rules a goal needs -----------------------------------------------------------------
     def _program(self, goals: Sequence[int]) -> Any:
@@ -500,7 +503,9 @@ class LiftedRelaxation:
         fire = self._residual_firing(facts, cost, heap, best, done, waiting, mode)
         factories, readers = self._program(goals)
         make = factories[mode]
-        handlers, start, filers, starters = make(facts, cost, heap, best, fire, frozenset(open_goals), done)
+        # bound[0]: B - 1 once every open goal has a cost, B the largest then (see _Generator)
+        bound = [_INF]
+        handlers, start, filers, starters = make(facts, cost, heap, best, fire, frozenset(open_goals), done, bound)
         true = list(self._true_facts(facts, readers))
         for h, args, fid in true:
             filers[h](args, fid, 0.0)
@@ -510,8 +515,16 @@ class LiftedRelaxation:
         wanted = set(open_goals)
         remaining = len(wanted)
         pop = heapq.heappop
+        stop = bound if self.stop_early else [_INF]
         while heap:
             c, f, h, a = pop(heap)
+            if c >= stop[0]:
+                # every fact left costs B - 1 or more, so all it derives costs B or more: no goal
+                # (each costs B at most) can improve, and the goals' costs and achievers are final
+                # (on logistics with 1,000 locations, ~4,000 unloads of other packages at the
+                # goal's cost were popped and handled for nothing)
+                remaining = 0
+                break
             if f in done:
                 continue
             done.add(f)
@@ -1196,7 +1209,7 @@ class _Generator:
         # more, so a fact that is not a goal is needed only below B1 = B - 1 (an intermediate
         # fact too): the others are not pushed
         head = [
-            "def make(facts, cost, heap, best, fire, wanted, done):",
+            "def make(facts, cost, heap, best, fire, wanted, done, bound):",
             "    cost_get = cost.get",
             "    done_add = done.add",
             "    B = B1 = INF",
@@ -1208,6 +1221,7 @@ class _Generator:
             "            if len(known) == len(wanted):",
             "                B = max([cost_get(g, INF) for g in wanted])",
             "                B1 = B - 1.0",
+            "                bound[0] = B1",
         ]
         head += [f"    I{n} = {{}}" for n in self.indexes.values()]
         source = "\n".join(
