@@ -390,6 +390,18 @@ def catalogue(cores: int) -> dict[str, Planner]:
             True,
             workers=cores,
         ),
+        *(
+            Sinergy(
+                f"sinergy-{name}",
+                f"sinergy solve --workers 1 --stop-at-first --search {name}",
+                "first",
+                both,
+                ("plan",),
+                True,
+                extra=("--search", name),
+            )
+            for name in ("ehc", "lama", "ehc-lama")
+        ),
         FastDownward("fd-lama-first", "FD --alias lama-first", "first", plan_patterns=("sas_plan",)),
         FastDownward(
             "fd-lama",

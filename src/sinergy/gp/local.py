@@ -221,7 +221,11 @@ class LocalSearch:
         }
         # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
         # of a width search of the registry, or "ehc" (the searches below)
-        self.width = Width(self, search) if search not in ("ehc", "auto") else None
+        self.width = Width(self, search) if search not in ("ehc", "auto", "ehc-lama") else None
+        # ``ehc-lama``: hill-climbing as ``ehc``, with the lama search (sinergy.search.bestfirst),
+        # rooted where programs start and kept across generations, in place of the capped
+        # best-first search restarted each generation
+        self.persistent = Width(self, "lama") if search == "ehc-lama" else None
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -356,11 +360,19 @@ class LocalSearch:
                 yield step, h, 0.0, ok, True, sizes[step[0]]
 
     def climb(
-        self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
+        self,
+        facts: bytes,
+        cost: float,
+        fitness: float,
+        budget: int,
+        out_of_time: Callable[[], bool] | None = None,
+        total: int | None = None,
     ) -> Climb:
         """Enforced hill-climbing from ``facts`` (of ``fitness``): breadth-first from the current
         state to the first better one, at most ``budget`` states evaluated for each; it goes on
-        from there until every goal holds, a search fails, or ``out_of_time()``."""
+        from there until every goal holds, a search fails, ``total`` states are evaluated in all
+        (None: no cap), or ``out_of_time()``."""
+        cap = MAX_STATES * WIDEN if total is None else total
         world, tie = self.world, self.tie
         steps: list[Step] = []
         rounds: list[int] = []
@@ -368,7 +380,8 @@ class LocalSearch:
         solved = exhausted = False
         world.reset(facts, cost)
         ties = tie(world)[0] if tie is not None else 0.0
-        while not solved:
+        while not solved and used < cap:
+            budget = min(budget, cap - used)
             found: tuple[bytes, float, list[Step], float, float, bool] | None = None
             # breadth-first from the current state to the first better one, the children of
             # helpful actions before the others; a node is its way from the current state (a
@@ -575,7 +588,18 @@ class LocalSearch:
                 return self._found(program, plan, kept, replace(lone, evaluations=used), max_size)
             self.led = 0  # it found nothing: h_FF's searches again from the same start (not this one)
             searched = True
-        climb = self.climb(facts, cost, fitness, budget * min(self.widened, CLIMB_WIDEN), out_of_time)
+        ahead_of: Climb | None = None
+        if self.persistent is not None:
+            # ehc-lama: the lama search first, its budget more each generation (hill-climbing
+            # took all of depot p05's minute in its first generation)
+            ahead_of = self._persistent(self.persistent, wide, out_of_time)
+            used += ahead_of.evaluations
+            if ahead_of.solved:
+                return self._found(program, plan, 0, replace(ahead_of, evaluations=used), max_size)
+        # ehc-lama: hill-climbing gets no more states than the lama search got (in all, not each
+        # of its breadth-first searches), so that neither takes a generation's time alone
+        total = ahead_of.evaluations if ahead_of is not None else None
+        climb = self.climb(facts, cost, fitness, budget * min(self.widened, CLIMB_WIDEN), out_of_time, total)
         used += climb.evaluations
         if not climb.solved:
             found = climb
@@ -596,10 +620,15 @@ class LocalSearch:
                 # budget, keeps every way open (sokoban p01-p03 solved from the initial state,
                 # where hill-climbing alone solved none)
                 ahead = found is counted
-                wider = self.best_first(facts, cost, fitness, wide, out_of_time)
-                used += wider.evaluations
+                if ahead_of is not None:
+                    wider = ahead_of  # the lama search's, run before the climb
+                else:
+                    wider = self.best_first(facts, cost, fitness, wide, out_of_time)
+                    used += wider.evaluations
                 if wider.solved or (wider.steps and wider.fitness <= found.fitness):
                     found = wider
+                    if self.persistent is not None:
+                        kept = 0  # its way runs from where programs start
                 if counted is not None:
                     # the goal count leads when its way was kept and h_FF's own search did no better
                     better = wider.solved or (wider.steps and wider.fitness < counted.fitness)
@@ -630,24 +659,52 @@ class LocalSearch:
         goals = self.exact.evaluate(self._at(facts, cost))[0]
         search = width.search
         base = self.simulator.base
-        if search is None or base != width.base or goals < search.best_goals:
+        if width.complete:
+            # rooted where programs start, kept until growth moves that (see Width)
+            if search is None or base != width.base:
+                _, root, root_cost, _ = self.simulator.best_point(())
+                search = width.start(root, root_cost, base, ())
+        elif search is None or base != width.base or goals < search.best_goals:
             search = width.start(facts, cost, base, plan[:kept])
         found = search.run(budget * self.widened, out_of_time)
-        if found.exhausted or found.full:
+        if (found.exhausted and not width.complete) or found.full:
             width.search = None  # nothing more to find from its root: the next call starts anew
         if not found.solved and self.widened < WIDEN:
             self.widened *= 2
         used += found.evaluations
-        if not found.solved and found.goals >= goals:
+        if width.complete and not found.solved and not found.estimate < fitness:
+            return None, Climb([], fitness, False, used)
+        if not width.complete and not found.solved and found.goals >= goals:
             return None, Climb([], fitness, False, used)
         end = self.goal.evaluate(self._at(search.root, search.root_cost, found.steps))[0]
         climb = Climb(found.steps, end, found.solved, used, (len(found.steps),))
         return self.written(None, width.prefix, climb, max_size), climb
 
+    def _persistent(self, width: Width, budget: int, out_of_time: Callable[[], bool] | None) -> Climb:
+        """``ehc-lama``'s best-first search: the lama search kept across generations (rooted where
+        programs start, started anew only when growth moves that) given ``budget`` evaluations
+        more; its way from where programs start to its best state, with that state's estimate."""
+        search = width.search
+        base = self.simulator.base
+        if search is None or base != width.base:
+            _, root, root_cost, _ = self.simulator.best_point(())
+            search = width.start(root, root_cost, base, ())
+        found = search.run(budget, out_of_time)
+        if found.full:
+            width.search = None
+        return Climb(found.steps, 0.0 if found.solved else found.estimate, found.solved, found.evaluations)
+
+    def width_state(self) -> dict[str, Any] | None:
+        """What a checkpoint keeps of the search kept across generations (width or lama), or None."""
+        kept = self.width or self.persistent
+        return kept.state() if kept is not None else None
+
     def restore_width(self, state: dict[str, Any] | None) -> None:
-        """The width search as a checkpoint kept it (:meth:`sinergy.gp.width.Width.state`)."""
-        if state is not None and self.width is not None:
-            self.width.restore(state)
+        """The search kept across generations as a checkpoint kept it
+        (:meth:`sinergy.gp.width.Width.state`)."""
+        kept = self.width or self.persistent
+        if state is not None and kept is not None:
+            kept.restore(state)
 
     def _found(
         self, program: Sequence[int], plan: Sequence[Step], kept: int, climb: Climb, max_size: int

@@ -613,7 +613,7 @@ class Run:
             "widened": self.local.widened if self.local is not None else 1,
             "led": (self.local.led, self.local.alone) if self.local is not None else (0, 0),
             # the width search kept across generations (sinergy.gp.local._Width): rebuilt on restore
-            "width": self.local.width.state() if self.local is not None and self.local.width is not None else None,
+            "width": self.local.width_state() if self.local is not None else None,
             "growth": self.growth.state() if self.growth is not None else None,
             "elapsed": time.perf_counter() - self._start,
         }

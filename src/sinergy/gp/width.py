@@ -8,6 +8,9 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
 from ..compile.interpret import Interpreted
+from ..heuristics.evaluator import HeuristicEvaluator
+from ..search.bestfirst import BestFirstSearch
+from ..search.registry import BEST_FIRST
 from ..search.width import WidthSearch
 
 if TYPE_CHECKING:
@@ -36,7 +39,12 @@ class Width:
     with fewer open goals than the best the search has generated (GP or growth found better:
     a new search starts there), growth commits a prefix (programs start elsewhere), or the search
     runs out of states or room. What it finds is written as the way from where programs start
-    to its best state: the plan up to its root (:attr:`prefix`), then the way it found."""
+    to its best state: the plan up to its root (:attr:`prefix`), then the way it found.
+
+    A best-first search (``lama``: :class:`~sinergy.search.bestfirst.BestFirstSearch`,
+    :attr:`complete`) is rooted where programs start instead, and kept whatever the programs
+    reach: it is complete from there, so a program's better state is no reason to drop its open
+    lists; only growth moving the start does."""
 
     def __init__(self, local: LocalSearch, kind: str) -> None:
         self.local, self.kind = local, kind
@@ -44,15 +52,22 @@ class Width:
         self._count = local.exact.evaluate
         self._estimate = local.goal.evaluate
         self._goal_facts = [f for _, _, fids in local.encoding.task.goal.groups for f in fids]
-        self.search: WidthSearch | None = None
+        self.complete = kind in BEST_FIRST  # a best-first search (lama), rooted where programs start
+        self._assess = local.goal.assess if isinstance(local.goal, HeuristicEvaluator) else None
+        self.search: WidthSearch | BestFirstSearch | None = None
         self.base: object = None  # the simulator's base when the search started
         self.prefix: list[Step] = []  # the plan from where programs start to the search's root
         self.searches = 0  # width searches started
 
-    def start(self, facts: bytes, cost: float, base: object, prefix: Sequence[Step]) -> WidthSearch:
+    def _new(self, facts: bytes, cost: float) -> WidthSearch | BestFirstSearch:
+        if self.complete:
+            return BestFirstSearch(self, facts, cost, lazy=self.kind != "lama-eager")
+        return WidthSearch(self, facts, cost, self.kind)
+
+    def start(self, facts: bytes, cost: float, base: object, prefix: Sequence[Step]) -> WidthSearch | BestFirstSearch:
         """A new search from state ``facts``, reached by ``prefix`` from where programs start (the
         simulator's ``base``)."""
-        self.search = WidthSearch(self, facts, cost, self.kind)
+        self.search = self._new(facts, cost)
         self.base, self.prefix = base, list(prefix)
         self.searches += 1
         return self.search
@@ -76,7 +91,7 @@ class Width:
         self.search = None
         if state["search"] is not None:
             root, cost, evaluations, self.base, self.prefix = state["search"]
-            self.search = WidthSearch(self, root, cost, self.kind)
+            self.search = self._new(root, cost)
             self.search.run(evaluations)
 
     # -- the space the search moves through (sinergy.search.width.Space) -------------------------
@@ -99,6 +114,13 @@ class Width:
 
     def estimate(self) -> float:
         return self._estimate(self.world)[0]
+
+    def assess(self) -> tuple[float, bool, bool, set[int]]:
+        # a relaxed-plan fitness gives its estimate, dead ends and helpful facts in one relaxation
+        if self._assess is not None:
+            return self._assess(self.world)
+        h, solved = self._estimate(self.world)
+        return h, solved, False, set()
 
     def goal_facts(self) -> list[int]:
         return self._goal_facts

@@ -96,3 +96,26 @@ class HeuristicEvaluator:
             positive = [f for _, _, fids in self.goal.groups for f in fids]
             self.relaxed.h_add(world.facts, positive, ff=True, helpful=out)
         return out
+
+    def assess(self, world: FastWorld) -> tuple[float, bool, bool, set[int]]:
+        """:meth:`evaluate` and :meth:`helpful` of one state in one relaxation: (estimate, every
+        goal holds, a dead end, the helpful facts). A lazy best-first search
+        (:mod:`sinergy.search.bestfirst`) needs both of every state it expands; two relaxations
+        would double its main cost. Where the goal has disjunctions (or is constant false) the two
+        calls are made, as they would be."""
+        goal = self.goal
+        if not self.ff or goal.choices or goal.constant_false:
+            h, solved = self.evaluate(world)
+            return h, solved, self.dead_end, (set() if solved or self.dead_end else self.helpful(world))
+        if self.exact.evaluate(world)[1]:
+            self.dead_end = False
+            return 0.0, True, False, set()
+        out: set[int] = set()
+        facts = world.facts
+        h = float(self.relaxed.h_add(facts, [f for _, _, fids in goal.groups for f in fids], ff=True, helpful=out))
+        if h == _INF:  # a dead end: the estimate evaluate() gives it (the penalty counted)
+            h, self.dead_end = self._h(facts, goal)
+            return max(1.0, h), False, True, set()
+        self.dead_end = False
+        h += sum(1 for _, fid in goal.negative if facts[fid])
+        return max(1.0, h), False, False, out

@@ -21,13 +21,13 @@ hill-climbing solves in seconds (``benchmarks/results/portfolio/``). On a Python
 is :data:`BLACK_BOX`. One island runs the first search named.
 
 >>> sorted(SEARCHES)
-['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc']
+['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc', 'ehc-lama', 'lama', 'lama-eager']
 >>> SEARCHES["bfws"].width
 True
 >>> entries("ehc, alt-bfws")
 ('ehc', 'alt-bfws')
 >>> check("ehc,nope")
-'search: unknown nope in the portfolio ehc,nope (each one of ehc, bfws, bfws-r, alt-bfws)'
+'search: unknown nope in the portfolio ehc,nope (each one of ehc, bfws, bfws-r, alt-bfws, lama, lama-eager, ehc-lama)'
 """
 
 from __future__ import annotations
@@ -40,14 +40,15 @@ from ..compile.interpret import Interpreted
 if TYPE_CHECKING:
     from ..compile.task import Task
 
-__all__ = ["BLACK_BOX", "PORTFOLIO", "SEARCHES", "SearchKind", "black_box", "check", "entries", "per_island", "resolve"]
+__all__ = ["BEST_FIRST", "BLACK_BOX", "PORTFOLIO", "SEARCHES", "SearchKind", "black_box", "check", "entries", "per_island", "resolve"]
 
 
 @dataclass(frozen=True, slots=True)
 class SearchKind:
-    """One search of the registry: its name, what it does, and whether it is a width-based
-    search (:class:`~sinergy.search.width.WidthSearch`, kept across generations) or the
-    hill-climbing of :mod:`sinergy.gp.local`."""
+    """One search of the registry: its name, what it does, and whether it is a search kept
+    across generations (``width``: :class:`~sinergy.search.width.WidthSearch`, or
+    :class:`~sinergy.search.bestfirst.BestFirstSearch` for ``lama``) or the hill-climbing of
+    :mod:`sinergy.gp.local`."""
 
     name: str
     summary: str
@@ -66,6 +67,18 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind("bfws", "BFWS(f5): novelty w<=2 among states with as many open goals, then #goals", True),
         SearchKind("bfws-r", "BFWS(R): novelty by #goals and #relaxed-plan facts not true, then #goals", True),
         SearchKind("alt-bfws", "BFWS(f5) alternated with greedy best-first search by the fitness", True),
+        SearchKind(
+            "lama",
+            "LAMA-style greedy best-first search: deferred evaluation, preferred-successor queues boosted on"
+            " progress, dead ends pruned, complete, kept across generations",
+            True,
+        ),
+        SearchKind("lama-eager", "lama with every successor evaluated where it is generated", True),
+        SearchKind(
+            "ehc-lama",
+            "enforced hill-climbing as ehc, then the lama search kept across generations (not a capped one restarted)",
+            False,
+        ),
     )
 }
 """Every search, by name (the command line's choices)."""
@@ -79,6 +92,10 @@ BLACK_BOX: tuple[str, ...] = ("bfws-r", "bfws")
 trucks, BFWS(f5) the 16 blocks sooner and a third shorter."""
 
 _CONCRETE = tuple(k for k in SEARCHES if k != "auto")
+
+BEST_FIRST = frozenset({"lama", "lama-eager"})
+"""The searches that are :class:`~sinergy.search.bestfirst.BestFirstSearch` (complete, rooted where
+programs start) rather than width-based."""
 
 
 def entries(spec: str) -> tuple[str, ...]:

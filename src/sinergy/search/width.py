@@ -106,6 +106,7 @@ class Found:
     evaluations: int
     exhausted: bool = False
     full: bool = False
+    estimate: float = float("inf")  # a best-first search's: the estimate (h) of its best state
 
 
 class WidthSearch:
