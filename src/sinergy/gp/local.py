@@ -96,6 +96,7 @@ __all__ = [
     "CLIMB_WIDEN",
     "COUNTED",
     "LEAD",
+    "MAX_DEAD",
     "MAX_STATES",
     "PROBE_CAP",
     "WIDEN",
@@ -122,6 +123,9 @@ CHILD_BYTES = 64 << 20
 """The most bytes of child states :meth:`LocalSearch.successors` keeps for one node; the children
 past them carry no state (``None``) and are rebuilt from their parent when taken. 100,000 objects
 over 10 locations (1 MB states, 10,000 children a node) took all of 23 GB otherwise."""
+
+MAX_DEAD = 1_000_000
+"""The most dead-end states (hashes) local search remembers (:meth:`LocalSearch.climb`)."""
 
 MAX_STATES = 5_000_000
 """The most states one best-first search evaluates, whatever its budget (some 250 bytes each: 1.3 GB)."""
@@ -160,6 +164,7 @@ class Climb:
     evaluations: int
     rounds: tuple[int, ...] = ()  # the number of steps after each improvement (each a better state)
     exhausted: bool = False  # hill-climbing's last search ended on its budget (not on an empty frontier)
+    dead: bool = False  # the climb's start is a dead end: every state reachable from it was searched
 
 
 class LocalSearch:
@@ -186,6 +191,7 @@ class LocalSearch:
         # (under a relaxed-plan fitness); from LEAD on, the goal count's search runs alone
         self.led = 0
         self.alone = 0  # improve()s in which it did
+        self.dead: set[int] = set()  # hashes of states proven dead ends (every state reachable from them searched)
         self.widened = 1  # the factor the budgets have been widened by (WIDEN at most; CLIMB_WIDEN for hill-climbing)
         # one entry per operator code that writes an action: (code, binding or None, body)
         self._ops: list[tuple[int, Binding | None, Callable[..., object]]] = []
@@ -306,7 +312,7 @@ class LocalSearch:
         for step, kept, child_cost, place in self.successors(state, cost):
             child = kept if kept is not None else bytes(self._at(state, cost, (step,)).facts)
             key = _key(child)
-            if key in seen:
+            if key in seen or key in self.dead:
                 continue
             seen.add(key)
             world.reset(child, child_cost)
@@ -377,7 +383,9 @@ class LocalSearch:
         steps: list[Step] = []
         rounds: list[int] = []
         used = 0
-        solved = exhausted = False
+        solved = exhausted = dead = False
+        # the states committed to before each improvement, to go back to from a dead end
+        committed: list[tuple[bytes, float, float, float, int]] = []
         world.reset(facts, cost)
         ties = tie(world)[0] if tie is not None else 0.0
         while not solved and used < cap:
@@ -393,6 +401,7 @@ class LocalSearch:
             # (hashes, not states: a search may see many large states)
             seen = {_key(facts)}
             spent = 0
+            blind = False
             while (frontier or later) and found is None and spent < budget:
                 if out_of_time is not None and out_of_time():
                     break
@@ -408,6 +417,8 @@ class LocalSearch:
                         break
                     if h != WORST:
                         queued.append((place, helps, [*path, step]))
+                    else:
+                        blind = True  # a state not searched on (an infinite fitness): no proof
                     if spent >= budget:
                         break
                 queued.sort(key=lambda q: q[0])  # expanded in the operators' order (see successors)
@@ -416,14 +427,36 @@ class LocalSearch:
             used += spent
             if found is None:
                 exhausted = spent >= budget
-                break
+                if frontier or later or exhausted or blind or (out_of_time is not None and out_of_time()):
+                    break
+                # every state reachable from here was searched (dead ends pruned) and none is
+                # better, so none is the goal: a dead end, and so is every state seen. The step
+                # that committed to it is undone: back to the state before it, which goes on
+                # without them (Climb.dead when the climb's own start is one)
+                self._mark_dead(seen)
+                if not committed:
+                    dead = True
+                    break
+                facts, cost, fitness, ties, kept = committed.pop()
+                del steps[kept:]
+                rounds.pop()
+                continue
+            committed.append((facts, cost, fitness, ties, len(steps)))
             facts, cost, path, fitness, ties, solved = found
             if tie is not None and ties is not None:
                 world.reset(facts, cost)
                 ties = tie(world)[0]
             steps += path
             rounds.append(len(steps))
-        return Climb(steps, fitness, solved, used, tuple(rounds), exhausted)
+        return Climb(steps, fitness, solved, used, tuple(rounds), exhausted, dead)
+
+    def _mark_dead(self, states: set[int]) -> None:
+        """Remember ``states`` (hashes) as dead ends, which no search enters again (at most
+        :data:`MAX_DEAD`; past it, the oldest are forgotten: a search then only meets them again)."""
+        dead = self.dead
+        if len(dead) + len(states) > MAX_DEAD:
+            dead.clear()
+        dead.update(states)
 
     def best_first(
         self,
@@ -573,6 +606,8 @@ class LocalSearch:
             return self._improve_width(self.width, program, BEST_FIRST * budget, max_size, out_of_time)
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
+        if self.dead and _key(facts) in self.dead:
+            kept, facts, cost, fitness = self._retreat(plan, kept)
         wide = BEST_FIRST * budget * self.widened
         searched = False  # whether the goal count's search has run from this start
         if self.tie is not None and self.led >= LEAD:
@@ -601,6 +636,8 @@ class LocalSearch:
         total = ahead_of.evaluations if ahead_of is not None else None
         climb = self.climb(facts, cost, fitness, budget * min(self.widened, CLIMB_WIDEN), out_of_time, total)
         used += climb.evaluations
+        if climb.dead:  # nothing to find from this start: the next climb retreats along the plan (_retreat)
+            return None, replace(climb, evaluations=used)
         if not climb.solved:
             found = climb
             counted: Climb | None = None
@@ -667,6 +704,7 @@ class LocalSearch:
         elif search is None or base != width.base or goals < search.best_goals:
             search = width.start(facts, cost, base, plan[:kept])
         found = search.run(budget * self.widened, out_of_time)
+        width.exhausted = found.exhausted
         if (found.exhausted and not width.complete) or found.full:
             width.search = None  # nothing more to find from its root: the next call starts anew
         if not found.solved and self.widened < WIDEN:
@@ -680,6 +718,23 @@ class LocalSearch:
         climb = Climb(found.steps, end, found.solved, used, (len(found.steps),))
         return self.written(None, width.prefix, climb, max_size), climb
 
+    def _retreat(self, plan: Sequence[Step], kept: int) -> tuple[int, bytes, float, float]:
+        """The last point of ``plan`` before ``kept`` steps whose state is not a known dead end
+        (where programs start, if none): (steps kept, state, cost, fitness). A climb whose start
+        was proven a dead end (:attr:`Climb.dead`) goes on from there the next time, not from the
+        program's best point again."""
+        world = self.world
+        _, facts, cost, _ = self.simulator.best_point(())
+        points = [(facts, cost)]
+        for step in plan[:kept]:
+            self._at(*points[-1], (step,))
+            points.append((bytes(world.facts), world.cost))
+        k = kept
+        while k > 0 and _key(points[k][0]) in self.dead:
+            k -= 1
+        facts, cost = points[k]
+        return k, facts, cost, self.goal.evaluate(self._at(facts, cost))[0]
+
     def _persistent(self, width: Width, budget: int, out_of_time: Callable[[], bool] | None) -> Climb:
         """``ehc-lama``'s best-first search: the lama search kept across generations (rooted where
         programs start, started anew only when growth moves that) given ``budget`` evaluations
@@ -690,9 +745,17 @@ class LocalSearch:
             _, root, root_cost, _ = self.simulator.best_point(())
             search = width.start(root, root_cost, base, ())
         found = search.run(budget, out_of_time)
+        width.exhausted = found.exhausted
         if found.full:
             width.search = None
         return Climb(found.steps, 0.0 if found.solved else found.estimate, found.solved, found.evaluations)
+
+    def dead_start(self) -> bool:
+        """Whether the complete search kept across generations (lama) ran out of states from where
+        programs start: no plan starts there, so a prefix growth committed leads to a dead end
+        and is to be undone (:meth:`sinergy.gp.run.Run._grow` backtracks)."""
+        kept = self.width if self.width is not None and self.width.complete else self.persistent
+        return kept is not None and kept.search is not None and kept.exhausted and kept.base == self.simulator.base
 
     def width_state(self) -> dict[str, Any] | None:
         """What a checkpoint keeps of the search kept across generations (width or lama), or None."""

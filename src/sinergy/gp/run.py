@@ -452,8 +452,10 @@ class Run:
             self._stalled = 0
         else:
             self._stalled += 1
-        moved = growth.commit(self.simulator.plan(self.population[i]))
-        if not moved and self._stalled >= growth.backtrack_after:
+        # a complete search that ran out of states from the committed prefix proves it a dead end
+        dead = self.local is not None and self.local.dead_start()
+        moved = False if dead else growth.commit(self.simulator.plan(self.population[i]))
+        if not moved and (dead or self._stalled >= growth.backtrack_after):
             moved = growth.backtrack()
         if moved:
             self._restart()

@@ -58,6 +58,7 @@ class Width:
         self.base: object = None  # the simulator's base when the search started
         self.prefix: list[Step] = []  # the plan from where programs start to the search's root
         self.searches = 0  # width searches started
+        self.exhausted = False  # the last call ran out of states (a complete search: none reaches the goal)
 
     def _new(self, facts: bytes, cost: float) -> WidthSearch | BestFirstSearch:
         if self.complete:
@@ -92,7 +93,7 @@ class Width:
         if state["search"] is not None:
             root, cost, evaluations, self.base, self.prefix = state["search"]
             self.search = self._new(root, cost)
-            self.search.run(evaluations)
+            self.exhausted = self.search.run(evaluations).exhausted
 
     # -- the space the search moves through (sinergy.search.width.Space) -------------------------
     @property

@@ -66,9 +66,7 @@ class HeuristicSpace(Space, Protocol):
 class BestFirstSearch:
     """One greedy best-first search from ``facts`` (see the module's docstring)."""
 
-    def __init__(
-        self, space: HeuristicSpace, facts: bytes, cost: float, lazy: bool = True, boost: int = BOOST
-    ) -> None:
+    def __init__(self, space: HeuristicSpace, facts: bytes, cost: float, lazy: bool = True, boost: int = BOOST) -> None:
         self.space, self.root, self.root_cost, self.lazy, self.boost = space, facts, cost, lazy, boost
         self.parents, self.actions = array("l", [-1]), array("l", [-1])
         self._steps: dict[Step, int] = {}
@@ -264,4 +262,3 @@ class BestFirstSearch:
     def counts(self) -> dict[str, int]:
         """What it did: states generated, expanded, pruned as dead ends."""
         return {"generated": len(self.parents), "expanded": self.expanded, "dead_ends": self.dead_ends}
-

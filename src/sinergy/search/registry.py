@@ -40,7 +40,18 @@ from ..compile.interpret import Interpreted
 if TYPE_CHECKING:
     from ..compile.task import Task
 
-__all__ = ["BEST_FIRST", "BLACK_BOX", "PORTFOLIO", "SEARCHES", "SearchKind", "black_box", "check", "entries", "per_island", "resolve"]
+__all__ = [
+    "BEST_FIRST",
+    "BLACK_BOX",
+    "PORTFOLIO",
+    "SEARCHES",
+    "SearchKind",
+    "black_box",
+    "check",
+    "entries",
+    "per_island",
+    "resolve",
+]
 
 
 @dataclass(frozen=True, slots=True)

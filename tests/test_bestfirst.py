@@ -1,0 +1,158 @@
+"""The LAMA-style best-first search (sinergy.search.bestfirst): it solves PDDL tasks with valid
+plans, prunes dead ends and proves a task unsolvable by running out of states, follows the
+relaxed plan's preferred successors, goes on where it stopped (a search cut in pieces is the same
+search, and a run resumed from a checkpoint mark is the uninterrupted run); and hill-climbing
+(sinergy.gp.local) undoing a step that committed it to a dead end."""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+
+import pytest
+from xxhash import xxh64_intdigest
+
+from sinergy.check.validate import validate_plan
+from sinergy.gp.local import LocalSearch
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+from sinergy.gp.simulator import Simulator
+from sinergy.search import SEARCHES, resolve
+from sinergy.search.bestfirst import BestFirstSearch
+from sinergy.solving.load import load
+
+from .conftest import shared_path
+
+DATA = Path(__file__).parent / "data"
+FUEL = str(DATA / "fuel-domain.pddl")
+
+
+def _ipc(domain: str, problem: str):
+    return load(str(shared_path(f"ipc/{domain}/domain.pddl")), str(shared_path(f"ipc/{domain}/{problem}.pddl")))
+
+
+def _search(loaded, lazy: bool = True, kind: str = "lama") -> tuple[LocalSearch, BestFirstSearch]:
+    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding, fitness="auto"), kind)
+    assert local.width is not None and local.width.complete
+    return local, BestFirstSearch(local.width, bytes(loaded.task.init), 0.0, lazy=lazy)
+
+
+@pytest.mark.parametrize("lazy", [True, False])
+@pytest.mark.parametrize(("domain", "problem"), [("gripper", "prob03"), ("logistics00", "probLOGISTICS-4-0")])
+def test_lama_solves_pddl_tasks_with_valid_plans(domain, problem, lazy):
+    loaded = _ipc(domain, problem)
+    local, search = _search(loaded, lazy)
+    found = search.run(200_000)
+    assert found.solved and found.goals == 0 and found.estimate == 0
+    assert validate_plan(loaded.task, Simulator(loaded.encoding).actions(local.sequence(found.steps))).valid
+    counts = search.counts()
+    assert counts["expanded"] > 0 and counts["generated"] > counts["expanded"]
+
+
+def test_deferred_evaluation_evaluates_one_state_per_expansion():
+    loaded = _ipc("gripper", "prob03")
+    _, lazy = _search(loaded, True)
+    _, eager = _search(loaded, False)
+    a, b = lazy.run(200_000), eager.run(200_000)
+    assert a.solved and b.solved
+    # lazy: every state generated (its goal count) and every state expanded (its relaxation) count
+    assert a.evaluations == len(lazy.parents) - 1 + lazy.expanded + lazy.dead_ends
+    # eager: every state generated is evaluated where it is made, so it evaluates more per expansion
+    assert b.evaluations / eager.expanded > a.evaluations / lazy.expanded
+
+
+def test_dead_ends_are_pruned_and_an_exhausted_search_proves_no_plan():
+    loaded = load(FUEL, str(DATA / "fuel-unsolvable.pddl"))
+    _, search = _search(loaded)
+    found = search.run(1000)
+    # the root's relaxation sees a plan; its one child burnt the fuel: h = inf, never expanded
+    assert found.exhausted and not found.solved and not found.steps
+    assert search.dead_ends == 1 and search.expanded == 1
+    assert search.run(1000).exhausted  # and stays so
+
+
+def test_lama_goes_around_the_trap_the_relaxation_cannot_see():
+    loaded = load(FUEL, str(DATA / "fuel-problem.pddl"))
+    local, search = _search(loaded)
+    found = search.run(1000)
+    names = [loaded.encoding.operators[code].name for code, _ in found.steps]
+    assert found.solved and names == ["a-to-c", "c-go", "c-finish"]
+    assert search.dead_ends == 1  # the state after b-go
+
+
+def test_preferred_successors_are_those_holding_a_helpful_fact_and_progress_boosts_them():
+    loaded = _ipc("logistics00", "probLOGISTICS-4-0")
+    local, search = _search(loaded)
+    space = local.width
+    assert space is not None
+    space.replay(search.root, 0.0, ())
+    _, _, dead, helpful = space.assess()
+    assert helpful and not dead
+    search.run(1)  # the root expanded: its children queued
+    every = sorted(node for _, _, node in search._queues[0])
+    preferred = sorted(node for _, _, node in search._queues[1])
+    assert set(preferred) < set(every)
+    for node in every:
+        space.replay(search.root, 0.0, search.way(node))
+        assert (node in preferred) == any(space.facts[f] for f in helpful)
+    # the root's evaluation was progress (the first h): the preferred queues were boosted
+    assert search._priority[1] < 0 and search._priority[3] < 0 and search._priority[0] >= 0
+
+
+def test_a_best_first_search_goes_on_where_it_stopped():
+    loaded = _ipc("logistics00", "probLOGISTICS-4-0")
+    _, whole = _search(loaded)
+    a = whole.run(500_000)
+    _, pieces = _search(loaded)
+    spent, found = 0, pieces.run(50)
+    while not found.solved:
+        spent += found.evaluations
+        found = pieces.run(50)
+    assert found.steps == a.steps and spent + found.evaluations == a.evaluations
+
+
+@pytest.mark.parametrize("search", ["lama", "ehc-lama"])
+def test_a_run_resumed_from_a_mark_goes_on_as_the_uninterrupted_run_with_its_best_first_search(search):
+    loaded = _ipc("depot", "p02")
+    settings = Settings(population=20, generations=6, seed=2, local_search=5, search=search)
+    whole = Run(loaded.encoding, settings)
+    whole.marking = True
+    marks = []
+    whole.on_mark = lambda run: marks.append(run.state()) if run.generation == 2 else None
+    a = whole.run()
+    assert marks and marks[0]["width"] is not None
+    again = Run(loaded.encoding, settings)
+    again.restore(pickle.loads(pickle.dumps(marks[0])))
+    b = again.run()
+    assert a.program == b.program and a.evaluations == b.evaluations
+    assert a.solved and validate_plan(loaded.task, Simulator(loaded.encoding).actions(a.program)).valid
+
+
+def test_the_registry_lists_the_best_first_searches():
+    assert {"lama", "lama-eager", "ehc-lama"} <= set(SEARCHES)
+    pddl = _ipc("gripper", "prob01").task
+    assert resolve("lama", pddl, "auto") == "lama" and resolve("ehc,lama", pddl, "auto", 1) == "lama"
+
+
+# -- hill-climbing undoes a step into a dead end --------------------------------------------------------
+def test_hill_climbing_backtracks_out_of_a_dead_end_it_committed_to():
+    loaded = load(FUEL, str(DATA / "fuel-problem.pddl"))
+    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding, fitness="auto"))
+    start = bytes(loaded.task.init)
+    fitness = local.goal.evaluate(local._at(start, 0.0))[0]
+    climb = local.climb(start, 0.0, fitness, 100)
+    names = [loaded.encoding.operators[code].name for code, _ in climb.steps]
+    # a-to-b improves h (3 -> 2) and is taken first; from b every way is a dead end, so the
+    # climb undoes it and goes by c
+    assert climb.solved and names == ["a-to-c", "c-go", "c-finish"] and not climb.dead
+    first = local.successors(start, 0.0)[0]  # a-to-b
+    assert loaded.encoding.operators[first[0][0]].name == "a-to-b" and first[1] is not None
+    assert xxh64_intdigest(first[1]) in local.dead
+
+
+def test_a_climb_from_a_dead_end_says_so_and_the_next_starts_before_it():
+    loaded = load(FUEL, str(DATA / "fuel-unsolvable.pddl"))
+    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding, fitness="auto"))
+    start = bytes(loaded.task.init)
+    climb = local.climb(start, 0.0, local.goal.evaluate(local._at(start, 0.0))[0], 100)
+    assert climb.dead and not climb.solved and not climb.steps
