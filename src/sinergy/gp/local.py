@@ -633,8 +633,11 @@ class LocalSearch:
                 return self._found(program, plan, 0, replace(ahead_of, evaluations=used), max_size)
         # ehc-lama: hill-climbing gets no more states than the lama search got (in all, not each
         # of its breadth-first searches), so that neither takes a generation's time alone
-        total = ahead_of.evaluations if ahead_of is not None else None
-        climb = self.climb(facts, cost, fitness, budget * min(self.widened, CLIMB_WIDEN), out_of_time, total)
+        breadth = budget * min(self.widened, CLIMB_WIDEN)
+        if ahead_of is None:
+            climb = self.climb(facts, cost, fitness, breadth, out_of_time)
+        else:
+            climb = self.climb(facts, cost, fitness, breadth, out_of_time, ahead_of.evaluations)
         used += climb.evaluations
         if climb.dead:  # nothing to find from this start: the next climb retreats along the plan (_retreat)
             return None, replace(climb, evaluations=used)
