@@ -38,7 +38,13 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
   counts as better (h_FF stays flat on a visitall robot's first moves into unvisited cells);
 * under a relaxed-plan fitness a child from which the relaxation reaches no goal (h = ∞: a
   dead end, :attr:`HeuristicEvaluator.dead_end`) is pruned: no search expands it or ends in it,
-  and the goal count's way is not kept if it ends in one.
+  and the goal count's way is not kept if it ends in one;
+* a state the relaxation cannot tell is a dead end is proven one when a hill-climb's
+  breadth-first search from it runs out of states (none better, so no goal): the step that
+  committed the climb to it is undone, and the climb goes on from the state before with every
+  state that search saw remembered as dead (:attr:`LocalSearch.dead`, never entered again); a
+  climb whose own start is proven dead (:attr:`Climb.dead`) ends, and the next starts from the
+  last point of the program's plan before it that is not a known dead end.
 
 The actions found are written back into the program as a subtree after it,
 ``(prog2 PROGRAM (prog2 a1 (prog2 a2 …)))``, each action ``(op t_i t_j …)`` with the terminals
@@ -56,7 +62,11 @@ the binding order of :mod:`sinergy.gp.binding`, from each type's first object.
 With ``Settings.search`` naming a width-based search (``--search bfws``, ``bfws-r``, ``alt-bfws``;
 ``auto`` on a Python domain of plain operators), :meth:`LocalSearch.improve` runs that search
 instead (:mod:`sinergy.search.width`, kept across generations by :class:`~sinergy.gp.width.Width`)
-and writes its way back the same way.
+and writes its way back the same way; ``--search lama`` runs the LAMA-style best-first search
+(:mod:`sinergy.search.bestfirst`) the same way, rooted where programs start. ``--search ehc-lama``
+keeps hill-climbing but runs that lama search, kept across generations, first in each call and in
+place of the capped best-first search restarted each time; the hill-climb then gets no more states
+than it did.
 
 The applicable actions of a state come from each operator's :class:`~sinergy.gp.binding.Binding`:
 a PDDL action's lifted successor generator, a Python operator's ``candidates`` hook, or every
