@@ -8,7 +8,8 @@ median of sinergy's time to its first plan over the peer's (whole process, as th
 measures it) and the median of its first plan's length over the peer's (with the quartiles).
 
 ``startup``: how much of a whole-process time is start-up (interpreter, imports, reading and
-compiling the task, the relaxed task, GP's first population) rather than search: for the first
+compiling the task, the relaxed task; writing and checking the plan) rather than the run (GP's
+first population and the searches, from which the run's clock counts): for the first
 ``--first`` problems of each shared IPC domain, the wall of ``sinergy solve --workers 1
 --stop-at-first`` against its ``--json`` ``seconds`` (the run itself, from the first
 generation) and ``first_solution_seconds``; printed per problem with the load, then medians.
@@ -80,7 +81,7 @@ def startup(first: int, search: str) -> str:
     lines.append("|---|---|---|---|---|---|")
     shares, ups = [], []
     for domain in sorted(d for d in ipc.iterdir() if d.is_dir()):
-        problems = sorted(p for p in domain.glob("*.pddl") if p.name != "domain.pddl")[:first]
+        problems = sorted(p for p in domain.glob("*.pddl") if "domain" not in p.name)[:first]
         for problem in problems:
             with tempfile.TemporaryDirectory() as tmp:
                 out = Path(tmp) / "run.json"
@@ -93,8 +94,9 @@ def startup(first: int, search: str) -> str:
                 wall = time.perf_counter() - start
                 run = json.loads(out.read_text())["seconds"] if out.exists() else float("nan")
             up = wall - run
-            shares.append(up / wall)
-            ups.append(up)
+            if run == run:  # not nan: the run wrote its JSON
+                shares.append(up / wall)
+                ups.append(up)
             lines.append(
                 f"| {domain.name}/{problem.stem} | {wall:.2f} | {run:.2f} | {up:.2f} | {up / wall:.0%} | {load:.1f} |"
             )

@@ -400,7 +400,7 @@ def catalogue(cores: int) -> dict[str, Planner]:
                 True,
                 extra=("--search", name),
             )
-            for name in ("ehc", "lama", "ehc-lama")
+            for name in ("ehc", "lama", "ehc-lama", "alt-bfws")
         ),
         FastDownward("fd-lama-first", "FD --alias lama-first", "first", plan_patterns=("sas_plan",)),
         FastDownward(
