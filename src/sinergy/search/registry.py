@@ -20,6 +20,13 @@ which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases (bp-adl 30/3
 hill-climbing solves in seconds (``benchmarks/results/portfolio/``). On a Python black box ``auto``
 is :data:`BLACK_BOX`. One island runs the first search named.
 
+``lama`` (:mod:`sinergy.search.bestfirst`: LAMA-style greedy best-first search, complete, kept
+across generations) is one flag away, not ``auto``'s: on every problem of the shared IPC selection
+at one worker it solves 86/86 where hill-climbing solves 83/86, with plans as long as FD
+lama-first's, but it leaves the many-goal briefcases (bp-adl 30/30/5, 50/50/1) unsolved at 60 s
+that hill-climbing solves in seconds; as the portfolio's second island it ties with alt-bfws
+(faster on visitall, slower on depot p05 and sokoban: ``benchmarks/results/search-core/``).
+
 >>> sorted(SEARCHES)
 ['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc', 'ehc-lama', 'lama', 'lama-eager']
 >>> SEARCHES["bfws"].width
