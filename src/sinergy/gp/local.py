@@ -38,7 +38,13 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
   counts as better (h_FF stays flat on a visitall robot's first moves into unvisited cells);
 * under a relaxed-plan fitness a child from which the relaxation reaches no goal (h = ∞: a
   dead end, :attr:`HeuristicEvaluator.dead_end`) is pruned: no search expands it or ends in it,
-  and the goal count's way is not kept if it ends in one.
+  and the goal count's way is not kept if it ends in one;
+* a state the relaxation cannot tell is a dead end is proven one when a hill-climb's
+  breadth-first search from it runs out of states (none better, so no goal): the step that
+  committed the climb to it is undone, and the climb goes on from the state before with every
+  state that search saw remembered as dead (:attr:`LocalSearch.dead`, never entered again); a
+  climb whose own start is proven dead (:attr:`Climb.dead`) ends, and the next starts from the
+  last point of the program's plan before it that is not a known dead end.
 
 The actions found are written back into the program as a subtree after it,
 ``(prog2 PROGRAM (prog2 a1 (prog2 a2 …)))``, each action ``(op t_i t_j …)`` with the terminals
@@ -56,7 +62,11 @@ the binding order of :mod:`sinergy.gp.binding`, from each type's first object.
 With ``Settings.search`` naming a width-based search (``--search bfws``, ``bfws-r``, ``alt-bfws``;
 ``auto`` on a Python domain of plain operators), :meth:`LocalSearch.improve` runs that search
 instead (:mod:`sinergy.search.width`, kept across generations by :class:`~sinergy.gp.width.Width`)
-and writes its way back the same way.
+and writes its way back the same way; ``--search lama`` runs the LAMA-style best-first search
+(:mod:`sinergy.search.bestfirst`) the same way, rooted where programs start. ``--search ehc-lama``
+keeps hill-climbing but runs that lama search, kept across generations, first in each call and in
+place of the capped best-first search restarted each time; the hill-climb then gets no more states
+than it did.
 
 The applicable actions of a state come from each operator's :class:`~sinergy.gp.binding.Binding`:
 a PDDL action's lifted successor generator, a Python operator's ``candidates`` hook, or every
@@ -96,6 +106,7 @@ __all__ = [
     "CLIMB_WIDEN",
     "COUNTED",
     "LEAD",
+    "MAX_DEAD",
     "MAX_STATES",
     "PROBE_CAP",
     "WIDEN",
@@ -122,6 +133,9 @@ CHILD_BYTES = 64 << 20
 """The most bytes of child states :meth:`LocalSearch.successors` keeps for one node; the children
 past them carry no state (``None``) and are rebuilt from their parent when taken. 100,000 objects
 over 10 locations (1 MB states, 10,000 children a node) took all of 23 GB otherwise."""
+
+MAX_DEAD = 1_000_000
+"""The most dead-end states (hashes) local search remembers (:meth:`LocalSearch.climb`)."""
 
 MAX_STATES = 5_000_000
 """The most states one best-first search evaluates, whatever its budget (some 250 bytes each: 1.3 GB)."""
@@ -160,6 +174,7 @@ class Climb:
     evaluations: int
     rounds: tuple[int, ...] = ()  # the number of steps after each improvement (each a better state)
     exhausted: bool = False  # hill-climbing's last search ended on its budget (not on an empty frontier)
+    dead: bool = False  # the climb's start is a dead end: every state reachable from it was searched
 
 
 class LocalSearch:
@@ -186,6 +201,7 @@ class LocalSearch:
         # (under a relaxed-plan fitness); from LEAD on, the goal count's search runs alone
         self.led = 0
         self.alone = 0  # improve()s in which it did
+        self.dead: set[int] = set()  # hashes of states proven dead ends (every state reachable from them searched)
         self.widened = 1  # the factor the budgets have been widened by (WIDEN at most; CLIMB_WIDEN for hill-climbing)
         # one entry per operator code that writes an action: (code, binding or None, body)
         self._ops: list[tuple[int, Binding | None, Callable[..., object]]] = []
@@ -221,7 +237,11 @@ class LocalSearch:
         }
         # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
         # of a width search of the registry, or "ehc" (the searches below)
-        self.width = Width(self, search) if search not in ("ehc", "auto") else None
+        self.width = Width(self, search) if search not in ("ehc", "auto", "ehc-lama") else None
+        # ``ehc-lama``: hill-climbing as ``ehc``, with the lama search (sinergy.search.bestfirst),
+        # rooted where programs start and kept across generations, in place of the capped
+        # best-first search restarted each generation
+        self.persistent = Width(self, "lama") if search == "ehc-lama" else None
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -302,7 +322,7 @@ class LocalSearch:
         for step, kept, child_cost, place in self.successors(state, cost):
             child = kept if kept is not None else bytes(self._at(state, cost, (step,)).facts)
             key = _key(child)
-            if key in seen:
+            if key in seen or key in self.dead:
                 continue
             seen.add(key)
             world.reset(child, child_cost)
@@ -356,19 +376,30 @@ class LocalSearch:
                 yield step, h, 0.0, ok, True, sizes[step[0]]
 
     def climb(
-        self, facts: bytes, cost: float, fitness: float, budget: int, out_of_time: Callable[[], bool] | None = None
+        self,
+        facts: bytes,
+        cost: float,
+        fitness: float,
+        budget: int,
+        out_of_time: Callable[[], bool] | None = None,
+        total: int | None = None,
     ) -> Climb:
         """Enforced hill-climbing from ``facts`` (of ``fitness``): breadth-first from the current
         state to the first better one, at most ``budget`` states evaluated for each; it goes on
-        from there until every goal holds, a search fails, or ``out_of_time()``."""
+        from there until every goal holds, a search fails, ``total`` states are evaluated in all
+        (None: no cap), or ``out_of_time()``."""
+        cap = MAX_STATES * WIDEN if total is None else total
         world, tie = self.world, self.tie
         steps: list[Step] = []
         rounds: list[int] = []
         used = 0
-        solved = exhausted = False
+        solved = exhausted = dead = False
+        # the states committed to before each improvement, to go back to from a dead end
+        committed: list[tuple[bytes, float, float, float, int]] = []
         world.reset(facts, cost)
         ties = tie(world)[0] if tie is not None else 0.0
-        while not solved:
+        while not solved and used < cap:
+            budget = min(budget, cap - used)
             found: tuple[bytes, float, list[Step], float, float, bool] | None = None
             # breadth-first from the current state to the first better one, the children of
             # helpful actions before the others; a node is its way from the current state (a
@@ -380,6 +411,7 @@ class LocalSearch:
             # (hashes, not states: a search may see many large states)
             seen = {_key(facts)}
             spent = 0
+            blind = False
             while (frontier or later) and found is None and spent < budget:
                 if out_of_time is not None and out_of_time():
                     break
@@ -395,6 +427,8 @@ class LocalSearch:
                         break
                     if h != WORST:
                         queued.append((place, helps, [*path, step]))
+                    else:
+                        blind = True  # a state not searched on (an infinite fitness): no proof
                     if spent >= budget:
                         break
                 queued.sort(key=lambda q: q[0])  # expanded in the operators' order (see successors)
@@ -403,14 +437,36 @@ class LocalSearch:
             used += spent
             if found is None:
                 exhausted = spent >= budget
-                break
+                if frontier or later or exhausted or blind or (out_of_time is not None and out_of_time()):
+                    break
+                # every state reachable from here was searched (dead ends pruned) and none is
+                # better, so none is the goal: a dead end, and so is every state seen. The step
+                # that committed to it is undone: back to the state before it, which goes on
+                # without them (Climb.dead when the climb's own start is one)
+                self._mark_dead(seen)
+                if not committed:
+                    dead = True
+                    break
+                facts, cost, fitness, ties, kept = committed.pop()
+                del steps[kept:]
+                rounds.pop()
+                continue
+            committed.append((facts, cost, fitness, ties, len(steps)))
             facts, cost, path, fitness, ties, solved = found
             if tie is not None and ties is not None:
                 world.reset(facts, cost)
                 ties = tie(world)[0]
             steps += path
             rounds.append(len(steps))
-        return Climb(steps, fitness, solved, used, tuple(rounds), exhausted)
+        return Climb(steps, fitness, solved, used, tuple(rounds), exhausted, dead)
+
+    def _mark_dead(self, states: set[int]) -> None:
+        """Remember ``states`` (hashes) as dead ends, which no search enters again (at most
+        :data:`MAX_DEAD`; past it, the oldest are forgotten: a search then only meets them again)."""
+        dead = self.dead
+        if len(dead) + len(states) > MAX_DEAD:
+            dead.clear()
+        dead.update(states)
 
     def best_first(
         self,
@@ -560,6 +616,8 @@ class LocalSearch:
             return self._improve_width(self.width, program, BEST_FIRST * budget, max_size, out_of_time)
         plan = self.simulator.plan(program)
         kept, facts, cost, fitness, used = self.best_prefix(plan)
+        if self.dead and _key(facts) in self.dead:
+            kept, facts, cost, fitness = self._retreat(plan, kept)
         wide = BEST_FIRST * budget * self.widened
         searched = False  # whether the goal count's search has run from this start
         if self.tie is not None and self.led >= LEAD:
@@ -575,8 +633,24 @@ class LocalSearch:
                 return self._found(program, plan, kept, replace(lone, evaluations=used), max_size)
             self.led = 0  # it found nothing: h_FF's searches again from the same start (not this one)
             searched = True
-        climb = self.climb(facts, cost, fitness, budget * min(self.widened, CLIMB_WIDEN), out_of_time)
+        ahead_of: Climb | None = None
+        if self.persistent is not None:
+            # ehc-lama: the lama search first, its budget more each generation (hill-climbing
+            # took all of depot p05's minute in its first generation)
+            ahead_of = self._persistent(self.persistent, wide, out_of_time)
+            used += ahead_of.evaluations
+            if ahead_of.solved:
+                return self._found(program, plan, 0, replace(ahead_of, evaluations=used), max_size)
+        # ehc-lama: hill-climbing gets no more states than the lama search got (in all, not each
+        # of its breadth-first searches), so that neither takes a generation's time alone
+        breadth = budget * min(self.widened, CLIMB_WIDEN)
+        if ahead_of is None:
+            climb = self.climb(facts, cost, fitness, breadth, out_of_time)
+        else:
+            climb = self.climb(facts, cost, fitness, breadth, out_of_time, ahead_of.evaluations)
         used += climb.evaluations
+        if climb.dead:  # nothing to find from this start: the next climb retreats along the plan (_retreat)
+            return None, replace(climb, evaluations=used)
         if not climb.solved:
             found = climb
             counted: Climb | None = None
@@ -596,10 +670,15 @@ class LocalSearch:
                 # budget, keeps every way open (sokoban p01-p03 solved from the initial state,
                 # where hill-climbing alone solved none)
                 ahead = found is counted
-                wider = self.best_first(facts, cost, fitness, wide, out_of_time)
-                used += wider.evaluations
+                if ahead_of is not None:
+                    wider = ahead_of  # the lama search's, run before the climb
+                else:
+                    wider = self.best_first(facts, cost, fitness, wide, out_of_time)
+                    used += wider.evaluations
                 if wider.solved or (wider.steps and wider.fitness <= found.fitness):
                     found = wider
+                    if self.persistent is not None:
+                        kept = 0  # its way runs from where programs start
                 if counted is not None:
                     # the goal count leads when its way was kept and h_FF's own search did no better
                     better = wider.solved or (wider.steps and wider.fitness < counted.fitness)
@@ -630,24 +709,78 @@ class LocalSearch:
         goals = self.exact.evaluate(self._at(facts, cost))[0]
         search = width.search
         base = self.simulator.base
-        if search is None or base != width.base or goals < search.best_goals:
+        if width.complete:
+            # rooted where programs start, kept until growth moves that (see Width)
+            if search is None or base != width.base:
+                _, root, root_cost, _ = self.simulator.best_point(())
+                search = width.start(root, root_cost, base, ())
+        elif search is None or base != width.base or goals < search.best_goals:
             search = width.start(facts, cost, base, plan[:kept])
         found = search.run(budget * self.widened, out_of_time)
-        if found.exhausted or found.full:
+        width.exhausted = found.exhausted
+        if (found.exhausted and not width.complete) or found.full:
             width.search = None  # nothing more to find from its root: the next call starts anew
         if not found.solved and self.widened < WIDEN:
             self.widened *= 2
         used += found.evaluations
-        if not found.solved and found.goals >= goals:
+        if width.complete and not found.solved and not found.estimate < fitness:
+            return None, Climb([], fitness, False, used)
+        if not width.complete and not found.solved and found.goals >= goals:
             return None, Climb([], fitness, False, used)
         end = self.goal.evaluate(self._at(search.root, search.root_cost, found.steps))[0]
         climb = Climb(found.steps, end, found.solved, used, (len(found.steps),))
         return self.written(None, width.prefix, climb, max_size), climb
 
+    def _retreat(self, plan: Sequence[Step], kept: int) -> tuple[int, bytes, float, float]:
+        """The last point of ``plan`` before ``kept`` steps whose state is not a known dead end
+        (where programs start, if none): (steps kept, state, cost, fitness). A climb whose start
+        was proven a dead end (:attr:`Climb.dead`) goes on from there the next time, not from the
+        program's best point again."""
+        world = self.world
+        _, facts, cost, _ = self.simulator.best_point(())
+        points = [(facts, cost)]
+        for step in plan[:kept]:
+            self._at(*points[-1], (step,))
+            points.append((bytes(world.facts), world.cost))
+        k = kept
+        while k > 0 and _key(points[k][0]) in self.dead:
+            k -= 1
+        facts, cost = points[k]
+        return k, facts, cost, self.goal.evaluate(self._at(facts, cost))[0]
+
+    def _persistent(self, width: Width, budget: int, out_of_time: Callable[[], bool] | None) -> Climb:
+        """``ehc-lama``'s best-first search: the lama search kept across generations (rooted where
+        programs start, started anew only when growth moves that) given ``budget`` evaluations
+        more; its way from where programs start to its best state, with that state's estimate."""
+        search = width.search
+        base = self.simulator.base
+        if search is None or base != width.base:
+            _, root, root_cost, _ = self.simulator.best_point(())
+            search = width.start(root, root_cost, base, ())
+        found = search.run(budget, out_of_time)
+        width.exhausted = found.exhausted
+        if found.full:
+            width.search = None
+        return Climb(found.steps, 0.0 if found.solved else found.estimate, found.solved, found.evaluations)
+
+    def dead_start(self) -> bool:
+        """Whether the complete search kept across generations (lama) ran out of states from where
+        programs start: no plan starts there, so a prefix growth committed leads to a dead end
+        and is to be undone (:meth:`sinergy.gp.run.Run._grow` backtracks)."""
+        kept = self.width if self.width is not None and self.width.complete else self.persistent
+        return kept is not None and kept.search is not None and kept.exhausted and kept.base == self.simulator.base
+
+    def width_state(self) -> dict[str, Any] | None:
+        """What a checkpoint keeps of the search kept across generations (width or lama), or None."""
+        kept = self.width or self.persistent
+        return kept.state() if kept is not None else None
+
     def restore_width(self, state: dict[str, Any] | None) -> None:
-        """The width search as a checkpoint kept it (:meth:`sinergy.gp.width.Width.state`)."""
-        if state is not None and self.width is not None:
-            self.width.restore(state)
+        """The search kept across generations as a checkpoint kept it
+        (:meth:`sinergy.gp.width.Width.state`)."""
+        kept = self.width or self.persistent
+        if state is not None and kept is not None:
+            kept.restore(state)
 
     def _found(
         self, program: Sequence[int], plan: Sequence[Step], kept: int, climb: Climb, max_size: int

@@ -452,8 +452,10 @@ class Run:
             self._stalled = 0
         else:
             self._stalled += 1
-        moved = growth.commit(self.simulator.plan(self.population[i]))
-        if not moved and self._stalled >= growth.backtrack_after:
+        # a complete search that ran out of states from the committed prefix proves it a dead end
+        dead = self.local is not None and self.local.dead_start()
+        moved = False if dead else growth.commit(self.simulator.plan(self.population[i]))
+        if not moved and (dead or self._stalled >= growth.backtrack_after):
             moved = growth.backtrack()
         if moved:
             self._restart()
@@ -613,7 +615,7 @@ class Run:
             "widened": self.local.widened if self.local is not None else 1,
             "led": (self.local.led, self.local.alone) if self.local is not None else (0, 0),
             # the width search kept across generations (sinergy.gp.local._Width): rebuilt on restore
-            "width": self.local.width.state() if self.local is not None and self.local.width is not None else None,
+            "width": self.local.width_state() if self.local is not None else None,
             "growth": self.growth.state() if self.growth is not None else None,
             "elapsed": time.perf_counter() - self._start,
         }
