@@ -2,7 +2,7 @@
 
     python benchmarks/axioms.py CHECKOUT [--first 5] [--time-limit 60] [--seeds 1]
         [--domains optical-telegraphs philosophers psr-small psr-middle psr-large]
-        [--no-fd] [--out benchmarks/results/axioms]
+        [--no-fd] [--sinergy-args "--search lama"] [--out benchmarks/results/axioms]
 
 ``CHECKOUT``: a clone of aibasel/downward-benchmarks or a bare git directory of one (files are
 read into a temporary directory outside the repository, as in ``ipc_sweep.py``). The first
@@ -44,6 +44,7 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=1)
     ap.add_argument("--domains", nargs="*", default=DOMAINS)
     ap.add_argument("--no-fd", action="store_true")
+    ap.add_argument("--sinergy-args", default="", help="more flags for every sinergy run, e.g. '--search lama'")
     ap.add_argument("--memory-limit", type=int, default=8000, metavar="MB")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/results/axioms"))
     args = ap.parse_args()
@@ -73,7 +74,14 @@ def run_all(args: argparse.Namespace, log: RunLog, name: str, domain: Path, prob
             return val_check(domain, problem, plan, 120.0)
 
         row = run_sinergy(
-            str(domain), problem, seed, args.time_limit, ["--workers", "1"], 30.0, args.memory_limit, check=check
+            str(domain),
+            problem,
+            seed,
+            args.time_limit,
+            ["--workers", "1", *args.sinergy_args.split()],
+            30.0,
+            args.memory_limit,
+            check=check,
         )
         said = log.add({**row, "planner": "sinergy", "domain": name, "problem": problem.name, "seed": seed,
                         "load": load_average()})  # fmt: skip
