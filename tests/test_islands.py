@@ -251,3 +251,32 @@ def test_ctrl_c_in_the_middle_of_a_command_neither_cuts_nor_loses_it(rnp3, ctrl_
     finally:
         monkeypatch.undo()
         _ended_politely(runner)
+
+
+def test_a_plan_re_checked_while_the_islands_ran_is_kept_when_the_end_has_no_time_left(rnp3, monkeypatch):
+    """The coordinator re-checks each better solving program as reports come in (``on_solved``);
+    at the end, past the time limit, the re-check of the run's best is cut short at once (the
+    deadline is long gone), and the plan re-checked earlier is the solution, not a lost one."""
+    import time
+
+    from sinergy.solving import planner
+    from sinergy.solving.planner import Rechecks, solution_of
+
+    told: list[tuple[int, ...]] = []
+    settings = replace(SETTINGS, generations=60, stop_at_first=True)
+    result = evolve(rnp3, settings, workers=2, on_solved=lambda p: told.append(tuple(p)))
+    assert result.solved and told and tuple(result.program) in told
+    serial = evolve(rnp3, settings, workers=1, on_solved=lambda p: told.append(()))
+    assert fingerprint(serial) == fingerprint(result) and () not in told  # no idle time: not told
+
+    early = Rechecks(rnp3, None)
+    early(result.program)
+    gone = time.time() - 60
+    check = planner.validate_plan
+    monkeypatch.setattr(planner, "validate_plan", lambda *a: (time.sleep(1), check(*a))[1])  # a slow re-check
+    kept = solution_of(rnp3, result, gone, early)  # its own plan, checked while the run went on
+    assert kept.confirmed and kept.plan == early.done[tuple(result.program)][0]
+    other = replace(result, program=[*result.program, result.program[-1]])  # not re-checked yet
+    assert not solution_of(rnp3, other, gone).confirmed  # cut short, nothing earlier: not a solution
+    fallback = solution_of(rnp3, other, gone, early)
+    assert fallback.confirmed and fallback.plan == kept.plan and fallback.cost == kept.cost

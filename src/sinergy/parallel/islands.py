@@ -94,6 +94,7 @@ def evolve(
     interrupts: Interrupts | None = None,
     on_best: BestHook | None = None,
     checkpoints: Checkpoints | None = None,
+    on_solved: Callable[[Program], None] | None = None,
 ) -> Result:
     """Run ``settings.islands`` islands on ``workers`` workers (see the module's docstring);
     one island on one worker is a plain :class:`Run` in this process. ``interrupts``: told when
@@ -103,7 +104,10 @@ def evolve(
     reported the epoch that found it, epoch by epoch and island by island (:class:`_Bests`),
     so that the same seed tells the same programs in the same order whatever the workers.
     ``checkpoints``: where the run writes its state, and the state it goes on from
-    (:mod:`sinergy.solving.checkpoint`)."""
+    (:mod:`sinergy.solving.checkpoint`). ``on_solved(program)``: with islands in worker processes
+    or Ray actors, told at once of each solving program better than the ones told before, as
+    reports come in (an order the clock decides: for work that changes nothing in the run, such
+    as re-checking a plan while the workers go on)."""
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
     if workers < 1:
@@ -124,7 +128,18 @@ def evolve(
     if single:
         return _evolve_one(encoding, settings, deadline, on_generation, interrupts, on_best, checkpoints)
     return _evolve_islands(
-        encoding, settings, deadline, workers, backend, address, source, on_generation, interrupts, on_best, checkpoints
+        encoding,
+        settings,
+        deadline,
+        workers,
+        backend,
+        address,
+        source,
+        on_generation,
+        interrupts,
+        on_best,
+        checkpoints,
+        on_solved,
     )
 
 
@@ -198,6 +213,7 @@ def _evolve_islands(
     interrupts: Interrupts | None,
     on_best: BestHook | None,
     checkpoints: Checkpoints | None,
+    on_solved: Callable[[Program], None] | None = None,
 ) -> Result:
     """Several islands, or islands in Ray actors (see the module's docstring)."""
     t0 = time.perf_counter()
@@ -224,6 +240,9 @@ def _evolve_islands(
     bests = _Bests(on_best)
     stopped: Stop | None = None
     before = 0.0  # the run's time before the checkpoint it resumed from
+    solved: Key | None = None  # the best solving program's key told on_solved
+    if isinstance(runner, Serial):
+        on_solved = None  # the islands run in this process: no idle time to use
     try:
         try:
             merged.offset = time.perf_counter() - t0
@@ -244,6 +263,10 @@ def _evolve_islands(
                     runner.submit(i, Command.START)
             while schedule.busy:
                 report = runner.next()
+                b = report.best
+                if on_solved is not None and b is not None and b[2].solved and (solved is None or b[0] < solved):
+                    solved = b[0]
+                    on_solved(b[1])
                 epoch = schedule.done(report)
                 cut.add(report, before + time.perf_counter() - t0)
                 merged.add(report, epoch, schedule.ready_generation())

@@ -10,8 +10,9 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from ..check.validate import validate_plan
+from ..check.validate import PlanCheck, validate_plan
 from ..gp.encoding import Encoding
+from ..gp.programs import Program
 from ..gp.run import GenerationStats, Result
 from ..gp.settings import Settings
 from ..gp.simulator import Simulator
@@ -20,7 +21,7 @@ from ..parallel.islands import BestHook, Interrupts, evolve
 from ..parallel.runners import EncodingSource, Guard, Overtime
 from .checkpoint import Checkpoints
 
-__all__ = ["Solution", "solution_of", "solve"]
+__all__ = ["Rechecks", "Solution", "solution_of", "solve"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,6 +54,7 @@ def solve(
     ``on_best`` is told of each new best program; ``checkpoints``: where the run writes its
     state and the state it goes on from, :mod:`sinergy.solving.checkpoint`)."""
     deadline = None if settings.time_limit is None else time.time() + settings.time_limit
+    early = Rechecks(encoding, deadline)
     result = evolve(
         encoding,
         settings,
@@ -64,8 +66,9 @@ def solve(
         interrupts=interrupts,
         on_best=on_best,
         checkpoints=checkpoints,
+        on_solved=early,
     )
-    return solution_of(encoding, result, deadline)
+    return solution_of(encoding, result, deadline, early)
 
 
 CHECK_GRACE = 0.85
@@ -73,29 +76,75 @@ CHECK_GRACE = 0.85
 re-trace and the plan's re-check must be over: an operator with hidden state may loop there."""
 
 
-def solution_of(encoding: Encoding, result: Result, deadline: float | None = None) -> Solution:
+class Rechecks:
+    """Plans re-checked while the run goes on: with islands in worker processes the coordinator
+    waits for their reports, so each better solving program one reports is re-traced and its
+    plan re-checked then (:func:`sinergy.parallel.islands.evolve`'s ``on_solved``). A plan found
+    early by one island is then confirmed even when a slower island keeps the run to its time
+    limit and the re-check of the end would not fit in what is left (derived predicates make the
+    reference simulation slow: optical-telegraphs' 70 steps take seconds)."""
+
+    def __init__(self, encoding: Encoding, deadline: float | None) -> None:
+        self.encoding = encoding
+        self.deadline = deadline
+        self.done: dict[tuple[int, ...], tuple[list[Action], PlanCheck]] = {}
+
+    def __call__(self, program: Program) -> None:
+        key = tuple(program)
+        if key in self.done:
+            return
+        guard = Guard(self.deadline, grace=CHECK_GRACE)
+        try:
+            with guard.evaluating():
+                self.done[key] = _recheck(self.encoding, program)
+        except Overtime:
+            pass  # past the time limit: the end's re-check decides
+        finally:
+            guard.close()
+
+    def best(self) -> tuple[list[Action], PlanCheck] | None:
+        """The cheapest plan re-checked valid, if any."""
+        valid = [(check.cost, i, plan, check) for i, (plan, check) in enumerate(self.done.values()) if check.valid]
+        return min(valid, key=lambda v: (v[0], v[1]))[2:] if valid else None
+
+
+def _recheck(encoding: Encoding, program: Program) -> tuple[list[Action], PlanCheck]:
+    # the plan is the program's applied steps, whatever the fitness: no relaxed task to build again
+    plan = Simulator(encoding).actions(program) if program else []
+    return plan, validate_plan(encoding.task, plan)
+
+
+def solution_of(
+    encoding: Encoding, result: Result, deadline: float | None = None, early: Rechecks | None = None
+) -> Solution:
     """A run's result as a :class:`Solution`: its best plan, re-simulated from the initial state.
 
     With a ``deadline`` (the time limit's end on the wall clock), re-tracing the program and
     re-checking its plan end :data:`CHECK_GRACE` seconds past it at the latest, in the main
     thread (a SIGALRM timer, :class:`~sinergy.parallel.runners.Guard`): cut short, the plan is
-    the steps traced so far, not a solution."""
-    guard = Guard(deadline, grace=CHECK_GRACE)
-    simulator: Simulator | None = None
-    try:
-        with guard.evaluating():
-            # the plan is the program's applied steps, whatever the fitness: no relaxed task to build again
-            simulator = Simulator(encoding)
-            plan = simulator.actions(result.program) if result.program else []
-            check = validate_plan(encoding.task, plan)
-    except Overtime:
-        names, ops = encoding.task.names, encoding.operators
-        traced = simulator.traced if simulator is not None else []
-        plan = [(ops[s.code].name, tuple(names[o] for o in s.objects)) for s in traced if s.applied]
-        why = f"its re-check was cut short {CHECK_GRACE} s past the time limit (an operator that does not return?)"
-        return Solution(result, plan, False, why, float(len(plan)))
-    finally:
-        guard.close()
+    the cheapest one ``early`` re-checked valid while the run went on, else the steps traced so
+    far, not a solution."""
+    done = early.done.get(tuple(result.program)) if early is not None else None
+    if done is None:
+        guard = Guard(deadline, grace=CHECK_GRACE)
+        simulator: Simulator | None = None
+        try:
+            with guard.evaluating():
+                simulator = Simulator(encoding)
+                plan = simulator.actions(result.program) if result.program else []
+                done = (plan, validate_plan(encoding.task, plan))
+        except Overtime:
+            confirmed = early.best() if early is not None else None
+            if confirmed is not None:
+                return Solution(result, confirmed[0], True, None, confirmed[1].cost)
+            names, ops = encoding.task.names, encoding.operators
+            traced = simulator.traced if simulator is not None else []
+            plan = [(ops[s.code].name, tuple(names[o] for o in s.objects)) for s in traced if s.applied]
+            why = f"its re-check was cut short {CHECK_GRACE} s past the time limit (an operator that does not return?)"
+            return Solution(result, plan, False, why, float(len(plan)))
+        finally:
+            guard.close()
+    plan, check = done
     reason = check.reason
     if result.solved and not check.valid:
         reason = f"the plan found did not survive re-simulation from the initial state: {reason}"
