@@ -1,8 +1,9 @@
-"""The compiled part of sinergy: the heuristics' core (``sinergy.heuristics._relaxed``, C).
+"""The compiled parts of sinergy: the heuristics' core (``sinergy.heuristics._relaxed``, C) and the
+lifted successor generator's join loop (``sinergy.compile._successors``, C).
 
-Everything else is in pyproject.toml. The extension is optional: where no C compiler is found,
+Everything else is in pyproject.toml. The extensions are optional: where no C compiler is found,
 ``pip install .`` still installs sinergy, whose heuristics then run in pure Python (the reference
-implementation), with a warning when first used.
+implementation), and so do its successor generators, with a warning when first used.
 """
 
 from setuptools import Extension, setup
@@ -14,6 +15,12 @@ setup(
             ["src/sinergy/heuristics/_relaxed.c"],
             extra_compile_args=["-O2"],
             optional=True,
-        )
+        ),
+        Extension(
+            "sinergy.compile._successors",
+            ["src/sinergy/compile/_successors.c"],
+            extra_compile_args=["-O2"],
+            optional=True,
+        ),
     ]
 )

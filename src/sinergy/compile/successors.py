@@ -21,9 +21,13 @@ given object and wrapping around (``start``), e.g. the objects the paper's ``con
 from __future__ import annotations
 
 import bisect
-from collections.abc import Iterator, Sequence
-from typing import TYPE_CHECKING
+import functools
+import os
+import warnings
+from collections.abc import Iterable, Iterator, Sequence
+from typing import TYPE_CHECKING, Any
 
+from ..errors import SinergyWarning
 from ..model.formulas import Atom, conjuncts, nnf
 from ..model.schema import EQUALITY, Schema, members
 
@@ -31,6 +35,26 @@ if TYPE_CHECKING:
     from .task import Task
 
 __all__ = ["SuccessorGenerator", "rotated"]
+
+
+@functools.cache
+def _core_class() -> Any:
+    """The compiled core's class (:mod:`sinergy.compile._successors`), or None when the extension
+    is not built (then every generator runs :meth:`SuccessorGenerator.reference`, with a warning
+    once). ``SINERGY_PURE_SUCCESSORS=1`` chooses the pure-Python path (for measuring)."""
+    if os.environ.get("SINERGY_PURE_SUCCESSORS") == "1":
+        return None
+    try:
+        from ._successors import Generator
+    except ImportError:
+        warnings.warn(
+            "sinergy's compiled successor generator (sinergy.compile._successors) is not built:"
+            " successors are generated in pure Python (slower); reinstall with a C compiler",
+            SinergyWarning,
+            stacklevel=3,
+        )
+        return None
+    return Generator
 
 
 def rotated(candidates: Sequence[int], start: int) -> list[int]:
@@ -93,6 +117,19 @@ class _Producer:
             out.append(self.lo + k)
             k = row.find(1, k + 1)
         return out
+
+    def plan_args(self) -> list[tuple[int, int, int, int, int]]:
+        """Every argument but the produced one as the compiled core reads it:
+        (is a parameter, parameter index or object id, type's lo, its count, stride)."""
+        return [
+            (int(kind == "var"), v, *self.layout.ranges[i], self.layout.strides[i])
+            for i, (kind, v) in enumerate(self.args)
+            if i != self.position
+        ]
+
+    def plan(self) -> tuple[int, int, list[tuple[int, int, int, int, int]]]:
+        """The atom as a test for the compiled core: (static, base fact id, arguments)."""
+        return int(self.static), self.layout.base, self.plan_args()
 
     def holds(self, facts: bytes | bytearray, env: list[int]) -> bool:
         """The atom, every argument bound (a test: built with no produced position)."""
@@ -190,6 +227,8 @@ class SuccessorGenerator:
             else:
                 self.checks[step].append(_Producer(task, atom, args, None))
         self._ground = [_Producer(task, atom, args, None) for atom, args in ground]
+        core = _core_class()
+        self._core = None if core is None else core(*self._plan(), task.static_facts)
 
     @staticmethod
     def _relation_sizes(task: Task, atoms: list[tuple[Atom, list[tuple[str, int]]]]) -> list[int]:
@@ -208,10 +247,41 @@ class SuccessorGenerator:
                 out.append(sum(task.init[layout.offset : layout.offset + layout.size]))
         return out
 
-    def candidates(self, facts: bytes | bytearray, start: Sequence[int]) -> Iterator[tuple[int, ...]]:
+    def _plan(self) -> tuple[list[tuple[object, ...]], list[tuple[int, int, list[tuple[int, int, int, int, int]]]]]:
+        """The steps and the ground tests as the compiled core reads them (see _successors.c)."""
+        n_objects = len(self.task.names)
+        steps: list[tuple[object, ...]] = []
+        for step, p in enumerate(self.order):
+            producer = self.producers[step]
+            values: list[int] = self.ranges[p] if producer is None else []
+            kind, table, fid0, lo, count, stride, bound = 0, None, 0, 0, 0, 0, []
+            if producer is not None:
+                bound = producer.plan_args()
+                if producer.table is not None:
+                    kind, table = 1, producer.table
+                else:
+                    kind, lo, count, stride = 2, producer.lo, producer.count, producer.stride
+                    fid0 = producer.layout.base + lo * stride
+            span = self.spans[p]
+            mask = None
+            if span is None:
+                span = (0, 0)
+                mask = bytes(1 if x in self.allowed[p] else 0 for x in range(n_objects))
+            checks = [c.plan() for c in self.checks[step]]
+            steps.append((p, kind, values, table, fid0, lo, count, stride, bound, span[0], span[1], mask, checks))
+        return steps, [g.plan() for g in self._ground]
+
+    def candidates(self, facts: bytes | bytearray, start: Sequence[int]) -> Iterable[tuple[int, ...]]:
         """The instantiations (in parameter order) that satisfy the positive atoms in ``facts``,
         in the binding order: lexicographic over :attr:`order`, each parameter's objects from
-        ``start[parameter]`` on, wrapping around."""
+        ``start[parameter]`` on, wrapping around. A list from the compiled core where it is
+        built, else :meth:`reference`'s iterator (the same instantiations in the same order)."""
+        if self._core is not None:
+            return self._core.candidates(facts, start)
+        return self.reference(facts, start)
+
+    def reference(self, facts: bytes | bytearray, start: Sequence[int]) -> Iterator[tuple[int, ...]]:
+        """:meth:`candidates` in pure Python: the reference the compiled core is tested against."""
         if any(not g.holds(facts, []) for g in self._ground):
             return
         env = [0] * len(self.order)
