@@ -96,7 +96,7 @@ def solve(src: Path, domain: Path, problem: Path) -> dict:
     t = time.perf_counter()
     out = subprocess.run(args, env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t
-    found = re.search(r"\(length (\d+)\), best plan length \d+[^;]*; ([\d,]+) evaluations", out.stdout)
+    found = re.search(r"\(length (\d+)\), best plan length \d+[^;]*; ([\d,]+) evaluations", out.stdout + out.stderr)
     return {
         "wall": wall,
         "length": int(found.group(1)) if found else None,
