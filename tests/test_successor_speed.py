@@ -117,6 +117,27 @@ def test_either_types_constants_and_ground_atoms_match_the_reference():
         assert found > 0, op.name
 
 
+def test_past_the_cores_limit_the_rest_comes_from_the_reference_in_order(monkeypatch):
+    """A call with more instantiations than CORE_LIMIT: the compiled core's first ones, then the
+    reference's from there on, the whole the reference's sequence (and the core's list stops at
+    its limit)."""
+    if successors._core_class() is None:
+        pytest.skip("the compiled successor generator is not built")
+    task = load(str(shared_path(TASKS[0][0])), str(shared_path(TASKS[0][1]))).task
+    rng = random.Random(5)
+    facts = bytes(int(rng.random() < 0.5) for _ in range(task.n_facts))
+    monkeypatch.setattr(successors, "CORE_LIMIT", 3)
+    longer = 0
+    for op in _pddl_operators(task):
+        gen = SuccessorGenerator(task, op.body.schema)
+        start = tuple(task.objects(t)[-1] for t in op.params)
+        reference = list(gen.reference(facts, start))
+        assert list(gen.candidates(facts, start)) == reference, op.name
+        assert gen._core.candidates(facts, start, 3) == reference[:3]
+        longer += len(reference) > 3
+    assert longer > 0
+
+
 def test_without_the_compiled_generator_the_reference_runs_with_one_warning(monkeypatch):
     successors._core_class.cache_clear()
     monkeypatch.setitem(sys.modules, "sinergy.compile._successors", None)  # the import fails

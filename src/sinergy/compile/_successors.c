@@ -7,7 +7,8 @@
  * index table, a dict keyed by the other arguments; or a row or column of the state's bytes),
  * the id filter the produced values pass (an interval, or a mask over object ids) and the atoms
  * to test once it is bound. Per call: the depth-first join, each step's values rotated to start
- * at the first one >= start[parameter], and one tuple per instantiation in a list.
+ * at the first one >= start[parameter], and one tuple per instantiation in a list (at most `limit`:
+ * the caller goes on from there in Python, where a call could ask for millions).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -164,8 +165,9 @@ static int emit(const Generator *g, const long *env, PyObject *out) {
     return r;
 }
 
+/* 0: go on; 1: the list holds `limit` instantiations (stop); -1: a Python error. */
 static int extend(const Generator *g, int step, const unsigned char *facts, Py_ssize_t nfacts, long *env,
-                  const long *start, PyObject *out) {
+                  const long *start, Py_ssize_t limit, PyObject *out) {
     const Step *s = &g->steps[step];
     long *values;
     Py_ssize_t n = produce(s, facts, nfacts, env, &values);
@@ -188,7 +190,12 @@ static int extend(const Generator *g, int step, const unsigned char *facts, Py_s
             if (ok < 0) status = -1;
         }
         if (ok <= 0) continue;
-        status = step == g->nsteps - 1 ? emit(g, env, out) : extend(g, step + 1, facts, nfacts, env, start, out);
+        if (step < g->nsteps - 1) {
+            status = extend(g, step + 1, facts, nfacts, env, start, limit, out);
+        } else {
+            status = emit(g, env, out);
+            if (status == 0 && PyList_GET_SIZE(out) >= limit) status = 1;
+        }
     }
     if (values != s->values) free(values);
     return status;
@@ -197,7 +204,9 @@ static int extend(const Generator *g, int step, const unsigned char *facts, Py_s
 static PyObject *Generator_candidates(Generator *self, PyObject *args) {
     Py_buffer facts;
     PyObject *start_obj;
-    if (!PyArg_ParseTuple(args, "y*O", &facts, &start_obj)) return NULL;
+    Py_ssize_t limit = PY_SSIZE_T_MAX;
+    if (!PyArg_ParseTuple(args, "y*O|n", &facts, &start_obj, &limit)) return NULL;
+    if (limit < 1) limit = 1;
     PyObject *out = NULL;
     long *env = calloc(self->nsteps + 1, sizeof(long));
     long *start = calloc(self->nsteps + 1, sizeof(long));
@@ -229,7 +238,7 @@ static PyObject *Generator_candidates(Generator *self, PyObject *args) {
             goto fail;
         }
         Py_DECREF(empty);
-    } else if (extend(self, 0, bytes, facts.len, env, start, out) < 0) {
+    } else if (extend(self, 0, bytes, facts.len, env, start, limit, out) < 0) {
         goto fail;
     }
     goto done;
@@ -437,7 +446,8 @@ static int Generator_init(Generator *self, PyObject *args, PyObject *kwds) {
 
 static PyMethodDef Generator_methods[] = {
     {"candidates", (PyCFunction)Generator_candidates, METH_VARARGS,
-     "candidates(facts, start) -> list of tuples: the instantiations, in the binding order."},
+     "candidates(facts, start, limit=no limit) -> list of tuples: the instantiations, in the binding order"
+     " (the first `limit` of them)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import bisect
 import functools
+import itertools
 import os
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
@@ -34,7 +35,13 @@ from ..model.schema import EQUALITY, Schema, members
 if TYPE_CHECKING:
     from .task import Task
 
-__all__ = ["SuccessorGenerator", "rotated"]
+__all__ = ["CORE_LIMIT", "SuccessorGenerator", "rotated"]
+
+
+CORE_LIMIT = 1 << 16
+"""The most instantiations the compiled core lists in one call (about 5 MB of tuples): a caller
+that takes the first applicable one (applicable binding) gets the rest lazily from the reference,
+not a list of every instantiation of parameters that no atom produces (millions on a large grid)."""
 
 
 @functools.cache
@@ -275,9 +282,13 @@ class SuccessorGenerator:
         """The instantiations (in parameter order) that satisfy the positive atoms in ``facts``,
         in the binding order: lexicographic over :attr:`order`, each parameter's objects from
         ``start[parameter]`` on, wrapping around. A list from the compiled core where it is
-        built, else :meth:`reference`'s iterator (the same instantiations in the same order)."""
+        built, else :meth:`reference`'s iterator (the same instantiations in the same order);
+        past :data:`CORE_LIMIT` of them, the list followed by the rest from the reference."""
         if self._core is not None:
-            return self._core.candidates(facts, start)
+            found = self._core.candidates(facts, start, CORE_LIMIT)
+            if len(found) < CORE_LIMIT:
+                return found
+            return itertools.chain(found, itertools.islice(self.reference(facts, start), CORE_LIMIT, None))
         return self.reference(facts, start)
 
     def reference(self, facts: bytes | bytearray, start: Sequence[int]) -> Iterator[tuple[int, ...]]:
