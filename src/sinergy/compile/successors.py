@@ -16,6 +16,11 @@ instantiations, in a fixed order, and memory stays proportional to the facts.
 The order is the one :mod:`sinergy.gp.binding` defines: lexicographic over the parameters in
 :attr:`SuccessorGenerator.order`, each parameter's objects taken in id order starting from a
 given object and wrapping around (``start``), e.g. the objects the paper's ``convert_to`` chose.
+
+The plan is built here; :mod:`sinergy.compile._successors` (C) walks it, eight times as many
+successors a second as the Python walk on depot and sokoban (``benchmarks/successor_speed.py``),
+which was most of a long search's time. :meth:`SuccessorGenerator.reference` is that Python walk:
+the reference the tests compare the C with, and the fallback where the extension is not built.
 """
 
 from __future__ import annotations
