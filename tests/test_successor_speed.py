@@ -4,6 +4,7 @@ states and on random byte states (which reach joins no plan does), from random s
 
 from __future__ import annotations
 
+import os
 import random
 import sys
 import warnings
@@ -37,6 +38,16 @@ TASKS = [
     ("paper/domains/bp-adl.pddl", "paper/bp-adl/bp-3.pddl"),
     ("paper/domains/rnp.pddl", "paper/rnp/rnp-1.pddl"),
 ]
+
+
+def test_ci_builds_the_compiled_generator_and_uses_it():
+    """In CI the extension must be built by ``pip install -e .``, so the comparisons below test the C."""
+    if os.environ.get("CI") != "true":
+        pytest.skip("CI only (outside CI an install without a compiler falls back to the reference)")
+    core = successors._core_class()
+    assert core is not None and core.__module__ == "sinergy.compile._successors"
+    task = load(str(shared_path(TASKS[0][0])), str(shared_path(TASKS[0][1]))).task
+    assert isinstance(SuccessorGenerator(task, task.operators[0].body.schema)._core, core)
 
 
 def _pddl_operators(task) -> list[Operator]:
