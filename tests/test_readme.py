@@ -167,8 +167,6 @@ def test_the_exit_status_table_names_every_status():
     assert {130, 143, 129, 141} <= statuses
 
 
-
-
 def test_every_linked_file_exists():
     for page in PAGES:
         for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", page.read_text(encoding="utf-8")):
