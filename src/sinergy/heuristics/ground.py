@@ -30,10 +30,13 @@ estimate plan length.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
+import gc
 import heapq
 import itertools
+import math
 import warnings
 from array import array
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -140,6 +143,20 @@ class _TooLarge(Exception):
     pass
 
 
+@contextlib.contextmanager
+def _no_collection() -> Iterator[None]:
+    """Python's cycle collector paused: the build allocates a few tuples per action (rnp-5:
+    some 400,000) and makes no cycles to speak of, yet each allocation threshold crossed had the
+    collector walk the whole heap of a large task (a fifth of rnp-5's build)."""
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 class RelaxedTask:
     """The delete relaxation of a task, ground on the reachable, relevant part.
 
@@ -176,10 +193,17 @@ class RelaxedTask:
         return found
 
     def __init__(
-        self, task: Task, *, max_units: int | None = None, max_memory: int = MAX_MEMORY, compiled: bool = True
+        self,
+        task: Task,
+        *,
+        max_units: int | None = None,
+        max_memory: int = MAX_MEMORY,
+        compiled: bool = True,
+        fast: bool = True,
     ) -> None:
         self.task = task
         self._compiled = compiled  # False: always the Python reference (benchmarks, tests)
+        self._fast = fast  # False: every schema ground binding by binding (the reference of _Flat)
         self.domain = task.domain
         self.actions: list[str] = []
         # the units as grounded, until they are laid out in flat arrays (_index)
@@ -192,6 +216,11 @@ class RelaxedTask:
         self._neg = _Negations(task)
         # the not- facts of the negative goals, first (their ids do not depend on the actions)
         self._negated_goals = {fid: self._neg.id(fid) for fid in _negative_goal_facts(task.goal)}
+        with _no_collection():
+            self._build(task, max_units)
+
+    def _build(self, task: Task, max_units: int) -> None:
+        """Ground, prune and lay out the relaxation (or refuse it past ``max_units``)."""
         try:
             for op in task.operators:
                 body = op.body
@@ -365,6 +394,25 @@ class RelaxedTask:
                     found = (index.get(a.predicate, j), [x for k, x in enumerate(a.args) if k != j], set(domains[i]))
                     break
             producers.append(found)
+        flat = literals is not None and all(isinstance(e, Literal) for e in effects) and len(variables) <= _MAX_NESTED
+        if self._fast and flat and math.prod(map(len, domains)) >= _FLAT_FROM:
+            _Flat(self, schema, variables, domains, checks, producers).ground(precondition, effects)
+            return
+        self._bind(schema, precondition, effects, literals, variables, domains, checks, producers)
+
+    def _bind(
+        self,
+        schema: Schema,
+        precondition: Formula,
+        effects: Sequence[Any],
+        literals: list[_Layout] | None,
+        variables: list[str],
+        domains: list[list[int]],
+        checks: list[list[tuple[Atom, bool]]],
+        producers: list[tuple[dict[tuple[int, ...], list[int]], list[str], set[int]] | None],
+    ) -> None:
+        """Every statically consistent binding of ``variables`` (depth first, in their order),
+        each an action (:meth:`_instance`): the reference :class:`_Flat` is tested against."""
         env: dict[str, int] = {}
 
         def values(i: int) -> Sequence[int]:
@@ -483,43 +531,47 @@ class RelaxedTask:
 
     # -- pruning ---------------------------------------------------------------------------------
     def _prune(self, task: Task) -> None:
-        """Keep the units reachable from the initial state, then those relevant to the goal."""
-        reached = {f for f, b in enumerate(self._neg.extend(task.init)) if b}
-        waiting: dict[int, list[int]] = {}
-        missing = []
-        for u, (_, pre, _) in enumerate(self._units):
-            left = [f for f in pre if f not in reached]
-            missing.append(len(left))
-            for f in left:
-                waiting.setdefault(f, []).append(u)
-        queue = [u for u, m in enumerate(missing) if m == 0]
-        alive = set()
+        """Keep the units reachable from the initial state, then those relevant to the goal (facts
+        as flags and lists, not sets and dicts: a third of rnp-5's build went here)."""
+        units = self._units
+        reached = bytearray(self._neg.extend(task.init))
+        waiting: list[list[int]] = [[] for _ in reached]
+        missing = [0] * len(units)
+        queue = []
+        for u, (_, pre, _) in enumerate(units):
+            m = 0
+            for f in pre:
+                if not reached[f]:
+                    m += 1
+                    waiting[f].append(u)
+            missing[u] = m
+            if not m:
+                queue.append(u)
+        achievers: list[list[int]] = [[] for _ in reached]
         while queue:
             u = queue.pop()
-            alive.add(u)
-            for f in self._units[u][2]:
-                if f not in reached:
-                    reached.add(f)
-                    for v in waiting.get(f, ()):
+            for f in units[u][2]:
+                achievers[f].append(u)
+                if not reached[f]:
+                    reached[f] = 1
+                    for v in waiting[f]:
                         missing[v] -= 1
-                        if missing[v] == 0:
+                        if not missing[v]:
                             queue.append(v)
-        achievers: dict[int, list[int]] = {}
-        for u in alive:
-            for f in self._units[u][2]:
-                achievers.setdefault(f, []).append(u)
-        relevant = set(_goal_facts(task.goal)) | set(self._negated_goals.values())
-        stack = list(relevant)
-        keep: set[int] = set()
+        relevant = bytearray(len(reached))
+        stack = [*_goal_facts(task.goal), *self._negated_goals.values()]
+        for f in stack:
+            relevant[f] = 1
+        keep = bytearray(len(units))
         while stack:
-            for u in achievers.get(stack.pop(), ()):
-                if u not in keep:
-                    keep.add(u)
-                    for f in self._units[u][1]:
-                        if f not in relevant:
-                            relevant.add(f)
+            for u in achievers[stack.pop()]:
+                if not keep[u]:
+                    keep[u] = 1
+                    for f in units[u][1]:
+                        if not relevant[f]:
+                            relevant[f] = 1
                             stack.append(f)
-        self._units = [self._units[u] for u in sorted(keep)]
+        self._units = [unit for unit, kept in zip(units, keep) if kept]
 
     def _index(self) -> None:
         """The tables the heuristics run on, as flat arrays (CSR): each unit's preconditions and
@@ -821,6 +873,195 @@ class Reference:
                 if left[u] == 0:
                     reached(u)
         return None if wanted else (cost, best)
+
+
+_FLAT_FROM = 500
+"""The fewest bindings (its parameters' domains' product) a schema is ground by :class:`_Flat`
+for: writing and compiling its function costs about a millisecond, binding by binding some 5 µs
+a binding."""
+
+_MAX_NESTED = 16
+"""The most parameters :class:`_Flat` nests loops for (Python refuses past 20 nested blocks)."""
+
+_Code = tuple[int, tuple[tuple[int, int], ...], tuple[tuple[int, int, int], ...]]
+"""An atom's fact id over a binding tuple: (base with its constants' part, (slot, stride) per
+variable argument, (slot, lo, hi) per argument whose domain may leave the predicate's type)."""
+
+
+class _Flat:
+    """The grounding of a schema whose precondition is a conjunction of literals and whose
+    effects are literals (STRIPS, the bulk of the relaxed tasks built), on tuples of object ids:
+    :meth:`RelaxedTask._bind` with a dict per binding, a call per static test and per atom, a
+    relaxation per action did the same work in 0.9 s on rnp-5 (78,800 actions). The bindings are
+    extended a parameter at a time for a chunk of partial bindings (a join: a parameter a static
+    atom holds read from the task's static index), each atom's fact id laid out once as slots and
+    strides (:data:`_Code`) with the range tests its parameters' domains make needless dropped.
+    The same bindings in the same order, so the same actions, units and not- facts."""
+
+    def __init__(
+        self,
+        relaxed: RelaxedTask,
+        schema: Schema,
+        variables: list[str],
+        domains: list[list[int]],
+        checks: list[list[tuple[Atom, bool]]],
+        producers: list[tuple[dict[tuple[int, ...], list[int]], list[str], set[int]] | None],
+    ) -> None:
+        self.relaxed = relaxed
+        self.schema = schema
+        self.slot = {v: i for i, v in enumerate(variables)}
+        self.domains = domains
+        ids = relaxed.task.object_id
+        # per parameter: its static tests (sign, code: None when a constant leaves its type),
+        # its equalities (slot or -1, constant; twice; sign), its producer (table, key, allowed)
+        self.tests: list[list[tuple[bool, _Code | None]]] = []
+        self.equal: list[list[tuple[int, int, int, int, bool]]] = []
+        for level in checks:
+            self.tests.append([(pos, self.code(a)) for a, pos in level if a.predicate != EQUALITY])
+            self.equal.append(
+                [
+                    (*self._term(a.args[0], ids), *self._term(a.args[1], ids), pos)
+                    for a, pos in level
+                    if a.predicate == EQUALITY
+                ]
+            )
+        self.producers = [
+            None if p is None else (p[0], tuple(self._term(x, ids) for x in p[1]), p[2]) for p in producers
+        ]
+
+    def _term(self, arg: str, ids: dict[str, int]) -> tuple[int, int]:
+        return (self.slot[arg], 0) if arg.startswith("?") else (-1, ids[arg])
+
+    def code(self, a: Atom) -> _Code | None:
+        """``a``'s fact id over a binding (:data:`_Code`), None when a constant argument is outside
+        the predicate's type (the atom never has one)."""
+        base, terms = self.relaxed._layout(a)
+        sums, ranges = [], []
+        for stride, var, o, lo, hi in terms:
+            if var is None:
+                if not lo <= o < hi:
+                    return None
+                base += o * stride
+                continue
+            s = self.slot[var]
+            sums.append((s, stride))
+            domain = self.domains[s]
+            if domain and not (lo <= min(domain) and max(domain) < hi):
+                ranges.append((s, lo, hi))
+        return base, tuple(sums), tuple(ranges)
+
+    def ground(self, precondition: Formula, effects: Sequence[Any]) -> None:
+        """The schema's actions and units (``effects``: literals only), by a function written for
+        the schema (:meth:`source`)."""
+        r = self.relaxed
+        codes = [self.code(a) for a, pos in conjuncts(precondition) if pos and not r._is_static(a)]
+        needs = [c for c in codes if c is not None]
+        if len(needs) < len(codes):
+            return  # a constant outside its type: no binding has the fact (as _instance returns)
+        adds = [(c, not e.positive) for e in effects if (c := self.code(e.atom)) is not None]
+        namespace: dict[str, Any] = {"TooLarge": _TooLarge, "MAX_BINDINGS": MAX_BINDINGS}
+        source = self.source(needs, adds, namespace)
+        exec(compile(source, f"<relaxed grounding: {self.schema.name}>", "exec"), namespace)
+        namespace["ground"](r, r._units, r.actions, r._neg.id, r.task.names, r.task.static_facts, r._max_units)
+
+    def source(self, needs: list[_Code], adds: list[tuple[_Code, bool]], namespace: dict[str, Any]) -> str:
+        """The text of ``ground(...)``: a loop per parameter in binding order (its values its
+        domain's, or its producer's from the static index), its static tests inline, the
+        innermost an action and its unit; ``namespace`` receives the tables it reads."""
+        lines = [
+            "def ground(r, units, actions, neg_id, names, static, max_units):",
+            "    bindings = r._bindings",
+        ]
+        pad = "    "
+        for i, (domain, producer) in enumerate(zip(self.domains, self.producers)):
+            if producer is None:
+                namespace[f"D{i}"] = domain
+                lines.append(f"{pad}vals{i} = D{i}")
+            else:
+                table, key, allowed = producer
+                namespace[f"P{i}"], namespace[f"A{i}"] = table, allowed
+                k = "".join((f"v{s}" if s >= 0 else str(c)) + ", " for s, c in key)
+                lines.append(f"{pad}vals{i} = [o for o in P{i}.get(({k}), ()) if o in A{i}]")
+            lines += [
+                f"{pad}bindings += len(vals{i})",
+                f"{pad}if bindings > MAX_BINDINGS:",
+                f"{pad}    r._bindings = bindings",
+                f"{pad}    raise TooLarge",
+                f"{pad}for v{i} in vals{i}:",
+            ]
+            pad += "    "
+            tests = [_held(c, "static", pos) for pos, c in self.tests[i]]
+            tests += [
+                f"({_arg(sa, ca)} {'==' if pos else '!='} {_arg(sb, cb)})" for sa, ca, sb, cb, pos in self.equal[i]
+            ]
+            if tests:
+                lines += [f"{pad}if not ({' and '.join(tests)}):", f"{pad}    continue"]
+        lines += self._leaf(needs, adds, pad)
+        lines.append("    r._bindings = bindings")
+        return "\n".join(lines) + "\n"
+
+    def _leaf(self, needs: list[_Code], adds: list[tuple[_Code, bool]], pad: str) -> list[str]:
+        """The innermost loop's body: the action's text, its unit (as :meth:`RelaxedTask._instance`
+        and :meth:`RelaxedTask._unit` make them)."""
+        lines = []
+        ranges = [t for c in needs for t in _ranges(c)]
+        if ranges:
+            lines += [f"{pad}if not ({' and '.join(ranges)}):", f"{pad}    continue"]
+        text = " + ' ' + ".join(f"names[v{self.slot[v]}]" for v, _ in self.schema.params)
+        head = repr(f"({self.schema.name}" + (" " if self.schema.params else ""))
+        lines += [f"{pad}index = len(actions)", f"{pad}actions.append({head} + {text or repr('')} + ')')"]
+        if not adds:
+            return lines
+        pre = "{" + "".join(_expr(c) + ", " for c in needs) + "}" if needs else "()"
+        if not any(_ranges(c) for c, _ in adds):  # every add a fact: no list to fill
+            values = "".join((f"neg_id({_expr(c)})" if negative else _expr(c)) + ", " for c, negative in adds)
+            return [
+                *lines,
+                f"{pad}units.append((index, tuple(sorted({pre})), tuple(sorted({{{values}}}))))",
+                f"{pad}if len(units) > max_units:",
+                f"{pad}    r._bindings = bindings",
+                f"{pad}    raise TooLarge",
+            ]
+        lines.append(f"{pad}added = []")
+        for c, negative in adds:
+            value = f"neg_id({_expr(c)})" if negative else _expr(c)
+            cond = _ranges(c)
+            if cond:
+                lines += [f"{pad}if {' and '.join(cond)}:", f"{pad}    added.append({value})"]
+            else:
+                lines.append(f"{pad}added.append({value})")
+        lines += [
+            f"{pad}if added:",
+            f"{pad}    units.append((index, tuple(sorted({pre})), tuple(sorted(set(added)))))",
+            f"{pad}    if len(units) > max_units:",
+            f"{pad}        r._bindings = bindings",
+            f"{pad}        raise TooLarge",
+        ]
+        return lines
+
+
+def _arg(slot: int, constant: int) -> str:
+    return f"v{slot}" if slot >= 0 else str(constant)
+
+
+def _expr(code: _Code) -> str:
+    """A fact id's expression (:data:`_Code`) over the loop variables ``v0``, ``v1``, ..."""
+    base, sums, _ = code
+    terms = [f"v{s}" if stride == 1 else f"v{s} * {stride}" for s, stride in sums]
+    return " + ".join(([str(base)] if base or not terms else []) + terms)
+
+
+def _ranges(code: _Code) -> list[str]:
+    """The tests that the arguments of a fact (:data:`_Code`) are inside their types."""
+    return [f"{lo} <= v{s} < {hi}" for s, lo, hi in code[2]]
+
+
+def _held(code: _Code | None, facts: str, positive: bool) -> str:
+    """The test that a static atom holds (``positive``) or not, an atom outside its types not."""
+    if code is None:
+        return "False" if positive else "True"
+    test = " and ".join((*_ranges(code), f"{_expr(code)} in {facts}"))
+    return f"({test})" if positive else f"not ({test})"
 
 
 class _Relax(Visitor[Alternatives, dict[str, int]]):
