@@ -7,7 +7,9 @@ Nebel's h_FF). They need the *relaxed* task ground, so it is built once, and kep
 
 * only bindings that satisfy the schema's static preconditions are enumerated (parameter by
   parameter, each static atom tested as soon as its variables are bound, and a parameter that a
-  static atom holds read from the task's index of static facts);
+  static atom holds read from the task's index of static facts); a STRIPS schema's by a function
+  written for it (:class:`_Flat`: nested loops on object ids, each fact id an expression), the
+  others binding by binding (:meth:`RelaxedTask._bind`, the reference the tests compare it to);
 * only actions reachable from the initial state under the delete relaxation are kept;
 * only actions relevant to the goal (backwards from the goal atoms) are kept;
 * preconditions are relaxed to the positive atoms they need, static atoms decided exactly and
@@ -173,7 +175,7 @@ class RelaxedTask:
         raised again).
 
         Every island of a portfolio and every simulator of a run evaluate the same task, and each
-        built its own: on rnp-5 the grounding (2.3 s) was done twice before the first step, and a
+        built its own: on rnp-5 the grounding (then 2.3 s) was done twice before the first step, and a
         refused one enumerated its bindings up to the cap each time. Evaluating with a relaxation
         changes nothing in it, so sharing one changes no value; islands in other processes
         inherit it forked, or build their own."""
