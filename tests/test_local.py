@@ -477,3 +477,62 @@ def test_a_checkpointed_run_remembers_that_the_goal_count_leads():
     assert again.local is not None
     assert (again.local.led, again.local.alone, again.local.widened) == (1, 3, 4)
     assert again.local_stats()["goal_count_alone"] == 3
+
+
+BLOCKS = """
+(define (domain blocks) (:requirements :strips)
+  (:predicates (on ?x ?y) (ontable ?x) (clear ?x) (handempty) (holding ?x))
+  (:action pickup :parameters (?x)
+    :precondition (and (clear ?x) (ontable ?x) (handempty))
+    :effect (and (not (ontable ?x)) (not (clear ?x)) (not (handempty)) (holding ?x)))
+  (:action putdown :parameters (?x)
+    :precondition (holding ?x)
+    :effect (and (not (holding ?x)) (clear ?x) (handempty) (ontable ?x)))
+  (:action stack :parameters (?x ?y)
+    :precondition (and (holding ?x) (clear ?y))
+    :effect (and (not (holding ?x)) (not (clear ?y)) (clear ?x) (handempty) (on ?x ?y)))
+  (:action unstack :parameters (?x ?y)
+    :precondition (and (on ?x ?y) (clear ?x) (handempty))
+    :effect (and (holding ?x) (clear ?y) (not (clear ?x)) (not (handempty)) (not (on ?x ?y)))))
+"""
+
+
+def on_the_table(n: int, goal: str) -> Encoding:
+    """``n`` blocks b1 … bn on the table, the hand empty."""
+    blocks = [f"b{i}" for i in range(1, n + 1)]
+    problem = parse_problem_text(
+        f"(define (problem p) (:domain blocks) (:objects {' '.join(blocks)})"
+        f" (:init (handempty) {' '.join(f'(ontable {b}) (clear {b})' for b in blocks)}) (:goal {goal}))"
+    )
+    return Encoding(compile_task(parse_domain_text(BLOCKS), problem))
+
+
+def test_hill_climbing_evaluates_the_preferred_children_first():
+    # 40 blocks on the table, the goal b40 on b39: the relaxed plan picks up b40, the last of
+    # the 40 pick-ups in the operators' order; that child is the only preferred one and the
+    # first better state, so preferred-first finds it first where the operators' order
+    # evaluates all 40
+    enc = on_the_table(40, "(on b40 b39)")
+    runs = {}
+    for first in (True, False):
+        local = search_on(enc)
+        local.preferred_first = first
+        world = local.world
+        world.reset()
+        runs[first] = local.climb(bytes(world.facts), 0.0, local.goal.evaluate(world)[0], budget=500)
+    on, off = runs[True], runs[False]
+    assert on.solved and off.solved and on.steps == off.steps  # pick up b40, stack it on b39
+    assert on.evaluations == 2 and off.evaluations > 40
+    assert ReferenceSimulator(enc).run(search_on(enc).sequence(on.steps))[0].solved
+
+
+def test_preferred_first_still_reaches_a_child_no_relaxed_plan_prefers():
+    # three towers to build: the climb goes through children the relaxed plan did not prefer
+    # (they come last, not never) and reaches the goal
+    enc = on_the_table(6, "(and (on b1 b2) (on b3 b4) (on b5 b6))")
+    local = search_on(enc)
+    world = local.world
+    world.reset()
+    climb = local.climb(bytes(world.facts), 0.0, local.goal.evaluate(world)[0], budget=2000)
+    assert climb.solved
+    assert ReferenceSimulator(enc).run(local.sequence(climb.steps))[0].solved

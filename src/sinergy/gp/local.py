@@ -79,6 +79,7 @@ whose operators take an object from the turn (the paper's 2RNP) are not searched
 from __future__ import annotations
 
 import heapq
+import itertools
 from array import array
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
@@ -88,6 +89,7 @@ from typing import TYPE_CHECKING, Any
 from xxhash import xxh64_intdigest
 
 from ..model.language import DomainCodeError, code_error, fatal
+from ..search.bestfirst import preferred
 from ..search.probe import Guards
 from .binding import Binding
 from .encoding import Encoding
@@ -235,6 +237,15 @@ class LocalSearch:
             for code, binding, body in self._ops
             if code in self._fixed and binding is not None and plain(encoding.operators[code], body)
         }
+        # the operators the delete relaxation of a width search runs (BFWS(R)'s relaxed plan,
+        # sinergy.gp.width): those guards, and a plain function with a candidates hook over every
+        # instantiation (at most PROBE_CAP) — its hook answers for real states, and a relaxed state
+        # (a truck in many cities at once) may have more; without them BFWS(R) never drives
+        self.relaxers: dict[int, Guards] = dict(self._guards)
+        for code, binding, body in self._ops:
+            if binding is not None and binding.hook is not None and plain(encoding.operators[code], body):
+                every = binding.enumerate(tuple(lo for lo, _ in binding.ranges))
+                self.relaxers[code] = Guards(task, body, list(itertools.islice(every, PROBE_CAP)))
         # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
         # of a width search of the registry, or "ehc" (the searches below)
         self.width = Width(self, search) if search not in ("ehc", "auto", "ehc-lama") else None
@@ -242,6 +253,9 @@ class LocalSearch:
         # rooted where programs start and kept across generations, in place of the capped
         # best-first search restarted each generation
         self.persistent = Width(self, "lama") if search == "ehc-lama" else None
+        # hill-climbing evaluates the children that hold a helpful fact of their parent's relaxed
+        # plan before the others (FD's EHC with preferred operators: _better)
+        self.preferred_first = True
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -306,13 +320,20 @@ class LocalSearch:
         return out
 
     def _children(
-        self, state: bytes, cost: float, seen: set[int], goal: Fitness | None = None
+        self,
+        state: bytes,
+        cost: float,
+        seen: set[int],
+        goal: Fitness | None = None,
+        defer: list[Step] | None = None,
     ) -> Iterator[tuple[Step, bytes, float, float, bool, bool, int]]:
         """The children of ``state`` not in ``seen`` (hashes; they are added), each evaluated, in
         the order of :meth:`successors`: (action, child, its cost, fitness, every goal holds,
         reached by a helpful action, its place in the operators' order). While the caller holds
         one, the world is in that child's state. ``goal``: the fitness to evaluate them by, if not
-        the simulator's (then no action counts as helpful)."""
+        the simulator's (then no action counts as helpful). ``defer`` (under a relaxed plan):
+        receives the actions to the children that are not preferred
+        (:func:`sinergy.search.bestfirst.preferred`), which are then not evaluated here."""
         world = self.world
         evaluate = (goal or self.goal).evaluate
         wanted: set[int] | None = None
@@ -325,11 +346,15 @@ class LocalSearch:
             if key in seen or key in self.dead:
                 continue
             seen.add(key)
+            helps = wanted is None or preferred(child, wanted)
+            if defer is not None and not helps:
+                defer.append(step)
+                continue
             world.reset(child, child_cost)
             h, ok = evaluate(world)
             if goal is None and self.dead_end():
                 continue  # a dead end: pruned
-            yield step, child, child_cost, h, ok, wanted is None or any(child[f] for f in wanted), place
+            yield step, child, child_cost, h, ok, helps, place
 
     def _evaluated(
         self,
@@ -400,44 +425,11 @@ class LocalSearch:
         ties = tie(world)[0] if tie is not None else 0.0
         while not solved and used < cap:
             budget = min(budget, cap - used)
-            found: tuple[bytes, float, list[Step], float, float, bool] | None = None
-            # breadth-first from the current state to the first better one, the children of
-            # helpful actions before the others; a node is its way from the current state (a
-            # few steps), its state rebuilt when it is expanded: 11 kB states (100 objects over
-            # 100 locations) in a frontier of half a million would not fit
-            frontier: deque[list[Step]] = deque([[]])
-            later: deque[list[Step]] = deque()
-            # each search its own: the way on may lead back through states an earlier one saw
-            # (hashes, not states: a search may see many large states)
-            seen = {_key(facts)}
-            spent = 0
-            blind = False
-            while (frontier or later) and found is None and spent < budget:
-                if out_of_time is not None and out_of_time():
-                    break
-                path = frontier.popleft() if frontier else later.popleft()
-                self._at(facts, cost, path)
-                state, c = bytes(world.facts), world.cost
-                queued: list[tuple[int, bool, list[Step]]] = []
-                for step, child, child_cost, h, ok, helps, place in self._children(state, c, seen):
-                    spent += 1
-                    t = tie(world)[0] if tie is not None and h == fitness else ties
-                    if ok or h < fitness or (h == fitness and t < ties):
-                        found = (child, child_cost, [*path, step], h, t, ok)
-                        break
-                    if h != WORST:
-                        queued.append((place, helps, [*path, step]))
-                    else:
-                        blind = True  # a state not searched on (an infinite fitness): no proof
-                    if spent >= budget:
-                        break
-                queued.sort(key=lambda q: q[0])  # expanded in the operators' order (see successors)
-                for _, helps, item in queued:
-                    (frontier if helps else later).append(item)
+            found, spent, left, blind, seen = self._better(facts, cost, fitness, ties, budget, out_of_time)
             used += spent
             if found is None:
                 exhausted = spent >= budget
-                if frontier or later or exhausted or blind or (out_of_time is not None and out_of_time()):
+                if left or exhausted or blind or (out_of_time is not None and out_of_time()):
                     break
                 # every state reachable from here was searched (dead ends pruned) and none is
                 # better, so none is the goal: a dead end, and so is every state seen. The step
@@ -459,6 +451,82 @@ class LocalSearch:
             steps += path
             rounds.append(len(steps))
         return Climb(steps, fitness, solved, used, tuple(rounds), exhausted, dead)
+
+    def _better(
+        self,
+        facts: bytes,
+        cost: float,
+        fitness: float,
+        ties: float,
+        budget: int,
+        out_of_time: Callable[[], bool] | None,
+    ) -> tuple[tuple[bytes, float, list[Step], float, float, bool] | None, int, bool, bool, set[int]]:
+        """One search of :meth:`climb`: breadth-first from state ``facts`` (of ``fitness``, tie-break
+        ``ties``) to the first better state, at most ``budget`` states evaluated: (the better
+        state, its cost, the way to it, its fitness and tie-break, every goal holds — or None;
+        states evaluated; whether states were left unsearched; whether one was not searched on for
+        its infinite fitness; the hashes of the states seen).
+
+        The children of helpful actions are expanded before the others. With
+        :attr:`preferred_first` (under a relaxed plan) the other children are not even evaluated
+        until every preferred one the search reached has been (expanded in turn, preferred
+        children first): hill-climbing takes the first better child it evaluates, and each costs
+        one relaxation, so where 500 blocks lie on the table the ~500 pick-ups of a state cost
+        the whole budget before the relaxed plan's stack is tried (Fast Downward's EHC prunes
+        the non-preferred successors; here they come last, so a search still sees every state).
+
+        A node is its way from the current state (a few steps), its state rebuilt when it is
+        expanded: 11 kB states (100 objects over 100 locations) in a frontier of half a million
+        would not fit. Each search has its own ``seen`` (hashes, not states): the way on may lead
+        back through states an earlier one saw."""
+        world, tie = self.world, self.tie
+        frontier: deque[list[Step]] = deque([[]])  # evaluated, to expand: children of helpful actions
+        later: deque[list[Step]] = deque()  # evaluated, to expand: the others
+        waiting: deque[list[Step]] = deque()  # not evaluated yet: children not preferred (preferred_first)
+        defer: list[Step] | None = [] if self.preferred_first and self.helpful is not None else None
+        seen = {_key(facts)}
+        spent = 0
+        blind = False
+        while (frontier or later or waiting) and spent < budget:
+            if out_of_time is not None and out_of_time():
+                break
+            if not (frontier or later):  # a child not preferred, evaluated now
+                path = waiting.popleft()
+                self._at(facts, cost, path)
+                h, ok = self.goal.evaluate(world)
+                if self.dead_end():
+                    continue  # pruned
+                spent += 1
+                t = tie(world)[0] if tie is not None and h == fitness else ties
+                if ok or h < fitness or (h == fitness and t < ties):
+                    return (bytes(world.facts), world.cost, path, h, t, ok), spent, True, blind, seen
+                if h != WORST:
+                    frontier.append(path)
+                else:
+                    blind = True
+                continue
+            path = frontier.popleft() if frontier else later.popleft()
+            self._at(facts, cost, path)
+            state, c = bytes(world.facts), world.cost
+            queued: list[tuple[int, bool, list[Step]]] = []
+            for step, child, child_cost, h, ok, helps, place in self._children(state, c, seen, defer=defer):
+                spent += 1
+                t = tie(world)[0] if tie is not None and h == fitness else ties
+                if ok or h < fitness or (h == fitness and t < ties):
+                    return (child, child_cost, [*path, step], h, t, ok), spent, True, blind, seen
+                if h != WORST:
+                    queued.append((place, helps, [*path, step]))
+                else:
+                    blind = True  # a state not searched on (an infinite fitness): no proof
+                if spent >= budget:
+                    break
+            queued.sort(key=lambda q: q[0])  # expanded in the operators' order (see successors)
+            for _, helps, item in queued:
+                (frontier if helps else later).append(item)
+            if defer:
+                waiting.extend([*path, step] for step in defer)
+                defer.clear()
+        return None, spent, bool(frontier or later or waiting), blind, seen
 
     def _mark_dead(self, states: set[int]) -> None:
         """Remember ``states`` (hashes) as dead ends, which no search enters again (at most

@@ -43,7 +43,7 @@ from xxhash import xxh64_intdigest
 
 from .width import KEPT, MAX_NODES, Found, Space
 
-__all__ = ["BOOST", "BestFirstSearch", "HeuristicSpace"]
+__all__ = ["BOOST", "BestFirstSearch", "HeuristicSpace", "preferred"]
 
 BOOST = 1000
 """How far the preferred queues' priorities drop on progress (Fast Downward's default boost)."""
@@ -51,6 +51,15 @@ BOOST = 1000
 _INF = float("inf")
 
 Step = tuple[int, tuple[int, ...]]
+
+
+def preferred(facts: bytes | bytearray, helpful: set[int] | None) -> bool:
+    """Whether a successor whose state is ``facts`` is *preferred*: it holds one of the helpful
+    facts of its parent's relaxed plan (``helpful``: facts the parent lacks that an action
+    applicable in it adds), so the action to it is one of Hoffmann & Nebel's helpful actions
+    (FD's preferred operators). None or no helpful facts: none is. Enforced hill-climbing
+    (:meth:`sinergy.gp.local.LocalSearch.climb`) evaluates these successors first."""
+    return bool(helpful) and any(facts[f] for f in helpful or ())
 
 
 class HeuristicSpace(Space, Protocol):
@@ -240,9 +249,9 @@ class BestFirstSearch:
             if solved:
                 self.best, self.best_goals, self.best_h, self.solved = child, g, 0.0, True
                 return
-            preferred = bool(helpful) and any(now[f] for f in helpful)
+            wanted = preferred(now, helpful)
             if lazy:
-                made.append((child, g, preferred, code))
+                made.append((child, g, wanted, code))
                 continue
             hc, _, dead, helps = space.assess()
             self.evaluations += 1
@@ -252,12 +261,12 @@ class BestFirstSearch:
                 continue
             self._progress(child, hc, g)
             self._h[child] = (hc, helps)
-            self._push(child, hc, g, preferred, sizes[code])
+            self._push(child, hc, g, wanted, sizes[code])
         # the goal count's ties: the child of the operator with the fewest actions applicable in
         # the parent first (a take-out of a few rather than one of hundreds of moves, as
         # LocalSearch.best_first does)
-        for child, g, preferred, code in made:
-            self._push(child, h, g, preferred, sizes[code])
+        for child, g, wanted, code in made:
+            self._push(child, h, g, wanted, sizes[code])
 
     def counts(self) -> dict[str, int]:
         """What it did: states generated, expanded, pruned as dead ends."""
