@@ -26,6 +26,7 @@ from .conftest import shared_path
 DATA = Path(__file__).parent / "data"
 TRUCKS = (str(DATA / "trucks_user.py"), str(DATA / "trucks-user-4.pddl"))
 BLOCKS = (str(DATA / "blocks_user.py"), str(DATA / "blocks-user-6.pddl"))
+HOOKED = (str(DATA / "trucks_hooked.py"), str(DATA / "trucks-user-4.pddl"))
 
 
 # -- novelty ------------------------------------------------------------------------------------
@@ -82,6 +83,27 @@ def test_the_registry_feeds_settings_and_auto_resolves_by_the_fitness():
     # does one whose operators are compiled (the built-in briefcase)
     assert resolve("auto", load("robot", "RNP-1").task, "auto") == "ehc"
     assert resolve("auto", load("briefcase", "BP-4").task, "auto") == "ehc"
+    # a candidates= hook only lists successors: the domain is still a black box to auto
+    assert resolve("auto", load(*HOOKED).task, "auto") == "bfws-r"
+
+
+def test_a_candidates_hook_keeps_its_operator_in_the_relaxation_bfws_r_follows():
+    """BFWS(R)'s relaxed plan runs the traced operators; a hooked drive must be among them, with
+    the same relaxed facts as the plain domain's, or BFWS(R) never plans a drive."""
+    plain = LocalSearch(load(*TRUCKS).encoding, Simulator(load(*TRUCKS).encoding))
+    hooked_enc = load(*HOOKED).encoding
+    hooked = LocalSearch(hooked_enc, Simulator(hooked_enc))
+    drive = next(c for c, op in enumerate(hooked_enc.operators) if op.name == "drive")
+    assert drive not in hooked._guards and drive in hooked.relaxers
+    facts = bytes(hooked_enc.task.init)
+    union = bytearray(facts)  # a relaxed state: what one layer of every action adds, kept
+    for _, child, _, _ in plain.successors(facts, 0.0):
+        assert child is not None
+        union = bytearray(a | b for a, b in zip(union, child, strict=True))
+    for state in (facts, bytes(union)):
+        a = sorted((tuple(r), tuple(e)) for g in hooked.relaxers.values() for r, e in g.relaxed(state))
+        b = sorted((tuple(r), tuple(e)) for g in plain.relaxers.values() for r, e in g.relaxed(state))
+        assert a == b and a
 
 
 # -- guarded probing --------------------------------------------------------------------------------

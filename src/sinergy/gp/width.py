@@ -127,6 +127,6 @@ class Width:
         return self._goal_facts
 
     def relaxed(self, facts: bytes) -> Iterator[tuple[list[int], list[int]]]:
-        # the Python operators the guards trace (others, PDDL's, have no reads to follow)
-        for guards in self.local._guards.values():
+        # the Python operators the guards trace (others, PDDL's, have no reads to follow), hooked ones too
+        for guards in self.local.relaxers.values():
             yield from guards.relaxed(facts)

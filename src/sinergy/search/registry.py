@@ -1,11 +1,15 @@
 """The searches local search may run (``--search``, ``Settings.search``): name → what it is.
 
 ``auto`` picks per task (:func:`resolve`): BFWS(R) for a Python domain written as a black box —
-operators that are plain functions (no ``compile=`` or ``candidates=`` hook) and goals without a
-fitness function of their own, so that the fitness is nothing but the goal count — since novelty
+operators that are plain functions (no ``compile=`` hook; a ``candidates=`` hook only lists the
+successors, which a width search uses as hill-climbing does) and goals without a fitness function
+of their own, so that the fitness is nothing but the goal count — since novelty
 and the relaxed plan's facts (found by running those functions) tell apart the states a goal
 count cannot: tests/data's trucks, 20 packages, solved in seconds, where BFWS(f5) took half a
-minute and hill-climbing found nothing in a minute (``benchmarks/results/search/width.md``).
+minute and hill-climbing found nothing in a minute (``benchmarks/results/search/width.md``);
+with a ``candidates=`` hook on ``drive`` (tests/data/trucks_hooked.py) hill-climbing left it
+unsolved at 40 s where BFWS(R) solves it as it does the plain domain
+(``benchmarks/results/search-core/ehc-preferred.md``).
 Everywhere else the enforced hill-climbing and greedy best-first search of
 :mod:`sinergy.gp.local`: h_FF's on PDDL; on the built-in briefcase (compiled operators, no
 relaxed plan to find by running them) BFWS left BP-6 unsolved in 30 s where hill-climbing
@@ -78,7 +82,8 @@ SEARCHES: dict[str, SearchKind] = {
     for k in (
         SearchKind(
             "auto",
-            "bfws-r,bfws on a Python domain of plain operators and goal-count fitness; on PDDL the portfolio; else ehc",
+            "bfws-r,bfws on a Python domain of plain operators (candidates hooks allowed) and goal-count fitness;"
+            " on PDDL the portfolio; else ehc",
             False,
         ),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
@@ -139,14 +144,13 @@ def check(spec: str) -> str | None:
 
 def black_box(task: Task, fitness: str) -> bool:
     """Whether ``task`` is a Python domain written as a black box under fitness ``fitness``
-    (``--fitness``): every operator a plain function (no ``compile=``, no ``candidates=`` hook),
+    (``--fitness``): every operator a plain function (no ``compile=`` hook: a compiled body gives
+    the relaxation nothing to trace; a ``candidates=`` hook is fine, it only lists successors),
     no goal with a fitness function of its own, and the fitness ``auto`` or ``goals`` (for a
     Python domain, both are the goals' own: the goal count)."""
     if fitness not in ("auto", "goals") or any(p.fitness is not None for p, _, _ in task.goal.groups):
         return False
-    return all(
-        op.compile is None and op.candidates is None and not isinstance(op.body, Interpreted) for op in task.operators
-    )
+    return all(op.compile is None and not isinstance(op.body, Interpreted) for op in task.operators)
 
 
 def _pddl(task: Task) -> bool:
