@@ -515,8 +515,8 @@ def test_hill_climbing_evaluates_the_preferred_children_first():
     enc = on_the_table(40, "(on b40 b39)")
     runs = {}
     for first in (True, False):
-        local = search_on(enc)
-        local.preferred_first = first
+        local = LocalSearch(enc, Simulator(enc, fitness="hff"), "ehc-preferred" if first else "ehc")
+        assert local.preferred_first is first
         world = local.world
         world.reset()
         runs[first] = local.climb(bytes(world.facts), 0.0, local.goal.evaluate(world)[0], budget=500)
@@ -530,7 +530,7 @@ def test_preferred_first_still_reaches_a_child_no_relaxed_plan_prefers():
     # three towers to build: the climb goes through children the relaxed plan did not prefer
     # (they come last, not never) and reaches the goal
     enc = on_the_table(6, "(and (on b1 b2) (on b3 b4) (on b5 b6))")
-    local = search_on(enc)
+    local = LocalSearch(enc, Simulator(enc, fitness="hff"), "ehc-preferred")
     world = local.world
     world.reset()
     climb = local.climb(bytes(world.facts), 0.0, local.goal.evaluate(world)[0], budget=2000)

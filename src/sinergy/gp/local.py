@@ -66,7 +66,8 @@ and writes its way back the same way; ``--search lama`` runs the LAMA-style best
 (:mod:`sinergy.search.bestfirst`) the same way, rooted where programs start. ``--search ehc-lama``
 keeps hill-climbing but runs that lama search, kept across generations, first in each call and in
 place of the capped best-first search restarted each time; the hill-climb then gets no more states
-than it did.
+than it did. ``--search ehc-preferred`` is ``ehc`` whose hill-climbing evaluates the preferred
+children (:func:`sinergy.search.bestfirst.preferred`) before any other (:meth:`LocalSearch._better`).
 
 The applicable actions of a state come from each operator's :class:`~sinergy.gp.binding.Binding`:
 a PDDL action's lifted successor generator, a Python operator's ``candidates`` hook, or every
@@ -248,14 +249,16 @@ class LocalSearch:
                 self.relaxers[code] = Guards(task, body, list(itertools.islice(every, PROBE_CAP)))
         # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
         # of a width search of the registry, or "ehc" (the searches below)
-        self.width = Width(self, search) if search not in ("ehc", "auto", "ehc-lama") else None
+        self.width = Width(self, search) if search not in ("ehc", "auto", "ehc-lama", "ehc-preferred") else None
         # ``ehc-lama``: hill-climbing as ``ehc``, with the lama search (sinergy.search.bestfirst),
         # rooted where programs start and kept across generations, in place of the capped
         # best-first search restarted each generation
         self.persistent = Width(self, "lama") if search == "ehc-lama" else None
-        # hill-climbing evaluates the children that hold a helpful fact of their parent's relaxed
-        # plan before the others (FD's EHC with preferred operators: _better)
-        self.preferred_first = True
+        # ``ehc-preferred``: hill-climbing evaluates the children that hold a helpful fact of their
+        # parent's relaxed plan before the others (FD's EHC with preferred operators: _better).
+        # Not the default: neutral on the shared IPC selection, 4.4 times slower with longer plans
+        # on bp-adl 30/30/5, where the preferred subtree (moves to relaxed-plan locations) is deep
+        self.preferred_first = search == "ehc-preferred"
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:

@@ -24,6 +24,12 @@ which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases (bp-adl 30/3
 hill-climbing solves in seconds (``benchmarks/results/portfolio/``). On a Python black box ``auto``
 is :data:`BLACK_BOX`. One island runs the first search named.
 
+``ehc-preferred`` (hill-climbing that evaluates the preferred children first, Fast Downward's EHC
+with preferred operators) is one flag away too: on blocksworld-large-simple p-500-5 one hill-climb
+from the initial state gets from h_FF 10 to 6 in 522 evaluations where ``ehc``'s stays at 10 after
+500; neutral on the shared IPC selection, but 4.4 times slower with 25 % longer plans on bp-adl
+30/30/5 (``benchmarks/results/search-core/ehc-preferred.md``).
+
 ``lama`` (:mod:`sinergy.search.bestfirst`: LAMA-style greedy best-first search, complete, kept
 across generations) is one flag away, not ``auto``'s: on every problem of the shared IPC selection
 at one worker it solves 86/86 where hill-climbing solves 83/86, with plans as long as FD
@@ -32,13 +38,13 @@ that hill-climbing solves in seconds; as the portfolio's second island it ties w
 (faster on visitall, slower on depot p05 and sokoban: ``benchmarks/results/search-core/``).
 
 >>> sorted(SEARCHES)
-['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc', 'ehc-lama', 'lama', 'lama-eager']
+['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc', 'ehc-lama', 'ehc-preferred', 'lama', 'lama-eager']
 >>> SEARCHES["bfws"].width
 True
 >>> entries("ehc, alt-bfws")
 ('ehc', 'alt-bfws')
->>> check("ehc,nope")
-'search: unknown nope in the portfolio ehc,nope (each one of ehc, bfws, bfws-r, alt-bfws, lama, lama-eager, ehc-lama)'
+>>> check("ehc,nope").split(" (")[0]
+'search: unknown nope in the portfolio ehc,nope'
 """
 
 from __future__ import annotations
@@ -100,6 +106,11 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind(
             "ehc-lama",
             "enforced hill-climbing as ehc, then the lama search kept across generations (not a capped one restarted)",
+            False,
+        ),
+        SearchKind(
+            "ehc-preferred",
+            "ehc whose hill-climbing evaluates the children that hold a helpful fact of the relaxed plan first",
             False,
         ),
     )
