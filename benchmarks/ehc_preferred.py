@@ -3,7 +3,7 @@ side by side: whole-process wall clock of ``sinergy solve D P --workers 1 --stop
 two trees alternating per run.
 
     python benchmarks/ehc_preferred.py --base /path/to/other/src [--set ipc|bp|htg|trucks]
-        [--runs 1] [--time-limit 30]
+        [--runs 1] [--time-limit 30] [--this-search ehc-preferred]
 
 ``ipc``: the first and last problem of each domain of the shared IPC selection; ``bp``: the
 many-goal briefcase bp-m30 (30 objects, 5 briefcases, 30 locations; bp-adl.pddl, h_FF);
@@ -66,10 +66,13 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=1)
     ap.add_argument("--time-limit", type=float, default=30.0)
     ap.add_argument("--htg", type=Path, default=Path("/tmp/htg-full/blocksworld-large-simple"))
-    ap.add_argument("extra", nargs="*", help="more solve flags (after --)")
+    ap.add_argument("--this-search", default=None, help="--search for this tree only (e.g. ehc-preferred)")
+    ap.add_argument("extra", nargs="*", help="more solve flags for both trees (after --)")
     args = ap.parse_args()
     trees = {"this": str(HERE / "src"), "base": args.base}
-    print(f"load {os.getloadavg()[0]:.2f}; {args.runs} run(s) each, {args.time_limit:g} s")
+    print(f"load {os.getloadavg()[0]:.2f}; {args.runs} run(s) each, {args.time_limit:g} s", end="")
+    print(f"; this: {trees['this']}", end="")
+    print(f" --search {args.this_search}" if args.this_search else "", f"; base: {args.base}")
     print("| problem | tree | solved | median wall s | plan length |")
     print("|---|---|---|---|---|")
     ratios = []
@@ -77,7 +80,8 @@ def main() -> None:
         got: dict[str, list[tuple[bool, float, int | None]]] = {"this": [], "base": []}
         for i in range(args.runs):
             for tree in ("this", "base") if i % 2 == 0 else ("base", "this"):
-                got[tree].append(run(trees[tree], domain, problem, args.time_limit, args.extra))
+                own = ["--search", args.this_search] if tree == "this" and args.this_search else []
+                got[tree].append(run(trees[tree], domain, problem, args.time_limit, [*args.extra, *own]))
         med = {}
         for tree in ("this", "base"):
             rs = got[tree]

@@ -256,8 +256,8 @@ class LocalSearch:
         self.persistent = Width(self, "lama") if search == "ehc-lama" else None
         # ``ehc-preferred``: hill-climbing evaluates the children that hold a helpful fact of their
         # parent's relaxed plan before the others (FD's EHC with preferred operators: _better).
-        # Not the default: neutral on the shared IPC selection, 4.4 times slower with longer plans
-        # on bp-adl 30/30/5, where the preferred subtree (moves to relaxed-plan locations) is deep
+        # Not the default: neutral on the shared IPC selection, 4.4-5.3 times slower with longer plans
+        # (113 steps against 90) on bp-adl 30/30/5
         self.preferred_first = search == "ehc-preferred"
 
     # -- the search ---------------------------------------------------------------------------

@@ -27,7 +27,7 @@ is :data:`BLACK_BOX`. One island runs the first search named.
 ``ehc-preferred`` (hill-climbing that evaluates the preferred children first, Fast Downward's EHC
 with preferred operators) is one flag away too: on blocksworld-large-simple p-500-5 one hill-climb
 from the initial state gets from h_FF 10 to 6 in 522 evaluations where ``ehc``'s stays at 10 after
-500; neutral on the shared IPC selection, but 4.4 times slower with 25 % longer plans on bp-adl
+500; neutral on the shared IPC selection, but 4.4-5.3 times slower with 25 % longer plans on bp-adl
 30/30/5 (``benchmarks/results/search-core/ehc-preferred.md``).
 
 ``lama`` (:mod:`sinergy.search.bestfirst`: LAMA-style greedy best-first search, complete, kept
