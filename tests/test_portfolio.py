@@ -70,6 +70,17 @@ def test_a_bad_portfolio_on_the_command_line_is_one_line_and_exit_2(run_cli, fla
 # -- the assignment ---------------------------------------------------------------------------
 
 
+def test_auto_runs_lama_first_on_derived_predicates(blocks):
+    """PDDL with axioms: lama (25 of 25 on the axiom domains, where hill-climbing stalls), then
+    hill-climbing; PDDL without them: the portfolio; one island runs the first."""
+    power = _encoding(str(DATA / "axioms" / "power-domain.pddl"), str(DATA / "axioms" / "power-1.pddl")).task
+    assert power.axioms is not None and blocks.task.axioms is None
+    assert per_island("auto", power, "auto", 3) == ("lama", "ehc", "lama")
+    assert resolve("auto", power, "auto") == "lama"
+    assert per_island("auto", blocks.task, "auto", 2) == PORTFOLIO
+    assert per_island("portfolio", power, "auto", 2) == PORTFOLIO  # named, not chosen
+
+
 def test_island_i_runs_the_i_mod_n_th_search(blocks):
     task = blocks.task
     assert per_island("ehc,alt-bfws,bfws", task, "auto", 5) == ("ehc", "alt-bfws", "bfws", "ehc", "alt-bfws")

@@ -60,6 +60,7 @@ if TYPE_CHECKING:
 __all__ = [
     "BEST_FIRST",
     "BLACK_BOX",
+    "DERIVED",
     "PORTFOLIO",
     "SEARCHES",
     "SearchKind",
@@ -89,7 +90,7 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind(
             "auto",
             "bfws-r,bfws on a Python domain of plain operators (candidates hooks allowed) and goal-count fitness;"
-            " on PDDL the portfolio; else ehc",
+            " on PDDL the portfolio (lama,ehc with derived predicates); else ehc",
             False,
         ),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
@@ -124,6 +125,13 @@ PORTFOLIO: tuple[str, ...] = ("ehc", "alt-bfws")
 BLACK_BOX: tuple[str, ...] = ("bfws-r", "bfws")
 """``auto``'s portfolio on a Python domain written as a black box: BFWS(R) solves the sparse-road
 trucks, BFWS(f5) the 16 blocks sooner and a third shorter."""
+
+DERIVED: tuple[str, ...] = ("lama", "ehc")
+"""``auto``'s portfolio on PDDL with derived predicates (axioms): on the first five problems of
+optical-telegraphs, philosophers, psr-small, psr-middle and psr-large, lama alone solves 25 of 25
+at one worker, where hill-climbing stalls on optical-telegraphs p04-p05 (23 of 25) and alt-BFWS
+misses them too (``benchmarks/results/axioms/lama/``, ``benchmarks/results/portfolio/lama/``);
+the second island hill-climbs, as the default portfolio's first does."""
 
 _CONCRETE = tuple(k for k in SEARCHES if k != "auto")
 
@@ -173,7 +181,13 @@ def per_island(spec: str, task: Task, fitness: str, islands: int) -> tuple[str, 
     """The search each of ``islands`` islands runs under ``spec`` on ``task`` (``auto`` and
     ``portfolio`` resolved): island ``i`` the ``(i mod n)``-th of the ``n`` named."""
     if spec == "auto":
-        names: tuple[str, ...] = BLACK_BOX if black_box(task, fitness) else PORTFOLIO if _pddl(task) else ("ehc",)
+        names: tuple[str, ...] = (
+            BLACK_BOX
+            if black_box(task, fitness)
+            else (DERIVED if task.axioms is not None else PORTFOLIO)
+            if _pddl(task)
+            else ("ehc",)
+        )
     else:
         names = entries(spec)
     return tuple(names[i % len(names)] for i in range(islands))
