@@ -41,7 +41,7 @@ from typing import Protocol
 
 from xxhash import xxh64_intdigest
 
-from .width import KEPT, MAX_NODES, Found, Space
+from .width import MAX_NODES, Found, Space, Tree
 
 __all__ = ["BOOST", "BestFirstSearch", "HeuristicSpace", "preferred"]
 
@@ -72,8 +72,10 @@ class HeuristicSpace(Space, Protocol):
         ...
 
 
-class BestFirstSearch:
+class BestFirstSearch(Tree):
     """One greedy best-first search from ``facts`` (see the module's docstring)."""
+
+    space: HeuristicSpace
 
     def __init__(self, space: HeuristicSpace, facts: bytes, cost: float, lazy: bool = True, boost: int = BOOST) -> None:
         self.space, self.root, self.root_cost, self.lazy, self.boost = space, facts, cost, lazy, boost
@@ -100,36 +102,6 @@ class BestFirstSearch:
         self._h: dict[int, tuple[float, set[int]]] = {}  # eager: a queued node's h and helpful facts
 
     # -- nodes ---------------------------------------------------------------------------------
-    def way(self, node: int) -> list[Step]:
-        """The actions from the root to ``node``."""
-        out = []
-        parents, actions, table = self.parents, self.actions, self._table
-        while node > 0:
-            out.append(table[actions[node]])
-            node = parents[node]
-        return out[::-1]
-
-    def _state(self, node: int) -> tuple[bytes, float]:
-        """The state of ``node`` (the world left in it), rebuilt from its nearest kept ancestor."""
-        kept = self._kept
-        steps: list[Step] = []
-        up = node
-        parents, actions, table = self.parents, self.actions, self._table
-        while up > 0 and up not in kept:
-            steps.append(table[actions[up]])
-            up = parents[up]
-        facts, cost = kept.get(up, (self.root, self.root_cost))
-        self.space.replay(facts, cost, steps[::-1])
-        state = bytes(self.space.facts), self.space.cost
-        kept[node] = state
-        if len(kept) > KEPT:
-            del kept[next(iter(kept))]
-        return state
-
-    def node_of(self, facts: bytes | bytearray) -> int | None:
-        """The node of state ``facts`` if the search has generated it."""
-        return self.seen.get(xxh64_intdigest(facts))
-
     def _add(self, node: int, step: Step, g: float) -> int:
         child = len(self.parents)
         self.parents.append(node)

@@ -109,32 +109,21 @@ class Found:
     estimate: float = float("inf")  # a best-first search's: the estimate (h) of its best state
 
 
-class WidthSearch:
-    """One BFWS from ``facts`` (see the module's docstring); ``kind`` is ``bfws``, ``bfws-r`` or
-    ``alt-bfws``."""
+class Tree:
+    """A search's nodes: each a parent and the action that reached it (``parents``, ``actions``
+    into the step ``_table``), its state rebuilt on demand from the nearest one kept (``_kept``,
+    the last :data:`KEPT`), found by its state's hash (``seen``); shared by the width searches and
+    :class:`~sinergy.search.bestfirst.BestFirstSearch`."""
 
-    def __init__(self, space: Space, facts: bytes, cost: float, kind: str = "bfws", width: int = 2) -> None:
-        self.space, self.root, self.root_cost, self.kind = space, facts, cost, kind
-        self.novelty = NoveltyTable(len(facts), width)
-        self.parents, self.actions = array("l", [-1]), array("l", [-1])
-        self.keys: list[tuple[float, int]] = []  # per node: (#g, #r), its novelty table's key
-        self._steps: dict[Step, int] = {}
-        self._table: list[Step] = []
-        self.seen: dict[int, int] = {xxh64_intdigest(facts): 0}  # state hash -> node
-        self.closed = bytearray(1)
-        self.relevant: bytearray | None = None
-        self.evaluations = 0
-        space.replay(facts, cost, ())
-        g, solved = space.goals()
-        self.best, self.best_goals, self.solved = 0, g, solved
-        self._serial = 0
-        self._open: list[tuple[float, float, int, int]] = []  # (w, #g, serial, node)
-        self._other: list[tuple[float, int, int]] | None = [] if kind == "alt-bfws" else None  # (h, serial, node)
-        self._turn = 0
-        self._started = False
-        self._kept: dict[int, tuple[bytes, float]] = {}  # node -> its state, the last KEPT expanded
+    space: Space
+    root: bytes
+    root_cost: float
+    parents: array[int]
+    actions: array[int]
+    _table: list[Step]
+    _kept: dict[int, tuple[bytes, float]]
+    seen: dict[int, int]
 
-    # -- nodes -----------------------------------------------------------------------------
     def way(self, node: int) -> list[Step]:
         """The actions from the root to ``node``."""
         out = []
@@ -167,6 +156,33 @@ class WidthSearch:
         """The node of state ``facts`` if the search has generated it."""
         return self.seen.get(xxh64_intdigest(facts))
 
+
+class WidthSearch(Tree):
+    """One BFWS from ``facts`` (see the module's docstring); ``kind`` is ``bfws``, ``bfws-r`` or
+    ``alt-bfws``."""
+
+    def __init__(self, space: Space, facts: bytes, cost: float, kind: str = "bfws", width: int = 2) -> None:
+        self.space, self.root, self.root_cost, self.kind = space, facts, cost, kind
+        self.novelty = NoveltyTable(len(facts), width)
+        self.parents, self.actions = array("l", [-1]), array("l", [-1])
+        self.keys: list[tuple[float, int]] = []  # per node: (#g, #r), its novelty table's key
+        self._steps: dict[Step, int] = {}
+        self._table: list[Step] = []
+        self.seen: dict[int, int] = {xxh64_intdigest(facts): 0}  # state hash -> node
+        self.closed = bytearray(1)
+        self.relevant: bytearray | None = None
+        self.evaluations = 0
+        space.replay(facts, cost, ())
+        g, solved = space.goals()
+        self.best, self.best_goals, self.solved = 0, g, solved
+        self._serial = 0
+        self._open: list[tuple[float, float, int, int]] = []  # (w, #g, serial, node)
+        self._other: list[tuple[float, int, int]] | None = [] if kind == "alt-bfws" else None  # (h, serial, node)
+        self._turn = 0
+        self._started = False
+        self._kept: dict[int, tuple[bytes, float]] = {}  # node -> its state, the last KEPT expanded
+
+    # -- nodes -----------------------------------------------------------------------------
     def _key(self, facts: bytes | bytearray, g: float) -> tuple[float, int]:
         if self.relevant is None:
             return (g, 0)
