@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -208,6 +209,18 @@ def _requirements(t: _Tokens) -> list[tuple[str, int]]:
 
 def _typed_names(t: _Tokens) -> list[tuple[str, str, int | None]]:
     """``a b - t c )`` → [(a, t, line), (b, t, line), (c, object, line)], the ``)`` read."""
+
+    def name(t: _Tokens) -> tuple[str, int | None]:
+        return t.name(), t.lines[t.i - 1]
+
+    return _typed_list(t, name, _primitive)
+
+
+def _typed_list(
+    t: _Tokens, item: Callable[[_Tokens], tuple[str, int | None]], type_of: Callable[[_Tokens], str]
+) -> list[tuple[str, str, int | None]]:
+    """A typed list up to its ``)`` (read): the items ``item`` reads, each typed by the ``- T``
+    (read by ``type_of``) after it, or ``object``."""
     out: list[tuple[str, str, int | None]] = []
     pending: list[tuple[str, int | None]] = []
     while True:
@@ -219,11 +232,11 @@ def _typed_names(t: _Tokens) -> list[tuple[str, str, int | None]]:
             t.next()
             if not pending:
                 raise Unsure
-            type_name = _primitive(t)
+            type_name = type_of(t)
             out.extend((n, type_name, line) for n, line in pending)
             pending = []
             continue
-        pending.append((t.name(), t.lines[t.i - 1]))
+        pending.append(item(t))
     out.extend((n, "object", line) for n, line in pending)
     return out
 
@@ -359,27 +372,14 @@ def _type(t: _Tokens) -> str:
 
 def _typed_variables(t: _Tokens) -> list[tuple[str, str, int | None]]:
     """``?x ?y - t ?z - (either a b) )``, the ``)`` read."""
-    out: list[tuple[str, str, int | None]] = []
-    pending: list[tuple[str, int | None]] = []
-    while True:
-        w = t.peek()
-        if w == ")":
-            t.next()
-            break
-        if w == "-":
-            t.next()
-            if not pending:
-                raise Unsure
-            type_name = _type(t)
-            out.extend((n, type_name, line) for n, line in pending)
-            pending = []
-            continue
+
+    def variable(t: _Tokens) -> tuple[str, int | None]:
         term = _term(t)
         if term is None or term[0] != "?":
             raise Unsure
-        pending.append((term[1:], t.line()))
-    out.extend((n, "object", line) for n, line in pending)
-    return out
+        return term[1:], t.line()
+
+    return _typed_list(t, variable, _type)
 
 
 def _metric_function(t: _Tokens) -> str:
