@@ -34,7 +34,7 @@ from collections.abc import Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
 from ..errors import InputError
-from ..model.axioms import Axiom, strata
+from ..model.axioms import Axiom, components, strata
 from ..model.formulas import And, Atom, Exists, ForAll, Formula, Not, Or, free_variables, nnf, relevant_variables
 from ..model.schema import EQUALITY, members
 
@@ -538,44 +538,12 @@ def _ground_components(stratum: _Stratum) -> dict[int, int]:
         inner = [f for f, s in lits if s and f in stratum.nodes]
         if inner:
             edges.setdefault(head, []).extend(inner)
-    index: dict[int, int] = {}
-    low: dict[int, int] = {}
-    on_stack: set[int] = set()
-    stack: list[int] = []
     out: dict[int, int] = {}
-    for root in edges:
-        if root in index:
-            continue
-        index[root] = low[root] = len(index)
-        stack.append(root)
-        on_stack.add(root)
-        work = [(root, iter(edges.get(root, ())))]
-        while work:
-            node, children = work[-1]
-            child = next(children, None)
-            if child is not None:
-                if child not in index:
-                    index[child] = low[child] = len(index)
-                    stack.append(child)
-                    on_stack.add(child)
-                    work.append((child, iter(edges.get(child, ()))))
-                elif child in on_stack:
-                    low[node] = min(low[node], index[child])
-                continue
-            work.pop()
-            if work:
-                low[work[-1][0]] = min(low[work[-1][0]], low[node])
-            if low[node] == index[node]:
-                members = []
-                while True:
-                    member = stack.pop()
-                    on_stack.discard(member)
-                    members.append(member)
-                    if member == node:
-                        break
-                if len(members) > 1 or node in edges.get(node, ()):
-                    for member in members:
-                        out[member] = node
+    for component in components(edges, lambda n: edges.get(n, ())):
+        root = component[-1]
+        if len(component) > 1 or root in edges.get(root, ()):
+            for member in component:
+                out[member] = root
     return out
 
 

@@ -23,9 +23,9 @@ evaluates the same rules ground (:mod:`sinergy.compile.axioms`), and the tests c
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Hashable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from .formulas import (
     And,
@@ -46,7 +46,9 @@ from .formulas import (
 if TYPE_CHECKING:
     from .language import Domain, World
 
-__all__ = ["Axiom", "strata", "dependencies", "polarities", "close", "RuleFunction"]
+__all__ = ["Axiom", "strata", "dependencies", "polarities", "close", "components", "RuleFunction"]
+
+N = TypeVar("N", bound=Hashable)
 
 RuleFunction = Callable[..., bool]
 """``rule(world, *args) -> bool``: whether the derived fact ``(p *args)`` holds (Python domains)."""
@@ -119,30 +121,37 @@ def strata(domain: Domain) -> list[list[str]]:
 
 def _components(nodes: Sequence[str], edges: dict[str, set[str]]) -> list[list[str]]:
     """Tarjan's strongly connected components of ``edges`` (p -> the predicates p reads), each
-    after every component it reads (so: in evaluation order), iterative, members in ``nodes``
-    order."""
+    after every component it reads (so: in evaluation order), members in ``nodes`` order."""
     order = {n: i for i, n in enumerate(nodes)}
-    index: dict[str, int] = {}
-    low: dict[str, int] = {}
-    on_stack: set[str] = set()
-    stack: list[str] = []
-    out: list[list[str]] = []
+    found = components(nodes, lambda n: sorted(edges[n], key=order.__getitem__))
+    return [sorted(component, key=order.__getitem__) for component in found]
+
+
+def components(nodes: Iterable[N], children: Callable[[N], Iterable[N]]) -> list[list[N]]:
+    """Tarjan's strongly connected components of the graph ``children`` gives, from the roots
+    ``nodes`` in turn, iterative (no recursion limit): each component after every component it
+    reaches, its members in the order they leave the stack (its root last)."""
+    index: dict[N, int] = {}
+    low: dict[N, int] = {}
+    on_stack: set[N] = set()
+    stack: list[N] = []
+    out: list[list[N]] = []
     for root in nodes:
         if root in index:
             continue
-        work: list[tuple[str, Iterator[str]]] = [(root, iter(sorted(edges[root], key=order.__getitem__)))]
+        work: list[tuple[N, Iterator[N]]] = [(root, iter(children(root)))]
         index[root] = low[root] = len(index)
         stack.append(root)
         on_stack.add(root)
         while work:
-            node, children = work[-1]
-            child = next(children, None)
+            node, below = work[-1]
+            child = next(below, None)
             if child is not None:
                 if child not in index:
                     index[child] = low[child] = len(index)
                     stack.append(child)
                     on_stack.add(child)
-                    work.append((child, iter(sorted(edges[child], key=order.__getitem__))))
+                    work.append((child, iter(children(child))))
                 elif child in on_stack:
                     low[node] = min(low[node], index[child])
                 continue
@@ -157,7 +166,7 @@ def _components(nodes: Sequence[str], edges: dict[str, set[str]]) -> list[list[s
                     component.append(member)
                     if member == node:
                         break
-                out.append(sorted(component, key=order.__getitem__))
+                out.append(component)
     return out
 
 
