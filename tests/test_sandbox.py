@@ -373,12 +373,21 @@ def test_an_operator_that_hangs_in_the_re_trace_ends_the_command_within_a_second
     tmp_path, monkeypatch, run_cli, workers
 ):
     """The best program's re-trace and the plan's re-check had no time guard: an operator with
-    hidden state looped there forever (deaf to SIGINT and SIGTERM too)."""
+    hidden state looped there forever (deaf to SIGINT and SIGTERM too). With workers, the
+    coordinator re-checks a solving plan as soon as one comes in: if that was before the operator
+    began to loop, the plan is a solution (checked here with the operator behaving), else the
+    re-check is cut short as with one worker; either way within a second of the limit."""
     code, out, err, seconds = _hang(tmp_path, monkeypatch, "loop", run_cli, "--workers", workers)
-    assert code == 1, err
-    assert "its re-check was cut short" in err
-    assert out.strip().splitlines()[-1].startswith("; cost = ")
     assert seconds < LIMIT + 1 + SLACK, seconds
+    assert out.strip().splitlines()[-1].startswith("; cost = ")
+    if code == 1 or workers == "1":
+        assert code == 1 and "its re-check was cut short" in err, err
+        return
+    assert code == 0, err
+    monkeypatch.setenv("HANG", "off")  # the same domain, its operator never misbehaving
+    problem = tmp_path / "p.pddl"
+    checked, said, _ = run_cli("validate", str(tmp_path / "hang.py"), str(problem), str(_write(tmp_path, "plan", out)))
+    assert checked == 0 and said.startswith("valid"), said
 
 
 @pytest.mark.parametrize("mode", ["stop", "c"])
