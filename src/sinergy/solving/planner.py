@@ -84,14 +84,21 @@ class Rechecks:
     limit and the re-check of the end would not fit in what is left (derived predicates make the
     reference simulation slow: optical-telegraphs' 70 steps take seconds)."""
 
+    SHARE = 0.1
+    """Once a plan is confirmed, later ones are re-checked only while the re-checks have taken at
+    most this share of the run's time (the coordinator shares the cores with the workers)."""
+
     def __init__(self, encoding: Encoding, deadline: float | None) -> None:
         self.encoding = encoding
         self.deadline = deadline
         self.done: dict[tuple[int, ...], tuple[list[Action], PlanCheck]] = {}
+        self.started = time.perf_counter()
+        self.spent = 0.0
 
     def __call__(self, program: Program) -> None:
         key = tuple(program)
-        if key in self.done:
+        start = time.perf_counter()
+        if key in self.done or (self.best() is not None and self.spent > self.SHARE * (start - self.started)):
             return
         guard = Guard(self.deadline, grace=CHECK_GRACE)
         try:
@@ -101,6 +108,7 @@ class Rechecks:
             pass  # past the time limit: the end's re-check decides
         finally:
             guard.close()
+            self.spent += time.perf_counter() - start
 
     def best(self) -> tuple[list[Action], PlanCheck] | None:
         """The cheapest plan re-checked valid, if any."""
