@@ -41,7 +41,7 @@ from _peers import fd_driver, load_average, report_head  # noqa: E402
 
 from sinergy.compile import compile_task  # noqa: E402
 from sinergy.errors import InputError, SinergyWarning  # noqa: E402
-from sinergy.io.pddl import read_domain, read_problem  # noqa: E402
+from sinergy.io.pddl import domain_for, read_domain, read_problem  # noqa: E402
 from sinergy.model.problem import check_problem  # noqa: E402
 
 
@@ -51,20 +51,6 @@ class _Slow(Exception):
 
 def _alarm(signum: int, frame: Any) -> None:
     raise _Slow
-
-
-def domain_for(problem: Path) -> Path | None:
-    """Fast Downward's pairing of a problem with its domain file (driver/util.py)."""
-    for name in (
-        "domain.pddl",
-        problem.stem + "-domain" + problem.suffix,
-        problem.name[:3] + "-domain.pddl",
-        "domain_" + problem.name,
-        "domain-" + problem.name,
-    ):
-        if (problem.parent / name).exists():
-            return problem.parent / name
-    return None
 
 
 def is_domain(path: Path) -> bool:

@@ -6,33 +6,18 @@ same on a whole downward-benchmarks checkout."""
 from __future__ import annotations
 
 import warnings
-from pathlib import Path
 
 import pytest
 
 from sinergy.compile import compile_task
 from sinergy.errors import SinergyWarning
-from sinergy.io.pddl import read_domain, read_problem
+from sinergy.io.pddl import domain_for, read_domain, read_problem
 from sinergy.model.problem import check_problem
 
 from .conftest import shared_path
 
 IPC = shared_path("ipc")
 FOLDERS = sorted(p.name for p in IPC.iterdir() if p.is_dir() and any(p.glob("*.pddl")))
-
-
-def domain_for(problem: Path) -> Path | None:
-    """Fast Downward's pairing of a problem with its domain file (its driver/util.py)."""
-    for name in (
-        "domain.pddl",
-        problem.stem + "-domain" + problem.suffix,
-        problem.name[:3] + "-domain.pddl",
-        "domain_" + problem.name,
-        "domain-" + problem.name,
-    ):
-        if (problem.parent / name).exists():
-            return problem.parent / name
-    return None
 
 
 @pytest.mark.parametrize("folder", FOLDERS)

@@ -54,6 +54,7 @@ __all__ = [
     "parse_domain_text",
     "build_domain",
     "check_depth",
+    "domain_for",
     "is_pddl_file",
     "MAX_DEPTH",
 ]
@@ -422,6 +423,22 @@ def read_domain(path: Path | str) -> Domain:
     """Read a PDDL domain file; errors name the file, line and column."""
     path = Path(path)
     return parse_domain_text(_read_text(path, "domain"), file=str(path))
+
+
+def domain_for(problem: Path) -> Path | None:
+    """The domain file Fast Downward pairs with ``problem`` when given none (its driver's rule:
+    ``domain.pddl``, ``<problem>-domain.pddl``, ``<first three letters>-domain.pddl``,
+    ``domain_<problem>``, ``domain-<problem>`` beside it), or None."""
+    for name in (
+        "domain.pddl",
+        problem.stem + "-domain" + problem.suffix,
+        problem.name[:3] + "-domain.pddl",
+        "domain_" + problem.name,
+        "domain-" + problem.name,
+    ):
+        if (problem.parent / name).exists():
+            return problem.parent / name
+    return None
 
 
 def is_pddl_file(path: Path) -> bool:
