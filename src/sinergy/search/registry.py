@@ -180,17 +180,17 @@ def _pddl(task: Task) -> bool:
 def per_island(spec: str, task: Task, fitness: str, islands: int) -> tuple[str, ...]:
     """The search each of ``islands`` islands runs under ``spec`` on ``task`` (``auto`` and
     ``portfolio`` resolved): island ``i`` the ``(i mod n)``-th of the ``n`` named."""
-    if spec == "auto":
-        names: tuple[str, ...] = (
-            BLACK_BOX
-            if black_box(task, fitness)
-            else (DERIVED if task.axioms is not None else PORTFOLIO)
-            if _pddl(task)
-            else ("ehc",)
-        )
-    else:
-        names = entries(spec)
+    names = _auto(task, fitness) if spec == "auto" else entries(spec)
     return tuple(names[i % len(names)] for i in range(islands))
+
+
+def _auto(task: Task, fitness: str) -> tuple[str, ...]:
+    """``auto``'s portfolio on ``task`` (the module's docstring says why each)."""
+    if black_box(task, fitness):
+        return BLACK_BOX
+    if not _pddl(task):
+        return ("ehc",)
+    return DERIVED if task.axioms is not None else PORTFOLIO
 
 
 def resolve(name: str, task: Task, fitness: str, island: int = 0) -> str:
