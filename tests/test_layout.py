@@ -1,9 +1,11 @@
-"""The layout of the code: every module imports on its own, and nothing imports in a circle.
+"""The layout of the code: every module imports on its own, nothing imports in a circle, and
+every sub-package imports only the layers below it.
 
-Imports are read from the source (every ``import`` and ``from … import``, inside functions too,
-but not those under ``if TYPE_CHECKING:``, which are for the type checker only): the modules must
-form no cycle, and neither must the sub-packages (``sinergy.model``, ``sinergy.gp``, …) they
-belong to — so each sub-package can be read knowing only the ones it imports.
+Imports are read from the source: every ``import`` and ``from … import``, inside functions too.
+Those under ``if TYPE_CHECKING:`` (for the type checker only) count for the sub-packages: a
+type-only import up the layers is a dependency a reader must follow as much as a run-time one.
+Between the modules of one sub-package, type-only imports may go both ways (``Domain`` names
+``Problem`` and ``Problem`` names ``Domain``); their run-time imports form no cycle.
 """
 
 from __future__ import annotations
@@ -42,18 +44,24 @@ def _is_type_checking(test: ast.expr) -> bool:
     )
 
 
-def _imports(name: str, path: Path) -> set[str]:
-    """The sinergy modules ``name`` imports (run-time imports only)."""
-    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    found: set[str] = set()
+Edge = tuple[str, int, bool]  # (module imported, line, under ``if TYPE_CHECKING:``)
 
-    def visit(node: ast.AST) -> None:
+
+def _imports(name: str, path: Path) -> list[Edge]:
+    """The sinergy modules ``name`` imports, each with its line and whether it is for the type
+    checker only."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    found: list[Edge] = []
+
+    def visit(node: ast.AST, typing_only: bool) -> None:
         if isinstance(node, ast.If) and _is_type_checking(node.test):
+            for child in node.body:
+                visit(child, True)
             for child in node.orelse:
-                visit(child)
+                visit(child, typing_only)
             return
         if isinstance(node, ast.Import):
-            found.update(a.name for a in node.names)
+            found.extend((a.name, node.lineno, typing_only) for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             if node.level:
                 base = package.split(".")
@@ -61,16 +69,18 @@ def _imports(name: str, path: Path) -> set[str]:
                 module = ".".join(base + ([node.module] if node.module else []))
             else:
                 module = node.module or ""
-            found.add(module)
-            found.update(f"{module}.{a.name}" for a in node.names)  # `from . import x` names a module
+            found.append((module, node.lineno, typing_only))
+            # `from . import x` names a module
+            found.extend((f"{module}.{a.name}", node.lineno, typing_only) for a in node.names)
         for child in ast.iter_child_nodes(node):
-            visit(child)
+            visit(child, typing_only)
 
-    visit(ast.parse(path.read_text()))
-    return {m for m in found if m in MODULES and m != name}
+    visit(ast.parse(path.read_text()), False)
+    return [e for e in found if e[0] in MODULES and e[0] != name]
 
 
-GRAPH = {name: _imports(name, path) for name, path in MODULES.items()}
+EDGES = {name: _imports(name, path) for name, path in MODULES.items()}
+GRAPH = {name: {m for m, _, typing_only in edges if not typing_only} for name, edges in EDGES.items()}  # run time
 
 
 def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
@@ -105,6 +115,53 @@ def _package(module: str) -> str:
     return ".".join(parts[:2]) if len(parts) > 1 else module
 
 
+FACADES = {"sinergy", "sinergy.__main__", *ALIASES}
+"""Modules outside the layers: the top level re-exports from every package (lazily: it loads the
+domain language only, see the test below), ``python -m sinergy`` runs the command line, and the
+aliases re-export moved modules."""
+
+LAYERS = (
+    "sinergy.errors",
+    "sinergy._startup",
+    "sinergy.model",
+    "sinergy.compile",
+    "sinergy.heuristics",
+    "sinergy.search",
+    "sinergy.gp",
+    "sinergy.io",
+    "sinergy.check",
+    "sinergy.parallel",
+    "sinergy.solving",
+    "sinergy.domains",
+    "sinergy.api",
+    "sinergy.app",
+    "sinergy.up",
+)
+"""The sub-packages (and top-level modules) from the bottom up: each may import only those
+before it. The domain language (model) knows nothing of the engine; the task is compiled from it
+(compile); the heuristics and the search core work on compiled tasks; the GP engine (gp) uses
+them; the front ends' readers (io), the plan checks (check), the islands (parallel) and the
+solvers built on all of it (solving, hierarchy included) come after; the shipped domains, the
+library's API, the command line (app) and the unified-planning engine (up) sit on top."""
+
+
+def _package_edges() -> dict[str, list[tuple[str, str, int]]]:
+    """Per sub-package, its imports of other sub-packages: (importing module, imported module,
+    line), type-only imports included."""
+    out: dict[str, list[tuple[str, str, int]]] = {}
+    for module, edges in EDGES.items():
+        if module in FACADES:
+            continue
+        own = _package(module)
+        out.setdefault(own, [])
+        out[own].extend((module, m, line) for m, line, _ in edges if _package(m) not in (own, *FACADES))
+    return out
+
+
+PACKAGE_EDGES = _package_edges()
+PACKAGES = {p: {_package(m) for _, m, _ in edges} for p, edges in PACKAGE_EDGES.items()}
+
+
 def test_the_module_import_graph_has_no_cycle():
     # a package imports its own modules in its __init__; a module importing its package's
     # __init__ would be a cycle through it, and is one here
@@ -112,21 +169,53 @@ def test_the_module_import_graph_has_no_cycle():
 
 
 def test_the_sub_packages_depend_on_each_other_without_a_cycle():
-    packages: dict[str, set[str]] = {}
-    for module, imported in GRAPH.items():
-        if module == "sinergy" or module in ALIASES or module == "sinergy.__main__":
-            continue  # the top level re-exports from every package
-        own = _package(module)
-        packages.setdefault(own, set()).update(p for p in map(_package, imported) if p != own)
-    assert _cycle(packages) is None, " -> ".join(_cycle(packages) or [])
+    """Type-only imports included: across sub-packages no import, not even one for the type
+    checker, closes a circle (so no cycle of modules through two sub-packages either)."""
+    assert _cycle(PACKAGES) is None, " -> ".join(_cycle(PACKAGES) or [])
     # the pipeline's direction: nothing below the command line imports it, the domain language
     # imports nothing of the engine, the GP engine nothing of the front ends
-    assert not any("sinergy.app" in deps for p, deps in packages.items() if p != "sinergy.app")
-    assert packages["sinergy.model"] <= {"sinergy.errors"}
-    assert not packages["sinergy.gp"] & {"sinergy.io", "sinergy.solving", "sinergy.parallel", "sinergy.check"}
+    assert not any("sinergy.app" in deps for p, deps in PACKAGES.items() if p != "sinergy.app")
+    assert PACKAGES["sinergy.model"] <= {"sinergy.errors"}
+    assert not PACKAGES["sinergy.gp"] & {"sinergy.io", "sinergy.solving", "sinergy.parallel", "sinergy.check"}
     # the heuristics sit between compile and gp: gp imports them, never the other way round
-    assert "sinergy.heuristics" in packages["sinergy.gp"]
-    assert packages["sinergy.heuristics"] <= {"sinergy.errors", "sinergy.model", "sinergy.compile"}
+    assert "sinergy.heuristics" in PACKAGES["sinergy.gp"]
+    assert PACKAGES["sinergy.heuristics"] <= {"sinergy.errors", "sinergy.model", "sinergy.compile"}
+
+
+def _upward(edges: dict[str, list[tuple[str, str, int]]], layers: tuple[str, ...]) -> list[str]:
+    """Every import of ``edges`` that does not point down ``layers``, as ``module:line imports
+    module (layer above layer)``."""
+    rank = {p: i for i, p in enumerate(layers)}
+    return [
+        f"{module}:{line} imports {target} ({_package(target)} is not below {package})"
+        for package, found in sorted(edges.items())
+        for module, target, line in found
+        if rank[_package(target)] >= rank[package]
+    ]
+
+
+def test_every_sub_package_is_in_the_declared_order():
+    """A new sub-package is placed in :data:`LAYERS`, which names no package that is gone."""
+    packages = {_package(m) for m in MODULES} - FACADES
+    assert sorted(packages - set(LAYERS)) == [], "place these in LAYERS"
+    assert sorted(set(LAYERS) - packages) == [], "no such sub-package"
+
+
+def test_sub_packages_import_only_the_layers_below_them():
+    """The layering rule: a sub-package imports only those before it in :data:`LAYERS`, at run
+    time or for the type checker (a Protocol in the lower layer names what it needs of a type
+    above it, as ``model.language.Levels`` does for the solver's hierarchy)."""
+    offending = _upward(PACKAGE_EDGES, LAYERS)
+    assert not offending, "imports up the layers:\n" + "\n".join(offending)
+
+
+def test_the_layering_check_names_an_upward_import():
+    """The check can fail: with the layers read the other way round every import is upward,
+    and one the source has is named with its module and line."""
+    offending = _upward(PACKAGE_EDGES, LAYERS[::-1])
+    module, target, line = PACKAGE_EDGES["sinergy.gp"][0]
+    assert f"{module}:{line} imports {target} ({_package(target)} is not below sinergy.gp)" in offending
+    assert len(offending) == sum(map(len, PACKAGE_EDGES.values()))
 
 
 def test_the_domain_language_does_not_load_the_engine():

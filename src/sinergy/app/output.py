@@ -30,15 +30,17 @@ import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..api import Improvement
 from ..errors import InputError
 from ..gp.fitness import WORST
 from ..gp.run import GenerationStats, Result
 from ..io.files import check_output, is_null_device, kind_of, replace_checked
 from ..model.plan import Action, format_plan
 from ..solving.hierarchy import HierarchySolution
+
+if TYPE_CHECKING:
+    from ..api import Improvement  # the type only: writing plans needs none of the library
 
 __all__ = [
     "AnytimePlans",

@@ -13,10 +13,10 @@ from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 from .fitness import WORST
-from .simulator import Evaluation
 
 if TYPE_CHECKING:
     from .settings import Settings
+    from .simulator import Evaluation  # the type only: selection needs no simulator (nor h_FF)
 
 __all__ = ["SELECTION", "Key", "key_of", "proportionate", "tournament"]
 

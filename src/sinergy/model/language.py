@@ -55,14 +55,12 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar, overload
+from typing import TYPE_CHECKING, Any, Protocol, TypeVar, overload
 
 from ..errors import DomainError, InputError
 from .axioms import Axiom, RuleFunction
 
 if TYPE_CHECKING:
-    from ..compile.task import Task
-    from ..solving.hierarchy import Hierarchy
     from .problem import Problem
 
 __all__ = [
@@ -70,6 +68,7 @@ __all__ = [
     "Domain",
     "DomainCodeError",
     "FitnessFunction",
+    "Levels",
     "Object",
     "Operator",
     "Predicate",
@@ -232,12 +231,23 @@ Candidates = Callable[["World"], Iterable[Sequence[int]]]
 """``candidates(world)``: argument tuples an operator may apply to in ``world`` (see
 :attr:`Operator.candidates`)."""
 
-Compiler = Callable[["Task"], Callable[..., bool]]
-"""``compile(task) -> body``: an operator's faster body for one compiled task (``body(world,
+Compiler = Callable[[Any], Callable[..., bool]]
+"""``compile(task) -> body``: an operator's faster body for one compiled task (a
+:class:`~sinergy.compile.Task`, a layer above the model, hence ``Any`` here; ``body(world,
 *objects) -> bool`` over the task's :class:`~sinergy.compile.FastWorld`)."""
 
-ProcessCompiler = Callable[["Task"], ProcessBody | None]
-"""``compile(task) -> body or None``: a process's faster body for one task (None: it does nothing there)."""
+ProcessCompiler = Callable[[Any], ProcessBody | None]
+"""``compile(task) -> body or None``: a process's faster body for one task (a
+:class:`~sinergy.compile.Task`; None: it does nothing there)."""
+
+
+class Levels(Protocol):
+    """What the model knows of a domain's levels of abstraction: their names, the top first.
+    The levels themselves are :class:`sinergy.solving.hierarchy.Hierarchy`, which attaches
+    itself to its domain; the solver's type stays in the solver's layer."""
+
+    @property
+    def names(self) -> list[str]: ...
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -374,14 +384,14 @@ class Domain:
     # problem readers for its own file formats: suffix (".map", ".brnp") -> read(path, domain);
     # other problem files are read as PDDL
     readers: dict[str, Callable[[Path, Domain], Problem]] = field(default_factory=dict)
-    # levels of abstraction above this domain (sinergy.solving.hierarchy.Hierarchy), or None
-    hierarchy: Hierarchy | None = None
+    # levels of abstraction above this domain (a sinergy.solving.hierarchy.Hierarchy), or None
+    hierarchy: Levels | None = None
     # named encodings: name -> options of sinergy.gp.encoding.Encoding; the first is the default.
     # Empty: "paper" (the paper's encoding) and "typed" (typed subtree values), both with
     # ``connectives``.
     encodings: dict[str, dict[str, Any]] = field(default_factory=dict)
     # the argument binding its problems run best with ("paper" or "applicable", sinergy.gp.binding;
-    # None: the default, applicable); --binding overrides it
+    # None: sinergy.gp.encoding.DEFAULT_BINDING); --binding overrides it
     binding: str | None = None
     # GP settings its problems run best with (fields of sinergy.gp.settings.Settings, e.g.
     # {"tournament_size": 7}); command-line flags override them (sinergy.gp.settings.layered)

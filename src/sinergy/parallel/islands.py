@@ -50,7 +50,7 @@ from .island import Island, Report
 from .runners import Command, EncodingSource, Guard, Processes, Ray, Runner, Serial, WorkerLost, setting_up
 
 if TYPE_CHECKING:
-    from ..solving.checkpoint import Checkpoints
+    from .checkpointing import Checkpointing as Checkpoints
 
 __all__ = ["BACKENDS", "BestHook", "Interrupts", "default_workers", "evolve"]
 

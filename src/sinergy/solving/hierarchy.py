@@ -545,7 +545,7 @@ def solve_hierarchy(
     result)`` is called after every GP run; ``eliminate``: shorten every plan GP finds with
     :func:`eliminate` before executing it. Ctrl-C ends the solve with the plan so far."""
     hierarchy = task.domain.hierarchy
-    if hierarchy is None:
+    if not isinstance(hierarchy, Hierarchy):  # None, or not the solver's levels
         raise InputError(f"domain {task.domain.name} has no levels of abstraction")
     solver = _Solver(
         hierarchy,
