@@ -105,3 +105,43 @@ def test_replay_rejects_an_inapplicable_step():
         replay(m, [Step(0, "east"), Step(0, "north")])
     assert not solves(m, [Step(0, "east")])
     assert solves(m, [Step(0, "east"), Step(0, "east")])
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "R#.a.\n.....\n.b..G\na cycle 3 1 2 1 2 2\nb line 3 0\n",  # two mobile blocks that get in each other's way
+        "..S.H\nR#a.G\n.....\na cycle 2 0\n",  # two robots
+    ],
+)
+def test_the_searchs_coded_moves_agree_with_the_step_rules(text):
+    """The A* works on numbered cells (its own copy of the rules, for speed): every state it can
+    reach from a state of a random walk is the one apply_step's rules give, with the same
+    numbering, step by step; its plan replays under those rules and solves the map."""
+    import random
+
+    from sinergy.check.gridsearch import _Coded, initial_state, solves, successors
+
+    m = parse_map(text)
+    coded = _Coded(m)
+
+    def code(state):
+        return (
+            tuple(y * m.width + x for x, y in state.robots)
+            + state.phases
+            + tuple(sorted(y * m.width + x for x, y in state.blocks))
+        )
+
+    assert code(initial_state(m)) == coded.start
+    rng = random.Random(0)
+    state = initial_state(m)
+    for _ in range(40):
+        moves = successors(m, state)
+        coded_state = code(state)
+        k, n = coded.k, coded.n_mob
+        for step, after in moves:
+            robots, blocks = code(after)[:k], code(after)[k + n :]
+            assert coded.advance(robots, blocks, coded_state[k : k + n]) == after.phases, (step, state)
+        state = rng.choice(moves)[1]
+    result = search(m)
+    assert result.status == "solved" and solves(m, result.steps)

@@ -64,122 +64,125 @@ def draw_plan(
     """
     paths = [list(path) for path in paths]
     after = sorted(set(blocks_after))
-    if len(paths) != m.robots:
-        raise ValueError(f"{len(paths)} paths for {m.robots} robot(s)")
-    for cell in [c for path in paths for c in path] + after:
-        if not m.in_bounds(*cell):
-            raise ValueError(f"cell {cell} outside the {m.width}x{m.height} grid")
+    _check_cells(m, paths, after)
 
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.artist import Artist
-    from matplotlib.collections import PolyCollection
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
 
     cells_across = max(m.width, m.height)
     side = 7.0
     cell_points = side * 72 / cells_across  # one cell's size in points
     fig, ax = plt.subplots(figsize=(side * m.width / cells_across + 2.6, side * m.height / cells_across + 0.8))
     try:
-        ax.set_xlim(-0.5, m.width - 0.5)
-        ax.set_ylim(-0.5, m.height - 0.5)
-        ax.set_aspect("equal")
-        ax.set_facecolor("white")
-        if cells_across <= 40:  # cell borders; on larger grids they would only grey the picture
-            ax.set_xticks([x - 0.5 for x in range(m.width + 1)], minor=True)
-            ax.set_yticks([y - 0.5 for y in range(m.height + 1)], minor=True)
-            ax.grid(which="minor", color="0.85", linewidth=0.6)
-            ax.tick_params(which="minor", length=0)
-        if cells_across <= 20:
-            ax.set_xticks(range(m.width))
-            ax.set_yticks(range(m.height))
-        ax.tick_params(labelsize=8)
-        ax.set_xlabel("x (east)")
-        ax.set_ylabel("y (north)")
-
-        edge = min(2.0, max(0.4, cell_points / 8))
-        ax.add_collection(
-            PolyCollection(_squares(sorted(m.blocks), 0.04), facecolors=_BLOCK_BEFORE, edgecolors="none", zorder=1)
-        )
-        ax.add_collection(
-            PolyCollection(
-                _squares(after, 0.04 + edge / cell_points / 2),
-                facecolors="none",
-                edgecolors=_BLOCK_AFTER,
-                linewidths=edge,
-                zorder=2,
-            )
-        )
-
-        handles: list[Artist] = [
-            Patch(facecolor=_BLOCK_BEFORE, edgecolor="none", label=f"block at start ({len(m.blocks)})"),
-            Patch(facecolor="none", edgecolor=_BLOCK_AFTER, linewidth=1.5, label=f"block at end ({len(after)})"),
-        ]
+        _grid_axes(ax, m)
+        handles = _draw_blocks(ax, m, after, cell_points)
         # With two robots, shift the paths apart a little so shared stretches stay visible.
         offsets = (0.0,) if m.robots == 1 else (-0.12, 0.12)
-        line_width = min(2.5, max(0.8, cell_points / 6))
-        marker = min(14.0, max(5.0, cell_points * 0.7))
         for i, path in enumerate(paths):
-            colour, shift, (name, dest) = ROBOT_COLOURS[i], offsets[i], ("R", "G") if i == 0 else ("S", "H")
-            moves = max(len(path) - 1, 0)
-            if path:
-                ax.plot(
-                    [x + shift for x, _ in path],
-                    [y + shift for _, y in path],
-                    color=colour,
-                    linewidth=line_width,
-                    alpha=0.85,
-                    solid_capstyle="round",
-                    zorder=3,
-                )
-            (sx, sy), (gx, gy) = m.starts[i], m.goals[i]
-            # Stars under circles: a destination on a start cell still shows its points around the circle.
-            ax.plot(gx, gy, "*", color=colour, markersize=marker * 1.7, markeredgecolor="black", zorder=4)
-            ax.plot(sx, sy, "o", color=colour, markersize=marker * 0.8, markeredgecolor="black", zorder=5)
-            handles += [
-                Line2D([], [], color=colour, linewidth=2, label=f"robot {name}: {moves} move{'s' * (moves != 1)}"),
-                Line2D(
-                    [],
-                    [],
-                    marker="o",
-                    linestyle="none",
-                    color=colour,
-                    markeredgecolor="black",
-                    label=f"{name} start {m.starts[i]}",
-                ),
-                Line2D(
-                    [],
-                    [],
-                    marker="*",
-                    linestyle="none",
-                    markersize=10,
-                    color=colour,
-                    markeredgecolor="black",
-                    label=f"{dest} destination {m.goals[i]}",
-                ),
-            ]
-            if path and tuple(path[-1]) != m.goals[i]:
-                ex, ey = path[-1]
-                ax.plot(ex, ey, "X", color=colour, markersize=marker, markeredgecolor="black", zorder=6)
-                handles.append(
-                    Line2D(
-                        [],
-                        [],
-                        marker="X",
-                        linestyle="none",
-                        color=colour,
-                        markeredgecolor="black",
-                        label=f"{name} ends at {tuple(path[-1])}",
-                    )
-                )
+            handles += _draw_robot(ax, m, i, path, offsets[i], cell_points)
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
         ax.set_title(title if title is not None else f"{m.name} ({m.width}x{m.height})", fontsize=10)
         fig.savefig(out, format="png", dpi=150, bbox_inches="tight")
     finally:
         plt.close(fig)
+
+
+def _check_cells(m: GridMap, paths: Sequence[Sequence[Cell]], after: Sequence[Cell]) -> None:
+    """One path per robot, and every cell of them and of ``after`` on the grid (else ValueError)."""
+    if len(paths) != m.robots:
+        raise ValueError(f"{len(paths)} paths for {m.robots} robot(s)")
+    for cell in [c for path in paths for c in path] + list(after):
+        if not m.in_bounds(*cell):
+            raise ValueError(f"cell {cell} outside the {m.width}x{m.height} grid")
+
+
+def _grid_axes(ax: Any, m: GridMap) -> None:
+    """The axes of ``m``'s grid: cell ``(x, y)`` centred on ``(x, y)``, borders and ticks while
+    the grid is small enough for them to show."""
+    cells_across = max(m.width, m.height)
+    ax.set_xlim(-0.5, m.width - 0.5)
+    ax.set_ylim(-0.5, m.height - 0.5)
+    ax.set_aspect("equal")
+    ax.set_facecolor("white")
+    if cells_across <= 40:  # cell borders; on larger grids they would only grey the picture
+        ax.set_xticks([x - 0.5 for x in range(m.width + 1)], minor=True)
+        ax.set_yticks([y - 0.5 for y in range(m.height + 1)], minor=True)
+        ax.grid(which="minor", color="0.85", linewidth=0.6)
+        ax.tick_params(which="minor", length=0)
+    if cells_across <= 20:
+        ax.set_xticks(range(m.width))
+        ax.set_yticks(range(m.height))
+    ax.tick_params(labelsize=8)
+    ax.set_xlabel("x (east)")
+    ax.set_ylabel("y (north)")
+
+
+def _draw_blocks(ax: Any, m: GridMap, after: Sequence[Cell], cell_points: float) -> list[Any]:
+    """The blocks at the start (filled grey) and at the end (outlined in orange); their legend entries."""
+    from matplotlib.collections import PolyCollection
+    from matplotlib.patches import Patch
+
+    edge = min(2.0, max(0.4, cell_points / 8))
+    ax.add_collection(
+        PolyCollection(_squares(sorted(m.blocks), 0.04), facecolors=_BLOCK_BEFORE, edgecolors="none", zorder=1)
+    )
+    ax.add_collection(
+        PolyCollection(
+            _squares(after, 0.04 + edge / cell_points / 2),
+            facecolors="none",
+            edgecolors=_BLOCK_AFTER,
+            linewidths=edge,
+            zorder=2,
+        )
+    )
+    return [
+        Patch(facecolor=_BLOCK_BEFORE, edgecolor="none", label=f"block at start ({len(m.blocks)})"),
+        Patch(facecolor="none", edgecolor=_BLOCK_AFTER, linewidth=1.5, label=f"block at end ({len(after)})"),
+    ]
+
+
+def _marker_entry(marker: str, colour: str, label: str, **style: Any) -> Any:
+    """A legend entry of one marker (black-edged) in ``colour``."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], marker=marker, linestyle="none", color=colour, markeredgecolor="black", label=label, **style)
+
+
+def _draw_robot(ax: Any, m: GridMap, i: int, path: Sequence[Cell], shift: float, cell_points: float) -> list[Any]:
+    """Robot ``i``'s path (shifted by ``shift``), its start and destination, a cross where the
+    path ends off the destination; their legend entries."""
+    from matplotlib.lines import Line2D
+
+    line_width = min(2.5, max(0.8, cell_points / 6))
+    marker = min(14.0, max(5.0, cell_points * 0.7))
+    colour, (name, dest) = ROBOT_COLOURS[i], ("R", "G") if i == 0 else ("S", "H")
+    moves = max(len(path) - 1, 0)
+    if path:
+        ax.plot(
+            [x + shift for x, _ in path],
+            [y + shift for _, y in path],
+            color=colour,
+            linewidth=line_width,
+            alpha=0.85,
+            solid_capstyle="round",
+            zorder=3,
+        )
+    (sx, sy), (gx, gy) = m.starts[i], m.goals[i]
+    # Stars under circles: a destination on a start cell still shows its points around the circle.
+    ax.plot(gx, gy, "*", color=colour, markersize=marker * 1.7, markeredgecolor="black", zorder=4)
+    ax.plot(sx, sy, "o", color=colour, markersize=marker * 0.8, markeredgecolor="black", zorder=5)
+    handles = [
+        Line2D([], [], color=colour, linewidth=2, label=f"robot {name}: {moves} move{'s' * (moves != 1)}"),
+        _marker_entry("o", colour, f"{name} start {m.starts[i]}"),
+        _marker_entry("*", colour, f"{dest} destination {m.goals[i]}", markersize=10),
+    ]
+    if path and tuple(path[-1]) != m.goals[i]:
+        ex, ey = path[-1]
+        ax.plot(ex, ey, "X", color=colour, markersize=marker, markeredgecolor="black", zorder=6)
+        handles.append(_marker_entry("X", colour, f"{name} ends at {tuple(path[-1])}"))
+    return handles
 
 
 def grid_steps(actions: Iterable[tuple[str, Sequence[str]]]) -> list[Any]:

@@ -244,23 +244,28 @@ def _tables(m: GridMap) -> tuple[list[list[int]], list[int], list[list[int]]]:
     return neighbours, goals, distance
 
 
-def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
-    """A* from the start of ``m`` to its goal (see the module docstring); at most ``max_expansions``
-    states are expanded. Memory grows with the states reached, about 600 bytes each: the default
-    limit reaches about 6 million states (3.5 GB, some 90 s) on the 100x100 two-robot 2RNP-5.
+class _Coded:
+    """``m`` with cells numbered ``y * width + x`` (:func:`_tables`), the search's view of it: a
+    state is the flat tuple (robot cells…, phases…, sorted block cells…), a step's code is
+    ``robot * 8 + direction * 2 + push``, or :attr:`wait_code` for a wait."""
 
-    A state is the flat tuple (robot cells…, phases…, sorted block cells…), the phases those of
-    the mobile blocks (none on a static map); a step moves or pushes, or (with mobile blocks)
-    waits, and then the mobile blocks move."""
-    started = time.perf_counter()
-    width, k = m.width, m.robots
-    neighbours, goals, distance = _tables(m)
-    goal_key = tuple(goals)
-    routes = [tuple(y * width + x for x, y in mobile.route) for mobile in m.mobiles]
-    n_mob = len(routes)
-    wait_code = 8 * k
+    def __init__(self, m: GridMap) -> None:
+        self.width, self.k = m.width, m.robots
+        self.neighbours, goals, self.distance = _tables(m)
+        self.goal_key = tuple(goals)
+        self.routes = [tuple(y * self.width + x for x, y in mobile.route) for mobile in m.mobiles]
+        self.n_mob = len(self.routes)
+        self.wait_code = 8 * self.k
+        width = self.width
+        self.start = (
+            tuple(sy * width + sx for sx, sy in m.starts)
+            + (0,) * self.n_mob
+            + tuple(sorted(by * width + bx for bx, by in m.blocks))
+        )
 
-    def advance(robots: tuple[int, ...], blocks: Iterable[int], phases: tuple[int, ...]) -> tuple[int, ...]:
+    def advance(self, robots: tuple[int, ...], blocks: Iterable[int], phases: tuple[int, ...]) -> tuple[int, ...]:
+        """The mobile blocks' phases after a step (the rule of :func:`_advance`, on cell numbers)."""
+        routes = self.routes
         if not routes:
             return ()
         taken = set(blocks)
@@ -276,11 +281,25 @@ def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
             cells[i] = there
         return tuple(new)
 
-    start = (
-        tuple(sy * width + sx for sx, sy in m.starts)
-        + (0,) * n_mob
-        + tuple(sorted(by * width + bx for bx, by in m.blocks))
-    )
+    def step(self, code: int) -> Step:
+        """The step a code stands for."""
+        if code == self.wait_code:
+            return Step(0, WAIT)
+        return Step(code // 8, _NAMES[code % 8 // 2], bool(code % 2))
+
+
+def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
+    """A* from the start of ``m`` to its goal (see the module docstring); at most ``max_expansions``
+    states are expanded. Memory grows with the states reached, about 600 bytes each: the default
+    limit reaches about 6 million states (3.5 GB, some 90 s) on the 100x100 two-robot 2RNP-5.
+
+    A state is the flat tuple (robot cells…, phases…, sorted block cells…), the phases those of
+    the mobile blocks (none on a static map); a step moves or pushes, or (with mobile blocks)
+    waits, and then the mobile blocks move."""
+    started = time.perf_counter()
+    coded = _Coded(m)
+    k, n_mob, wait_code, start = coded.k, coded.n_mob, coded.wait_code, coded.start
+    routes, neighbours, distance, advance = coded.routes, coded.neighbours, coded.distance, coded.advance
     h0 = sum(distance[i][start[i]] for i in range(k))
     # state -> (g, parent state, step code = robot * 8 + direction * 2 + push, or wait_code)
     seen: dict[tuple[int, ...], tuple[int, tuple[int, ...] | None, int]] = {start: (0, None, -1)}
@@ -295,7 +314,7 @@ def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
         if seen[state][0] < g:
             continue  # a stale entry: reached more cheaply since
         robots = state[:k]
-        if robots == goal_key:
+        if robots == coded.goal_key:
             status, found = "solved", state
             break
         if expanded >= max_expansions:
@@ -339,19 +358,7 @@ def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
             seen[child] = (g1, state, code)
             counter -= 1
             heapq.heappush(open_list, (g1 + h1, -g1, pushes + (code < wait_code and code & 1), counter, child))
-
-    steps: list[Step] = []
-    if found is not None:
-        node: tuple[int, ...] | None = found
-        while node is not None:
-            _, parent, code = seen[node]
-            if parent is not None:
-                if code == wait_code:
-                    steps.append(Step(0, WAIT))
-                else:
-                    steps.append(Step(code // 8, _NAMES[code % 8 // 2], bool(code % 2)))
-            node = parent
-        steps.reverse()
+    steps = _path(coded, seen, found)
     return SearchResult(
         status,
         len(steps) if found is not None else None,
@@ -360,6 +367,21 @@ def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
         len(seen),
         time.perf_counter() - started,
     )
+
+
+def _path(
+    coded: _Coded, seen: dict[tuple[int, ...], tuple[int, tuple[int, ...] | None, int]], found: tuple[int, ...] | None
+) -> list[Step]:
+    """The steps from the start to ``found`` (none when it is None), following the parents."""
+    steps: list[Step] = []
+    node = found
+    while node is not None:
+        _, parent, code = seen[node]
+        if parent is not None:
+            steps.append(coded.step(code))
+        node = parent
+    steps.reverse()
+    return steps
 
 
 def optimal_length(m: GridMap, *, max_expansions: int = 2_000_000) -> int | None:

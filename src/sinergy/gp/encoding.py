@@ -70,6 +70,34 @@ COMPOSE = ("leaves", "chain", "binary")
 """
 
 
+def _usable_operators(task: Task, operators: Sequence[str] | None) -> list[Operator]:
+    """The task's operators an encoding can call: those named in ``operators`` (None: all),
+    less those the problem lacks objects for (a warning names each) or that need a concept it
+    has none of (``wait`` without mobile blocks). Raises InputError when none is left."""
+    if operators is not None:
+        unknown = sorted(set(operators) - {op.name for op in task.operators})
+        if unknown:
+            raise InputError(f"domain {task.domain.name} has no operator {', '.join(unknown)}")
+    usable: list[Operator] = []
+    for op in task.operators:
+        if operators is not None and op.name not in operators:
+            continue
+        if op.needs is not None and task.count(op.needs) == 0:
+            continue  # the operator does not exist for this problem (e.g. wait without mobile blocks)
+        empty = [t for t in op.params if task.count(t) == 0]
+        if empty:
+            warnings.warn(
+                f"operator {op.name} is left out: the problem has no {', '.join(sorted(set(empty)))}",
+                SinergyWarning,
+                stacklevel=3,  # the caller of Encoding(...)
+            )
+            continue
+        usable.append(op)
+    if not usable:
+        raise InputError(f"no operator of domain {task.domain.name} can be applied to problem {task.problem.name}")
+    return usable
+
+
 class Encoding:
     """Functions, terminals and ``convert_to`` of one task.
 
@@ -112,27 +140,7 @@ class Encoding:
         self.binding = binding
         if compose not in COMPOSE:
             raise InputError(f"unknown composition {compose!r} (known: {', '.join(COMPOSE)})")
-        if operators is not None:
-            unknown = sorted(set(operators) - {op.name for op in task.operators})
-            if unknown:
-                raise InputError(f"domain {task.domain.name} has no operator {', '.join(unknown)}")
-        usable: list[Operator] = []
-        for op in task.operators:
-            if operators is not None and op.name not in operators:
-                continue
-            if op.needs is not None and task.count(op.needs) == 0:
-                continue  # the operator does not exist for this problem (e.g. wait without mobile blocks)
-            empty = [t for t in op.params if task.count(t) == 0]
-            if empty:
-                warnings.warn(
-                    f"operator {op.name} is left out: the problem has no {', '.join(sorted(set(empty)))}",
-                    SinergyWarning,
-                    stacklevel=2,
-                )
-                continue
-            usable.append(op)
-        if not usable:
-            raise InputError(f"no operator of domain {task.domain.name} can be applied to problem {task.problem.name}")
+        usable = _usable_operators(task, operators)
         for name in connectives:
             if name not in CONNECTIVES:
                 raise InputError(f"unknown connective {name} (known: {', '.join(CONNECTIVES)})")
@@ -142,10 +150,32 @@ class Encoding:
             if turns not in task.type_range:
                 raise InputError(f"turns: domain {task.domain.name} has no concept {turns}")
             self.turn_range = (task.type_range[turns][0], task.count(turns))
+        self._lay_out_codes(usable, connectives, compose)
+        self._lay_out_values(typed)
+        # applicable binding: how each operator's refused calls are bound again (None: never,
+        # under paper binding, and for calls that take no object from a GP argument)
+        self.rebinding: list[Binding | None] = [
+            Binding(task, op, range(int(turn), op.arity))
+            if binding == "applicable" and c < self.n_real_ops and params
+            else None
+            for c, (op, turn, params) in enumerate(zip(self.operators, self.turn_bound, self.bound_params))
+        ]
+        self.code_of: dict[str, int] = {}
+        self._codes_of: dict[str, list[int]] = {}
+        for c, op in enumerate(self.operators):
+            self.code_of.setdefault(op.name, c)
+            self._codes_of.setdefault(op.name, []).append(c)
+        self.sequence = next(c for c in self._codes_of["prog2"] if c >= self.n_real_ops)
+        """The code of ``prog2``: ``(prog2 a b)`` runs ``a``, then ``b``."""
+
+    def _lay_out_codes(self, usable: Sequence[Operator], connectives: Sequence[str], compose: str) -> None:
+        """The codes: the usable operators (each with its GP arity; under ``binary`` the 0-ary
+        ones again as functions of two arguments), then the connectives; which are functions,
+        which terminals, and the parameters each takes from GP arguments."""
         # one entry per code: (operator, GP arity, first parameter bound by the turn)
         entries: list[tuple[Operator, int, bool]] = []
         for op in usable:
-            turn = turns is not None and bool(op.params) and op.params[0] == turns
+            turn = self.turns is not None and bool(op.params) and op.params[0] == self.turns
             k = op.arity - turn
             entries.append((op, 1 if k == 0 and compose == "chain" else k, turn))
         if compose == "binary":
@@ -169,6 +199,11 @@ class Encoding:
         self.bound_params: list[tuple[str, ...]] = [
             op.params[turn:] if c < self.n_real_ops else () for c, (op, _, turn) in enumerate(entries)
         ]
+
+    def _lay_out_values(self, typed: bool) -> None:
+        """The supplementary terminals (their number the lcm of the bound parameters' object
+        counts: Table 2), each code's parameter ranges, and the value slots of typed subtrees."""
+        task = self.task
         counts = sorted({task.count(t) for params in self.bound_params for t in params})
         self.n_terminals: int = math.lcm(*counts) if counts else 0
         if not self.n_terminals and any(k for k in self.arity[: self.n_real_ops]):
@@ -181,21 +216,6 @@ class Encoding:
         slot = {t: i for i, t in enumerate(self.value_types)}
         self.slots: list[tuple[int, ...]] = [tuple(slot[t] for t in params) for params in self.bound_params]
         self._value_ranges = [task.type_range[t][:1] + (task.count(t),) for t in self.value_types]
-        # applicable binding: how each operator's refused calls are bound again (None: never,
-        # under paper binding, and for calls that take no object from a GP argument)
-        self.rebinding: list[Binding | None] = [
-            Binding(task, op, range(int(turn), op.arity))
-            if binding == "applicable" and c < self.n_real_ops and params
-            else None
-            for c, ((op, _, turn), params) in enumerate(zip(entries, self.bound_params))
-        ]
-        self.code_of: dict[str, int] = {}
-        self._codes_of: dict[str, list[int]] = {}
-        for c, op in enumerate(self.operators):
-            self.code_of.setdefault(op.name, c)
-            self._codes_of.setdefault(op.name, []).append(c)
-        self.sequence = next(c for c in self._codes_of["prog2"] if c >= self.n_real_ops)
-        """The code of ``prog2``: ``(prog2 a b)`` runs ``a``, then ``b``."""
 
     # -- semantics, shared by the slow trace and the compiled calls -------------------
     def bind(self, code: int, values: Sequence[Any], turn: int = 0) -> tuple[int, ...]:

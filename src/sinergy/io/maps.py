@@ -274,64 +274,101 @@ def parse_map(text: str, *, file: str | None = None, name: str | None = None) ->
     """
     if name is None:
         name = Path(file).stem if file is not None else "map"
-    rows: list[tuple[int, str]] = []  # (line number, row), north first
-    # symbol -> ((x, y) in grid coordinates, or (column, row index) before the height is known; line)
-    grid_marks: dict[str, tuple[Cell, int]] = {}
-    line_marks: dict[str, tuple[Cell, int]] = {}
-    mobile_columns: dict[str, int] = {}  # letter -> its column in the grid
-    first_destination_line: int | None = None
-    trajectories: dict[str, tuple[str, list[str], int]] = {}  # letter -> (kind, arguments, line)
-
+    read = _MapText(file)
     for number, raw in enumerate(text.splitlines(), start=1):
+        read.line(number, raw)
+    if not read.rows:
+        raise InputError("empty map: no grid rows", file=file, line=1)
+    width, height = len(read.rows[0][1]), len(read.rows)
+    check_size(width, height, file, read.rows[0][0])
+    blocks = frozenset(
+        (x, height - 1 - r) for r, (_, row) in enumerate(read.rows) for x, char in enumerate(row) if char == "#"
+    )
+    cells = read.cells(width, height, blocks)
+    starts, goals = _robots(cells, file, read.rows[0][0])
+    mobiles = _mobiles(cells, read.mobile_columns, read.trajectories, width, height, file)
+    return GridMap(name, width, height, blocks, starts, goals, source=file, mobiles=mobiles)
+
+
+class _MapText:
+    """A map's text as read so far, line by line: the grid rows, then the destination and
+    trajectory lines; each line's errors raised as it is read."""
+
+    def __init__(self, file: str | None) -> None:
+        self.file = file
+        self.rows: list[tuple[int, str]] = []  # (line number, row), north first
+        # symbol -> ((x, y) in grid coordinates, or (column, row index) before the height is known; line)
+        self.grid_marks: dict[str, tuple[Cell, int]] = {}
+        self.line_marks: dict[str, tuple[Cell, int]] = {}
+        self.mobile_columns: dict[str, int] = {}  # letter -> its column in the grid
+        self.first_destination_line: int | None = None
+        self.trajectories: dict[str, tuple[str, list[str], int]] = {}  # letter -> (kind, arguments, line)
+
+    def line(self, number: int, raw: str) -> None:
+        """Line ``number``: blank or a comment, a destination or trajectory line (several
+        words), else a grid row."""
         line = raw.rstrip()
         stripped = line.lstrip()
         if not stripped or stripped.startswith(";"):
-            continue
+            return
         if len(stripped.split()) > 1:
-            if first_destination_line is None:
-                first_destination_line = number
+            if self.first_destination_line is None:
+                self.first_destination_line = number
             trajectory = _TRAJECTORY.match(stripped)
             if trajectory is not None:
-                letter = trajectory.group(1)
-                if letter in trajectories:
-                    raise InputError(
-                        f"duplicate trajectory for mobile block {letter!r} (already given at line"
-                        f" {trajectories[letter][2]})",
-                        file=file,
-                        line=number,
-                    )
-                trajectories[letter] = (trajectory.group(2), trajectory.group(3).split(), number)
-                continue
-            match = _DESTINATION.match(stripped)
-            if match is None:
-                raise InputError(
-                    f"malformed destination line {_short(stripped)!r} (expected 'G x y' or 'H x y', x and y integers;"
-                    " or a mobile block's trajectory 'a line X Y', 'a cycle X1 Y1 ...', 'a stay')",
-                    file=file,
-                    line=number,
-                )
-            symbol, x, y = match.group(1), coordinate(match.group(2)), coordinate(match.group(3))
-            if symbol in line_marks or symbol in grid_marks:
-                earlier = (line_marks.get(symbol) or grid_marks[symbol])[1]
-                raise InputError(
-                    f"duplicate destination {symbol!r} (already given at line {earlier})", file=file, line=number
-                )
-            line_marks[symbol] = ((x, y), number)
-            continue
-        if first_destination_line is not None:
+                self._trajectory(number, trajectory)
+            else:
+                self._destination(number, stripped)
+            return
+        if self.first_destination_line is not None:
             raise InputError(
-                f"grid row after the destination lines (which start at line {first_destination_line})",
-                file=file,
+                f"grid row after the destination lines (which start at line {self.first_destination_line})",
+                file=self.file,
                 line=number,
             )
         if line != stripped:
             raise InputError(
-                "unknown character ' ' in column 1 (a grid row starts with a cell)", file=file, line=number, column=1
+                "unknown character ' ' in column 1 (a grid row starts with a cell)",
+                file=self.file,
+                line=number,
+                column=1,
             )
+        self._row(number, line)
+
+    def _trajectory(self, number: int, trajectory: re.Match[str]) -> None:
+        letter = trajectory.group(1)
+        if letter in self.trajectories:
+            raise InputError(
+                f"duplicate trajectory for mobile block {letter!r} (already given at line"
+                f" {self.trajectories[letter][2]})",
+                file=self.file,
+                line=number,
+            )
+        self.trajectories[letter] = (trajectory.group(2), trajectory.group(3).split(), number)
+
+    def _destination(self, number: int, stripped: str) -> None:
+        match = _DESTINATION.match(stripped)
+        if match is None:
+            raise InputError(
+                f"malformed destination line {_short(stripped)!r} (expected 'G x y' or 'H x y', x and y integers;"
+                " or a mobile block's trajectory 'a line X Y', 'a cycle X1 Y1 ...', 'a stay')",
+                file=self.file,
+                line=number,
+            )
+        symbol, x, y = match.group(1), coordinate(match.group(2)), coordinate(match.group(3))
+        if symbol in self.line_marks or symbol in self.grid_marks:
+            earlier = (self.line_marks.get(symbol) or self.grid_marks[symbol])[1]
+            raise InputError(
+                f"duplicate destination {symbol!r} (already given at line {earlier})", file=self.file, line=number
+            )
+        self.line_marks[symbol] = ((x, y), number)
+
+    def _row(self, number: int, line: str) -> None:
+        rows = self.rows
         if rows and len(line) != len(rows[0][1]):
             raise InputError(
                 f"row of width {len(line)}, but the first row (line {rows[0][0]}) has width {len(rows[0][1])}",
-                file=file,
+                file=self.file,
                 line=number,
             )
         for column, char in enumerate(line, start=1):
@@ -339,46 +376,49 @@ def parse_map(text: str, *, file: str | None = None, name: str | None = None) ->
                 raise InputError(
                     f"unknown character {char!r} in column {column} (expected one of . # R G S H,"
                     " or a letter a-z for a mobile block)",
-                    file=file,
+                    file=self.file,
                     line=number,
                     column=column,
                 )
             if char in ".#":
                 continue
-            if char in grid_marks:
+            if char in self.grid_marks:
                 raise InputError(
-                    f"duplicate {char!r} in column {column} (already at line {grid_marks[char][1]})",
-                    file=file,
+                    f"duplicate {char!r} in column {column} (already at line {self.grid_marks[char][1]})",
+                    file=self.file,
                     line=number,
                     column=column,
                 )
-            grid_marks[char] = ((column - 1, len(rows)), number)
+            self.grid_marks[char] = ((column - 1, len(rows)), number)
             if char in _MOBILE_CHARS:
-                mobile_columns[char] = column
+                self.mobile_columns[char] = column
         rows.append((number, line))
 
-    if not rows:
-        raise InputError("empty map: no grid rows", file=file, line=1)
-    width, height = len(rows[0][1]), len(rows)
-    check_size(width, height, file, rows[0][0])
-    first_row = rows[0][0]
-    # row index (north first) -> y (south first)
-    cells = {symbol: ((x, height - 1 - r), number) for symbol, ((x, r), number) in grid_marks.items()}
-    blocks = frozenset(
-        (x, height - 1 - r) for r, (_, row) in enumerate(rows) for x, char in enumerate(row) if char == "#"
-    )
-    for symbol, ((x, y), number) in line_marks.items():
-        if not (0 <= x < width and 0 <= y < height):
-            raise InputError(
-                f"destination {symbol} {cell_text(x, y)} outside the {width}x{height} grid "
-                f"(x from 0 to {width - 1}, y from 0 to {height - 1})",
-                file=file,
-                line=number,
-            )
-        if (x, y) in blocks:
-            raise InputError(f"destination {symbol} ({x}, {y}) is on a block", file=file, line=number)
-        cells[symbol] = ((x, y), number)
+    def cells(self, width: int, height: int, blocks: frozenset[Cell]) -> dict[str, tuple[Cell, int]]:
+        """Every symbol's cell in grid coordinates (y south first) with its line: those of the
+        grid, then the destinations given on lines of their own, each inside the grid and off
+        the blocks."""
+        # row index (north first) -> y (south first)
+        cells = {symbol: ((x, height - 1 - r), number) for symbol, ((x, r), number) in self.grid_marks.items()}
+        for symbol, ((x, y), number) in self.line_marks.items():
+            if not (0 <= x < width and 0 <= y < height):
+                raise InputError(
+                    f"destination {symbol} {cell_text(x, y)} outside the {width}x{height} grid "
+                    f"(x from 0 to {width - 1}, y from 0 to {height - 1})",
+                    file=self.file,
+                    line=number,
+                )
+            if (x, y) in blocks:
+                raise InputError(f"destination {symbol} ({x}, {y}) is on a block", file=self.file, line=number)
+            cells[symbol] = ((x, y), number)
+        return cells
 
+
+def _robots(
+    cells: dict[str, tuple[Cell, int]], file: str | None, first_row: int
+) -> tuple[tuple[Cell, ...], tuple[Cell, ...]]:
+    """The robots' starts and goals, ``(R,), (G,)`` or ``(R, S), (G, H)``: each robot with its
+    destination, the two destinations apart."""
     if "R" not in cells:
         raise InputError("no robot start 'R' in the map", file=file, line=first_row)
     if "G" not in cells:
@@ -393,8 +433,7 @@ def parse_map(text: str, *, file: str | None = None, name: str | None = None) ->
         raise InputError(f"destinations G and H share the cell {cells['G'][0]}", file=file, line=later)
     starts = (cells["R"][0], cells["S"][0]) if two else (cells["R"][0],)
     goals = (cells["G"][0], cells["H"][0]) if two else (cells["G"][0],)
-    mobiles = _mobiles(cells, mobile_columns, trajectories, width, height, file)
-    return GridMap(name, width, height, blocks, starts, goals, source=file, mobiles=mobiles)
+    return starts, goals
 
 
 def _mobiles(
