@@ -136,3 +136,38 @@ def test_the_readme_example_runs(capsys):
     assert "better plan:" in out
     assert re.search(r"^\(put-in o\d b\d\)$", out, re.M)
     assert "bad input: <problem text> 1 syntax error" in out
+
+
+@pytest.mark.parametrize(
+    ("flags", "options"),
+    [
+        (["--time-limit", "5"], {"time_limit": 5.0}),
+        (["--time-limit", "5", "--generations", "50"], {"time_limit": 5.0, "generations": 50}),
+        (["--time-limit", "5", "--paper"], {"time_limit": 5.0, "paper": True}),
+        (["--population", "30"], {"population": 30}),
+    ],
+)
+@pytest.mark.parametrize("cap", [None, 77])
+def test_the_command_line_and_the_library_build_the_same_settings(flags, options, cap):
+    """``sinergy solve`` and :func:`sinergy.solve` build their settings the one way
+    (``layered(..., time_decides=True)``): a time limit without a generation cap from the flags,
+    ``--paper`` or the domain's recommendation (``cap``) means no cap, the same in both."""
+    import dataclasses
+
+    from sinergy.api import prepare
+    from sinergy.app import cli
+    from sinergy.gp.settings import PAPER_SETUP
+    from sinergy.io.domains import load_domain
+
+    domain = load_domain("briefcase")
+    if cap is not None:
+        domain = dataclasses.replace(domain, settings={**domain.settings, "generations": cap})
+    args = cli.build_parser().parse_args(["solve", "briefcase", "fig3", "--workers", "1", *flags])
+    from_flags = cli._settings(args, domain)
+    options = dict(options)
+    if options.pop("paper", False):  # the library has no --paper: its set-up given as options
+        options = {**PAPER_SETUP, "islands": 1, **options}
+    _, from_library, _ = prepare(domain, "fig3", **options)
+    assert from_flags == from_library
+    uncapped = "--time-limit" in flags and "--generations" not in flags and "--paper" not in flags and cap is None
+    assert (from_flags.generations is None) == uncapped

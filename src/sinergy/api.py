@@ -177,14 +177,7 @@ def prepare(
         if settings.time_limit is not None and time_limit(settings.time_limit) is None:  # inf: no limit
             settings = layered(dataclasses.asdict(settings) | {"time_limit": None}, where="settings")
     else:
-        recommended = loaded.task.domain.settings
-        settings = layered(recommended, {"islands": workers}, given)
-        if (
-            given.get("time_limit") is not None
-            and given.get("generations") is None
-            and "generations" not in recommended
-        ):
-            settings = dataclasses.replace(settings, generations=None)  # as the command line: the time decides
+        settings = layered(loaded.task.domain.settings, {"islands": workers}, given, time_decides=True)
     return loaded, settings, workers
 
 

@@ -34,12 +34,12 @@ from ..api import Tracker
 from ..check.validate import validate_plan
 from ..compile.task import Task
 from ..errors import InputError, SinergyWarning
-from ..gp.binding import BINDINGS
-from ..gp.encoding import DEFAULT_BINDING, Encoding
+from ..gp.binding import BINDINGS, DEFAULT_BINDING, PAPER_BINDING
+from ..gp.encoding import Encoding
 from ..gp.fitness import WORST
 from ..gp.run import Result
 from ..gp.selection import SELECTION
-from ..gp.settings import PAPER_SETUP, Settings, layered
+from ..gp.settings import DEFAULTS, PAPER_SETUP, Settings, layered
 from ..gp.simulator import Simulator
 from ..heuristics.registry import names as fitness_names
 from ..io.domains import BUILTIN as BUILTIN_DOMAINS
@@ -118,19 +118,18 @@ def _paper_encoding(args: argparse.Namespace, domain: Domain) -> tuple[str | Non
     if getattr(args, "paper", False):
         if encoding is None and "paper" in domain.encoding_names():
             encoding = "paper"
-        binding = binding or "paper"
+        binding = binding or PAPER_BINDING
     return encoding, binding
 
 
 def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
     """Settings: the defaults, then the domain's recommendations (then ``--paper``'s), then the
-    flags given. A time limit without a generation cap (neither a flag nor the domain's) lets
-    the run use its time: no generation cap."""
-    paper = PAPER_SETUP if args.paper else {}
-    settings = layered(
+    flags given; a time limit without a generation cap lets the run use its time (``time_decides``)."""
+    return layered(
         domain.settings,
-        paper,
+        PAPER_SETUP if args.paper else {},
         _given(args),
+        time_decides=True,
         seed=args.seed,
         time_limit=args.time_limit,
         stop_at_first=args.stop_at_first,
@@ -140,9 +139,6 @@ def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
         migration_interval=args.migration_interval,
         migrants=args.migrants,
     )
-    if args.time_limit is not None and args.generations is None and "generations" not in {**domain.settings, **paper}:
-        settings = dataclasses.replace(settings, generations=None)
-    return settings
 
 
 def _outputs(args: argparse.Namespace) -> Outputs:
@@ -492,7 +488,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_program(args: argparse.Namespace) -> int:
-    loaded = load(args.domain, args.problem, encoding=args.encoding, binding=args.binding or "paper")
+    loaded = load(args.domain, args.problem, encoding=args.encoding, binding=args.binding or PAPER_BINDING)
     task, encoding = loaded.task, loaded.encoding
     program = encoding.parse_program(args.program)
     simulator = Simulator(encoding)
@@ -623,7 +619,7 @@ def cmd_experiments(args: argparse.Namespace) -> int:
 
 
 def _add_run_options(p: argparse.ArgumentParser) -> None:
-    d = Settings()
+    d = DEFAULTS
     p.add_argument("--seed", type=int, default=d.seed, help="random seed (default %(default)s)")
     p.add_argument("--time-limit", type=seconds, default=None, metavar="S", help="stop after S seconds")
     p.add_argument(
@@ -695,7 +691,7 @@ def _add_checkpoint_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_island_options(p: argparse.ArgumentParser) -> None:
-    d = Settings()
+    d = DEFAULTS
     cores = default_workers()
     p.add_argument(
         "--workers",
@@ -738,7 +734,7 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str, paper: bool = False
     """GP flags; each defaults to the domain's recommendation, else to :class:`Settings`'.
     ``paper``: ``experiments``' flags, whose runs start from the paper's set-up (``PAPER_SETUP``),
     and from :class:`Settings`' with ``--sinergy-gp``: the help says both."""
-    d = Settings()
+    d = DEFAULTS
     helps = {
         "population": ("individuals", int),
         "generations": ("generations", int),
@@ -862,7 +858,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = problem_parser("program", "run one GP program and show its calls, steps and fitness")
     p.add_argument("program", help="e.g. '(move-briefcase (put-in t1 t2) t2)'")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    _add_encoding_option(p, "paper")
+    _add_encoding_option(p, PAPER_BINDING)
     p.set_defaults(func=cmd_program)
 
     p = problem_parser("validate", "check a plan: which step fails and why")
@@ -887,7 +883,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--binding",
         choices=list(BINDINGS),
-        default="paper",
+        default=PAPER_BINDING,
         help="argument binding of every run (default %(default)s: the paper's tables)",
     )
     p.add_argument(

@@ -54,10 +54,23 @@ from ..model.language import DomainCodeError, Operator, World, code_error, fatal
 if TYPE_CHECKING:
     from ..compile.task import Task
 
-__all__ = ["BINDINGS", "PROBE_LIMIT", "Binding", "Rebind"]
+__all__ = ["BINDINGS", "DEFAULT_BINDING", "PAPER_BINDING", "PROBE_LIMIT", "Binding", "Rebind"]
 
 BINDINGS = ("paper", "applicable")
 """The argument bindings (``--binding``)."""
+
+PAPER_BINDING = "paper"
+"""The paper's binding: what Tables 2-6, ``--paper``, ``sinergy experiments``, the levels of a
+hierarchy and ``sinergy program`` (a program read with the paper's meaning) use, and what an
+:class:`~sinergy.gp.encoding.Encoding` made without one has."""
+
+DEFAULT_BINDING = PAPER_BINDING
+"""The binding of a run when neither the caller nor the domain (:attr:`sinergy.Domain.binding`)
+names one, decided here only (:func:`sinergy.gp.encoding.make_encoding` applies it, for every
+command and the library). Paper binding: with local search on (the default) it solved as much
+as applicable binding on the shared IPC selection, in less wall time, with plans as short;
+applicable binding is what GP alone needs on PDDL (``--local-search 0``). The figures:
+``docs/measurements.md``."""
 
 PROBE_LIMIT = 256
 """The most instantiations tried for one refused call of a Python operator without a hook."""

@@ -34,7 +34,7 @@ from typing import Any
 from ..compile.task import Task
 from ..errors import InputError, SinergyWarning
 from ..model.language import Operator
-from .binding import BINDINGS, Binding
+from .binding import BINDINGS, DEFAULT_BINDING, PAPER_BINDING, Binding
 
 __all__ = ["COMPOSE", "CONNECTIVES", "DEFAULT_BINDING", "Encoding", "make_encoding"]
 
@@ -131,7 +131,7 @@ class Encoding:
         turns: str | None = None,
         typed: bool = False,
         operators: Sequence[str] | None = None,
-        binding: str = "paper",
+        binding: str = PAPER_BINDING,
     ) -> None:
         self.task = task
         self.name: str | None = None  # the domain's name for these options (make_encoding)
@@ -357,20 +357,13 @@ class Encoding:
         raise InputError(f"program: unknown terminal {_short(token)}")
 
 
-DEFAULT_BINDING = "paper"
-"""The binding of encodings made by :func:`make_encoding` (the command line's) unless a domain's
-encoding or the caller names one. Paper binding: with local search on (the default), it solved
-as much as applicable binding — the shared IPC selection's first three per domain 41/41 both —
-in 1.6× less wall time (median over those 41) with plans as short (median); applicable binding
-is what GP alone needs on PDDL (``--local-search 0``: 21 against 20 of 41, and rnp-3.pddl)."""
-
-
 def make_encoding(
     task: Task, name: str | None = None, *, operators: Sequence[str] | None = None, binding: str | None = None
 ) -> Encoding:
     """The encoding ``name`` (None: the default) the task's domain declares (with only
     ``operators``, by name, when given), with ``binding`` (None: the encoding's own, else the
-    domain's recommendation, else :data:`DEFAULT_BINDING`)."""
+    domain's recommendation, else :data:`~sinergy.gp.binding.DEFAULT_BINDING`, the one place the
+    default is decided)."""
     options = task.domain.encoding_options(name)
     if operators is not None:
         options["operators"] = operators

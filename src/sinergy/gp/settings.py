@@ -3,8 +3,9 @@
 :class:`Settings` holds every parameter of a GP run (population, budgets, variation rates,
 islands, fitness). :func:`layered` builds one from layers of overrides — a domain's
 recommendation, a hierarchy level's, the options a user gave — each winning over the ones
-before it; every caller (the command line, experiments, hierarchical solving) builds its
-settings with it.
+before it; every caller (the command line's commands, the library's :func:`sinergy.solve`,
+experiments, hierarchical solving) builds its settings with it, and ``time_decides`` is the
+one statement of the rule that a time limit without a generation cap lets the run use its time.
 
 >>> layered({"population": 25, "tournament_size": 7}, {"population": 50}, seed=3).population
 50
@@ -26,7 +27,7 @@ from ..heuristics.registry import names as fitness_names
 from ..search.registry import check as check_search
 from .selection import SELECTION
 
-__all__ = ["PAPER_SETUP", "Settings", "layered"]
+__all__ = ["DEFAULTS", "PAPER_SETUP", "Settings", "layered"]
 
 
 MAX_PROGRAMS = 1_000_000
@@ -166,13 +167,24 @@ PAPER_SETUP: dict[str, Any] = {
 domain's ``paper`` encoding and paper binding), and ``sinergy experiments`` runs it by default."""
 
 
-_DEFAULT = Settings()
+DEFAULTS = Settings()
+"""The default settings (what the command line's help quotes)."""
 
 
-def layered(*layers: Mapping[str, Any] | None, where: str = "", **fixed: Any) -> Settings:
+def layered(*layers: Mapping[str, Any] | None, where: str = "", time_decides: bool = False, **fixed: Any) -> Settings:
     """:class:`Settings` from ``layers`` of overrides, each winning over the ones before it (the
     defaults first), then ``fixed``. A value ``None`` in a layer means "not given" and overrides
-    nothing. An unknown name or a bad value is an :class:`InputError` (``where`` before it)."""
+    nothing. An unknown name or a bad value is an :class:`InputError` (``where`` before it).
+
+    ``time_decides`` (``sinergy solve`` and :func:`sinergy.solve`): a time limit that no layer
+    gives a generation cap with lifts the default cap (``generations=None``), so the run uses
+    its time; a cap given anywhere (the domain's, ``--paper``'s, the user's) stays.
+
+    >>> layered({"time_limit": 5}, time_decides=True).generations is None
+    True
+    >>> layered({"generations": 300}, {"time_limit": 5}, time_decides=True).generations
+    300
+    """
     values: dict[str, Any] = {}
     for layer in (*layers, fixed):
         values.update((k, v) for k, v in (layer or {}).items() if v is not None)
@@ -180,11 +192,13 @@ def layered(*layers: Mapping[str, Any] | None, where: str = "", **fixed: Any) ->
     unknown = sorted(set(values) - _FIELDS)
     if unknown:
         raise InputError(f"{prefix}unknown setting(s) {', '.join(unknown)} (settings: {', '.join(sorted(_FIELDS))})")
+    if time_decides and "time_limit" in values and "generations" not in values:
+        values["generations"] = None
     # a max depth below the initial programs' depth (not given) bounds it too: --max-depth 5
     if "max_depth" in values and "init_max_depth" not in values:
-        values["init_max_depth"] = max(1, min(_DEFAULT.init_max_depth, values["max_depth"]))
+        values["init_max_depth"] = max(1, min(DEFAULTS.init_max_depth, values["max_depth"]))
         if "init_min_depth" not in values:
-            values["init_min_depth"] = min(_DEFAULT.init_min_depth, values["init_max_depth"])
+            values["init_min_depth"] = min(DEFAULTS.init_min_depth, values["init_max_depth"])
     try:
         return Settings(**values)
     except (TypeError, ValueError) as error:

@@ -391,7 +391,7 @@ class Domain:
     # ``connectives``.
     encodings: dict[str, dict[str, Any]] = field(default_factory=dict)
     # the argument binding its problems run best with ("paper" or "applicable", sinergy.gp.binding;
-    # None: sinergy.gp.encoding.DEFAULT_BINDING); --binding overrides it
+    # None: sinergy.gp.binding.DEFAULT_BINDING); --binding overrides it
     binding: str | None = None
     # GP settings its problems run best with (fields of sinergy.gp.settings.Settings, e.g.
     # {"tournament_size": 7}); command-line flags override them (sinergy.gp.settings.layered)

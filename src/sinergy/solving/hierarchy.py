@@ -62,6 +62,7 @@ from ..check.validate import validate_plan
 from ..compile.task import Task
 from ..compile.world import FastWorld
 from ..errors import DomainError, InputError
+from ..gp.binding import PAPER_BINDING
 from ..gp.encoding import make_encoding
 from ..gp.fitness import GoalEvaluator
 from ..gp.run import Result, Stop
@@ -168,7 +169,7 @@ class Level:
     encoding: str | None = None
     # the argument binding of this level's GP runs (sinergy.gp.binding); the paper's by default,
     # which the committed BRNP results (benchmarks/results/hierarchy.md) measured
-    binding: str = "paper"
+    binding: str = PAPER_BINDING
 
     def refine(self, operator: str) -> Callable[[Refiner], Refiner]:
         """Decorator: ``@level.refine("move-to")`` on ``f(world, problem, *args) -> refinement(s)``."""

@@ -57,7 +57,7 @@ def load(
     """Load ``domain`` and ``problem`` (names, files, or objects) and compile them (see the
     module's docstring). ``encoding``: the domain's encoding to use (None: its default);
     ``binding``: ``paper`` or ``applicable`` (None: the encoding's, else the default,
-    :data:`~sinergy.gp.encoding.DEFAULT_BINDING`); ``infer_types`` and ``check``: as
+    :data:`~sinergy.gp.binding.DEFAULT_BINDING`); ``infer_types`` and ``check``: as
     :func:`~sinergy.compile.task.compile_task`."""
     d = load_domain(domain) if isinstance(domain, str) else domain
     p = load_instance(problem, d) if isinstance(problem, str) else problem
