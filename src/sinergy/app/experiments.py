@@ -50,6 +50,7 @@ from typing import Any
 
 from ..check.gridsearch import search
 from ..errors import InputError, SinergyWarning
+from ..gp.binding import PAPER_BINDING
 from ..gp.run import Stop
 from ..gp.settings import PAPER_SETUP, Settings, layered
 from ..io.domains import load_domain
@@ -61,7 +62,7 @@ from ..solving.planner import solve
 
 __all__ = ["TABLES", "Row", "RunRecord", "Peers", "run_experiments", "write_report"]
 
-SEARCH_LIMIT = 50_000  # enough for every paper map but 2RNP-5 (~1 s, ~100 MB there before giving up)
+SEARCH_LIMIT = 50_000  # enough for every paper map but 2RNP-5 (which it gives up on)
 
 SINERGY_GP_SETUP: dict[str, Any] = {"population": 200, "local_search": 0, "growth": 0}
 """``--sinergy-gp``: sinergy's GP operators (the :class:`Settings` defaults and the domains'
@@ -74,7 +75,7 @@ def setup(sinergy_gp: bool = False) -> dict[str, Any]:
     return dict(SINERGY_GP_SETUP if sinergy_gp else PAPER_SETUP)
 
 
-def paper_differences(settings: dict[str, Any], domains: Iterable[str], binding: str = "paper") -> list[str]:
+def paper_differences(settings: dict[str, Any], domains: Iterable[str], binding: str = PAPER_BINDING) -> list[str]:
     """How the runs' settings (each domain's recommendation under ``settings``) differ from the paper's
     set-up, in words; empty when every run used it, so that its generation counts compare with the paper's."""
     out: list[str] = []
@@ -91,7 +92,7 @@ def paper_differences(settings: dict[str, Any], domains: Iterable[str], binding:
                 what = f"{name}: {what}"
                 if what not in out:
                     out.append(what)
-    if binding != "paper":
+    if binding != PAPER_BINDING:
         out.append(f"binding {binding}")
     return out
 
@@ -206,7 +207,12 @@ class RunRecord:
 
 
 def run_one(
-    instance: str, domain_name: str, encoding_name: str, seed: int, settings: dict[str, Any], binding: str = "paper"
+    instance: str,
+    domain_name: str,
+    encoding_name: str,
+    seed: int,
+    settings: dict[str, Any],
+    binding: str = PAPER_BINDING,
 ) -> RunRecord:
     """Solve ``instance`` once (in a worker process), with the paper's argument binding unless
     told otherwise (the tables reproduce the paper)."""
@@ -327,7 +333,7 @@ def run_experiments(
     *,
     workers: int,
     on_done: Callable[[int, int, RunRecord], None] | None = None,
-    binding: str = "paper",
+    binding: str = PAPER_BINDING,
 ) -> tuple[list[RunRecord], bool, BaseException | None]:
     """Run every job: ``(records in job order, whether all finished, the error that stopped
     them)``. An interrupt (Ctrl-C) stops the runs; a run it cut short is not counted. A run
@@ -543,7 +549,7 @@ def write_report(
     *,
     wall: float,
     complete: bool,
-    binding: str = "paper",
+    binding: str = PAPER_BINDING,
 ) -> str:
     """Write ``report.md`` and return its text (runs lost with their worker are named, not counted).
     It says whether the runs used the paper's set-up (:func:`paper_differences`); when they did not,
