@@ -23,6 +23,26 @@ from sinergy.io.instances import find_shared, load_instance
 SHARED = find_shared()
 
 
+def resumed_from_a_mark(encoding: Encoding, settings: Any, at: int = 2) -> tuple[Any, Any, dict[str, Any]]:
+    """A run of ``settings`` from start to end, marking, and another restored from the mark (the
+    :meth:`~sinergy.gp.run.Run.state` through pickle) the first one made at generation ``at``:
+    (the uninterrupted run's result, the resumed run's, the mark). A resumed run must go on as
+    the uninterrupted one did."""
+    import pickle
+
+    from sinergy.gp.run import Run
+
+    whole = Run(encoding, settings)
+    whole.marking = True
+    marks = []
+    whole.on_mark = lambda run: marks.append(run.state()) if run.generation == at else None
+    a = whole.run()
+    assert marks, f"no mark at generation {at}"
+    again = Run(encoding, settings)
+    again.restore(pickle.loads(pickle.dumps(marks[0])))
+    return a, again.run(), marks[0]
+
+
 def shared_path(relative: str) -> Path:
     """A file of the shared benchmark folder (tests need it: CI has ../shared beside the repo)."""
     assert SHARED is not None, "shared/benchmarks not found: set SINERGY_SHARED"

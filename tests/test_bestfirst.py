@@ -6,7 +6,6 @@ search, and a run resumed from a checkpoint mark is the uninterrupted run); and 
 
 from __future__ import annotations
 
-import pickle
 from pathlib import Path
 
 import pytest
@@ -14,14 +13,13 @@ from xxhash import xxh64_intdigest
 
 from sinergy.check.validate import validate_plan
 from sinergy.gp.local import LocalSearch
-from sinergy.gp.run import Run
 from sinergy.gp.settings import Settings
 from sinergy.gp.simulator import Simulator
 from sinergy.search import SEARCHES, resolve
 from sinergy.search.bestfirst import BestFirstSearch
 from sinergy.solving.load import load
 
-from .conftest import shared_path
+from .conftest import resumed_from_a_mark, shared_path
 
 DATA = Path(__file__).parent / "data"
 FUEL = str(DATA / "fuel-domain.pddl")
@@ -115,15 +113,8 @@ def test_a_best_first_search_goes_on_where_it_stopped():
 def test_a_run_resumed_from_a_mark_goes_on_as_the_uninterrupted_run_with_its_best_first_search(search):
     loaded = _ipc("depot", "p02")
     settings = Settings(population=20, generations=6, seed=2, local_search=5, search=search)
-    whole = Run(loaded.encoding, settings)
-    whole.marking = True
-    marks = []
-    whole.on_mark = lambda run: marks.append(run.state()) if run.generation == 2 else None
-    a = whole.run()
-    assert marks and marks[0]["width"] is not None
-    again = Run(loaded.encoding, settings)
-    again.restore(pickle.loads(pickle.dumps(marks[0])))
-    b = again.run()
+    a, b, mark = resumed_from_a_mark(loaded.encoding, settings)
+    assert mark["width"] is not None
     assert a.program == b.program and a.evaluations == b.evaluations
     assert a.solved and validate_plan(loaded.task, Simulator(loaded.encoding).actions(a.program)).valid
 

@@ -5,7 +5,6 @@ flag, and the default search solving the Python domains of tests/data."""
 from __future__ import annotations
 
 import json
-import pickle
 import random
 from pathlib import Path
 
@@ -21,7 +20,7 @@ from sinergy.search import SEARCHES, NoveltyTable, WidthSearch, resolve
 from sinergy.search.probe import Guards
 from sinergy.solving.load import load
 
-from .conftest import shared_path
+from .conftest import resumed_from_a_mark, shared_path
 
 DATA = Path(__file__).parent / "data"
 TRUCKS = (str(DATA / "trucks_user.py"), str(DATA / "trucks-user-4.pddl"))
@@ -251,13 +250,6 @@ def test_solve_reports_the_search_in_json_and_the_same_run_on_any_number_of_work
 def test_a_run_resumed_from_a_mark_goes_on_as_the_uninterrupted_run_with_its_width_search(files):
     loaded = load(*files)
     settings = Settings(population=30, generations=6, seed=4, local_search=20)  # small: several calls
-    whole = Run(loaded.encoding, settings)
-    whole.marking = True
-    marks = []
-    whole.on_mark = lambda run: marks.append(run.state()) if run.generation == 2 else None
-    a = whole.run()
-    assert marks and marks[0]["width"] is not None
-    again = Run(loaded.encoding, settings)
-    again.restore(pickle.loads(pickle.dumps(marks[0])))
-    b = again.run()
+    a, b, mark = resumed_from_a_mark(loaded.encoding, settings)
+    assert mark["width"] is not None
     assert a.program == b.program and a.evaluations == b.evaluations

@@ -3,67 +3,30 @@ city) and no other change: no compile hooks, no fitness of its own (the goal cou
 are trucks_user.py's (``trucks-user-20.pddl``); a hook alone must not cost it the width search
 ``auto`` gives the plain domain (:func:`sinergy.search.registry.black_box`).
 
-* ``(drive t from to)``: truck ``t`` at ``from`` drives to ``to`` along a road;
-* ``(load p t c)``: package ``p`` at ``c`` goes into truck ``t`` at ``c``;
-* ``(unload p t c)``: package ``p`` in truck ``t`` at ``c`` is put down at ``c``.
+The domain is trucks_user.py's own (a fresh copy of that file's module, so the plain domain is
+untouched), with ``drive`` given the hook: the one difference between the two is that line.
 """
 
-from sinergy import Domain, Object, World
+import dataclasses
+import importlib.util
+from pathlib import Path
 
-domain = Domain("trucks-user")  # the same domain: trucks_user.py's problems load
+from sinergy import World
 
+_spec = importlib.util.spec_from_file_location("_trucks_user_for_hooked", Path(__file__).with_name("trucks_user.py"))
+assert _spec is not None and _spec.loader is not None
+user = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(user)
 
-@domain.concept
-class City(Object): ...
-
-
-@domain.concept
-class Thing(Object): ...
-
-
-@domain.concept
-class Truck(Thing): ...
-
-
-@domain.concept
-class Package(Thing): ...
-
-
-at = domain.predicate("at", Thing, City)
-inside = domain.predicate("in", Package, Truck)
-road = domain.predicate("road", City, City, static=True)
+domain = user.domain  # the same domain ("trucks-user"): trucks_user.py's problems load
 
 
 def roads(w: World):
     """The drives that may apply: each truck from its city along each road from there."""
-    for t in w.objects(Truck):
-        frm = w.value(at, t)
-        for to in w.values(road, frm):
+    for t in w.objects(user.Truck):
+        frm = w.value(user.at, t)
+        for to in w.values(user.road, frm):
             yield t, frm, to
 
 
-@domain.operator(candidates=roads)
-def drive(w: World, t: Truck, frm: City, to: City) -> bool:
-    if not w.is_fact(at, t, frm) or not w.is_fact(road, frm, to):
-        return False
-    w.delete_fact(at, t, frm)
-    w.add_fact(at, t, to)
-    return True
-
-
-@domain.operator
-def load(w: World, p: Package, t: Truck, c: City) -> bool:
-    if not w.is_fact(at, p, c) or not w.is_fact(at, t, c):
-        return False
-    w.delete_fact(at, p, c)
-    w.add_fact(inside, p, t)
-    return True
-
-
-@domain.operator
-def unload(w: World, p: Package, t: Truck, c: City) -> bool:
-    if not w.is_fact(inside, p, t) or not w.is_fact(at, t, c):
-        return False
-    w.delete_fact(inside, p, t)
-    w.add_fact(at, p, c)
-    return True
+domain.operators["drive"] = dataclasses.replace(domain.operators["drive"], candidates=roads)

@@ -87,21 +87,22 @@ class ReferenceWorld(World):
         fact = self._fact(predicate, args)
         return fact in (self.static if predicate.static else self.facts)
 
-    def add_fact(self, predicate: Predicate, *args: int) -> None:
+    def _changeable(self, predicate: Predicate) -> None:
+        """Refuse a change to a static predicate, or to a derived one outside its rules."""
         if predicate.static:
             raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
         if predicate.derived and not self.deriving:
             raise DomainError(f"predicate {predicate.name} is derived (set by its rules) and cannot be changed")
+
+    def add_fact(self, predicate: Predicate, *args: int) -> None:
+        self._changeable(predicate)
         fact = self._fact(predicate, args)
         if fact not in self.facts:
             self.facts.add(fact)
             self._index(fact)
 
     def delete_fact(self, predicate: Predicate, *args: int) -> None:
-        if predicate.static:
-            raise DomainError(f"predicate {predicate.name} is static and cannot be changed")
-        if predicate.derived and not self.deriving:
-            raise DomainError(f"predicate {predicate.name} is derived (set by its rules) and cannot be changed")
+        self._changeable(predicate)
         fact = self._fact(predicate, args)
         if fact in self.facts:
             self.facts.remove(fact)
