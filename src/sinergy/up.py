@@ -31,10 +31,9 @@ reader's own domain builder; no PDDL text is written or read), and the plan's st
 to action instances of the original problem, whatever its names (names PDDL would refuse
 included). Every problem :meth:`SinergyEngine.supported_kind` accepts converts so: there is no
 fallback through UP's ``PDDLWriter``. Measured on a briefcase problem built with UP's API
-(``benchmarks/up_conversion.py``, ``benchmarks/results/up_conversion.md``, medians of 3): 20,000
-objects convert in 0.78 s, where sinergy reads the same problem from PDDL files in 3.4 s; the
-former route through UP's writer took 41 s at 1,000 objects (0.041 s converted directly) and
-grows quadratically.
+(``benchmarks/up_conversion.py``): converting directly is several times faster than reading the
+same problem from PDDL files, and the former route through UP's writer grew quadratically (the
+figures: ``benchmarks/results/up_conversion.md``).
 """
 
 from __future__ import annotations

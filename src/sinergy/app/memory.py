@@ -1,6 +1,6 @@
 """The command's memory budget: ``--memory-limit``.
 
-A problem of 100,000 objects took all of a 23 GB machine within two minutes, until the kernel's
+A problem of 100,000 objects took all of a machine's memory within minutes, until the kernel's
 OOM killer ended whatever it chose. With a budget, the planner meets a ``MemoryError`` of its own
 instead, and says so: while reading and compiling, bad input (exit 2: the problem needs more than
 the budget); during the run, the run ends with the best plan found so far (``stopped:

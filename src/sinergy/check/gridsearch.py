@@ -291,7 +291,7 @@ class _Coded:
 def search(m: GridMap, *, max_expansions: int = 2_000_000) -> SearchResult:
     """A* from the start of ``m`` to its goal (see the module docstring); at most ``max_expansions``
     states are expanded. Memory grows with the states reached, about 600 bytes each: the default
-    limit reaches about 6 million states (3.5 GB, some 90 s) on the 100x100 two-robot 2RNP-5.
+    limit reaches about 6 million states (some 3.5 GB) on the 100x100 two-robot 2RNP-5.
 
     A state is the flat tuple (robot cells…, phases…, sorted block cells…), the phases those of
     the mobile blocks (none on a static map); a step moves or pushes, or (with mobile blocks)

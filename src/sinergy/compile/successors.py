@@ -193,7 +193,7 @@ class SuccessorGenerator:
         # values expected — a unary atom's facts (static: counted; dynamic: as many as hold in
         # the initial state), else its objects. (Ranking any producer over an unproduced
         # parameter put 2RNP's ``(free ?to)`` — ten thousand free cells — before ``?r``, two
-        # robots: 12 ms per refused call on a 100x100 grid.)
+        # robots: a refused call on a 100x100 grid went through every free cell.)
         sizes = self._relation_sizes(task, atoms)
         order: list[int] = []
         bound: set[int] = set()

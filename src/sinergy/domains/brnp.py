@@ -375,10 +375,10 @@ def _atoms(formula: object) -> list[Atom]:
 
 
 # GP settings of each level. Delivery (a briefcase problem of up to 2n+1 places for n objects):
-# 200 individuals, 100 generations of shortening the tour after the first plan (BRNP-large, 3
-# seeds: first plans at generations 158-702 with 200, 225-1000+ with 100); navigation: the robot
-# domain's 25 individuals and tournaments of 7, and 100 generations of shortening (BRNP-medium, 3
-# seeds: median plan 155 steps, against 380 with 30).
+# 200 individuals (first plans sooner than with 100), 100 generations of shortening the tour
+# after the first plan; navigation: the robot domain's 25 individuals and tournaments of 7, and
+# 100 generations of shortening (plans less than half as long as with 30; the runs:
+# docs/measurements.md).
 hierarchy = Hierarchy(
     domain,
     "navigation",

@@ -19,9 +19,8 @@ from sinergy import World
 from sinergy.domains.grid import grid_domain, grid_dynamics, grid_operators
 
 # 25 individuals (the paper: 200). The generation of the first solution depends little on the
-# population (RNP-5, 5 seeds: median 58 with 200, 69-71 with 50-100, 95 with 25), so small ones
-# find it in the fewest seconds: RNP-5…8 median 0.43-0.72 s with 25, 0.92-1.67 s with 50 (5 seeds,
-# stop at first), and 25 still reach the optimal 198 on RNP-8 in 1000 generations (3 seeds, ~5.5 s).
+# population, so small ones find it in the fewest seconds, and 25 still reach the optimal 198 on
+# RNP-8 in 1000 generations (the runs: docs/measurements.md).
 domain, grid = grid_domain(
     "robot",
     robots=1,

@@ -22,10 +22,8 @@ from __future__ import annotations
 
 from sinergy.domains.grid import grid_domain, grid_dynamics, grid_operators
 
-# 50 individuals per island (the paper: 200): on 2RNP-5 (paper encoding, no generation cap, stop
-# at first, 6 seeds, 30 s) one island of 50 solved 4/6, median 9.0 s over the solved, of 100 5/6
-# with 16.2 s; two islands of 50 on two cores solved 6/6, median 6.5 s. The 8x8 instances take
-# under 0.2 s with 50 (paper encoding).
+# 50 individuals per island (the paper: 200): on 2RNP-5 islands of 50 solved more seeds, sooner,
+# than one of 100 (the runs: docs/measurements.md).
 domain, grid = grid_domain(
     "two-robots",
     robots=2,

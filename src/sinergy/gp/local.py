@@ -11,25 +11,24 @@ the fitness is lowest (:meth:`LocalSearch.best_prefix`: the plan truncated at it
 * a breadth-first search over the states the applicable actions reach, up to the first state
   whose fitness is lower, which becomes the new start; until every goal holds, or no better
   state is found within the budget of state evaluations (``local_search``) of one such search
-  (a best-first search in its place found plans 2.6× longer on visitall);
+  (a best-first search in its place found longer plans on visitall);
 * when that does not reach the goal (a dead end, or a plateau wider than the budget: sokoban),
   a greedy best-first search from the same start, which commits to no state, gets
   :data:`BEST_FIRST` times the (widened) budget, and its way to the best state it saw is kept if
   that is at least as good; under a relaxed-plan fitness a best-first search by the goal count
   comes first, with :data:`COUNTED` times that budget, and its way is kept if it solves or ends
-  no worse by the fitness (bp-adl, 30 objects and 5 briefcases over 30 locations, seeds 0-2:
-  solved in 11-13 s, where h_FF alone solved 1 of 3 in 120 s); once its way has been kept and
+  no worse by the fitness (on bp-adl it solves where h_FF alone mostly does not); once its way
+  has been kept and
   h_FF's own search did no better (:data:`LEAD` times in a row), it runs alone, without h_FF's
-  hill-climb and search, until it finds nothing (bp-adl, 100 objects and 5 briefcases over 100
-  locations: those took 70 s of 120 and found less); its ties go to the child of the operator
+  hill-climb and search, until it finds nothing (on the largest bp-adl those took most of a
+  run and found less); its ties go to the child of the operator
   with the fewest applicable actions in its parent (:meth:`LocalSearch.best_first`);
 * when a climb ends short of the goal with its last search out of budget on a plateau, and
   neither best-first search finds the goal, the run's later climbs get twice the budget, up to
   :data:`WIDEN` times: five briefcases over 30 locations need three steps of 150 moves each to
-  the next delivery (bp-m30, Python: solved in 249,914 evaluations; unsolved in 280,205
-  without widening), and over 50 locations the best-first search needs some 280,000 states
-  from the initial state (bp-m50, seeds 0-2: solved in 8-12 s with the cap at 1024; at 8, 2 of
-  3 in 120 s). The best-first search keeps no states (some 250 bytes a state evaluated), so a
+  the next delivery (bp-m30 is solved with widening, not without), and over 50 locations the
+  best-first search needs some 280,000 states from the initial state (bp-m50: solved with the
+  cap at 1024, not always at 8). The best-first search keeps no states (some 250 bytes a state evaluated), so a
   widened one stays small; hill-climbing's budget widens up to :data:`CLIMB_WIDEN` times only
   (its frontier keeps each node's way, not its state, either way);
 * under h_FF (``--fitness hff``, and ``auto`` for PDDL) the children of *helpful* actions are
@@ -129,8 +128,8 @@ out of budget on a plateau, the later climbs of the run get twice the budget, up
 CLIMB_WIDEN = 8
 """Hill-climbing's budget widens with the best-first search's, but up to this many times only: a
 breadth-first search does not reach a level deeper for twice the states where a state has
-hundreds of children, and past 8 × no climb improved on the Python briefcase (50 objects and 5
-briefcases over 50 or 100 locations), where the widest took 17 of a run's 120 s."""
+hundreds of children, and past 8 times no climb improved on the Python briefcase (50 objects
+and 5 briefcases over 50 or 100 locations), where the widest took a large share of the run."""
 
 CHILD_BYTES = 64 << 20
 """The most bytes of child states :meth:`LocalSearch.successors` keeps for one node; the children
@@ -161,10 +160,9 @@ Step = tuple[int, tuple[int, ...]]
 """An action: (operator code, objects)."""
 
 _key: Callable[[bytes | bytearray], int] = xxh64_intdigest
-"""The hash a search remembers a state by: XXH64, 2.4 µs for an 11 kB state (100 objects over 100
-locations) where ``hash()`` takes 6.5. Not XXH3, faster still (0.8 µs): its AVX-512 code slows the
-whole process on this machine's Xeon, h_FF included (gripper prob08's best-first search took
-1.35 times the CPU time, with the same instructions counted)."""
+"""The hash a search remembers a state by: XXH64, measured faster than ``hash()`` on large
+states. Not XXH3, faster still alone: its AVX-512 code slowed the whole process where it was
+measured, h_FF included (the figures: ``docs/measurements.md``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -308,11 +306,9 @@ class LocalSearch:
         order: of the ways to the next delivery, the one through the put-in or take-out a state
         has few of, not through one of the 245 moves of five briefcases over 50 locations. It
         expands them in the operators' order (expanding the put-ins and take-outs first cost
-        one briefcase over 100 locations 87,000 evaluations instead of 52,000). Measured on the
-        Python briefcase, one island, seeds 0-2, evaluations to the first plan: bp-m30
-        64,462 / 56,856 / 73,606 (operators' order: 95,455 / 91,275 / 161,724); bp-m50 seeds 0
-        and 1 solved after 326,525 and 423,457 (operators' order: seed 1 only, after 762,249, in
-        120 s); bp-s50 and bp-s100 as before (10,218-10,481 and 52,206-52,430)."""
+        one briefcase over 100 locations many more evaluations). Measured on the Python
+        briefcase: fewer evaluations to the first plan on bp-m30 and bp-m50, as many on bp-s50
+        and bp-s100 (the figures: ``docs/measurements.md``)."""
         world = self.world
         out: list[tuple[Step, bytes | None, float, int]] = []
         sizes: dict[int, int] = {}
@@ -693,8 +689,8 @@ class LocalSearch:
         searched = False  # whether the goal count's search has run from this start
         if self.tie is not None and self.led >= LEAD:
             # the goal count has led: its search runs alone while it keeps finding a way no worse
-            # by the fitness (bp-adl, 100 objects and 5 briefcases over 100 locations: h_FF's
-            # hill-climbs and best-first searches took 70 s of 120 and found less)
+            # by the fitness (on the largest bp-adl, h_FF's hill-climbs and best-first searches
+            # took most of the run and found less)
             lone = self._by_count(facts, cost, fitness, COUNTED * wide, out_of_time)
             used += lone.evaluations
             if lone.steps:
@@ -729,8 +725,8 @@ class LocalSearch:
                 # under a relaxed-plan fitness, first a best-first search by the goal count, whose
                 # states cost a twentieth of h_FF's: where the relaxation is blind (a delivered
                 # object in a briefcase that moves on is not lost to it) the goal count leads
-                # (bp-adl, 30 objects and 5 briefcases over 30 locations: 91,854 states, 3 s, from
-                # the initial state; 363,271 states and 224 s by h_FF)
+                # (bp-adl, 30 objects and 5 briefcases over 30 locations: 91,854 states from the
+                # initial state, against 363,271 by h_FF)
                 counted = self._by_count(facts, cost, found.fitness, COUNTED * wide, out_of_time)
                 used += counted.evaluations
                 if counted.solved or counted.steps:

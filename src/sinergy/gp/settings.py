@@ -42,14 +42,14 @@ MAX_TOURNAMENT = 10_000
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Settings:
     """Parameters of a run: the paper's 200 individuals × 1000 generations, and GP settings
-    measured on the paper's briefcase instances (BP-4 … BP-6 solved at generations 33–247 over
-    two seeds each, where Koza's depth limit 17, ramped depths 2–6, tournaments of 7 and no
-    mutation left BP-4 unsolved after 400 generations): deep random initial programs (depths
+    measured on the paper's briefcase instances (where Koza's depth limit 17, ramped depths
+    2–6, tournaments of 7 and no mutation left BP-4 unsolved; ``docs/measurements.md``): deep
+    random initial programs (depths
     4–10), a size cap of 1000 nodes and no practical depth cap (a plan is a deep chain of
     operators), tournaments of 3 (7 converged within ~30 generations), subtree mutation 0.1.
     Local search inside GP (``local_search``, :mod:`sinergy.gp.local`) and ``fitness="auto"``
     (h_FF for PDDL domains) are on by default: they solved every instance of the shared IPC
-    selection's first three per domain and BP-4 … BP-7 in under 3 s, where GP alone solved half
+    selection's first three per domain and BP-4 … BP-7, where GP alone solved half
     (``benchmarks/results/ablation/``, ``benchmarks/results/pddl_coverage/``).
     Goal-by-goal growth (``growth``, :mod:`sinergy.gp.growth`) commits the plan a goal at a time
     where a climb cannot reach every goal at once (``benchmarks/results/ablation/growth/``).

@@ -5,15 +5,15 @@ operators that are plain functions (no ``compile=`` hook; a ``candidates=`` hook
 successors, which a width search uses as hill-climbing does) and goals without a fitness function
 of their own, so that the fitness is nothing but the goal count — since novelty
 and the relaxed plan's facts (found by running those functions) tell apart the states a goal
-count cannot: tests/data's trucks, 20 packages, solved in seconds, where BFWS(f5) took half a
-minute and hill-climbing found nothing in a minute (``benchmarks/results/search/width.md``);
+count cannot: tests/data's trucks, 20 packages, solved sooner than by BFWS(f5), where
+hill-climbing found nothing (``benchmarks/results/search/width.md``);
 with a ``candidates=`` hook on ``drive`` (tests/data/trucks_hooked.py) hill-climbing left it
-unsolved at 40 s where BFWS(R) solves it as it does the plain domain
+unsolved where BFWS(R) solves it as it does the plain domain
 (``benchmarks/results/search-core/ehc-preferred.md``).
 Everywhere else the enforced hill-climbing and greedy best-first search of
 :mod:`sinergy.gp.local`: h_FF's on PDDL; on the built-in briefcase (compiled operators, no
-relaxed plan to find by running them) BFWS left BP-6 unsolved in 30 s where hill-climbing
-solves it in 0.1 s.
+relaxed plan to find by running them) BFWS left BP-6 unsolved where hill-climbing solves it
+at once (``docs/measurements.md``).
 
 The islands (``Settings.islands``) are a portfolio: ``--search`` may name one search per island,
 a comma list (``ehc,alt-bfws``: island ``i`` runs the ``(i mod n)``-th) or ``portfolio``
@@ -33,8 +33,8 @@ from the initial state gets from h_FF 10 to 6 in 522 evaluations where ``ehc``'s
 ``lama`` (:mod:`sinergy.search.bestfirst`: LAMA-style greedy best-first search, complete, kept
 across generations) is one flag away, not ``auto``'s: on every problem of the shared IPC selection
 at one worker it solves 86/86 where hill-climbing solves 83/86, with plans as long as FD
-lama-first's, but it leaves the many-goal briefcases (bp-adl 30/30/5, 50/50/1) unsolved at 60 s
-that hill-climbing solves in seconds; as the portfolio's second island it ties with alt-bfws
+lama-first's, but it leaves the many-goal briefcases (bp-adl 30/30/5, 50/50/1) unsolved that
+hill-climbing solves; as the portfolio's second island it ties with alt-bfws
 (faster on visitall, slower on depot p05 and sokoban: ``benchmarks/results/search-core/``).
 
 >>> sorted(SEARCHES)

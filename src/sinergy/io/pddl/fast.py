@@ -1,8 +1,8 @@
 """A fast reader of well-formed PDDL domains and problems: the common case without Lark.
 
-Lark's LALR parser (:mod:`.grammar`) costs about 45 µs a token, and importing it and building
-its tables about 0.2 s a process: the 100 × 100 robot-navigation problems (1.2 MB, 250,000
-tokens) took 2.5 s to read, longer than planning for them, and a small IPC domain 0.1 s. This
+Lark's LALR parser (:mod:`.grammar`) is slow a token, and importing it and building its tables
+costs every process: the 100 × 100 robot-navigation problems (250,000 tokens) took longer to
+read than to plan for (``docs/measurements.md``). This
 reader splits the lowercased text with one regular expression and descends it by hand, building
 exactly what :class:`.grammar._ProblemTransformer` builds (the same formulas, effects, schemas,
 facts and lines; the tests compare the two on every shared domain and problem).

@@ -4,8 +4,8 @@ Parsing uses the PDDL grammar of the ``pddl`` package (AI-Planning/pddl, MIT) ru
 LALR parser with positions kept (:mod:`.grammar`), so every element read carries its line, objects
 keep their declaration order, and syntax errors give ``file:line:column`` and what was expected.
 Well-formed texts in the common part of the grammar are read without Lark, by hand
-(:mod:`.fast`, tested to give the same): Lark's import and tables cost every process about 0.2 s,
-its parsing 45 µs a token (2.5 s on a 1 MB grid problem). PDDL is case-insensitive: the text is
+(:mod:`.fast`, tested to give the same): Lark's import and tables cost every process time, and
+its parsing is slow on large problems (``docs/measurements.md``). PDDL is case-insensitive: the text is
 lowercased before parsing (names are printed in lowercase).
 
 Nesting is read flat where that means the same: ``(and a (and b c))`` as ``(and a b c)`` (and
@@ -134,7 +134,7 @@ def parse_problem_text(text: str, *, file: str | None = None) -> Problem:
 
 def _parse(start: str, lowered: str, file: str | None) -> dict[str, Any]:
     """The parts of a lowercased domain or problem text read by Lark (:mod:`.grammar`, imported
-    only here: Lark and its tables cost a process about 0.2 s, and :mod:`.fast` reads the common
+    only here: Lark and its tables cost a process time, and :mod:`.fast` reads the common
     case); every error an :class:`InputError` at its place in ``file``."""
     from .grammar import parse
 
