@@ -262,17 +262,22 @@ static int long_at(PyObject *t, Py_ssize_t i, long *out) {
     return (*out == -1 && PyErr_Occurred()) ? -1 : 0;
 }
 
+/* a zeroed array of one item of `size` bytes per element of seq (at least one item), the count
+   in *n; NULL with the error set on failure */
+static void *items_for(PyObject *seq, int *n, size_t size) {
+    Py_ssize_t k = PySequence_Size(seq);
+    if (k < 0) return NULL;
+    *n = (int)k;
+    void *out = calloc(k ? k : 1, size);
+    if (out == NULL) PyErr_NoMemory();
+    return out;
+}
+
 /* args: a sequence of (is_var, v, lo, n, stride) */
 static int read_args(PyObject *seq, int *n, Arg **out) {
-    Py_ssize_t k = PySequence_Size(seq);
-    if (k < 0) return -1;
-    *n = (int)k;
-    *out = calloc(k ? k : 1, sizeof(Arg));
-    if (*out == NULL) {
-        PyErr_NoMemory();
-        return -1;
-    }
-    for (Py_ssize_t i = 0; i < k; i++) {
+    *out = items_for(seq, n, sizeof(Arg));
+    if (*out == NULL) return -1;
+    for (Py_ssize_t i = 0; i < *n; i++) {
         PyObject *a = PySequence_GetItem(seq, i);
         if (a == NULL) return -1;
         long v[5];
@@ -290,15 +295,9 @@ static int read_args(PyObject *seq, int *n, Arg **out) {
 
 /* checks: a sequence of (is_static, base, args) */
 static int read_checks(PyObject *seq, int *n, Check **out) {
-    Py_ssize_t k = PySequence_Size(seq);
-    if (k < 0) return -1;
-    *n = (int)k;
-    *out = calloc(k ? k : 1, sizeof(Check));
-    if (*out == NULL) {
-        PyErr_NoMemory();
-        return -1;
-    }
-    for (Py_ssize_t i = 0; i < k; i++) {
+    *out = items_for(seq, n, sizeof(Check));
+    if (*out == NULL) return -1;
+    for (Py_ssize_t i = 0; i < *n; i++) {
         PyObject *c = PySequence_GetItem(seq, i);
         if (c == NULL) return -1;
         long is_static, base;
