@@ -111,6 +111,19 @@ def _given(args: argparse.Namespace) -> dict[str, Any]:
     return {k: getattr(args, k, None) for k in _GP_FLAGS}
 
 
+def _run_flags(args: argparse.Namespace) -> dict[str, Any]:
+    """The layer of settings a run's flags make, flat or level by level (None: not given): the
+    GP flags, the budget after the first plan, the islands and their migration."""
+    return {
+        **_given(args),
+        "after_first": args.after_first,
+        "islands": args.islands,
+        "stop_at_first": args.stop_at_first or None,
+        "migration_interval": args.migration_interval,
+        "migrants": args.migrants,
+    }
+
+
 def _paper_encoding(args: argparse.Namespace, domain: Domain) -> tuple[str | None, str | None]:
     """The encoding and binding the flags ask for: ``--encoding`` and ``--binding`` as given,
     else with ``--paper`` the domain's ``paper`` encoding (if it has one) and paper binding."""
@@ -128,16 +141,13 @@ def _settings(args: argparse.Namespace, domain: Domain) -> Settings:
     return layered(
         domain.settings,
         PAPER_SETUP if args.paper else {},
-        _given(args),
+        _run_flags(args),
         time_decides=True,
         seed=args.seed,
         time_limit=args.time_limit,
         stop_at_first=args.stop_at_first,
         evaluations=args.evaluations,
-        after_first=args.after_first,
         islands=args.islands if args.islands is not None else (1 if args.paper else args.workers),
-        migration_interval=args.migration_interval,
-        migrants=args.migrants,
     )
 
 
@@ -402,15 +412,7 @@ def _levels_task(domain: Domain, args: argparse.Namespace) -> Task:
 
 def _solve_levels(task: Task, args: argparse.Namespace, clock: _Clock) -> int:
     """``solve`` on a hierarchical domain: level by level (:mod:`sinergy.solving.hierarchy`)."""
-    overrides: dict[str, Any] = {
-        **_given(args),
-        "after_first": args.after_first,
-        "islands": args.islands,
-        "stop_at_first": args.stop_at_first or None,
-        "migration_interval": args.migration_interval,
-        "migrants": args.migrants,
-    }
-    overrides = {k: v for k, v in overrides.items() if v is not None}
+    overrides = {k: v for k, v in _run_flags(args).items() if v is not None}  # over each level's own
     runs = [0]
     outputs = _outputs(args)
 
