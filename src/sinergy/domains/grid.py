@@ -346,14 +346,13 @@ def _compiler(g: GridPredicates, direction: Predicate, *, pushes: bool) -> Calla
 def compile_grid_operator(task: Task, g: GridPredicates, direction: Predicate, *, pushes: bool) -> Callable[..., bool]:
     """:func:`move` or :func:`push` for one task, over its integer-coded state: the robot's
     cell is the one set byte of its row of ``at`` facts, the neighbour in ``direction`` comes
-    from a table built once, blocks and robots are bytes at fixed offsets. Same behaviour as
-    the plain operator, call for call (``tests/test_reference.py``). Called
+    from a table built once, blocks and robots are bytes at fixed offsets, and a mobile block
+    (if the map has any) in the target cell, or behind a pushed block, refuses the call. Same
+    behaviour as the plain operator, call for call (``tests/test_reference.py``). Called
     ``body(world, robot)``, or ``body(world)`` for the problem's first robot.
 
-    The bodies below (several robots, one robot, and :func:`_compile_dynamic`'s with mobile
-    blocks) repeat the move and push logic on purpose: each is the simulator's innermost call on
-    its kind of map, and a shared helper or a flag tested per call would cost what compiling gains
-    (3-4x over the plain body, ``benchmarks/speed.py``)."""
+    The bodies are the simulator's innermost calls: a map without mobile blocks pays one empty
+    look-up (``watch[cell]``) for them, and a lone robot's move none at all."""
     cells, robots = task.objects(g.cell), task.objects(g.robot)
     lo, n = cells.start, len(cells)
     step = [-1] * n  # the neighbour's cell index, -1 off the grid
@@ -365,116 +364,12 @@ def compile_grid_operator(task: Task, g: GridPredicates, direction: Predicate, *
     rows = tuple(at.fid(r, lo) for r in robots)  # each robot's row of (at robot c) facts
     block0 = block.fid(lo)
     first = robots.start
-    if len(task.objects(g.mobile)):
-        return _compile_dynamic(task, g, step, rows, block0, first, pushes=pushes)
-
-    def move_robot(world: FastWorld, r: int = first) -> bool:
-        f = world.facts
-        row = rows[r - first]
-        here = f.find(1, row, row + n)
-        if here < 0:
-            return False
-        there = step[here - row]
-        if there < 0 or f[block0 + there]:
-            return False
-        for other in rows:
-            if f[other + there]:
-                return False
-        f[here] = 0
-        f[row + there] = 1
-        world.changes += 2
-        return True
-
-    def push_block(world: FastWorld, r: int = first) -> bool:
-        f = world.facts
-        row = rows[r - first]
-        here = f.find(1, row, row + n)
-        if here < 0:
-            return False
-        x = step[here - row]
-        if x < 0 or not f[block0 + x]:
-            return False
-        y = step[x]
-        if y < 0 or f[block0 + y]:
-            return False
-        for other in rows:
-            if f[other + y]:
-                return False
-        f[block0 + x] = 0
-        f[block0 + y] = 1
-        f[here] = 0
-        f[row + x] = 1
-        world.changes += 4
-        return True
-
-    if len(rows) == 1:  # one robot: it is the only one that could stand in the way
-        row, end = rows[0], rows[0] + n
-
-        def move_alone(world: FastWorld, r: int = first) -> bool:
-            f = world.facts
-            here = f.find(1, row, end)
-            if here < 0:
-                return False
-            there = step[here - row]
-            if there < 0 or f[block0 + there] or f[row + there]:
-                return False
-            f[here] = 0
-            f[row + there] = 1
-            world.changes += 2
-            return True
-
-        if not pushes:
-            return move_alone
-    # without a robot parameter, the call body(world) moves the first robot
-    return push_block if pushes else move_robot
-
-
-class _Mobiles:
-    """The mobile blocks of one task over its integer-coded state: ``rows[i]`` is block i's row
-    of ``(phase m k)`` facts (``width`` bytes, one set), ``routes[i][k]`` its cell index at phase
-    ``k``, ``nexts[i][k]`` the phase after ``k``; ``watch[c]`` the (row, route) of the blocks
-    whose route passes cell index ``c`` (empty for most cells)."""
-
-    def __init__(self, task: Task, g: GridPredicates) -> None:
-        cells, mobiles, ticks = task.objects(g.cell), task.objects(g.mobile), task.objects(g.tick)
-        lo = cells.start
-        phase = task.layout(g.phase)
-        self.width = len(ticks)
-        self.rows = tuple(phase.fid(m, ticks.start) for m in mobiles)
-        routes: list[tuple[int, ...]] = []
-        for m in mobiles:
-            route: list[int] = []
-            for k in ticks:
-                found = task.static_values.get((g.route.index, (m, k)))
-                if not found:
-                    break
-                route.append(found[0] - lo)
-            routes.append(tuple(route))
-        self.routes = tuple(routes)
-        self.nexts = tuple(tuple((k + 1) % len(route) for k in range(len(route))) for route in routes)
-        watch: list[list[tuple[int, tuple[int, ...]]]] = [[] for _ in cells]
-        for row, cells_of in zip(self.rows, routes):
-            for c in sorted(set(cells_of)):
-                watch[c].append((row, cells_of))
-        self.watch = tuple(tuple(w) for w in watch)
-        self.moving = any(len(route) > 1 for route in routes)
-
-
-def _compile_dynamic(
-    task: Task,
-    g: GridPredicates,
-    step: list[int],
-    rows: tuple[int, ...],
-    block0: int,
-    first: int,
-    *,
-    pushes: bool,
-) -> Callable[..., bool]:
-    """:func:`compile_grid_operator` on a map with mobile blocks: the moves and pushes of
-    before, with a mobile block in the target cell (or behind a pushed block) refusing them."""
-    n = len(task.objects(g.cell))
-    mob = _Mobiles(task, g)
-    watch, width = mob.watch, mob.width
+    dynamic = bool(len(task.objects(g.mobile)))
+    mob = _Mobiles(task, g) if dynamic else None
+    # per cell index, the (row, route) of the mobile blocks whose route passes it: empty for every
+    # cell of a static map, so that the check below costs one look-up there
+    watch: tuple[tuple[tuple[int, tuple[int, ...]], ...], ...] = mob.watch if mob is not None else ((),) * n
+    width = mob.width if mob is not None else 0
 
     def taken(f: bytearray, c: int) -> bool:  # a mobile block stands in cell index c now
         return any(route[f.find(1, row, row + width) - row] == c for row, route in watch[c])
@@ -522,7 +417,56 @@ def _compile_dynamic(
         world.changes += 4
         return True
 
+    if len(rows) == 1 and not dynamic and not pushes:  # one robot, no mobile block: nothing else in the way
+        row, end = rows[0], rows[0] + n
+
+        def move_alone(world: FastWorld, r: int = first) -> bool:
+            f = world.facts
+            here = f.find(1, row, end)
+            if here < 0:
+                return False
+            there = step[here - row]
+            if there < 0 or f[block0 + there] or f[row + there]:
+                return False
+            f[here] = 0
+            f[row + there] = 1
+            world.changes += 2
+            return True
+
+        return move_alone
+    # without a robot parameter, the call body(world) moves the first robot
     return push_block if pushes else move_robot
+
+
+class _Mobiles:
+    """The mobile blocks of one task over its integer-coded state: ``rows[i]`` is block i's row
+    of ``(phase m k)`` facts (``width`` bytes, one set), ``routes[i][k]`` its cell index at phase
+    ``k``, ``nexts[i][k]`` the phase after ``k``; ``watch[c]`` the (row, route) of the blocks
+    whose route passes cell index ``c`` (empty for most cells)."""
+
+    def __init__(self, task: Task, g: GridPredicates) -> None:
+        cells, mobiles, ticks = task.objects(g.cell), task.objects(g.mobile), task.objects(g.tick)
+        lo = cells.start
+        phase = task.layout(g.phase)
+        self.width = len(ticks)
+        self.rows = tuple(phase.fid(m, ticks.start) for m in mobiles)
+        routes: list[tuple[int, ...]] = []
+        for m in mobiles:
+            route: list[int] = []
+            for k in ticks:
+                found = task.static_values.get((g.route.index, (m, k)))
+                if not found:
+                    break
+                route.append(found[0] - lo)
+            routes.append(tuple(route))
+        self.routes = tuple(routes)
+        self.nexts = tuple(tuple((k + 1) % len(route) for k in range(len(route))) for route in routes)
+        watch: list[list[tuple[int, tuple[int, ...]]]] = [[] for _ in cells]
+        for row, cells_of in zip(self.rows, routes):
+            for c in sorted(set(cells_of)):
+                watch[c].append((row, cells_of))
+        self.watch = tuple(tuple(w) for w in watch)
+        self.moving = any(len(route) > 1 for route in routes)
 
 
 def compile_mobiles(task: Task, g: GridPredicates) -> Callable[[FastWorld], None] | None:
