@@ -227,6 +227,18 @@ def test_the_domain_language_does_not_load_the_engine():
     assert loaded and all(m.startswith(("sinergy.model", "sinergy.errors", "sinergy._startup")) for m in loaded), loaded
 
 
+def test_ranking_programs_loads_no_heuristics():
+    """``sinergy.gp.selection`` ranks evaluations it is given: it loads the domain language and
+    itself, not the simulator or the heuristics (h_FF) the evaluations came from."""
+    code = "import sys, sinergy.gp.selection; print(sorted(m for m in sys.modules if m.startswith('sinergy.')))"
+    out = run_process([sys.executable, "-c", code], timeout=60)
+    assert out.returncode == 0, out.stderr
+    loaded = set(eval(out.stdout))
+    assert "sinergy.gp.selection" in loaded
+    allowed = ("sinergy.model", "sinergy.errors", "sinergy._startup", "sinergy.gp.selection")
+    assert all(m.startswith(allowed) or m == "sinergy.gp" for m in loaded), loaded
+
+
 def _import_alone(name: str) -> tuple[str, int, str]:
     proc = run_process([sys.executable, "-W", "error::SyntaxWarning", "-c", f"import {name}"], timeout=120)
     return name, proc.returncode, proc.stderr

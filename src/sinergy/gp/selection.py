@@ -12,7 +12,7 @@ import random
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
-from .fitness import WORST
+from ..model.language import WORST
 
 if TYPE_CHECKING:
     from .settings import Settings

@@ -18,12 +18,9 @@ from typing import Any, Protocol
 from ..compile.task import GoalSet
 from ..compile.world import FastWorld
 from ..errors import DomainError
-from ..model.language import DomainCodeError, fatal
+from ..model.language import WORST, DomainCodeError, fatal
 
 __all__ = ["WORST", "Fitness", "GoalEvaluator", "goal_counter"]
-
-WORST = float("inf")
-"""The fitness of a program whose simulation raised."""
 
 
 class Fitness(Protocol):

@@ -65,6 +65,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "ROOT_TYPE",
+    "WORST",
     "Domain",
     "DomainCodeError",
     "FitnessFunction",
@@ -164,6 +165,10 @@ FitnessFunction = Callable[["World", Sequence[tuple[int, ...]]], float]
 
 ``goals`` holds the argument tuples of that predicate's goal facts, e.g. ``[(o1, l2)]``.
 """
+
+WORST = float("inf")
+"""The worst fitness: that of a program whose simulation raised (lower is better). Here, in the
+domain language, so that ranking programs (:mod:`sinergy.gp.selection`) needs no heuristics."""
 
 
 @dataclass(frozen=True, slots=True, eq=False)
