@@ -20,7 +20,8 @@ give more units than bindings. So the pre-test refuses only what the estimate pu
 from __future__ import annotations
 
 import functools
-from collections.abc import Sequence
+import operator
+from collections.abc import Callable, Sequence
 
 from ..compile.interpret import Interpreted
 from ..compile.task import Task
@@ -46,14 +47,17 @@ def estimated_units(task: Task, limit: int | None = None) -> int | None:
     ``limit``. None when an operator is not a PDDL schema or a count would need a table past
     :data:`MAX_FACTOR` rows."""
     total = 0
+    static: dict[str, list[tuple[int, ...]]] | None = None
     for op in task.operators:
         if not isinstance(op.body, Interpreted):
             return None
         schema = op.body.schema
         if not _adds(schema.effects):
             continue
+        if static is None:  # once for all schemas (rnp-8: 39,600 static facts, 8 schemas)
+            static = _static_index(task)
         try:
-            total += _bindings(task, schema)
+            total += _bindings(task, schema, static)
         except _GiveUp:
             return None
         if limit is not None and total > limit:
@@ -90,6 +94,8 @@ def _static_factor(task: Task, a: Atom, static: dict[str, list[tuple[int, ...]]]
     repeated in the atom tested), each once."""
     ids = task.object_id
     scope = tuple(dict.fromkeys(x for x in a.args if x.startswith("?")))
+    if len(scope) == len(a.args):  # distinct variables only: every fact is a row (at C speed)
+        return scope, dict.fromkeys(static.get(a.predicate, ()), 1)
     rows: dict[tuple[int, ...], int] = {}
     for fact in static.get(a.predicate, ()):
         env: dict[str, int] = {}
@@ -104,13 +110,18 @@ def _static_factor(task: Task, a: Atom, static: dict[str, list[tuple[int, ...]]]
     return scope, rows
 
 
-def _bindings(task: Task, schema: Schema) -> int:
-    """The bindings of ``schema``'s parameters its types and top-level positive static atoms
-    allow, counted by variable elimination."""
+def _static_index(task: Task) -> dict[str, list[tuple[int, ...]]]:
+    """``task``'s static facts by predicate, as object ids."""
     static: dict[str, list[tuple[int, ...]]] = {}
     ids = task.object_id
     for fact in task.static_init:
-        static.setdefault(fact.predicate, []).append(tuple(ids[x] for x in fact.args))
+        static.setdefault(fact.predicate, []).append(tuple(map(ids.__getitem__, fact.args)))
+    return static
+
+
+def _bindings(task: Task, schema: Schema, static: dict[str, list[tuple[int, ...]]]) -> int:
+    """The bindings of ``schema``'s parameters its types and top-level positive static atoms
+    (``static``: :func:`_static_index`) allow, counted by variable elimination."""
     factors: list[Factor] = [((v,), _domain(task, t)) for v, t in schema.params]
     params = {v for v, _ in schema.params}
     for a, positive in conjuncts(nnf(schema.precondition, True)):
@@ -145,18 +156,33 @@ def _width(v: str, factors: list[Factor]) -> int:
     return len({x for scope, _ in factors if v in scope for x in scope})
 
 
+def _tuples(indexes: Sequence[int]) -> Callable[[tuple[int, ...]], tuple[int, ...]]:
+    """The function that picks ``indexes`` of a row, as a tuple (``itemgetter``, at C speed)."""
+    if not indexes:
+        return lambda key: ()
+    if len(indexes) == 1:
+        i = indexes[0]
+        return lambda key: (key[i],)
+    return operator.itemgetter(*indexes)
+
+
 def _join(a: Factor, b: Factor) -> Factor:
     (sa, ra), (sb, rb) = a, b
     shared = [v for v in sb if v in sa]
-    ia = [sa.index(v) for v in shared]
-    ib = [sb.index(v) for v in shared]
     rest = [i for i, v in enumerate(sb) if v not in sa]
+    pick_a = _tuples([sa.index(v) for v in shared])
+    if not rest and all(c == 1 for c in rb.values()):  # ``b`` a filter (a type's objects, say): keep a's rows in it
+        if len(shared) == len(sb) == 1:
+            i = sa.index(shared[0])
+            return sa, {key: count for key, count in ra.items() if (key[i],) in rb}
+        return sa, {key: count for key, count in ra.items() if pick_a(key) in rb}
+    pick_b, pick_rest = _tuples([sb.index(v) for v in shared]), _tuples(rest)
     index: dict[tuple[int, ...], list[tuple[tuple[int, ...], int]]] = {}
     for key, count in rb.items():
-        index.setdefault(tuple(key[i] for i in ib), []).append((tuple(key[i] for i in rest), count))
+        index.setdefault(pick_b(key), []).append((pick_rest(key), count))
     out: dict[tuple[int, ...], int] = {}
     for key, count in ra.items():
-        for extra, other in index.get(tuple(key[i] for i in ia), ()):
+        for extra, other in index.get(pick_a(key), ()):
             out[key + extra] = count * other
         if len(out) > MAX_FACTOR:
             raise _GiveUp
