@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import hashlib
 import time
-from array import array
 from collections.abc import Sequence
 from typing import Any, Protocol
+
+from xxhash import xxh3_128_digest
 
 from ..compile.task import GoalSet, Task
 from ..compile.world import FastWorld
@@ -32,15 +32,11 @@ MEMO_SIZE = 100_000
 
 
 def state_key(facts: bytearray | bytes) -> bytes:
-    """A state's memo key: a digest of where its true facts are (on the hard-to-ground tasks a
-    state is megabytes of mostly false facts; finding the true ones is a ``memchr``)."""
-    find = facts.find
-    where = array("q")
-    k = find(1)
-    while k >= 0:
-        where.append(k)
-        k = find(1, k + 1)
-    return hashlib.blake2b(where.tobytes(), digest_size=16).digest()
+    """A state's memo key: a 128-bit XXH3 digest of its facts' bytes. It runs at memory speed
+    (some 0.4 µs for rnp-8's 30,000 facts, 0.13 ms for a 4 MB state of the hard-to-ground
+    tasks), where listing the true facts first (``bytearray.find`` between them) took 3.7 ms on
+    rnp-8's 10,000 true facts: five times the h_FF it was to save."""
+    return xxh3_128_digest(facts)
 
 
 class Relaxation(Protocol):
