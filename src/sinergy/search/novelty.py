@@ -30,13 +30,22 @@ other fact and pair was recorded with the parent (Powerlifted's novelty from the
 3
 >>> table.novelty(1, [0, 1])          # another key: new again
 1
+
+:func:`novelty_table` gives the compiled twin of :class:`NoveltyTable` (``sinergy.search._novelty``,
+C: the same novelty on every state, so the same states pruned) where it is built, and this class,
+the reference, where it is not or ``SINERGY_PURE_NOVELTY=1``. Both take a state's bytes too
+(:meth:`NoveltyTable.state`): the compiled one finds the true facts itself, which listing them in
+Python (a ``bytearray.find`` each) cost more than the novelty did on a large grid.
 """
 
 from __future__ import annotations
 
+import functools
+import os
 from collections.abc import Hashable, Sequence
+from typing import Any, Protocol
 
-__all__ = ["PAIR_BYTES", "NoveltyTable"]
+__all__ = ["PAIR_BYTES", "Novelty", "NoveltyTable", "compiled_table", "novelty_table"]
 
 PAIR_BYTES = 256 << 20
 """The most bytes all keys' pair tables take together (one byte per ordered pair of facts)."""
@@ -89,6 +98,19 @@ class NoveltyTable:
                         found = 2
         return found
 
+    def state(self, key: Hashable, state: bytes | bytearray, parent: bytes | bytearray | None = None) -> int:
+        """:meth:`novelty` of the state whose bytes are ``state`` (one per fact: 1 when true, 0
+        when not); ``parent``: its parent's bytes, when the parent was recorded under the same key."""
+        if len(state) != self.n or (parent is not None and len(parent) != self.n):
+            raise ValueError(f"a state of {self.n} facts is needed")
+        facts = []
+        k = state.find(1)
+        while k >= 0:  # bytearray.find: at C speed between the true facts
+            facts.append(k)
+            k = state.find(1, k + 1)
+        added = [f for f in facts if not parent[f]] if parent is not None else None
+        return self.novelty(key, facts, added)
+
     @property
     def keys(self) -> int:
         """The keys seen."""
@@ -97,3 +119,40 @@ class NoveltyTable:
     def nbytes(self) -> int:
         """The bytes its tables take."""
         return sum(len(s) for s in self._seen.values()) + sum(len(p) for p in self._pairs.values() if p is not None)
+
+
+class Novelty(Protocol):
+    """What a width search needs of a novelty table: :class:`NoveltyTable` or its compiled twin."""
+
+    def novelty(self, key: Hashable, facts: Sequence[int], added: Sequence[int] | None = None) -> int: ...
+
+    def state(self, key: Hashable, state: bytes | bytearray, parent: bytes | bytearray | None = None) -> int: ...
+
+    def nbytes(self) -> int: ...
+
+    @property
+    def keys(self) -> int: ...
+
+
+@functools.cache
+def compiled_table() -> Any:
+    """The compiled table's class (``sinergy.search._novelty.Table``), or None where the extension
+    is not built (an install without a C compiler: the reference then runs, as fast as a width
+    search needed before) or ``SINERGY_PURE_NOVELTY=1`` asks for the reference (for measuring)."""
+    if os.environ.get("SINERGY_PURE_NOVELTY") == "1":
+        return None
+    try:
+        from ._novelty import Table
+    except ImportError:
+        return None
+    return Table
+
+
+def novelty_table(n_facts: int, width: int = 2, pair_bytes: int = PAIR_BYTES) -> Novelty:
+    """A novelty table of ``n_facts`` facts: the compiled one where there is one, else the
+    reference :class:`NoveltyTable` (the same novelty either way)."""
+    table = compiled_table()
+    if table is None:
+        return NoveltyTable(n_facts, width, pair_bytes)
+    result: Novelty = table(n_facts, width, pair_bytes)
+    return result

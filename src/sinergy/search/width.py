@@ -5,7 +5,8 @@ A search runs over a :class:`Space` (the states a simulator reaches: successors 
 operators, as a black box) and orders its open list by
 
 * ``bfws`` — BFWS(f5): the novelty ``w`` of a state among the states with the same number of
-  open goals ``#g`` (width 2, :class:`~sinergy.search.novelty.NoveltyTable`), then ``#g``;
+  open goals ``#g`` (width 2, :class:`~sinergy.search.novelty.NoveltyTable`, compiled where
+  built: :func:`~sinergy.search.novelty.novelty_table`), then ``#g``;
 * ``bfws-r`` — BFWS(R): the novelty among the states with the same ``#g`` and the same number
   ``#r`` of *relevant* facts not true, then ``#g``; the relevant facts are those of a relaxed
   plan from the root (Powerlifted's R_x), the relaxation run on the simulator itself — the
@@ -34,7 +35,7 @@ from typing import Any, Protocol
 
 from xxhash import xxh64_intdigest
 
-from .novelty import NoveltyTable
+from .novelty import novelty_table
 
 __all__ = ["MAX_NODES", "Found", "Space", "WidthSearch", "true_facts"]
 
@@ -163,7 +164,7 @@ class WidthSearch(Tree):
 
     def __init__(self, space: Space, facts: bytes, cost: float, kind: str = "bfws", width: int = 2) -> None:
         self.space, self.root, self.root_cost, self.kind = space, facts, cost, kind
-        self.novelty = NoveltyTable(len(facts), width)
+        self.novelty = novelty_table(len(facts), width)  # compiled where built
         self.parents, self.actions = array("l", [-1]), array("l", [-1])
         self.keys: list[tuple[float, int]] = []  # per node: (#g, #r), its novelty table's key
         self._steps: dict[Step, int] = {}
@@ -216,7 +217,7 @@ class WidthSearch(Tree):
         g = self.best_goals
         key = self._key(space.facts, g)
         self.keys.append(key)
-        self.novelty.novelty(key, true_facts(space.facts))
+        self.novelty.state(key, space.facts)
         self._push(0, 1, g)
 
     def run(self, budget: int, out_of_time: Callable[[], bool] | None = None) -> Found:
@@ -262,11 +263,10 @@ class WidthSearch(Tree):
                     self._table.append(step)
                 actions.append(index)
                 self.closed.append(0)
-                facts = true_facts(now)
                 child_key = self._key(now, g)
                 keys.append(child_key)
-                added = [f for f in facts if not state[f]] if child_key == key else None
-                w = novelty.novelty(child_key, facts, added)
+                # under the parent's key only the facts it lacked can be new
+                w = novelty.state(child_key, now, state if child_key == key else None)
                 if solved or g < self.best_goals:
                     self.best, self.best_goals, self.solved = child, g, solved
                     if solved:
