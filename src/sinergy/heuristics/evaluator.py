@@ -81,6 +81,9 @@ class HeuristicEvaluator:
         # estimates by state (:data:`MEMO_AFTER`): an estimate is a function of the state's facts
         # alone, so remembering one changes no result, only when it is computed
         self._memo: dict[bytes, tuple[float, bool]] | None = None
+        # the top goal's fact ids, once (visitall problem20's 400 goals cost 10 µs a state to list)
+        self._positive = [f for _, _, fids in self.goal.groups for f in fids]
+        self._top = self._goal_ids(self.goal)
         self._spent = 0.0  # seconds the estimates took, until the memo is on
         self._computed = 0
         self.memo_hits = 0
@@ -90,14 +93,20 @@ class HeuristicEvaluator:
             return float(self.relaxed.h_max(facts, goals))
         return float(self.relaxed.h_add(facts, goals, ff=self.ff))
 
+    def _goal_ids(self, goal: GoalSet) -> list[int]:
+        """The facts the relaxation is to reach for ``goal``: its positive goal atoms, then its
+        negative ones the relaxation sees as not- facts (the ground one's), goals like the others."""
+        positive = [f for _, _, fids in goal.groups for f in fids]
+        return positive + list(self._negated(goal).values()) if self._negated is not None else positive
+
     def _h(self, facts: bytearray | bytes, goal: GoalSet) -> tuple[float, bool]:
         """The estimate of ``goal`` from ``facts``, and whether the relaxation cannot reach it."""
-        positive = [f for _, _, fids in goal.groups for f in fids]
-        # negative goals the relaxation sees as not- facts (the ground one's) are goals like the others
-        negated = self._negated(goal) if self._negated is not None else {}
-        h = self._of(facts, positive + list(negated.values()))
+        top = goal is self.goal
+        h = self._of(facts, self._top if top else self._goal_ids(goal))
         dead = h == _INF
+        negated = self._negated(goal) if self._negated is not None and (dead or goal.negative) else {}
         if dead:  # some goal atom is unreachable: the reachable ones' estimates, a penalty for the others
+            positive = self._positive if top else [f for _, _, fids in goal.groups for f in fids]
             each = [self._of(facts, [g]) for g in positive if not facts[g]]
             each += [self._of(facts, [n]) for f, n in negated.items() if facts[f]]
             each = [x if x != _INF else self.penalty for x in each]
