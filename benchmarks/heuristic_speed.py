@@ -1,6 +1,6 @@
 """Per-state cost of h_FF and h_add: the pure-Python reference against the compiled core, side by side.
 
-    python benchmarks/heuristic_speed.py [--states 40] [--runs] [--seeds 3] [--out FILE]
+    python benchmarks/heuristic_speed.py [--states 40] [--runs] [--seeds 3] [--only NAME ...] [--out FILE]
 
 On the largest problem (by file size) of each shared IPC domain and on rnp-5…8.pddl: the
 relaxed task is built once (its build time reported, the compiled core's share apart), then
@@ -31,6 +31,9 @@ from pathlib import Path
 
 from sinergy.gp.local import LocalSearch
 from sinergy.gp.simulator import Simulator
+from sinergy.heuristics import evaluator as evaluator_module
+from sinergy.heuristics.evaluator import HeuristicEvaluator, state_key
+from sinergy.heuristics.goals import GoalEvaluator
 from sinergy.heuristics.ground import ADD, FF, RelaxedTask, compiled_core
 from sinergy.io.instances import find_shared
 from sinergy.solving.load import load
@@ -109,11 +112,33 @@ def measure(name: str, domain: Path, problem: Path, n_states: int) -> dict:
                 fast.append(per_call(core.evaluate, state, goals, kind))
             times["ref", kind].append(min(ref))
             times["core", kind].append(min(fast))
+    search, key = in_search(loaded.task, walks(local, n_states, random.Random(0)))
     med = {key: statistics.median(v) * 1e6 for key, v in times.items()}
+    med["search"], med["key"] = search, key
     return {
         "name": name, "units": len(relaxed.units), "facts": relaxed.tables.n_facts, "build": build,
         "core_build": core_build, "core_bytes": core.nbytes(), "med": med,
     }  # fmt: skip
+
+
+def in_search(task, states: list[bytes]) -> tuple[float, float]:
+    """Medians in µs over ``states``: the fitness h_FF as a search asks it
+    (:meth:`HeuristicEvaluator.evaluate` through the compiled core: the goal test, the estimate,
+    the call's own overhead; its memo off) and the memo key it adds once the memo is on
+    (:func:`state_key`); each the fastest of :data:`ROUNDS` turns."""
+    saved = evaluator_module.MEMO_AFTER
+    evaluator_module.MEMO_AFTER = float("inf")  # every call an estimate
+    try:
+        fitness = HeuristicEvaluator(task, "hff", GoalEvaluator(task.goal))
+        world = task.world()
+        search, key = [], []
+        for state in states:
+            world.reset(state, 0.0)
+            search.append(min(per_call(fitness.evaluate, world) for _ in range(ROUNDS)))
+            key.append(min(per_call(state_key, state) for _ in range(ROUNDS)))
+    finally:
+        evaluator_module.MEMO_AFTER = saved
+    return statistics.median(search) * 1e6, statistics.median(key) * 1e6
 
 
 def first_plan_seconds(args: list[str], seed: int) -> tuple[float, bool]:
@@ -176,6 +201,7 @@ def main() -> None:
     ap.add_argument("--states", type=int, default=40)
     ap.add_argument("--runs", action="store_true")
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--only", nargs="*", help="the tasks named (assembly/prob05, rnp-8, …) only")
     ap.add_argument("--out", default="benchmarks/results/speed/heuristics.md")
     args = ap.parse_args()
     load_before = os.getloadavg()
@@ -190,20 +216,26 @@ def main() -> None:
         f"{args.states} states per task (random walks of 0-40 actions from the initial state); per state the"
         f" fastest of {ROUNDS} turns of each (calls repeated for 2 ms); medians over the states in µs; the two"
         " agree on every state (values, helpful facts, relaxed plans). Build: the relaxed task in Python (s);"
-        " core build: the compiled core made from its arrays (ms); core: its memory (kB).",
+        " core build: the compiled core made from its arrays (ms); core: its memory (kB). h_FF in a search:"
+        " the fitness's own call on the same states (HeuristicEvaluator.evaluate through the core: goal test,"
+        " estimate, overhead), and the memo key it adds per state once its memo is on; the last column is"
+        " the reference's h_FF (the Python loop the heuristics ran before the core) over their sum.",
         "",
         "| task | units | facts | build (s) | core build (ms) | core (kB) | h_add ref | h_add C | ratio"
-        " | h_FF ref | h_FF C | ratio |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        " | h_FF ref | h_FF C | ratio | h_FF in a search | memo key | h_FF ref / (in a search + key) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, domain, problem in tasks():
+        if args.only and name not in args.only:
+            continue
         r = measure(name, domain, problem, args.states)
         m = r["med"]
         lines.append(
             f"| {name} | {r['units']:,} | {r['facts']:,} | {r['build']:.2f} | {r['core_build'] * 1e3:.1f}"
             f" | {r['core_bytes'] / 1024:,.0f} | {m['ref', ADD]:,.1f} | {m['core', ADD]:,.2f}"
             f" | {m['ref', ADD] / m['core', ADD]:.0f}× | {m['ref', FF]:,.1f} | {m['core', FF]:,.2f}"
-            f" | {m['ref', FF] / m['core', FF]:.0f}× |"
+            f" | {m['ref', FF] / m['core', FF]:.0f}× | {m['search']:,.2f} | {m['key']:,.2f}"
+            f" | {m['ref', FF] / (m['search'] + m['key']):.0f}× |"
         )
         print(lines[-1], flush=True)
     if args.runs:
