@@ -65,9 +65,18 @@ def estimated_units(task: Task, limit: int | None = None) -> int | None:
     return total
 
 
+_HELD = "_sinergy_estimated_units"
+
+
 def too_large(task: Task, max_units: int) -> int | None:
-    """The estimate (:func:`estimated_units`) when it passes ``max_units``, else None."""
-    n = estimated_units(task, max_units)
+    """The estimate (:func:`estimated_units`) when it passes ``max_units``, else None. Counted
+    once per task and cap, kept on the task: every island's simulator asks it, and the islands
+    are built one after the other before the workers start (on rnp-8 each count took 1-2 s)."""
+    held: dict[tuple[int, int], int | None] = vars(task).setdefault(_HELD, {})
+    key = (max_units, MAX_FACTOR)
+    if key not in held:
+        held[key] = estimated_units(task, max_units)
+    n = held[key]
     return n if n is not None and n > max_units else None
 
 
