@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import hashlib
 import time
-from array import array
 from collections.abc import Sequence
 from typing import Any, Protocol
+
+from xxhash import xxh3_128_digest
 
 from ..compile.task import GoalSet, Task
 from ..compile.world import FastWorld
@@ -32,15 +32,11 @@ MEMO_SIZE = 100_000
 
 
 def state_key(facts: bytearray | bytes) -> bytes:
-    """A state's memo key: a digest of where its true facts are (on the hard-to-ground tasks a
-    state is megabytes of mostly false facts; finding the true ones is a ``memchr``)."""
-    find = facts.find
-    where = array("q")
-    k = find(1)
-    while k >= 0:
-        where.append(k)
-        k = find(1, k + 1)
-    return hashlib.blake2b(where.tobytes(), digest_size=16).digest()
+    """A state's memo key: a 128-bit XXH3 digest of its facts' bytes. It runs at memory speed
+    (some 0.4 µs for rnp-8's 30,000 facts, 0.13 ms for a 4 MB state of the hard-to-ground
+    tasks), where listing the true facts first (``bytearray.find`` between them) took 3.7 ms on
+    rnp-8's 10,000 true facts: five times the h_FF it was to save."""
+    return xxh3_128_digest(facts)
 
 
 class Relaxation(Protocol):
@@ -85,6 +81,9 @@ class HeuristicEvaluator:
         # estimates by state (:data:`MEMO_AFTER`): an estimate is a function of the state's facts
         # alone, so remembering one changes no result, only when it is computed
         self._memo: dict[bytes, tuple[float, bool]] | None = None
+        # the top goal's fact ids, once (visitall problem20's 400 goals cost 10 µs a state to list)
+        self._positive = [f for _, _, fids in self.goal.groups for f in fids]
+        self._top = self._goal_ids(self.goal)
         self._spent = 0.0  # seconds the estimates took, until the memo is on
         self._computed = 0
         self.memo_hits = 0
@@ -94,14 +93,20 @@ class HeuristicEvaluator:
             return float(self.relaxed.h_max(facts, goals))
         return float(self.relaxed.h_add(facts, goals, ff=self.ff))
 
+    def _goal_ids(self, goal: GoalSet) -> list[int]:
+        """The facts the relaxation is to reach for ``goal``: its positive goal atoms, then its
+        negative ones the relaxation sees as not- facts (the ground one's), goals like the others."""
+        positive = [f for _, _, fids in goal.groups for f in fids]
+        return positive + list(self._negated(goal).values()) if self._negated is not None else positive
+
     def _h(self, facts: bytearray | bytes, goal: GoalSet) -> tuple[float, bool]:
         """The estimate of ``goal`` from ``facts``, and whether the relaxation cannot reach it."""
-        positive = [f for _, _, fids in goal.groups for f in fids]
-        # negative goals the relaxation sees as not- facts (the ground one's) are goals like the others
-        negated = self._negated(goal) if self._negated is not None else {}
-        h = self._of(facts, positive + list(negated.values()))
+        top = goal is self.goal
+        h = self._of(facts, self._top if top else self._goal_ids(goal))
         dead = h == _INF
+        negated = self._negated(goal) if self._negated is not None and (dead or goal.negative) else {}
         if dead:  # some goal atom is unreachable: the reachable ones' estimates, a penalty for the others
+            positive = self._positive if top else [f for _, _, fids in goal.groups for f in fids]
             each = [self._of(facts, [g]) for g in positive if not facts[g]]
             each += [self._of(facts, [n]) for f, n in negated.items() if facts[f]]
             each = [x if x != _INF else self.penalty for x in each]
