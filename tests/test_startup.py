@@ -12,6 +12,7 @@ import pytest
 
 from sinergy.errors import InputError
 from sinergy.gp.encoding import make_encoding
+from sinergy.gp.programs import ProgramTooLarge, random_program, random_program_reference
 from sinergy.gp.simulator import Simulator
 from sinergy.heuristics.ground import RelaxedTask
 from sinergy.solving.load import load
@@ -87,3 +88,57 @@ def test_a_shared_relaxation_goes_with_its_task():
     del task
     gc.collect()
     assert gone() is None and relaxed() is None
+
+
+def _grown(grow, rng, encoding, depth, full, give_up):
+    try:
+        return grow(rng, encoding, depth, full=full, give_up=give_up)
+    except ProgramTooLarge:
+        return None
+
+
+@pytest.mark.parametrize(
+    "domain, problem, binding",
+    [
+        ("ipc/gripper/domain.pddl", "ipc/gripper/prob01.pddl", "paper"),
+        ("ipc/depot/domain.pddl", "ipc/depot/p01.pddl", "applicable"),
+        ("ipc/assembly/domain.pddl", "ipc/assembly/prob01.pddl", "paper"),
+        ("robot", "RNP-3", None),
+        ("briefcase", "fig3", None),
+    ],
+)
+def test_random_programs_are_the_references_draw_for_draw(domain, problem, binding):
+    """The first generation's programs, grown inline (sinergy.gp.programs.random_program), are the
+    recursive reference's, from the same seed, and leave the generator in the same state: the
+    same run follows (full and grown trees, every depth the run uses, the size cap that abandons
+    a tree mid-way)."""
+    if domain.endswith(".pddl"):
+        domain, problem = str(shared_path(domain)), str(shared_path(problem))
+    encoding = load(domain, problem, binding=binding).encoding
+    compared = abandoned = 0
+    for seed in range(12):
+        fast, reference = random.Random(seed), random.Random(seed)
+        for depth in (1, 2, 4, 6, 10):
+            for full in (False, True):
+                for give_up in (None, 2000, 40) if depth < 6 else (2000, 40):
+                    one = _grown(random_program, fast, encoding, depth, full, give_up)
+                    two = _grown(random_program_reference, reference, encoding, depth, full, give_up)
+                    assert one == two
+                    compared += 1
+                    abandoned += one is None
+        assert fast.getstate() == reference.getstate()
+    assert abandoned and abandoned < compared
+
+
+def test_random_programs_of_another_generator_are_the_references():
+    """A subclass overriding ``random`` draws ``randrange`` from it, not from ``getrandbits``: it
+    gets the reference itself (its programs differ from a plain generator's)."""
+
+    class Floats(random.Random):
+        def random(self) -> float:
+            return super().random()
+
+    encoding = load("briefcase", "fig3").encoding
+    programs = [random_program(Floats(seed), encoding, 6, full=False) for seed in range(5)]
+    assert programs == [random_program_reference(Floats(seed), encoding, 6, full=False) for seed in range(5)]
+    assert programs != [random_program(random.Random(seed), encoding, 6, full=False) for seed in range(5)]

@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 from .encoding import Encoding
 
-__all__ = ["Program", "ProgramTooLarge", "depth", "random_program", "subtree_start"]
+__all__ = ["Program", "ProgramTooLarge", "depth", "random_program", "random_program_reference", "subtree_start"]
 
 Program = list[int]
 
@@ -62,7 +62,77 @@ def random_program(
     """A random program of depth ≤ ``max_depth`` (exactly, along every branch, when ``full``).
 
     ``give_up``: raise :class:`ProgramTooLarge` as soon as it passes that many nodes (a full
-    tree of depth 10 over 6-ary PDDL actions has 60 M nodes: it is abandoned, not built)."""
+    tree of depth 10 over 6-ary PDDL actions has 60 M nodes: it is abandoned, not built).
+
+    The same program, from the same draws, as :func:`random_program_reference`: the first
+    generation's few hundred thousand nodes were most of a trivial problem's time to its first
+    plan, and ``randrange`` is three Python calls a draw. Here a draw below ``n`` is
+    ``randrange``'s own rejection loop over ``getrandbits(n.bit_length())``, inline, and the
+    recursion a stack, when ``rng`` is a plain :class:`random.Random` whose ``randrange`` is
+    that loop; else the reference runs."""
+    leaves = len(enc.op_terminals) + (1 if enc.n_terminals else 0)
+    if type(rng) is not random.Random or not _RANDBELOW_IS_GETRANDBITS or not leaves:
+        return random_program_reference(rng, enc, max_depth, full=full, give_up=give_up)
+    functions, op_terminals, arity = enc.functions, enc.op_terminals, enc.arity
+    n_opt, n_terms, n_ops = len(op_terminals), enc.n_terminals, enc.n_ops
+    nf = len(functions)
+    nfl = nf + leaves
+    kf, kfl, kl, kt = nf.bit_length(), nfl.bit_length(), leaves.bit_length(), n_terms.bit_length()
+    bits = rng.getrandbits
+    out: Program = []
+    push = out.append
+    codes: list[int] = []  # the open internal nodes, innermost last; the next node's depth
+    left: list[int] = []  # is max_depth - len(codes), and left[i] children of codes[i] remain
+    while True:
+        if max_depth - len(codes) > 1 and nf:
+            if full:
+                inner = True
+            else:
+                r = bits(kfl)
+                while r >= nfl:
+                    r = bits(kfl)
+                inner = r < nf
+            if inner:
+                r = bits(kf)
+                while r >= nf:
+                    r = bits(kf)
+                codes.append(functions[r])
+                left.append(arity[functions[r]])
+                continue
+        r = bits(kl)
+        while r >= leaves:
+            r = bits(kl)
+        if r < n_opt:
+            push(op_terminals[r])
+        else:
+            r = bits(kt)
+            while r >= n_terms:
+                r = bits(kt)
+            push(n_ops + r)
+        while codes:  # the nodes this leaf completes, innermost first
+            left[-1] -= 1
+            if left[-1]:
+                break
+            left.pop()
+            push(codes.pop())
+            if give_up is not None and len(out) > give_up:
+                raise ProgramTooLarge
+        else:
+            return out
+
+
+# ``randrange(n)`` is ``_randbelow(n)``, which is this rejection loop unless getrandbits is
+# overridden (then random_program's tests, which compare it to the reference, say so)
+_RANDBELOW_IS_GETRANDBITS = getattr(random.Random, "_randbelow", None) is getattr(
+    random.Random, "_randbelow_with_getrandbits", 0
+)
+
+
+def random_program_reference(
+    rng: random.Random, enc: Encoding, max_depth: int, *, full: bool, give_up: int | None = None
+) -> Program:
+    """:func:`random_program` as first written: recursive, one ``randrange`` a draw (the
+    reference its tests compare it to, and what runs for another kind of ``rng``)."""
     functions = enc.functions
     leaves = len(enc.op_terminals) + (1 if enc.n_terminals else 0)
     out: Program = []
