@@ -287,3 +287,30 @@ def test_exits_are_read_per_planner(tmp_path):
     (tmp_path / "run.json").write_text('{"solved": false, "stopped": "time-limit"}')
     assert sinergy.interpret(outcome(1), tmp_path) == ("timeout", "stopped at its own time limit")
     assert sinergy.interpret(outcome(2, "sinergy: error: x.pddl:3: bad"), tmp_path)[0] == "unsupported"
+
+
+def test_a_sweep_writes_sinergy_s_bytecode_first_that_a_fresh_process_then_reads(tmp_path):
+    """A source tree without bytecode (``PYTHONDONTWRITEBYTECODE``, a fresh copy) compiles every
+    module at every start; the harness writes it once, as ``pip install`` does, and a process that
+    may not write bytecode still reads it (shown here by a source changed behind it with its size
+    and time kept: the process runs the bytecode's 42, not the source's 41)."""
+    import importlib.util
+
+    from benchmarks.harness.planners import Sinergy, write_bytecode
+
+    package = tmp_path / "pkg"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    module = package / "mod.py"
+    module.write_text("VALUE = 41 + 1\n")
+    cached = Path(importlib.util.cache_from_source(str(module)))
+    assert not cached.exists()
+    assert write_bytecode(package) and cached.is_file()
+    stat = module.stat()
+    module.write_text("VALUE = 40 + 1\n")
+    os.utime(module, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", "import pkg.mod; print(pkg.mod.VALUE)"], env=env, capture_output=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == [b"42"]
+    assert Sinergy.prepare is not Planner.prepare  # the hook the sweep calls before its first run

@@ -7,7 +7,8 @@
 
 (from the repository's root). Each run is a subprocess (sinergy as the ``sinergy`` command),
 pinned to ``--cpu``, one at a time, killed with its process group at the time limit, under an
-address-space cap; every plan it writes is checked by VAL; ``DIR/runs.csv`` gets a row per run as
+address-space cap (sinergy's modules compiled to bytecode once first, as an installed package
+has them); every plan it writes is checked by VAL; ``DIR/runs.csv`` gets a row per run as
 it ends and ``DIR/report.md`` (with its PNGs) is written at the end (``--report-only``: only that,
 from the rows there). Planners (``--list``) that are not installed are reported as missing.
 ``--suite paper-rnp`` / ``paper-bp`` run sinergy on the Python domain and on its PDDL twin.
@@ -116,6 +117,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     versions = {p.key: (p.missing() and "missing: " + str(p.missing())) or p.version() for p in planners}
     log = RunLog(args.out, config, command, args.resume, versions)
+    for p in planners:
+        if not p.missing():
+            p.prepare()  # sinergy's bytecode written, as an installed package has it
     try:
         rows = sweep(
             planners,

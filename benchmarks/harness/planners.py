@@ -17,6 +17,7 @@ exit into one status:
 
 from __future__ import annotations
 
+import compileall
 import importlib.metadata
 import importlib.util
 import os
@@ -87,6 +88,9 @@ class Planner:
         """What version of the planner runs (for the report's head)."""
         return ""
 
+    def prepare(self) -> None:
+        """Done once before a sweep's first run (nothing, for most planners)."""
+
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         """The command line; ``{domain}``, ``{problem}`` and ``{seconds}`` are filled into a generic one."""
         values = {"domain": task.domain_arg, "problem": task.problem_arg, "seconds": f"{limits.seconds:g}"}
@@ -102,6 +106,15 @@ class Planner:
 
 
 # ---------------------------------------------------------------- sinergy
+
+
+def write_bytecode(package: Path) -> bool:
+    """Compile ``package``'s modules to their ``__pycache__``, as ``pip install`` does: a source tree
+    run with ``PYTHONDONTWRITEBYTECODE`` set (or a fresh copy) compiles every module at every start,
+    0.2-0.3 s of a trivial problem's whole-process time (more under load) that an installed
+    package, or Fast Downward's translator from its wheel, never pays. Python still reads a
+    module from its source when that is newer than its bytecode."""
+    return bool(compileall.compile_dir(str(package), quiet=1, workers=1))
 
 
 def sinergy_command() -> list[str]:
@@ -122,6 +135,12 @@ class Sinergy(Planner):
         import sinergy
 
         return f"sinergy {sinergy.__version__} from {Path(sinergy.__file__).parent}"
+
+    def prepare(self) -> None:
+        """Its bytecode written (:func:`write_bytecode`) to the tree the runs import."""
+        import sinergy
+
+        write_bytecode(Path(sinergy.__file__).parent)
 
     def command(self, task: Task, workdir: Path, limits: Limits, seed: int) -> list[str]:
         stop = ["--stop-at-first"] if self.mode == "first" else ["--anytime"]
