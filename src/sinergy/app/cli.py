@@ -16,18 +16,15 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import datetime
 import json
 import math
 import os
 import sys
-import tempfile
 import time
-import traceback
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from .. import __version__, _startup
 from ..api import Tracker
@@ -46,7 +43,6 @@ from ..io.domains import BUILTIN as BUILTIN_DOMAINS
 from ..io.domains import end_with_stray_threads, load_domain
 from ..io.files import check_input, check_output
 from ..io.instances import BUILTIN as BUILTIN_INSTANCES
-from ..io.maps import GridMap, read_map
 from ..model.language import Domain
 from ..model.plan import format_plan, read_plan
 from ..parallel.islands import BACKENDS, default_workers
@@ -54,7 +50,6 @@ from ..parallel.runners import WorkerFailed
 from ..search.registry import PORTFOLIO, SEARCHES, per_island
 from ..solving.checkpoint import DEFAULT_EVERY, Checkpoints, check_path
 from ..solving.checkpoint import read as read_checkpoint
-from ..solving.hierarchy import HierarchySolution, solve_hierarchy
 from ..solving.load import Source, load
 from ..solving.planner import Solution, solve
 from .memory import default_limit, limited, parse_size
@@ -75,6 +70,10 @@ from .output import (
     write_outputs,
 )
 from .signals import Signals, TimeUp
+
+if TYPE_CHECKING:  # imported where used: a PDDL or plain Python run needs neither (5 ms of the start)
+    from ..io.maps import GridMap
+    from ..solving.hierarchy import HierarchySolution
 
 __all__ = ["main"]
 
@@ -254,6 +253,8 @@ def _solve(args: argparse.Namespace) -> int:
 
 def _grid_map(task: Task, problem_arg: str) -> GridMap:
     """The text map a grid problem was read from (for ``--draw``)."""
+    from ..io.maps import read_map
+
     source = task.problem.source
     if ".map" not in task.domain.readers or not source or not source.endswith(".map"):
         raise InputError(f"--draw needs a grid map problem (a .map file or a built-in RNP/2RNP), not {problem_arg}")
@@ -429,6 +430,8 @@ def _solve_levels(task: Task, args: argparse.Namespace, clock: _Clock) -> int:
                 file=sys.stderr,
                 flush=True,
             )
+
+    from ..solving.hierarchy import solve_hierarchy
 
     signals: Signals = args.signals
     with signals.running():
@@ -933,6 +936,10 @@ line on stderr names each, and what could be written was."""
 
 def _internal_error(error: BaseException, debug: bool) -> int:
     """A bug: one line on stderr, the traceback in a file (or, with ``--debug``, on stderr)."""
+    import datetime
+    import tempfile
+    import traceback
+
     details = "".join(traceback.format_exception(error))
     if isinstance(error, WorkerFailed):
         details += "\nin the worker:\n" + error.details

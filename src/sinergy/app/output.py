@@ -24,13 +24,12 @@ import io
 import json
 import os
 import re
-import secrets
 import stat
 import sys
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..api import Improvement
 from ..errors import InputError
@@ -38,7 +37,9 @@ from ..gp.fitness import WORST
 from ..gp.run import GenerationStats, Result
 from ..io.files import check_output, is_null_device, kind_of, replace_checked
 from ..model.plan import Action, format_plan
-from ..solving.hierarchy import HierarchySolution
+
+if TYPE_CHECKING:  # a hierarchy's run imports it; a plain one need not (4 ms of the start)
+    from ..solving.hierarchy import HierarchySolution
 
 __all__ = [
     "AnytimePlans",
@@ -222,7 +223,8 @@ def plan_text(plan: list[Action], confirmed: bool, result: Result, cost: float |
 
 def _temporary(path: Path) -> Path:
     """A fresh name beside ``path``, with its suffix (a writer may choose its format by it)."""
-    return path.with_name(f".{path.stem}.{os.getpid()}-{secrets.token_hex(4)}.tmp{path.suffix}")
+    # os.urandom(4).hex() is secrets.token_hex(4), without importing secrets (and hmac, base64)
+    return path.with_name(f".{path.stem}.{os.getpid()}-{os.urandom(4).hex()}.tmp{path.suffix}")
 
 
 def write_atomically(path: str | Path, write: Callable[[Path], None]) -> None:

@@ -15,7 +15,6 @@ and the encoding the domain names.
 from __future__ import annotations
 
 import functools
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -87,6 +86,8 @@ class Source:
         return cls(domain, problem, encoding, files, binding)
 
     def load(self) -> Encoding:
+        import tempfile  # here: tempfile (with shutil) is 3-4 ms of a start that never rebuilds a source
+
         args = {self.domain: self.domain, self.problem: self.problem}
         with tempfile.TemporaryDirectory(prefix="sinergy-source-") as folder:
             for i, (arg, text) in enumerate(self.files):

@@ -26,7 +26,6 @@ import contextlib
 import dataclasses
 import os
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from ...errors import InputError
@@ -44,7 +43,11 @@ atexit.register(_FILES.close)
 
 def packaged_file(relative: str) -> Path:
     """A data file of this package (``relative`` to it, ``/``-separated), as a path on disk:
-    the file itself in an ordinary install, a temporary copy kept until exit in a zipped one."""
+    the file itself in an ordinary install, a temporary copy kept until exit in a zipped one.
+    (importlib.resources, with the tempfile and shutil it imports, 4-8 ms, is imported here:
+    a run on a problem file never needs it.)"""
+    from importlib import resources
+
     resource = resources.files(__name__).joinpath(*relative.split("/"))
     if not resource.is_file():
         raise InputError(f"the package's file {relative} is missing: reinstall sinergy")
