@@ -13,7 +13,8 @@ with the tree on ``PYTHONPATH``), runs alternating tree by tree, medians printed
   (``robot RNP-5``): the issue's "first plans within 2× of the Python domain's";
 * for each task, where the time before the search goes, measured in one more fresh process per
   tree: interpreter and imports, reading the domain, reading the problem, compiling the task, and
-  (PDDL) building the ground relaxation h_FF needs; the search's own seconds are the JSON's.
+  (PDDL) building the ground relaxation h_FF needs, growing the first generation's 200 random
+  programs (default settings, seed 0); the search's own seconds are the JSON's.
 
 Bytecode: the environment may set ``PYTHONDONTWRITEBYTECODE`` (then every run compiles every module
 again, 0.2-0.3 s); an installed package has its bytecode, so each tree gets a private
@@ -64,11 +65,19 @@ relax = None
 if sys.argv[1].endswith(".pddl"):
     from sinergy.heuristics.ground import RelaxedTask
     try:
-        RelaxedTask(task)
+        RelaxedTask.shared(task)
     except Exception:
         pass
     relax = time.perf_counter() - t4
-print(json.dumps({"imports": t1 - t0, "domain": t2 - t1, "problem": t3 - t2, "compile": t4 - t3, "relax": relax}))
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+run = Run(make_encoding(task), Settings(seed=0))
+t5 = time.perf_counter()
+run._initial()
+first = time.perf_counter() - t5
+print(json.dumps({"imports": t1 - t0, "domain": t2 - t1, "problem": t3 - t2, "compile": t4 - t3, "relax": relax,
+                  "first generation": first}))
 """
 
 
@@ -232,8 +241,8 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
                 out.append("| " + " | ".join(cells) + " |")
     out += ["", "Before the search (one more fresh process per task and tree, seconds):", ""]
     out += [
-        "| task | tree | imports | domain | problem | compile | ground relaxation |",
-        "|---|---|---|---|---|---|---|",
+        "| task | tree | imports | domain | problem | compile | ground relaxation | first generation |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for k, (domain, problem, _) in enumerate(tasks):
         for n, t in zip(names, trees):
@@ -241,7 +250,7 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
             cells = [_label(domain, problem), n] + [
                 _f(s.get(x), 3) for x in ("imports", "domain", "problem", "compile")
             ]
-            cells.append(_f(s.get("relax"), 3))
+            cells += [_f(s.get("relax"), 3), _f(s.get("first generation"), 3)]
             out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 
