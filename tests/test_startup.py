@@ -11,6 +11,7 @@ import weakref
 import pytest
 
 from sinergy.errors import InputError
+from sinergy.gp import programs
 from sinergy.gp.encoding import make_encoding
 from sinergy.gp.programs import ProgramTooLarge, random_program, random_program_reference
 from sinergy.gp.simulator import Simulator
@@ -92,9 +93,14 @@ def test_a_shared_relaxation_goes_with_its_task():
 
 def _grown(grow, rng, encoding, depth, full, give_up):
     try:
+        if grow in (programs._grown_compiled, programs._grown_inline):
+            return grow(rng, encoding, depth, full, give_up)
         return grow(rng, encoding, depth, full=full, give_up=give_up)
     except ProgramTooLarge:
         return None
+
+
+GROWERS = [random_program, programs._grown_inline] + ([programs._grown_compiled] if programs._compiled else [])
 
 
 @pytest.mark.parametrize(
@@ -107,27 +113,43 @@ def _grown(grow, rng, encoding, depth, full, give_up):
         ("briefcase", "fig3", None),
     ],
 )
-def test_random_programs_are_the_references_draw_for_draw(domain, problem, binding):
-    """The first generation's programs, grown inline (sinergy.gp.programs.random_program), are the
-    recursive reference's, from the same seed, and leave the generator in the same state: the
-    same run follows (full and grown trees, every depth the run uses, the size cap that abandons
-    a tree mid-way)."""
+@pytest.mark.parametrize("grow", GROWERS, ids=lambda f: f.__name__)
+def test_random_programs_are_the_references_draw_for_draw(domain, problem, binding, grow):
+    """The first generation's programs, grown inline or in C (sinergy.gp.programs, whichever
+    random_program picks), are the recursive reference's from the same seed, and leave the
+    generator in the same state: the same run follows (full and grown trees, every depth the run
+    uses, the size cap that abandons a tree mid-way)."""
     if domain.endswith(".pddl"):
         domain, problem = str(shared_path(domain)), str(shared_path(problem))
     encoding = load(domain, problem, binding=binding).encoding
     compared = abandoned = 0
     for seed in range(12):
         fast, reference = random.Random(seed), random.Random(seed)
-        for depth in (1, 2, 4, 6, 10):
+        for depth in (1, 2, 4, 5, 6, 10):
             for full in (False, True):
                 for give_up in (None, 2000, 40) if depth < 6 else (2000, 40):
-                    one = _grown(random_program, fast, encoding, depth, full, give_up)
+                    one = _grown(grow, fast, encoding, depth, full, give_up)
                     two = _grown(random_program_reference, reference, encoding, depth, full, give_up)
                     assert one == two
                     compared += 1
                     abandoned += one is None
         assert fast.getstate() == reference.getstate()
+        assert fast.random() == reference.random()
     assert abandoned and abandoned < compared
+
+
+@pytest.mark.skipif(programs._compiled is None, reason="sinergy.gp._programs is not built")
+def test_the_compiled_programs_draw_past_the_generators_624_words_and_from_any_index():
+    """Python's Mersenne Twister refills its 624 words every 624 draws: trees of every size,
+    started at every index of the state, still match the reference."""
+    encoding = load(str(shared_path("ipc/gripper/domain.pddl")), str(shared_path("ipc/gripper/prob01.pddl"))).encoding
+    fast, reference = random.Random(7), random.Random(7)
+    for skip in range(0, 700, 37):
+        fast.getrandbits(32 * skip + 1)  # moves the index by skip + 1 words
+        reference.getrandbits(32 * skip + 1)
+        one = _grown(programs._grown_compiled, fast, encoding, 8, skip % 2 == 0, 5000)
+        assert one == _grown(random_program_reference, reference, encoding, 8, skip % 2 == 0, 5000)
+        assert fast.getstate() == reference.getstate()
 
 
 def test_random_programs_of_another_generator_are_the_references():

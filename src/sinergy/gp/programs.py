@@ -13,8 +13,15 @@ from __future__ import annotations
 
 import random
 from collections.abc import Sequence
+from types import ModuleType
 
 from .encoding import Encoding
+
+_compiled: ModuleType | None
+try:
+    from . import _programs as _compiled
+except ImportError:  # built by pip install . (setup.py); without it the Python below grows them all
+    _compiled = None
 
 __all__ = ["Program", "ProgramTooLarge", "depth", "random_program", "random_program_reference", "subtree_start"]
 
@@ -65,15 +72,44 @@ def random_program(
     tree of depth 10 over 6-ary PDDL actions has 60 M nodes: it is abandoned, not built).
 
     The same program, from the same draws, as :func:`random_program_reference`: the first
-    generation's few hundred thousand nodes were most of a trivial problem's time to its first
-    plan, and ``randrange`` is three Python calls a draw. Here a draw below ``n`` is
-    ``randrange``'s own rejection loop over ``getrandbits(n.bit_length())``, inline, and the
-    recursion a stack, when ``rng`` is a plain :class:`random.Random` whose ``randrange`` is
-    that loop; else the reference runs."""
+    generation's trees (and the larger ones abandoned half-grown) are hundreds of thousands of
+    nodes, most of a trivial problem's time to its first plan after the imports, and
+    ``randrange`` is three Python calls a draw. A plain :class:`random.Random` (whose
+    ``randrange(n)`` is a rejection loop over ``getrandbits(n.bit_length())``) grows them in C
+    (:mod:`sinergy.gp._programs`, on the generator's own state, taken and put back) from depth
+    :data:`COMPILED_FROM` on, where that pays for the state's round trip, and below it (or
+    without the extension) by :func:`_grown_inline`; another generator by the reference."""
     leaves = len(enc.op_terminals) + (1 if enc.n_terminals else 0)
     if type(rng) is not random.Random or not _RANDBELOW_IS_GETRANDBITS or not leaves:
         return random_program_reference(rng, enc, max_depth, full=full, give_up=give_up)
+    if _compiled is not None and max_depth >= COMPILED_FROM:
+        return _grown_compiled(rng, enc, max_depth, full, give_up)
+    return _grown_inline(rng, enc, max_depth, full, give_up)
+
+
+COMPILED_FROM = 5
+"""The depth from which :func:`random_program` grows a tree in C: the generator's state (624
+words) taken and put back costs about what a depth-4 tree's Python draws do."""
+
+
+def _grown_compiled(rng: random.Random, enc: Encoding, max_depth: int, full: bool, give_up: int | None) -> Program:
+    assert _compiled is not None
+    version, state, gauss = rng.getstate()
+    program, state = _compiled.grow(
+        state, enc.functions, enc.op_terminals, enc.arity, enc.n_terminals, enc.n_ops, max_depth, full,
+        -1 if give_up is None else give_up,
+    )  # fmt: skip
+    rng.setstate((version, state, gauss))
+    if program is None:
+        raise ProgramTooLarge
+    return program
+
+
+def _grown_inline(rng: random.Random, enc: Encoding, max_depth: int, full: bool, give_up: int | None) -> Program:
+    """:func:`random_program_reference`'s tree, its draws ``randrange``'s own loop inline and its
+    recursion a stack (for a plain :class:`random.Random` with a leaf to draw)."""
     functions, op_terminals, arity = enc.functions, enc.op_terminals, enc.arity
+    leaves = len(op_terminals) + (1 if enc.n_terminals else 0)
     n_opt, n_terms, n_ops = len(op_terminals), enc.n_terminals, enc.n_ops
     nf = len(functions)
     nfl = nf + leaves
