@@ -27,7 +27,7 @@ from benchmarks.harness.runner import Limits, run  # noqa: E402
 from benchmarks.harness.sweep import RunLog, SweepConfig, plan_length, run_one, sweep  # noqa: E402
 from benchmarks.harness.tasks import Task  # noqa: E402
 from sinergy.check.val import find_validate  # noqa: E402
-from tests.conftest import spawned  # noqa: E402
+from tests.conftest import run_process, spawned  # noqa: E402
 
 DOMAIN = """(define (domain rooms)
   (:requirements :strips :typing)
@@ -310,7 +310,7 @@ def test_a_sweep_writes_sinergy_s_bytecode_first_that_a_fresh_process_then_reads
     module.write_text("VALUE = 40 + 1\n")
     os.utime(module, ns=(stat.st_atime_ns, stat.st_mtime_ns))
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "PYTHONPATH": str(tmp_path)}
-    out = subprocess.run([sys.executable, "-c", "import pkg.mod; print(pkg.mod.VALUE)"], env=env, capture_output=True)
+    out = run_process([sys.executable, "-c", "import pkg.mod; print(pkg.mod.VALUE)"], env=env, timeout=60)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == [b"42"]
+    assert out.stdout.split() == ["42"]
     assert Sinergy.prepare is not Planner.prepare  # the hook the sweep calls before its first run
