@@ -21,29 +21,19 @@ What can go wrong, and what a runner makes of it:
 from __future__ import annotations
 
 import contextlib
-import ctypes
-import logging
-import multiprocessing
-import multiprocessing.connection
 import os
 import pickle
-import queue
 import signal
-import socket
-import subprocess
 import sys
 import threading
 import time
-import traceback
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from multiprocessing.connection import Connection
-from multiprocessing.reduction import ForkingPickler
 from pathlib import Path
 from types import FrameType
-from typing import Any, NoReturn, Protocol
+from typing import TYPE_CHECKING, Any, NoReturn, Protocol
 
 from ..errors import InputError, TimeUp
 from ..gp.encoding import Encoding
@@ -52,6 +42,14 @@ from ..gp.run import Stop
 from ..gp.settings import Settings
 from ..io.domains import end_with_stray_threads
 from .island import Island, Report
+
+# multiprocessing, queue, ctypes, logging, socket, subprocess and traceback are imported where
+# the processes, Ray or a worker's failure use them: one worker (Serial) needs none of them, and
+# they were 15-20 ms of every start
+if TYPE_CHECKING:
+    import queue
+    import subprocess
+    from multiprocessing.connection import Connection
 
 __all__ = [
     "Command",
@@ -156,6 +154,8 @@ class _Failure:
 
     @classmethod
     def of(cls, error: BaseException) -> _Failure:
+        import traceback
+
         details = traceback.format_exc()
         summary = f"{type(error).__name__}: {error}".splitlines()[0] if str(error) else type(error).__name__
         if isinstance(error, InputError):
@@ -281,6 +281,8 @@ def die_with(coordinator: int) -> None:
     a thread checks every :data:`WATCH_SECONDS` that its parent is still the coordinator."""
     if sys.platform.startswith("linux"):
         with contextlib.suppress(Exception):  # no libc, no prctl: the watcher alone
+            import ctypes
+
             libc = ctypes.CDLL(None, use_errno=True)
             libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     if os.getppid() != coordinator:  # it died before the call above
@@ -408,6 +410,9 @@ class Processes:
     GRACE = 10.0  # seconds an interrupt waits for the islands to report before giving up on them
 
     def __init__(self, islands: list[Island], workers: int) -> None:
+        import multiprocessing
+        import queue
+
         context = multiprocessing.get_context("fork")
         self.stop = context.Event()
         self.workers: list[tuple[Any, Connection]] = []
@@ -450,6 +455,8 @@ class Processes:
         w = self.owner[index]
         if w in self.lost:
             raise self._lost(w)
+        from multiprocessing.reduction import ForkingPickler
+
         data = ForkingPickler.dumps((index, command, until, list(immigrants)))
         with held():  # queued and counted, or neither
             self.outbox.put((w, data))
@@ -485,7 +492,9 @@ class Processes:
             }
             if not waiting:
                 raise RuntimeError("no island is running")
-            ready = multiprocessing.connection.wait(list(waiting), timeout)
+            from multiprocessing.connection import Connection, wait
+
+            ready = wait(list(waiting), timeout)
             if not ready:
                 return None
             connection = ready[0]
@@ -538,6 +547,8 @@ class Processes:
     def close(self) -> None:
         """End the workers: told to close when they have nothing in hand, else terminated; then
         the writer thread."""
+        from multiprocessing.reduction import ForkingPickler
+
         close = ForkingPickler.dumps((0, Command.CLOSE, 0, None))
         for w in range(len(self.workers)):
             if w not in self.lost and not self.pending[w]:
@@ -592,6 +603,8 @@ def _check_address(address: str) -> None:
     host, _, port = address.rpartition(":")
     if not host or not port.isdigit():
         raise InputError(f"--address {address}: expected HOST:PORT of a Ray cluster's head (or auto)")
+    import socket
+
     try:
         socket.create_connection((host.strip("[]"), int(port)), timeout=5).close()
     except OSError as error:
@@ -620,6 +633,8 @@ class Ray:
             import ray
         except ImportError:
             raise InputError("--backend ray needs Ray: pip install 'sinergy[ray]'") from None
+        import logging
+
         self.ray = ray
         self.started = False
         self.watchdog: subprocess.Popen[bytes] | None = None
@@ -716,6 +731,8 @@ class Ray:
             with contextlib.suppress(OSError):
                 assert self.watchdog.stdin is not None
                 self.watchdog.stdin.close()
+            import subprocess
+
             with contextlib.suppress(subprocess.TimeoutExpired):
                 self.watchdog.wait(timeout=5)
             self.watchdog = None
@@ -727,6 +744,8 @@ def _start_watchdog() -> subprocess.Popen[bytes] | None:
     outlive a SIGKILLed driver otherwise). Linux only; None elsewhere or if it cannot start."""
     if not sys.platform.startswith("linux"):
         return None
+    import subprocess
+
     script = Path(__file__).with_name("_ray_watchdog.py")
     try:
         return subprocess.Popen(
