@@ -11,7 +11,6 @@ the one ``--fitness`` names). It lives below :mod:`sinergy.gp` (which re-exports
 from __future__ import annotations
 
 import operator as _operator
-import traceback
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
@@ -63,6 +62,8 @@ def _fitness_error(function: Callable[..., Any], error: BaseException) -> Domain
     name = getattr(function, "__qualname__", repr(function))
     file = code.co_filename if code is not None else None
     line = code.co_firstlineno if code is not None else None
+    import traceback  # (here: an error's path; 2-5 ms of every start otherwise)
+
     for frame in traceback.extract_tb(error.__traceback__):
         if frame.filename == file:
             line = frame.lineno

@@ -15,7 +15,6 @@ import importlib.util
 import os
 import sys
 import threading
-import traceback
 from pathlib import Path
 from types import ModuleType
 
@@ -69,6 +68,8 @@ def load_domain_file(path: Path) -> Domain:
             raise  # Ctrl-C, or the time limit, while the file ran
         line = None
         resolved = str(path.resolve())
+        import traceback  # (here: an error's path; 2-5 ms of every start otherwise)
+
         for frame in traceback.extract_tb(error.__traceback__):
             if frame.filename and str(Path(frame.filename).resolve()) == resolved:
                 line = frame.lineno
