@@ -47,6 +47,9 @@ TRIVIAL = [
     ("ipc/gripper/domain.pddl", "ipc/gripper/prob01.pddl"),
     ("ipc/depot/domain.pddl", "ipc/depot/p01.pddl"),
     ("ipc/elevators-sat08-strips/domain.pddl", "ipc/elevators-sat08-strips/p01.pddl"),
+    ("ipc/miconic/domain.pddl", "ipc/miconic/s1-0.pddl"),
+    ("ipc/logistics00/domain.pddl", "ipc/logistics00/probLOGISTICS-4-0.pddl"),
+    ("ipc/assembly/domain.pddl", "ipc/assembly/prob01.pddl"),
 ]
 RNP = [(f"paper/rnp/rnp-{k}.pddl", f"RNP-{k}") for k in (5, 6, 7, 8)]
 
