@@ -218,9 +218,10 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
     head += " | " + " | ".join(f"{n} search s" for n in names[:2]) + " | length |"
     if len(trees) > 1:
         head += " T2/T1 wall |"
-    head += " FD lama-first wall s | T1/FD |"
+    head += " FD lama-first wall s | " + " | ".join(f"{n}/FD" for n in names[:2]) + " |"
     out += [head, "|" + "---|" * (head.count("|") - 1)]
     walls: dict[tuple[int, str], float | None] = {}
+    over_fd: dict[str, list[float]] = {}
     for k, (domain, problem, kind) in enumerate(tasks):
         cells = [_label(domain, problem)]
         for t in trees:
@@ -233,8 +234,18 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
         if len(trees) > 1:
             cells.append(_ratio(walls[k, trees[1]], walls[k, trees[0]]))
         f = _median(fds.get(k, [])) if kind == "trivial" else None
-        cells += [_f(f), _ratio(walls[k, trees[0]], f)]
+        cells += [_f(f)] + [_ratio(walls[k, t], f) for t in trees[:2]]
         out.append("| " + " | ".join(cells) + " |")
+        for t in trees[:2]:
+            if f and walls[k, t]:
+                over_fd.setdefault(t, []).append(walls[k, t] / f)  # type: ignore[operator]
+    if over_fd:
+        out += [
+            "",
+            "Median wall over FD's on the trivial problems: "
+            + "; ".join(f"{n} {statistics.median(over_fd[t]):.2f}" for n, t in zip(names, trees) if t in over_fd)
+            + ".",
+        ]
     if not args.no_rnp:
         out += ["", "rnp-K.pddl against the Python robot domain's RNP-K (whole wall, same tree):", ""]
         out += ["| instance | " + " | ".join(f"{n} pddl/python" for n in names) + " |", "|---|" + "---|" * len(trees)]

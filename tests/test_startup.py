@@ -62,23 +62,31 @@ def test_a_refused_relaxation_is_refused_again_without_grounding_again(blocks, m
 def test_solving_a_pddl_problem_imports_no_plotting_cluster_unified_planning_or_lark_module(tmp_path):
     """matplotlib, ray, unified_planning, numpy and tqdm cost a whole-process start-up 0.1-1 s
     each and serve only --draw, --backend ray, the UP engine and the experiments; Lark (and the
-    ``pddl`` package's grammar) about 0.2 s, and serve only texts the fast reader is not sure of."""
+    ``pddl`` package's grammar) about 0.2 s, and serve only texts the fast reader is not sure of.
+    One worker (the default on one core) needs none of the worker processes' modules either
+    (multiprocessing, ctypes, logging, socket, subprocess: 15-20 ms), nor the hierarchy, the
+    text maps, tempfile or traceback, which only other kinds of run or an error's path use."""
     folder = shared_path("ipc/blocks")
     code = (
         "import sys, runpy\n"
-        "sys.argv = ['sinergy', 'solve', sys.argv[1], sys.argv[2], '--stop-at-first', '--no-progress']\n"
+        "sys.argv = ['sinergy', 'solve', sys.argv[1], sys.argv[2], '--stop-at-first', '--no-progress',\n"
+        "            '--workers', '1', '--json', sys.argv[3], '--plan-file', sys.argv[4]]\n"
         "try:\n"
         "    runpy.run_module('sinergy', run_name='__main__')\n"
         "except SystemExit:\n"
         "    pass\n"
         "heavy = ('matplotlib', 'ray', 'unified_planning', 'numpy', 'tqdm', 'PIL', 'lark', 'pddl')\n"
         "print(sorted(m for m in sys.modules if m.split('.')[0] in heavy))\n"
+        "unused = ('multiprocessing', 'ctypes', 'logging', 'socket', 'subprocess', 'tempfile', 'traceback',\n"
+        "          'sinergy.solving.hierarchy', 'sinergy.io.maps', 'importlib.resources')\n"
+        "print(sorted(m for m in unused if m in sys.modules))\n"
     )
-    out = run_process(
-        [sys.executable, "-c", code, str(folder / "domain.pddl"), str(folder / "probBLOCKS-4-0.pddl")], timeout=120
-    )
+    args = [str(folder / "domain.pddl"), str(folder / "probBLOCKS-4-0.pddl"), str(tmp_path / "run.json")]
+    out = run_process([sys.executable, "-c", code, *args, str(tmp_path / "plan")], timeout=120)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip().splitlines()[-1] == "[]"
+    assert out.stdout.strip().splitlines()[-2:] == ["[]", "[]"]
+    steps = [line for line in (tmp_path / "plan").read_text().splitlines() if line.startswith("(")]
+    assert len(steps) == 6 and (tmp_path / "run.json").is_file()  # the outputs written, still
 
 
 def test_a_shared_relaxation_goes_with_its_task():
