@@ -1,10 +1,10 @@
 """Whole-process wall time of ``sinergy solve`` before and up to its first plan, for source trees
 side by side (this one and, say, main's), with Fast Downward lama-first's on the same problems.
 
-    python benchmarks/startup.py [--runs 3] [--tree src] [--tree /path/to/main/src] [--no-rnp]
+    python benchmarks/startup.py [--runs 3] [--workers 1] [--tree src] [--tree /path/to/main/src] [--no-rnp]
                                  [--out benchmarks/results/speed/startup.md]
 
-Three sets, every run a fresh process (``sinergy solve D P --stop-at-first --no-progress --json``
+Three sets, every run a fresh process (``sinergy solve D P --stop-at-first --no-progress --workers 1 --json``
 with the tree on ``PYTHONPATH``), runs alternating tree by tree, medians printed:
 
 * trivial shared IPC problems (FD lama-first solves each in well under a second whole-process):
@@ -92,11 +92,12 @@ def _env(tree: str, bytecode: bool, cache: Path) -> dict[str, str]:
     return env
 
 
-def solve(tree_env: dict[str, str], domain: str, problem: str, limit: float) -> dict[str, object]:
+def solve(tree_env: dict[str, str], domain: str, problem: str, limit: float, workers: int = 1) -> dict[str, object]:
     """One ``sinergy solve`` to its first plan: wall, exit status, and the JSON's figures."""
     with tempfile.TemporaryDirectory(prefix="startup-") as tmp:
         out = Path(tmp) / "run.json"
         args = [sys.executable, "-m", "sinergy", "solve", domain, problem, "--stop-at-first", "--no-progress"]
+        args += ["--workers", str(workers)]
         args += ["--time-limit", str(limit), "--json", str(out)]
         start = time.perf_counter()
         done = subprocess.run(args, env=tree_env, capture_output=True, timeout=limit + 120, cwd=tmp)
@@ -152,6 +153,7 @@ def main() -> int:
     ap.add_argument("--tree", action="append", help="a source tree (default: this one's src)")
     ap.add_argument("--limit", type=float, default=120.0, help="each solve's --time-limit")
     ap.add_argument("--no-rnp", action="store_true", help="the trivial problems only")
+    ap.add_argument("--workers", type=int, default=1, help="sinergy's --workers (1: the harness's one-core row)")
     ap.add_argument("--no-bytecode", action="store_true", help="every module compiled at every start")
     ap.add_argument("--out", type=Path, help="write the tables there (markdown) too")
     args = ap.parse_args()
@@ -170,7 +172,7 @@ def main() -> int:
             tasks.append(("robot", name, "python"))
     loads = [load_average()]
     for t in trees:  # warm-up: bytecode written, files in the page cache
-        solve(envs[t], tasks[0][0], tasks[0][1], args.limit)
+        solve(envs[t], tasks[0][0], tasks[0][1], args.limit, args.workers)
     runs: dict[tuple[int, str], list[dict[str, object]]] = {}
     fds: dict[int, list[float | None]] = {}
     began = time.perf_counter()
@@ -178,7 +180,7 @@ def main() -> int:
         for k, (domain, problem, kind) in enumerate(tasks):
             order = trees if r % 2 == 0 else trees[::-1]  # alternate which tree goes first
             for t in order:
-                runs.setdefault((k, t), []).append(solve(envs[t], domain, problem, args.limit))
+                runs.setdefault((k, t), []).append(solve(envs[t], domain, problem, args.limit, args.workers))
             if kind == "trivial":
                 fds.setdefault(k, []).append(fd(domain, problem))
         loads.append(load_average())
@@ -206,7 +208,10 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
     out = [
         "# Whole-process wall of `sinergy solve` to its first plan",
         "",
-        f"`python benchmarks/startup.py --runs {args.runs} " + " ".join(f"--tree {t}" for t in trees) + "`"
+        f"`python benchmarks/startup.py --runs {args.runs} --workers {args.workers}"
+        + (" --no-rnp " if args.no_rnp else " ")
+        + " ".join(f"--tree {t}" for t in trees)
+        + "`"
         f" at {commit.stdout.strip()}; {args.runs} runs each, alternating trees, medians; load (1 min)"
         f" {', '.join(f'{x:.1f}' for x in loads)}; {took:.0f} s;"
         f" bytecode {'off' if args.no_bytecode else 'on (a private cache per tree, warmed once)'}.",
