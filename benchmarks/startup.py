@@ -1,10 +1,10 @@
 """Whole-process wall time of ``sinergy solve`` before and up to its first plan, for source trees
 side by side (this one and, say, main's), with Fast Downward lama-first's on the same problems.
 
-    python benchmarks/startup.py [--runs 3] [--tree src] [--tree /path/to/main/src] [--no-rnp]
+    python benchmarks/startup.py [--runs 3] [--workers 1] [--tree src] [--tree /path/to/main/src] [--no-rnp]
                                  [--out benchmarks/results/speed/startup.md]
 
-Three sets, every run a fresh process (``sinergy solve D P --stop-at-first --no-progress --json``
+Three sets, every run a fresh process (``sinergy solve D P --stop-at-first --no-progress --workers 1 --json``
 with the tree on ``PYTHONPATH``), runs alternating tree by tree, medians printed:
 
 * trivial shared IPC problems (FD lama-first solves each in well under a second whole-process):
@@ -13,7 +13,8 @@ with the tree on ``PYTHONPATH``), runs alternating tree by tree, medians printed
   (``robot RNP-5``): the issue's "first plans within 2× of the Python domain's";
 * for each task, where the time before the search goes, measured in one more fresh process per
   tree: interpreter and imports, reading the domain, reading the problem, compiling the task, and
-  (PDDL) building the ground relaxation h_FF needs; the search's own seconds are the JSON's.
+  (PDDL) building the ground relaxation h_FF needs, growing the first generation's 200 random
+  programs (default settings, seed 0); the search's own seconds are the JSON's.
 
 Bytecode: the environment may set ``PYTHONDONTWRITEBYTECODE`` (then every run compiles every module
 again, 0.2-0.3 s); an installed package has its bytecode, so each tree gets a private
@@ -46,6 +47,9 @@ TRIVIAL = [
     ("ipc/gripper/domain.pddl", "ipc/gripper/prob01.pddl"),
     ("ipc/depot/domain.pddl", "ipc/depot/p01.pddl"),
     ("ipc/elevators-sat08-strips/domain.pddl", "ipc/elevators-sat08-strips/p01.pddl"),
+    ("ipc/miconic/domain.pddl", "ipc/miconic/s1-0.pddl"),
+    ("ipc/logistics00/domain.pddl", "ipc/logistics00/probLOGISTICS-4-0.pddl"),
+    ("ipc/assembly/domain.pddl", "ipc/assembly/prob01.pddl"),
 ]
 RNP = [(f"paper/rnp/rnp-{k}.pddl", f"RNP-{k}") for k in (5, 6, 7, 8)]
 
@@ -64,11 +68,19 @@ relax = None
 if sys.argv[1].endswith(".pddl"):
     from sinergy.heuristics.ground import RelaxedTask
     try:
-        RelaxedTask(task)
+        RelaxedTask.shared(task)
     except Exception:
         pass
     relax = time.perf_counter() - t4
-print(json.dumps({"imports": t1 - t0, "domain": t2 - t1, "problem": t3 - t2, "compile": t4 - t3, "relax": relax}))
+from sinergy.gp.encoding import make_encoding
+from sinergy.gp.run import Run
+from sinergy.gp.settings import Settings
+run = Run(make_encoding(task), Settings(seed=0))
+t5 = time.perf_counter()
+run._initial()
+first = time.perf_counter() - t5
+print(json.dumps({"imports": t1 - t0, "domain": t2 - t1, "problem": t3 - t2, "compile": t4 - t3, "relax": relax,
+                  "first generation": first}))
 """
 
 
@@ -80,11 +92,12 @@ def _env(tree: str, bytecode: bool, cache: Path) -> dict[str, str]:
     return env
 
 
-def solve(tree_env: dict[str, str], domain: str, problem: str, limit: float) -> dict[str, object]:
+def solve(tree_env: dict[str, str], domain: str, problem: str, limit: float, workers: int = 1) -> dict[str, object]:
     """One ``sinergy solve`` to its first plan: wall, exit status, and the JSON's figures."""
     with tempfile.TemporaryDirectory(prefix="startup-") as tmp:
         out = Path(tmp) / "run.json"
         args = [sys.executable, "-m", "sinergy", "solve", domain, problem, "--stop-at-first", "--no-progress"]
+        args += ["--workers", str(workers)]
         args += ["--time-limit", str(limit), "--json", str(out)]
         start = time.perf_counter()
         done = subprocess.run(args, env=tree_env, capture_output=True, timeout=limit + 120, cwd=tmp)
@@ -140,6 +153,7 @@ def main() -> int:
     ap.add_argument("--tree", action="append", help="a source tree (default: this one's src)")
     ap.add_argument("--limit", type=float, default=120.0, help="each solve's --time-limit")
     ap.add_argument("--no-rnp", action="store_true", help="the trivial problems only")
+    ap.add_argument("--workers", type=int, default=1, help="sinergy's --workers (1: the harness's one-core row)")
     ap.add_argument("--no-bytecode", action="store_true", help="every module compiled at every start")
     ap.add_argument("--out", type=Path, help="write the tables there (markdown) too")
     args = ap.parse_args()
@@ -158,7 +172,7 @@ def main() -> int:
             tasks.append(("robot", name, "python"))
     loads = [load_average()]
     for t in trees:  # warm-up: bytecode written, files in the page cache
-        solve(envs[t], tasks[0][0], tasks[0][1], args.limit)
+        solve(envs[t], tasks[0][0], tasks[0][1], args.limit, args.workers)
     runs: dict[tuple[int, str], list[dict[str, object]]] = {}
     fds: dict[int, list[float | None]] = {}
     began = time.perf_counter()
@@ -166,7 +180,7 @@ def main() -> int:
         for k, (domain, problem, kind) in enumerate(tasks):
             order = trees if r % 2 == 0 else trees[::-1]  # alternate which tree goes first
             for t in order:
-                runs.setdefault((k, t), []).append(solve(envs[t], domain, problem, args.limit))
+                runs.setdefault((k, t), []).append(solve(envs[t], domain, problem, args.limit, args.workers))
             if kind == "trivial":
                 fds.setdefault(k, []).append(fd(domain, problem))
         loads.append(load_average())
@@ -194,7 +208,10 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
     out = [
         "# Whole-process wall of `sinergy solve` to its first plan",
         "",
-        f"`python benchmarks/startup.py --runs {args.runs} " + " ".join(f"--tree {t}" for t in trees) + "`"
+        f"`python benchmarks/startup.py --runs {args.runs} --workers {args.workers}"
+        + (" --no-rnp " if args.no_rnp else " ")
+        + " ".join(f"--tree {t}" for t in trees)
+        + "`"
         f" at {commit.stdout.strip()}; {args.runs} runs each, alternating trees, medians; load (1 min)"
         f" {', '.join(f'{x:.1f}' for x in loads)}; {took:.0f} s;"
         f" bytecode {'off' if args.no_bytecode else 'on (a private cache per tree, warmed once)'}.",
@@ -206,9 +223,10 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
     head += " | " + " | ".join(f"{n} search s" for n in names[:2]) + " | length |"
     if len(trees) > 1:
         head += " T2/T1 wall |"
-    head += " FD lama-first wall s | T1/FD |"
+    head += " FD lama-first wall s | " + " | ".join(f"{n}/FD" for n in names[:2]) + " |"
     out += [head, "|" + "---|" * (head.count("|") - 1)]
     walls: dict[tuple[int, str], float | None] = {}
+    over_fd: dict[str, list[float]] = {}
     for k, (domain, problem, kind) in enumerate(tasks):
         cells = [_label(domain, problem)]
         for t in trees:
@@ -221,8 +239,18 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
         if len(trees) > 1:
             cells.append(_ratio(walls[k, trees[1]], walls[k, trees[0]]))
         f = _median(fds.get(k, [])) if kind == "trivial" else None
-        cells += [_f(f), _ratio(walls[k, trees[0]], f)]
+        cells += [_f(f)] + [_ratio(walls[k, t], f) for t in trees[:2]]
         out.append("| " + " | ".join(cells) + " |")
+        for t in trees[:2]:
+            if f and walls[k, t]:
+                over_fd.setdefault(t, []).append(walls[k, t] / f)  # type: ignore[operator]
+    if over_fd:
+        out += [
+            "",
+            "Median wall over FD's on the trivial problems: "
+            + "; ".join(f"{n} {statistics.median(over_fd[t]):.2f}" for n, t in zip(names, trees) if t in over_fd)
+            + ".",
+        ]
     if not args.no_rnp:
         out += ["", "rnp-K.pddl against the Python robot domain's RNP-K (whole wall, same tree):", ""]
         out += ["| instance | " + " | ".join(f"{n} pddl/python" for n in names) + " |", "|---|" + "---|" * len(trees)]
@@ -232,8 +260,8 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
                 out.append("| " + " | ".join(cells) + " |")
     out += ["", "Before the search (one more fresh process per task and tree, seconds):", ""]
     out += [
-        "| task | tree | imports | domain | problem | compile | ground relaxation |",
-        "|---|---|---|---|---|---|---|",
+        "| task | tree | imports | domain | problem | compile | ground relaxation | first generation |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for k, (domain, problem, _) in enumerate(tasks):
         for n, t in zip(names, trees):
@@ -241,7 +269,7 @@ def _report(args, trees, tasks, runs, fds, split, loads, took) -> str:  # type: 
             cells = [_label(domain, problem), n] + [
                 _f(s.get(x), 3) for x in ("imports", "domain", "problem", "compile")
             ]
-            cells.append(_f(s.get("relax"), 3))
+            cells += [_f(s.get("relax"), 3), _f(s.get("first generation"), 3)]
             out.append("| " + " | ".join(cells) + " |")
     return "\n".join(out) + "\n"
 

@@ -11,7 +11,9 @@ import weakref
 import pytest
 
 from sinergy.errors import InputError
+from sinergy.gp import programs
 from sinergy.gp.encoding import make_encoding
+from sinergy.gp.programs import ProgramTooLarge, random_program, random_program_reference
 from sinergy.gp.simulator import Simulator
 from sinergy.heuristics.ground import RelaxedTask
 from sinergy.solving.load import load
@@ -60,23 +62,31 @@ def test_a_refused_relaxation_is_refused_again_without_grounding_again(blocks, m
 def test_solving_a_pddl_problem_imports_no_plotting_cluster_unified_planning_or_lark_module(tmp_path):
     """matplotlib, ray, unified_planning, numpy and tqdm cost a whole-process start-up 0.1-1 s
     each and serve only --draw, --backend ray, the UP engine and the experiments; Lark (and the
-    ``pddl`` package's grammar) about 0.2 s, and serve only texts the fast reader is not sure of."""
+    ``pddl`` package's grammar) about 0.2 s, and serve only texts the fast reader is not sure of.
+    One worker (the default on one core) needs none of the worker processes' modules either
+    (multiprocessing, ctypes, logging, socket, subprocess: 15-20 ms), nor the hierarchy, the
+    text maps, tempfile or traceback, which only other kinds of run or an error's path use."""
     folder = shared_path("ipc/blocks")
     code = (
         "import sys, runpy\n"
-        "sys.argv = ['sinergy', 'solve', sys.argv[1], sys.argv[2], '--stop-at-first', '--no-progress']\n"
+        "sys.argv = ['sinergy', 'solve', sys.argv[1], sys.argv[2], '--stop-at-first', '--no-progress',\n"
+        "            '--workers', '1', '--json', sys.argv[3], '--plan-file', sys.argv[4]]\n"
         "try:\n"
         "    runpy.run_module('sinergy', run_name='__main__')\n"
         "except SystemExit:\n"
         "    pass\n"
         "heavy = ('matplotlib', 'ray', 'unified_planning', 'numpy', 'tqdm', 'PIL', 'lark', 'pddl')\n"
         "print(sorted(m for m in sys.modules if m.split('.')[0] in heavy))\n"
+        "unused = ('multiprocessing', 'ctypes', 'logging', 'socket', 'subprocess', 'tempfile', 'traceback',\n"
+        "          'sinergy.solving.hierarchy', 'sinergy.io.maps', 'importlib.resources')\n"
+        "print(sorted(m for m in unused if m in sys.modules))\n"
     )
-    out = run_process(
-        [sys.executable, "-c", code, str(folder / "domain.pddl"), str(folder / "probBLOCKS-4-0.pddl")], timeout=120
-    )
+    args = [str(folder / "domain.pddl"), str(folder / "probBLOCKS-4-0.pddl"), str(tmp_path / "run.json")]
+    out = run_process([sys.executable, "-c", code, *args, str(tmp_path / "plan")], timeout=120)
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip().splitlines()[-1] == "[]"
+    assert out.stdout.strip().splitlines()[-2:] == ["[]", "[]"]
+    steps = [line for line in (tmp_path / "plan").read_text().splitlines() if line.startswith("(")]
+    assert len(steps) == 6 and (tmp_path / "run.json").is_file()  # the outputs written, still
 
 
 def test_a_shared_relaxation_goes_with_its_task():
@@ -87,3 +97,78 @@ def test_a_shared_relaxation_goes_with_its_task():
     del task
     gc.collect()
     assert gone() is None and relaxed() is None
+
+
+def _grown(grow, rng, encoding, depth, full, give_up):
+    try:
+        if grow in (programs._grown_compiled, programs._grown_inline):
+            return grow(rng, encoding, depth, full, give_up)
+        return grow(rng, encoding, depth, full=full, give_up=give_up)
+    except ProgramTooLarge:
+        return None
+
+
+GROWERS = [random_program, programs._grown_inline] + ([programs._grown_compiled] if programs._compiled else [])
+
+
+@pytest.mark.parametrize(
+    "domain, problem, binding",
+    [
+        ("ipc/gripper/domain.pddl", "ipc/gripper/prob01.pddl", "paper"),
+        ("ipc/depot/domain.pddl", "ipc/depot/p01.pddl", "applicable"),
+        ("ipc/assembly/domain.pddl", "ipc/assembly/prob01.pddl", "paper"),
+        ("robot", "RNP-3", None),
+        ("briefcase", "fig3", None),
+    ],
+)
+@pytest.mark.parametrize("grow", GROWERS, ids=lambda f: f.__name__)
+def test_random_programs_are_the_references_draw_for_draw(domain, problem, binding, grow):
+    """The first generation's programs, grown inline or in C (sinergy.gp.programs, whichever
+    random_program picks), are the recursive reference's from the same seed, and leave the
+    generator in the same state: the same run follows (full and grown trees, every depth the run
+    uses, the size cap that abandons a tree mid-way)."""
+    if domain.endswith(".pddl"):
+        domain, problem = str(shared_path(domain)), str(shared_path(problem))
+    encoding = load(domain, problem, binding=binding).encoding
+    compared = abandoned = 0
+    for seed in range(12):
+        fast, reference = random.Random(seed), random.Random(seed)
+        for depth in (1, 2, 4, 5, 6, 10):
+            for full in (False, True):
+                for give_up in (None, 2000, 40) if depth < 6 else (2000, 40):
+                    one = _grown(grow, fast, encoding, depth, full, give_up)
+                    two = _grown(random_program_reference, reference, encoding, depth, full, give_up)
+                    assert one == two
+                    compared += 1
+                    abandoned += one is None
+        assert fast.getstate() == reference.getstate()
+        assert fast.random() == reference.random()
+    assert abandoned and abandoned < compared
+
+
+@pytest.mark.skipif(programs._compiled is None, reason="sinergy.gp._programs is not built")
+def test_the_compiled_programs_draw_past_the_generators_624_words_and_from_any_index():
+    """Python's Mersenne Twister refills its 624 words every 624 draws: trees of every size,
+    started at every index of the state, still match the reference."""
+    encoding = load(str(shared_path("ipc/gripper/domain.pddl")), str(shared_path("ipc/gripper/prob01.pddl"))).encoding
+    fast, reference = random.Random(7), random.Random(7)
+    for skip in range(0, 700, 37):
+        fast.getrandbits(32 * skip + 1)  # moves the index by skip + 1 words
+        reference.getrandbits(32 * skip + 1)
+        one = _grown(programs._grown_compiled, fast, encoding, 8, skip % 2 == 0, 5000)
+        assert one == _grown(random_program_reference, reference, encoding, 8, skip % 2 == 0, 5000)
+        assert fast.getstate() == reference.getstate()
+
+
+def test_random_programs_of_another_generator_are_the_references():
+    """A subclass overriding ``random`` draws ``randrange`` from it, not from ``getrandbits``: it
+    gets the reference itself (its programs differ from a plain generator's)."""
+
+    class Floats(random.Random):
+        def random(self) -> float:
+            return super().random()
+
+    encoding = load("briefcase", "fig3").encoding
+    programs = [random_program(Floats(seed), encoding, 6, full=False) for seed in range(5)]
+    assert programs == [random_program_reference(Floats(seed), encoding, 6, full=False) for seed in range(5)]
+    assert programs != [random_program(random.Random(seed), encoding, 6, full=False) for seed in range(5)]

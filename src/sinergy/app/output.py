@@ -24,7 +24,6 @@ import io
 import json
 import os
 import re
-import secrets
 import stat
 import sys
 from collections.abc import Callable, Iterable, Iterator
@@ -37,7 +36,9 @@ from ..gp.fitness import WORST
 from ..gp.run import GenerationStats, Result
 from ..io.files import check_output, is_null_device, kind_of, replace_checked
 from ..model.plan import Action, format_plan
-from ..solving.hierarchy import HierarchySolution
+
+if TYPE_CHECKING:  # a hierarchy's run imports it; a plain one need not (4 ms of the start)
+    from ..solving.hierarchy import HierarchySolution
 
 if TYPE_CHECKING:
     from ..api import Improvement  # the type only: writing plans needs none of the library
@@ -224,7 +225,8 @@ def plan_text(plan: list[Action], confirmed: bool, result: Result, cost: float |
 
 def _temporary(path: Path) -> Path:
     """A fresh name beside ``path``, with its suffix (a writer may choose its format by it)."""
-    return path.with_name(f".{path.stem}.{os.getpid()}-{secrets.token_hex(4)}.tmp{path.suffix}")
+    # os.urandom(4).hex() is secrets.token_hex(4), without importing secrets (and hmac, base64)
+    return path.with_name(f".{path.stem}.{os.getpid()}-{os.urandom(4).hex()}.tmp{path.suffix}")
 
 
 def write_atomically(path: str | Path, write: Callable[[Path], None]) -> None:
