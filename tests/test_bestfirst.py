@@ -18,7 +18,7 @@ from sinergy.gp.run import Run
 from sinergy.gp.settings import Settings
 from sinergy.gp.simulator import Simulator
 from sinergy.search import SEARCHES, resolve
-from sinergy.search.bestfirst import BestFirstSearch
+from sinergy.search.bestfirst import BestFirstSearch, HelpfulActions
 from sinergy.solving.load import load
 
 from .conftest import shared_path
@@ -80,21 +80,25 @@ def test_lama_goes_around_the_trap_the_relaxation_cannot_see():
     assert search.dead_ends == 1  # the state after b-go
 
 
-def test_preferred_successors_are_those_holding_a_helpful_fact_and_progress_boosts_them():
+def test_preferred_successors_are_those_of_helpful_actions_and_progress_boosts_them():
     loaded = _ipc("logistics00", "probLOGISTICS-4-0")
     local, search = _search(loaded)
     space = local.width
     assert space is not None
     space.replay(search.root, 0.0, ())
     _, _, dead, helpful = space.assess()
-    assert helpful and not dead
+    assert isinstance(helpful, HelpfulActions) and helpful and not dead
+    facts = local.goal.helpful(local.world)  # the relaxed plan's first-layer facts
     search.run(1)  # the root expanded: its children queued
     every = sorted(node for _, _, node in search._queues[0])
     preferred = sorted(node for _, _, node in search._queues[1])
     assert set(preferred) < set(every)
     for node in every:
-        space.replay(search.root, 0.0, search.way(node))
-        assert (node in preferred) == any(space.facts[f] for f in helpful)
+        (step,) = search.way(node)
+        assert (node in preferred) == (step in helpful)
+        space.replay(search.root, 0.0, [step])
+        if node in preferred:  # a helpful action adds a helpful fact (not every such child is one)
+            assert any(space.facts[f] for f in facts)
     # the root's evaluation was progress (the first h): the preferred queues were boosted
     assert search._priority[1] < 0 and search._priority[3] < 0 and search._priority[0] >= 0
 

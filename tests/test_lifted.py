@@ -222,6 +222,57 @@ def test_lifted_equals_the_ground_relaxation_where_that_is_exact(files):
             assert lifted.h_add(facts, [g]) == relaxed.h_add(facts, [g])
 
 
+def _conditional(effects) -> bool:
+    return any(isinstance(e, When) or (isinstance(e, EffectForAll) and _conditional(e.effects)) for e in effects)
+
+
+@pytest.mark.parametrize("files", EXACT, ids=lambda f: f[1].split("/")[-1])
+def test_helpful_actions_are_the_relaxed_plans_applicable_actions_lifted_and_ground(files):
+    """Operator-level helpful actions (FD's preferred operators): each relaxation's are the
+    actions of its own relaxed plan whose precondition holds in the state — the real successors'
+    actions among that plan's (these tasks have no negative preconditions; where a plan step is
+    an action's conditional effect, its condition must hold too, so there they are some of
+    them) — the compiled core's equal the Python reference's, and the lifted relaxation's equal
+    the ground one's wherever their relaxed plans are the same actions (they break h_add's ties
+    apart)."""
+    enc = _load(files)
+    task = enc.task
+    lifted, relaxed = LiftedRelaxation(task), RelaxedTask(task)
+    reference = RelaxedTask(task, compiled=False)
+    local = LocalSearch(enc, Simulator(enc, fitness="goals"))
+    goals = _goals(task)
+    names = task.names
+    conditional = any(_conditional(op.body.schema.effects) for op in task.operators)
+    compared = 0
+    for facts in _states(enc, 25, seed=3):
+        applicable = set()
+        for (code, objects), _, _, _ in local.successors(facts, 0.0):
+            op = enc.operators[code]
+            applicable.add("(" + " ".join((op.name, *(names[o] for o in objects))) + ")")
+        ground: set[tuple[int, tuple[int, ...]]] = set()
+        plan: set[int] = set()
+        h = relaxed.h_add(facts, goals, ff=True, actions=ground)
+        assert relaxed.h_ff(facts, goals, plan=plan) == h
+        ground_plan = {relaxed.actions[a] for a in plan}
+        expected = ground_plan & applicable
+        got = {lifted.action_name(k) for k in ground}
+        assert got <= expected if conditional else got == expected
+        same: set[tuple[int, tuple[int, ...]]] = set()
+        assert reference.h_add(facts, goals, ff=True, actions=same) == h and same == ground
+        mine: set[tuple[int, tuple[int, ...]]] = set()
+        hl = lifted.h_add(facts, goals, ff=True, actions=mine)
+        lifted_plan = {a for a, _, _ in lifted.relaxed_plan(facts, goals) or ()}
+        expected = lifted_plan & applicable
+        got = {lifted.action_name(k) for k in mine}
+        assert got <= expected if conditional else got == expected
+        if 0 < h < math.inf:
+            assert mine and ground, "a relaxed plan starts with an applicable action"
+        if lifted_plan == ground_plan:
+            compared += 1
+            assert (mine <= ground if conditional else mine == ground) and hl == h
+    assert compared >= 10
+
+
 @pytest.mark.parametrize("files", DISJUNCTIVE, ids=lambda f: f[1].split("/")[-1])
 def test_lifted_is_exact_on_disjunctions_and_dead_ends(files):
     """Where the ground relaxation over-approximates an or / exists, the lifted one is at least

@@ -53,6 +53,8 @@ class Relaxation(Protocol):
     def h_add(
         self, facts: bytearray | bytes, goals: Sequence[int], *, ff: bool = False, helpful: set[int] | None = None
     ) -> float: ...
+    # a relaxation whose ``preferred_operators`` is true takes ``actions=`` too (the relaxed
+    # plan's actions applicable in the state: RelaxedTask.h_add, LiftedRelaxation.h_add)
 
 
 class HeuristicEvaluator:
@@ -85,6 +87,11 @@ class HeuristicEvaluator:
         # estimates by state (:data:`MEMO_AFTER`): an estimate is a function of the state's facts
         # alone, so remembering one changes no result, only when it is computed
         self._memo: dict[bytes, tuple[float, bool]] | None = None
+        # the helpful *actions* of the last helpful()/assess(): the relaxed plan's actions that
+        # apply in the state, as (index into the task's operators, object ids) — FD's preferred
+        # operators; None where the relaxation does not give them (then only the helpful facts)
+        self._operator_level = bool(getattr(self.relaxed, "preferred_operators", False))
+        self.helpful_actions: set[tuple[int, tuple[int, ...]]] | None = set() if self._operator_level else None
         self._spent = 0.0  # seconds the estimates took, until the memo is on
         self._computed = 0
         self.memo_hits = 0
@@ -146,14 +153,34 @@ class HeuristicEvaluator:
         """The facts of h_FF's relaxed plan (for the positive goal atoms, and the negative ones the
         relaxation has not- facts for) that one applicable action reaches: an action adding one
         of them is *helpful* (:mod:`sinergy.gp.local`).
-        Empty under h_add and h_max, and when the relaxation reaches no open goal."""
+        Empty under h_add and h_max, and when the relaxation reaches no open goal.
+        :attr:`helpful_actions` then holds the actions themselves (where the relaxation gives
+        them)."""
         out: set[int] = set()
+        actions = self._fresh_actions()
         if self.ff:
             positive = [f for _, _, fids in self.goal.groups for f in fids]
             if self._negated is not None:
                 positive += self._negated(self.goal).values()
-            self.relaxed.h_add(world.facts, positive, ff=True, helpful=out)
+            self._relaxed_ff(world.facts, positive, out, actions)
         return out
+
+    def _fresh_actions(self) -> set[tuple[int, tuple[int, ...]]] | None:
+        if self.helpful_actions is None:
+            return None
+        self.helpful_actions = set()
+        return self.helpful_actions
+
+    def _relaxed_ff(
+        self,
+        facts: bytearray | bytes,
+        goals: Sequence[int],
+        helpful: set[int],
+        actions: set[tuple[int, tuple[int, ...]]] | None,
+    ) -> float:
+        if actions is None:
+            return float(self.relaxed.h_add(facts, goals, ff=True, helpful=helpful))
+        return float(self.relaxed.h_add(facts, goals, ff=True, helpful=helpful, actions=actions))
 
     def assess(self, world: FastWorld) -> tuple[float, bool, bool, set[int]]:
         """:meth:`evaluate` and :meth:`helpful` of one state in one relaxation: (estimate, every
@@ -164,14 +191,20 @@ class HeuristicEvaluator:
         goal = self.goal
         if not self.ff or goal.choices or goal.constant_false:
             h, solved = self.evaluate(world)
-            return h, solved, self.dead_end, (set() if solved or self.dead_end else self.helpful(world))
+            if solved or self.dead_end:
+                self._fresh_actions()
+                return h, solved, self.dead_end, set()
+            return h, solved, False, self.helpful(world)
+        actions = self._fresh_actions()
         if self.exact.evaluate(world)[1]:
             self.dead_end = False
             return 0.0, True, False, set()
         out: set[int] = set()
         facts = world.facts
-        h = float(self.relaxed.h_add(facts, [f for _, _, fids in goal.groups for f in fids], ff=True, helpful=out))
+        h = self._relaxed_ff(facts, [f for _, _, fids in goal.groups for f in fids], out, actions)
         if h == _INF:  # a dead end: the estimate evaluate() gives it (the penalty counted)
+            if actions:
+                actions.clear()
             h, self.dead_end = self._h(facts, goal)
             return max(1.0, h), False, True, set()
         self.dead_end = False

@@ -169,6 +169,9 @@ class RelaxedTask:
     compiled core, or :attr:`reference` when it is not built or ``compiled`` is False).
     """
 
+    preferred_operators = True
+    """:meth:`h_add` fills ``actions``: the relaxed plan's actions applicable in the state."""
+
     @classmethod
     def shared(cls, task: Task) -> RelaxedTask:
         """The relaxation of ``task`` with the defaults, built once per task (or its refusal,
@@ -617,7 +620,13 @@ class RelaxedTask:
 
     # -- the heuristics ----------------------------------------------------------------------
     def h_add(
-        self, facts: bytearray | bytes, goals: Sequence[int], *, ff: bool = False, helpful: set[int] | None = None
+        self,
+        facts: bytearray | bytes,
+        goals: Sequence[int],
+        *,
+        ff: bool = False,
+        helpful: set[int] | None = None,
+        actions: set[tuple[int, tuple[int, ...]]] | None = None,
     ) -> float:
         """h_add (or, ``ff``, the size of the h_add relaxed plan: h_FF) of ``goals`` from ``facts``;
         ``inf`` when some goal is unreachable under the relaxation.
@@ -627,7 +636,15 @@ class RelaxedTask:
         the actions that add one of them), never a fact a derived predicate's rule reaches (as
         FD's and LAMA's preferred operators, which are actions only). Computed by the compiled
         core when it is built, else by :class:`Reference` (the same values, supporters and
-        relaxed plans)."""
+        relaxed plans). ``actions`` (with ``ff``): receives the relaxed plan's actions applicable
+        in ``facts`` under the relaxation — FD's preferred operators — as (index into the task's
+        operators, object ids), :meth:`helpful_actions`."""
+        if ff and actions is not None:
+            plan: set[int] = set()
+            h = self.h_ff(facts, goals, helpful, plan)
+            if plan and h != math.inf:
+                actions.update(self.helpful_actions(facts, plan))
+            return h
         if not self._neg.facts:
             return self.core.evaluate(facts, goals, FF if ff else ADD, helpful, None)
         found: set[int] | None = set() if helpful is not None else None
@@ -635,6 +652,50 @@ class RelaxedTask:
         if helpful is not None and found:  # a not- fact is no fact of the state: not helpful by itself
             helpful.update(f for f in found if f < self._neg.first)
         return h
+
+    def helpful_actions(self, facts: bytes | bytearray, plan: Iterable[int]) -> list[tuple[int, tuple[int, ...]]]:
+        """Of the relaxed plan's actions ``plan`` (indexes into :attr:`actions`), those with a unit
+        whose relaxed precondition holds in ``facts`` (FD's preferred operators: the successors
+        they lead to are a few of the state's, where the children holding a helpful fact can be
+        all of them — every one of 500 blocks' moves on blocksworld-large-simple p-500), each as
+        (index into the task's operators, object ids): the key a search matches its steps by."""
+        state = self._neg.extend(facts)
+        out = []
+        for a in plan:
+            if any(all(state[g] for g in pre) for pre in self._action_pres[a]):
+                out.append(self._action_key(a))
+        return out
+
+    @functools.cached_property
+    def _action_pres(self) -> dict[int, list[tuple[int, ...]]]:
+        """Each action's units' preconditions (read once from the tables)."""
+        t = self.tables
+        out: dict[int, list[tuple[int, ...]]] = {}
+        for u, a in enumerate(t.action):
+            if a != RULE:
+                out.setdefault(a, []).append(tuple(t.pre[t.pre_start[u] : t.pre_start[u + 1]]))
+        return out
+
+    def _action_key(self, a: int) -> tuple[int, tuple[int, ...]]:
+        """Action ``a`` as (index into the task's operators, object ids), from its text (ground
+        actions are kept as text only; the few of a relaxed plan are parsed as needed)."""
+        found = self._keys.get(a)
+        if found is None:
+            name, *objects = self.actions[a][1:-1].split(" ")
+            ids = self.task.object_id
+            found = self._keys[a] = (self._schema_index[name], tuple(ids[o] for o in objects))
+        return found
+
+    @functools.cached_property
+    def _keys(self) -> dict[int, tuple[int, tuple[int, ...]]]:
+        return {}
+
+    @functools.cached_property
+    def _schema_index(self) -> dict[str, int]:
+        """A PDDL schema's name -> its operator's index in the task."""
+        return {
+            op.body.schema.name: i for i, op in enumerate(self.task.operators) if isinstance(op.body, Interpreted)
+        }
 
     def state(self, facts: bytes | bytearray) -> bytes | bytearray:
         """A state of the task as the relaxation's: its facts followed by its not- facts' (the

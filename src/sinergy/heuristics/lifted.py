@@ -400,6 +400,9 @@ class LiftedRelaxation:
     ``actions``: kept for the interface of :class:`sinergy.gp.heuristics.RelaxedTask` (empty:
     nothing is ground)."""
 
+    preferred_operators = True
+    """:meth:`h_add` fills ``actions``: the relaxed plan's actions applicable in the state."""
+
     def __init__(self, task: Task) -> None:
         if task.domain.axioms:  # its rules would not derive them: every derived goal a false dead end
             raise InputError(f"the lifted relaxation has no rules for {task.domain.name}'s derived predicates")
@@ -547,20 +550,31 @@ class LiftedRelaxation:
         return sum(cost[g] for g in open_goals), cost, best, open_goals
 
     def h_add(
-        self, facts: bytes | bytearray, goals: Sequence[int], *, ff: bool = False, helpful: set[int] | None = None
+        self,
+        facts: bytes | bytearray,
+        goals: Sequence[int],
+        *,
+        ff: bool = False,
+        helpful: set[int] | None = None,
+        actions: set[tuple[int, tuple[int, ...]]] | None = None,
     ) -> float:
         """h_add of ``goals`` from ``facts`` (or, ``ff``, the number of distinct ground actions of
         the relaxed plan its best achievers give: h_FF); ``inf`` when a goal is unreachable.
         ``helpful`` (with ``ff``) receives the relaxed plan's facts that an action applicable in
-        ``facts`` adds."""
+        ``facts`` adds; ``actions`` (with ``ff``) those actions themselves — the relaxed plan's
+        actions whose relaxed precondition holds in ``facts``, FD's preferred operators — as
+        (index into the task's operators, object ids)."""
         h, _, best, open_goals = self._evaluate(facts, goals, "add")
         if not ff or h == _INF or not open_goals:
             return h
         chosen = set()
         for key, pres, f in self._relaxed_plan(facts, best, open_goals):
             chosen.add(key)
-            if helpful is not None and all(facts[g] for g in pres):
-                helpful.add(f)
+            if (helpful is not None or actions is not None) and all(facts[g] for g in pres):
+                if helpful is not None:
+                    helpful.add(f)
+                if actions is not None:
+                    actions.add(key)
         return float(len(chosen))
 
     def h_max(self, facts: bytes | bytearray, goals: Sequence[int]) -> float:

@@ -8,9 +8,13 @@ each call a budget more, its open lists as the last call left them.
   by ``h``, every successor by the goal count, the preferred ones only by the goal count. The
   goal count stands in for LAMA's landmark count (the goal atoms are landmarks; sinergy has no
   landmark generator): it is what a goal count search reaches first where the relaxation is
-  blind (the many-goal briefcase). A successor is preferred when it holds one of the helpful
-  facts of its parent's relaxed plan (an action that adds one of them: Hoffmann & Nebel's helpful
-  actions, FD's preferred operators).
+  blind (the many-goal briefcase). A successor is preferred when the action to it is one of its
+  parent's relaxed plan's actions that apply there (FD's preferred operators), where the space
+  names them (:class:`HelpfulActions`); else when it holds one of the helpful facts of that
+  relaxed plan (an action that adds one of them: Hoffmann & Nebel's helpful actions). The
+  actions are the selective test: on blocksworld-large-simple p-500 every one of a state's 500
+  moves puts some block somewhere the relaxed plan wants a fact of, so all 500 children hold a
+  helpful fact, and the preferred queues were the others.
 * **Boosting.** Each time a state with a lower ``h`` than any before is evaluated, the preferred
   queues' priorities drop by :data:`BOOST` (FD's ``boost=1000``): the next thousand pops or so
   follow the relaxed plan.
@@ -43,7 +47,7 @@ from xxhash import xxh64_intdigest
 
 from .width import MAX_NODES, Found, Space, Tree
 
-__all__ = ["BOOST", "BestFirstSearch", "HeuristicSpace", "preferred"]
+__all__ = ["BOOST", "BestFirstSearch", "HelpfulActions", "HeuristicSpace", "preferred"]
 
 BOOST = 1000
 """How far the preferred queues' priorities drop on progress (Fast Downward's default boost)."""
@@ -53,12 +57,20 @@ _INF = float("inf")
 Step = tuple[int, tuple[int, ...]]
 
 
-def preferred(facts: bytes | bytearray, helpful: set[int] | None) -> bool:
-    """Whether a successor whose state is ``facts`` is *preferred*: it holds one of the helpful
+class HelpfulActions(frozenset[Step]):
+    """A state's helpful actions as the steps a space's children are (operator code, objects):
+    the relaxed plan's actions that apply in the state (FD's preferred operators)."""
+
+
+def preferred(facts: bytes | bytearray, helpful: set[int] | HelpfulActions | None, step: Step | None = None) -> bool:
+    """Whether a successor whose state is ``facts``, reached by ``step``, is *preferred*: with
+    :class:`HelpfulActions`, ``step`` is one of them; with facts, it holds one of the helpful
     facts of its parent's relaxed plan (``helpful``: facts the parent lacks that an action
-    applicable in it adds), so the action to it is one of Hoffmann & Nebel's helpful actions
-    (FD's preferred operators). None or no helpful facts: none is. Enforced hill-climbing
+    applicable in it adds), so the action to it is one of Hoffmann & Nebel's helpful actions.
+    None or none helpful: none is. Enforced hill-climbing
     (:meth:`sinergy.gp.local.LocalSearch.climb`) evaluates these successors first."""
+    if isinstance(helpful, HelpfulActions):
+        return step in helpful
     return bool(helpful) and any(facts[f] for f in helpful or ())
 
 
@@ -66,9 +78,10 @@ class HeuristicSpace(Space, Protocol):
     """A :class:`~sinergy.search.width.Space` with a heuristic that also says which successors
     are preferred."""
 
-    def assess(self) -> tuple[float, bool, bool, set[int]]:
-        """The world's state: (estimate, every goal holds, a dead end, the helpful facts — those
-        a preferred successor holds)."""
+    def assess(self) -> tuple[float, bool, bool, set[int] | HelpfulActions]:
+        """The world's state: (estimate, every goal holds, a dead end, the helpful actions — the
+        steps to the preferred successors — or the helpful facts, those a preferred successor
+        holds)."""
         ...
 
 
@@ -99,7 +112,7 @@ class BestFirstSearch(Tree):
         self._serial = 0
         self._started = False
         self._kept: dict[int, tuple[bytes, float]] = {}  # node -> its state, the last KEPT expanded
-        self._h: dict[int, tuple[float, set[int]]] = {}  # eager: a queued node's h and helpful facts
+        self._h: dict[int, tuple[float, set[int] | HelpfulActions]] = {}  # eager: a queued node's h and helpful facts
 
     # -- nodes ---------------------------------------------------------------------------------
     def _add(self, node: int, step: Step, g: float) -> int:
@@ -221,7 +234,7 @@ class BestFirstSearch(Tree):
             if solved:
                 self.best, self.best_goals, self.best_h, self.solved = child, g, 0.0, True
                 return
-            wanted = preferred(now, helpful)
+            wanted = preferred(now, helpful, step)
             if lazy:
                 made.append((child, g, wanted, code))
                 continue
