@@ -373,3 +373,33 @@ def test_a_python_domain_is_refused_with_a_clear_message(fig3):
 
     with pytest.raises(InputError, match="needs a PDDL domain"):
         LiftedRelaxation(fig3.task)
+
+
+@pytest.mark.parametrize("kind", ["lifted", "ground"])
+def test_helpful_actions_pick_few_children_where_helpful_facts_hold_in_all(tmp_path, kind):
+    """Holding a block among 30 on the table, with the goal two others stacked: the relaxed
+    plan frees the hand by one action, and every one of the 31 children (a put-down, or a stack
+    on any clear block) holds the helpful fact (handempty); the helpful actions are the plan's
+    one action there, so one child is preferred (the lead of blocksworld-large-simple p-500)."""
+    blocks = [f"b{i}" for i in range(1, 31)]
+    problem = tmp_path / "p.pddl"
+    problem.write_text(
+        f"(define (problem p) (:domain blocks) (:objects h {' '.join(blocks)})"
+        f" (:init (holding h) {' '.join(f'(ontable {b}) (clear {b})' for b in blocks)})"
+        " (:goal (on b1 b2)))"
+    )
+    loaded = load(str(shared_path("ipc/blocks/domain.pddl")), str(problem))
+    enc = loaded.encoding
+    task = enc.task
+    relaxation = LiftedRelaxation(task) if kind == "lifted" else RelaxedTask(task)
+    local = LocalSearch(enc, Simulator(enc, fitness="goals"))
+    facts = bytes(task.init)
+    helpful: set[int] = set()
+    actions: set[tuple[int, tuple[int, ...]]] = set()
+    assert relaxation.h_add(facts, _goals(task), ff=True, helpful=helpful, actions=actions) == 3
+    children = local.successors(facts, 0.0)
+    assert len(children) == 31
+    holding = [step for step, child, _, _ in children if any(child[f] for f in helpful)]
+    assert len(holding) == 31
+    names = {(task.operators.index(enc.operators[c]), o) for (c, o), _, _, _ in children}
+    assert len(actions) == 1 and actions <= names

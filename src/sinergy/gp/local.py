@@ -90,7 +90,7 @@ from typing import TYPE_CHECKING, Any
 from xxhash import xxh64_intdigest
 
 from ..model.language import DomainCodeError, code_error, fatal
-from ..search.bestfirst import preferred
+from ..search.bestfirst import HelpfulActions, preferred
 from ..search.probe import Guards
 from .binding import Binding
 from .encoding import Encoding
@@ -254,11 +254,16 @@ class LocalSearch:
         # rooted where programs start and kept across generations, in place of the capped
         # best-first search restarted each generation
         self.persistent = Width(self, "lama") if search == "ehc-lama" else None
-        # ``ehc-preferred``: hill-climbing evaluates the children that hold a helpful fact of their
-        # parent's relaxed plan before the others (FD's EHC with preferred operators: _better).
+        # ``ehc-preferred``: hill-climbing evaluates the children of their parent's helpful actions
+        # (the relaxed plan's actions applicable there, where the relaxation names them; else the
+        # children holding a helpful fact) before the others (FD's EHC with preferred operators: _better).
         # Not the default: neutral on the shared IPC selection, 4.4-5.3 times slower with longer plans
         # (113 steps against 90) on bp-adl 30/30/5
         self.preferred_first = search == "ehc-preferred"
+        # a relaxation's helpful actions (task operator index, objects) as this search's steps
+        index = {id(op): i for i, op in enumerate(task.operators)}
+        ops = encoding.operators
+        self._code_of = {index[id(ops[c])]: c for c, _, _ in self._ops if id(ops[c]) in index}
 
     # -- the search ---------------------------------------------------------------------------
     def _listed(self, binding: Binding | None) -> list[tuple[int, ...]]:
@@ -267,6 +272,18 @@ class LocalSearch:
             return [()]
         start = tuple(lo for lo, _ in binding.ranges)
         return list(binding.candidates(self.world, start, fast=True, limit=PROBE_CAP))
+
+    def helpful_steps(self) -> HelpfulActions | None:
+        """The helpful actions of the state the fitness last assessed, as steps (FD's preferred
+        operators: :attr:`HeuristicEvaluator.helpful_actions
+        <sinergy.heuristics.evaluator.HeuristicEvaluator.helpful_actions>`); None where its
+        relaxation does not name them."""
+        goal = self.goal
+        actions = goal.helpful_actions if isinstance(goal, HeuristicEvaluator) else None
+        if actions is None:
+            return None
+        code_of = self._code_of
+        return HelpfulActions((code_of[i], o) for i, o in actions if i in code_of)
 
     def _applied(self, facts: bytes, cost: float, sizes: dict[int, int]) -> Iterator[Step]:
         """Each action applicable in state ``facts`` (after a plan costing ``cost``), in the
@@ -340,16 +357,19 @@ class LocalSearch:
         world = self.world
         evaluate = (goal or self.goal).evaluate
         wanted: set[int] | None = None
+        actions: HelpfulActions | None = None
         if goal is None and self.helpful is not None:
             world.reset(state, cost)
             wanted = self.helpful(world)
+            if defer is not None:  # ehc-preferred: the helpful actions, where the relaxation names them
+                actions = self.helpful_steps()
         for step, kept, child_cost, place in self.successors(state, cost):
             child = kept if kept is not None else bytes(self._at(state, cost, (step,)).facts)
             key = _key(child)
             if key in seen or key in self.dead:
                 continue
             seen.add(key)
-            helps = wanted is None or preferred(child, wanted)
+            helps = wanted is None or preferred(child, actions if actions is not None else wanted, step)
             if defer is not None and not helps:
                 defer.append(step)
                 continue

@@ -54,11 +54,6 @@ class Width:
         self._goal_facts = [f for _, _, fids in local.encoding.task.goal.groups for f in fids]
         self.complete = kind in BEST_FIRST  # a best-first search (lama), rooted where programs start
         self._assess = local.goal.assess if isinstance(local.goal, HeuristicEvaluator) else None
-        # the relaxation's helpful actions (task operator index, objects) as the steps children are
-        self._relaxed = local.goal if isinstance(local.goal, HeuristicEvaluator) else None
-        index = {id(op): i for i, op in enumerate(local.encoding.task.operators)}
-        ops = local.encoding.operators
-        self._code_of = {index[id(ops[c])]: c for c, _, _ in local._ops if id(ops[c]) in index}
         self.search: WidthSearch | BestFirstSearch | None = None
         self.base: object = None  # the simulator's base when the search started
         self.prefix: list[Step] = []  # the plan from where programs start to the search's root
@@ -126,11 +121,8 @@ class Width:
         # and the helpful actions where its relaxation names them (the preferred test then)
         if self._assess is not None:
             h, solved, dead, facts = self._assess(self.world)
-            actions = self._relaxed.helpful_actions if self._relaxed is not None else None
-            if actions is None:
-                return h, solved, dead, facts
-            code_of = self._code_of
-            return h, solved, dead, HelpfulActions((code_of[i], o) for i, o in actions if i in code_of)
+            actions = self.local.helpful_steps()
+            return h, solved, dead, (facts if actions is None else actions)
         h, solved = self._estimate(self.world)
         return h, solved, False, set()
 

@@ -46,15 +46,15 @@ def state_key(facts: bytearray | bytes) -> bytes:
 class Relaxation(Protocol):
     """What a relaxation gives the evaluator: :class:`~sinergy.heuristics.ground.RelaxedTask`,
     or a lifted one (``sinergy.heuristics.lifted.LiftedRelaxation``) where grounding is too
-    large. ``actions``: the ground actions' text (may be empty)."""
+    large. ``actions``: the ground actions' text (may be empty). One whose ``preferred_operators``
+    is true takes ``actions=`` in :meth:`h_add` too: it receives the relaxed plan's actions
+    applicable in the state (``RelaxedTask.h_add``, ``LiftedRelaxation.h_add``)."""
 
     actions: list[str]
 
     def h_add(
         self, facts: bytearray | bytes, goals: Sequence[int], *, ff: bool = False, helpful: set[int] | None = None
     ) -> float: ...
-    # a relaxation whose ``preferred_operators`` is true takes ``actions=`` too (the relaxed
-    # plan's actions applicable in the state: RelaxedTask.h_add, LiftedRelaxation.h_add)
 
 
 class HeuristicEvaluator:

@@ -693,9 +693,7 @@ class RelaxedTask:
     @functools.cached_property
     def _schema_index(self) -> dict[str, int]:
         """A PDDL schema's name -> its operator's index in the task."""
-        return {
-            op.body.schema.name: i for i, op in enumerate(self.task.operators) if isinstance(op.body, Interpreted)
-        }
+        return {op.body.schema.name: i for i, op in enumerate(self.task.operators) if isinstance(op.body, Interpreted)}
 
     def state(self, facts: bytes | bytearray) -> bytes | bytearray:
         """A state of the task as the relaxation's: its facts followed by its not- facts' (the
