@@ -310,3 +310,19 @@ def test_lifted_early_stop_changes_no_estimate(tmp_path, monkeypatch, domain, pr
         monkeypatch.setattr(heapq, "heappop", real)
         pops[name] = count[0]
     assert pops["early"] < pops["full"] if fewer else pops["early"] <= pops["full"]
+
+
+def test_auto_runs_lama_first_on_a_task_too_large_to_ground_comfortably(tmp_path):
+    """``auto``'s portfolio past HUGE_UNITS estimated ground units is lama, then hill-climbing;
+    below it (every task of the shared IPC selection, the many-goal briefcases) the default
+    portfolio stays."""
+    from sinergy.search import registry as searches
+
+    big = _encoding(tmp_path, BLOCKS, blocks_problem(250)).task
+    small = _encoding(tmp_path, BLOCKS, blocks_problem(30)).task
+    units = estimated_units(big)
+    assert units is not None and units > searches.HUGE_UNITS > (estimated_units(small) or 0)
+    assert searches.per_island("auto", big, "auto", 2) == searches.HUGE == ("lama", "ehc")
+    assert searches.resolve("auto", big, "auto") == "lama"
+    assert searches.per_island("auto", small, "auto", 2) == searches.PORTFOLIO
+    assert searches.resolve("ehc", big, "auto") == "ehc"  # a search named is the one run

@@ -21,8 +21,9 @@ a comma list (``ehc,alt-bfws``: island ``i`` runs the ``(i mod n)``-th) or ``por
 one island's search finds reaches the other, which goes on shortening it. On PDDL ``auto`` is that
 portfolio: hill-climbing misses depot p05 and sokoban p04/p05 of the shared IPC selection,
 which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases (bp-adl 30/30/5, 50/50/1)
-hill-climbing solves in seconds (``benchmarks/results/portfolio/``). On a Python black box ``auto``
-is :data:`BLACK_BOX`. One island runs the first search named.
+hill-climbing solves in seconds (``benchmarks/results/portfolio/``); on a PDDL task too large to
+ground comfortably (:data:`HUGE_UNITS`) it is :data:`HUGE`, lama first. On a Python black box
+``auto`` is :data:`BLACK_BOX`. One island runs the first search named.
 
 ``ehc-preferred`` (hill-climbing that evaluates the preferred children first, Fast Downward's EHC
 with preferred operators) is one flag away too: on blocksworld-large-simple p-500-5 one hill-climb
@@ -53,6 +54,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ..compile.interpret import Interpreted
+from ..heuristics.size import estimated_units
 
 if TYPE_CHECKING:
     from ..compile.task import Task
@@ -61,6 +63,8 @@ __all__ = [
     "BEST_FIRST",
     "BLACK_BOX",
     "DERIVED",
+    "HUGE",
+    "HUGE_UNITS",
     "PORTFOLIO",
     "SEARCHES",
     "SearchKind",
@@ -90,7 +94,8 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind(
             "auto",
             "bfws-r,bfws on a Python domain of plain operators (candidates hooks allowed) and goal-count fitness;"
-            " on PDDL the portfolio (lama,ehc with derived predicates); else ehc",
+            " on PDDL the portfolio (lama,ehc with derived predicates or past 100,000 estimated ground units);"
+            " else ehc",
             False,
         ),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
@@ -132,6 +137,22 @@ optical-telegraphs, philosophers, psr-small, psr-middle and psr-large, lama alon
 at one worker, where hill-climbing stalls on optical-telegraphs p04-p05 (23 of 25) and alt-BFWS
 misses them too (``benchmarks/results/axioms/lama/``, ``benchmarks/results/portfolio/lama/``);
 the second island hill-climbs, as the default portfolio's first does."""
+
+HUGE: tuple[str, ...] = ("lama", "ehc")
+"""``auto``'s portfolio on a PDDL task past :data:`HUGE_UNITS` (the hard-to-ground tasks): lama
+first. There every state has hundreds or thousands of successors and an h_FF costs 10-300 ms, and
+hill-climbing evaluates every child it looks at — 200 evaluations in the whole minute on
+blocksworld-large-simple p-500-5 — where lama evaluates only the states it expands and follows
+the relaxed plan's helpful actions: on the 22-instance hard-to-ground sample at 60 s, one worker,
+lama solves 13 (both blocksworld p-500, agricola, logistics-large-simple s1500 besides the
+default's 9), Powerlifted 10 (``benchmarks/results/htg/``). The second island hill-climbs, as the
+default portfolio's first does."""
+
+HUGE_UNITS = 100_000
+"""The estimated ground units (:func:`~sinergy.heuristics.size.estimated_units`) past which a
+PDDL task is :data:`HUGE`: the shared IPC selection's largest is 4,500, the many-goal briefcases'
+(bp-adl 30/30/5 … 200/200/5) 300-2,000, the hard-to-ground sample's 2,900 to 10^16 (18 of its 22
+past 400,000)."""
 
 _CONCRETE = tuple(k for k in SEARCHES if k != "auto")
 
@@ -190,7 +211,10 @@ def _auto(task: Task, fitness: str) -> tuple[str, ...]:
         return BLACK_BOX
     if not _pddl(task):
         return ("ehc",)
-    return DERIVED if task.axioms is not None else PORTFOLIO
+    if task.axioms is not None:
+        return DERIVED
+    units = estimated_units(task, HUGE_UNITS)
+    return HUGE if units is not None and units > HUGE_UNITS else PORTFOLIO
 
 
 def resolve(name: str, task: Task, fitness: str, island: int = 0) -> str:
