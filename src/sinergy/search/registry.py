@@ -116,7 +116,7 @@ SEARCHES: dict[str, SearchKind] = {
         ),
         SearchKind(
             "ehc-preferred",
-            "ehc whose hill-climbing evaluates the children that hold a helpful fact of the relaxed plan first",
+            "ehc whose hill-climbing evaluates the children of the relaxed plan's helpful actions first",
             False,
         ),
     )
