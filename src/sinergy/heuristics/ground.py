@@ -32,6 +32,7 @@ estimate plan length.
 
 from __future__ import annotations
 
+import bisect
 import contextlib
 import dataclasses
 import functools
@@ -660,21 +661,41 @@ class RelaxedTask:
         all of them — every one of 500 blocks' moves on blocksworld-large-simple p-500), each as
         (index into the task's operators, object ids): the key a search matches its steps by."""
         state = self._neg.extend(facts)
+        t = self.tables
+        pre, starts = t.pre, t.pre_start
         out = []
         for a in plan:
-            if any(all(state[g] for g in pre) for pre in self._action_pres[a]):
+            if any(all(state[g] for g in pre[starts[u] : starts[u + 1]]) for u in self._units_of(a)):
                 out.append(self._action_key(a))
         return out
 
+    def _units_of(self, a: int) -> Iterable[int]:
+        """The units of action ``a``: a range of the tables, found by bisection (units are made
+        action by action, the derived predicates' rules after them; a dict of 500,000 units'
+        preconditions cost blocksworld-large-simple p-500 a second), or from a map where the
+        tables are not in that order."""
+        n, ordered = self._action_units
+        if ordered is None:
+            action = self.tables.action
+            lo = bisect.bisect_left(action, a, 0, n)
+            return range(lo, bisect.bisect_right(action, a, lo, n))
+        return ordered.get(a, ())
+
     @functools.cached_property
-    def _action_pres(self) -> dict[int, list[tuple[int, ...]]]:
-        """Each action's units' preconditions (read once from the tables)."""
-        t = self.tables
-        out: dict[int, list[tuple[int, ...]]] = {}
-        for u, a in enumerate(t.action):
-            if a != RULE:
-                out.setdefault(a, []).append(tuple(t.pre[t.pre_start[u] : t.pre_start[u + 1]]))
-        return out
+    def _action_units(self) -> tuple[int, dict[int, list[int]] | None]:
+        """The number of units before the first rule's, and None when the actions' units come in
+        action order up to there (else each action's units)."""
+        action = self.tables.action
+        n = len(action)
+        while n and action[n - 1] == RULE:
+            n -= 1
+        if all(action[u] <= action[u + 1] for u in range(n - 1)) and RULE not in action[:n]:
+            return n, None
+        ordered: dict[int, list[int]] = {}
+        for u, x in enumerate(action):
+            if x != RULE:
+                ordered.setdefault(x, []).append(u)
+        return len(action), ordered
 
     def _action_key(self, a: int) -> tuple[int, tuple[int, ...]]:
         """Action ``a`` as (index into the task's operators, object ids), from its text (ground
