@@ -658,7 +658,7 @@ class RelaxedTask:
         """Of the relaxed plan's actions ``plan`` (indexes into :attr:`actions`), those with a unit
         whose relaxed precondition holds in ``facts`` (FD's preferred operators: the successors
         they lead to are a few of the state's, where the children holding a helpful fact can be
-        all of them — every one of 500 blocks' moves on blocksworld-large-simple p-500), each as
+        a third of them or nearly all — blocksworld-large-simple p-500, agricola-large), each as
         (index into the task's operators, object ids): the key a search matches its steps by."""
         state = self._neg.extend(facts)
         t = self.tables

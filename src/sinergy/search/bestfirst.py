@@ -12,9 +12,11 @@ each call a budget more, its open lists as the last call left them.
   parent's relaxed plan's actions that apply there (FD's preferred operators), where the space
   names them (:class:`HelpfulActions`); else when it holds one of the helpful facts of that
   relaxed plan (an action that adds one of them: Hoffmann & Nebel's helpful actions). The
-  actions are the selective test: on blocksworld-large-simple p-500 every one of a state's 500
-  moves puts some block somewhere the relaxed plan wants a fact of, so all 500 children hold a
-  helpful fact, and the preferred queues were the others.
+  actions are the selective test: on blocksworld-large-simple p-500 a third of the children hold
+  a helpful fact (with a block in the hand, every stack and the put-down empty it), on
+  agricola-large nearly all, so the preferred queues were hardly a guide; by facts p-500-4 and
+  agricola-large are unsolved at 40 s, by actions solved in 0.4 s and 2.8 s
+  (``benchmarks/results/htg/helpful-actions.md``).
 * **Boosting.** Each time a state with a lower ``h`` than any before is evaluated, the preferred
   queues' priorities drop by :data:`BOOST` (FD's ``boost=1000``): the next thousand pops or so
   follow the relaxed plan.
