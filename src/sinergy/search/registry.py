@@ -140,13 +140,13 @@ the second island hill-climbs, as the default portfolio's first does."""
 
 HUGE: tuple[str, ...] = ("lama", "ehc")
 """``auto``'s portfolio on a PDDL task past :data:`HUGE_UNITS` (the hard-to-ground tasks): lama
-first. There every state has hundreds or thousands of successors and an h_FF costs 10-300 ms, and
-hill-climbing evaluates every child it looks at — 200 evaluations in the whole minute on
-blocksworld-large-simple p-500-5 — where lama evaluates only the states it expands and follows
-the relaxed plan's helpful actions: on the 22-instance hard-to-ground sample at 60 s, one worker,
-lama solves 13 (both blocksworld p-500, agricola, logistics-large-simple s1500 besides the
-default's 9), Powerlifted 10 (``benchmarks/results/htg/``). The second island hill-climbs, as the
-default portfolio's first does."""
+first. There a state has hundreds or thousands of successors and hill-climbing evaluates every
+child it looks at — 200 h_FF evaluations in the whole minute on blocksworld-large-simple
+p-500-5 — where lama evaluates only the states it expands and follows the relaxed plan's helpful
+actions. On the 22-instance hard-to-ground sample at 60 s, one worker: 14 solved with this
+choice (both blocksworld p-500, agricola, logistics-large-simple s1500, organic-synthesis-original
+besides hill-climbing's 9), Powerlifted 12 (``benchmarks/results/htg/report.md``). The second
+island hill-climbs, as the default portfolio's first does."""
 
 HUGE_UNITS = 100_000
 """The estimated ground units (:func:`~sinergy.heuristics.size.estimated_units`) past which a
