@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..compile.interpret import Interpreted
 from ..heuristics.evaluator import HeuristicEvaluator
-from ..search.bestfirst import BestFirstSearch
+from ..search.bestfirst import BestFirstSearch, HelpfulActions
 from ..search.registry import BEST_FIRST
 from ..search.width import WidthSearch
 
@@ -116,10 +116,13 @@ class Width:
     def estimate(self) -> float:
         return self._estimate(self.world)[0]
 
-    def assess(self) -> tuple[float, bool, bool, set[int]]:
-        # a relaxed-plan fitness gives its estimate, dead ends and helpful facts in one relaxation
+    def assess(self) -> tuple[float, bool, bool, set[int] | HelpfulActions]:
+        # a relaxed-plan fitness gives its estimate, dead ends and helpful facts in one relaxation,
+        # and the helpful actions where its relaxation names them (the preferred test then)
         if self._assess is not None:
-            return self._assess(self.world)
+            h, solved, dead, facts = self._assess(self.world)
+            actions = self.local.helpful_steps()
+            return h, solved, dead, (facts if actions is None else actions)
         h, solved = self._estimate(self.world)
         return h, solved, False, set()
 

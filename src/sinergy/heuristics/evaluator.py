@@ -42,7 +42,9 @@ def state_key(facts: bytearray | bytes) -> bytes:
 class Relaxation(Protocol):
     """What a relaxation gives the evaluator: :class:`~sinergy.heuristics.ground.RelaxedTask`,
     or a lifted one (``sinergy.heuristics.lifted.LiftedRelaxation``) where grounding is too
-    large. ``actions``: the ground actions' text (may be empty)."""
+    large. ``actions``: the ground actions' text (may be empty). One whose ``preferred_operators``
+    is true takes ``actions=`` in :meth:`h_add` too: it receives the relaxed plan's actions
+    applicable in the state (``RelaxedTask.h_add``, ``LiftedRelaxation.h_add``)."""
 
     actions: list[str]
 
@@ -84,6 +86,11 @@ class HeuristicEvaluator:
         # the top goal's fact ids, once (visitall problem20's 400 goals cost 10 µs a state to list)
         self._positive = [f for _, _, fids in self.goal.groups for f in fids]
         self._top = self._goal_ids(self.goal)
+        # the helpful *actions* of the last helpful()/assess(): the relaxed plan's actions that
+        # apply in the state, as (index into the task's operators, object ids) — FD's preferred
+        # operators; None where the relaxation does not give them (then only the helpful facts)
+        self._operator_level = bool(getattr(self.relaxed, "preferred_operators", False))
+        self.helpful_actions: set[tuple[int, tuple[int, ...]]] | None = set() if self._operator_level else None
         self._spent = 0.0  # seconds the estimates took, until the memo is on
         self._computed = 0
         self.memo_hits = 0
@@ -151,14 +158,34 @@ class HeuristicEvaluator:
         """The facts of h_FF's relaxed plan (for the positive goal atoms, and the negative ones the
         relaxation has not- facts for) that one applicable action reaches: an action adding one
         of them is *helpful* (:mod:`sinergy.gp.local`).
-        Empty under h_add and h_max, and when the relaxation reaches no open goal."""
+        Empty under h_add and h_max, and when the relaxation reaches no open goal.
+        :attr:`helpful_actions` then holds the actions themselves (where the relaxation gives
+        them)."""
         out: set[int] = set()
+        actions = self._fresh_actions()
         if self.ff:
             positive = [f for _, _, fids in self.goal.groups for f in fids]
             if self._negated is not None:
                 positive += self._negated(self.goal).values()
-            self.relaxed.h_add(world.facts, positive, ff=True, helpful=out)
+            self._relaxed_ff(world.facts, positive, out, actions)
         return out
+
+    def _fresh_actions(self) -> set[tuple[int, tuple[int, ...]]] | None:
+        if self.helpful_actions is None:
+            return None
+        self.helpful_actions = set()
+        return self.helpful_actions
+
+    def _relaxed_ff(
+        self,
+        facts: bytearray | bytes,
+        goals: Sequence[int],
+        helpful: set[int],
+        actions: set[tuple[int, tuple[int, ...]]] | None,
+    ) -> float:
+        if actions is None:
+            return float(self.relaxed.h_add(facts, goals, ff=True, helpful=helpful))
+        return float(self.relaxed.h_add(facts, goals, ff=True, helpful=helpful, actions=actions))
 
     def assess(self, world: FastWorld) -> tuple[float, bool, bool, set[int]]:
         """:meth:`evaluate` and :meth:`helpful` of one state in one relaxation: (estimate, every
@@ -169,14 +196,20 @@ class HeuristicEvaluator:
         goal = self.goal
         if not self.ff or goal.choices or goal.constant_false:
             h, solved = self.evaluate(world)
-            return h, solved, self.dead_end, (set() if solved or self.dead_end else self.helpful(world))
+            if solved or self.dead_end:
+                self._fresh_actions()
+                return h, solved, self.dead_end, set()
+            return h, solved, False, self.helpful(world)
+        actions = self._fresh_actions()
         if self.exact.evaluate(world)[1]:
             self.dead_end = False
             return 0.0, True, False, set()
         out: set[int] = set()
         facts = world.facts
-        h = float(self.relaxed.h_add(facts, [f for _, _, fids in goal.groups for f in fids], ff=True, helpful=out))
+        h = self._relaxed_ff(facts, self._positive, out, actions)
         if h == _INF:  # a dead end: the estimate evaluate() gives it (the penalty counted)
+            if actions:
+                actions.clear()
             h, self.dead_end = self._h(facts, goal)
             return max(1.0, h), False, True, set()
         self.dead_end = False
