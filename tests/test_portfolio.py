@@ -43,7 +43,7 @@ def blocks():
 
 
 def test_a_portfolio_is_a_name_the_portfolio_or_a_comma_list_of_searches():
-    assert entries("portfolio") == PORTFOLIO == ("ehc", "alt-bfws")
+    assert entries("portfolio") == PORTFOLIO == ("ehc-lama", "alt-bfws")
     assert entries("ehc,alt-bfws,bfws") == ("ehc", "alt-bfws", "bfws")
     assert entries(" bfws-r , ehc") == ("bfws-r", "ehc")
     for good in ("auto", "ehc", "portfolio", "ehc,alt-bfws", "bfws,bfws-r,ehc", "ehc,ehc"):
@@ -84,7 +84,7 @@ def test_auto_runs_lama_first_on_derived_predicates(blocks):
 def test_island_i_runs_the_i_mod_n_th_search(blocks):
     task = blocks.task
     assert per_island("ehc,alt-bfws,bfws", task, "auto", 5) == ("ehc", "alt-bfws", "bfws", "ehc", "alt-bfws")
-    assert per_island("portfolio", task, "auto", 3) == ("ehc", "alt-bfws", "ehc")
+    assert per_island("portfolio", task, "auto", 3) == ("ehc-lama", "alt-bfws", "ehc-lama")
     assert per_island("bfws", task, "auto", 2) == ("bfws", "bfws")
     assert [resolve("ehc,alt-bfws", task, "auto", i) for i in range(4)] == ["ehc", "alt-bfws", "ehc", "alt-bfws"]
     settings = Settings(**SMALL, islands=3, search="bfws-r,ehc")
@@ -93,7 +93,7 @@ def test_island_i_runs_the_i_mod_n_th_search(blocks):
 
 def test_auto_is_a_portfolio_on_pddl_and_on_a_black_box_and_ehc_on_the_briefcase(blocks):
     assert per_island("auto", blocks.task, "auto", 2) == PORTFOLIO
-    assert resolve("auto", blocks.task, "auto") == "ehc"  # one island: the portfolio's first
+    assert resolve("auto", blocks.task, "auto") == "ehc-lama"  # one island: the portfolio's first
     python = _encoding(*PY_BLOCKS)
     assert per_island("auto", python.task, "auto", 3) == ("bfws-r", "bfws", "bfws-r")
     assert resolve("auto", python.task, "auto") == "bfws-r"
@@ -153,7 +153,7 @@ def test_json_names_each_islands_search(run_cli, tmp_path):
     data = json.loads(out.read_text())
     assert data["searches"] == list(PORTFOLIO) and data["settings"]["search"] == "auto"
     run_cli(*args, "--workers", "1", "--islands", "1", "--search", "portfolio")
-    assert json.loads(out.read_text())["searches"] == ["ehc"]  # one island: the first
+    assert json.loads(out.read_text())["searches"] == ["ehc-lama"]  # one island: the first
     run_cli(*args, "--workers", "1", "--islands", "2", "--local-search", "0")
     data = json.loads(out.read_text())
     assert data["searches"] is None and data["search"] is None

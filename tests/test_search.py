@@ -76,7 +76,7 @@ def test_the_registry_feeds_settings_and_auto_resolves_by_the_fitness():
     python = load(*TRUCKS).task
     pddl = load(str(shared_path("ipc/gripper/domain.pddl")), str(shared_path("ipc/gripper/prob01.pddl"))).task
     assert resolve("auto", python, "auto") == "bfws-r"
-    assert resolve("auto", pddl, "auto") == "ehc" and resolve("auto", pddl, "goals") == "ehc"
+    assert resolve("auto", pddl, "auto") == "ehc-lama" and resolve("auto", pddl, "goals") == "ehc-lama"
     assert resolve("auto", python, "hff") == "ehc"  # (refused later: no relaxed task for Python)
     assert resolve("ehc", python, "auto") == "ehc"
     # a Python domain whose goals have a fitness of their own keeps hill-climbing on it, and so

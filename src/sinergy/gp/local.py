@@ -112,6 +112,7 @@ __all__ = [
     "MAX_DEAD",
     "MAX_STATES",
     "PROBE_CAP",
+    "SHELVED",
     "WIDEN",
     "Climb",
     "LocalSearch",
@@ -139,6 +140,9 @@ over 10 locations (1 MB states, 10,000 children a node) took all of 23 GB otherw
 
 MAX_DEAD = 1_000_000
 """The most dead-end states (hashes) local search remembers (:meth:`LocalSearch.climb`)."""
+
+SHELVED = 2
+"""The most lama searches ``ehc-lama`` keeps aside for the starts growth moved away from."""
 
 MAX_STATES = 5_000_000
 """The most states one best-first search evaluates, whatever its budget (some 250 bytes each: 1.3 GB)."""
@@ -254,6 +258,24 @@ class LocalSearch:
         # rooted where programs start and kept across generations, in place of the capped
         # best-first search restarted each generation
         self.persistent = Width(self, "lama") if search == "ehc-lama" else None
+        # ehc-lama: the states hill-climbing and the goal count's search evaluated beyond the lama
+        # search's, owed to it: each call gives the lama search at least as many as the others
+        # took, so that the restarted searches never starve it (sokoban p04: the goal count's
+        # search took 3.3, 14 and 19 s of three calls, the lama search 0.1, 0.2 and 0.7 s, and the
+        # run ended unsolved at 60 s; lama alone solves it in 110,000 states)
+        self.owed = 0
+        # ehc-lama: whether the goal count's search has found a way that was taken; until then its
+        # budget does not widen (the lama search, kept, widens instead): a restarted search that
+        # found nothing does not get twice the states to find nothing again (sokoban p04)
+        self.counted_taken = False
+        # ehc-lama: the starts hill-climbed from (hashes); from one of them again only the lama
+        # search goes on (the others would find what they found)
+        self.started: set[int] = set()
+        # ehc-lama: the lama searches of the starts growth moved away from (by the simulator's
+        # base), at most SHELVED: a prefix committed that leads nowhere is undone, and the search
+        # from before it goes on rather than starting over (sokoban p04: commits and backtracks
+        # threw away 80,000 states of the search from the initial state twice)
+        self.shelved: dict[object, tuple[Any, bool]] = {}
         # ``ehc-preferred``: hill-climbing evaluates the children that hold a helpful fact of their
         # parent's relaxed plan before the others (FD's EHC with preferred operators: _better).
         # Not the default: neutral on the shared IPC selection, 4.4-5.3 times slower with longer plans
@@ -708,9 +730,9 @@ class LocalSearch:
         if self.persistent is not None:
             # ehc-lama: the lama search first, its budget more each generation (hill-climbing
             # took all of depot p05's minute in its first generation)
-            ahead_of = self._persistent(self.persistent, wide, out_of_time)
+            ahead_of, alone = self._lama_first(self.persistent, facts, fitness, wide, out_of_time)
             used += ahead_of.evaluations
-            if ahead_of.solved:
+            if alone:
                 return self._found(program, plan, 0, replace(ahead_of, evaluations=used), max_size)
         # ehc-lama: hill-climbing gets no more states than the lama search got (in all, not each
         # of its breadth-first searches), so that neither takes a generation's time alone
@@ -719,6 +741,7 @@ class LocalSearch:
             climb = self.climb(facts, cost, fitness, breadth, out_of_time)
         else:
             climb = self.climb(facts, cost, fitness, breadth, out_of_time, ahead_of.evaluations)
+            self.owed += climb.evaluations
         used += climb.evaluations
         if climb.dead:  # nothing to find from this start: the next climb retreats along the plan (_retreat)
             return None, replace(climb, evaluations=used)
@@ -731,10 +754,15 @@ class LocalSearch:
                 # object in a briefcase that moves on is not lost to it) the goal count leads
                 # (bp-adl, 30 objects and 5 briefcases over 30 locations: 91,854 states, 3 s, from
                 # the initial state; 363,271 states and 224 s by h_FF)
-                counted = self._by_count(facts, cost, found.fitness, COUNTED * wide, out_of_time)
+                narrow = ahead_of is not None and not self.counted_taken
+                reach = BEST_FIRST * budget if narrow else wide
+                counted = self._by_count(facts, cost, found.fitness, COUNTED * reach, out_of_time)
                 used += counted.evaluations
+                if ahead_of is not None:
+                    self.owed += counted.evaluations
                 if counted.solved or counted.steps:
                     found = counted
+                    self.counted_taken = True
             if not found.solved:
                 # hill-climbing stopped short (a dead end, or a plateau wider than its budget, as
                 # in sokoban): a best-first search from the same start, with BEST_FIRST times its
@@ -819,6 +847,26 @@ class LocalSearch:
         facts, cost = points[k]
         return k, facts, cost, self.goal.evaluate(self._at(facts, cost))[0]
 
+    def _lama_first(
+        self, width: Width, facts: bytes, fitness: float, wide: int, out_of_time: Callable[[], bool] | None
+    ) -> tuple[Climb, bool]:
+        """``ehc-lama``'s lama search, run first in :meth:`improve` from a start ``facts`` of
+        ``fitness``, with ``wide`` states or those owed to it (:attr:`owed`), whichever is more:
+        its climb, and whether it is :meth:`improve`'s whole answer — it solved, or ``facts`` was
+        hill-climbed from before (its way then kept only if better than ``fitness``)."""
+        ahead_of = self._persistent(width, max(wide, self.owed), out_of_time)
+        self.owed = max(0, self.owed - ahead_of.evaluations)
+        if ahead_of.solved:
+            return ahead_of, True
+        start = _key(facts)
+        if start in self.started:
+            better = bool(ahead_of.steps) and ahead_of.fitness < fitness
+            return (ahead_of if better else replace(ahead_of, steps=[], rounds=())), True
+        if len(self.started) >= MAX_DEAD:
+            self.started = set()
+        self.started.add(start)
+        return ahead_of, False
+
     def _persistent(self, width: Width, budget: int, out_of_time: Callable[[], bool] | None) -> Climb:
         """``ehc-lama``'s best-first search: the lama search kept across generations (rooted where
         programs start, started anew only when growth moves that) given ``budget`` evaluations
@@ -826,13 +874,29 @@ class LocalSearch:
         search = width.search
         base = self.simulator.base
         if search is None or base != width.base:
-            _, root, root_cost, _ = self.simulator.best_point(())
-            search = width.start(root, root_cost, base, ())
+            if search is not None:  # set aside, for growth's backtrack to come back to
+                self.shelved[width.base] = (search, width.exhausted)
+                while len(self.shelved) > SHELVED:
+                    del self.shelved[next(iter(self.shelved))]
+            back = self.shelved.pop(base, None)
+            if back is not None:
+                search, width.search, width.base, width.prefix, width.exhausted = back[0], back[0], base, [], back[1]
+            else:
+                _, root, root_cost, _ = self.simulator.best_point(())
+                search = width.start(root, root_cost, base, ())
         found = search.run(budget, out_of_time)
         width.exhausted = found.exhausted
         if found.full:
             width.search = None
         return Climb(found.steps, 0.0 if found.solved else found.estimate, found.solved, found.evaluations)
+
+    @property
+    def goes_on(self) -> bool:
+        """Whether a search kept across generations goes on in every call, whatever the program's
+        state (a width or lama search, ``ehc-lama``'s among them): GP calls :meth:`improve` each
+        generation, not only from a state not climbed from yet (sokoban p05 under ``ehc-lama``:
+        170 generations, 10 s, without a call while the lama search was 20,000 states from a plan)."""
+        return self.width is not None or self.persistent is not None
 
     def dead_start(self) -> bool:
         """Whether the complete search kept across generations (lama) ran out of states from where
@@ -844,7 +908,11 @@ class LocalSearch:
     def width_state(self) -> dict[str, Any] | None:
         """What a checkpoint keeps of the search kept across generations (width or lama), or None."""
         kept = self.width or self.persistent
-        return kept.state() if kept is not None else None
+        state = kept.state() if kept is not None else None
+        if state is not None and self.persistent is not None:
+            state["owed"] = self.owed
+            state["shelved"] = [(b, s.root, s.root_cost, s.evaluations, x) for b, (s, x) in self.shelved.items()]
+        return state
 
     def restore_width(self, state: dict[str, Any] | None) -> None:
         """The search kept across generations as a checkpoint kept it
@@ -852,6 +920,12 @@ class LocalSearch:
         kept = self.width or self.persistent
         if state is not None and kept is not None:
             kept.restore(state)
+            self.owed = state.get("owed", 0)
+            self.shelved = {}
+            for base, root, cost, evaluations, exhausted in state.get("shelved", ()):
+                search = kept._new(root, cost)
+                search.run(evaluations)
+                self.shelved[base] = (search, exhausted)
 
     def _found(
         self, program: Sequence[int], plan: Sequence[Step], kept: int, climb: Climb, max_size: int

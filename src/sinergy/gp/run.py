@@ -418,7 +418,7 @@ class Run:
                 return
             self.simulator.evaluate(program)
             state = state_digest(world.facts)
-            if state in self._climbed and local.width is None:  # a width search goes on from its own start
+            if state in self._climbed and not local.goes_on:  # a search kept across generations goes on
                 continue
             self._climbed[state] = None
             if len(self._climbed) > 100_000:

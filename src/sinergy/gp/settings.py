@@ -98,7 +98,7 @@ class Settings:
     # the search local search runs (sinergy.search.registry.SEARCHES), or one per island (a
     # portfolio: "portfolio", or a comma list, island i running the (i mod n)-th): "auto" is
     # bfws-r,bfws on a Python domain of plain operators (no hooks) and no fitness functions,
-    # the portfolio ehc,alt-bfws on PDDL, else "ehc" (one island: the first)
+    # the portfolio ehc-lama,alt-bfws on PDDL, else "ehc" (one island: the first)
     search: str = "auto"
     # goal-by-goal growth (sinergy.gp.growth): the best program's plan up to its best point is
     # committed (programs start after it) once it reaches this many more goals (0: off); the

@@ -119,8 +119,9 @@ SEARCHES: dict[str, SearchKind] = {
 """Every search, by name (the command line's choices)."""
 
 
-PORTFOLIO: tuple[str, ...] = ("ehc", "alt-bfws")
-"""``--search portfolio``, and ``auto``'s on PDDL: island 0 hill-climbs, island 1 runs alt-BFWS."""
+PORTFOLIO: tuple[str, ...] = ("ehc-lama", "alt-bfws")
+"""``--search portfolio``, and ``auto``'s on PDDL: island 0 hill-climbs with the lama search kept
+beside it (``ehc-lama``: what one worker runs), island 1 runs alt-BFWS."""
 
 BLACK_BOX: tuple[str, ...] = ("bfws-r", "bfws")
 """``auto``'s portfolio on a Python domain written as a black box: BFWS(R) solves the sparse-road
