@@ -156,3 +156,62 @@ def test_a_climb_from_a_dead_end_says_so_and_the_next_starts_before_it():
     start = bytes(loaded.task.init)
     climb = local.climb(start, 0.0, local.goal.evaluate(local._at(start, 0.0))[0], 100)
     assert climb.dead and not climb.solved and not climb.steps
+
+
+def _sweep_ehc_lama(loaded, budget: int, calls: int):
+    """``ehc-lama``'s improve() called as GP calls it, each time on the last program it wrote
+    back: per call (states the lama search got, states the others took, owed before), and the
+    last climb."""
+    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding, fitness="auto"), "ehc-lama")
+    assert local.persistent is not None and local.width is None and local.goes_on
+    world = local.world
+    world.reset()
+    first = local.successors(bytes(world.facts), 0.0)[0][0]
+    program, rows, climb = local.sequence([first]), [], None
+    for _ in range(calls):
+        lama = local.persistent
+        before = lama.search.evaluations if lama.search is not None else 0
+        owed = local.owed
+        found, climb = local.improve(program, budget=budget, max_size=100_000)
+        assert climb is not None
+        got = lama.search.evaluations - before if lama.search is not None else 0
+        rows.append((got, climb.evaluations - got, owed))
+        if climb.solved:
+            return local, rows, found
+        program = found or program
+    return local, rows, None
+
+
+def test_ehc_lama_owes_its_lama_search_the_states_the_restarted_searches_took():
+    """Hill-climbing and the goal count's search restarted each call took all the time of
+    ``ehc-lama`` on sokoban p04 and the lama search kept beside them starved: each call now gives
+    the lama search at least the states the others took before it (``owed``), and the run solves
+    with a valid plan."""
+    loaded = _ipc("sokoban-sat08-strips", "p02")
+    local, rows, found = _sweep_ehc_lama(loaded, budget=2, calls=40)
+    assert found is not None and Simulator(loaded.encoding).evaluate(found).solved
+    assert validate_plan(loaded.task, Simulator(loaded.encoding).actions(found)).valid
+    assert len(rows) > 2 and rows[0][1] > 10 * rows[0][0]  # the first call: the others took far more
+    assert rows[1][2] >= 0.8 * rows[0][1]  # owed: what hill-climbing and the goal count's search took
+    for got, _, owed in rows[1:-1]:  # a call that did not solve: the lama search got what it was owed
+        assert got >= owed
+
+
+def test_ehc_lama_keeps_its_lama_search_aside_when_growth_moves_the_start_and_goes_on_with_it_back():
+    loaded = _ipc("sokoban-sat08-strips", "p01")
+    local = LocalSearch(loaded.encoding, Simulator(loaded.encoding, fitness="auto"), "ehc-lama")
+    lama, simulator = local.persistent, local.simulator
+    assert lama is not None
+    local._persistent(lama, 300, None)
+    root = lama.search
+    assert root is not None and root.evaluations >= 300
+    world = local.world
+    world.reset()
+    step = local.successors(bytes(world.facts), 0.0)[0][0]
+    local._at(bytes(world.facts), 0.0, (step,))
+    simulator.base = (bytes(world.facts), world.cost, 1)  # growth committed one step
+    local._persistent(lama, 50, None)
+    assert lama.search is not root and list(local.shelved.values())[0][0] is root
+    simulator.base = None  # growth backtracked: the search from before goes on
+    local._persistent(lama, 50, None)
+    assert lama.search is root and root.evaluations >= 350 and len(local.shelved) == 1

@@ -66,7 +66,11 @@ def test_a_commit_needs_the_goals_it_asks_for():
 
 
 def test_backtracking_reopens_a_committed_dead_end():
-    settings = Settings(population=20, generations=40, seed=0, fitness="goals", backtrack=3, stop_at_first=True)
+    # hill-climbing commits to the trap; the default (ehc-lama) has its complete lama search,
+    # which solves the trap in the first generation with nothing committed
+    settings = Settings(
+        population=20, generations=40, seed=0, fitness="goals", backtrack=3, stop_at_first=True, search="ehc"
+    )
     run = Run(trap(), settings)
     result = run.run()
     assert run.growth is not None and run.growth.backtracks >= 1
