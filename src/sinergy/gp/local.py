@@ -64,10 +64,17 @@ With ``Settings.search`` naming a width-based search (``--search bfws``, ``bfws-
 instead (:mod:`sinergy.search.width`, kept across generations by :class:`~sinergy.gp.width.Width`)
 and writes its way back the same way; ``--search lama`` runs the LAMA-style best-first search
 (:mod:`sinergy.search.bestfirst`) the same way, rooted where programs start. ``--search ehc-lama``
-keeps hill-climbing but runs that lama search, kept across generations, first in each call and in
-place of the capped best-first search restarted each time; the hill-climb then gets no more states
-than it did. ``--search ehc-preferred`` is ``ehc`` whose hill-climbing evaluates the preferred
-children (:func:`sinergy.search.bestfirst.preferred`) before any other (:meth:`LocalSearch._better`).
+(``auto``'s on PDDL) keeps hill-climbing but runs that lama search, kept across generations, first
+in each call and in place of the capped best-first search restarted each time; the hill-climb then
+gets no more states than it did. The lama search is never starved by the searches restarted
+beside it: it is owed the states hill-climbing and the goal count's search took
+(:attr:`LocalSearch.owed`), the goal count's search widens only once its way has been taken, a
+search growth moved away from is kept aside for its backtrack (:data:`SHELVED`), and it goes on
+every generation, also from a state hill-climbed from before (then alone). Without these
+sokoban p04 stayed unsolved at 60 s: the restarted searches took 3.3, 14 and 19 s of three calls,
+the lama search 0.1, 0.2 and 0.7 s. ``--search ehc-preferred`` is ``ehc`` whose hill-climbing
+evaluates the preferred children (:func:`sinergy.search.bestfirst.preferred`) before any other
+(:meth:`LocalSearch._better`).
 
 The applicable actions of a state come from each operator's :class:`~sinergy.gp.binding.Binding`:
 a PDDL action's lifted successor generator, a Python operator's ``candidates`` hook, or every

@@ -10,19 +10,24 @@ minute and hill-climbing found nothing in a minute (``benchmarks/results/search/
 with a ``candidates=`` hook on ``drive`` (tests/data/trucks_hooked.py) hill-climbing left it
 unsolved at 40 s where BFWS(R) solves it as it does the plain domain
 (``benchmarks/results/search-core/ehc-preferred.md``).
-Everywhere else the enforced hill-climbing and greedy best-first search of
-:mod:`sinergy.gp.local`: h_FF's on PDDL; on the built-in briefcase (compiled operators, no
-relaxed plan to find by running them) BFWS left BP-6 unsolved in 30 s where hill-climbing
-solves it in 0.1 s.
+On PDDL (no derived predicates) ``ehc-lama``: the enforced hill-climbing of
+:mod:`sinergy.gp.local` with the lama search kept beside it and never starved — every problem of
+the shared IPC selection at one worker and 60 s, 86/86 where ``ehc`` solved 85/86 in the same
+sweep (sokoban p04 lost; p05 9.3 s against 36.5; depot p05 33.2 against 42.9; median first-plan
+time ratio 0.99 elsewhere: ``benchmarks/results/search-core/defaults/``), while the many-goal
+briefcases stay hill-climbing's (its goal count's search solves bp-adl 30/30/5 and 50/50/1 in
+seconds, 100/100/5 as ``ehc`` does, where ``lama`` alone leaves the first two unsolved at 60 s).
+Everywhere else ``ehc``: on the built-in briefcase (compiled operators, no relaxed plan to find
+by running them) BFWS left BP-6 unsolved in 30 s where hill-climbing solves it in 0.1 s.
 
 The islands (``Settings.islands``) are a portfolio: ``--search`` may name one search per island,
 a comma list (``ehc,alt-bfws``: island ``i`` runs the ``(i mod n)``-th) or ``portfolio``
 (:data:`PORTFOLIO`); the islands exchange their best programs by migration as ever, so a plan
 one island's search finds reaches the other, which goes on shortening it. On PDDL ``auto`` is that
-portfolio: hill-climbing misses depot p05 and sokoban p04/p05 of the shared IPC selection,
-which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases (bp-adl 30/30/5, 50/50/1)
-hill-climbing solves in seconds (``benchmarks/results/portfolio/``). On a Python black box ``auto``
-is :data:`BLACK_BOX`. One island runs the first search named.
+portfolio, ``ehc-lama`` then alt-BFWS: hill-climbing alone missed depot p05 and sokoban p04/p05
+of the shared IPC selection, which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases
+(bp-adl 30/30/5, 50/50/1) hill-climbing solves in seconds (``benchmarks/results/portfolio/``).
+On a Python black box ``auto`` is :data:`BLACK_BOX`. One island runs the first search named.
 
 ``ehc-preferred`` (hill-climbing that evaluates the preferred children first, Fast Downward's EHC
 with preferred operators) is one flag away too: on blocksworld-large-simple p-500-5 one hill-climb
@@ -31,11 +36,13 @@ from the initial state gets from h_FF 10 to 6 in 522 evaluations where ``ehc``'s
 30/30/5 (``benchmarks/results/search-core/ehc-preferred.md``).
 
 ``lama`` (:mod:`sinergy.search.bestfirst`: LAMA-style greedy best-first search, complete, kept
-across generations) is one flag away, not ``auto``'s: on every problem of the shared IPC selection
-at one worker it solves 86/86 where hill-climbing solves 83/86, with plans as long as FD
-lama-first's, but it leaves the many-goal briefcases (bp-adl 30/30/5, 50/50/1) unsolved at 60 s
-that hill-climbing solves in seconds; as the portfolio's second island it ties with alt-bfws
-(faster on visitall, slower on depot p05 and sokoban: ``benchmarks/results/search-core/``).
+across generations) is one flag away, and ``auto``'s only on derived predicates: on every problem
+of the shared IPC selection at one worker it solves 86/86, with plans as long as FD lama-first's,
+but it leaves the many-goal briefcases (bp-adl 30/30/5, 50/50/1) unsolved at 60 s that
+hill-climbing solves in seconds (h_FF is blind there and its progress keeps boosting the
+preferred queues; every expansion pays for h_FF where hill-climbing's goal count search does
+not); as the portfolio's second island it ties with alt-bfws (faster on visitall, slower on
+depot p05 and sokoban: ``benchmarks/results/search-core/``). ``ehc-lama`` has both.
 
 >>> sorted(SEARCHES)
 ['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc', 'ehc-lama', 'ehc-preferred', 'lama', 'lama-eager']
@@ -90,7 +97,7 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind(
             "auto",
             "bfws-r,bfws on a Python domain of plain operators (candidates hooks allowed) and goal-count fitness;"
-            " on PDDL the portfolio (lama,ehc with derived predicates); else ehc",
+            " on PDDL the portfolio ehc-lama,alt-bfws (lama,ehc with derived predicates); else ehc",
             False,
         ),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
@@ -106,7 +113,8 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind("lama-eager", "lama with every successor evaluated where it is generated", True),
         SearchKind(
             "ehc-lama",
-            "enforced hill-climbing as ehc, then the lama search kept across generations (not a capped one restarted)",
+            "enforced hill-climbing as ehc with the lama search kept across generations beside it (in place of"
+            " the capped best-first search restarted each generation), given as many states as the others took",
             False,
         ),
         SearchKind(
