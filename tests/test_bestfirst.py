@@ -212,6 +212,13 @@ def test_ehc_lama_keeps_its_lama_search_aside_when_growth_moves_the_start_and_go
     simulator.base = (bytes(world.facts), world.cost, 1)  # growth committed one step
     local._persistent(lama, 50, None)
     assert lama.search is not root and list(local.shelved.values())[0][0] is root
+    # a checkpoint keeps the search set aside: rebuilt, it is where it was
+    again = LocalSearch(loaded.encoding, Simulator(loaded.encoding, fitness="auto"), "ehc-lama")
+    again.restore_width(pickle.loads(pickle.dumps(local.width_state())))
+    ((kept, _),) = again.shelved.values()
+    assert list(again.shelved) == list(local.shelved)
+    assert kept.root == root.root and kept.evaluations == root.evaluations
+    assert kept.run(1000).steps == root.run(1000).steps
     simulator.base = None  # growth backtracked: the search from before goes on
     local._persistent(lama, 50, None)
     assert lama.search is root and root.evaluations >= 350 and len(local.shelved) == 1
