@@ -128,6 +128,25 @@ def test_a_run_resumed_from_a_mark_goes_on_as_the_uninterrupted_run_with_its_bes
     assert a.solved and validate_plan(loaded.task, Simulator(loaded.encoding).actions(a.program)).valid
 
 
+def test_an_ehc_lama_run_resumed_from_a_mark_goes_on_as_the_uninterrupted_run_with_what_it_owes():
+    """What ``ehc-lama`` remembers across calls — the states owed to its lama search, whether the
+    goal count's search has been taken, the starts climbed from, the searches set aside — is in
+    the mark, so a resumed run is the uninterrupted run."""
+    loaded = _ipc("sokoban-sat08-strips", "p02")
+    settings = Settings(population=20, generations=12, seed=0, local_search=2, search="ehc-lama")
+    whole = Run(loaded.encoding, settings)
+    whole.marking = True
+    marks = []
+    whole.on_mark = lambda run: marks.append(run.state()) if run.generation == 3 else None
+    a = whole.run()
+    kept = marks[0]["width"]
+    assert kept["owed"] > 0 and kept["started"] and "counted_taken" in kept and "shelved" in kept
+    again = Run(loaded.encoding, settings)
+    again.restore(pickle.loads(pickle.dumps(marks[0])))
+    b = again.run()
+    assert a.program == b.program and a.evaluations == b.evaluations and a.generations == b.generations
+
+
 def test_the_registry_lists_the_best_first_searches():
     assert {"lama", "lama-eager", "ehc-lama"} <= set(SEARCHES)
     pddl = _ipc("gripper", "prob01").task

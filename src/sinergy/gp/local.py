@@ -917,7 +917,9 @@ class LocalSearch:
         kept = self.width or self.persistent
         state = kept.state() if kept is not None else None
         if state is not None and self.persistent is not None:
-            state["owed"] = self.owed
+            # ehc-lama's memories, copied now (the mark is taken while the run goes on)
+            state["owed"], state["counted_taken"] = self.owed, self.counted_taken
+            state["started"] = sorted(self.started)
             state["shelved"] = [(b, s.root, s.root_cost, s.evaluations, x) for b, (s, x) in self.shelved.items()]
         return state
 
@@ -927,7 +929,8 @@ class LocalSearch:
         kept = self.width or self.persistent
         if state is not None and kept is not None:
             kept.restore(state)
-            self.owed = state.get("owed", 0)
+            self.owed, self.counted_taken = state.get("owed", 0), state.get("counted_taken", False)
+            self.started = set(state.get("started", ()))
             self.shelved = {}
             for base, root, cost, evaluations, exhausted in state.get("shelved", ()):
                 search = kept._new(root, cost)
