@@ -10,20 +10,25 @@ hill-climbing found nothing (``benchmarks/results/search/width.md``);
 with a ``candidates=`` hook on ``drive`` (tests/data/trucks_hooked.py) hill-climbing left it
 unsolved where BFWS(R) solves it as it does the plain domain
 (``benchmarks/results/search-core/ehc-preferred.md``).
-Everywhere else the enforced hill-climbing and greedy best-first search of
-:mod:`sinergy.gp.local`: h_FF's on PDDL; on the built-in briefcase (compiled operators, no
-relaxed plan to find by running them) BFWS left BP-6 unsolved where hill-climbing solves it
-at once (``docs/measurements.md``).
+On PDDL (no derived predicates) ``ehc-lama``: the enforced hill-climbing of
+:mod:`sinergy.gp.local` with the lama search kept beside it and never starved — every problem of
+the shared IPC selection at one worker and 60 s, where ``ehc`` lost one in the same sweep
+(``benchmarks/results/search-core/defaults/``), while the many-goal briefcases stay
+hill-climbing's (its goal count's search solves bp-adl 30/30/5 and 50/50/1 in seconds, and
+100/100/5 as ``ehc`` does, where ``lama`` alone leaves the first two unsolved).
+Everywhere else ``ehc``: on the built-in briefcase (compiled operators, no relaxed plan to find
+by running them) BFWS left BP-6 unsolved where hill-climbing solves it at once
+(``docs/measurements.md``).
 
 The islands (``Settings.islands``) are a portfolio: ``--search`` may name one search per island,
 a comma list (``ehc,alt-bfws``: island ``i`` runs the ``(i mod n)``-th) or ``portfolio``
 (:data:`PORTFOLIO`); the islands exchange their best programs by migration as ever, so a plan
 one island's search finds reaches the other, which goes on shortening it. On PDDL ``auto`` is that
-portfolio: hill-climbing misses depot p05 and sokoban p04/p05 of the shared IPC selection,
-which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases (bp-adl 30/30/5, 50/50/1)
-hill-climbing solves in seconds (``benchmarks/results/portfolio/``); on a PDDL task too large to
-ground comfortably (:data:`HUGE_UNITS`) it is :data:`HUGE`, lama first. On a Python black box
-``auto`` is :data:`BLACK_BOX`. One island runs the first search named.
+portfolio, ``ehc-lama`` then alt-BFWS: hill-climbing alone missed depot p05 and sokoban p04/p05
+of the shared IPC selection, which alt-BFWS solves, and alt-BFWS misses the many-goal briefcases
+(bp-adl 30/30/5, 50/50/1) hill-climbing solves in seconds (``benchmarks/results/portfolio/``);
+on a PDDL task too large to ground comfortably (:data:`HUGE_UNITS`) it is :data:`HUGE`, lama
+first. On a Python black box ``auto`` is :data:`BLACK_BOX`. One island runs the first search named.
 
 ``ehc-preferred`` (hill-climbing that evaluates the preferred children first, Fast Downward's EHC
 with preferred operators) is one flag away too: on blocksworld-large-simple p-500-5 one hill-climb
@@ -32,11 +37,13 @@ from the initial state gets from h_FF 10 to 6 in 522 evaluations where ``ehc``'s
 30/30/5 (``benchmarks/results/search-core/ehc-preferred.md``).
 
 ``lama`` (:mod:`sinergy.search.bestfirst`: LAMA-style greedy best-first search, complete, kept
-across generations) is one flag away, not ``auto``'s: on every problem of the shared IPC selection
-at one worker it solves 86/86 where hill-climbing solves 83/86, with plans as long as FD
-lama-first's, but it leaves the many-goal briefcases (bp-adl 30/30/5, 50/50/1) unsolved that
-hill-climbing solves; as the portfolio's second island it ties with alt-bfws
-(faster on visitall, slower on depot p05 and sokoban: ``benchmarks/results/search-core/``).
+across generations) is one flag away, and ``auto``'s only on derived predicates and huge tasks:
+on every problem of the shared IPC selection at one worker it solves 86/86, with plans as long as
+FD lama-first's, but it leaves the many-goal briefcases (bp-adl 30/30/5, 50/50/1) unsolved that
+hill-climbing solves in seconds (h_FF is blind there and its progress keeps boosting the
+preferred queues; every expansion pays for h_FF where hill-climbing's goal count search does
+not); as the portfolio's second island it ties with alt-bfws (faster on visitall, slower on
+depot p05 and sokoban: ``benchmarks/results/search-core/``). ``ehc-lama`` has both.
 
 >>> sorted(SEARCHES)
 ['alt-bfws', 'auto', 'bfws', 'bfws-r', 'ehc', 'ehc-lama', 'ehc-preferred', 'lama', 'lama-eager']
@@ -94,8 +101,8 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind(
             "auto",
             "bfws-r,bfws on a Python domain of plain operators (candidates hooks allowed) and goal-count fitness;"
-            " on PDDL the portfolio (lama,ehc with derived predicates or past 100,000 estimated ground units);"
-            " else ehc",
+            " on PDDL the portfolio ehc-lama,alt-bfws (lama,ehc with derived predicates or past 100,000"
+            " estimated ground units); else ehc",
             False,
         ),
         SearchKind("ehc", "enforced hill-climbing, then greedy best-first search (restarted each generation)", False),
@@ -111,7 +118,8 @@ SEARCHES: dict[str, SearchKind] = {
         SearchKind("lama-eager", "lama with every successor evaluated where it is generated", True),
         SearchKind(
             "ehc-lama",
-            "enforced hill-climbing as ehc, then the lama search kept across generations (not a capped one restarted)",
+            "enforced hill-climbing as ehc with the lama search kept across generations beside it (in place of"
+            " the capped best-first search restarted each generation), given as many states as the others took",
             False,
         ),
         SearchKind(
@@ -124,8 +132,9 @@ SEARCHES: dict[str, SearchKind] = {
 """Every search, by name (the command line's choices)."""
 
 
-PORTFOLIO: tuple[str, ...] = ("ehc", "alt-bfws")
-"""``--search portfolio``, and ``auto``'s on PDDL: island 0 hill-climbs, island 1 runs alt-BFWS."""
+PORTFOLIO: tuple[str, ...] = ("ehc-lama", "alt-bfws")
+"""``--search portfolio``, and ``auto``'s on PDDL: island 0 hill-climbs with the lama search kept
+beside it (``ehc-lama``: what one worker runs), island 1 runs alt-BFWS."""
 
 BLACK_BOX: tuple[str, ...] = ("bfws-r", "bfws")
 """``auto``'s portfolio on a Python domain written as a black box: BFWS(R) solves the sparse-road
@@ -141,12 +150,10 @@ the second island hill-climbs, as the default portfolio's first does."""
 HUGE: tuple[str, ...] = ("lama", "ehc")
 """``auto``'s portfolio on a PDDL task past :data:`HUGE_UNITS` (the hard-to-ground tasks): lama
 first. There a state has hundreds or thousands of successors and hill-climbing evaluates every
-child it looks at — 200 h_FF evaluations in the whole minute on blocksworld-large-simple
-p-500-5 — where lama evaluates only the states it expands and follows the relaxed plan's helpful
-actions. On the 22-instance hard-to-ground sample at 60 s, one worker: 14 solved with this
-choice (both blocksworld p-500, agricola, logistics-large-simple s1500, organic-synthesis-original
-besides hill-climbing's 9), Powerlifted 12 (``benchmarks/results/htg/report.md``). The second
-island hill-climbs, as the default portfolio's first does."""
+child it looks at, where lama evaluates only the states it expands and follows the relaxed plan's
+helpful actions: on the hard-to-ground sample at one worker it solves more than hill-climbing
+and more than Powerlifted (``benchmarks/results/htg/report.md``; figures in
+``docs/measurements.md``). The second island hill-climbs, as the default portfolio's first does."""
 
 HUGE_UNITS = 100_000
 """The estimated ground units (:func:`~sinergy.heuristics.size.estimated_units`) past which a
