@@ -6,6 +6,7 @@ search, and a run resumed from a checkpoint mark is the uninterrupted run); and 
 
 from __future__ import annotations
 
+import pickle
 from pathlib import Path
 
 import pytest
@@ -129,16 +130,9 @@ def test_an_ehc_lama_run_resumed_from_a_mark_goes_on_as_the_uninterrupted_run_wi
     the mark, so a resumed run is the uninterrupted run."""
     loaded = _ipc("sokoban-sat08-strips", "p02")
     settings = Settings(population=20, generations=12, seed=0, local_search=2, search="ehc-lama")
-    whole = Run(loaded.encoding, settings)
-    whole.marking = True
-    marks = []
-    whole.on_mark = lambda run: marks.append(run.state()) if run.generation == 3 else None
-    a = whole.run()
-    kept = marks[0]["width"]
+    a, b, mark = resumed_from_a_mark(loaded.encoding, settings, at=3)
+    kept = mark["width"]
     assert kept["owed"] > 0 and kept["started"] and "counted_taken" in kept and "shelved" in kept
-    again = Run(loaded.encoding, settings)
-    again.restore(pickle.loads(pickle.dumps(marks[0])))
-    b = again.run()
     assert a.program == b.program and a.evaluations == b.evaluations and a.generations == b.generations
 
 
