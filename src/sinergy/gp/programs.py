@@ -82,10 +82,14 @@ def random_program(
     leaves = len(enc.op_terminals) + (1 if enc.n_terminals else 0)
     if type(rng) is not random.Random or not _RANDBELOW_IS_GETRANDBITS or not leaves:
         return random_program_reference(rng, enc, max_depth, full=full, give_up=give_up)
-    if _compiled is not None and max_depth >= COMPILED_FROM:
+    if _compiled is not None and max_depth >= COMPILED_FROM and enc.n_terminals < _COMPILED_CHOICES:
         return _grown_compiled(rng, enc, max_depth, full, give_up)
     return _grown_inline(rng, enc, max_depth, full, give_up)
 
+
+_COMPILED_CHOICES = 1 << 32
+"""The C grower draws from at most 2^32 choices (32-bit words of the generator); a task whose
+terminals number more (types of many prime sizes: their least common multiple) grows inline."""
 
 COMPILED_FROM = 5
 """The depth from which :func:`random_program` grows a tree in C: the generator's state (624
