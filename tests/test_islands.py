@@ -259,6 +259,7 @@ def test_a_plan_re_checked_while_the_islands_ran_is_kept_when_the_end_has_no_tim
     deadline is long gone), and the plan re-checked earlier is the solution, not a lost one."""
     import time
 
+    from sinergy.deadline import Deadline
     from sinergy.solving import planner
     from sinergy.solving.planner import Rechecks, solution_of
 
@@ -271,7 +272,7 @@ def test_a_plan_re_checked_while_the_islands_ran_is_kept_when_the_end_has_no_tim
 
     early = Rechecks(rnp3, None)
     early(result.program)
-    gone = time.time() - 60
+    gone = Deadline.after(-60)  # passed a minute ago
     check = planner.validate_plan
     monkeypatch.setattr(planner, "validate_plan", lambda *a: (time.sleep(1), check(*a))[1])  # a slow re-check
     kept = solution_of(rnp3, result, gone, early)  # its own plan, checked while the run went on

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .check.validate import validate_plan
+from .deadline import Deadline
 from .errors import InputError
 from .gp.encoding import Encoding
 from .gp.programs import Program
@@ -274,6 +275,7 @@ def solve(
     on from such a file, to the result the run would have given uninterrupted (same problem
     and settings; the budgets may differ, ``improvements`` are those found after the resume).
     """
+    started = time.monotonic()  # the time limit counts from the call: reading and compiling too
     checkpoint, every, resume = (settings.pop(k, None) for k in ("checkpoint", "checkpoint_every", "resume"))
     loaded, config, workers = prepare(domain, problem, **settings)
     checkpoints = None
@@ -293,6 +295,7 @@ def solve(
         workers=workers,
         on_best=tracker.best,
         checkpoints=checkpoints,
+        deadline=Deadline.after(config.time_limit, started),
     )
     return _result(loaded, config, solution, tracker.found)
 

@@ -57,6 +57,5 @@ class SinergyWarning(UserWarning):
 
 class TimeUp(KeyboardInterrupt):
     """The command's time limit passed before its run began (while reading, compiling, building
-    what the run needs: :meth:`sinergy.app.signals.Signals.time_bound`, and the watchdog of
-    :func:`sinergy.parallel.islands.evolve`): a ``KeyboardInterrupt``, so that nothing that
+    what the run needs: :func:`sinergy.deadline.setting_up`): a ``KeyboardInterrupt``, so that nothing that
     catches ``Exception`` while reading a problem swallows it."""

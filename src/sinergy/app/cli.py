@@ -33,6 +33,7 @@ from .. import __version__, _startup
 from ..api import Tracker
 from ..check.validate import validate_plan
 from ..compile.task import Task
+from ..deadline import Deadline, setting_up
 from ..errors import InputError, SinergyWarning
 from ..gp.binding import BINDINGS
 from ..gp.encoding import DEFAULT_BINDING, Encoding
@@ -150,24 +151,10 @@ def _outputs(args: argparse.Namespace) -> Outputs:
     return Outputs(args.plan_file, args.json, progress, args.draw, getattr(args, "anytime", False))
 
 
-@dataclasses.dataclass(slots=True)
-class _Clock:
-    """The command's time limit, counted from its start: reading and compiling count, and the
-    run gets what is left of it (:meth:`left`)."""
-
-    limit: float | None
-    start: float = dataclasses.field(default_factory=time.perf_counter)
-
-    def left(self) -> float | None:
-        """Seconds left (at least a millisecond: a run always evaluates something); None: no limit."""
-        if self.limit is None:
-            return None
-        return max(self.limit - (time.perf_counter() - self.start), 1e-3)
-
-    def bounded(self, settings: Settings) -> Settings:
-        """``settings`` with the time limit that is left."""
-        left = self.left()
-        return settings if left is None else dataclasses.replace(settings, time_limit=left)
+def _deadline(args: argparse.Namespace) -> Deadline:
+    """The command's one deadline: ``--time-limit`` from the command's start (its process's, for
+    the command's own process), which reading, compiling, the run and its re-check all read."""
+    return Deadline.after(args.time_limit, args.started)
 
 
 def _workers(args: argparse.Namespace) -> Workers:
@@ -218,16 +205,16 @@ def _solve(args: argparse.Namespace) -> int:
     outputs = _outputs(args)
     checkpoints = _checkpoints(args, outputs)
     prepare_outputs(outputs, (args.domain, args.problem))
-    clock = _Clock(args.time_limit, args.started)
+    deadline = _deadline(args)
     signals: Signals = args.signals
-    with signals.time_bound(clock.left()):
+    with setting_up(deadline):
         domain = load_domain(args.domain)
         levels = _levels_task(domain, args) if domain.hierarchy is not None and not args.flat else None
     if levels is not None:
         if checkpoints is not None:
             raise InputError("--checkpoint, --resume: hierarchical solving has no checkpoints (use --flat)")
-        return _solve_levels(levels, args, clock)
-    with signals.time_bound(clock.left()):
+        return _solve_levels(levels, args, deadline)
+    with setting_up(deadline):
         if args.show_levels:
             why = "--flat plans at the lowest level only" if args.flat else f"domain {domain.name} has no levels"
             raise InputError(f"--show-levels: {why}")
@@ -243,7 +230,7 @@ def _solve(args: argparse.Namespace) -> int:
         outputs,
         _workers(args),
         signals,
-        clock,
+        deadline,
         label=(args.domain, args.problem),
         encoding_name=encoding,
         binding=binding,
@@ -266,7 +253,7 @@ def _solve_and_print(
     outputs: Outputs,
     workers: Workers,
     signals: Signals,
-    clock: _Clock,
+    deadline: Deadline,
     *,
     label: tuple[str, str],
     encoding_name: str | None = None,
@@ -275,7 +262,7 @@ def _solve_and_print(
     checkpoints: Checkpoints | None = None,
 ) -> int:
     """Solve, write the files asked for, print the plan and the summary; the exit status. The
-    run has the time left on ``clock``; ``signals`` end it early (:mod:`sinergy.app.signals`);
+    run ends at the command's ``deadline``; ``signals`` end it early (:mod:`sinergy.app.signals`);
     ``checkpoints``: :mod:`sinergy.solving.checkpoint`."""
     bar = Progress(settings.generations, outputs.progress)  # None: no cap, a bar without a total
     source = Source.of(*label, encoding_name, binding) if workers.backend == "ray" else None
@@ -289,7 +276,7 @@ def _solve_and_print(
         try:
             solution = solve(
                 encoding,
-                clock.bounded(settings),
+                settings,
                 on_generation=bar if tracker is None else _both(bar, tracker.generation),
                 workers=workers.workers,
                 backend=workers.backend,
@@ -298,6 +285,7 @@ def _solve_and_print(
                 interrupts=signals,
                 on_best=None if tracker is None else tracker.best,
                 checkpoints=checkpoints,
+                deadline=deadline,
             )
         finally:
             bar.close()
@@ -404,7 +392,7 @@ def _levels_task(domain: Domain, args: argparse.Namespace) -> Task:
     return load(domain, args.problem).task
 
 
-def _solve_levels(task: Task, args: argparse.Namespace, clock: _Clock) -> int:
+def _solve_levels(task: Task, args: argparse.Namespace, deadline: Deadline) -> int:
     """``solve`` on a hierarchical domain: level by level (:mod:`sinergy.solving.hierarchy`)."""
     overrides: dict[str, Any] = {
         **_given(args),
@@ -437,7 +425,7 @@ def _solve_levels(task: Task, args: argparse.Namespace, clock: _Clock) -> int:
             settings=overrides,
             seed=args.seed,
             evaluations=args.evaluations,
-            time_limit=clock.left(),
+            time_limit=deadline.left(),
             max_replans=args.max_replans,
             workers=args.workers,
             on_run=on_run,
@@ -481,13 +469,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(
         "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
     )
-    clock = _Clock(args.time_limit, args.started)
-    with args.signals.time_bound(clock.left()):
+    deadline = _deadline(args)
+    with setting_up(deadline):
         loaded = load("briefcase", "demo")
         loaded.encoding  # noqa: B018
     outputs = Outputs(progress=sys.stderr.isatty())
     return _solve_and_print(
-        loaded.encoding, settings, outputs, Workers(cores), args.signals, clock, label=("briefcase", "demo")
+        loaded.encoding, settings, outputs, Workers(cores), args.signals, deadline, label=("briefcase", "demo")
     )
 
 
@@ -978,7 +966,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _main(argv: Sequence[str] | None) -> int:
     own = argv is None
-    started = time.perf_counter() - (process_age() if own else 0.0)  # the time limit counts from the start
+    started = time.monotonic() - (process_age() if own else 0.0)  # the time limit counts from the start
     saved = sys.stdout, sys.stderr
     signals = Signals()
     signals.install(own)

@@ -113,26 +113,6 @@ class Signals:
         """The exit status of a command a signal stopped: 128 + the first signal's number."""
         return 128 + (self.received[0] if self.received else signal.SIGINT)
 
-    @contextlib.contextmanager
-    def time_bound(self, seconds: float | None) -> Iterator[None]:
-        """Reading and compiling a problem within ``seconds``: past them, :class:`TimeUp` (with
-        a real-time timer, in the main thread where there is one; else no bound)."""
-        here = threading.current_thread() is threading.main_thread()
-        if seconds is None or not hasattr(signal, "setitimer") or not here:
-            yield
-            return
-
-        def time_up(signum: int, frame: FrameType | None) -> None:
-            raise TimeUp
-
-        previous = signal.signal(signal.SIGALRM, time_up)
-        signal.setitimer(signal.ITIMER_REAL, max(seconds, 1e-3))
-        try:
-            yield
-        finally:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, previous)
-
     def protect(self) -> None:
         """The run is over: until the end of :meth:`running`, signals change nothing."""
         if self._phase is _Phase.RUN:

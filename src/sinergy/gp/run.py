@@ -29,6 +29,7 @@ from enum import StrEnum
 from itertools import islice
 from typing import Any
 
+from ..deadline import Deadline
 from ..search.registry import resolve
 from .encoding import Encoding
 from .fitness import WORST
@@ -138,8 +139,12 @@ class Run:
         *,
         simulator: Simulator | None = None,
         on_generation: Callable[[GenerationStats], None] | None = None,
+        deadline: Deadline | None = None,
     ) -> None:
         self.encoding = encoding
+        # the command's deadline (sinergy.deadline), when it made one: the run stops there, however
+        # late it started; None: the run's own, ``time_limit`` from its start (:meth:`start`)
+        self.deadline = deadline
         self.settings = settings
         self.simulator = simulator or Simulator(encoding, fitness=settings.fitness)
         self.on_generation = on_generation
@@ -160,7 +165,7 @@ class Run:
         self._n_ops = encoding.n_ops
         self._arity = encoding.arity
         self._start = 0.0
-        self._deadline: float | None = None
+        self._deadline: Deadline | None = None  # the deadline the run reads (None: no time limit)
         self.population: list[Program] = []
         self.evals: list[Evaluation] = []
         self.checkpoints: list[list[Checkpoint] | None] = []
@@ -233,7 +238,7 @@ class Run:
         return ev, checkpoints
 
     def _out_of_time(self) -> bool:
-        if self._deadline is not None and time.perf_counter() >= self._deadline:
+        if self._deadline is not None and self._deadline.passed():
             self._late = True
             return True
         return False
@@ -348,9 +353,8 @@ class Run:
 
     def start(self) -> None:
         """Generation 1: the initial population, evaluated (the run's clock starts here)."""
-        s = self.settings
         self._start = time.perf_counter()
-        self._deadline = None if s.time_limit is None else self._start + s.time_limit
+        self._deadline = self._the_deadline()
         self._late = False
         self.generation = 1
         self.population = self._initial()
@@ -649,7 +653,8 @@ class Run:
     def restore(self, state: dict[str, Any]) -> None:
         """Go on from ``state`` (:meth:`state` of a run of the same encoding and settings, budgets
         aside): the next generation is the one that came after it. The clock counts the time
-        before the state as spent (``seconds``), the time limit counts from now."""
+        before the state as spent (``seconds``); the time limit is the command's deadline (or,
+        without one, counts from now)."""
         for name in self._SCALARS:
             setattr(self, name, state[name])
         self.population = list(state["population"])
@@ -665,11 +670,15 @@ class Run:
             self.local.restore_width(state.get("width"))
         if self.growth is not None and state["growth"] is not None:
             self.growth.restore(state["growth"])
-        now = time.perf_counter()
-        self._start = now - state["elapsed"]
-        self._deadline = None if self.settings.time_limit is None else now + self.settings.time_limit
+        self._start = time.perf_counter() - state["elapsed"]
+        self._deadline = self._the_deadline()
         self._late = False
         self._marked()
+
+    def _the_deadline(self) -> Deadline | None:
+        """The command's deadline if it gave one, else ``time_limit`` from now; None: no limit."""
+        deadline = self.deadline if self.deadline is not None else Deadline.after(self.settings.time_limit)
+        return deadline if deadline.limited else None
 
     def result(self, stopped: Stop = Stop.INTERRUPTED) -> Result:
         """The best found so far (also usable after an interrupt)."""

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import pickle
-import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
+from ..deadline import Deadline
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
 from ..gp.run import GenerationStats, Run, Stop
@@ -46,8 +46,8 @@ class Island:
 
     ``stop``: asked between generations; when it returns true the island stops where it is
     (what runs the island sets it: a shared event, a flag set by another thread).
-    ``deadline``: the whole run's end on the wall clock (:func:`time.time`), when it has a time
-    limit: the island's run gets what is left of it when the island starts, however late.
+    ``deadline``: the command's (:class:`~sinergy.deadline.Deadline`), which the island's run
+    reads: an island started late (more islands than workers) gets what is left of it.
     ``checkpoint_every``: with checkpoints, every how many epochs the island sends its state
     (:attr:`Report.state`), which it also sends, as it was at the end of its last epoch, when it
     stops (0: never)."""
@@ -57,7 +57,7 @@ class Island:
         encoding: Encoding,
         settings: Settings,
         index: int,
-        deadline: float | None = None,
+        deadline: Deadline | None = None,
         checkpoint_every: int = 0,
     ) -> None:
         self.index = index
@@ -69,7 +69,7 @@ class Island:
         # with seeds 0 and 1, not 2)
         searches = per_island(settings.search, encoding.task, settings.fitness, index + 1)
         seed = island_seed(settings.seed, searches.count(searches[index]) - 1)
-        self.run = Run(encoding, replace(settings, seed=seed, search=searches[index]))
+        self.run = Run(encoding, replace(settings, seed=seed, search=searches[index]), deadline=deadline)
         self.deadline = deadline
         self.stop: Callable[[], bool] = lambda: False
         self._reported = 0
@@ -78,20 +78,13 @@ class Island:
         self._ended: tuple[int, dict[str, Any]] | None = None  # (epoch, the run's mark) of its last epoch
         self._sent = -1  # the epoch of the last state sent
 
-    def _bound(self) -> None:
-        if self.deadline is not None:
-            left = max(self.deadline - time.time(), 1e-3)
-            self.run.settings = replace(self.run.settings, time_limit=left)
-
     def start(self) -> Report:
-        self._bound()
         self.run.start()
         return self._report(self.run.advance(1))
 
     def restore(self, state: dict[str, Any]) -> None:
         """Go on from ``state`` (an island's :attr:`Report.state`, unpickled): the island at the
         end of that epoch, ready for the next one."""
-        self._bound()
         self.run.restore(state["run"])
         self._reported = state["reported"]
         self._sent = state["epoch"]

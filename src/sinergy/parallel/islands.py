@@ -35,9 +35,9 @@ import sys
 import time
 import warnings
 from collections.abc import Callable
-from dataclasses import replace
 from typing import TYPE_CHECKING, Protocol
 
+from ..deadline import Alarm, Deadline, setting_up
 from ..errors import InputError, SinergyWarning
 from ..gp.encoding import Encoding
 from ..gp.fitness import WORST
@@ -47,7 +47,7 @@ from ..gp.selection import Key
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
 from .island import Island, Report
-from .runners import Command, EncodingSource, Guard, Processes, Ray, Runner, Serial, WorkerLost, setting_up
+from .runners import OVERTIME, Command, EncodingSource, Processes, Ray, Runner, Serial, WorkerLost
 
 if TYPE_CHECKING:
     from ..solving.checkpoint import Checkpoints
@@ -94,7 +94,8 @@ def evolve(
     interrupts: Interrupts | None = None,
     on_best: BestHook | None = None,
     checkpoints: Checkpoints | None = None,
-    on_solved: Callable[[Program], None] | None = None,
+    on_solved: Callable[[Program], bool | None] | None = None,
+    deadline: Deadline | None = None,
 ) -> Result:
     """Run ``settings.islands`` islands on ``workers`` workers (see the module's docstring);
     one island on one worker is a plain :class:`Run` in this process. ``interrupts``: told when
@@ -107,7 +108,11 @@ def evolve(
     (:mod:`sinergy.solving.checkpoint`). ``on_solved(program)``: with islands in worker processes
     or Ray actors, told at once of each solving program better than the ones told before, as
     reports come in (an order the clock decides: for work that changes nothing in the run, such
-    as re-checking a plan while the workers go on)."""
+    as re-checking a plan while the workers go on); it returns true when it confirmed the
+    program's plan: with ``stop_at_first`` and a time limit, that plan ends the run at once
+    (the islands still in their epoch are read at their last report; the clock decides which
+    plan comes first, as it decides where the time limit stops islands). ``deadline``: the
+    command's (:mod:`sinergy.deadline`); None: ``settings.time_limit`` from now."""
     if backend not in BACKENDS:
         raise InputError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
     if workers < 1:
@@ -122,31 +127,28 @@ def evolve(
                 f"{resumed.path}: a checkpoint of {had}: resume it with --islands {settings.islands}"
                 f" and --backend {'process' if resumed.kind == 'run' else 'ray'}"
             )
-    # the time limit is the run's, not each island's: islands started late (more islands than
-    # workers, a slow Ray cluster) get what is left of it
-    deadline = None if settings.time_limit is None else time.time() + settings.time_limit
+    # the time limit is the command's, not each island's: islands started late (more islands
+    # than workers, a slow Ray cluster) get what is left of it
+    if deadline is None:
+        deadline = Deadline.after(settings.time_limit)
     if single:
         return _evolve_one(encoding, settings, deadline, on_generation, interrupts, on_best, checkpoints)
-    return _evolve_islands(
-        encoding,
-        settings,
-        deadline,
-        workers,
-        backend,
-        address,
-        source,
-        on_generation,
-        interrupts,
-        on_best,
-        checkpoints,
-        on_solved,
-    )
+    runner = _runner(encoding, settings, deadline, workers, backend, address, source, checkpoints)
+    coordinator = _Coordinator(settings, runner, on_generation, on_best, checkpoints)
+    coordinator.first_ends = settings.stop_at_first and deadline.limited
+    try:
+        coordinator.run(None if isinstance(runner, Serial) else on_solved, interrupts)  # Serial: no idle time
+    finally:
+        if interrupts is not None:
+            interrupts.protect()
+        runner.close()
+    return coordinator.result()
 
 
 def _evolve_one(
     encoding: Encoding,
     settings: Settings,
-    deadline: float | None,
+    deadline: Deadline,
     on_generation: Callable[[GenerationStats], None] | None,
     interrupts: Interrupts | None,
     on_best: BestHook | None,
@@ -163,9 +165,7 @@ def _evolve_one(
             on_best(run.best[1], run.best[2], stats.generation)
 
     with setting_up(deadline):  # building its simulator (goals, relaxed task) counts
-        run = Run(encoding, settings, on_generation=tell if on_best is not None else on_generation)
-    if deadline is not None:  # the run gets what is left of the limit
-        run.settings = replace(run.settings, time_limit=max(deadline - time.time(), 1e-3))
+        run = Run(encoding, settings, on_generation=tell if on_best is not None else on_generation, deadline=deadline)
     written: list[int | None] = [None]
 
     def save(run: Run) -> None:
@@ -184,9 +184,9 @@ def _evolve_one(
         if run.marking:
             every = checkpoints.every
             run.on_mark = lambda run: save(run) if run.generation % every == 0 else None
-    guard = Guard(deadline)
+    guard = Alarm(deadline, OVERTIME)
     try:
-        with guard.evaluating():
+        with guard.armed():
             result = run.run()  # an Overtime is a KeyboardInterrupt: run() keeps the best so far
     except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
         result = run.result(Stop.INTERRUPTED)
@@ -201,111 +201,154 @@ def _evolve_one(
     return result
 
 
-def _evolve_islands(
+def _runner(
     encoding: Encoding,
     settings: Settings,
-    deadline: float | None,
+    deadline: Deadline,
     workers: int,
     backend: str,
     address: str | None,
     source: EncodingSource | None,
-    on_generation: Callable[[GenerationStats], None] | None,
-    interrupts: Interrupts | None,
-    on_best: BestHook | None,
     checkpoints: Checkpoints | None,
-    on_solved: Callable[[Program], None] | None = None,
-) -> Result:
-    """Several islands, or islands in Ray actors (see the module's docstring)."""
-    t0 = time.perf_counter()
-    n, interval = settings.islands, settings.migration_interval
-    writing = checkpoints is not None and checkpoints.path is not None
-    every = math.ceil(checkpoints.every / interval) if checkpoints is not None and writing else 0
+) -> Runner:
+    """What runs the islands (their simulators built within the time limit; a resumed run's
+    islands restored from its checkpoint)."""
+    every = _every(settings, checkpoints)
     resumed = checkpoints.resume if checkpoints is not None else None
     blobs: dict[int, tuple[int, bytes]] = resumed.state["islands"] if resumed is not None else {}
-    states = {i: pickle.loads(blob) for i, (_, blob) in blobs.items()}
-    runner: Runner
     if backend == "ray":
         if source is None:
             raise InputError("the ray backend needs the run's Source (domain and problem as given)")
-        runner = Ray(source, settings, workers, address, deadline, every, {i: b for i, (_, b) in blobs.items()})
-    else:
-        with setting_up(deadline):  # building their simulators counts
-            islands = [Island(encoding, settings, i, deadline, every) for i in range(n)]
-        for i, state in states.items():
-            islands[i].restore(state)
-        runner = Serial(islands) if workers == 1 else Processes(islands, workers)
-    merged = _Merge(n, on_generation)
-    schedule = _Schedule(n, interval)
-    cut = _Cut(n, schedule, checkpoints if writing else None)
-    bests = _Bests(on_best)
-    stopped: Stop | None = None
-    before = 0.0  # the run's time before the checkpoint it resumed from
-    solved: Key | None = None  # the best solving program's key told on_solved
-    if isinstance(runner, Serial):
-        on_solved = None  # the islands run in this process: no idle time to use
-    try:
+        return Ray(source, settings, workers, address, deadline, every, {i: b for i, (_, b) in blobs.items()})
+    with setting_up(deadline):  # building their simulators counts
+        islands = [Island(encoding, settings, i, deadline, every) for i in range(settings.islands)]
+    for i, (_, blob) in blobs.items():
+        islands[i].restore(pickle.loads(blob))
+    return Serial(islands) if workers == 1 else Processes(islands, workers)
+
+
+def _every(settings: Settings, checkpoints: Checkpoints | None) -> int:
+    """Every how many epochs the islands send their states (0: never, no checkpoint written)."""
+    if checkpoints is None or checkpoints.path is None:
+        return 0
+    return math.ceil(checkpoints.every / settings.migration_interval)
+
+
+class _Coordinator:
+    """Several islands, or islands in Ray actors (see the module's docstring): the commands
+    given to the runner, its reports merged into the run's statistics, best programs and
+    checkpoints, and how the run ended."""
+
+    def __init__(
+        self,
+        settings: Settings,
+        runner: Runner,
+        on_generation: Callable[[GenerationStats], None] | None,
+        on_best: BestHook | None,
+        checkpoints: Checkpoints | None,
+    ) -> None:
+        self.t0 = time.perf_counter()
+        self.n, self.interval = settings.islands, settings.migration_interval
+        self.runner = runner
+        writing = checkpoints is not None and checkpoints.path is not None
+        self.resumed = checkpoints.resume if checkpoints is not None else None
+        self.merged = _Merge(self.n, on_generation)
+        self.schedule = _Schedule(self.n, self.interval)
+        self.cut = _Cut(self.n, self.schedule, checkpoints if writing else None)
+        self.bests = _Bests(on_best)
+        self.first_ends = False  # a confirmed first solution ends the run (stop_at_first, a time limit)
+        self.before = 0.0 if self.resumed is None else self.resumed.seconds  # the run's time before it
+        self.final: list[Report] = []
+        self.stopped: Stop | None = None
+
+    def run(self, on_solved: Callable[[Program], bool | None] | None, interrupts: Interrupts | None) -> None:
+        """Start (or resume) the islands and read their reports until the run ends."""
         try:
-            merged.offset = time.perf_counter() - t0
-            if resumed is not None:
-                before = resumed.seconds
-                schedule.restore({i: e for i, (e, _) in blobs.items()}, resumed.state["reports"])
-                cut.restore(blobs)
-                for i, state in sorted(states.items()):
-                    merged.restore(i, state["run"]["history"], interval)
-                merged.add(None, 0, schedule.ready_generation())
-                # what was told before the checkpoint is not told again
-                keys = [s["run"]["best"][0] for s in states.values() if s["run"]["best"] is not None]
-                bests.best = min(keys, default=None)
-                for i, until, immigrants in schedule.next_epochs():
-                    runner.submit(i, Command.EPOCH, until, immigrants)
-            else:
-                for i in range(n):
-                    runner.submit(i, Command.START)
-            while schedule.busy:
-                report = runner.next()
-                b = report.best
-                if on_solved is not None and b is not None and b[2].solved and (solved is None or b[0] < solved):
-                    solved = b[0]
-                    on_solved(b[1])
-                epoch = schedule.done(report)
-                cut.add(report, before + time.perf_counter() - t0)
-                merged.add(report, epoch, schedule.ready_generation())
-                bests.add(report, epoch)
-                bests.tell(min(schedule.completed))
-                for i, until, immigrants in schedule.next_epochs():
-                    runner.submit(i, Command.EPOCH, until, immigrants)
-            final, upto = schedule.final_reports(), schedule.final
-            if any(r.stopped is Stop.TIME_LIMIT for r in schedule.latest.values()):
-                # the clock ended the run (never the same twice): what every island reached counts,
-                # so that a plan an island found past the epoch its slower neighbour was stopped in
-                # is kept (a portfolio: alt-BFWS solves depot p05 in its 2nd generation while
-                # hill-climbing spends the whole minute in its 1st)
-                final, upto = [schedule.latest[i] for i in range(n)], None
-            stopped = _Merge.stopped(final)
-            merged.finish(upto)
-            bests.tell(upto)
+            self.merged.offset = time.perf_counter() - self.t0
+            self._begin()
+            self._reports(on_solved)
         except (KeyboardInterrupt, WorkerLost) as why:
             if isinstance(why, WorkerLost):
-                stopped = Stop.WORKER_DIED
+                self.stopped = Stop.WORKER_DIED
                 warnings.warn(f"{why}: the run ends with the best plan found so far", SinergyWarning, stacklevel=2)
             else:
-                stopped = Stop.INTERRUPTED
+                self.stopped = Stop.INTERRUPTED
+            schedule, cut, bests = self.schedule, self.cut, self.bests
             with contextlib.suppress(KeyboardInterrupt):  # a second Ctrl-C: keep what had come in
-                for report in runner.interrupt(None if interrupts is None else interrupts.hurry):
+                for report in self.runner.interrupt(None if interrupts is None else interrupts.hurry):
                     schedule.latest[report.index] = report
                     cut.add(report, None)
                     bests.add(report, _Bests.LAST)
-            final = list(schedule.latest.values())
-            merged.finish(None)
+            self.final = list(schedule.latest.values())
+            self.merged.finish(None)
             with contextlib.suppress(KeyboardInterrupt):
                 bests.tell(None)
-    finally:
-        if interrupts is not None:
-            interrupts.protect()
-        runner.close()
-    seconds = before + time.perf_counter() - t0
-    cut.write(seconds)  # the latest states of the islands, however the run ended
-    return merged.result(final, stopped or Stop.GENERATIONS, seconds)
+
+    def _begin(self) -> None:
+        schedule, runner, resumed = self.schedule, self.runner, self.resumed
+        if resumed is None:
+            for i in range(self.n):
+                runner.submit(i, Command.START)
+            return
+        blobs: dict[int, tuple[int, bytes]] = resumed.state["islands"]
+        states = {i: pickle.loads(blob) for i, (_, blob) in blobs.items()}
+        schedule.restore({i: e for i, (e, _) in blobs.items()}, resumed.state["reports"])
+        self.cut.restore(blobs)
+        for i, state in sorted(states.items()):
+            self.merged.restore(i, state["run"]["history"], self.interval)
+        self.merged.add(None, 0, schedule.ready_generation())
+        # what was told before the checkpoint is not told again
+        keys = [s["run"]["best"][0] for s in states.values() if s["run"]["best"] is not None]
+        self.bests.best = min(keys, default=None)
+        for i, until, immigrants in schedule.next_epochs():
+            runner.submit(i, Command.EPOCH, until, immigrants)
+
+    def _reports(self, on_solved: Callable[[Program], bool | None] | None) -> None:
+        schedule, merged, bests = self.schedule, self.merged, self.bests
+        solved: Key | None = None  # the best solving program's key told on_solved
+        while schedule.busy:
+            report = self.runner.next()
+            b = report.best
+            confirmed = False
+            if on_solved is not None and b is not None and b[2].solved and (solved is None or b[0] < solved):
+                solved = b[0]
+                confirmed = bool(on_solved(b[1]))
+            epoch = schedule.done(report)
+            self.cut.add(report, self.before + time.perf_counter() - self.t0)
+            merged.add(report, epoch, schedule.ready_generation())
+            bests.add(report, epoch)
+            bests.tell(min(schedule.completed))
+            if confirmed and report.stopped is Stop.FIRST_SOLUTION and self.first_ends:
+                # the first confirmed plan with stop_at_first: the islands still in their epoch
+                # (a portfolio's hill-climbing may spend a minute in its first generation) are
+                # not waited for, they count with their last report
+                self._ended_by_the_clock(Stop.FIRST_SOLUTION)
+                return
+            for i, until, immigrants in schedule.next_epochs():
+                self.runner.submit(i, Command.EPOCH, until, immigrants)
+        if any(r.stopped is Stop.TIME_LIMIT for r in schedule.latest.values()):
+            # the clock ended the run (never the same twice): what every island reached counts,
+            # so that a plan an island found past the epoch its slower neighbour was stopped in
+            # is kept (a portfolio: alt-BFWS solves depot p05 in its 2nd generation while
+            # hill-climbing spends the whole minute in its 1st)
+            self._ended_by_the_clock(None)
+            return
+        self.final, upto = schedule.final_reports(), schedule.final
+        self.stopped = _Merge.stopped(self.final)
+        merged.finish(upto)
+        bests.tell(upto)
+
+    def _ended_by_the_clock(self, stopped: Stop | None) -> None:
+        """The run ends with what every island reached (its latest report)."""
+        self.final = [self.schedule.latest[i] for i in sorted(self.schedule.latest)]
+        self.stopped = stopped or _Merge.stopped(self.final)
+        self.merged.finish(None)
+        self.bests.tell(None)
+
+    def result(self) -> Result:
+        seconds = self.before + time.perf_counter() - self.t0
+        self.cut.write(seconds)  # the latest states of the islands, however the run ended
+        return self.merged.result(self.final, self.stopped or Stop.GENERATIONS, seconds)
 
 
 class _Cut:

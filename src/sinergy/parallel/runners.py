@@ -13,7 +13,8 @@ What can go wrong, and what a runner makes of it:
 * a worker dies (a process killed or out of memory, a Ray actor lost): :class:`WorkerLost`;
 * the coordinator dies, however: its worker processes end with it (:func:`die_with`);
 * an evaluation runs :data:`OVERTIME` seconds past the run's time limit (a Python operator that
-  never returns): cut short by :class:`Guard`, the island reports with ``time-limit``;
+  never returns): cut short by an :class:`~sinergy.deadline.Alarm`, the island reports with
+  ``time-limit``;
 * Ctrl-C (a signal handler that raises) while the coordinator reads a worker's report: held
   until the report is read whole (:func:`held`); commands are written by a thread of their own.
 """
@@ -45,7 +46,8 @@ from pathlib import Path
 from types import FrameType
 from typing import Any, NoReturn, Protocol
 
-from ..errors import InputError, TimeUp
+from ..deadline import Alarm, Deadline, Overtime, setting_up
+from ..errors import InputError
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
 from ..gp.run import Stop
@@ -56,7 +58,6 @@ from .island import Island, Report
 __all__ = [
     "Command",
     "EncodingSource",
-    "Guard",
     "Overtime",
     "Processes",
     "Ray",
@@ -109,7 +110,7 @@ class Serial:
     def __init__(self, islands: list[Island]) -> None:
         self.islands = islands
         self.queue: deque[tuple[int, Command, int, Sequence[Program]]] = deque()
-        self.guard = Guard(_deadline(islands))
+        self.guard = Alarm(_deadline(islands), OVERTIME)
 
     def submit(self, index: int, command: Command, until: int = 0, immigrants: Sequence[Program] = ()) -> None:
         self.queue.append((index, command, until, immigrants))
@@ -183,79 +184,16 @@ worker for stuck (SIGSTOPped, or in C code that never returns to Python, whose t
 fire) and kills it: the run ends with what the others have."""
 
 
-class Overtime(KeyboardInterrupt):
-    """An island's evaluation still ran :data:`OVERTIME` seconds past the run's time limit (a
-    Python operator that never returns): the island stops there (a ``KeyboardInterrupt``, so
-    that an operator's ``except Exception`` does not swallow it)."""
+def _deadline(islands: Iterable[Island]) -> Deadline | None:
+    """The run's deadline, as its islands know it (None: no time limit)."""
+    return next((i.deadline for i in islands if i.deadline is not None), None)
 
 
-class Guard:
-    """The per-evaluation guard: in the main thread of a process that evaluates programs, a
-    real-time timer (SIGALRM) raises :class:`Overtime` ``grace`` (:data:`OVERTIME`) seconds past
-    ``deadline`` (the run's end on the wall clock), and every :data:`OVERTIME` seconds after,
-    but only inside :meth:`evaluating` — never while the process talks to its coordinator. No
-    deadline, no timer (nor off the main thread, nor without ``setitimer``)."""
-
-    def __init__(self, deadline: float | None, grace: float = OVERTIME) -> None:
-        self.armed = False
-        self.fired = False
-        self.active = (
-            deadline is not None
-            and hasattr(signal, "setitimer")
-            and threading.current_thread() is threading.main_thread()
-        )
-        self._previous: Any = None
-        if self.active:
-            assert deadline is not None
-            self._previous = signal.signal(signal.SIGALRM, self._fire)
-            # ``grace`` past the deadline, however late the guard starts (at once if later)
-            signal.setitimer(signal.ITIMER_REAL, max(deadline + grace - time.time(), 1e-3), OVERTIME)
-
-    def _fire(self, signum: int, frame: Any) -> None:
-        if self.armed:
-            self.fired = True
-            raise Overtime
-
-    @contextlib.contextmanager
-    def evaluating(self) -> Iterator[None]:
-        """Islands evolving: past the deadline and its grace, :class:`Overtime` here."""
-        self.armed = self.active
-        try:
-            yield
-        finally:
-            self.armed = False
-
-    def close(self) -> None:
-        if self.active:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, self._previous if self._previous is not None else signal.SIG_DFL)
-            self.active = False
-
-
-@contextlib.contextmanager
-def setting_up(deadline: float | None) -> Iterator[None]:
-    """A run's set-up (its islands' simulators: goals compiled, relaxed tasks built, which took
-    25 s on a goal of 2^18 bindings) within the time limit: past ``deadline``, :class:`TimeUp`
-    (the time limit passed before the run began)."""
-    guard = Guard(deadline, grace=0.0)
+def _guarded(guard: Alarm, island: Island, command: Command, until: int, immigrants: Sequence[Program]) -> Report:
+    """:func:`_execute` under ``guard`` (:data:`OVERTIME` past the deadline): an island cut short
+    reports where it is, stopped by the time limit."""
     try:
-        with guard.evaluating():
-            yield
-    except Overtime:
-        raise TimeUp from None
-    finally:
-        guard.close()
-
-
-def _deadline(islands: Iterable[Island]) -> float | None:
-    """The run's end on the wall clock, as its islands know it (None: no time limit)."""
-    return min((i.deadline for i in islands if i.deadline is not None), default=None)
-
-
-def _guarded(guard: Guard, island: Island, command: Command, until: int, immigrants: Sequence[Program]) -> Report:
-    """:func:`_execute` under ``guard``: an island cut short reports where it is, stopped by the time limit."""
-    try:
-        with guard.evaluating():
+        with guard.armed():
             return _execute(island, command, until, immigrants)
     except Overtime:
         return island.overtime()
@@ -307,7 +245,7 @@ def _serve(
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the coordinator's handler: a worker just ends
     for island in islands.values():
         island.stop = stop.is_set
-    guard = Guard(_deadline(islands.values()))
+    guard = Alarm(_deadline(islands.values()), OVERTIME)
     while True:
         try:
             index, command, until, immigrants = connection.recv()
@@ -429,7 +367,7 @@ class Processes:
         self.pending = [0] * len(self.workers)  # the reports each worker owes
         # past the run's time limit, how long a report is waited for (:data:`OVERTIME`, :data:`STUCK`)
         deadline = _deadline(islands)
-        self.give_up: float | None = None if deadline is None else deadline + OVERTIME + STUCK
+        self.give_up = None if deadline is None else deadline.later(OVERTIME + STUCK)
         self.inbox: deque[Any] = deque()  # replies read whole, not yet handed out
         self.outbox: queue.SimpleQueue[tuple[int, memoryview] | None] = queue.SimpleQueue()
         # started once every worker is forked (a fork copies no thread but the caller's)
@@ -458,7 +396,7 @@ class Processes:
     def next(self) -> Report:
         """The next report; past the time limit by :data:`OVERTIME` and :data:`STUCK`, the
         workers that owe one are taken for stuck: killed, a :class:`WorkerLost`."""
-        wait = None if self.give_up is None else max(self.give_up - time.time(), 0.0)
+        wait = None if self.give_up is None else self.give_up.left()
         report = self._next(wait)
         if report is None:
             raise self._stuck()
@@ -532,7 +470,8 @@ class Processes:
         that dies meanwhile, or does not answer, owes nothing (its islands keep their last report)."""
         with held():
             self.stop.set()
-        grace = self.GRACE if self.give_up is None else min(self.GRACE, max(self.give_up - time.time(), 0.05))
+        left = None if self.give_up is None else self.give_up.left()
+        grace = self.GRACE if left is None else min(self.GRACE, max(left, 0.05))
         return _collect(self._next, self.owed, hurry, grace)
 
     def close(self) -> None:
@@ -564,7 +503,7 @@ class _RayIslands:
         source: EncodingSource,
         settings: Settings,
         indexes: list[int],
-        deadline: float | None = None,
+        deadline: Deadline | None = None,
         checkpoint_every: int = 0,
         states: dict[int, bytes] | None = None,
     ) -> None:
@@ -611,7 +550,7 @@ class Ray:
         settings: Settings,
         workers: int,
         address: str | None,
-        deadline: float | None = None,
+        deadline: Deadline | None = None,
         checkpoint_every: int = 0,
         states: dict[int, bytes] | None = None,
     ) -> None:

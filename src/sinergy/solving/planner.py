@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..check.validate import PlanCheck, validate_plan
+from ..deadline import Alarm, Deadline, Overtime
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
 from ..gp.run import GenerationStats, Result
@@ -18,7 +19,7 @@ from ..gp.settings import Settings
 from ..gp.simulator import Simulator
 from ..model.plan import Action
 from ..parallel.islands import BestHook, Interrupts, evolve
-from ..parallel.runners import EncodingSource, Guard, Overtime
+from ..parallel.runners import EncodingSource
 from .checkpoint import Checkpoints
 
 __all__ = ["Rechecks", "Solution", "solution_of", "solve"]
@@ -47,13 +48,17 @@ def solve(
     interrupts: Interrupts | None = None,
     on_best: BestHook | None = None,
     checkpoints: Checkpoints | None = None,
+    deadline: Deadline | None = None,
 ) -> Solution:
     """Evolve plans for ``encoding``'s task on ``settings.islands`` islands run by ``workers``
     processes or Ray actors (:func:`sinergy.parallel.islands.evolve`; ``source`` rebuilds the task in
     Ray actors); an interrupt ends the run with the best so far (``interrupts``: as ``evolve``'s;
     ``on_best`` is told of each new best program; ``checkpoints``: where the run writes its
-    state and the state it goes on from, :mod:`sinergy.solving.checkpoint`)."""
-    deadline = None if settings.time_limit is None else time.time() + settings.time_limit
+    state and the state it goes on from, :mod:`sinergy.solving.checkpoint`; ``deadline``: the
+    command's, :mod:`sinergy.deadline`, which the run and the re-check of its plan share; None:
+    ``settings.time_limit`` from now)."""
+    if deadline is None:
+        deadline = Deadline.after(settings.time_limit)
     early = Rechecks(encoding, deadline)
     result = evolve(
         encoding,
@@ -67,12 +72,13 @@ def solve(
         on_best=on_best,
         checkpoints=checkpoints,
         on_solved=early,
+        deadline=deadline,
     )
     return solution_of(encoding, result, deadline, early)
 
 
 CHECK_GRACE = 0.85
-"""Seconds past the run's time limit (its wall-clock ``deadline``) by which the best program's
+"""Seconds past the command's ``deadline`` by which the best program's
 re-trace and the plan's re-check must be over: an operator with hidden state may loop there."""
 
 
@@ -88,27 +94,30 @@ class Rechecks:
     """Once a plan is confirmed, later ones are re-checked only while the re-checks have taken at
     most this share of the run's time (the coordinator shares the cores with the workers)."""
 
-    def __init__(self, encoding: Encoding, deadline: float | None) -> None:
+    def __init__(self, encoding: Encoding, deadline: Deadline | None) -> None:
         self.encoding = encoding
         self.deadline = deadline
         self.done: dict[tuple[int, ...], tuple[list[Action], PlanCheck]] = {}
         self.started = time.perf_counter()
         self.spent = 0.0
 
-    def __call__(self, program: Program) -> None:
+    def __call__(self, program: Program) -> bool:
+        """Re-check ``program``'s plan (unless the share of time is spent); whether it is a
+        solution (False: not one, or not re-checked)."""
         key = tuple(program)
         start = time.perf_counter()
-        if key in self.done or (self.best() is not None and self.spent > self.SHARE * (start - self.started)):
-            return
-        guard = Guard(self.deadline, grace=CHECK_GRACE)
-        try:
-            with guard.evaluating():
-                self.done[key] = _recheck(self.encoding, program)
-        except Overtime:
-            pass  # past the time limit: the end's re-check decides
-        finally:
-            guard.close()
-            self.spent += time.perf_counter() - start
+        if key not in self.done and (self.best() is None or self.spent <= self.SHARE * (start - self.started)):
+            guard = Alarm(self.deadline, CHECK_GRACE)
+            try:
+                with guard.armed():
+                    self.done[key] = _recheck(self.encoding, program)
+            except Overtime:
+                pass  # past the time limit: the end's re-check decides
+            finally:
+                guard.close()
+                self.spent += time.perf_counter() - start
+        done = self.done.get(key)
+        return done is not None and done[1].valid
 
     def best(self) -> tuple[list[Action], PlanCheck] | None:
         """The cheapest plan re-checked valid, if any."""
@@ -123,21 +132,21 @@ def _recheck(encoding: Encoding, program: Program) -> tuple[list[Action], PlanCh
 
 
 def solution_of(
-    encoding: Encoding, result: Result, deadline: float | None = None, early: Rechecks | None = None
+    encoding: Encoding, result: Result, deadline: Deadline | None = None, early: Rechecks | None = None
 ) -> Solution:
     """A run's result as a :class:`Solution`: its best plan, re-simulated from the initial state.
 
-    With a ``deadline`` (the time limit's end on the wall clock), re-tracing the program and
+    With a ``deadline`` (the command's, :mod:`sinergy.deadline`), re-tracing the program and
     re-checking its plan end :data:`CHECK_GRACE` seconds past it at the latest, in the main
-    thread (a SIGALRM timer, :class:`~sinergy.parallel.runners.Guard`): cut short, the plan is
+    thread (the deadline's :class:`~sinergy.deadline.Alarm`): cut short, the plan is
     the cheapest one ``early`` re-checked valid while the run went on, else the steps traced so
     far, not a solution."""
     done = early.done.get(tuple(result.program)) if early is not None else None
     if done is None:
-        guard = Guard(deadline, grace=CHECK_GRACE)
+        guard = Alarm(deadline, CHECK_GRACE)
         simulator: Simulator | None = None
         try:
-            with guard.evaluating():
+            with guard.armed():
                 simulator = Simulator(encoding)
                 plan = simulator.actions(result.program) if result.program else []
                 done = (plan, validate_plan(encoding.task, plan))
