@@ -24,6 +24,7 @@ the library, the islands and the GP run all import it.
 from __future__ import annotations
 
 import contextlib
+import gc
 import math
 import signal
 import threading
@@ -169,6 +170,21 @@ def setting_up(deadline: Deadline | None) -> Iterator[None]:
     """A command's set-up (reading and compiling the problem, building the islands' simulators:
     goals compiled, relaxed tasks built, which took 25 s on a goal of 2^18 bindings) within its
     time limit: past ``deadline``, :class:`~sinergy.errors.TimeUp` (the time limit passed
-    before the run began)."""
-    with Alarm(deadline, raises=TimeUp) as alarm, alarm.armed():
-        yield
+    before the run began).
+
+    Python's cycle collector is paused meanwhile, and what the set-up made is then handed to its
+    oldest generation without a walk (:func:`gc.freeze` then :func:`gc.unfreeze`): set-up makes
+    millions of long-lived objects and few cycles, and the first collection after it (the
+    relaxed task's build pauses the collector too, and its first allocation after turns it back
+    on) walked all of them — 0.6 s on blocksworld with 500 blocks, spent past the deadline when
+    the time limit had cut the build short."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        with Alarm(deadline, raises=TimeUp) as alarm, alarm.armed():
+            yield
+    finally:
+        gc.freeze()
+        gc.unfreeze()
+        if collecting:
+            gc.enable()

@@ -14,6 +14,7 @@ SIGTERM / SIGHUP stopped it before its run (during a run they end it with the be
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import dataclasses
 import datetime
@@ -958,13 +959,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     """The command ``argv`` (None: this process's own, ``sys.argv``); its exit status. This
     process's own command ends it when it is over, even if a domain file left a thread running
     (:func:`~sinergy.io.domains.end_with_stray_threads`)."""
-    status = _main(argv)
+    status, limited = _main(argv)
     if argv is None:
         end_with_stray_threads(status)
+        if limited:
+            _end_now(status)
     return status
 
 
-def _main(argv: Sequence[str] | None) -> int:
+def _end_now(status: int) -> NoReturn:
+    """End this process's own command with a time limit now, its exit status decided, its
+    output flushed and the exit handlers run (Ray's shutdown, multiprocessing's), without the
+    interpreter's teardown: freeing a large task object by object took a second past the time
+    limit (blocksworld with 500 blocks), and nothing of sinergy's is left to do (files are
+    written and renamed, workers end with their coordinator)."""
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError, AttributeError):  # closed or gone: nothing can reach it
+            stream.flush()
+    os._exit(status)
+
+
+def _main(argv: Sequence[str] | None) -> tuple[int, bool]:
+    """The command's exit status, and whether it had a time limit."""
     own = argv is None
     started = time.monotonic() - (process_age() if own else 0.0)  # the time limit counts from the start
     saved = sys.stdout, sys.stderr
@@ -989,7 +1006,7 @@ def _main(argv: Sequence[str] | None) -> int:
         else:  # called in a process that goes on
             signals.restore()
             sys.stdout, sys.stderr = saved
-    return status
+    return status, getattr(args, "time_limit", None) is not None
 
 
 def _run(args: argparse.Namespace) -> int:
