@@ -281,3 +281,56 @@ def test_a_plan_re_checked_while_the_islands_ran_is_kept_when_the_end_has_no_tim
     assert not solution_of(rnp3, other, gone).confirmed  # cut short, nothing earlier: not a solution
     fallback = solution_of(rnp3, other, gone, early)
     assert fallback.confirmed and fallback.plan == kept.plan and fallback.cost == kept.cost
+
+
+def _slow_island(index: int, seconds: float):
+    """``Island.start`` with island ``index`` spending ``seconds`` before its first generation
+    (a portfolio's hill-climbing that spends a minute in its first generation)."""
+    import time
+
+    start = Island.start
+
+    def slow_start(self):
+        if self.index == index:
+            time.sleep(seconds)
+        return start(self)
+
+    return slow_start
+
+
+def test_stop_at_first_with_a_time_limit_ends_at_the_first_confirmed_plan(rnp3, monkeypatch):
+    """Two islands on two workers, ``stop_at_first`` and a time limit: island 1 solves RNP-3
+    at once while island 0 is still in its first epoch; the confirmed plan ends the run then,
+    not after island 0's epoch (nor at the time limit), and island 0 counts with what it had
+    reported (nothing)."""
+    import time
+
+    from sinergy.deadline import Deadline
+
+    monkeypatch.setattr(Island, "start", _slow_island(0, 60))  # the workers are forked with it
+    settings = replace(SETTINGS, islands=2, generations=60, stop_at_first=True, time_limit=120)
+    told: list[tuple[int, ...]] = []
+    start = time.monotonic()
+
+    def confirm(program):
+        told.append(tuple(program))
+        return True
+
+    result = evolve(rnp3, settings, workers=2, on_solved=confirm, deadline=Deadline.after(120))
+    assert time.monotonic() - start < 30  # not island 0's minute, nor the time limit's two
+    assert result.solved and result.stopped is Stop.FIRST_SOLUTION and tuple(result.program) in told
+    # a plan not confirmed (its re-check failed or was not made) does not end the run early
+    monkeypatch.setattr(Island, "start", _slow_island(0, 3))
+    start = time.monotonic()
+    waited = evolve(rnp3, settings, workers=2, on_solved=lambda program: False)
+    assert time.monotonic() - start >= 3 and waited.solved
+
+
+def test_stop_at_first_without_a_time_limit_waits_for_the_epoch_the_same_whatever_the_workers(rnp3, monkeypatch):
+    """Without a time limit the run stays the clock's no matter: the first solution's epoch is
+    read whole, the identical run with one worker or two, a slow island waited for."""
+    monkeypatch.setattr(Island, "start", _slow_island(0, 2))
+    settings = replace(SETTINGS, islands=2, generations=60, stop_at_first=True)
+    two = evolve(rnp3, settings, workers=2, on_solved=lambda program: True)
+    one = evolve(rnp3, settings, workers=1)
+    assert two.solved and fingerprint(two) == fingerprint(one)

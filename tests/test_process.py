@@ -342,6 +342,54 @@ def test_the_time_limit_counts_reading_the_problem(run_cli, tmp_path):
     assert not plan.exists()
 
 
+def _tower(tmp_path: Path, blocks: int) -> Path:
+    """A blocksworld problem of ``blocks`` blocks on the table to stack into one tower: its
+    relaxed task (2 * blocks^2 stack and unstack actions, within the ground cap) takes seconds
+    to build (4 s with 500 blocks on an idle machine)."""
+    names = [f"b{i}" for i in range(blocks)]
+    init = " ".join(f"(clear {b}) (ontable {b})" for b in names)
+    goal = " ".join(f"(on {a} {b})" for a, b in zip(names, names[1:]))
+    path = tmp_path / f"tower-{blocks}.pddl"
+    path.write_text(
+        f"(define (problem tower-{blocks}) (:domain BLOCKS)\n(:objects {' '.join(names)})\n"
+        f"(:init (handempty) {init})\n(:goal (and {goal})))\n"
+    )
+    return path
+
+
+SLACK = 1.0
+"""Seconds a subprocess test allows past T + 1 s for a loaded machine (the ``sinergy`` command
+itself is measured by ``benchmarks/time_limit_wall.py``)."""
+
+
+@pytest.mark.parametrize(
+    ("slow", "flags"),
+    [
+        ("relaxed task", ["--workers", "1"]),
+        ("relaxed task", ["--workers", "2", "--stop-at-first"]),
+        ("reading", ["--workers", "2"]),
+    ],
+)
+def test_a_command_whose_set_up_is_slow_ends_within_a_second_of_its_time_limit(tmp_path, slow, flags):
+    """The whole command, as a process, from its start to its exit: the time limit counts the
+    set-up (reading the domain, building the islands' relaxed task), and the deadline cuts it
+    short there, with 1 worker or 2, and the process ends at once (no teardown of the task)."""
+    limit = 2.0
+    if slow == "reading":
+        domain, problem = _slow_domain(tmp_path, 30), GRIPPER_4
+    else:
+        domain, problem = shared_path("ipc/blocks/domain.pddl"), _tower(tmp_path, 500)
+    plan = tmp_path / "plan.txt"
+    args = [*SINERGY, "solve", str(domain), str(problem), "--time-limit", f"{limit:g}", "--plan-file", str(plan)]
+    start = time.monotonic()
+    with spawned([*args, *flags, "--no-progress"]) as proc:
+        out, err = proc.communicate(timeout=120)
+    wall = time.monotonic() - start
+    assert proc.returncode == 1 and out == "" and not plan.exists(), err
+    assert err.endswith("sinergy: not solved: the time limit (2 s) passed before the run began\n"), err
+    assert wall < limit + 1 + SLACK, f"{wall:.2f} s at --time-limit {limit:g}"
+
+
 def _looping_domain(tmp_path: Path) -> Path:
     """The user's gripper with an operator that never returns."""
     path = tmp_path / "looping_gripper.py"

@@ -368,6 +368,7 @@ class Processes:
         # past the run's time limit, how long a report is waited for (:data:`OVERTIME`, :data:`STUCK`)
         deadline = _deadline(islands)
         self.give_up = None if deadline is None else deadline.later(OVERTIME + STUCK)
+        self.heard = 0.0  # when the last report came in (time.monotonic)
         self.inbox: deque[Any] = deque()  # replies read whole, not yet handed out
         self.outbox: queue.SimpleQueue[tuple[int, memoryview] | None] = queue.SimpleQueue()
         # started once every worker is forked (a fork copies no thread but the caller's)
@@ -394,9 +395,15 @@ class Processes:
             self.pending[w] += 1
 
     def next(self) -> Report:
-        """The next report; past the time limit by :data:`OVERTIME` and :data:`STUCK`, the
-        workers that owe one are taken for stuck: killed, a :class:`WorkerLost`."""
-        wait = None if self.give_up is None else self.give_up.left()
+        """The next report; past the time limit by :data:`OVERTIME` and :data:`STUCK`, and as
+        long after the last report came in, the workers that owe one are taken for stuck: killed,
+        a :class:`WorkerLost`. (Each island that reports past the time limit stops: a worker
+        that starts its islands late, one after the other, on a loaded machine, is answering,
+        not stuck.)"""
+        wait = None
+        if self.give_up is not None and self.give_up.at is not None:
+            wait = max(self.give_up.at, self.heard + OVERTIME + STUCK) - time.monotonic()
+            wait = max(wait, 0.0)
         report = self._next(wait)
         if report is None:
             raise self._stuck()
@@ -433,6 +440,7 @@ class Processes:
                 try:
                     self.inbox.append(connection.recv())
                     self.pending[w] -= 1
+                    self.heard = time.monotonic()
                     dead = False
                 except Exception:  # the end of file or half a message: it died while it answered
                     dead = True
