@@ -52,14 +52,24 @@ def tasks(shared: Path | None) -> list[tuple[str, str, str]]:
     return [(n, str(d), str(p)) for n, d, p in candidates if d and p and d.is_file() and p.is_file()]
 
 
-def wall(tree: str, domain: str, problem: str, limit: float, workers: int, first: bool) -> tuple[float, int, bool]:
-    """Seconds from the process's start to its exit, its exit status, and whether it printed a plan."""
+def wall(tree: str, domain: str, problem: str, limit: float, workers: int, first: bool) -> tuple[float, int, str]:
+    """Seconds from the process's start to its exit, its exit status, and how it ended: ``limit``
+    (the time limit ended the run, or passed before it began), ``solved`` (``--stop-at-first``:
+    before the limit), or the summary line itself."""
     env = {**os.environ, "PYTHONPATH": tree}
     args = [sys.executable, "-m", "sinergy", "solve", domain, problem, "--time-limit", str(limit)]
     args += ["--workers", str(workers), "--no-progress", *(["--stop-at-first"] if first else [])]
     start = time.perf_counter()
     done = subprocess.run(args, env=env, capture_output=True, text=True, timeout=limit + 120)
-    return time.perf_counter() - start, done.returncode, bool(done.stdout.strip())
+    seconds = time.perf_counter() - start
+    lines = done.stderr.strip().splitlines() or ["(nothing on stderr)"]
+    if "(stopped: time-limit)" in lines[-1] or "passed before the run began" in lines[-1]:
+        how = "limit" + ("" if done.stdout.strip() else ", no plan")
+    elif "(stopped: first-solution)" in lines[-1]:
+        how = "solved"
+    else:
+        how = lines[-1][:80]
+    return seconds, done.returncode, how
 
 
 def main() -> int:
@@ -76,23 +86,27 @@ def main() -> int:
     chosen = [t for t in tasks(find_shared()) if not args.only or t[0] in args.only]
     print(f"load before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} (1, 5, 15 min)")
     print(f"{len(chosen)} tasks x --time-limit {limits} x --workers {workers} x {modes} x {args.runs} run(s)")
-    overruns: dict[str, list[float]] = {tree: [] for tree in trees}
+    overruns: dict[str, list[float]] = {tree: [] for tree in trees}  # the runs the time limit ended
+    early: dict[str, int] = {tree: 0 for tree in trees}  # --stop-at-first runs that solved before T
     for name, domain, problem in chosen:
         for limit in limits:
             for w in workers:
                 for mode in modes:
                     for _ in range(args.runs):
                         for tree in trees:  # interleaved: the load drifts alike for every tree
-                            seconds, status, plan = wall(tree, domain, problem, limit, w, mode == "first")
-                            overruns[tree].append(seconds - limit)
+                            seconds, status, how = wall(tree, domain, problem, limit, w, mode == "first")
+                            if how == "solved":
+                                early[tree] += 1
+                            else:
+                                overruns[tree].append(seconds - limit)
                             print(f"  {name:18} T={limit:<4g} w={w} {mode:5} {tree:26} wall {seconds:6.2f} s"
-                                  f"  wall-T {seconds - limit:+.2f} s  exit {status}{'' if plan else '  (no plan)'}",
-                                  flush=True)  # fmt: skip
+                                  f"  wall-T {seconds - limit:+.2f} s  exit {status} ({how})", flush=True)  # fmt: skip
     for tree, values in overruns.items():
         if values:
             late = sum(v > 1.0 for v in values)
-            print(f"{tree}: wall - T over {len(values)} runs: median {statistics.median(values):+.2f} s,"
-                  f" max {max(values):+.2f} s; past T + 1 s: {late}")  # fmt: skip
+            print(f"{tree}: wall - T over the {len(values)} runs the time limit ended:"
+                  f" median {statistics.median(values):+.2f} s, max {max(values):+.2f} s; past T + 1 s: {late}"
+                  f" ({early[tree]} --stop-at-first runs solved before T, not counted)")  # fmt: skip
     print(f"load after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     return 0
 

@@ -16,6 +16,7 @@ from sinergy.gp.encoding import Encoding
 from sinergy.gp.run import Run, program_packer
 from sinergy.gp.settings import Settings
 from sinergy.io.pddl import read_domain, read_problem
+from sinergy.parallel.runners import OVERTIME, STUCK
 
 from .conftest import SINERGY, run_process, shared_path
 
@@ -397,7 +398,8 @@ def test_a_stuck_worker_is_killed_and_does_not_keep_the_run_past_its_limit(tmp_p
 
     code, out, err, seconds = _hang(tmp_path, monkeypatch, mode, run_cli, "--workers", "2", "--islands", "2")
     assert code in (0, 1), err
-    assert "did not answer 0.75 s past the time limit: killed" in err and "stopped: worker-died" in err
+    late = round(OVERTIME + STUCK, 2)
+    assert f"did not answer {late} s past the time limit: killed" in err and "stopped: worker-died" in err
     assert out.strip().splitlines()[-1].startswith("; cost = ")
     assert seconds < LIMIT + 1 + SLACK, seconds
     assert not multiprocessing.active_children()

@@ -18,7 +18,11 @@ migrations are the same whatever runs them —
 — so the same seed and settings give the identical run with 1, 2 or 8 workers and either
 backend (the time limit aside: it stops islands at whatever generation they have reached).
 The run ends at the first epoch at which an island's budget ended (generations, time limit, or
-its first solution with ``stop_at_first``), every island read at that epoch. Ctrl-C asks every
+its first solution with ``stop_at_first``), every island read at that epoch — but for two
+endings the clock decides anyway: the time limit (every island counts with what it reached) and
+``stop_at_first`` with a time limit, which ends at the first plan the coordinator confirms, the
+islands still in their epoch read at their last report (a portfolio's slower search is not
+waited for). Ctrl-C asks every
 island to stop at its next generation and keeps the best program found so far. A worker that
 dies (killed, out of memory) ends the run the same way, with the stop reason ``worker-died``:
 the other islands report where they are, the lost ones count with their last report (a

@@ -173,10 +173,13 @@ class _Failure:
         raise WorkerFailed(f"an island's worker failed: {self.summary}", self.details)
 
 
-OVERTIME = 0.5
+OVERTIME = 0.25
 """Seconds past the run's time limit after which an evaluation still running is cut short (then
-every as many seconds, until the island stops): with the re-check of the plan, also bounded
-(:data:`sinergy.solving.planner.CHECK_GRACE`), the command ends within a second of its limit."""
+every :data:`~sinergy.deadline.REPEAT` seconds, until the island stops): with the re-check of
+the plan, also bounded (:data:`sinergy.solving.planner.CHECK_GRACE`), the command ends within a
+second of its limit. Half a second here was most of what large tasks' commands ran past their
+limit (an evaluation of the lifted h_FF on thousands of objects takes a tenth of a second and
+more: ``benchmarks/time_limit_wall.py``)."""
 
 STUCK = 0.25
 """Seconds past :data:`OVERTIME` the coordinator waits for a worker's report before it takes the
