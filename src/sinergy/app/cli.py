@@ -14,6 +14,7 @@ SIGTERM / SIGHUP stopped it before its run (during a run they end it with the be
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import dataclasses
 import json
@@ -30,6 +31,7 @@ from .. import __version__, _startup
 from ..api import Tracker
 from ..check.validate import validate_plan
 from ..compile.task import Task
+from ..deadline import Deadline, setting_up
 from ..errors import InputError, SinergyWarning
 from ..gp.binding import BINDINGS, DEFAULT_BINDING, PAPER_BINDING
 from ..gp.encoding import Encoding
@@ -155,24 +157,10 @@ def _outputs(args: argparse.Namespace) -> Outputs:
     return Outputs(args.plan_file, args.json, progress, args.draw, getattr(args, "anytime", False))
 
 
-@dataclasses.dataclass(slots=True)
-class _Clock:
-    """The command's time limit, counted from its start: reading and compiling count, and the
-    run gets what is left of it (:meth:`left`)."""
-
-    limit: float | None
-    start: float = dataclasses.field(default_factory=time.perf_counter)
-
-    def left(self) -> float | None:
-        """Seconds left (at least a millisecond: a run always evaluates something); None: no limit."""
-        if self.limit is None:
-            return None
-        return max(self.limit - (time.perf_counter() - self.start), 1e-3)
-
-    def bounded(self, settings: Settings) -> Settings:
-        """``settings`` with the time limit that is left."""
-        left = self.left()
-        return settings if left is None else dataclasses.replace(settings, time_limit=left)
+def _deadline(args: argparse.Namespace) -> Deadline:
+    """The command's one deadline: ``--time-limit`` from the command's start (its process's, for
+    the command's own process), which reading, compiling, the run and its re-check all read."""
+    return Deadline.after(args.time_limit, args.started)
 
 
 def _workers(args: argparse.Namespace) -> Workers:
@@ -223,16 +211,16 @@ def _solve(args: argparse.Namespace) -> int:
     outputs = _outputs(args)
     checkpoints = _checkpoints(args, outputs)
     prepare_outputs(outputs, (args.domain, args.problem))
-    clock = _Clock(args.time_limit, args.started)
+    deadline = _deadline(args)
     signals: Signals = args.signals
-    with signals.time_bound(clock.left()):
+    with setting_up(deadline):
         domain = load_domain(args.domain)
         levels = _levels_task(domain, args) if domain.hierarchy is not None and not args.flat else None
     if levels is not None:
         if checkpoints is not None:
             raise InputError("--checkpoint, --resume: hierarchical solving has no checkpoints (use --flat)")
-        return _solve_levels(levels, args, clock)
-    with signals.time_bound(clock.left()):
+        return _solve_levels(levels, args, deadline)
+    with setting_up(deadline):
         if args.show_levels:
             why = "--flat plans at the lowest level only" if args.flat else f"domain {domain.name} has no levels"
             raise InputError(f"--show-levels: {why}")
@@ -248,7 +236,7 @@ def _solve(args: argparse.Namespace) -> int:
         outputs,
         _workers(args),
         signals,
-        clock,
+        deadline,
         label=(args.domain, args.problem),
         encoding_name=encoding,
         binding=binding,
@@ -273,7 +261,7 @@ def _solve_and_print(
     outputs: Outputs,
     workers: Workers,
     signals: Signals,
-    clock: _Clock,
+    deadline: Deadline,
     *,
     label: tuple[str, str],
     encoding_name: str | None = None,
@@ -282,7 +270,7 @@ def _solve_and_print(
     checkpoints: Checkpoints | None = None,
 ) -> int:
     """Solve, write the files asked for, print the plan and the summary; the exit status. The
-    run has the time left on ``clock``; ``signals`` end it early (:mod:`sinergy.app.signals`);
+    run ends at the command's ``deadline``; ``signals`` end it early (:mod:`sinergy.app.signals`);
     ``checkpoints``: :mod:`sinergy.solving.checkpoint`."""
     bar = Progress(settings.generations, outputs.progress)  # None: no cap, a bar without a total
     source = Source.of(*label, encoding_name, binding) if workers.backend == "ray" else None
@@ -296,7 +284,7 @@ def _solve_and_print(
         try:
             solution = solve(
                 encoding,
-                clock.bounded(settings),
+                settings,
                 on_generation=bar if tracker is None else _both(bar, tracker.generation),
                 workers=workers.workers,
                 backend=workers.backend,
@@ -305,6 +293,7 @@ def _solve_and_print(
                 interrupts=signals,
                 on_best=None if tracker is None else tracker.best,
                 checkpoints=checkpoints,
+                deadline=deadline,
             )
         finally:
             bar.close()
@@ -411,7 +400,7 @@ def _levels_task(domain: Domain, args: argparse.Namespace) -> Task:
     return load(domain, args.problem).task
 
 
-def _solve_levels(task: Task, args: argparse.Namespace, clock: _Clock) -> int:
+def _solve_levels(task: Task, args: argparse.Namespace, deadline: Deadline) -> int:
     """``solve`` on a hierarchical domain: level by level (:mod:`sinergy.solving.hierarchy`)."""
     overrides = {k: v for k, v in _run_flags(args).items() if v is not None}  # over each level's own
     runs = [0]
@@ -438,7 +427,7 @@ def _solve_levels(task: Task, args: argparse.Namespace, clock: _Clock) -> int:
             settings=overrides,
             seed=args.seed,
             evaluations=args.evaluations,
-            time_limit=clock.left(),
+            time_limit=deadline.left(),
             max_replans=args.max_replans,
             workers=args.workers,
             on_run=on_run,
@@ -482,13 +471,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(
         "sinergy demo: the briefcase domain (Fig. 2) on a 6-object, 6-location, 2-briefcase instance", file=sys.stderr
     )
-    clock = _Clock(args.time_limit, args.started)
-    with args.signals.time_bound(clock.left()):
+    deadline = _deadline(args)
+    with setting_up(deadline):
         loaded = load("briefcase", "demo")
         loaded.encoding  # noqa: B018
     outputs = Outputs(progress=sys.stderr.isatty())
     return _solve_and_print(
-        loaded.encoding, settings, outputs, Workers(cores), args.signals, clock, label=("briefcase", "demo")
+        loaded.encoding, settings, outputs, Workers(cores), args.signals, deadline, label=("briefcase", "demo")
     )
 
 
@@ -975,15 +964,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     """The command ``argv`` (None: this process's own, ``sys.argv``); its exit status. This
     process's own command ends it when it is over, even if a domain file left a thread running
     (:func:`~sinergy.io.domains.end_with_stray_threads`)."""
-    status = _main(argv)
+    status, limited = _main(argv)
     if argv is None:
         end_with_stray_threads(status)
+        if limited:
+            _end_now(status)
     return status
 
 
-def _main(argv: Sequence[str] | None) -> int:
+def _end_now(status: int) -> NoReturn:
+    """End this process's own command with a time limit now, its exit status decided, its
+    output flushed and the exit handlers run (Ray's shutdown, multiprocessing's), without the
+    interpreter's teardown: freeing a large task object by object took a second past the time
+    limit (blocksworld with 500 blocks), and nothing of sinergy's is left to do (files are
+    written and renamed, workers end with their coordinator)."""
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError, AttributeError):  # closed or gone: nothing can reach it
+            stream.flush()
+    os._exit(status)
+
+
+def _main(argv: Sequence[str] | None) -> tuple[int, bool]:
+    """The command's exit status, and whether it had a time limit."""
     own = argv is None
-    started = time.perf_counter() - (process_age() if own else 0.0)  # the time limit counts from the start
+    started = time.monotonic() - (process_age() if own else 0.0)  # the time limit counts from the start
     saved = sys.stdout, sys.stderr
     signals = Signals()
     signals.install(own)
@@ -1006,7 +1011,7 @@ def _main(argv: Sequence[str] | None) -> int:
         else:  # called in a process that goes on
             signals.restore()
             sys.stdout, sys.stderr = saved
-    return status
+    return status, getattr(args, "time_limit", None) is not None
 
 
 def _run(args: argparse.Namespace) -> int:
