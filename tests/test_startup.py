@@ -3,7 +3,9 @@ imports only of what the run needs."""
 
 from __future__ import annotations
 
+import copy
 import gc
+import os
 import random
 import sys
 import weakref
@@ -172,3 +174,25 @@ def test_random_programs_of_another_generator_are_the_references():
     programs = [random_program(Floats(seed), encoding, 6, full=False) for seed in range(5)]
     assert programs == [random_program_reference(Floats(seed), encoding, 6, full=False) for seed in range(5)]
     assert programs != [random_program(random.Random(seed), encoding, 6, full=False) for seed in range(5)]
+
+
+def test_past_two_to_the_32_terminals_a_tree_grows_as_the_reference_does():
+    """The C grower draws 32-bit words: an encoding with more terminals (types of many prime
+    sizes, whose least common multiple passes 2^32) grows inline, the reference's programs."""
+    encoding = load("briefcase", "fig3").encoding
+    huge = copy.copy(encoding)
+    huge.n_terminals = (1 << 40) + 7
+    for seed in range(5):
+        fast, reference = random.Random(seed), random.Random(seed)
+        for depth, full in ((6, False), (8, True)):
+            one = _grown(random_program, fast, huge, depth, full, 5000)
+            assert one == _grown(random_program_reference, reference, huge, depth, full, 5000)
+        assert fast.getstate() == reference.getstate()
+
+
+def test_ci_builds_the_compiled_programs():
+    """In CI the extension must have been built by `pip install -e .`, so that the comparisons
+    above test the C."""
+    if os.environ.get("CI") != "true":
+        pytest.skip("CI only (outside CI an install without a compiler falls back to Python)")
+    assert programs._compiled is not None
