@@ -156,6 +156,27 @@ def test_a_plan_val_rejects_is_invalid(tasks, tmp_path):
 
 
 @needs_val
+def test_a_problem_vals_parser_cannot_read_is_checked_by_sinergy_validate_and_says_so(tmp_path):
+    """VAL's parser gives up on large problem files (the paper's 100×100 grids; here 12,000 rooms):
+    the plan is then not VAL-checked and the verdict says so, with ``sinergy validate``'s beside
+    it; a plan that check rejects is invalid."""
+    from benchmarks.harness.sweep import val_check
+
+    domain, problem = tmp_path / "domain.pddl", tmp_path / "big.pddl"
+    domain.write_text(DOMAIN)
+    rooms = " ".join(f"r{i}" for i in range(12000))
+    doors = " ".join(f"(door r{i} r{i + 1})" for i in range(11999))
+    problem.write_text(
+        f"(define (problem big) (:domain rooms) (:objects {rooms} - room) (:init (at r0) {doors}) (:goal (at r2)))\n"
+    )
+    big = Task("tiny", "rooms", "big", "pddl", str(domain), str(problem), str(domain), str(problem))
+    good = val_check(big, "(go r0 r1)\n(go r1 r2)\n")
+    assert good == "unchecked: VAL's parser cannot read the problem file; sinergy validate: valid"
+    bad = val_check(big, "(go r0 r1)\n")
+    assert bad.startswith("invalid: sinergy validate") and "(at r2)" in bad
+
+
+@needs_val
 def test_sinergy_solves_through_the_harness_with_a_valid_plan(tasks):
     sinergy = catalogue(1)["sinergy"]
     row = run_one(sinergy, tasks[1], Limits(30.0, memory_mb=0), 0)

@@ -172,10 +172,33 @@ def val_check(task: Task, text: str, limit: float = 120.0) -> str:
     out = done.stdout + done.stderr
     if done.returncode == 0 and "Plan valid" in out and "Plan invalid" not in out:
         return "valid"
+    if "Parser failed to read file" in out:
+        return _unreadable_by_val(task, plan)
     lines = [line.strip() for line in out.splitlines()]
     reasons = [line for line in lines if re.search(r"has an unsatisfied precondition|Goal not satisfied", line)]
     reasons = reasons or [line for line in lines if VAL_REASONS.search(line)]
     return "invalid: " + ("; ".join(reasons[:2])[:200] or out.strip().splitlines()[-1][:200] if out.strip() else "-")
+
+
+def _unreadable_by_val(task: Task, plan: str) -> str:
+    """VAL's parser gives up on some large problem files (the paper's RNP-5…8, 100×100 grids: "Parser
+    failed to read file", whatever the plan): such a plan is not VAL-checked, and says so, with the
+    verdict of ``sinergy validate`` (the project's independent step-by-step check, not its simulator)
+    beside it; one that check rejects is invalid."""
+    with tempfile.TemporaryDirectory(prefix="harness-validate-") as tmp:
+        path = Path(tmp) / "plan"
+        path.write_text(plan)
+        done = subprocess.run(
+            [sys.executable, "-m", "sinergy", "validate", task.val_domain, task.val_problem, str(path)],
+            capture_output=True,
+            text=True,
+            timeout=600,
+            check=False,
+        )
+    if done.returncode == 0:
+        return "unchecked: VAL's parser cannot read the problem file; sinergy validate: valid"
+    why = (done.stdout + done.stderr).strip().splitlines()
+    return "invalid: sinergy validate (VAL cannot read the problem file): " + (why[-1][:160] if why else "-")
 
 
 def _checked(task: Task, plans: list[tuple[Path, float]]) -> dict[str, Any]:
