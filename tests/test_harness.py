@@ -335,3 +335,29 @@ def test_a_sweep_writes_sinergy_s_bytecode_first_that_a_fresh_process_then_reads
     assert out.returncode == 0, out.stderr
     assert out.stdout.split() == ["42"]
     assert Sinergy.prepare is not Planner.prepare  # the hook the sweep calls before its first run
+
+
+def test_the_scale_series_reads_the_shared_sizes_and_draws_the_others_the_same_each_time(tmp_path):
+    """``--suite scale-bp``: every size in both formulations on one problem file; the sizes the shared
+    folder has are its files, the others are drawn as the shared generator draws them (bp-m30's
+    draw is the shared file byte for byte), the same bytes on every call."""
+    from benchmarks._peers import bp_layout, bp_problem
+    from benchmarks.harness.tasks import SCALE_BP, scale_bp_tasks
+    from tests.conftest import shared_path
+
+    paper = shared_path("paper")
+    tasks = scale_bp_tasks(paper, None, tmp_path)
+    assert len(tasks) == 2 * sum(len(sizes) for _, _, sizes in SCALE_BP.values())
+    by = {(t.problem, t.formulation): t for t in tasks}
+    assert by["bp-m30", "pddl"].problem_arg == str(paper / "bp-adl" / "bp-m30.pddl")
+    assert (
+        by["bp-m30", "python"].domain_arg == "briefcase"
+        and by["bp-m30", "python"].problem_arg == by["bp-m30", "pddl"].problem_arg
+    )
+    assert (
+        bp_problem("bp-m30", "adl", 30, *bp_layout(30, 30, 5, 6030)) == (paper / "bp-adl" / "bp-m30.pddl").read_text()
+    )
+    drawn = Path(by["bp-m100", "pddl"].problem_arg)
+    assert drawn.parent == tmp_path and drawn.read_text().count("(at o") == 200
+    first = drawn.read_bytes()
+    assert scale_bp_tasks(paper, ["bp-m100"], tmp_path)[0].problem_arg == str(drawn) and drawn.read_bytes() == first

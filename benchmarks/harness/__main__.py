@@ -11,7 +11,8 @@ address-space cap (sinergy's modules compiled to bytecode once first, as an inst
 has them); every plan it writes is checked by VAL; ``DIR/runs.csv`` gets a row per run as
 it ends and ``DIR/report.md`` (with its PNGs) is written at the end (``--report-only``: only that,
 from the rows there). Planners (``--list``) that are not installed are reported as missing.
-``--suite paper-rnp`` / ``paper-bp`` run sinergy on the Python domain and on its PDDL twin.
+``--suite paper-rnp`` / ``paper-bp`` / ``scale-bp`` (the many-goal briefcase series) run sinergy on the
+Python domain and on its PDDL twin.
 ``--suite htg --htg DIR`` samples the hard-to-ground collection (``--first N`` a family; skipped,
 exit 0, when there is no checkout).
 """

@@ -11,6 +11,10 @@ Suites (``--suite``):
 ``ipc``        the shared IPC selection (``shared/benchmarks/ipc/<domain>/``)
 ``paper-rnp``  the paper's robot instances: ``robot RNP-k`` (Python) and ``rnp.pddl rnp-k.pddl``
 ``paper-bp``   the paper's briefcase instances: ``briefcase BP-k`` (Python) and ``bp-adl.pddl bp-k.pddl``
+``scale-bp``   the many-goal briefcase series: n objects over n locations with 1 briefcase (``bp-s``,
+               n = 5 … 50) or 5 (``bp-m``, n = 5 … 100), drawn as ``benchmarks/scale.py`` draws them
+               (the sizes the shared folder has are its files byte for byte); ``briefcase`` (Python)
+               and ``bp-adl.pddl`` on the same problem file, see :func:`scale_bp_tasks`
 ``htg``        a sample of the hard-to-ground collection (a checkout of ``abcorrea/htg-domains``:
                ``--htg DIR`` or ``SINERGY_HTG``; the suite is skipped when there is none), see
                :func:`htg_tasks`
@@ -24,7 +28,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from benchmarks._peers import parse_map, rnp_plan
+from benchmarks._peers import bp_layout, bp_problem, parse_map, rnp_plan
 
 
 @dataclass(frozen=True)
@@ -111,6 +115,38 @@ def paper_bp_tasks(paper: Path, problems: Sequence[str] | None) -> list[Task]:
     return out
 
 
+SCALE_BP = {"bp-s": (1, 5000, (5, 10, 20, 30, 50)), "bp-m": (5, 6000, (5, 10, 20, 30, 50, 100))}
+"""``scale-bp``'s families: briefcases, the generator's seed base (``random.Random(base + n)``, as
+``benchmarks/scale.py`` and the shared generator draw them), the sizes n."""
+
+
+def scale_bp_tasks(paper: Path, problems: Sequence[str] | None, folder: Path | None = None) -> list[Task]:
+    """The many-goal briefcase series (:data:`SCALE_BP`), each size as sinergy's Python ``briefcase``
+    domain and as ``bp-adl.pddl`` on one ``bp-adl`` problem file: the shared folder's where it has
+    the size (``bp-m30.pddl``), else generated into ``folder`` (default: a ``sinergy-harness``
+    folder of the temporary directory, the same bytes each time); ``problems``: names (``bp-m100``)."""
+    import tempfile
+
+    folder = folder or Path(tempfile.gettempdir()) / "sinergy-harness" / "scale-bp"
+    domain = paper / "domains" / "bp-adl.pddl"
+    out = []
+    for family, (briefcases, base, sizes) in SCALE_BP.items():
+        for n in sizes:
+            name = f"{family}{n}"
+            if problems and name not in problems:
+                continue
+            pddl = paper / "bp-adl" / f"{name}.pddl"
+            if not pddl.exists():
+                pddl = folder / f"{name}.pddl"
+                text = bp_problem(name, "adl", n, *bp_layout(n, n, briefcases, base + n))
+                if not pddl.exists() or pddl.read_text() != text:
+                    pddl.parent.mkdir(parents=True, exist_ok=True)
+                    pddl.write_text(text)
+            out.append(Task("scale-bp", family, name, "python", "briefcase", str(pddl), str(domain), str(pddl)))
+            out.append(Task("scale-bp", family, name, "pddl", str(domain), str(pddl), str(domain), str(pddl)))
+    return out
+
+
 HTG_REQUIRED = {
     "logistics-large-simple": "goal-1/p-a1-c1-s1000-p10-t1-g1.pddl",
     "blocksworld-large-simple": "goal-5/p-500-5.pddl",
@@ -193,9 +229,11 @@ def suite_tasks(
         return paper_rnp_tasks(shared / "paper", problems)[: 2 * first if first else None]
     if suite == "paper-bp":
         return paper_bp_tasks(shared / "paper", problems)[: 2 * first if first else None]
+    if suite == "scale-bp":
+        return scale_bp_tasks(shared / "paper", problems)
     if suite == "htg":
         return htg_tasks(htg, domains, problems, first)
-    raise ValueError(f"unknown suite {suite!r} (ipc, paper-rnp, paper-bp, htg)")
+    raise ValueError(f"unknown suite {suite!r} (ipc, paper-rnp, paper-bp, scale-bp, htg)")
 
 
-SUITES = ("ipc", "paper-rnp", "paper-bp", "htg")
+SUITES = ("ipc", "paper-rnp", "paper-bp", "scale-bp", "htg")
