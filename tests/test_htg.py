@@ -129,6 +129,26 @@ def test_estimate_is_the_ground_builds_size_on_strips(tmp_path, domain, problem)
     assert too_large(task, n - 1) == n
 
 
+def test_the_estimate_is_counted_once_where_one_count_answers(tmp_path, monkeypatch):
+    """held_units keeps the count on the task: a count that stopped past its limit answers every
+    smaller limit, one that finished answers every limit; only a larger limit than a stopped
+    count's is counted again — with the answers estimated_units itself gives."""
+    from sinergy.heuristics import size
+
+    task = _encoding(tmp_path, LOGISTICS, logistics_problem(3, 7, 4, seed=1)).task
+    exact = estimated_units(task)
+    assert exact is not None and exact > 10
+    counts = []
+    real = size.estimated_units
+    monkeypatch.setattr(size, "estimated_units", lambda t, limit=None: counts.append(limit) or real(t, limit))
+    low = size.held_units(task, 10)
+    assert low is not None and low > 10 and counts == [10]
+    assert size.held_units(task, 5) == low and counts == [10]  # past 10, so past 5
+    assert size.held_units(task, exact) == exact and counts == [10, exact]  # a larger limit: counted again
+    assert size.held_units(task, None) == exact and size.held_units(task, 3) == exact and counts == [10, exact]
+    assert too_large(task, exact - 1) == exact and too_large(task, exact) is None and counts == [10, exact]
+
+
 def test_estimate_counts_cities_apart(tmp_path):
     """drive-truck's bindings are per city (from and to in the same city), not all pairs: the
     join over in-city is counted, not the product of the LOCATION domains."""

@@ -28,7 +28,7 @@ from ..compile.task import Task
 from ..model.formulas import Atom, conjuncts, nnf
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
 
-__all__ = ["MAX_FACTOR", "estimated_units", "too_large"]
+__all__ = ["MAX_FACTOR", "estimated_units", "held_units", "too_large"]
 
 MAX_FACTOR = 2_000_000
 """The most rows an intermediate table of the count may hold; past it the estimate gives up
@@ -68,15 +68,29 @@ def estimated_units(task: Task, limit: int | None = None) -> int | None:
 _HELD = "_sinergy_estimated_units"
 
 
+def held_units(task: Task, limit: int | None) -> int | None:
+    """:func:`estimated_units` of ``task`` and ``limit``, counted once per task where one count
+    answers the question: kept on the task, a count that finished (it stayed within its limit)
+    answers every limit, and one that stopped past its limit answers every smaller limit (its
+    total is past those too). Each island's simulator and ``auto``'s choice of search ask it, at
+    different limits, before the workers start (on rnp-8 each count took a quarter of the time
+    to the first plan)."""
+    held: dict[str, tuple[int | None, int | None]] = vars(task).setdefault(_HELD, {})
+    count = held.get("count")
+    if count is not None:
+        used, total = count
+        if total is None or used is None or total <= used:
+            return total  # a count that finished (or could not be made) answers every limit
+        if limit is not None and limit <= used:
+            return total  # stopped past ``used``: past ``limit`` too
+    total = estimated_units(task, limit)
+    held["count"] = (limit, total)
+    return total
+
+
 def too_large(task: Task, max_units: int) -> int | None:
-    """The estimate (:func:`estimated_units`) when it passes ``max_units``, else None. Counted
-    once per task and cap, kept on the task: every island's simulator asks it, and the islands
-    are built one after the other before the workers start (on rnp-8 each count took 1-2 s)."""
-    held: dict[tuple[int, int], int | None] = vars(task).setdefault(_HELD, {})
-    key = (max_units, MAX_FACTOR)
-    if key not in held:
-        held[key] = estimated_units(task, max_units)
-    n = held[key]
+    """The estimate (:func:`held_units`) when it passes ``max_units``, else None."""
+    n = held_units(task, max_units)
     return n if n is not None and n > max_units else None
 
 

@@ -61,7 +61,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from ..compile.interpret import Interpreted
-from ..heuristics.size import estimated_units
+from ..heuristics.size import held_units
 
 if TYPE_CHECKING:
     from ..compile.task import Task
@@ -220,7 +220,7 @@ def _auto(task: Task, fitness: str) -> tuple[str, ...]:
         return ("ehc",)
     if task.axioms is not None:
         return DERIVED
-    units = estimated_units(task, HUGE_UNITS)
+    units = held_units(task, HUGE_UNITS)
     return HUGE if units is not None and units > HUGE_UNITS else PORTFOLIO
 
 
