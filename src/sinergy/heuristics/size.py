@@ -75,16 +75,19 @@ def held_units(task: Task, limit: int | None) -> int | None:
     total is past those too). Each island's simulator and ``auto``'s choice of search ask it, at
     different limits, before the workers start (on rnp-8 each count took a quarter of the time
     to the first plan)."""
-    held: dict[str, tuple[int | None, int | None]] = vars(task).setdefault(_HELD, {})
-    count = held.get("count")
+    held: dict[int, tuple[int | None, int | None]] = vars(task).setdefault(_HELD, {})
+    count = held.get(MAX_FACTOR)  # a count is one of that table bound
     if count is not None:
         used, total = count
-        if total is None or used is None or total <= used:
-            return total  # a count that finished (or could not be made) answers every limit
-        if limit is not None and limit <= used:
-            return total  # stopped past ``used``: past ``limit`` too
+        if total is None:  # it gave up: so would any count that goes as far (a larger limit)
+            if used is None or (limit is not None and limit >= used):
+                return None
+        elif used is None or total <= used:
+            return total  # it finished: it answers every limit
+        elif limit is not None and limit <= used:
+            return total  # it stopped past ``used``: past ``limit`` too
     total = estimated_units(task, limit)
-    held["count"] = (limit, total)
+    held[MAX_FACTOR] = (limit, total)
     return total
 
 
