@@ -25,18 +25,20 @@ SHARED = find_shared()
 
 def resumed_from_a_mark(encoding: Encoding, settings: Any, at: int = 2) -> tuple[Any, Any, dict[str, Any]]:
     """A run of ``settings`` from start to end, marking, and another restored from the mark (the
-    :meth:`~sinergy.gp.run.Run.state` through pickle) the first one made at generation ``at``:
+    :meth:`~sinergy.gp.state.Snapshot.layout` through pickle) the first one made at generation ``at``:
     (the uninterrupted run's result, the resumed run's, the mark). A resumed run must go on as
     the uninterrupted one did."""
     import pickle
 
-    from sinergy.gp.run import Run
+    from sinergy.gp.run import Driver, Run
 
-    whole = Run(encoding, settings)
-    whole.marking = True
     marks = []
-    whole.on_mark = lambda run: marks.append(run.state()) if run.generation == at else None
-    a = whole.run()
+
+    def keep(mark: Any) -> None:
+        if mark.generation == at:
+            marks.append(mark.layout())
+
+    a = Driver(Run(encoding, settings), marking=True, on_mark=keep).complete()
     assert marks, f"no mark at generation {at}"
     again = Run(encoding, settings)
     again.restore(pickle.loads(pickle.dumps(marks[0])))

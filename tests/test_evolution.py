@@ -64,7 +64,7 @@ def test_crossover_children_complete_and_incremental_evaluation_matches_fresh(bp
     fresh = Simulator(bp3)
     parent_cps: list = []
     fresh.evaluate(a, checkpoints=parent_cps)
-    (c1, shared1), (c2, _) = run.crossover(a, b)
+    (c1, shared1), (c2, _) = run.breeder.crossover(run.rng, a, b)
     assert is_complete(bp3, c1) and is_complete(bp3, c2)
     assert c1[:shared1] == a[:shared1]
     ev, cps = run.evaluate(c1, parent_cps, shared1)

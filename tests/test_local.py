@@ -466,12 +466,12 @@ def test_a_checkpointed_run_remembers_that_the_goal_count_leads():
     it searched alone) is part of a run's state, so a resumed run searches as the whole one."""
     loaded = load(str(shared_path("paper/domains/bp-adl.pddl")), str(shared_path("paper/bp-adl/bp-4.pddl")))
     run = Run(loaded.encoding, Settings(seed=1, population=20, generations=1))
-    run.marking = True
     run.run()
     assert run.local is not None
     run.local.led, run.local.alone, run.local.widened = 1, 3, 4
-    run._marked()
-    state = run.state()
+    snapshot = run.snapshot()
+    assert snapshot is not None
+    state = snapshot.layout()
     again = Run(loaded.encoding, Settings(seed=1, population=20, generations=1))
     again.restore(state)
     assert again.local is not None

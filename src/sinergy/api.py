@@ -33,7 +33,7 @@ from .deadline import Deadline
 from .errors import InputError
 from .gp.encoding import Encoding
 from .gp.programs import Program
-from .gp.run import GenerationStats, Run, Stop
+from .gp.run import Driver, GenerationStats, Run, Stop
 from .gp.settings import Settings, layered
 from .gp.simulator import Evaluation, Simulator
 from .io.pddl import parse_problem_text
@@ -318,37 +318,17 @@ class Anytime:
         encoding = self.loaded.encoding
         run = Run(encoding, self.settings)
         tracker = Tracker(encoding, None)
-        seen: object = None
-
-        def news() -> Improvement | None:
-            """The improvement the generation just done brought, if any."""
-            nonlocal seen
-            if run.history:
-                tracker.generation(run.history[-1])
-            if run.best is None or run.best is seen:
-                return None
-            seen = run.best
-            before = len(tracker.found)
-            tracker.best(run.best[1], run.best[2], run.generation)
-            return tracker.found[-1] if len(tracker.found) > before else None
-
-        stopped: Stop | None = None
+        driver = Driver(run, on_generation=tracker.generation, on_best=tracker.best)
+        stopped: Stop | None = None  # what the result says: interrupted while the reader holds an improvement
         try:
             tracker.start = time.perf_counter()
-            run.start()
-            while True:
-                found = news()
-                if found is not None:
-                    reason, stopped = stopped, Stop.INTERRUPTED  # what the result says if the reader leaves here
-                    yield found
-                    stopped = reason
-                if stopped is not None:
-                    break
-                generation = run.generation
-                # one generation at a time (advance checks the budget before breeding, and again after)
-                stopped = run.advance(generation + 1)
-                if stopped is not None and run.generation == generation:
-                    break
+            told = 0
+            for _ in driver.generations():  # one generation at a time, as the iteration is read
+                yield from tracker.found[told:]  # the improvement the generation brought, if any
+                told = len(tracker.found)
+            driver.tell_best()  # a generation the time limit cut short may have found a better plan
+            yield from tracker.found[told:]
+            stopped = driver.stopped
         except KeyboardInterrupt:
             stopped = Stop.INTERRUPTED
         finally:

@@ -928,6 +928,18 @@ class LocalSearch:
         kept = self.width if self.width is not None and self.width.complete else self.persistent
         return kept is not None and kept.search is not None and kept.exhausted and kept.base == self.simulator.base
 
+    def memory(self) -> dict[str, Any]:
+        """What a run's checkpoint keeps of this local search (:meth:`remember`): its widening,
+        whether the goal count leads and how often it searched alone, and the search kept
+        across generations (:meth:`width_state`)."""
+        return {"widened": self.widened, "led": (self.led, self.alone), "width": self.width_state()}
+
+    def remember(self, memory: dict[str, Any]) -> None:
+        """This local search as :meth:`memory` found it."""
+        self.widened = memory["widened"]
+        self.led, self.alone = memory["led"]
+        self.restore_width(memory["width"])
+
     def width_state(self) -> dict[str, Any] | None:
         """What a checkpoint keeps of the search kept across generations (width or lama), or None."""
         kept = self.width or self.persistent

@@ -14,33 +14,38 @@
   (generations or ``time_limit`` seconds), or stops there with ``stop_at_first``.
 
 One ``random.Random(seed)`` drives a run: the same seed and settings give the identical run.
+
+A :class:`Run` is what a generation does; everything its future depends on is one
+:class:`~sinergy.gp.state.RunState` (:attr:`Run.state`), of which a checkpoint keeps a
+:class:`~sinergy.gp.state.Snapshot`. :class:`Driver` is the one loop that advances a run, with
+the stop rules and the hooks told after each generation: ``Run.run()``, islands, anytime
+iteration and hierarchy levels all go through it.
 """
 
 from __future__ import annotations
 
-import contextlib
 import random
-import sys
 import time
 from array import array
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from enum import StrEnum
-from itertools import islice
 from typing import Any
 
 from ..deadline import Deadline
 from ..search.registry import resolve
+from .breeding import Breeder
 from .encoding import Encoding
 from .fitness import WORST
 from .growth import Growth, state_digest
 from .local import LocalSearch, eliminate
-from .programs import Program, ProgramTooLarge, depth, random_program, subtree_start
-from .selection import SELECTION, Key, _cumulative_weights, key_of
+from .programs import Program
+from .selection import key_of
 from .settings import Settings
 from .simulator import Checkpoint, Evaluation, Simulator
+from .state import RunState, Snapshot
 
-__all__ = ["GenerationStats", "Result", "Run", "Stop", "state_digest"]
+__all__ = ["BestHook", "Driver", "GenerationStats", "Result", "Run", "RunState", "Snapshot", "Stop", "state_digest"]
 
 
 class Stop(StrEnum):
@@ -129,8 +134,15 @@ def program_packer(codes: int) -> Callable[[Program], bytes]:
     return varied
 
 
+def _of_state(name: str) -> Any:
+    """A :class:`Run` attribute that is its state's field ``name``."""
+    return property(lambda run: getattr(run.state, name), lambda run, value: setattr(run.state, name, value))
+
+
 class Run:
-    """One GP run on an encoding. ``run()`` evolves until the budget ends."""
+    """One GP run on an encoding: what a generation does (:meth:`start`, :meth:`step`), its state
+    (:attr:`state`, a :class:`~sinergy.gp.state.RunState`) and its result. :class:`Driver` runs it
+    generation by generation; ``run()`` evolves until the budget ends."""
 
     def __init__(
         self,
@@ -138,7 +150,6 @@ class Run:
         settings: Settings,
         *,
         simulator: Simulator | None = None,
-        on_generation: Callable[[GenerationStats], None] | None = None,
         deadline: Deadline | None = None,
     ) -> None:
         self.encoding = encoding
@@ -147,29 +158,17 @@ class Run:
         self.deadline = deadline
         self.settings = settings
         self.simulator = simulator or Simulator(encoding, fitness=settings.fitness)
-        self.on_generation = on_generation
-        self.rng = random.Random(settings.seed)
-        self.evaluations = 0
-        self.generation = 0
-        self.history: list[GenerationStats] = []
-        self.best: tuple[Key, Program, Evaluation] | None = None
-        self.first_solution_generation: int | None = None
-        self.first_solution_length: int | None = None
-        self.first_solution_seconds: float | None = None
-        # programs already evaluated, keyed by their codes packed in 2 (4, 8) bytes each: a
-        # quarter (a half) of a tuple's memory, which dominated a long run's footprint
-        self._cache: dict[bytes, Evaluation] = {}
+        self.state = RunState(random.Random(settings.seed))
+        # the cache's keys: a program's codes packed in 2 (4, 8) bytes each, a quarter (a half) of
+        # a tuple's memory, which dominated a long run's footprint
         self._pack = program_packer(encoding.n_ops + encoding.n_terminals)
-        self._cache_bytes = 0
         self._cache_budget = settings.cache_megabytes << 20
-        self._n_ops = encoding.n_ops
-        self._arity = encoding.arity
+        self.breeder = Breeder(encoding, settings)
         self._start = 0.0
         self._deadline: Deadline | None = None  # the deadline the run reads (None: no time limit)
-        self.population: list[Program] = []
-        self.evals: list[Evaluation] = []
+        # the simulator's checkpoints of each program's prefixes (only save time: not state)
         self.checkpoints: list[list[Checkpoint] | None] = []
-        # local search (sinergy.gp.local), and its counts
+        # local search (sinergy.gp.local)
         self.search = resolve(settings.search, encoding.task, settings.fitness)  # the search local search runs
         self.local = LocalSearch(encoding, self.simulator, self.search) if settings.local_search else None
         # goal-by-goal growth (sinergy.gp.growth): committed plan prefixes the programs start after
@@ -177,21 +176,19 @@ class Run:
         if settings.growth and encoding.turns is None:
             writer = self.local or LocalSearch(encoding, self.simulator)
             self.growth = Growth(encoding, self.simulator, writer.sequence, settings.growth, settings.backtrack)
-        self._best_suffix: tuple[Program, list[tuple[int, tuple[int, ...]]]] = ([], [])
-        self._stalled = 0  # generations since the population's best improved or the start moved
-        self._population_best: Key | None = None
-        self._climbed: dict[bytes, None] = {}  # digests of the final states already climbed from, in order
-        self._shortened: Program | None = None  # the last best program redundant actions were removed from
-        self.local_climbs = 0  # hill-climbs made
-        self.local_improvements = 0  # ... that found a better state (a program written back)
-        self.local_evaluations = 0  # states they evaluated (also counted in ``evaluations``)
-        # checkpoints (sinergy.solving.checkpoint): with ``marking`` on, the run's state at the end
-        # of every generation the time limit did not cut into is kept (:meth:`state`), and
-        # ``on_mark`` told of it
-        self.marking = False
-        self.on_mark: Callable[[Run], None] | None = None
-        self._mark: dict[str, Any] | None = None
-        self._late = False  # the time limit passed during this generation: its end is no mark
+        self._late = False  # the time limit passed during this generation: its end is no snapshot
+
+    # the state's fields the rest of sinergy reads (and a benchmark or a test sets)
+    generation = _of_state("generation")
+    evaluations = _of_state("evaluations")
+    best = _of_state("best")
+    history = _of_state("history")
+    population = _of_state("population")
+    evals = _of_state("evals")
+    rng = _of_state("rng")
+    first_solution_generation = _of_state("first_solution_generation")
+    first_solution_length = _of_state("first_solution_length")
+    first_solution_seconds = _of_state("first_solution_seconds")
 
     # -- evaluation ------------------------------------------------------------------
     def evaluate(
@@ -203,8 +200,9 @@ class Run:
         the simulation resumes from the last of them at or before ``shared``. Returns the
         evaluation and this program's checkpoints (``None`` for a cache hit).
         """
+        state = self.state
         key = self._pack(program) if self.settings.cache_size else b""
-        ev = self._cache.get(key) if key else None
+        ev = state.cache.get(key) if key else None
         checkpoints: list[Checkpoint] | None = None
         if ev is None:
             resume = None
@@ -215,193 +213,98 @@ class Run:
                     resume = parent[i]
                     checkpoints = parent[: i + 1]
             ev = self.simulator.evaluate(program, resume=resume, checkpoints=checkpoints)
-            self.evaluations += 1
+            state.evaluations += 1
             if key:  # the cache is on
-                if len(self._cache) >= self.settings.cache_size or self._cache_bytes > self._cache_budget:
-                    self._cache = {}  # a new dict, not cleared: a mark may hold the old one
-                    self._cache_bytes = 0
-                self._cache[key] = ev
-                self._cache_bytes += len(key)
+                if len(state.cache) >= self.settings.cache_size or state.cache_bytes > self._cache_budget:
+                    state.cache = {}  # a new dict, not cleared: a snapshot may hold the old one
+                    state.cache_bytes = 0
+                state.cache[key] = ev
+                state.cache_bytes += len(key)
         # with committed steps, the program reported runs them first
         growth = self.growth if self.growth is not None and self.growth.segments else None
         k = key_of(ev, len(program) + growth.size if growth is not None else len(program))
-        if self.best is None or k < self.best[0]:
+        best = state.best
+        if best is None or k < best[0]:
             if growth is not None:
-                self.best = (k, growth.full(program), ev)
-                self._best_suffix = (list(program), growth.steps)
+                state.best = (k, growth.full(program), ev)
+                state.best_suffix = (list(program), growth.steps)
             else:
-                self.best = (k, program, ev)
-            if ev.solved and self.first_solution_generation is None:
-                self.first_solution_generation = self.generation
-                self.first_solution_length = ev.length
-                self.first_solution_seconds = time.perf_counter() - self._start
+                state.best = (k, program, ev)
+            if ev.solved and state.first_solution_generation is None:
+                state.first_solution_generation = state.generation
+                state.first_solution_length = ev.length
+                state.first_solution_seconds = time.perf_counter() - self._start
         return ev, checkpoints
 
-    def _out_of_time(self) -> bool:
+    def out_of_time(self) -> bool:
+        """Whether the time limit has passed (then the generation under way is no snapshot's)."""
         if self._deadline is not None and self._deadline.passed():
             self._late = True
             return True
         return False
 
-    # -- breeding --------------------------------------------------------------------
     def _initial(self) -> list[Program]:
-        s = self.settings
-        depths = list(range(s.init_min_depth, s.init_max_depth + 1))
-        out = []
-        # a tree past the size cap is abandoned while it grows: at twice the cap where operators
-        # take three GP arguments or more (a full tree of depth 10 over PDDL actions of arity 4
-        # has a million nodes, and growing the trees to abandon took 7 s of depot's first
-        # generation); at 100 caps for binary ones, which leaves the random stream of the
-        # paper's domains as it was
-        widest = max((self.encoding.arity[c] for c in self.encoding.functions), default=0)
-        give_up = (100 if widest <= 2 else 2) * s.max_size
-        for i in range(s.population):
-            if i >= 2 and i % 64 == 0 and self._out_of_time():
-                break  # the time limit holds while the programs are grown too: a smaller first generation
-            d = depths[i % len(depths)]
-            full = (i // len(depths)) % 2 == 0
-            prog: Program | None = None
-            with contextlib.suppress(ProgramTooLarge):
-                prog = random_program(self.rng, self.encoding, d, full=full, give_up=give_up)
-            while prog is None or len(prog) > s.max_size:
-                try:
-                    prog = random_program(self.rng, self.encoding, s.init_min_depth, full=False, give_up=s.max_size)
-                except ProgramTooLarge:
-                    prog = None
-            out.append(prog)
-        return out
-
-    def _point(self, program: Program) -> int:
-        """A crossover point: an internal node with probability ``internal_bias``, else a leaf
-        (uniform among them: drawn at random until one is of the kind wanted, which takes a
-        few draws, instead of listing them all)."""
-        n_ops, arity, rng = self._n_ops, self._arity, self.rng
-        internal = rng.random() < self.settings.internal_bias
-        n = len(program)
-        for _ in range(16):
-            i = rng.randrange(n)
-            c = program[i]
-            if (c < n_ops and arity[c] > 0) == internal:
-                return i
-        points = [i for i, c in enumerate(program) if (c < n_ops and arity[c] > 0) == internal]
-        if not points:
-            return self.rng.randrange(len(program))
-        return points[self.rng.randrange(len(points))]
-
-    def _fits(self, program: Program) -> bool:
-        s = self.settings
-        if len(program) > s.max_size:
-            return False
-        # a program is no deeper than it is long: the depth needs computing only past that
-        return len(program) <= s.max_depth or depth(program, self._n_ops, self._arity) <= s.max_depth
-
-    def crossover(self, a: Program, b: Program) -> tuple[tuple[Program, int], tuple[Program, int]]:
-        """Swap a random subtree of ``a`` with one of ``b``.
-
-        Returns each child with the length of the prefix it shares with its first parent
-        (``a`` for the first child, ``b`` for the second); an oversized child is that parent
-        itself, with the whole of it shared.
-        """
-        ea = self._point(a)
-        sa = subtree_start(a, ea, self._n_ops, self._arity)
-        eb = self._point(b)
-        sb = subtree_start(b, eb, self._n_ops, self._arity)
-        c1 = a[:sa] + b[sb : eb + 1] + a[ea + 1 :]
-        c2 = b[:sb] + a[sa : ea + 1] + b[eb + 1 :]
-        return ((c1, sa) if self._fits(c1) else (a, len(a))), ((c2, sb) if self._fits(c2) else (b, len(b)))
-
-    def mutate(self, a: Program) -> tuple[Program, int]:
-        """Replace a random subtree by a random one grown to depth ≤ 4 (with the shared prefix)."""
-        ea = self._point(a)
-        sa = subtree_start(a, ea, self._n_ops, self._arity)
-        child = a[:sa] + random_program(self.rng, self.encoding, 4, full=False) + a[ea + 1 :]
-        return (child, sa) if self._fits(child) else (a, len(a))
+        """The initial population (:meth:`Breeder.initial`), in the time limit."""
+        return self.breeder.initial(self.state.rng, self.out_of_time)
 
     # -- the loop --------------------------------------------------------------------
     def _record(self, population: list[Program], evals: list[Evaluation]) -> GenerationStats:
         finite = [e.fitness for e in evals if e.fitness != WORST]
-        assert self.best is not None
-        _, prog, ev = self.best
+        assert self.state.best is not None
+        _, prog, ev = self.state.best
         stats = GenerationStats(
-            generation=self.generation,
+            generation=self.state.generation,
             best_fitness=ev.fitness,
             mean_fitness=sum(finite) / len(finite) if finite else WORST,
             best_length=ev.length,
             best_solved=ev.solved,
             solved_count=sum(1 for e in evals if e.solved),
             mean_size=sum(len(p) for p in population) / len(population),
-            evaluations=self.evaluations,
+            evaluations=self.state.evaluations,
             seconds=time.perf_counter() - self._start,
         )
-        self.history.append(stats)
-        if self.on_generation is not None:
-            self.on_generation(stats)
+        self.state.history.append(stats)
         return stats
 
     def run(self) -> Result:
-        """Evolve until the budget ends; a ``KeyboardInterrupt`` ends the run with the best so far."""
-        try:
-            if self.generation == 0:  # else restored (:meth:`restore`): it goes on from there
-                self.start()
-            cap = self.settings.generations
-            stopped = self.advance(cap if cap is not None else sys.maxsize)
-        except KeyboardInterrupt:
-            stopped = Stop.INTERRUPTED
-        except MemoryError:  # sinergy's own memory (the domain's code raises a DomainCodeError): as a limit
-            stopped = Stop.MEMORY_LIMIT
-        return self.result(stopped or Stop.GENERATIONS)
+        """Evolve until the budget ends (:meth:`Driver.complete`, no hooks)."""
+        return Driver(self).complete()
 
-    def start(self) -> None:
+    def advance(self, until: int, stop: Callable[[], bool] | None = None) -> Stop | None:
+        """Breed generations up to generation ``until`` (:meth:`Driver.advance`, no hooks)."""
+        return Driver(self).advance(until, stop)
+
+    def start(self) -> GenerationStats:
         """Generation 1: the initial population, evaluated (the run's clock starts here)."""
         self._start = time.perf_counter()
         self._deadline = self._the_deadline()
         self._late = False
-        self.generation = 1
-        self.population = self._initial()
+        self.state.generation = 1
+        self.state.population = self._initial()
         # the time limit holds here too: programs left when it passes are not evaluated (they
         # get the worst fitness) and the run stops before generation 2 (with h_FF on a 100x100
         # grid, the first generation alone took twice a 20 s limit)
         self._evaluate_population()
         self._climb()
         self._grow()
-        self._record(self.population, self.evals)
-        self._marked()
+        return self._record(self.state.population, self.state.evals)
 
-    def advance(self, until: int, stop: Callable[[], bool] | None = None) -> Stop | None:
-        """Breed generations up to generation ``until``. Returns why the run ended — the
-        generation budget, the time limit, the first solution with ``stop_at_first``, or
-        ``stop()`` returning true (``"interrupted"``, checked between generations) — or None
-        when it reached ``until`` with budget left (the evaluation budget and ``after_first`` end
-        it too, as ``"evaluations"`` and ``"first-solution"``)."""
-        s = self.settings
-        select = SELECTION[s.selection]
-        budget = None if s.evaluations is None else max(1, s.evaluations // s.islands)
-        while True:
-            first = self.first_solution_generation
-            if first is not None and (
-                s.stop_at_first or (s.after_first is not None and self.generation >= first + s.after_first)
-            ):
-                return Stop.FIRST_SOLUTION
-            if s.generations is not None and self.generation >= s.generations:
-                return Stop.GENERATIONS
-            if budget is not None and self.evaluations >= budget:
-                return Stop.EVALUATIONS
-            if self._out_of_time():
-                return Stop.TIME_LIMIT
-            if stop is not None and stop():
-                return Stop.INTERRUPTED
-            if self.generation >= until:
-                return None
-            self.generation += 1
-            self._late = False
-            bred = self._breed(self.population, self.evals, self.checkpoints, select)
-            if bred is None:
-                return Stop.TIME_LIMIT
-            self.population, self.evals, self.checkpoints = bred
-            self._climb()
-            self._grow()
-            self._record(self.population, self.evals)
-            self._marked()
+    def step(self) -> GenerationStats | None:
+        """Breed the next generation; None when the time limit cut it short (its statistics are
+        not recorded, and the population stays the one before)."""
+        state = self.state
+        state.generation += 1
+        self._late = False
+        parents = (state.population, state.evals, self.checkpoints)
+        bred = self.breeder.breed(
+            state.rng, parents, self.evaluate, self.out_of_time if self._deadline is not None else None
+        )
+        if bred is None:
+            return None
+        state.population, state.evals, self.checkpoints = bred
+        self._climb()
+        self._grow()
+        return self._record(state.population, state.evals)
 
     def _climb(self, tries: int = 4) -> None:
         """Local search: hill-climb from the final state of the best program (of the first
@@ -410,36 +313,36 @@ class Run:
         local = self.local
         if local is None:
             return
-        if self.best is not None and self.best[2].solved:
+        if self.state.best is not None and self.state.best[2].solved:
             self._shorten()
             return
-        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
-        order = sorted(range(len(self.population)), key=keys.__getitem__)
+        keys = [key_of(e, len(p)) for e, p in zip(self.state.evals, self.state.population)]
+        order = sorted(range(len(self.state.population)), key=keys.__getitem__)
         world = self.simulator.world
         for i in order[:tries]:
-            program, ev = self.population[i], self.evals[i]
+            program, ev = self.state.population[i], self.state.evals[i]
             if ev.solved or ev.raised:
                 return
             self.simulator.evaluate(program)
-            state = state_digest(world.facts)
-            if state in self._climbed and not local.goes_on:  # a search kept across generations goes on
+            digest = state_digest(world.facts)
+            if digest in self.state.climbed and not local.goes_on:  # a search kept across generations goes on
                 continue
-            self._climbed[state] = None
-            if len(self._climbed) > 100_000:
-                self._climbed = {}
-            found, climb = local.improve(program, self.settings.local_search, self.settings.max_size, self._out_of_time)
+            self.state.climbed[digest] = None
+            if len(self.state.climbed) > 100_000:
+                self.state.climbed = {}
+            found, climb = local.improve(program, self.settings.local_search, self.settings.max_size, self.out_of_time)
             if climb is None:
                 return
-            self.local_climbs += 1
-            self.local_evaluations += climb.evaluations
-            self.evaluations += climb.evaluations
+            self.state.local_climbs += 1
+            self.state.local_evaluations += climb.evaluations
+            self.state.evaluations += climb.evaluations
             if found is not None:
-                self.local_improvements += 1
+                self.state.local_improvements += 1
                 if climb.solved:  # the plan it found, without its redundant actions
                     found = local.shorten(found) or found
                 child, cps = self.evaluate(found)
                 worst = order[-1]
-                self.population[worst], self.evals[worst], self.checkpoints[worst] = found, child, cps
+                self.state.population[worst], self.state.evals[worst], self.checkpoints[worst] = found, child, cps
             return
 
     def _grow(self) -> None:
@@ -447,19 +350,19 @@ class Run:
         best point when it reaches enough more goals; re-open the last segment when the
         population has not improved for ``backtrack`` generations since."""
         growth = self.growth
-        if growth is None or self.best is None or self.best[2].solved:
+        if growth is None or self.state.best is None or self.state.best[2].solved:
             return
-        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
+        keys = [key_of(e, len(p)) for e, p in zip(self.state.evals, self.state.population)]
         i = min(range(len(keys)), key=keys.__getitem__)
-        if self._population_best is None or keys[i] < self._population_best:
-            self._population_best = keys[i]
-            self._stalled = 0
+        if self.state.population_best is None or keys[i] < self.state.population_best:
+            self.state.population_best = keys[i]
+            self.state.stalled = 0
         else:
-            self._stalled += 1
+            self.state.stalled += 1
         # a complete search that ran out of states from the committed prefix proves it a dead end
         dead = self.local is not None and self.local.dead_start()
-        moved = False if dead else growth.commit(self.simulator.plan(self.population[i]))
-        if not moved and (dead or self._stalled >= growth.backtrack_after):
+        moved = False if dead else growth.commit(self.simulator.plan(self.state.population[i]))
+        if not moved and (dead or self.state.stalled >= growth.backtrack_after):
             moved = growth.backtrack()
         if moved:
             self._restart()
@@ -467,44 +370,44 @@ class Run:
     def _restart(self) -> None:
         """Evaluate the population again from the simulator's new start (the cache and the
         checkpoints describe the old one; past the time limit, the worst fitness)."""
-        self._cache = {}
-        self._cache_bytes = 0
-        self._stalled = 0
-        self._population_best = None
+        self.state.cache = {}
+        self.state.cache_bytes = 0
+        self.state.stalled = 0
+        self.state.population_best = None
         self._evaluate_population()
 
     def _evaluate_population(self) -> None:
         """Evaluate the population; past the time limit, the programs left get the worst fitness."""
         evaluated: list[tuple[Evaluation, list[Checkpoint] | None]] = []
-        for p in self.population:
-            if evaluated and self._out_of_time():
+        for p in self.state.population:
+            if evaluated and self.out_of_time():
                 evaluated.append((Evaluation(WORST, False, 0), None))
             else:
                 evaluated.append(self.evaluate(p))
-        self.evals = [e for e, _ in evaluated]
+        self.state.evals = [e for e, _ in evaluated]
         self.checkpoints = [c for _, c in evaluated]
 
     def _shorten(self) -> None:
         """Redundant-action elimination on a new best solved program, written back (local search)."""
-        assert self.local is not None and self.best is not None
-        program = self.best[1]
-        if program is self._shortened:
+        assert self.local is not None and self.state.best is not None
+        program = self.state.best[1]
+        if program is self.state.shortened:
             return
         if self.growth is not None and self.growth.segments:
             self._shorten_grown()
-            self._shortened = self.best[1]
+            self.state.shortened = self.state.best[1]
             return
         shorter = self.local.shorten(program)
         if shorter is not None:
             self.immigrate([shorter])  # in place of the worst
-        self._shortened = self.best[1]  # the shorter program when it is the new best, else this one
+        self.state.shortened = self.state.best[1]  # the shorter program when it is the new best, else this one
 
     def _shorten_grown(self) -> None:
         """Elimination on the whole plan of a solved program that runs after committed steps:
         the steps kept before the program's become the one committed segment, and the program's
         kept steps, written as a sequence, join the population."""
         assert self.growth is not None and self.local is not None
-        suffix, prefix = self._best_suffix
+        suffix, prefix = self.state.best_suffix
         plan = [*prefix, *self.simulator.plan(suffix)]
         task, ops = self.encoding.task, self.encoding.operators
         kept = eliminate(task, [(task.body(ops[code]), objects) for code, objects in plan], self.local.exact)
@@ -523,157 +426,49 @@ class Run:
 
     def emigrants(self, count: int) -> list[Program]:
         """Copies of the ``count`` best programs of the population (best first)."""
-        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
-        order = sorted(range(len(self.population)), key=keys.__getitem__)
-        return [list(self.population[i]) for i in order[:count]]
+        keys = [key_of(e, len(p)) for e, p in zip(self.state.evals, self.state.population)]
+        order = sorted(range(len(self.state.population)), key=keys.__getitem__)
+        return [list(self.state.population[i]) for i in order[:count]]
 
     def immigrate(self, programs: Sequence[Program]) -> None:
         """Replace the worst programs of the population by ``programs`` (evaluated here)."""
         if not programs:
             return
-        keys = [key_of(e, len(p)) for e, p in zip(self.evals, self.population)]
-        order = sorted(range(len(self.population)), key=keys.__getitem__, reverse=True)
+        keys = [key_of(e, len(p)) for e, p in zip(self.state.evals, self.state.population)]
+        order = sorted(range(len(self.state.population)), key=keys.__getitem__, reverse=True)
         for i, program in zip(order, programs):
             ev, cps = self.evaluate(list(program))
-            self.population[i] = list(program)
-            self.evals[i] = ev
+            self.state.population[i] = list(program)
+            self.state.evals[i] = ev
             self.checkpoints[i] = cps
 
-    def _breed(
-        self,
-        population: list[Program],
-        evals: list[Evaluation],
-        checkpoints: list[list[Checkpoint] | None],
-        select: Callable[..., int],
-    ) -> tuple[list[Program], list[Evaluation], list[list[Checkpoint] | None]] | None:
-        s = self.settings
-        rng = self.rng
-        keys = [key_of(e, len(p)) for e, p in zip(evals, population)]
-        weights = _cumulative_weights(keys) if s.selection == "proportionate" else None
-        order = sorted(range(len(population)), key=keys.__getitem__)
-        new_pop: list[Program] = [population[i] for i in order[: s.elitism]]
-        new_evals: list[Evaluation] = [evals[i] for i in order[: s.elitism]]
-        new_cps: list[list[Checkpoint] | None] = [checkpoints[i] for i in order[: s.elitism]]
-
-        def add(child: Program, parent: int, shared: int) -> None:
-            if child is population[parent]:
-                ev, cps = evals[parent], checkpoints[parent]
-            else:
-                ev, cps = self.evaluate(child, checkpoints[parent], shared)
-            new_pop.append(child)
-            new_evals.append(ev)
-            new_cps.append(cps)
-
-        while len(new_pop) < s.population:
-            if s.mutation_rate and rng.random() < s.mutation_rate:
-                i = select(rng, keys, s, weights)
-                child, shared = self.mutate(population[i])
-                add(child, i, shared)
-            elif rng.random() < s.crossover_rate:
-                i = select(rng, keys, s, weights)
-                j = select(rng, keys, s, weights)
-                (c1, s1), (c2, s2) = self.crossover(population[i], population[j])
-                add(c1, i, s1)
-                if len(new_pop) < s.population:
-                    add(c2, j, s2)
-            else:
-                i = select(rng, keys, s, weights)
-                add(population[i], i, len(population[i]))
-            if self._deadline is not None and len(new_pop) % 32 == 0 and self._out_of_time():
-                return None
-        return new_pop, new_evals, new_cps
-
-    # -- checkpoints -------------------------------------------------------------------
-    _SCALARS = (
-        "generation",
-        "evaluations",
-        "best",
-        "first_solution_generation",
-        "first_solution_length",
-        "first_solution_seconds",
-        "_cache_bytes",
-        "_best_suffix",
-        "_stalled",
-        "_population_best",
-        "_shortened",
-        "local_climbs",
-        "local_improvements",
-        "local_evaluations",
-    )
-
-    def _marked(self) -> None:
-        """A generation ended: with :attr:`marking` on, remember where the run is, unless the
-        time limit cut into the generation (its end depends on the clock, not on the seed)."""
-        if not self.marking or self._late:
-            return
-        # shallow: programs are never changed in place, the cache and the climbed states only
-        # grow (or are replaced), so their lengths now say what they held
-        self._mark = {
-            **{name: getattr(self, name) for name in self._SCALARS},
-            "population": list(self.population),
-            "evals": list(self.evals),
-            "history": len(self.history),
-            "cache": (self._cache, len(self._cache)),
-            "climbed": (self._climbed, len(self._climbed)),
-            "rng": self.rng.getstate(),
-            "widened": self.local.widened if self.local is not None else 1,
-            "led": (self.local.led, self.local.alone) if self.local is not None else (0, 0),
-            # the width search kept across generations (sinergy.gp.local._Width): rebuilt on restore
-            "width": self.local.width_state() if self.local is not None else None,
-            "growth": self.growth.state() if self.growth is not None else None,
-            "elapsed": time.perf_counter() - self._start,
-        }
-        if self.on_mark is not None:
-            self.on_mark(self)
-
-    @property
-    def mark(self) -> dict[str, Any] | None:
-        """The last mark (:meth:`state` of it): the run at the end of its last whole generation."""
-        return self._mark
-
-    def state(self, mark: dict[str, Any] | None = None) -> dict[str, Any] | None:
-        """The run as it was at the end of its last marked generation (:attr:`marking`), to be
-        pickled: everything its future depends on — population, random generator, the cache of
-        evaluations (its hits are not counted as evaluations), best so far, first solution,
-        local search and growth memories, statistics — but the simulator's checkpoints of
-        prefixes, which only save time. None before the first mark. ``mark``: an earlier
-        :attr:`mark` of this run, instead of the last."""
-        mark = self._mark if mark is None else mark
-        if mark is None:
+    # -- snapshots and checkpoints ---------------------------------------------------
+    def snapshot(self) -> Snapshot | None:
+        """The run as it is at the end of a generation (:class:`~sinergy.gp.state.Snapshot`), with
+        its local search's and growth's memories; None when the time limit cut into the
+        generation (its end depends on the clock, not on the seed)."""
+        if self._late:
             return None
-        cache, n_cache = mark["cache"]
-        climbed, n_climbed = mark["climbed"]
-        return {
-            **mark,
-            "history": self.history[: mark["history"]],
-            "cache": dict(islice(cache.items(), n_cache)),
-            "climbed": dict(islice(climbed.items(), n_climbed)),
-        }
+        local = self.local.memory() if self.local is not None else None
+        growth = self.growth.state() if self.growth is not None else None
+        return self.state.snapshot(local, growth, time.perf_counter() - self._start)
 
-    def restore(self, state: dict[str, Any]) -> None:
-        """Go on from ``state`` (:meth:`state` of a run of the same encoding and settings, budgets
-        aside): the next generation is the one that came after it. The clock counts the time
-        before the state as spent (``seconds``); the time limit is the command's deadline (or,
-        without one, counts from now)."""
-        for name in self._SCALARS:
-            setattr(self, name, state[name])
-        self.population = list(state["population"])
-        self.evals = list(state["evals"])
-        self.checkpoints = [None] * len(self.population)
-        self.history = list(state["history"])
-        self._cache = dict(state["cache"])
-        self._climbed = dict(state["climbed"])
-        self.rng.setstate(state["rng"])
-        if self.local is not None:
-            self.local.widened = state["widened"]
-            self.local.led, self.local.alone = state.get("led", (0, 0))
-            self.local.restore_width(state.get("width"))
-        if self.growth is not None and state["growth"] is not None:
-            self.growth.restore(state["growth"])
-        self._start = time.perf_counter() - state["elapsed"]
+    def restore(self, layout: dict[str, Any]) -> None:
+        """Go on from ``layout`` (:meth:`Snapshot.layout` of a run of the same encoding and
+        settings, budgets aside; or a checkpoint's older layout): the next generation is the one
+        that came after it. The clock counts the time before it as spent (``seconds``); the time
+        limit is the command's deadline (or, without one, counts from now). A layout of another
+        shape raises."""
+        snapshot = Snapshot.read(layout)
+        self.state = snapshot.state
+        self.checkpoints = [None] * len(self.state.population)
+        if self.local is not None and snapshot.local is not None:
+            self.local.remember(snapshot.local)
+        if self.growth is not None and snapshot.growth is not None:
+            self.growth.restore(snapshot.growth)
+        self._start = time.perf_counter() - snapshot.elapsed
         self._deadline = self._the_deadline()
         self._late = False
-        self._marked()
 
     def _the_deadline(self) -> Deadline | None:
         """The command's deadline if it gave one, else ``time_limit`` from now; None: no limit."""
@@ -682,22 +477,25 @@ class Run:
 
     def result(self, stopped: Stop = Stop.INTERRUPTED) -> Result:
         """The best found so far (also usable after an interrupt)."""
-        if self.best is None:
+        if self.state.best is None:
             empty = Evaluation(WORST, False, 0)
-            return Result(False, [], empty, None, None, self.generation, self.evaluations, 0.0, stopped, self.history)
-        _, prog, ev = self.best
+            state = self.state
+            return Result(
+                False, [], empty, None, None, state.generation, state.evaluations, 0.0, stopped, state.history
+            )
+        _, prog, ev = self.state.best
         return Result(
             solved=ev.solved,
             program=list(prog),
             evaluation=ev,
-            first_solution_generation=self.first_solution_generation,
-            first_solution_length=self.first_solution_length,
-            generations=self.generation,
-            evaluations=self.evaluations,
+            first_solution_generation=self.state.first_solution_generation,
+            first_solution_length=self.state.first_solution_length,
+            generations=self.state.generation,
+            evaluations=self.state.evaluations,
             seconds=time.perf_counter() - self._start,
             stopped=stopped,
-            history=self.history,
-            first_solution_seconds=self.first_solution_seconds,
+            history=self.state.history,
+            first_solution_seconds=self.state.first_solution_seconds,
             local_search=self.local_stats(),
             growth=self.growth_stats(),
         )
@@ -711,9 +509,130 @@ class Run:
         if self.local is None:
             return None
         return {
-            "climbs": self.local_climbs,
-            "improvements": self.local_improvements,
-            "evaluations": self.local_evaluations,
+            "climbs": self.state.local_climbs,
+            "improvements": self.state.local_improvements,
+            "evaluations": self.state.local_evaluations,
             "goal_count_alone": self.local.alone,
             "width_searches": self.local.width.searches if self.local.width is not None else 0,
         }
+
+
+BestHook = Callable[[Program, Evaluation, int], None]
+"""Told of a run's new best program: ``(program, evaluation, generation)``."""
+
+
+class Driver:
+    """The one loop that runs a :class:`Run`, generation by generation: whole runs (the command
+    line, the library, hierarchy levels: :func:`sinergy.parallel.evolve`), islands epoch by epoch
+    (:class:`sinergy.parallel.island.Island`) and anytime iteration (:class:`sinergy.Anytime`).
+
+    Between two generations it asks the stop rules, in this order: the first solution
+    (``stop_at_first``; ``after_first`` generations after it), the generation cap, the
+    evaluation budget (this island's share), the time limit (the run's
+    :class:`~sinergy.deadline.Deadline`), and ``stop()`` (an interrupt asked by whoever runs
+    it). After each generation it tells ``on_generation(stats)``, then ``on_best(program,
+    evaluation, generation)`` of a new best program, then, with ``marking``, takes the run's
+    :meth:`~Run.snapshot` (:attr:`mark`; none of a generation the time limit cut into) and tells
+    ``on_mark(mark)``."""
+
+    def __init__(
+        self,
+        run: Run,
+        *,
+        on_generation: Callable[[GenerationStats], None] | None = None,
+        on_best: BestHook | None = None,
+        marking: bool = False,
+        on_mark: Callable[[Snapshot], None] | None = None,
+    ) -> None:
+        self.run = run
+        self.on_generation = on_generation
+        self.on_best = on_best
+        self.marking = marking
+        self.on_mark = on_mark
+        self.mark: Snapshot | None = None  # the run at the end of its last whole generation (marking)
+        self.stopped: Stop | None = None  # why the last :meth:`generations` ended (None: it reached ``until``)
+        s = run.settings
+        self._budget = None if s.evaluations is None else max(1, s.evaluations // s.islands)
+        self._told = run.state.best  # the best told on_best
+
+    def restore(self, layout: dict[str, Any]) -> None:
+        """The run goes on from ``layout`` (:meth:`Run.restore`), which is its mark; its best is
+        not told again."""
+        self.run.restore(layout)
+        self._told = self.run.state.best
+        if self.marking:
+            self.mark = self.run.snapshot()
+
+    def generations(
+        self, until: int | None = None, stop: Callable[[], bool] | None = None
+    ) -> Iterator[GenerationStats]:
+        """Start the run if it has not started (generation 1), then breed generations up to
+        ``until`` (None: until a stop rule ends the run), each one's statistics yielded once its
+        hooks are told. :attr:`stopped` then says why it ended (None: it reached ``until``)."""
+        run = self.run
+        self.stopped = None
+        if run.state.generation == 0:  # else restored (:meth:`Run.restore`): it goes on from there
+            yield self._ended(run.start())
+        while True:
+            self.stopped = self._spent() or (Stop.INTERRUPTED if stop is not None and stop() else None)
+            if self.stopped is not None or (until is not None and run.state.generation >= until):
+                return
+            stats = run.step()
+            if stats is None:
+                self.stopped = Stop.TIME_LIMIT
+                return
+            yield self._ended(stats)
+
+    def advance(self, until: int | None = None, stop: Callable[[], bool] | None = None) -> Stop | None:
+        """:meth:`generations` to their end: why the run ended, or None when it reached ``until``."""
+        for _ in self.generations(until, stop):
+            pass
+        return self.stopped
+
+    def complete(self) -> Result:
+        """The run until a stop rule ends it, and its result; a ``KeyboardInterrupt`` ends it with
+        the best so far (``interrupted``), sinergy's own ``MemoryError`` as ``memory-limit``."""
+        try:
+            stopped = self.advance()
+        except KeyboardInterrupt:
+            stopped = Stop.INTERRUPTED
+        except MemoryError:  # sinergy's own memory (the domain's code raises a DomainCodeError): as a limit
+            stopped = Stop.MEMORY_LIMIT
+        return self.run.result(stopped or Stop.GENERATIONS)
+
+    def tell_best(self) -> None:
+        """Tell ``on_best`` of the run's best program if it is new (after each generation; also
+        for a generation the time limit cut short, when the caller wants it told)."""
+        best = self.run.state.best
+        if self.on_best is not None and best is not None and best is not self._told:
+            self._told = best
+            self.on_best(best[1], best[2], self.run.state.generation)
+
+    def _spent(self) -> Stop | None:
+        """The stop rule that ends the run now, if any (the class's docstring, but ``stop()``)."""
+        run, s = self.run, self.run.settings
+        state = run.state
+        first = state.first_solution_generation
+        if first is not None and (
+            s.stop_at_first or (s.after_first is not None and state.generation >= first + s.after_first)
+        ):
+            return Stop.FIRST_SOLUTION
+        if s.generations is not None and state.generation >= s.generations:
+            return Stop.GENERATIONS
+        if self._budget is not None and state.evaluations >= self._budget:
+            return Stop.EVALUATIONS
+        if run.out_of_time():
+            return Stop.TIME_LIMIT
+        return None
+
+    def _ended(self, stats: GenerationStats) -> GenerationStats:
+        if self.on_generation is not None:
+            self.on_generation(stats)
+        self.tell_best()
+        if self.marking:
+            mark = self.run.snapshot()
+            if mark is not None:
+                self.mark = mark
+                if self.on_mark is not None:
+                    self.on_mark(mark)
+        return stats

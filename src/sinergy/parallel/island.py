@@ -10,7 +10,7 @@ from typing import Any
 from ..deadline import Deadline
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
-from ..gp.run import GenerationStats, Run, Stop
+from ..gp.run import Driver, GenerationStats, Run, Snapshot, Stop
 from ..gp.selection import Key
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
@@ -70,32 +70,31 @@ class Island:
         searches = per_island(settings.search, encoding.task, settings.fitness, index + 1)
         seed = island_seed(settings.seed, searches.count(searches[index]) - 1)
         self.run = Run(encoding, replace(settings, seed=seed, search=searches[index]), deadline=deadline)
+        self.driver = Driver(self.run, marking=checkpoint_every > 0)
         self.deadline = deadline
         self.stop: Callable[[], bool] = lambda: False
         self._reported = 0
         self.every = checkpoint_every
-        self.run.marking = checkpoint_every > 0
-        self._ended: tuple[int, dict[str, Any]] | None = None  # (epoch, the run's mark) of its last epoch
+        self._ended: tuple[int, Snapshot] | None = None  # (epoch, the run's mark) of its last epoch
         self._sent = -1  # the epoch of the last state sent
 
     def start(self) -> Report:
-        self.run.start()
-        return self._report(self.run.advance(1))
+        return self._report(self.driver.advance(1))  # generation 1, and the stop rules after it
 
     def restore(self, state: dict[str, Any]) -> None:
         """Go on from ``state`` (an island's :attr:`Report.state`, unpickled): the island at the
         end of that epoch, ready for the next one."""
-        self.run.restore(state["run"])
+        self.driver.restore(state["run"])
         self._reported = state["reported"]
         self._sent = state["epoch"]
-        if self.run.mark is not None:
-            self._ended = (state["epoch"], self.run.mark)
+        if self.driver.mark is not None:
+            self._ended = (state["epoch"], self.driver.mark)
 
     def _state(self) -> tuple[int, bytes]:
         assert self._ended is not None
         epoch, mark = self._ended
         self._sent = epoch
-        state = {"run": self.run.state(mark), "reported": mark["history"], "epoch": epoch}
+        state = {"run": mark.layout(), "reported": mark.reported, "epoch": epoch}
         return epoch, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
 
     def epoch(self, until: int, immigrants: Sequence[Program]) -> Report:
@@ -103,7 +102,7 @@ class Island:
         if self.stop():
             return self.interrupted()
         self.run.immigrate(immigrants)
-        return self._report(self.run.advance(until, self.stop))
+        return self._report(self.driver.advance(until, self.stop))
 
     def interrupted(self) -> Report:
         """What the island has, as it stops."""
@@ -114,38 +113,39 @@ class Island:
         short (its last whole generation, and the best program evaluated); ``stopped``
         ``memory-limit``: when the process ran out of memory."""
         run = self.run
-        if len(run.evals) != len(run.population):  # cut short in its first generation: none is whole
-            run.population, run.evals, run.checkpoints = [], [], []
+        state = run.state
+        if len(state.evals) != len(state.population):  # cut short in its first generation: none is whole
+            state.population, state.evals, run.checkpoints = [], [], []
         return self._report(stopped)
 
     def _report(self, stopped: Stop | None) -> Report:
-        run = self.run
-        state = None
+        run, state, mark = self.run, self.run.state, self.driver.mark
+        blob = None
         if self.every:
             if stopped is None:  # an epoch ended, on a mark (the time limit would have stopped it)
-                epoch = (run.generation - 1) // self.settings.migration_interval
-                assert run.mark is not None and run.mark["generation"] == run.generation
-                self._ended = (epoch, run.mark)
+                epoch = (state.generation - 1) // self.settings.migration_interval
+                assert mark is not None and mark.generation == state.generation
+                self._ended = (epoch, mark)
                 if epoch % self.every == 0:
-                    state = self._state()
+                    blob = self._state()
             elif self._ended is not None and self._ended[0] != self._sent:
-                state = self._state()
-        history = run.history[self._reported :]
-        self._reported = len(run.history)
+                blob = self._state()
+        history = state.history[self._reported :]
+        self._reported = len(state.history)
         first = None
-        if run.first_solution_generation is not None:
-            assert run.first_solution_length is not None and run.first_solution_seconds is not None
-            first = (run.first_solution_generation, run.first_solution_length, run.first_solution_seconds)
+        if state.first_solution_generation is not None:
+            assert state.first_solution_length is not None and state.first_solution_seconds is not None
+            first = (state.first_solution_generation, state.first_solution_length, state.first_solution_seconds)
         return Report(
             self.index,
             stopped,
-            run.generation,
-            run.evaluations,
-            run.best,
+            state.generation,
+            state.evaluations,
+            state.best,
             run.emigrants(self.settings.migrants),
             history,
             first,
             run.local_stats(),
             run.growth_stats(),
-            state,
+            blob,
         )

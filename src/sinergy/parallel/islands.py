@@ -46,7 +46,7 @@ from ..errors import InputError, SinergyWarning
 from ..gp.encoding import Encoding
 from ..gp.fitness import WORST
 from ..gp.programs import Program
-from ..gp.run import GenerationStats, Result, Run, Stop
+from ..gp.run import Driver, GenerationStats, Result, Run, Snapshot, Stop
 from ..gp.selection import Key
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
@@ -158,40 +158,34 @@ def _evolve_one(
     on_best: BestHook | None,
     checkpoints: Checkpoints | None,
 ) -> Result:
-    """One island on one worker: a plain :class:`Run` in this process."""
-    seen: list[object] = [None]
-
-    def tell(stats: GenerationStats) -> None:
-        if on_generation is not None:
-            on_generation(stats)
-        if on_best is not None and run.best is not None and run.best is not seen[0]:
-            seen[0] = run.best
-            on_best(run.best[1], run.best[2], stats.generation)
-
+    """One island on one worker: a plain :class:`Run` in this process, run by its :class:`Driver`
+    (checkpoints written at its marks every ``checkpoints.every`` generations, and at its end)."""
     with setting_up(deadline):  # building its simulator (goals, relaxed task) counts
-        run = Run(encoding, settings, on_generation=tell if on_best is not None else on_generation, deadline=deadline)
+        run = Run(encoding, settings, deadline=deadline)
+    writing = checkpoints is not None and checkpoints.path is not None
     written: list[int | None] = [None]
 
-    def save(run: Run) -> None:
-        assert checkpoints is not None and run.mark is not None
-        generation = run.mark["generation"]
-        if generation != written[0]:
-            written[0] = generation
-            checkpoints.write("run", generation, run.state(), run.mark["elapsed"])
+    def save(mark: Snapshot) -> None:
+        assert checkpoints is not None
+        if mark.generation != written[0]:
+            written[0] = mark.generation
+            checkpoints.write("run", mark.generation, mark.layout(), mark.elapsed)
 
-    if checkpoints is not None:
-        run.marking = checkpoints.path is not None
-        if checkpoints.resume is not None:
-            run.restore(checkpoints.resume.state)  # a mark: the checkpoint it came from
-            written[0] = run.generation
-            seen[0] = run.best
-        if run.marking:
-            every = checkpoints.every
-            run.on_mark = lambda run: save(run) if run.generation % every == 0 else None
+    every = checkpoints.every if checkpoints is not None else 0
+    driver = Driver(
+        run,
+        on_generation=on_generation,
+        on_best=on_best,
+        marking=writing,
+        on_mark=lambda mark: save(mark) if mark.generation % every == 0 else None,
+    )
+    if checkpoints is not None and checkpoints.resume is not None:
+        driver.restore(checkpoints.resume.state)  # its mark: the checkpoint it came from
+        written[0] = run.state.generation
     guard = Alarm(deadline, OVERTIME)
     try:
         with guard.armed():
-            result = run.run()  # an Overtime is a KeyboardInterrupt: run() keeps the best so far
+            result = driver.complete()  # an Overtime is a KeyboardInterrupt: the best so far is kept
     except KeyboardInterrupt:  # interrupted outside the loop: keep what we have
         result = run.result(Stop.INTERRUPTED)
     finally:
@@ -200,8 +194,8 @@ def _evolve_one(
         result.stopped = Stop.TIME_LIMIT
     if interrupts is not None:
         interrupts.protect()
-    if checkpoints is not None and checkpoints.path is not None and run.mark is not None:
-        save(run)  # where the run is, however it ended: the end of its last whole generation
+    if writing and driver.mark is not None:
+        save(driver.mark)  # where the run is, however it ended: the end of its last whole generation
     return result
 
 
