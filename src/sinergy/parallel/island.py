@@ -42,7 +42,8 @@ class Report:
 
 
 class Island:
-    """One sub-population: a :class:`Run` with its own seed, advanced epoch by epoch.
+    """One sub-population: a :class:`Run` with its own seed, advanced epoch by epoch by its
+    :class:`~sinergy.gp.run.Driver` (marking, with checkpoints, at the end of each generation).
 
     ``stop``: asked between generations; when it returns true the island stops where it is
     (what runs the island sets it: a shared event, a flag set by another thread).
