@@ -361,3 +361,58 @@ def test_the_scale_series_reads_the_shared_sizes_and_draws_the_others_the_same_e
     assert drawn.parent == tmp_path and drawn.read_text().count("(at o") == 200
     first = drawn.read_bytes()
     assert scale_bp_tasks(paper, ["bp-m100"], tmp_path)[0].problem_arg == str(drawn) and drawn.read_bytes() == first
+
+
+@needs_val
+def test_the_scale_grids_are_the_shared_files_or_drawn_alike_and_both_formulations_solve_with_val(tmp_path):
+    """``--suite scale-grid``: each side as the ``robot`` domain on a text map and ``rnp.pddl`` on the
+    matching problem; a side the shared folder has is its files, another is drawn into the folder
+    (the same bytes on every call: the generator reproduces the shared rnp-p10 byte for byte); the
+    map, the PDDL problem and the task's start agree, and on a 9×9 grid sinergy solves both
+    formulations with plans VAL accepts against ``rnp.pddl``."""
+    from benchmarks._peers import grid_blocks, grid_map, parse_map, rnp_problem
+    from benchmarks.harness.tasks import scale_grid_tasks, suite_tasks
+    from tests.conftest import shared_path
+
+    paper = shared_path("paper")
+    tasks = scale_grid_tasks(paper, None, tmp_path, sizes=[9, 10])
+    by = {(t.problem, t.formulation): t for t in tasks}
+    assert sorted({t.problem for t in tasks}) == ["rnp-e10", "rnp-e9", "rnp-p10", "rnp-p9"]
+    assert by["rnp-p10", "python"].problem_arg == str(paper / "maps" / "rnp-p10.map")
+    assert by["rnp-p10", "pddl"].problem_arg == str(paper / "rnp" / "rnp-p10.pddl")
+    blocks = grid_blocks(10, "pockets")
+    assert (paper / "rnp" / "rnp-p10.pddl").read_text() == rnp_problem("rnp-p10", 10, blocks, (0, 0), (9, 9))
+    assert (paper / "maps" / "rnp-p10.map").read_text() == grid_map("rnp-p10", 10, blocks, (0, 0), (9, 9), "18")
+    for name in ("rnp-e9", "rnp-p9"):
+        python, pddl = by[name, "python"], by[name, "pddl"]
+        assert (
+            Path(python.problem_arg).parent == tmp_path / "maps" and Path(pddl.problem_arg).parent == tmp_path / "rnp"
+        )
+        assert python.domain_arg == "robot" and python.val_problem == pddl.problem_arg and python.twin == pddl.twin
+        n, cells, start, goal = parse_map(Path(python.problem_arg).read_text())
+        assert (n, start, goal) == (9, (0, 0), (8, 8)) and python.rnp_start == start
+        assert len(cells) == (18 if name == "rnp-p9" else 0)
+        assert Path(pddl.problem_arg).read_text().count("(clear c") + len(cells) == 81
+    assert (
+        Path(by["rnp-p9", "python"].problem_arg)
+        .read_text()
+        .startswith("; rnp-p9: 9x9, 18 blocks; optimal length >= 16")
+    )
+    before = {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in tmp_path.rglob("*.*")}
+    assert len(before) == 4  # the drawn sides' maps and problems; not the shared sides'
+    again = scale_grid_tasks(paper, ["rnp-p9"], tmp_path, sizes=[9])
+    assert [(t.problem, t.problem_arg) for t in again] == [
+        ("rnp-p9", by["rnp-p9", f].problem_arg) for f in ("python", "pddl")
+    ]
+    assert {p: (p.read_bytes(), p.stat().st_mtime_ns) for p in tmp_path.rglob("*.*")} == before
+    assert [t.key for t in suite_tasks("scale-grid", paper.parent, None, ["rnp-p10"], None, sizes=[10])] == [
+        "scale-grid/rnp-p/rnp-p10/python",
+        "scale-grid/rnp-p/rnp-p10/pddl",
+    ]
+    with pytest.raises(ValueError, match="at least 8x8"):
+        scale_grid_tasks(paper, None, tmp_path, sizes=[7])
+    sinergy = catalogue(1)["sinergy"]
+    for task in (by["rnp-p9", "python"], by["rnp-p9", "pddl"]):
+        row = run_one(sinergy, task, Limits(30.0, memory_mb=0), 0)
+        assert row["status"] == "solved" and row["val"] == "valid", row
+        assert row["first_length"] >= 16

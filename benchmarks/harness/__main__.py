@@ -11,8 +11,9 @@ address-space cap (sinergy's modules compiled to bytecode once first, as an inst
 has them); every plan it writes is checked by VAL; ``DIR/runs.csv`` gets a row per run as
 it ends and ``DIR/report.md`` (with its PNGs) is written at the end (``--report-only``: only that,
 from the rows there). Planners (``--list``) that are not installed are reported as missing.
-``--suite paper-rnp`` / ``paper-bp`` / ``scale-bp`` (the many-goal briefcase series) run sinergy on the
-Python domain and on its PDDL twin.
+``--suite paper-rnp`` / ``paper-bp`` / ``scale-bp`` (the many-goal briefcase series) / ``scale-grid``
+(the series' grids, empty and with RNP-3's pockets, ``--grid-sizes 10 20 50 100 200 300 500``) run
+sinergy on the Python domain and on its PDDL twin.
 ``--suite htg --htg DIR`` samples the hard-to-ground collection (``--first N`` a family; skipped,
 exit 0, when there is no checkout).
 """
@@ -48,6 +49,9 @@ def parse(argv: list[str] | None) -> argparse.Namespace:
     )
     ap.add_argument("--problems", nargs="+", help="only these problems (prob01; rnp-3 or 3)")
     ap.add_argument("--first", type=int, help="only the first N problems of each domain")
+    ap.add_argument(
+        "--grid-sizes", type=int, nargs="+", metavar="N", help="scale-grid: these sides (10 20 50 100 200 300 500)"
+    )
     ap.add_argument("--planners", nargs="+", default=DEFAULT_PLANNERS, help="planner keys (see --list)")
     ap.add_argument("--list", action="store_true", help="list the planners, whether each is installed, and exit")
     ap.add_argument("--time-limit", type=float, default=60.0, help="wall seconds per run, the whole process (60)")
@@ -98,7 +102,11 @@ def main(argv: list[str] | None = None) -> int:
         print("htg: no htg-domains checkout (give --htg DIR or set SINERGY_HTG): suite skipped", file=sys.stderr)
         if args.suite == ["htg"]:
             return 0
-    tasks = [t for s in args.suite for t in suite_tasks(s, shared, args.domains, args.problems, args.first, htg)]
+    tasks = [
+        t
+        for s in args.suite
+        for t in suite_tasks(s, shared, args.domains, args.problems, args.first, htg, args.grid_sizes)
+    ]
     if not tasks:
         print("no tasks: check --domains / --problems", file=sys.stderr)
         return 2

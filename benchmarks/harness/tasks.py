@@ -15,6 +15,10 @@ Suites (``--suite``):
                n = 5 … 50) or 5 (``bp-m``, n = 5 … 100), drawn as ``benchmarks/scale.py`` draws them
                (the sizes the shared folder has are its files byte for byte); ``briefcase`` (Python)
                and ``bp-adl.pddl`` on the same problem file, see :func:`scale_bp_tasks`
+``scale-grid`` the many-goal series' grids: an empty n x n grid (``rnp-e``) and RNP-3's two pockets
+               of blocks moved to the corners (``rnp-p``), n = 10 … 500, start and destination at
+               opposite corners, drawn as ``benchmarks/scale.py`` draws them; ``robot`` (Python) on the
+               text map and ``rnp.pddl`` on the matching problem, see :func:`scale_grid_tasks`
 ``htg``        a sample of the hard-to-ground collection (a checkout of ``abcorrea/htg-domains``:
                ``--htg DIR`` or ``SINERGY_HTG``; the suite is skipped when there is none), see
                :func:`htg_tasks`
@@ -28,7 +32,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from benchmarks._peers import bp_layout, bp_problem, parse_map, rnp_plan
+from benchmarks._peers import bp_layout, bp_problem, grid_blocks, grid_map, parse_map, rnp_plan, rnp_problem
 
 
 @dataclass(frozen=True)
@@ -147,6 +151,69 @@ def scale_bp_tasks(paper: Path, problems: Sequence[str] | None, folder: Path | N
     return out
 
 
+def _drawn(shared: Path, folder: Path, text: str) -> Path:
+    """``shared`` where the shared folder has the file, else ``text`` written to ``folder`` (only when it
+    differs from what is there, so that a sweep's files keep their bytes and times)."""
+    if shared.exists():
+        return shared
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    if not folder.exists() or folder.read_text() != text:
+        folder.write_text(text)
+    return folder
+
+
+SCALE_GRID = {
+    "rnp-e": ("empty", (10, 20, 50, 100, 200, 300, 500)),
+    "rnp-p": ("pockets", (10, 20, 50, 100, 200, 300, 500)),
+}
+"""``scale-grid``'s families: the blocks' layout (:func:`benchmarks._peers.grid_blocks`) and the sides n
+(``benchmarks/scale.py``'s ``--grid-sizes``)."""
+
+
+def grid_optimal(paper: Path, name: str, layout: str, n: int) -> str:
+    """The optimal length a grid's map header states, as ``benchmarks/scale.py`` writes it: 2(n-1) on an
+    empty grid (closed form), ``meta.json``'s A* optimum where the shared folder has a pocket grid, else
+    the Manhattan bound ``>= 2(n-1)``."""
+    import json
+
+    if layout == "empty":
+        return str(2 * (n - 1))
+    meta = paper / "meta.json"
+    m = json.loads(meta.read_text()).get(f"rnp/{name}") if meta.exists() else None
+    return str(m["opt"]) if m is not None and m.get("opt") is not None else f">= {2 * (n - 1)}"
+
+
+def scale_grid_tasks(
+    paper: Path, problems: Sequence[str] | None, folder: Path | None = None, sizes: Sequence[int] | None = None
+) -> list[Task]:
+    """The many-goal series' grids (:data:`SCALE_GRID`), each side as sinergy's Python ``robot`` domain on
+    the text map and as ``rnp.pddl`` on the matching problem: the shared folder's files where it has the
+    size (``maps/rnp-p100.map``, ``rnp/rnp-p100.pddl``: the generator's bytes), else generated into
+    ``folder`` (default: a ``sinergy-harness`` folder of the temporary directory). The robot starts at
+    the south-west corner, the destination is the north-east one; VAL checks both formulations'
+    plans against ``rnp.pddl`` (the robot's steps written with their cells). ``problems``: names
+    (``rnp-e200``); ``sizes``: other sides than the families' own."""
+    import tempfile
+
+    folder = folder or Path(tempfile.gettempdir()) / "sinergy-harness" / "scale-grid"
+    domain = paper / "domains" / "rnp.pddl"
+    out = []
+    for family, (layout, own) in SCALE_GRID.items():
+        for n in sizes or own:
+            name = f"{family}{n}"
+            if problems and name not in problems:
+                continue
+            blocks, start, goal = grid_blocks(n, layout), (0, 0), (n - 1, n - 1)
+            optimal = grid_optimal(paper, name, layout, n)
+            map_text = grid_map(name, n, blocks, start, goal, optimal)
+            drawn = _drawn(paper / "maps" / f"{name}.map", folder / "maps" / f"{name}.map", map_text)
+            pddl_text = rnp_problem(name, n, blocks, start, goal)
+            pddl = _drawn(paper / "rnp" / f"{name}.pddl", folder / "rnp" / f"{name}.pddl", pddl_text)
+            out.append(Task("scale-grid", family, name, "python", "robot", str(drawn), str(domain), str(pddl), start))
+            out.append(Task("scale-grid", family, name, "pddl", str(domain), str(pddl), str(domain), str(pddl)))
+    return out
+
+
 HTG_REQUIRED = {
     "logistics-large-simple": "goal-1/p-a1-c1-s1000-p10-t1-g1.pddl",
     "blocksworld-large-simple": "goal-5/p-500-5.pddl",
@@ -222,6 +289,7 @@ def suite_tasks(
     problems: Sequence[str] | None,
     first: int | None,
     htg: Path | None = None,
+    sizes: Sequence[int] | None = None,
 ) -> list[Task]:
     if suite == "ipc":
         return ipc_tasks(shared / "ipc", domains, problems, first)
@@ -231,9 +299,11 @@ def suite_tasks(
         return paper_bp_tasks(shared / "paper", problems)[: 2 * first if first else None]
     if suite == "scale-bp":
         return scale_bp_tasks(shared / "paper", problems)
+    if suite == "scale-grid":
+        return scale_grid_tasks(shared / "paper", problems, sizes=sizes)
     if suite == "htg":
         return htg_tasks(htg, domains, problems, first)
-    raise ValueError(f"unknown suite {suite!r} (ipc, paper-rnp, paper-bp, scale-bp, htg)")
+    raise ValueError(f"unknown suite {suite!r} ({', '.join(SUITES)})")
 
 
-SUITES = ("ipc", "paper-rnp", "paper-bp", "scale-bp", "htg")
+SUITES = ("ipc", "paper-rnp", "paper-bp", "scale-bp", "scale-grid", "htg")
