@@ -416,3 +416,27 @@ def test_the_scale_grids_are_the_shared_files_or_drawn_alike_and_both_formulatio
         row = run_one(sinergy, task, Limits(30.0, memory_mb=0), 0)
         assert row["status"] == "solved" and row["val"] == "valid", row
         assert row["first_length"] >= 16
+
+
+@needs_val
+def test_the_python_twins_suite_runs_a_user_s_python_domain_beside_its_pddl_twin_both_checked_by_val():
+    """``--suite python-twins``: a Python domain file on a PDDL problem and the domain's PDDL twin on the
+    same file, VAL checking both against the twin; on blocks-user-6 sinergy solves both."""
+    from benchmarks.harness.tasks import PYTHON_TWINS, python_twin_tasks, suite_tasks
+
+    data = Path(__file__).parent / "data"
+    assert [t.key for t in suite_tasks("python-twins", Path("/nowhere"), None, None, None)] == [
+        f"python-twins/{name}/{name}-{size}/{f}"
+        for name, (_, sizes) in PYTHON_TWINS.items()
+        for size in sizes
+        for f in ("python", "pddl")
+    ]
+    python, pddl = python_twin_tasks(data, ["blocks-user-6"], ["6"])
+    assert python.domain_arg == str(data / "blocks_user.py") and pddl.domain_arg == str(data / "blocks-user.pddl")
+    assert python.problem_arg == pddl.problem_arg == python.val_problem == str(data / "blocks-user-6.pddl")
+    assert python.val_domain == pddl.val_domain == pddl.domain_arg and python.twin == pddl.twin
+    assert python_twin_tasks(data, None, ["999"]) == []  # a size with no problem file is no task
+    sinergy = catalogue(1)["sinergy"]
+    for task in (python, pddl):
+        row = run_one(sinergy, task, Limits(30.0, memory_mb=0), 0)
+        assert row["status"] == "solved" and row["val"] == "valid", row

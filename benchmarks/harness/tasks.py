@@ -19,6 +19,9 @@ Suites (``--suite``):
                of blocks moved to the corners (``rnp-p``), n = 10 … 500, start and destination at
                opposite corners, drawn as ``benchmarks/scale.py`` draws them; ``robot`` (Python) on the
                text map and ``rnp.pddl`` on the matching problem, see :func:`scale_grid_tasks`
+``python-twins`` domains written in Python as a user writes them (``tests/data/blocks_user.py``,
+               ``trucks_user.py``) on their PDDL problems, beside the PDDL twin of each domain, see
+               :func:`python_twin_tasks`
 ``htg``        a sample of the hard-to-ground collection (a checkout of ``abcorrea/htg-domains``:
                ``--htg DIR`` or ``SINERGY_HTG``; the suite is skipped when there is none), see
                :func:`htg_tasks`
@@ -214,6 +217,28 @@ def scale_grid_tasks(
     return out
 
 
+PYTHON_TWINS = {"blocks-user": ("blocks_user.py", ("16",)), "trucks-user": ("trucks_user.py", ("20",))}
+"""``python-twins``' domains: the Python file (its PDDL twin is ``<domain>.pddl`` beside it) and the
+problems' sizes (``<domain>-<size>.pddl``), those of ``benchmarks/width.py``."""
+
+
+def python_twin_tasks(data: Path, problems: Sequence[str] | None, sizes: Sequence[str] | None = None) -> list[Task]:
+    """Each :data:`PYTHON_TWINS` problem as sinergy's Python domain file and as the domain's PDDL twin, the
+    same problem file; VAL checks both against the twin (the Python domains' actions are its actions,
+    names and arguments). ``problems``: names (``blocks-user-16``); ``sizes``: other sizes than the own."""
+    out = []
+    for name, (python, own) in PYTHON_TWINS.items():
+        twin = data / f"{name}.pddl"
+        for size in sizes or own:
+            problem = data / f"{name}-{size}.pddl"
+            if (problems and problem.stem not in problems) or not problem.exists():
+                continue
+            args = (str(twin), str(problem))
+            out.append(Task("python-twins", name, problem.stem, "python", str(data / python), str(problem), *args))
+            out.append(Task("python-twins", name, problem.stem, "pddl", *args, *args))
+    return out
+
+
 HTG_REQUIRED = {
     "logistics-large-simple": "goal-1/p-a1-c1-s1000-p10-t1-g1.pddl",
     "blocksworld-large-simple": "goal-5/p-500-5.pddl",
@@ -301,9 +326,11 @@ def suite_tasks(
         return scale_bp_tasks(shared / "paper", problems)
     if suite == "scale-grid":
         return scale_grid_tasks(shared / "paper", problems, sizes=sizes)
+    if suite == "python-twins":
+        return python_twin_tasks(Path(__file__).resolve().parents[2] / "tests" / "data", problems)
     if suite == "htg":
         return htg_tasks(htg, domains, problems, first)
     raise ValueError(f"unknown suite {suite!r} ({', '.join(SUITES)})")
 
 
-SUITES = ("ipc", "paper-rnp", "paper-bp", "scale-bp", "scale-grid", "htg")
+SUITES = ("ipc", "paper-rnp", "paper-bp", "scale-bp", "scale-grid", "python-twins", "htg")
