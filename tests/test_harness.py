@@ -440,3 +440,33 @@ def test_the_python_twins_suite_runs_a_user_s_python_domain_beside_its_pddl_twin
     for task in (python, pddl):
         row = run_one(sinergy, task, Limits(30.0, memory_mb=0), 0)
         assert row["status"] == "solved" and row["val"] == "valid", row
+
+
+def test_the_report_says_which_plans_val_could_not_read_and_each_run_s_peak_memory():
+    """A plan checked by ``sinergy validate`` because VAL's parser cannot read the problem is named so, never
+    counted as VAL-checked; the memory table has each planner's median peak per instance."""
+    from benchmarks.harness.report import memory_table, unchecked_lines
+
+    def row(problem: str, planner: str, val: str, peak: str) -> dict[str, str]:
+        return {"domain": "rnp-e", "problem": problem, "formulation": "pddl", "planner": planner, "val": val,
+                "peak_mb": peak, "status": "solved"}  # fmt: skip
+
+    by_validate = "unchecked: VAL's parser cannot read the problem file; sinergy validate: valid"
+    rows = [
+        row("rnp-e10", "sinergy", "valid", "24.4"),
+        row("rnp-e10", "fd", "valid", "30"),
+        row("rnp-e100", "sinergy", by_validate, "137.2"),
+        row("rnp-e100", "fd", "", ""),
+        row("rnp-e500", "fd", "unchecked: VAL took over 120 s", "900"),
+    ]
+    said = unchecked_lines(rows)
+    assert said[0].startswith("Not checked by VAL: its parser cannot read the problem files of rnp-e100;")
+    assert "the plans of those 1 runs were checked by `sinergy validate`" in said[0] and said[0].endswith("1 valid.")
+    assert said[2] == "- unchecked: rnp-e/rnp-e500 (pddl) fd: unchecked: VAL took over 120 s"
+    assert unchecked_lines(rows[:2]) == []
+    table = memory_table(rows, ["sinergy", "fd"])
+    assert table[2:] == [
+        "| rnp-e/rnp-e10 (pddl) | 24 | 30 |",
+        "| rnp-e/rnp-e100 (pddl) | 137 |  |",
+        "| rnp-e/rnp-e500 (pddl) |  | 900 |",
+    ]

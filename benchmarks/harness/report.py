@@ -105,6 +105,41 @@ def instance_table(rows: Sequence[dict[str, str]], planners: Sequence[str]) -> l
     return lines
 
 
+def memory_table(rows: Sequence[dict[str, str]], planners: Sequence[str]) -> list[str]:
+    """Per instance and planner: the median peak RSS of the run's largest process (MB), solved or not."""
+    lines = ["| instance | " + " | ".join(planners) + " |", "|---|" + "---|" * len(planners)]
+    for inst in _instances(rows):
+        cells = []
+        for p in planners:
+            rs = [r for r in rows if (r["domain"], r["problem"], r["formulation"]) == inst and r["planner"] == p]
+            mbs = [x for x in (_num(r.get("peak_mb")) for r in rs) if x is not None]
+            cells.append(f"{statistics.median(mbs):.0f}" if mbs else "")
+        lines.append(f"| {inst[0]}/{inst[1]} ({inst[2]}) | " + " | ".join(cells) + " |")
+    return lines
+
+
+def unchecked_lines(rows: Sequence[dict[str, str]]) -> list[str]:
+    """What VAL did not check, said: the runs whose plans ``sinergy validate`` checked because VAL's parser
+    cannot read the problem file, and any plan left unchecked."""
+    by_validate = [r for r in rows if r.get("val", "").startswith("unchecked: VAL's parser")]
+    other = [r for r in rows if r.get("val", "").startswith("unchecked") and r not in by_validate]
+    lines = []
+    if by_validate:
+        names = sorted({r["problem"] for r in by_validate}, key=_natural)
+        valid = sum(r["val"].endswith("sinergy validate: valid") for r in by_validate)
+        lines += [
+            f"Not checked by VAL: its parser cannot read the problem files of {', '.join(names)}; the plans of"
+            f" those {len(by_validate)} runs were checked by `sinergy validate` instead (the project's own"
+            f" step-by-step check of the plan against the same PDDL, not its simulator): {valid} valid"
+            + (", the others invalid and counted so." if valid < len(by_validate) else "."),
+            "",
+        ]
+    lines += [
+        f"- unchecked: {r['domain']}/{r['problem']} ({r['formulation']}) {r['planner']}: {r['val']}" for r in other
+    ]
+    return lines + ([""] if other else [])
+
+
 def _first_times(rows: Sequence[dict[str, str]], planner: str) -> dict[tuple[str, str, str], float | None]:
     """Per instance: the median time to the first plan over the runs (None: not solved by most runs)."""
     out: dict[tuple[str, str, str], list[dict[str, str]]] = {}
@@ -230,7 +265,9 @@ def head(meta: dict[str, Any], rows: Sequence[dict[str, str]], labels: dict[str,
         "",
         "Cells: seeds solved (sinergy) · median seconds to the first plan / its length (→ the final plan's length for"
         " anytime rows); otherwise the status (timeout, memory, unsolvable, unsolved, unsupported, crash, invalid"
-        " = a plan VAL rejected, missing = not installed here). Every plan of every run was checked by VAL.",
+        " = a plan VAL rejected, missing = not installed here). Every plan of every run was checked by VAL, but"
+        " where a suite's section says VAL could not read the problem file (those were checked by"
+        " `sinergy validate`).",
         "",
     ]
     return lines
@@ -246,6 +283,8 @@ def write_report(folder: Path, rows: Sequence[dict[str, str]], labels: dict[str,
         here = [p for p in planners if any(r["planner"] == p for r in sr)]
         lines += [f"## {suite}", "", "Coverage (instances solved):", "", *coverage_table(sr, here), ""]
         lines += ["Every instance:", "", *instance_table(sr, here), ""]
+        lines += unchecked_lines(sr)
+        lines += ["Peak memory (MB: the run's largest process, median over seeds):", "", *memory_table(sr, here), ""]
         for name in plots(sr, here, limit, folder, suite):
             lines += [f"![{name}]({name})", ""]
         bad = [r for r in sr if r["status"] in ("invalid", "crash")]
