@@ -8,12 +8,15 @@
 (from the repository's root). Each run is a subprocess (sinergy as the ``sinergy`` command),
 pinned to ``--cpu``, one at a time, killed with its process group at the time limit, under an
 address-space cap (sinergy's modules compiled to bytecode once first, as an installed package
-has them); every plan it writes is checked by VAL; ``DIR/runs.csv`` gets a row per run as
-it ends and ``DIR/report.md`` (with its PNGs) is written at the end (``--report-only``: only that,
-from the rows there). Planners (``--list``) that are not installed are reported as missing.
+has them); every plan it writes is checked by VAL (by ``sinergy validate`` where VAL's parser
+cannot read the problem file, the 100x100 grids and larger: the report says so); ``DIR/runs.csv``
+gets a row per run as it ends and ``DIR/report.md`` (with its PNGs) is written at the end
+(``--report-only``: only that, from the rows there). Planners (``--list``) that are not installed
+are reported as missing.
 ``--suite paper-rnp`` / ``paper-bp`` / ``scale-bp`` (the many-goal briefcase series) / ``scale-grid``
-(the series' grids, empty and with RNP-3's pockets, ``--grid-sizes 10 20 50 100 200 300 500``) run
-sinergy on the Python domain and on its PDDL twin.
+(the series' grids, empty and with RNP-3's pockets, ``--grid-sizes 10 20 50 100 200 300 500``) /
+``python-twins`` (the user-written Python domains of ``tests/data``) run sinergy on the Python
+domain and on its PDDL twin; the peers run the PDDL.
 ``--suite htg --htg DIR`` samples the hard-to-ground collection (``--first N`` a family; skipped,
 exit 0, when there is no checkout).
 """
