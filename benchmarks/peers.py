@@ -1,5 +1,9 @@
 """sinergy beside Fast Downward lama-first and pyperplan on the paper's instances and the shared scaling series.
 
+The older runner: for RNP, BP and the scaling series the harness (``python -m benchmarks.harness --suite
+paper-rnp paper-bp scale-bp scale-grid``: every peer, one core each, VAL on every plan) supersedes it; it is
+kept for 2RNP, which the harness has no suite for. ``benchmarks/results/peers/`` is history.
+
     python benchmarks/peers.py [--time-limit 120] [--seeds 5] [--instances BP-? RNP-* ...]
         [--peers fd pyperplan] [--sinergy-args "--workers 2"] [--out benchmarks/results/peers] [--resume]
 

@@ -1,5 +1,10 @@
 """Time to the first plan and peak memory against instance size: sinergy, Fast Downward lama-first, pyperplan.
 
+The older runner: sinergy beside every peer (Powerlifted and LAPKT too), one core each, whole process timed,
+VAL on every plan, is the harness's ``--suite scale-bp`` / ``scale-grid`` (``python -m benchmarks.harness``),
+which draws the same instances; this script also records state facts, FD's ground operators and
+``scale.png``. Its committed results (``benchmarks/results/scale/``, ``scale-bp/``) are history.
+
     python benchmarks/scale.py [--bp-sizes 10 20 30 40 50 75 100 150 200] [--grid-sizes 10 20 50 100 200 300 500]
         [--families bp-s bp-m rnp-e rnp-p] [--bp-domain python|pddl] [--time-limit 120] [--seeds 1]
         [--peers fd pyperplan] [--sinergy-args "--workers 2"] [--out benchmarks/results/scale]
