@@ -470,3 +470,12 @@ def test_the_report_says_which_plans_val_could_not_read_and_each_run_s_peak_memo
         "| rnp-e/rnp-e100 (pddl) | 137 |  |",
         "| rnp-e/rnp-e500 (pddl) |  | 900 |",
     ]
+
+
+def test_a_clean_exit_leaves_no_leftovers_and_an_orphaned_child_is_one(tmp_path):
+    # the planner's own (exited, unreaped) process is not a leftover; a child it left running is
+    clean = run([sys.executable, "-c", "print('done')"], tmp_path / "clean", Limits(10.0, memory_mb=2048, cpus=(0,)))
+    assert clean.returncode == 0 and clean.leftovers == 0
+    orphan = "import subprocess, sys; subprocess.Popen([sys.executable, '-c', 'import time; time.sleep(30)'])"
+    left = run([sys.executable, "-c", orphan], tmp_path / "orphan", Limits(10.0, memory_mb=2048, cpus=(0,)))
+    assert left.returncode == 0 and left.leftovers >= 1
