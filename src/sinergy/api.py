@@ -40,6 +40,7 @@ from .io.pddl import parse_problem_text
 from .model.language import Domain
 from .model.plan import Action, format_plan
 from .model.problem import Problem
+from .parallel.context import Context
 from .solving.checkpoint import DEFAULT_EVERY, Checkpoints, check_path, read
 from .solving.load import Loaded, load
 from .solving.planner import Solution, solution_of
@@ -281,16 +282,14 @@ def solve(
             None if resume is None else read(os.fspath(resume)),
         )
     tracker = Tracker(loaded.encoding, callback)
-    solution = run_solve(
-        loaded.encoding,
-        config,
-        on_generation=tracker.generation,
+    context = Context(
         workers=workers,
-        on_best=tracker.best,
-        checkpoints=checkpoints,
         deadline=Deadline.after(config.time_limit, started),
+        checkpoints=checkpoints,
+        on_generation=tracker.generation,
+        on_best=tracker.best,
     )
-    return _result(loaded, config, solution, tracker.found)
+    return _result(loaded, config, run_solve(loaded.encoding, config, context), tracker.found)
 
 
 class Anytime:

@@ -47,6 +47,7 @@ from ..io.files import check_input, check_output
 from ..io.instances import BUILTIN as BUILTIN_INSTANCES
 from ..model.language import Domain
 from ..model.plan import format_plan, read_plan
+from ..parallel.context import Context
 from ..parallel.islands import BACKENDS, default_workers
 from ..parallel.runners import WorkerFailed
 from ..search.registry import PORTFOLIO, SEARCHES, per_island
@@ -96,15 +97,6 @@ _GP_FLAGS = (
     "backtrack",
 )
 """GP settings a domain may recommend (``Domain.settings``); a flag given on the command line wins."""
-
-
-@dataclasses.dataclass(frozen=True, slots=True)
-class Workers:
-    """Who runs the islands: ``workers`` processes or Ray actors (``backend``, ``address``)."""
-
-    workers: int = 1
-    backend: str = "process"
-    address: str | None = None
 
 
 def _given(args: argparse.Namespace) -> dict[str, Any]:
@@ -161,10 +153,6 @@ def _deadline(args: argparse.Namespace) -> Deadline:
     """The command's one deadline: ``--time-limit`` from the command's start (its process's, for
     the command's own process), which reading, compiling, the run and its re-check all read."""
     return Deadline.after(args.time_limit, args.started)
-
-
-def _workers(args: argparse.Namespace) -> Workers:
-    return Workers(args.workers, args.backend, args.address)
 
 
 def _check_counts(args: argparse.Namespace) -> None:
@@ -230,19 +218,17 @@ def _solve(args: argparse.Namespace) -> int:
         grid = _grid_map(loaded.task, args.problem) if args.draw else None
         if args.backend != "ray":  # built here, within the bound (Ray actors build their own)
             loaded.encoding  # noqa: B018
-    return _solve_and_print(
-        loaded.encoding,
-        settings,
-        outputs,
-        _workers(args),
-        signals,
-        deadline,
-        label=(args.domain, args.problem),
-        encoding_name=encoding,
-        binding=binding,
-        grid=grid,
+    # the command's context: its workers, its deadline, its checkpoints (the hooks: _solve_and_print's)
+    context = Context(
+        workers=args.workers,
+        backend=args.backend,
+        address=args.address,
+        source=Source.of(args.domain, args.problem, encoding, binding) if args.backend == "ray" else None,
+        deadline=deadline,
         checkpoints=checkpoints,
     )
+    label = (args.domain, args.problem)
+    return _solve_and_print(loaded.encoding, settings, outputs, context, signals, label=label, grid=grid)
 
 
 def _grid_map(task: Task, problem_arg: str) -> GridMap:
@@ -259,42 +245,32 @@ def _solve_and_print(
     encoding: Encoding,
     settings: Settings,
     outputs: Outputs,
-    workers: Workers,
+    context: Context,
     signals: Signals,
-    deadline: Deadline,
     *,
     label: tuple[str, str],
-    encoding_name: str | None = None,
-    binding: str | None = None,
     grid: GridMap | None = None,
-    checkpoints: Checkpoints | None = None,
 ) -> int:
     """Solve, write the files asked for, print the plan and the summary; the exit status. The
-    run ends at the command's ``deadline``; ``signals`` end it early (:mod:`sinergy.app.signals`);
-    ``checkpoints``: :mod:`sinergy.solving.checkpoint`."""
+    run is executed as the command's ``context`` says (its workers, its deadline, its
+    checkpoints: :class:`~sinergy.parallel.context.Context`), told of interrupts by ``signals``,
+    which end it early (:mod:`sinergy.app.signals`), its progress by the bar and ``--anytime``'s
+    plan files."""
     bar = Progress(settings.generations, outputs.progress)  # None: no cap, a bar without a total
-    source = Source.of(*label, encoding_name, binding) if workers.backend == "ray" else None
     # Ray's threads and processes write on stdout: there, only the plan goes to it
-    stdout = stdout_for_the_plan() if workers.backend == "ray" else contextlib.nullcontext(sys.stdout)
+    stdout = stdout_for_the_plan() if context.backend == "ray" else contextlib.nullcontext(sys.stdout)
     anytime = tracker = None
     if outputs.anytime and outputs.plan_file:
         anytime = AnytimePlans(outputs.plan_file, encoding.task.has_costs, signals.deferred)
         tracker = Tracker(encoding, anytime)
+    hooked = context.derive(
+        interrupts=signals,
+        on_generation=bar if tracker is None else _both(bar, tracker.generation),
+        on_best=None if tracker is None else tracker.best,
+    )
     with signals.running(), stdout as plan_stream:
         try:
-            solution = solve(
-                encoding,
-                settings,
-                on_generation=bar if tracker is None else _both(bar, tracker.generation),
-                workers=workers.workers,
-                backend=workers.backend,
-                address=workers.address,
-                source=source,
-                interrupts=signals,
-                on_best=None if tracker is None else tracker.best,
-                checkpoints=checkpoints,
-                deadline=deadline,
-            )
+            solution = solve(encoding, settings, hooked)
         finally:
             bar.close()
         if tracker is not None and anytime is not None:
@@ -422,15 +398,15 @@ def _solve_levels(task: Task, args: argparse.Namespace, deadline: Deadline) -> i
 
     signals: Signals = args.signals
     with signals.running():
+        context = Context(workers=args.workers, deadline=deadline)  # the command's deadline ends every level's runs
         solution = solve_hierarchy(
             task,
             settings=overrides,
             seed=args.seed,
             evaluations=args.evaluations,
-            time_limit=deadline.left(),
             max_replans=args.max_replans,
-            workers=args.workers,
             on_run=on_run,
+            context=context,
         )
         signals.protect()
         return _print_levels(args, task, outputs, solution, overrides)
@@ -476,9 +452,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         loaded = load("briefcase", "demo")
         loaded.encoding  # noqa: B018
     outputs = Outputs(progress=sys.stderr.isatty())
-    return _solve_and_print(
-        loaded.encoding, settings, outputs, Workers(cores), args.signals, deadline, label=("briefcase", "demo")
-    )
+    context = Context(workers=cores, deadline=deadline)
+    return _solve_and_print(loaded.encoding, settings, outputs, context, args.signals, label=("briefcase", "demo"))
 
 
 def cmd_program(args: argparse.Namespace) -> int:

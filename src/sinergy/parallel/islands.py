@@ -39,9 +39,9 @@ import sys
 import time
 import warnings
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Unpack
 
-from ..deadline import Alarm, Deadline, setting_up
+from ..deadline import Alarm, setting_up
 from ..errors import InputError, SinergyWarning
 from ..gp.encoding import Encoding
 from ..gp.fitness import WORST
@@ -50,18 +50,16 @@ from ..gp.run import GenerationStats, Result, Run, Stop
 from ..gp.selection import Key
 from ..gp.settings import Settings
 from ..gp.simulator import Evaluation
+from .context import BestHook, Context, ContextFields, Interrupts, SolvedHook
 from .island import Island, Report
-from .runners import OVERTIME, Command, EncodingSource, Processes, Ray, Runner, Serial, WorkerLost
+from .runners import OVERTIME, Command, Processes, Ray, Runner, Serial, WorkerLost
 
 if TYPE_CHECKING:
     from .checkpointing import Checkpointing as Checkpoints
 
-__all__ = ["BACKENDS", "BestHook", "Interrupts", "default_workers", "evolve"]
+__all__ = ["BACKENDS", "BestHook", "Context", "Interrupts", "default_workers", "evolve"]
 
 BACKENDS = ("process", "ray")
-
-BestHook = Callable[[Program, Evaluation, int], None]
-"""Told of a run's new best program: ``(program, evaluation, generation)``."""
 
 _STOP_ORDER = (
     Stop.INTERRUPTED,
@@ -74,54 +72,38 @@ _STOP_ORDER = (
 )
 
 
-class Interrupts(Protocol):
-    """How a caller handles interrupts (the command line's :class:`sinergy.app.signals.Signals`)."""
-
-    def hurry(self) -> bool:
-        """An interrupted run should stop waiting for its islands to report (a second Ctrl-C)."""
-        ...
-
-    def protect(self) -> None:
-        """The run is over: from here on an interrupt must not lose its result."""
-        ...
-
-
 def evolve(
-    encoding: Encoding,
-    settings: Settings,
-    *,
-    workers: int = 1,
-    backend: str = "process",
-    address: str | None = None,
-    source: EncodingSource | None = None,
-    on_generation: Callable[[GenerationStats], None] | None = None,
-    interrupts: Interrupts | None = None,
-    on_best: BestHook | None = None,
-    checkpoints: Checkpoints | None = None,
-    on_solved: Callable[[Program], bool | None] | None = None,
-    deadline: Deadline | None = None,
+    encoding: Encoding, settings: Settings, context: Context | None = None, **fields: Unpack[ContextFields]
 ) -> Result:
-    """Run ``settings.islands`` islands on ``workers`` workers (see the module's docstring);
-    one island on one worker is a plain :class:`Run` in this process. ``interrupts``: told when
-    the run is over, asked whether an interrupted run should stop waiting for its islands.
-    ``on_best(program, evaluation, generation)`` is told of each new best program of the run:
-    after the generation that found it with one island; with several, once every island has
-    reported the epoch that found it, epoch by epoch and island by island (:class:`_Bests`),
-    so that the same seed tells the same programs in the same order whatever the workers.
+    """Run ``settings.islands`` islands as ``context`` says (:class:`~sinergy.parallel.context.Context`;
+    ``fields``: its fields changed, ``evolve(encoding, settings, workers=2)``): on
+    ``context.workers`` workers (see the module's docstring); one island on one worker is a
+    plain :class:`Run` in this process. Its hooks:
+
+    * ``interrupts``: told when the run is over, asked whether an interrupted run should stop
+      waiting for its islands;
+    * ``on_best(program, evaluation, generation)``: told of each new best program of the run:
+      after the generation that found it with one island; with several, once every island has
+      reported the epoch that found it, epoch by epoch and island by island (:class:`_Bests`),
+      so that the same seed tells the same programs in the same order whatever the workers;
+    * ``on_solved(program)``: with islands in worker processes or Ray actors, told at once of
+      each solving program better than the ones told before, as reports come in (an order the
+      clock decides: for work that changes nothing in the run, such as re-checking a plan while
+      the workers go on); it returns true when it confirmed the program's plan: with
+      ``stop_at_first`` and a time limit, that plan ends the run at once (the islands still in
+      their epoch are read at their last report; the clock decides which plan comes first, as
+      it decides where the time limit stops islands).
+
     ``checkpoints``: where the run writes its state, and the state it goes on from
-    (:mod:`sinergy.solving.checkpoint`). ``on_solved(program)``: with islands in worker processes
-    or Ray actors, told at once of each solving program better than the ones told before, as
-    reports come in (an order the clock decides: for work that changes nothing in the run, such
-    as re-checking a plan while the workers go on); it returns true when it confirmed the
-    program's plan: with ``stop_at_first`` and a time limit, that plan ends the run at once
-    (the islands still in their epoch are read at their last report; the clock decides which
-    plan comes first, as it decides where the time limit stops islands). ``deadline``: the
-    command's (:mod:`sinergy.deadline`); None: ``settings.time_limit`` from now."""
-    if backend not in BACKENDS:
-        raise InputError(f"unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
-    if workers < 1:
+    (:mod:`sinergy.solving.checkpoint`). ``deadline``: the command's (:mod:`sinergy.deadline`);
+    None: ``settings.time_limit`` from now."""
+    context = Context.of(context, fields)
+    if context.backend not in BACKENDS:
+        raise InputError(f"unknown backend {context.backend!r} (known: {', '.join(BACKENDS)})")
+    if context.workers < 1:
         raise InputError("--workers must be at least 1")
-    single = settings.islands == 1 and backend == "process"
+    single = settings.islands == 1 and context.backend == "process"
+    checkpoints = context.checkpoints
     if checkpoints is not None:
         checkpoints.bind(encoding, settings)
         resumed = checkpoints.resume
@@ -133,15 +115,14 @@ def evolve(
             )
     # the time limit is the command's, not each island's: islands started late (more islands
     # than workers, a slow Ray cluster) get what is left of it
-    if deadline is None:
-        deadline = Deadline.after(settings.time_limit)
+    context = context.timed(settings)
     if single:
-        return _evolve_one(encoding, settings, deadline, on_generation, interrupts, on_best, checkpoints)
-    runner = _runner(encoding, settings, deadline, workers, backend, address, source, checkpoints)
-    coordinator = _Coordinator(settings, runner, on_generation, on_best, checkpoints)
-    coordinator.first_ends = settings.stop_at_first and deadline.limited
+        return _evolve_one(encoding, settings, context)
+    runner = _runner(encoding, settings, context)
+    coordinator = _Coordinator(settings, runner, context)
+    interrupts = context.interrupts
     try:
-        coordinator.run(None if isinstance(runner, Serial) else on_solved, interrupts)  # Serial: no idle time
+        coordinator.run(None if isinstance(runner, Serial) else context.on_solved, interrupts)  # Serial: no idle time
     finally:
         if interrupts is not None:
             interrupts.protect()
@@ -149,16 +130,10 @@ def evolve(
     return coordinator.result()
 
 
-def _evolve_one(
-    encoding: Encoding,
-    settings: Settings,
-    deadline: Deadline,
-    on_generation: Callable[[GenerationStats], None] | None,
-    interrupts: Interrupts | None,
-    on_best: BestHook | None,
-    checkpoints: Checkpoints | None,
-) -> Result:
+def _evolve_one(encoding: Encoding, settings: Settings, context: Context) -> Result:
     """One island on one worker: a plain :class:`Run` in this process."""
+    deadline, checkpoints, interrupts = context.deadline, context.checkpoints, context.interrupts
+    on_generation, on_best = context.on_generation, context.on_best
     seen: list[object] = [None]
 
     def tell(stats: GenerationStats) -> None:
@@ -205,30 +180,19 @@ def _evolve_one(
     return result
 
 
-def _runner(
-    encoding: Encoding,
-    settings: Settings,
-    deadline: Deadline,
-    workers: int,
-    backend: str,
-    address: str | None,
-    source: EncodingSource | None,
-    checkpoints: Checkpoints | None,
-) -> Runner:
+def _runner(encoding: Encoding, settings: Settings, context: Context) -> Runner:
     """What runs the islands (their simulators built within the time limit; a resumed run's
     islands restored from its checkpoint)."""
-    every = _every(settings, checkpoints)
-    resumed = checkpoints.resume if checkpoints is not None else None
+    every = _every(settings, context.checkpoints)
+    resumed = context.checkpoints.resume if context.checkpoints is not None else None
     blobs: dict[int, tuple[int, bytes]] = resumed.state["islands"] if resumed is not None else {}
-    if backend == "ray":
-        if source is None:
-            raise InputError("the ray backend needs the run's Source (domain and problem as given)")
-        return Ray(source, settings, workers, address, deadline, every, {i: b for i, (_, b) in blobs.items()})
-    with setting_up(deadline):  # building their simulators counts
-        islands = [Island(encoding, settings, i, deadline, every) for i in range(settings.islands)]
+    if context.backend == "ray":
+        return Ray(settings, context, every, {i: b for i, (_, b) in blobs.items()})
+    with setting_up(context.deadline):  # building their simulators counts
+        islands = [Island(encoding, settings, i, context.deadline, every) for i in range(settings.islands)]
     for i, (_, blob) in blobs.items():
         islands[i].restore(pickle.loads(blob))
-    return Serial(islands) if workers == 1 else Processes(islands, workers)
+    return Serial(islands) if context.workers == 1 else Processes(islands, context.workers)
 
 
 def _every(settings: Settings, checkpoints: Checkpoints | None) -> int:
@@ -243,29 +207,24 @@ class _Coordinator:
     given to the runner, its reports merged into the run's statistics, best programs and
     checkpoints, and how the run ended."""
 
-    def __init__(
-        self,
-        settings: Settings,
-        runner: Runner,
-        on_generation: Callable[[GenerationStats], None] | None,
-        on_best: BestHook | None,
-        checkpoints: Checkpoints | None,
-    ) -> None:
+    def __init__(self, settings: Settings, runner: Runner, context: Context) -> None:
         self.t0 = time.perf_counter()
         self.n, self.interval = settings.islands, settings.migration_interval
         self.runner = runner
+        checkpoints = context.checkpoints
         writing = checkpoints is not None and checkpoints.path is not None
         self.resumed = checkpoints.resume if checkpoints is not None else None
-        self.merged = _Merge(self.n, on_generation)
+        self.merged = _Merge(self.n, context.on_generation)
         self.schedule = _Schedule(self.n, self.interval)
         self.cut = _Cut(self.n, self.schedule, checkpoints if writing else None)
-        self.bests = _Bests(on_best)
-        self.first_ends = False  # a confirmed first solution ends the run (stop_at_first, a time limit)
+        self.bests = _Bests(context.on_best)
+        # a confirmed first solution ends the run (stop_at_first, a time limit)
+        self.first_ends = settings.stop_at_first and context.deadline is not None and context.deadline.limited
         self.before = 0.0 if self.resumed is None else self.resumed.seconds  # the run's time before it
         self.final: list[Report] = []
         self.stopped: Stop | None = None
 
-    def run(self, on_solved: Callable[[Program], bool | None] | None, interrupts: Interrupts | None) -> None:
+    def run(self, on_solved: SolvedHook | None, interrupts: Interrupts | None) -> None:
         """Start (or resume) the islands and read their reports until the run ends."""
         try:
             self.merged.offset = time.perf_counter() - self.t0
@@ -307,7 +266,7 @@ class _Coordinator:
         for i, until, immigrants in schedule.next_epochs():
             runner.submit(i, Command.EPOCH, until, immigrants)
 
-    def _reports(self, on_solved: Callable[[Program], bool | None] | None) -> None:
+    def _reports(self, on_solved: SolvedHook | None) -> None:
         schedule, merged, bests = self.schedule, self.merged, self.bests
         solved: Key | None = None  # the best solving program's key told on_solved
         while schedule.busy:

@@ -38,11 +38,11 @@ from typing import TYPE_CHECKING, Any, NoReturn, Protocol
 
 from ..deadline import Alarm, Deadline, Overtime, setting_up
 from ..errors import InputError
-from ..gp.encoding import Encoding
 from ..gp.programs import Program
 from ..gp.run import Stop
 from ..gp.settings import Settings
 from ..io.domains import end_with_stray_threads
+from .context import Context, EncodingSource
 from .island import Island, Report
 
 # multiprocessing, queue, ctypes, logging, socket, subprocess and traceback are imported where
@@ -88,13 +88,6 @@ class Runner(Protocol):
     def interrupt(self, hurry: Callable[[], bool] | None = None) -> list[Report]: ...
 
     def close(self) -> None: ...
-
-
-class EncodingSource(Protocol):
-    """How to rebuild a run's encoding in another process or on another machine (picklable):
-    :class:`sinergy.solving.load.Source`."""
-
-    def load(self) -> Encoding: ...
 
 
 def _execute(island: Island, command: Command, until: int, immigrants: Sequence[Program]) -> Report:
@@ -569,16 +562,14 @@ class Ray:
     GRACE = Processes.GRACE
 
     def __init__(
-        self,
-        source: EncodingSource,
-        settings: Settings,
-        workers: int,
-        address: str | None,
-        deadline: Deadline | None = None,
-        checkpoint_every: int = 0,
-        states: dict[int, bytes] | None = None,
+        self, settings: Settings, context: Context, checkpoint_every: int = 0, states: dict[int, bytes] | None = None
     ) -> None:
-        """``checkpoint_every`` and ``states``: the islands' (:class:`Island`), the states by island."""
+        """The actors' count, the cluster's address, the source they rebuild the task from and
+        the deadline: ``context``'s; ``checkpoint_every`` and ``states``: the islands'
+        (:class:`Island`), the states by island."""
+        source, workers, address, deadline = context.source, context.workers, context.address, context.deadline
+        if source is None:
+            raise InputError("the ray backend needs the run's Source (domain and problem as given)")
         try:
             import ray
         except ImportError:

@@ -72,6 +72,7 @@ from ..model.formulas import And, Atom, Formula, Not
 from ..model.language import Domain, World
 from ..model.plan import Action
 from ..model.problem import Problem
+from ..parallel.context import Context
 from ..parallel.island import island_seed
 from ..parallel.islands import evolve
 from .eliminate import eliminate
@@ -312,34 +313,27 @@ def _text(action: Action) -> str:
     return "(" + " ".join((action[0], *action[1])) + ")"
 
 
+@dataclass(frozen=True, slots=True)
+class _Options:
+    """What a hierarchical solve is asked for, beside its context (:func:`solve_hierarchy`)."""
+
+    overrides: dict[str, Any]  # GP settings over every level's
+    seed: int
+    evaluations: int | None  # the whole solve's budget
+    max_replans: int
+    on_run: Callable[[str, Result], None] | None
+    eliminate: bool
+
+
 class _Solver:
-    def __init__(
-        self,
-        hierarchy: Hierarchy,
-        task: Task,
-        settings: dict[str, Any],
-        *,
-        seed: int,
-        evaluations: int | None,
-        time_limit: float | None,
-        max_replans: int,
-        workers: int,
-        on_run: Callable[[str, Result], None] | None,
-        eliminate: bool = True,
-    ) -> None:
-        self.eliminate = eliminate
+    def __init__(self, hierarchy: Hierarchy, task: Task, options: _Options, context: Context) -> None:
         hierarchy.check()
         self.levels = hierarchy.levels
         self.lowest = len(self.levels) - 1
         self.task = task
         self.world = task.world()
-        self.overrides = settings
-        self.seed = seed
-        self.budget = evaluations
-        self.deadline = None if time_limit is None else time.perf_counter() + time_limit
-        self.max_replans = max_replans
-        self.workers = workers
-        self.on_run = on_run
+        self.options = options
+        self.context = context  # the solve's: its deadline every GP run's, its workers theirs at most
         self.plan: list[Action] = []
         self.plans: list[LevelPlan] = []
         self.segments: list[Segment] = []
@@ -397,7 +391,7 @@ class _Solver:
                 ) from error
             if holds:
                 return
-            if tries > self.max_replans:
+            if tries > self.options.max_replans:
                 raise _Failure(f"level {self.levels[j].name}: {tries - 1} re-plans did not reach {goal or 'the goal'}")
             replanning = tries > 0
             tries += 1
@@ -488,13 +482,13 @@ class _Solver:
         """One GP run at level ``j``: its plan, whether it reaches the goal, its fitness
         (``short``: a fifth of the level's generations, at least 50)."""
         level = self.levels[j]
-        left = None if self.budget is None else self.budget - self.evaluations
-        now = time.perf_counter()
+        options = self.options
+        left = None if options.evaluations is None else options.evaluations - self.evaluations
         if left is not None and left <= 0:
             raise _OutOfBudget(Outcome.EVALUATIONS)
-        if self.deadline is not None and now >= self.deadline:
+        if self.context.deadline is not None and self.context.deadline.passed():
             raise _OutOfBudget(Outcome.TIME_LIMIT)
-        layers = ({"islands": 1}, level.domain.settings, level.settings, self.overrides)
+        layers = ({"islands": 1}, level.domain.settings, level.settings, options.overrides)
         where = f"level {level.name}"
         base = layered(*layers, where=where)
         budget = base.evaluations
@@ -503,24 +497,29 @@ class _Solver:
             short_cap = 50 if base.generations is None else min(base.generations, max(50, base.generations // 5))
         if left is not None:
             budget = left if budget is None else min(budget, left)
+        # the run's deadline: the solve's, or the level's own time limit from now if that is sooner
+        context = self.context.within(base.time_limit)
+        seconds = None if context.deadline is None else context.deadline.left()
+        if seconds == 0:
+            raise _OutOfBudget(Outcome.TIME_LIMIT)
         settings = layered(
             *layers,
             where=where,
             evaluations=budget,
-            time_limit=None if self.deadline is None else self.deadline - now,
-            seed=island_seed(self.seed, self.runs),
+            time_limit=seconds,
+            seed=island_seed(options.seed, self.runs),
             generations=short_cap,
         )
         encoding = make_encoding(task, level.encoding, operators=operators, binding=level.binding)
         self.runs += 1
-        result = evolve(encoding, settings, workers=min(self.workers, settings.islands))
+        result = evolve(encoding, settings, context.derive(workers=min(context.workers, settings.islands)))
         self.evaluations += result.evaluations
-        if self.on_run is not None:
-            self.on_run(level.name, result)
+        if options.on_run is not None:
+            options.on_run(level.name, result)
         if result.stopped == Stop.INTERRUPTED:
             raise _OutOfBudget(Outcome.INTERRUPTED)
         actions = Simulator(encoding).actions(result.program) if result.program else []
-        if result.solved and self.eliminate:
+        if result.solved and options.eliminate:
             actions = eliminate(task, actions)
         return actions, result.solved, result.evaluation.fitness
 
@@ -533,33 +532,31 @@ def solve_hierarchy(
     evaluations: int | None = None,
     time_limit: float | None = None,
     max_replans: int = 5,
-    workers: int = 1,
+    workers: int | None = None,
     on_run: Callable[[str, Result], None] | None = None,
     eliminate: bool = True,
+    context: Context | None = None,
 ) -> HierarchySolution:
     """Solve ``task`` (a problem of a hierarchical domain's lowest level) level by level.
 
     ``settings``: GP settings for every run, over each level's recommendations (e.g.
-    ``{"population": 50}``); ``evaluations`` and ``time_limit``: the whole solve's budget;
-    ``max_replans``: re-plans per level and goal before the failure goes up a level;
-    ``workers``: processes for levels whose settings have several islands; ``on_run(level,
-    result)`` is called after every GP run; ``eliminate``: shorten every plan GP finds with
-    :func:`eliminate` before executing it. Ctrl-C ends the solve with the plan so far."""
+    ``{"population": 50}``); ``evaluations`` and ``time_limit``: the whole solve's budget (the
+    time limit from this call); ``max_replans``: re-plans per level and goal before the failure
+    goes up a level; ``workers``: processes for levels whose settings have several islands;
+    ``on_run(level, result)`` is called after every GP run; ``eliminate``: shorten every plan
+    GP finds with :func:`eliminate` before executing it. ``context``: the command's
+    (:class:`~sinergy.parallel.context.Context`): its deadline ends the solve (and
+    ``time_limit`` if that is sooner), its workers are the default of ``workers``; each GP run
+    gets it, with as many workers as its islands at most. Ctrl-C ends the solve with the plan
+    so far."""
     hierarchy = task.domain.hierarchy
     if not isinstance(hierarchy, Hierarchy):  # None, or not the solver's levels
         raise InputError(f"domain {task.domain.name} has no levels of abstraction")
-    solver = _Solver(
-        hierarchy,
-        task,
-        dict(settings or {}),
-        seed=seed,
-        evaluations=evaluations,
-        time_limit=time_limit,
-        max_replans=max_replans,
-        workers=workers,
-        on_run=on_run,
-        eliminate=eliminate,
-    )
+    context = (Context() if context is None else context).within(time_limit)
+    if workers is not None:
+        context = context.derive(workers=workers)
+    options = _Options(dict(settings or {}), seed, evaluations, max_replans, on_run, eliminate)
+    solver = _Solver(hierarchy, task, options, context)
     start = time.perf_counter()
     stopped = Outcome.SOLVED
     try:

@@ -7,20 +7,19 @@ re-simulated it from the initial state, without the GP machinery, and found ever
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Unpack
 
 from ..check.validate import PlanCheck, validate_plan
 from ..deadline import Alarm, Deadline, Overtime
 from ..gp.encoding import Encoding
 from ..gp.programs import Program
-from ..gp.run import GenerationStats, Result
+from ..gp.run import Result
 from ..gp.settings import Settings
 from ..gp.simulator import Simulator
 from ..model.plan import Action
-from ..parallel.islands import BestHook, Interrupts, evolve
-from ..parallel.runners import EncodingSource
-from .checkpoint import Checkpoints
+from ..parallel.context import Context, ContextFields
+from ..parallel.islands import evolve
 
 __all__ = ["Rechecks", "Solution", "solution_of", "solve"]
 
@@ -37,44 +36,23 @@ class Solution:
 
 
 def solve(
-    encoding: Encoding,
-    settings: Settings,
-    *,
-    on_generation: Callable[[GenerationStats], None] | None = None,
-    workers: int = 1,
-    backend: str = "process",
-    address: str | None = None,
-    source: EncodingSource | None = None,
-    interrupts: Interrupts | None = None,
-    on_best: BestHook | None = None,
-    checkpoints: Checkpoints | None = None,
-    deadline: Deadline | None = None,
+    encoding: Encoding, settings: Settings, context: Context | None = None, **fields: Unpack[ContextFields]
 ) -> Solution:
-    """Evolve plans for ``encoding``'s task on ``settings.islands`` islands run by ``workers``
-    processes or Ray actors (:func:`sinergy.parallel.islands.evolve`; ``source`` rebuilds the task in
-    Ray actors); an interrupt ends the run with the best so far (``interrupts``: as ``evolve``'s;
-    ``on_best`` is told of each new best program; ``checkpoints``: where the run writes its
-    state and the state it goes on from, :mod:`sinergy.solving.checkpoint`; ``deadline``: the
-    command's, :mod:`sinergy.deadline`, which the run and the re-check of its plan share; None:
-    ``settings.time_limit`` from now)."""
-    if deadline is None:
-        deadline = Deadline.after(settings.time_limit)
-    early = Rechecks(encoding, deadline)
-    result = evolve(
-        encoding,
-        settings,
-        workers=workers,
-        backend=backend,
-        address=address,
-        source=source,
-        on_generation=on_generation,
-        interrupts=interrupts,
-        on_best=on_best,
-        checkpoints=checkpoints,
-        on_solved=early,
-        deadline=deadline,
-    )
-    return solution_of(encoding, result, deadline, early)
+    """Evolve plans for ``encoding``'s task on ``settings.islands`` islands as ``context`` says
+    (:class:`~sinergy.parallel.context.Context`; ``fields``: its fields changed, as keyword
+    arguments: ``workers``, ``backend``, ``address``, ``source``, ``on_generation``,
+    ``interrupts``, ``on_best``, ``checkpoints``, ``deadline``), then re-check the best plan
+    (:func:`solution_of`). The run is :func:`sinergy.parallel.islands.evolve`'s: ``workers``
+    processes or Ray actors (``source`` rebuilds the task in Ray actors); an interrupt ends it
+    with the best so far; ``on_best`` is told of each new best program; ``checkpoints``: where
+    the run writes its state and the state it goes on from, :mod:`sinergy.solving.checkpoint`;
+    ``deadline``: the command's, :mod:`sinergy.deadline`, which the run and the re-check of its
+    plan share (None: ``settings.time_limit`` from now). Its ``on_solved`` is the planner's:
+    the plans re-checked while the run goes on (:class:`Rechecks`)."""
+    context = Context.of(context, fields).timed(settings)
+    early = Rechecks(encoding, context.deadline)
+    result = evolve(encoding, settings, context.derive(on_solved=early))
+    return solution_of(encoding, result, context.deadline, early)
 
 
 CHECK_GRACE = 0.85
