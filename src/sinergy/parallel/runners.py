@@ -37,7 +37,7 @@ from types import FrameType
 from typing import TYPE_CHECKING, Any, NoReturn, Protocol
 
 from ..deadline import Alarm, Deadline, Overtime, setting_up
-from ..errors import InputError
+from ..errors import InputError, TimeUp
 from ..gp.programs import Program
 from ..gp.run import Stop
 from ..gp.settings import Settings
@@ -522,15 +522,25 @@ class _RayIslands:
         checkpoint_every: int = 0,
         states: dict[int, bytes] | None = None,
     ) -> None:
-        encoding = source.load()
         self.stopped = False
-        self.islands = {i: Island(encoding, settings, i, deadline, checkpoint_every) for i in indexes}
+        self.islands: dict[int, Island] = {}  # none when the time limit cut their set-up short
+        try:
+            # within the time limit, as the process workers' islands are built (an actor's
+            # constructor runs in its main thread, where the alarm can fire)
+            with setting_up(deadline):
+                encoding = source.load()
+                for i in indexes:
+                    self.islands[i] = Island(encoding, settings, i, deadline, checkpoint_every)
+        except TimeUp:
+            self.islands.clear()
         for i, island in self.islands.items():
             island.stop = lambda: self.stopped
             if states and i in states:
                 island.restore(pickle.loads(states[i]))
 
     def execute(self, index: int, command: Command, until: int, immigrants: Sequence[Program]) -> Report:
+        if index not in self.islands:  # its set-up was cut short: it stopped, by the time limit, before its start
+            return Report(index, Stop.TIME_LIMIT, 0, 0, None, [], [], None)
         return _execute(self.islands[index], command, until, immigrants)
 
     def stop(self) -> None:
