@@ -166,3 +166,16 @@ def test_ray_actors_build_their_islands_within_the_time_limit(tmp_path):
     assert result.stopped == "time-limit" and result.generations == 0 and not result.program
     assert wall < 60, f"{wall:.1f} s: the actors' set-up was not bounded"
 
+
+def test_the_anytime_time_limit_counts_from_the_call():
+    """``anytime``'s deadline is the call's, as ``solve``'s is and the command line's is the
+    command's: a run first read after its time limit has passed stops at its first generation
+    (its own clock started at the first read gave it the whole limit again)."""
+    import sinergy
+
+    run = sinergy.anytime("briefcase", "BP-3", seed=1, time_limit=0.3, local_search=0)
+    time.sleep(0.6)
+    for _ in run:  # read to its end
+        pass
+    assert run.result is not None and run.result.stats.stopped == "time-limit"
+    assert run.result.stats.generations <= 1

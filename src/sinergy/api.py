@@ -297,9 +297,10 @@ class Anytime:
     run's :class:`Result` once the iteration has ended (None before). Leaving the loop early
     (``break``) ends the run there: :attr:`result` is then the best found so far."""
 
-    def __init__(self, loaded: Loaded, settings: Settings) -> None:
+    def __init__(self, loaded: Loaded, settings: Settings, deadline: Deadline | None = None) -> None:
         self.loaded = loaded
         self.settings = settings
+        self.deadline = deadline  # the call's (anytime); None: settings.time_limit from the first iteration
         self.result: Result | None = None
         self._iterator = self._run()
 
@@ -315,7 +316,7 @@ class Anytime:
 
     def _run(self) -> Generator[Improvement, None, None]:
         encoding = self.loaded.encoding
-        run = Run(encoding, self.settings)
+        run = Run(encoding, self.settings, deadline=self.deadline)
         tracker = Tracker(encoding, None)
         seen: object = None
 
@@ -354,7 +355,7 @@ class Anytime:
             self.result = _result(
                 self.loaded,
                 self.settings,
-                solution_of(encoding, run.result(stopped or Stop.INTERRUPTED)),
+                solution_of(encoding, run.result(stopped or Stop.INTERRUPTED), self.deadline),
                 tracker.found,
             )
 
@@ -366,12 +367,18 @@ def anytime(
     ``workers`` must be 1), as an iterator: each :class:`Improvement` as soon as the generation
     that found it is done; the run advances only while it is read.
 
+    A ``time_limit`` counts from this call, as :func:`solve`'s does (and ``sinergy solve``'s from
+    the command's start): reading and compiling the problem count, and so does the time before
+    the first improvement is asked for and while the loop's body runs — the limit is the
+    caller's time, not the run's; the run ends at it, however much of it was spent reading.
+
     >>> run = anytime("briefcase", "fig3", seed=1, generations=30)
     >>> lengths = [found.length for found in run]
     >>> lengths == sorted(lengths, reverse=True) and run.result.length == lengths[-1]
     True
     """
+    started = time.monotonic()  # the time limit counts from the call
     loaded, config, workers = prepare(domain, problem, **settings)
     if workers != 1 or config.islands != 1:
         raise InputError("anytime() runs one island in this process: use solve(..., callback=...) for several")
-    return Anytime(loaded, config)
+    return Anytime(loaded, config, Deadline.after(config.time_limit, started))
