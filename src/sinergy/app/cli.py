@@ -457,7 +457,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
 
 def cmd_program(args: argparse.Namespace) -> int:
-    loaded = load(args.domain, args.problem, encoding=args.encoding, binding=args.binding or PAPER_BINDING)
+    loaded = load(args.domain, args.problem, encoding=args.encoding, binding=args.binding)
     task, encoding = loaded.task, loaded.encoding
     program = encoding.parse_program(args.program)
     simulator = Simulator(encoding)
@@ -740,19 +740,23 @@ def _add_gp_options(p: argparse.ArgumentParser, *names: str, paper: bool = False
         p.add_argument("--" + name.replace("_", "-"), default=None, help=f"{what} ({default})", **extra)
 
 
-def _add_encoding_option(p: argparse.ArgumentParser, binding_default: str) -> None:
+def _add_encoding_option(p: argparse.ArgumentParser, binding: str | None = None) -> None:
+    """``--encoding`` and ``--binding``; ``binding``: the command's own default binding (None: the
+    run's, which :func:`sinergy.gp.encoding.make_encoding` decides: the domain's, else
+    :data:`~sinergy.gp.binding.DEFAULT_BINDING`)."""
     p.add_argument(
         "--encoding",
         metavar="NAME",
         help="how plans are encoded as programs; the domain's first is the default"
         " (briefcase: paper|typed; robot: prog2|chain|binary; two-robots: paper|argument)",
     )
+    default = f"the domain's recommendation, else {DEFAULT_BINDING}" if binding is None else "%(default)s"
     p.add_argument(
         "--binding",
         choices=list(BINDINGS),
-        default=None,
+        default=binding,
         help="paper: a call acts on the objects convert_to gives, or is refused; applicable: a refused call"
-        f" acts on an applicable instantiation chosen from the same values (default {binding_default})",
+        f" acts on an applicable instantiation chosen from the same values (default {default})",
     )
 
 
@@ -814,7 +818,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = problem_parser("solve", "solve a problem with GP and print the plan")
     p.epilog = EXIT_HELP
     _add_run_options(p)
-    _add_encoding_option(p, DEFAULT_BINDING)
+    _add_encoding_option(p)
     p.add_argument(
         "--paper",
         action="store_true",
@@ -827,7 +831,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = problem_parser("program", "run one GP program and show its calls, steps and fitness")
     p.add_argument("program", help="e.g. '(move-briefcase (put-in t1 t2) t2)'")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    _add_encoding_option(p, PAPER_BINDING)
+    _add_encoding_option(p, PAPER_BINDING)  # a program is read with the paper's meaning
     p.set_defaults(func=cmd_program)
 
     p = problem_parser("validate", "check a plan: which step fails and why")

@@ -212,10 +212,10 @@ def run_one(
     encoding_name: str,
     seed: int,
     settings: dict[str, Any],
-    binding: str = PAPER_BINDING,
+    binding: str,
 ) -> RunRecord:
-    """Solve ``instance`` once (in a worker process), with the paper's argument binding unless
-    told otherwise (the tables reproduce the paper)."""
+    """Solve ``instance`` once (in a worker process) with ``binding`` (``sinergy experiments
+    --binding``: the paper's by default, the tables reproduce the paper)."""
     with warnings.catch_warnings(record=True) as caught:  # shown once per distinct text by the caller
         warnings.simplefilter("always", SinergyWarning)
         loaded = load(domain_name, instance, encoding=encoding_name, binding=binding)
@@ -333,7 +333,7 @@ def run_experiments(
     *,
     workers: int,
     on_done: Callable[[int, int, RunRecord], None] | None = None,
-    binding: str = PAPER_BINDING,
+    binding: str,
 ) -> tuple[list[RunRecord], bool, BaseException | None]:
     """Run every job: ``(records in job order, whether all finished, the error that stopped
     them)``. An interrupt (Ctrl-C) stops the runs; a run it cut short is not counted. A run
@@ -549,7 +549,7 @@ def write_report(
     *,
     wall: float,
     complete: bool,
-    binding: str = PAPER_BINDING,
+    binding: str,
 ) -> str:
     """Write ``report.md`` and return its text (runs lost with their worker are named, not counted).
     It says whether the runs used the paper's set-up (:func:`paper_differences`); when they did not,
