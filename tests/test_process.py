@@ -308,16 +308,29 @@ def test_absurd_settings_are_refused_up_front(run_cli, flag, value, message):
     assert code == 2 and out == "" and err == f"sinergy: error: bad settings: {message}\n"
 
 
-def test_the_time_limit_bounds_islands_started_late(run_cli):
-    """8 islands of 3,000 on 2 workers: each worker starts 4 islands in turn; all of them
-    share the run's time limit (each had its own: 4 s took 35 s)."""
+def test_the_time_limit_bounds_islands_started_late(run_cli, monkeypatch):
+    """8 islands of 10,000 on 2 workers: each worker starts 4 islands in turn, and those
+    started late share the command's time limit: they stop at once, and the command ends within
+    a second of its limit. (Each island with a time limit of its own from its start, the bug
+    this test is for, made the command take 10 s at ``--time-limit 2``: each late island's start
+    grew and evaluated its 10,000 programs past the limit.)
+
+    The rule that kills a worker silent for :data:`~sinergy.parallel.runners.STUCK` past the time
+    limit (test_sandbox stops a worker to test it) is set aside here: on a loaded machine it
+    could kill a worker slow to answer (``stopped: worker-died``), and it would cut short the
+    islands that overran the command's deadline, which must show as the command's length."""
+    from sinergy.parallel import runners
+
+    monkeypatch.setattr(runners, "STUCK", 60.0)
+    limit = 3.0
     start = time.perf_counter()
     code, _, err = run_cli(
-        "solve", "briefcase", "BP-4", "--islands", "8", "--workers", "2", "--population", "3000",
-        "--time-limit", "3", "--no-progress",
+        "solve", "briefcase", "BP-4", "--islands", "8", "--workers", "2", "--population", "10000",
+        "--time-limit", f"{limit:g}", "--no-progress",
     )  # fmt: skip
+    wall = time.perf_counter() - start
     assert code in (0, 1) and "stopped: time-limit" in err, err
-    assert time.perf_counter() - start < 3 + 7
+    assert wall < limit + 1 + SLACK, f"{wall:.2f} s at --time-limit {limit:g}"
 
 
 def test_the_time_limit_bounds_growing_the_first_population(fig3):
