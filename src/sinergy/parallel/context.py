@@ -88,8 +88,9 @@ class Context:
     def of(cls, context: Context | None, fields: ContextFields) -> Context:
         """``context`` (None: the default one) with ``fields`` changed: what the public functions'
         keyword arguments make."""
-        base = cls() if context is None else context
-        return base.derive(**fields) if fields else base
+        if context is None:
+            return cls(**fields)
+        return context.derive(**fields) if fields else context
 
     def timed(self, settings: Settings) -> Context:
         """This context with a deadline: its own, else ``settings.time_limit`` from now (the run

@@ -49,10 +49,11 @@ def solve(
     ``deadline``: the command's, :mod:`sinergy.deadline`, which the run and the re-check of its
     plan share (None: ``settings.time_limit`` from now). Its ``on_solved`` is the planner's:
     the plans re-checked while the run goes on (:class:`Rechecks`)."""
-    context = Context.of(context, fields).timed(settings)
-    early = Rechecks(encoding, context.deadline)
-    result = evolve(encoding, settings, context.derive(on_solved=early))
-    return solution_of(encoding, result, context.deadline, early)
+    context = Context.of(context, fields)
+    deadline = context.deadline if context.deadline is not None else Deadline.after(settings.time_limit)
+    early = Rechecks(encoding, deadline)
+    result = evolve(encoding, settings, context.derive(deadline=deadline, on_solved=early))
+    return solution_of(encoding, result, deadline, early)
 
 
 CHECK_GRACE = 0.85
