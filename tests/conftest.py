@@ -49,6 +49,31 @@ def shared_path(relative: str) -> Path:
     return SHARED / relative
 
 
+@pytest.fixture
+def local_ray() -> Iterator[Any]:
+    """Ray started on this machine for the test (2 CPUs, no dashboard, its files in a short
+    folder of its own: Ray's socket paths live under it), shut down after it."""
+    import shutil
+    import tempfile
+
+    import ray  # in the test dependencies
+
+    folder = tempfile.mkdtemp(prefix="ray-", dir="/tmp")
+    try:
+        ray.init(
+            num_cpus=2,
+            include_dashboard=False,
+            _temp_dir=folder,
+            _node_ip_address="127.0.0.1",
+            logging_level="ERROR",
+            log_to_driver=False,
+        )
+        yield ray
+    finally:
+        ray.shutdown()
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 @pytest.fixture(scope="session")
 def briefcase():
     return load_domain("briefcase")

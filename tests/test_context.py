@@ -6,8 +6,6 @@ within the time limit."""
 from __future__ import annotations
 
 import dataclasses
-import shutil
-import tempfile
 import time
 from pathlib import Path
 
@@ -136,33 +134,18 @@ def test_a_hierarchy_time_limit_counts_from_the_call(tmp_path, monkeypatch):
     assert len(ends) == 1 and before + 300 <= ends.pop() <= time.monotonic() + 300  # type: ignore[operator]
 
 
-def test_ray_actors_build_their_islands_within_the_time_limit(tmp_path):
+def test_ray_actors_build_their_islands_within_the_time_limit(tmp_path, local_ray):
     """A Ray actor's set-up (reading the domain, building its islands) counts against the
     deadline as the process workers' does: a domain that takes two minutes to load in the
     actors ends the run at its time limit, its islands stopped by it before their start."""
-    import ray  # in the test dependencies
-
     slow = tmp_path / "slow_gripper.py"
     slow.write_text("import time\ntime.sleep(120)\n" + GRIPPER.read_text())
     encoding = load(str(GRIPPER), str(GRIPPER_4)).encoding  # the coordinator's: not the slow file
-    folder = tempfile.mkdtemp(prefix="ray-", dir="/tmp")  # short: Ray's socket paths live under it
-    try:
-        ray.init(
-            num_cpus=2,
-            include_dashboard=False,
-            _temp_dir=folder,
-            _node_ip_address="127.0.0.1",
-            logging_level="ERROR",
-            log_to_driver=False,
-        )
-        start = time.monotonic()
-        settings = Settings(population=20, generations=None, time_limit=3, islands=2)
-        context = Context(workers=2, backend="ray", source=Source.of(str(slow), str(GRIPPER_4)))
-        result = evolve(encoding, settings, context, deadline=Deadline.after(3))
-        wall = time.monotonic() - start
-    finally:
-        ray.shutdown()
-        shutil.rmtree(folder, ignore_errors=True)
+    start = time.monotonic()
+    settings = Settings(population=20, generations=None, time_limit=3, islands=2)
+    context = Context(workers=2, backend="ray", source=Source.of(str(slow), str(GRIPPER_4)))
+    result = evolve(encoding, settings, context, deadline=Deadline.after(3))
+    wall = time.monotonic() - start
     assert result.stopped == "time-limit" and result.generations == 0 and not result.program
     assert wall < 60, f"{wall:.1f} s: the actors' set-up was not bounded"
 

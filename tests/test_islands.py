@@ -5,9 +5,7 @@ from __future__ import annotations
 import json
 import os
 import pickle
-import shutil
 import signal
-import tempfile
 from dataclasses import asdict, replace
 from multiprocessing.connection import Connection
 
@@ -137,24 +135,8 @@ def test_the_cli_runs_islands_in_processes(run_cli, tmp_path):
     assert stdout.strip().splitlines()[-1] == f"; cost = {data['plan_length']} (unit cost)"
 
 
-def test_ray_actors_give_the_process_backends_run(rnp3):
-    import ray  # in the test dependencies
-
-    folder = tempfile.mkdtemp(prefix="ray-", dir="/tmp")  # short: Ray's socket paths live under it
-    try:
-        ray.init(
-            num_cpus=2,
-            include_dashboard=False,
-            _temp_dir=folder,
-            _node_ip_address="127.0.0.1",
-            logging_level="ERROR",
-            log_to_driver=False,
-        )
-        source = Source.of("robot", "RNP-3")
-        by_ray = evolve(rnp3, SETTINGS, workers=2, backend="ray", source=source)
-    finally:
-        ray.shutdown()
-        shutil.rmtree(folder, ignore_errors=True)
+def test_ray_actors_give_the_process_backends_run(rnp3, local_ray):
+    by_ray = evolve(rnp3, SETTINGS, workers=2, backend="ray", source=Source.of("robot", "RNP-3"))
     assert fingerprint(by_ray) == fingerprint(evolve(rnp3, SETTINGS, workers=2))
 
 

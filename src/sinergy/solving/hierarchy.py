@@ -547,8 +547,8 @@ def solve_hierarchy(
     GP finds with :func:`eliminate` before executing it. ``context``: the command's
     (:class:`~sinergy.parallel.context.Context`): its deadline ends the solve (and
     ``time_limit`` if that is sooner), its workers are the default of ``workers``; each GP run
-    gets it, with as many workers as its islands at most. Ctrl-C ends the solve with the plan
-    so far."""
+    gets it, with as many workers as its islands at most (and its hooks, if it has any, for
+    that run). Ctrl-C ends the solve with the plan so far."""
     hierarchy = task.domain.hierarchy
     if not isinstance(hierarchy, Hierarchy):  # None, or not the solver's levels
         raise InputError(f"domain {task.domain.name} has no levels of abstraction")
