@@ -428,10 +428,14 @@ def test_the_compiled_core_agrees_with_the_reference_on_random_tasks_with_rules(
         units.append((ground.RULE if rule else data.draw(st.integers(0, 7)), pre, adds))
     tables = _tables(n_facts, units, 8)
     core, reference = core_class(*tables.arguments()), Reference(tables)
+    actions = data.draw(st.lists(st.integers(0, 7), max_size=10))  # any order, repeats kept
     for state in itertools.product(b"\0\1", repeat=n_facts):
         for goals in [*([g] for g in range(n_facts)), list(range(n_facts))]:
             for kind in (ADD, MAX, FF):
                 assert _everything(core, bytes(state), goals, kind) == _everything(reference, bytes(state), goals, kind)
+        # the actions with a unit (a rule's is none) whose preconditions all hold, in the order given
+        expected = [a for a in actions if any(x == a and all(state[g] for g in pre) for x, pre, _ in units)]
+        assert core.applicable(bytes(state), actions) == reference.applicable(bytes(state), actions) == expected
 
 
 def test_the_core_accepts_rules_but_no_other_negative_action():
@@ -441,3 +445,9 @@ def test_the_core_accepts_rules_but_no_other_negative_action():
     core_class(*_tables(2, [(ground.RULE, (0,), (1,))], 0).arguments())  # a rule, no action at all
     with pytest.raises(ValueError, match="action: item 0 \\(-2\\) out of range"):
         core_class(*_tables(2, [(-2, (0,), (1,))], 1).arguments())
+    core = core_class(*_tables(2, [(0, (0,), (1,))], 1).arguments())
+    assert core.applicable(b"\1\0", [0, 0]) == [0, 0] and core.applicable(b"\0\0", iter([0])) == []
+    with pytest.raises(IndexError, match="action 1 out of range"):
+        core.applicable(b"\1\0", [1])
+    with pytest.raises(ValueError, match="a state of 1 facts, 2 expected"):
+        core.applicable(b"\1", [0])

@@ -239,13 +239,11 @@ def test_helpful_actions_are_the_relaxed_plans_applicable_actions_lifted_and_gro
     task = enc.task
     lifted, relaxed = LiftedRelaxation(task), RelaxedTask(task)
     reference = RelaxedTask(task, compiled=False)
-    assert relaxed._action_units[1] is None  # units in action order: bisection
-    mapped = RelaxedTask(task)
-    by_action: dict[int, list[int]] = {}
-    for u, a in enumerate(mapped.tables.action):
+    t = relaxed.tables
+    by_action: dict[int, list[tuple[int, ...]]] = {}  # each action's units' preconditions, from the tables
+    for u, a in enumerate(t.action):
         if a >= 0:
-            by_action.setdefault(a, []).append(u)
-    mapped.__dict__["_action_units"] = (len(mapped.tables.action), by_action)
+            by_action.setdefault(a, []).append(tuple(t.pre[t.pre_start[u] : t.pre_start[u + 1]]))
     local = LocalSearch(enc, Simulator(enc, fitness="goals"))
     goals = _goals(task)
     names = task.names
@@ -266,8 +264,11 @@ def test_helpful_actions_are_the_relaxed_plans_applicable_actions_lifted_and_gro
         assert got <= expected if conditional else got == expected
         same: set[tuple[int, tuple[int, ...]]] = set()
         assert reference.h_add(facts, goals, ff=True, actions=same) == h and same == ground
-        # units found by bisection (the tables in action order) or from a map: the same actions
-        assert set(mapped.helpful_actions(facts, plan)) == ground
+        # by definition: the plan's actions with a unit whose preconditions all hold
+        state = relaxed.state(facts)
+        holds = {a for a in plan if any(all(state[g] for g in pre) for pre in by_action[a])}
+        assert {relaxed._action_key(a) for a in holds} == ground
+        assert relaxed.core.applicable(state, plan) == relaxed.reference.applicable(state, plan)
         mine: set[tuple[int, tuple[int, ...]]] = set()
         hl = lifted.h_add(facts, goals, ff=True, actions=mine)
         lifted_plan = {a for a, _, _ in lifted.relaxed_plan(facts, goals) or ()}

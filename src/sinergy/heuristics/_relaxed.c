@@ -44,6 +44,7 @@ typedef struct {
     int n_facts, n_units, n_actions, n_free, n_consumed;
     double *base; /* each unit's own cost: 1 for an action's, 0 for a rule's (action -1) */
     int *action, *pre_start, *pre, *add_start, *add, *cons_start, *cons, *free_units, *consumed, *n_pre;
+    int *act_start, *act_units; /* each action's units (CSR, in unit order): Core.applicable */
     /* scratch, one state at a time */
     double *cost, *unit_cost;
     int *best, *left, *stack;
@@ -63,7 +64,7 @@ static void Core_dealloc(Core *self) {
     PyMem_Free(self->action); PyMem_Free(self->pre_start); PyMem_Free(self->pre);
     PyMem_Free(self->add_start); PyMem_Free(self->add); PyMem_Free(self->cons_start);
     PyMem_Free(self->cons); PyMem_Free(self->free_units); PyMem_Free(self->consumed);
-    PyMem_Free(self->n_pre); PyMem_Free(self->base); PyMem_Free(self->late); PyMem_Free(self->cost); PyMem_Free(self->unit_cost);
+    PyMem_Free(self->n_pre); PyMem_Free(self->act_start); PyMem_Free(self->act_units); PyMem_Free(self->base); PyMem_Free(self->late); PyMem_Free(self->cost); PyMem_Free(self->unit_cost);
     PyMem_Free(self->best); PyMem_Free(self->left); PyMem_Free(self->stack);
     PyMem_Free(self->done); PyMem_Free(self->wanted); PyMem_Free(self->seen);
     PyMem_Free(self->chosen); PyMem_Free(self->chosen_list); PyMem_Free(self->heap);
@@ -115,6 +116,27 @@ static int starts_ok(const int *starts, int n, int total, const char *what) {
     return 1;
 bad:
     PyErr_Format(PyExc_ValueError, "%s: not the offsets of %d items", what, total);
+    return 0;
+}
+
+/* Each action's units (a counting sort of the units by action, rules left out). */
+static int index_actions(Core *self) {
+    int na = self->n_actions, nu = self->n_units;
+    self->act_start = PyMem_Calloc((size_t)na + 1, sizeof(int));
+    self->act_units = PyMem_Malloc((size_t)(nu ? nu : 1) * sizeof(int));
+    int *next = PyMem_Malloc((size_t)(na ? na : 1) * sizeof(int));
+    if (!self->act_start || !self->act_units || !next) {
+        PyMem_Free(next);
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (int u = 0; u < nu; u++)
+        if (self->action[u] >= 0) self->act_start[self->action[u] + 1]++;
+    for (int a = 0; a < na; a++) self->act_start[a + 1] += self->act_start[a];
+    memcpy(next, self->act_start, (size_t)na * sizeof(int));
+    for (int u = 0; u < nu; u++)
+        if (self->action[u] >= 0) self->act_units[next[self->action[u]]++] = u;
+    PyMem_Free(next);
     return 0;
 }
 
@@ -185,7 +207,7 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
         self->n_pre[u] = self->pre_start[u + 1] - self->pre_start[u];
         self->base[u] = self->action[u] < 0 ? 0.0 : 1.0;
     }
-    return 0;
+    return index_actions(self);
 }
 
 /* (cost, fact) ordering, lexicographic */
@@ -530,10 +552,60 @@ done:
     return result;
 }
 
+/* Whether some unit of action `a` has every precondition in `facts`. */
+static int applies(Core *self, const unsigned char *facts, int a) {
+    for (int k = self->act_start[a]; k < self->act_start[a + 1]; k++) {
+        int u = self->act_units[k], all = 1;
+        for (int j = self->pre_start[u]; j < self->pre_start[u + 1]; j++)
+            if (!facts[self->pre[j]]) {
+                all = 0;
+                break;
+            }
+        if (all) return 1;
+    }
+    return 0;
+}
+
+static PyObject *Core_applicable(Core *self, PyObject *args) {
+    PyObject *facts_obj, *actions_obj;
+    if (!PyArg_ParseTuple(args, "OO", &facts_obj, &actions_obj)) return NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(facts_obj, &view, PyBUF_SIMPLE) < 0) return NULL;
+    PyObject *out = NULL, *it = NULL, *item;
+    if (view.len < self->n_facts) {
+        PyErr_Format(PyExc_ValueError, "a state of %zd facts, %d expected", view.len, self->n_facts);
+        goto done;
+    }
+    if (!(out = PyList_New(0)) || !(it = PyObject_GetIter(actions_obj))) goto fail;
+    while ((item = PyIter_Next(it)) != NULL) {
+        long a = PyLong_AsLong(item);
+        if (a == -1 && PyErr_Occurred()) {
+            Py_DECREF(item);
+            goto fail;
+        }
+        if (a < 0 || a >= self->n_actions) {
+            PyErr_Format(PyExc_IndexError, "action %ld out of range", a);
+            Py_DECREF(item);
+            goto fail;
+        }
+        int r = applies(self, view.buf, (int)a) ? PyList_Append(out, item) : 0;
+        Py_DECREF(item);
+        if (r < 0) goto fail;
+    }
+    if (PyErr_Occurred()) goto fail;
+    goto done;
+fail:
+    Py_CLEAR(out);
+done:
+    Py_XDECREF(it);
+    PyBuffer_Release(&view);
+    return out;
+}
+
 static PyObject *Core_nbytes(Core *self, PyObject *Py_UNUSED(ignored)) {
     size_t nu = (size_t)self->n_units, nf = (size_t)self->n_facts, na = (size_t)self->n_actions;
     size_t items = (size_t)self->pre_start[nu] + (size_t)self->add_start[nu] + (size_t)self->cons_start[nf];
-    size_t ints = items + nu * 4 + 2 + nf + 1 + (size_t)self->n_free + (size_t)self->n_consumed + na;
+    size_t ints = items + nu * 5 + 3 + nf + 1 + (size_t)self->n_free + (size_t)self->n_consumed + 2 * na;
     size_t bytes = ints * sizeof(int) + 2 * nu * sizeof(double) + (size_t)self->late_cap * sizeof(int) + nf * (sizeof(double) + sizeof(int) + 3) + na;
     bytes += (size_t)self->heap_cap * sizeof(Entry) + (size_t)self->stack_cap * sizeof(int);
     return PyLong_FromSize_t(bytes);
@@ -542,6 +614,9 @@ static PyObject *Core_nbytes(Core *self, PyObject *Py_UNUSED(ignored)) {
 static PyMethodDef Core_methods[] = {
     {"evaluate", (PyCFunction)Core_evaluate, METH_VARARGS,
      "evaluate(facts, goals, kind=0, helpful=None, plan=None) -> float: h_add (0), h_max (1) or h_FF (2)"},
+    {"applicable", (PyCFunction)Core_applicable, METH_VARARGS,
+     "applicable(facts, actions) -> list[int]: those of `actions` (in their order) with a unit whose"
+     " preconditions all hold in `facts`"},
     {"nbytes", (PyCFunction)Core_nbytes, METH_NOARGS, "the bytes the core holds (tables and scratch)"},
     {NULL, NULL, 0, NULL},
 };

@@ -1,4 +1,4 @@
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 class Core:
@@ -14,4 +14,5 @@ class Core:
         helpful: set[int] | None = None,
         plan: set[int] | None = None,
     ) -> float: ...
+    def applicable(self, facts: bytes | bytearray, actions: Iterable[int]) -> list[int]: ...
     def nbytes(self) -> int: ...

@@ -32,7 +32,6 @@ estimate plan length.
 
 from __future__ import annotations
 
-import bisect
 import contextlib
 import dataclasses
 import functools
@@ -659,43 +658,10 @@ class RelaxedTask:
         whose relaxed precondition holds in ``facts`` (FD's preferred operators: the successors
         they lead to are a few of the state's, where the children holding a helpful fact can be
         a third of them or nearly all — blocksworld-large-simple p-500, agricola-large), each as
-        (index into the task's operators, object ids): the key a search matches its steps by."""
-        state = self._neg.extend(facts)
-        t = self.tables
-        pre, starts = t.pre, t.pre_start
-        out = []
-        for a in plan:
-            if any(all(state[g] for g in pre[starts[u] : starts[u + 1]]) for u in self._units_of(a)):
-                out.append(self._action_key(a))
-        return out
-
-    def _units_of(self, a: int) -> Iterable[int]:
-        """The units of action ``a``: a range of the tables, found by bisection (units are made
-        action by action, the derived predicates' rules after them; a dict of 500,000 units'
-        preconditions cost blocksworld-large-simple p-500 a second), or from a map where the
-        tables are not in that order."""
-        n, ordered = self._action_units
-        if ordered is None:
-            action = self.tables.action
-            lo = bisect.bisect_left(action, a, 0, n)
-            return range(lo, bisect.bisect_right(action, a, lo, n))
-        return ordered.get(a, ())
-
-    @functools.cached_property
-    def _action_units(self) -> tuple[int, dict[int, list[int]] | None]:
-        """The number of units before the first rule's, and None when the actions' units come in
-        action order up to there (else each action's units)."""
-        action = self.tables.action
-        n = len(action)
-        while n and action[n - 1] == RULE:
-            n -= 1
-        if all(action[u] <= action[u + 1] for u in range(n - 1)) and RULE not in action[:n]:
-            return n, None
-        ordered: dict[int, list[int]] = {}
-        for u, x in enumerate(action):
-            if x != RULE:
-                ordered.setdefault(x, []).append(u)
-        return len(action), ordered
+        (index into the task's operators, object ids): the key a search matches its steps by.
+        The test is the core's (:meth:`Reference.applicable`): on rnp-6 a relaxed plan has some 200
+        actions a state, and testing them in Python cost half as much as the h_FF that found them."""
+        return [self._action_key(a) for a in self.core.applicable(self._neg.extend(facts), plan)]
 
     def _action_key(self, a: int) -> tuple[int, tuple[int, ...]]:
         """Action ``a`` as (index into the task's operators, object ids), from its text (ground
@@ -808,6 +774,7 @@ class Reference:
 
     def __init__(self, tables: _Tables) -> None:
         self.n_facts = tables.n_facts
+        self.n_actions = tables.n_actions
         starts, pre, add = tables.pre_start, tables.pre, tables.add
         n_units = len(tables.action)
         self._pres = [tuple(pre[starts[u] : starts[u + 1]]) for u in range(n_units)]
@@ -819,6 +786,21 @@ class Reference:
         self._consumed = list(tables.consumed)
         self._action = list(tables.action)
         self._base = tables.base()
+
+    @functools.cached_property
+    def _units_of(self) -> list[list[int]]:
+        """Each action's units, in unit order (a rule's are no action's)."""
+        out: list[list[int]] = [[] for _ in range(self.n_actions)]
+        for u, a in enumerate(self._action):
+            if a != RULE:
+                out[a].append(u)
+        return out
+
+    def applicable(self, facts: bytearray | bytes, actions: Iterable[int]) -> list[int]:
+        """Those of ``actions`` (indexes into the actions, kept in their order) with a unit whose
+        preconditions all hold in ``facts``."""
+        pres, units_of = self._pres, self._units_of
+        return [a for a in actions if any(all(facts[g] for g in pres[u]) for u in units_of[a])]
 
     def evaluate(
         self,
