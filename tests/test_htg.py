@@ -23,6 +23,8 @@ from sinergy.heuristics.lifted import LiftedRelaxation
 from sinergy.heuristics.size import estimated_units, too_large
 from sinergy.solving.load import load
 
+from .conftest import shared_path
+
 # the htg collection's logistics-large-simple domain (untyped, unary predicates as types)
 LOGISTICS = """(define (domain logistics-strips)
   (:requirements :strips)
@@ -141,12 +143,45 @@ def test_the_estimate_is_counted_once_where_one_count_answers(tmp_path, monkeypa
     counts = []
     real = size.estimated_units
     monkeypatch.setattr(size, "estimated_units", lambda t, limit=None: counts.append(limit) or real(t, limit))
+    monkeypatch.setattr(size, "bounded_units", lambda t: None)  # the count alone (the bound: below)
     low = size.held_units(task, 10)
     assert low is not None and low > 10 and counts == [10]
     assert size.held_units(task, 5) == low and counts == [10]  # past 10, so past 5
     assert size.held_units(task, exact) == exact and counts == [10, exact]  # a larger limit: counted again
     assert size.held_units(task, None) == exact and size.held_units(task, 3) == exact and counts == [10, exact]
     assert too_large(task, exact - 1) == exact and too_large(task, exact) is None and counts == [10, exact]
+
+
+@pytest.mark.parametrize(
+    ("domain", "problem"),
+    [
+        (LOGISTICS, logistics_problem(1, 12, 3)),
+        (LOGISTICS, logistics_problem(4, 10, 2)),
+        (BLOCKS, blocks_problem(9)),
+        ("paper/domains/rnp.pddl", "paper/rnp/rnp-4.pddl"),
+        ("paper/domains/bp-strips.pddl", "paper/bp-strips/bp-3.pddl"),
+    ],
+)
+def test_the_bound_is_at_least_the_count_and_spares_it_within_a_limit(tmp_path, monkeypatch, domain, problem):
+    """bounded_units is an upper bound of the estimate (so of a STRIPS build's units before
+    pruning); held_units answers a limit the bound is within without counting, a limit below
+    the bound by counting — the verdict (past the limit or not) the count alone gives."""
+    from sinergy.heuristics import size
+
+    if domain.endswith(".pddl"):
+        task = load(str(shared_path(domain)), str(shared_path(problem))).task
+    else:
+        task = _encoding(tmp_path, domain, problem).task
+    exact, bound = estimated_units(task), size.bounded_units(task)
+    assert exact is not None and bound is not None and exact <= bound
+    counts = []
+    real = size.estimated_units
+    monkeypatch.setattr(size, "estimated_units", lambda t, limit=None: counts.append(limit) or real(t, limit))
+    assert size.held_units(task, bound) == bound and counts == []  # within: not counted
+    assert too_large(task, bound) is None and counts == []
+    for limit in (exact - 1, exact):
+        found = size.held_units(task, limit)
+        assert found is not None and (found > limit) == (exact > limit)
 
 
 def test_estimate_counts_cities_apart(tmp_path):

@@ -120,6 +120,18 @@ class StaticIndex:
         for fact in task.static_init:
             self._facts.setdefault(fact.predicate, []).append(tuple(ids[a] for a in fact.args))
 
+    def rows(self, predicate: str) -> list[tuple[int, ...]]:
+        """The static facts of ``predicate``, as object ids (in the problem's order)."""
+        return self._facts.get(predicate, [])
+
+    def by_predicate(self) -> dict[str, list[tuple[int, ...]]]:
+        """Every static predicate's :meth:`rows` (the index's own table: not to be changed)."""
+        return self._facts
+
+    def fan_out(self, predicate: str, position: int) -> int:
+        """The most static facts of ``predicate`` that agree on every argument but ``position``."""
+        return max(map(len, self.get(predicate, position).values()), default=0)
+
     def get(self, predicate: str, position: int) -> dict[tuple[int, ...], list[int]]:
         key = (predicate, position)
         found = self._index.get(key)

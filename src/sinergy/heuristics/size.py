@@ -28,7 +28,7 @@ from ..compile.task import Task
 from ..model.formulas import Atom, conjuncts, nnf
 from ..model.schema import EQUALITY, EffectForAll, Literal, Schema, When, members
 
-__all__ = ["MAX_FACTOR", "estimated_units", "held_units", "too_large"]
+__all__ = ["MAX_FACTOR", "bounded_units", "estimated_units", "held_units", "too_large"]
 
 MAX_FACTOR = 2_000_000
 """The most rows an intermediate table of the count may hold; past it the estimate gives up
@@ -66,6 +66,64 @@ def estimated_units(task: Task, limit: int | None = None) -> int | None:
 
 
 _HELD = "_sinergy_estimated_units"
+_BOUND = "_sinergy_bounded_units"
+
+
+def bounded_units(task: Task) -> int | None:
+    """An upper bound of :func:`estimated_units` (None where that is None for want of PDDL
+    schemas), read off the task's static index without a join: a schema's bindings are at most
+    the product, parameter group by parameter group, of the extensions each step allows — a
+    static atom binding all its variables has as many as its facts, one binding a single variable
+    at most the largest group of its facts agreeing on the other arguments
+    (:meth:`~sinergy.compile.task.StaticIndex.fan_out`: 1 for a grid's ``(north ?x ?y)`` once
+    ``?x`` is bound), a parameter no atom binds its type's objects. Where it is within a limit the
+    count is too, and :func:`held_units` need not count (on rnp-8, 79,200 against the count's
+    78,800, in a hundredth of its time)."""
+    total = 0
+    for op in task.operators:
+        if not isinstance(op.body, Interpreted):
+            return None
+        schema = op.body.schema
+        if _adds(schema.effects):
+            total += _bound(task, schema)
+    return total
+
+
+def _bound(task: Task, schema: Schema) -> int:
+    """:func:`bounded_units`'s bound of one schema's bindings: greedily, the step of the fewest
+    extensions next (ties: the one binding the most parameters)."""
+    params = dict(schema.params)
+    index = task.static_index
+    atoms = [
+        a
+        for a, positive in conjuncts(nnf(schema.precondition, True))
+        if positive
+        and a.predicate != EQUALITY
+        and task.domain.predicates[a.predicate].static
+        and all(x in params for x in a.args if x.startswith("?"))
+    ]
+    bound, done = 1, set[str]()
+    while len(done) < len(params):
+        steps: list[tuple[int, int, tuple[str, ...]]] = [
+            (_objects(task, t), 1, (v,)) for v, t in params.items() if v not in done
+        ]
+        for a in atoms:
+            free = [i for i, x in enumerate(a.args) if x.startswith("?") and x not in done]
+            names = {a.args[i] for i in free}
+            if not free or len(names) < len(free):
+                continue  # nothing left to bind, or a variable repeated (the type's bound holds)
+            n = index.fan_out(a.predicate, free[0]) if len(free) == 1 else len(index.rows(a.predicate))
+            steps.append((n, len(free), tuple(names)))
+        n, _, bound_now = min(steps, key=lambda s: (s[0], -s[1]))
+        bound *= n
+        if not bound:
+            return 0
+        done.update(bound_now)
+    return bound
+
+
+def _objects(task: Task, type_name: str) -> int:
+    return sum(task.count(t) for t in members(task.domain, type_name))
 
 
 def held_units(task: Task, limit: int | None) -> int | None:
@@ -86,6 +144,12 @@ def held_units(task: Task, limit: int | None) -> int | None:
             return total  # it finished: it answers every limit
         elif limit is not None and limit <= used:
             return total  # it stopped past ``used``: past ``limit`` too
+    if limit is not None:
+        bound = vars(task).get(_BOUND, False)
+        if bound is False:
+            bound = vars(task)[_BOUND] = bounded_units(task)
+        if bound is not None and bound <= limit:
+            return bound  # the count is at most the bound: within the limit too
     total = estimated_units(task, limit)
     held[MAX_FACTOR] = (limit, total)
     return total
@@ -137,12 +201,9 @@ def _static_factor(task: Task, a: Atom, static: dict[str, list[tuple[int, ...]]]
 
 
 def _static_index(task: Task) -> dict[str, list[tuple[int, ...]]]:
-    """``task``'s static facts by predicate, as object ids."""
-    static: dict[str, list[tuple[int, ...]]] = {}
-    ids = task.object_id
-    for fact in task.static_init:
-        static.setdefault(fact.predicate, []).append(tuple(map(ids.__getitem__, fact.args)))
-    return static
+    """``task``'s static facts by predicate, as object ids (the task's static index's, which the
+    ground build reads too)."""
+    return task.static_index.by_predicate()
 
 
 def _bindings(task: Task, schema: Schema, static: dict[str, list[tuple[int, ...]]]) -> int:
