@@ -29,27 +29,38 @@ FactTuple = tuple[str, ...]
 
 class ReferenceWorld(World):
     """Facts as a set of tuples of names; type-checked; no caching (``value``/``subjects``
-    read plain look-up tables of the same facts by name, kept with every add and delete)."""
+    read plain look-up tables of the same facts by name, each predicate's built the first time
+    it is asked for and kept with every add and delete after).
 
-    __slots__ = ("task", "facts", "static", "_last", "_first", "cost", "_exact", "deriving")
+    ``journal``: when a dict, every fact an add or a delete changes from then on is noted in it
+    (the first time) with whether it held before, so that :func:`validate_plan` can tell
+    whether a step changed the world without copying the facts at every step."""
+
+    __slots__ = (
+        "task", "facts", "static", "_last", "_first", "_by_last", "_by_first", "cost", "_exact", "deriving",
+        "journal",
+    )  # fmt: skip
 
     def __init__(self, task: Task) -> None:
         self.task = task
         self.cost = 0.0
         self._exact = Fraction(0)  # the same sum without rounding: ``cost`` may overflow to inf
         self.deriving = False  # True while derived facts are set (sinergy.model.axioms.close)
+        self.journal: dict[FactTuple, bool] | None = None
         self.facts: set[FactTuple] = set()
         self.static: set[FactTuple] = set()
         # plain lookups by name for value()/subjects(): (predicate, all args but the last) ->
-        # last args, and (predicate, all args but the first) -> first args
+        # last args, and (predicate, all args but the first) -> first args, of the predicates
+        # in _by_last and _by_first (each built when first read: a grid's 40,000 neighbour
+        # facts took a third of a plan's check to index, and a PDDL body reads none of them)
         self._last: dict[FactTuple, set[str]] = {}
         self._first: dict[FactTuple, set[str]] = {}
+        self._by_last: set[str] = set()
+        self._by_first: set[str] = set()
+        predicates = task.domain.predicates
+        static, facts = self.static, self.facts
         for f in task.problem.init:
-            target = self.static if task.domain.predicates[f.predicate].static else self.facts
-            fact = (f.predicate, *f.args)
-            if fact not in target:
-                target.add(fact)
-                self._index(fact)
+            (static if predicates[f.predicate].static else facts).add((f.predicate, *f.args))
         if task.domain.axioms:  # derived facts: the plain naive fixpoint of their rules
             close(task.domain, self)
 
@@ -58,17 +69,34 @@ class ReferenceWorld(World):
         """The look-up keys of a fact: without its last argument, without its first."""
         return fact[:-1], (fact[0], *fact[2:])
 
+    def _table(self, predicate: Predicate, last: bool) -> dict[FactTuple, set[str]]:
+        """The look-up table by all arguments but the last (``last``) or the first, with
+        ``predicate``'s facts in it (put there now if it has not been read before)."""
+        table, done = (self._last, self._by_last) if last else (self._first, self._by_first)
+        name = predicate.name
+        if name not in done:
+            done.add(name)
+            for fact in self.static if predicate.static else self.facts:
+                if fact[0] == name and len(fact) > 1:
+                    key = fact[:-1] if last else (name, *fact[2:])
+                    table.setdefault(key, set()).add(fact[-1] if last else fact[1])
+        return table
+
     def _index(self, fact: FactTuple) -> None:
         if len(fact) > 1:  # a 0-ary predicate has neither values nor subjects
             last, first = self._keys(fact)
-            self._last.setdefault(last, set()).add(fact[-1])
-            self._first.setdefault(first, set()).add(fact[1])
+            if fact[0] in self._by_last:
+                self._last.setdefault(last, set()).add(fact[-1])
+            if fact[0] in self._by_first:
+                self._first.setdefault(first, set()).add(fact[1])
 
     def _unindex(self, fact: FactTuple) -> None:
         if len(fact) > 1:
             last, first = self._keys(fact)
-            self._last[last].discard(fact[-1])
-            self._first[first].discard(fact[1])
+            if fact[0] in self._by_last:
+                self._last[last].discard(fact[-1])
+            if fact[0] in self._by_first:
+                self._first[first].discard(fact[1])
 
     def _fact(self, predicate: Predicate, args: Sequence[int]) -> FactTuple:
         task = self.task
@@ -98,6 +126,8 @@ class ReferenceWorld(World):
         self._changeable(predicate)
         fact = self._fact(predicate, args)
         if fact not in self.facts:
+            if self.journal is not None:
+                self.journal.setdefault(fact, False)
             self.facts.add(fact)
             self._index(fact)
 
@@ -105,6 +135,8 @@ class ReferenceWorld(World):
         self._changeable(predicate)
         fact = self._fact(predicate, args)
         if fact in self.facts:
+            if self.journal is not None:
+                self.journal.setdefault(fact, True)
             self.facts.remove(fact)
             self._unindex(fact)
 
@@ -115,7 +147,7 @@ class ReferenceWorld(World):
         if not candidates:
             return []
         last, _ = self._keys(self._fact(predicate, (*args, candidates[0])))  # type-checks args
-        return self._ids(self._last.get(last, ()), predicate.params[-1])
+        return self._ids(self._table(predicate, True).get(last, ()), predicate.params[-1])
 
     def value(self, predicate: Predicate, *args: int) -> int | None:
         found = self.values(predicate, *args)
@@ -128,7 +160,7 @@ class ReferenceWorld(World):
         if not candidates:
             return []
         _, first = self._keys(self._fact(predicate, (candidates[0], *rest)))  # type-checks rest
-        return self._ids(self._first.get(first, ()), predicate.params[0])
+        return self._ids(self._table(predicate, False).get(first, ()), predicate.params[0])
 
     def _ids(self, names: set[str] | tuple[()], type_name: str) -> list[int]:
         """Object ids of ``names`` that are of ``type_name``, in id order."""
@@ -235,7 +267,7 @@ def validate_plan(task: Task, plan: Sequence[tuple[str, Sequence[str]]]) -> Plan
             if op.explain is None and not domain.is_subtype(task.object_type[o], t):
                 return PlanCheck(False, i, f"step {i} {text}: {a} is a {task.object_type[o]}, not a {t}")
             objects.append(o)
-        before = set(world.facts)
+        world.journal = {}  # what this step changes (a copy of the facts a step cost rnp's 200 steps 10,000 each)
         try:
             applied = task.plain_body(op)(world, *objects)
         except DomainCodeError:
@@ -250,7 +282,7 @@ def validate_plan(task: Task, plan: Sequence[tuple[str, Sequence[str]]]) -> Plan
                 raise  # an interrupt (a signal, the time limit's timer)
             return PlanCheck(False, i, f"step {i} {text}: operator raised {type(error).__name__}: {error}")
         if applied is not True:
-            if world.facts != before:
+            if any((fact in world.facts) != held for fact, held in world.journal.items()):
                 return PlanCheck(False, i, f"step {i} {text}: operator changed the world but reported failure")
             why = op.explain(world, *objects) if op.explain else "preconditions do not hold"
             return PlanCheck(False, i, f"step {i} {text}: {why}")
