@@ -9,6 +9,7 @@ import random
 import sys
 import types
 import warnings
+from array import array
 from functools import cache
 from pathlib import Path
 
@@ -111,6 +112,35 @@ def test_the_compiled_core_gives_the_references_values_helpful_facts_and_relaxed
         goals = [rng.randrange(len(facts)) for _ in range(rng.randrange(1, 6))] + goals[: rng.randrange(len(goals) + 1)]
     for kind in (ADD, MAX, FF):
         assert _everything(relaxed.core, facts, goals, kind) == _everything(relaxed.reference, facts, goals, kind)
+
+
+@pytest.mark.parametrize("index", range(len(ALL)), ids=[p.rsplit("/", 1)[-1] for _, p in ALL])
+def test_the_compiled_build_prunes_and_lays_out_the_units_as_the_reference(index):
+    """The compiled core's build (reachability, relevance, the flat tables) gives the tables the
+    Python reference's _prune and _index give, array by array, and the same actions."""
+    _needs_core()
+    loaded, relaxed, _ = _loaded(index)
+    reference = RelaxedTask(loaded.task, compiled=False)
+    assert isinstance(reference.core, Reference) and not isinstance(relaxed.core, Reference)
+    assert relaxed.actions == reference.actions and relaxed.tables.n_facts == reference.tables.n_facts
+    for name in ground._Tables.LAID_OUT:
+        assert getattr(relaxed.tables, name) == getattr(reference.tables, name), name
+
+
+def test_the_compiled_build_refuses_bad_units():
+    _needs_core()
+    build = ground._compiled_build()
+    assert build is not None
+    assert build([(0, (0,), (1,))], 2, b"\1\0", [1])[0] == array("i", [0]).tobytes()
+    assert build([(0, (1,), (0,))], 2, b"\1\0", [0])[0] == b""  # not reachable: pruned
+    with pytest.raises(ValueError, match="fact 2 out of range"):
+        build([(0, (2,), (1,))], 2, b"\1\0", [1])
+    with pytest.raises(TypeError, match="a unit is"):
+        build([(0, [0], (1,))], 2, b"\1\0", [1])
+    with pytest.raises(ValueError, match="an initial state of 1 facts, 2 expected"):
+        build([], 2, b"\1", [])
+    with pytest.raises(IndexError, match="goal fact 5 out of range"):
+        build([], 2, b"\1\0", [5])
 
 
 @pytest.mark.parametrize("index", range(len(TASKS)), ids=[p.rsplit("/", 1)[-1] for _, p in TASKS])

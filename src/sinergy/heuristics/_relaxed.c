@@ -632,8 +632,285 @@ static PyTypeObject CoreType = {
     .tp_methods = Core_methods,
 };
 
+
+/* ---- the build: pruning the ground units and laying them out (RelaxedTask._prune and _index) ---- */
+
+/* A new int array of n items (at least one), or NULL with MemoryError. */
+static int *ints(Py_ssize_t n) {
+    int *out = PyMem_Malloc((size_t)(n > 0 ? n : 1) * sizeof(int));
+    if (out == NULL) PyErr_NoMemory();
+    return out;
+}
+
+static PyObject *as_bytes(const int *xs, Py_ssize_t n) {
+    return PyBytes_FromStringAndSize((const char *)xs, n * (Py_ssize_t)sizeof(int));
+}
+
+/* The fact ids of a unit's tuple into xs[*k...], checked against n_facts. */
+static int unit_facts(PyObject *tuple, int n_facts, int *xs, Py_ssize_t *k) {
+    if (!PyTuple_Check(tuple)) {
+        PyErr_SetString(PyExc_TypeError, "a unit's facts must be a tuple");
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(tuple); i++) {
+        long f = PyLong_AsLong(PyTuple_GET_ITEM(tuple, i));
+        if (f == -1 && PyErr_Occurred()) return -1;
+        if (f < 0 || f >= n_facts) {
+            PyErr_Format(PyExc_ValueError, "fact %ld out of range", f);
+            return -1;
+        }
+        xs[(*k)++] = (int)f;
+    }
+    return 0;
+}
+
+typedef struct {
+    Py_ssize_t n; /* units */
+    int *action, *pre_start, *pre, *add_start, *add;
+} Units;
+
+static void units_free(Units *u) {
+    PyMem_Free(u->action); PyMem_Free(u->pre_start); PyMem_Free(u->pre);
+    PyMem_Free(u->add_start); PyMem_Free(u->add);
+}
+
+/* The list of (action, pre tuple, add tuple) as flat arrays. */
+static int units_read(PyObject *list, int n_facts, Units *u) {
+    Py_ssize_t n = PyList_GET_SIZE(list), n_pre = 0, n_add = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *t = PyList_GET_ITEM(list, i);
+        if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 3 || !PyTuple_Check(PyTuple_GET_ITEM(t, 1)) ||
+            !PyTuple_Check(PyTuple_GET_ITEM(t, 2))) {
+            PyErr_SetString(PyExc_TypeError, "a unit is (action, precondition tuple, add tuple)");
+            return -1;
+        }
+        n_pre += PyTuple_GET_SIZE(PyTuple_GET_ITEM(t, 1));
+        n_add += PyTuple_GET_SIZE(PyTuple_GET_ITEM(t, 2));
+    }
+    if (n > INT32_MAX || n_pre > INT32_MAX || n_add > INT32_MAX) {
+        PyErr_SetString(PyExc_OverflowError, "too many units");
+        return -1;
+    }
+    u->n = n;
+    if (!(u->action = ints(n)) || !(u->pre_start = ints(n + 1)) || !(u->pre = ints(n_pre)) ||
+        !(u->add_start = ints(n + 1)) || !(u->add = ints(n_add)))
+        return -1;
+    Py_ssize_t kp = 0, ka = 0;
+    u->pre_start[0] = u->add_start[0] = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *t = PyList_GET_ITEM(list, i);
+        long a = PyLong_AsLong(PyTuple_GET_ITEM(t, 0));
+        if (a == -1 && PyErr_Occurred()) return -1;
+        if (a < -1 || a > INT32_MAX) {
+            PyErr_Format(PyExc_ValueError, "action %ld out of range", a);
+            return -1;
+        }
+        u->action[i] = (int)a;
+        if (unit_facts(PyTuple_GET_ITEM(t, 1), n_facts, u->pre, &kp) < 0) return -1;
+        if (unit_facts(PyTuple_GET_ITEM(t, 2), n_facts, u->add, &ka) < 0) return -1;
+        u->pre_start[i + 1] = (int)kp;
+        u->add_start[i + 1] = (int)ka;
+    }
+    return 0;
+}
+
+/* CSR of fact -> the units (in unit order) whose `xs` (pre or add) hold it, among those with
+ * `only[u]` (NULL: all), and, with `unreached`, only facts it lacks. */
+static int by_fact(const Units *u, const int *start, const int *xs, int n_facts, const unsigned char *only,
+                   const unsigned char *unreached, int **out_start, int **out) {
+    int *st = PyMem_Calloc((size_t)n_facts + 1, sizeof(int));
+    if (st == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (Py_ssize_t v = 0; v < u->n; v++)
+        if (only == NULL || only[v])
+            for (int k = start[v]; k < start[v + 1]; k++)
+                if (unreached == NULL || !unreached[xs[k]]) st[xs[k] + 1]++;
+    for (int f = 0; f < n_facts; f++) st[f + 1] += st[f];
+    int *items = ints(st[n_facts]), *next = ints(n_facts);
+    if (items == NULL || next == NULL) {
+        PyMem_Free(st); PyMem_Free(items); PyMem_Free(next);
+        return -1;
+    }
+    memcpy(next, st, (size_t)n_facts * sizeof(int));
+    for (Py_ssize_t v = 0; v < u->n; v++)
+        if (only == NULL || only[v])
+            for (int k = start[v]; k < start[v + 1]; k++)
+                if (unreached == NULL || !unreached[xs[k]]) items[next[xs[k]]++] = (int)v;
+    PyMem_Free(next);
+    *out_start = st;
+    *out = items;
+    return 0;
+}
+
+/* The units reachable from `reached` (the initial facts; updated to every fact reached) under
+ * the delete relaxation: a flag per unit. */
+static unsigned char *reachable(const Units *u, int n_facts, unsigned char *reached) {
+    unsigned char *ok = PyMem_Calloc((size_t)(u->n ? u->n : 1), 1);
+    int *missing = ints(u->n), *queue = ints(u->n), *wst = NULL, *waiting = NULL;
+    /* waiting: each fact's units needing it, of the facts the initial state lacks */
+    if (ok == NULL || missing == NULL || queue == NULL ||
+        by_fact(u, u->pre_start, u->pre, n_facts, NULL, reached, &wst, &waiting) < 0) {
+        if (ok == NULL) PyErr_NoMemory();
+        PyMem_Free(ok); PyMem_Free(missing); PyMem_Free(queue);
+        return NULL;
+    }
+    Py_ssize_t top = 0;
+    for (Py_ssize_t v = 0; v < u->n; v++) {
+        int m = 0;
+        for (int k = u->pre_start[v]; k < u->pre_start[v + 1]; k++) m += !reached[u->pre[k]];
+        missing[v] = m;
+        if (!m) queue[top++] = (int)v;
+    }
+    while (top) {
+        int v = queue[--top];
+        ok[v] = 1;
+        for (int k = u->add_start[v]; k < u->add_start[v + 1]; k++) {
+            int f = u->add[k];
+            if (reached[f]) continue;
+            reached[f] = 1;
+            for (int j = wst[f]; j < wst[f + 1]; j++)
+                if (--missing[waiting[j]] == 0) queue[top++] = waiting[j];
+        }
+    }
+    PyMem_Free(missing); PyMem_Free(queue); PyMem_Free(wst); PyMem_Free(waiting);
+    return ok;
+}
+
+/* Of the reachable units (`keep`: their flags, narrowed in place), those relevant to `goals`:
+ * adding a goal fact or a precondition of a unit kept, to a fixpoint. */
+static int relevant(const Units *u, int n_facts, unsigned char *keep, const int *goals, Py_ssize_t n_goals) {
+    int *ast = NULL, *achievers = NULL;
+    if (by_fact(u, u->add_start, u->add, n_facts, keep, NULL, &ast, &achievers) < 0) return -1;
+    unsigned char *rel = PyMem_Calloc((size_t)(n_facts ? n_facts : 1), 1);
+    int *stack = ints((Py_ssize_t)n_facts + n_goals);
+    if (rel == NULL || stack == NULL) {
+        if (rel == NULL) PyErr_NoMemory();
+        PyMem_Free(rel); PyMem_Free(stack); PyMem_Free(ast); PyMem_Free(achievers);
+        return -1;
+    }
+    memset(keep, 0, (size_t)u->n);
+    Py_ssize_t top = 0;
+    for (Py_ssize_t i = 0; i < n_goals; i++)
+        if (!rel[goals[i]]) {
+            rel[goals[i]] = 1;
+            stack[top++] = goals[i];
+        }
+    while (top) {
+        int f = stack[--top];
+        for (int j = ast[f]; j < ast[f + 1]; j++) {
+            int v = achievers[j];
+            if (keep[v]) continue;
+            keep[v] = 1;
+            for (int k = u->pre_start[v]; k < u->pre_start[v + 1]; k++)
+                if (!rel[u->pre[k]]) {
+                    rel[u->pre[k]] = 1;
+                    stack[top++] = u->pre[k];
+                }
+        }
+    }
+    PyMem_Free(rel); PyMem_Free(stack); PyMem_Free(ast); PyMem_Free(achievers);
+    return 0;
+}
+
+/* The kept units laid out as RelaxedTask._index lays them out: a tuple of the int32 arrays'
+ * bytes (action, pre_start, pre, add_start, add, consumer_start, consumer, free, consumed). */
+static PyObject *layout(const Units *u, int n_facts, const unsigned char *keep) {
+    Units k = {0};
+    PyObject *result = NULL;
+    int *cst = NULL, *cons = NULL, *free_units = NULL, *consumed = NULL;
+    unsigned char *needed = NULL;
+    Py_ssize_t n = 0;
+    for (Py_ssize_t v = 0; v < u->n; v++) n += keep[v];
+    if (!(k.action = ints(n)) || !(k.pre_start = ints(n + 1)) || !(k.pre = ints(u->pre_start[u->n])) ||
+        !(k.add_start = ints(n + 1)) || !(k.add = ints(u->add_start[u->n])) || !(free_units = ints(n)) ||
+        !(consumed = ints(n_facts)) || !(needed = PyMem_Calloc((size_t)(n_facts ? n_facts : 1), 1)))
+        goto done;
+    k.n = n;
+    Py_ssize_t i = 0, kp = 0, ka = 0, n_free = 0, n_consumed = 0;
+    k.pre_start[0] = k.add_start[0] = 0;
+    for (Py_ssize_t v = 0; v < u->n; v++) {
+        if (!keep[v]) continue;
+        k.action[i] = u->action[v];
+        for (int j = u->pre_start[v]; j < u->pre_start[v + 1]; j++) {
+            int f = u->pre[j];
+            k.pre[kp++] = f;
+            if (!needed[f]) {
+                needed[f] = 1;
+                consumed[n_consumed++] = f;
+            }
+        }
+        for (int j = u->add_start[v]; j < u->add_start[v + 1]; j++) k.add[ka++] = u->add[j];
+        if (u->pre_start[v] == u->pre_start[v + 1]) free_units[n_free++] = (int)i;
+        k.pre_start[++i] = (int)kp;
+        k.add_start[i] = (int)ka;
+    }
+    if (by_fact(&k, k.pre_start, k.pre, n_facts, NULL, NULL, &cst, &cons) < 0) goto done;
+    result = Py_BuildValue("(NNNNNNNNN)", as_bytes(k.action, n), as_bytes(k.pre_start, n + 1), as_bytes(k.pre, kp),
+                           as_bytes(k.add_start, n + 1), as_bytes(k.add, ka), as_bytes(cst, (Py_ssize_t)n_facts + 1),
+                           as_bytes(cons, cst[n_facts]), as_bytes(free_units, n_free), as_bytes(consumed, n_consumed));
+done:
+    units_free(&k);
+    PyMem_Free(cst); PyMem_Free(cons); PyMem_Free(free_units); PyMem_Free(consumed); PyMem_Free(needed);
+    return result;
+}
+
+static PyObject *build(PyObject *module, PyObject *args) {
+    (void)module;
+    PyObject *list, *init_obj, *goals_obj;
+    int n_facts;
+    if (!PyArg_ParseTuple(args, "O!iOO", &PyList_Type, &list, &n_facts, &init_obj, &goals_obj)) return NULL;
+    if (n_facts < 0) return PyErr_Format(PyExc_ValueError, "negative sizes");
+    Units u = {0};
+    PyObject *result = NULL, *seq = NULL;
+    unsigned char *reached = NULL, *keep = NULL;
+    int *goals = NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(init_obj, &view, PyBUF_SIMPLE) < 0) return NULL;
+    if (view.len != n_facts) {
+        PyErr_Format(PyExc_ValueError, "an initial state of %zd facts, %d expected", view.len, n_facts);
+        goto done;
+    }
+    if (!(seq = PySequence_Fast(goals_obj, "goals must be a sequence of fact ids"))) goto done;
+    Py_ssize_t n_goals = PySequence_Fast_GET_SIZE(seq);
+    if (!(goals = ints(n_goals))) goto done;
+    for (Py_ssize_t i = 0; i < n_goals; i++) {
+        long g = PyLong_AsLong(PySequence_Fast_GET_ITEM(seq, i));
+        if (g == -1 && PyErr_Occurred()) goto done;
+        if (g < 0 || g >= n_facts) {
+            PyErr_Format(PyExc_IndexError, "goal fact %ld out of range", g);
+            goto done;
+        }
+        goals[i] = (int)g;
+    }
+    if (units_read(list, n_facts, &u) < 0) goto done;
+    if (!(reached = PyMem_Malloc((size_t)(n_facts ? n_facts : 1)))) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (int f = 0; f < n_facts; f++) reached[f] = ((const unsigned char *)view.buf)[f] != 0;
+    if (!(keep = reachable(&u, n_facts, reached))) goto done;
+    if (relevant(&u, n_facts, keep, goals, n_goals) < 0) goto done;
+    result = layout(&u, n_facts, keep);
+done:
+    units_free(&u);
+    PyMem_Free(reached); PyMem_Free(keep); PyMem_Free(goals);
+    Py_XDECREF(seq);
+    PyBuffer_Release(&view);
+    return result;
+}
+
+static PyMethodDef module_methods[] = {
+    {"build", (PyCFunction)build, METH_VARARGS,
+     "build(units, n_facts, init, goals) -> tuple of 9 bytes: the units (action, pre tuple, add tuple)"
+     " reachable from `init` and relevant to `goals`, laid out as int32 arrays (action, pre_start, pre,"
+     " add_start, add, consumer_start, consumer, free, consumed)"},
+    {NULL, NULL, 0, NULL},
+};
+
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_relaxed", "The compiled core of sinergy.heuristics.ground.", -1, NULL,
+    PyModuleDef_HEAD_INIT, "_relaxed", "The compiled core of sinergy.heuristics.ground.", -1, module_methods,
 };
 
 PyMODINIT_FUNC PyInit__relaxed(void) {

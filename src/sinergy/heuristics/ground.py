@@ -39,6 +39,7 @@ import gc
 import heapq
 import itertools
 import math
+import sys
 import warnings
 from array import array
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -114,6 +115,13 @@ _ALWAYS: Alternatives = (frozenset(),)
 _NEVER: Alternatives = ()
 
 _core: list[Callable[..., Any] | None] = []  # the compiled core's class once looked for (None: not built)
+
+
+def _compiled_build() -> Callable[..., Any] | None:
+    """The compiled core's ``build`` (the pruning and layout of :meth:`RelaxedTask._prune` and
+    :meth:`RelaxedTask._index`), or None where the core is not built."""
+    core = compiled_core()
+    return None if core is None else getattr(sys.modules[core.__module__], "build", None)
 
 
 def compiled_core() -> Callable[..., Any] | None:
@@ -242,8 +250,19 @@ class RelaxedTask:
                 f" ({max_units * BYTES_PER_UNIT / 2**20:,.0f} MB)"
                 f" ({self._bindings:,} bindings enumerated); use --fitness goals"
             ) from None
-        self._prune(task)
-        self._index()
+        build = _compiled_build() if self._compiled else None
+        if build is None:  # the reference: in Python
+            self._prune(task)
+            self._index()
+            return
+        n_facts = len(task.init) + len(self._neg.facts)
+        goals = [*_goal_facts(task.goal), *self._negated_goals.values()]
+        tables = _Tables(n_facts, len(self.actions), empty=True)
+        parts = build(self._units, n_facts, self._neg.extend(task.init), goals)
+        for name, data in zip(_Tables.LAID_OUT, parts, strict=True):
+            getattr(tables, name).frombytes(data)
+        self._units = []
+        self._set_tables(tables)
 
     # -- grounding ------------------------------------------------------------------------
     def _derived(self, task: Task) -> None:
@@ -537,7 +556,9 @@ class RelaxedTask:
     # -- pruning ---------------------------------------------------------------------------------
     def _prune(self, task: Task) -> None:
         """Keep the units reachable from the initial state, then those relevant to the goal (facts
-        as flags and lists, not sets and dicts: a third of rnp-5's build went here)."""
+        as flags and lists, not sets and dicts: a third of rnp-5's build went here). With
+        :meth:`_index`, the reference of the compiled core's ``build`` (the same tables; on rnp-8
+        these two were 0.4 s, half the build)."""
         units = self._units
         reached = bytearray(self._neg.extend(task.init))
         waiting: list[list[int]] = [[] for _ in reached]
@@ -599,8 +620,11 @@ class RelaxedTask:
             tables.consumer_start.append(len(tables.consumer))
         tables.free.extend(u for u, (_, pre, _) in enumerate(self._units) if not pre)
         tables.consumed.extend(consumers)  # the facts some unit needs, in the order first needed
-        self.tables = tables
         self._units = []  # the tables hold them now (units reads them back)
+        self._set_tables(tables)
+
+    def _set_tables(self, tables: _Tables) -> None:
+        self.tables = tables
         core = compiled_core() if self._compiled else None
         self.core: Reference | Any = core(*tables.arguments()) if core is not None else self.reference
 
@@ -730,13 +754,17 @@ class _Tables:
     index into the ``n_actions`` actions, or :data:`RULE` (-1) for a derived predicate's rule: a
     unit's base cost (:meth:`base`) is 1 for an action's, 0 for a rule's."""
 
-    def __init__(self, n_facts: int, n_actions: int) -> None:
+    LAID_OUT = ("action", "pre_start", "pre", "add_start", "add", "consumer_start", "consumer", "free", "consumed")
+    """The arrays, in the order the compiled core's ``build`` gives them."""
+
+    def __init__(self, n_facts: int, n_actions: int, *, empty: bool = False) -> None:
         self.n_facts = n_facts
         self.n_actions = n_actions
+        start = [] if empty else [0]  # empty: every array to be read in (the starts' 0 with them)
         self.action = array("i")
-        self.pre, self.pre_start = array("i"), array("i", [0])
-        self.add, self.add_start = array("i"), array("i", [0])
-        self.consumer, self.consumer_start = array("i"), array("i", [0])
+        self.pre, self.pre_start = array("i"), array("i", start)
+        self.add, self.add_start = array("i"), array("i", start)
+        self.consumer, self.consumer_start = array("i"), array("i", start)
         self.free = array("i")
         self.consumed = array("i")
 
