@@ -1001,6 +1001,7 @@ class _Flat:
     ) -> None:
         self.relaxed = relaxed
         self.schema = schema
+        self.orders: tuple[list[int] | None, list[int] | None] = (None, None)  # ground() sets them
         self.slot = {v: i for i, v in enumerate(variables)}
         self.domains = domains
         ids = relaxed.task.object_id
@@ -1046,11 +1047,14 @@ class _Flat:
         """The schema's actions and units (``effects``: literals only), by a function written for
         the schema (:meth:`source`)."""
         r = self.relaxed
-        codes = [self.code(a) for a, pos in conjuncts(precondition) if pos and not r._is_static(a)]
+        atoms = [a for a, pos in conjuncts(precondition) if pos and not r._is_static(a)]
+        codes = [self.code(a) for a in atoms]
         needs = [c for c in codes if c is not None]
         if len(needs) < len(codes):
             return  # a constant outside its type: no binding has the fact (as _instance returns)
-        adds = [(c, not e.positive) for e in effects if (c := self.code(e.atom)) is not None]
+        adding = [(e, c) for e in effects if (c := self.code(e.atom)) is not None]
+        adds = [(c, not e.positive) for e, c in adding]
+        self.orders = (_order(r, atoms), _order(r, [e.atom for e, _ in adding], [not e.positive for e, _ in adding]))
         namespace: dict[str, Any] = {"TooLarge": _TooLarge, "MAX_BINDINGS": MAX_BINDINGS}
         source = self.source(needs, adds, namespace)
         exec(compile(source, f"<relaxed grounding: {self.schema.name}>", "exec"), namespace)
@@ -1104,12 +1108,14 @@ class _Flat:
         lines += [f"{pad}index = len(actions)", f"{pad}actions.append({head} + {text or repr('')} + ')')"]
         if not adds:
             return lines
+        pre_order, add_order = self.orders
         pre = "{" + "".join(_expr(c) + ", " for c in needs) + "}" if needs else "()"
+        pre_tuple = _sorted([_expr(c) for c in needs], pre_order) if needs else "()"
         if not any(_ranges(c) for c, _ in adds):  # every add a fact: no list to fill
-            values = "".join((f"neg_id({_expr(c)})" if negative else _expr(c)) + ", " for c, negative in adds)
+            values = [f"neg_id({_expr(c)})" if negative else _expr(c) for c, negative in adds]
             return [
                 *lines,
-                f"{pad}units.append((index, tuple(sorted({pre})), tuple(sorted({{{values}}}))))",
+                f"{pad}units.append((index, {pre_tuple}, {_sorted(values, add_order)}))",
                 f"{pad}if len(units) > max_units:",
                 f"{pad}    r._bindings = bindings",
                 f"{pad}    raise TooLarge",
@@ -1130,6 +1136,31 @@ class _Flat:
             f"{pad}        raise TooLarge",
         ]
         return lines
+
+
+def _order(r: RelaxedTask, atoms: Sequence[Atom], negative: Sequence[bool] = ()) -> list[int] | None:
+    """Where each of ``atoms``' fact ids falls in a sorted unit, known before any binding: their
+    predicates' first fact ids (a not- fact's after every fact: ``negative``), when each atom is
+    of another predicate (their ids then in disjoint ranges) and at most one is a not- fact;
+    else None (the unit's facts sorted as bound)."""
+    signs = list(negative) or [False] * len(atoms)
+    if sum(signs) > 1:
+        return None
+    domain, layouts = r.domain, r.task.layouts
+    keys = [
+        len(r.task.init) if neg else layouts[domain.predicates[a.predicate].index].offset
+        for a, neg in zip(atoms, signs, strict=True)
+    ]
+    names = [a.predicate for a, neg in zip(atoms, signs, strict=True) if not neg]
+    return keys if len(set(names)) == len(names) else None
+
+
+def _sorted(exprs: Sequence[str], order: list[int] | None) -> str:
+    """The expression of the sorted tuple of the distinct values of ``exprs``: written in
+    ``order`` (:func:`_order`) where that is known, the values then distinct; else sorted as bound."""
+    if order is None:
+        return "tuple(sorted({" + "".join(e + ", " for e in exprs) + "}))"
+    return "(" + "".join(e + ", " for _, e in sorted(zip(order, exprs), key=lambda pair: pair[0])) + ")"
 
 
 def _arg(slot: int, constant: int) -> str:
