@@ -163,11 +163,8 @@ class HeuristicEvaluator:
         them)."""
         out: set[int] = set()
         actions = self._fresh_actions()
-        if self.ff:
-            positive = [f for _, _, fids in self.goal.groups for f in fids]
-            if self._negated is not None:
-                positive += self._negated(self.goal).values()
-            self._relaxed_ff(world.facts, positive, out, actions)
+        if self.ff:  # the top goal's facts, listed once (_top: its positive atoms, then its not- facts)
+            self._relaxed_ff(world.facts, self._top, out, actions)
         return out
 
     def _fresh_actions(self) -> set[tuple[int, tuple[int, ...]]] | None:
