@@ -39,6 +39,14 @@ typedef struct {
  * large) the evaluation is done again with the heap. */
 #define MAX_LEVEL 65536
 
+/* A unit's scratch while a state is evaluated, with its base cost: one cache line holds what
+ * reaching it reads (its preconditions' cost so far, how many are left), not two arrays' lines. */
+typedef struct {
+    double cost; /* the sum (h_max: the maximum) of its preconditions' costs settled so far */
+    int left;    /* its preconditions not settled yet */
+    int base;    /* its own cost: 1 for an action's, 0 for a rule's (action -1) */
+} UnitState;
+
 typedef struct {
     PyObject_HEAD
     int n_facts, n_units, n_actions, n_free, n_consumed;
@@ -46,8 +54,9 @@ typedef struct {
     int *action, *pre_start, *pre, *add_start, *add, *cons_start, *cons, *free_units, *consumed, *n_pre;
     int *act_start, *act_units; /* each action's units (CSR, in unit order): Core.applicable */
     /* scratch, one state at a time */
-    double *cost, *unit_cost;
-    int *best, *left, *stack;
+    double *cost;
+    UnitState *unit;
+    int *best, *stack;
     Py_ssize_t stack_cap;
     unsigned char *done, *wanted, *seen, *chosen;
     int *chosen_list;
@@ -64,8 +73,8 @@ static void Core_dealloc(Core *self) {
     PyMem_Free(self->action); PyMem_Free(self->pre_start); PyMem_Free(self->pre);
     PyMem_Free(self->add_start); PyMem_Free(self->add); PyMem_Free(self->cons_start);
     PyMem_Free(self->cons); PyMem_Free(self->free_units); PyMem_Free(self->consumed);
-    PyMem_Free(self->n_pre); PyMem_Free(self->act_start); PyMem_Free(self->act_units); PyMem_Free(self->base); PyMem_Free(self->late); PyMem_Free(self->cost); PyMem_Free(self->unit_cost);
-    PyMem_Free(self->best); PyMem_Free(self->left); PyMem_Free(self->stack);
+    PyMem_Free(self->n_pre); PyMem_Free(self->act_start); PyMem_Free(self->act_units); PyMem_Free(self->base); PyMem_Free(self->late); PyMem_Free(self->cost); PyMem_Free(self->unit);
+    PyMem_Free(self->best); PyMem_Free(self->stack);
     PyMem_Free(self->done); PyMem_Free(self->wanted); PyMem_Free(self->seen);
     PyMem_Free(self->chosen); PyMem_Free(self->chosen_list); PyMem_Free(self->heap);
     for (int i = 0; i < self->n_buckets; i++) PyMem_Free(self->buckets[i].items);
@@ -186,9 +195,8 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     self->late_cap = 64;
     self->late = PyMem_Malloc((size_t)self->late_cap * sizeof(int));
     self->cost = PyMem_Malloc(nf * sizeof(double));
-    self->unit_cost = PyMem_Malloc(nun * sizeof(double));
+    self->unit = PyMem_Malloc(nun * sizeof(UnitState));
     self->best = PyMem_Malloc(nf * sizeof(int));
-    self->left = PyMem_Malloc(nun * sizeof(int));
     self->done = PyMem_Malloc(nf);
     self->wanted = PyMem_Malloc(nf);
     self->seen = PyMem_Malloc(nf);
@@ -198,7 +206,7 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     self->heap = PyMem_Malloc((size_t)self->heap_cap * sizeof(Entry));
     self->stack_cap = 1024;
     self->stack = PyMem_Malloc((size_t)self->stack_cap * sizeof(int));
-    if (!self->n_pre || !self->base || !self->late || !self->cost || !self->unit_cost || !self->best || !self->left || !self->done ||
+    if (!self->n_pre || !self->base || !self->late || !self->cost || !self->unit || !self->best || !self->done ||
         !self->wanted || !self->seen || !self->chosen || !self->chosen_list || !self->heap || !self->stack) {
         PyErr_NoMemory();
         return -1;
@@ -206,6 +214,7 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     for (int u = 0; u < nu; u++) {
         self->n_pre[u] = self->pre_start[u + 1] - self->pre_start[u];
         self->base[u] = self->action[u] < 0 ? 0.0 : 1.0;
+        self->unit[u].base = self->action[u] < 0 ? 0 : 1;
     }
     return index_actions(self);
 }
@@ -329,12 +338,13 @@ static inline int reach(Core *self, const unsigned char *facts, int u, double cu
 static inline int expand(Core *self, const unsigned char *facts, int f, double c, int maximum) {
     for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
         int u = self->cons[k];
+        UnitState *st = &self->unit[u];
         if (maximum) {
-            if (c > self->unit_cost[u]) self->unit_cost[u] = c;
+            if (c > st->cost) st->cost = c;
         } else {
-            self->unit_cost[u] += c;
+            st->cost += c;
         }
-        if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + self->base[u]) < 0) return -1;
+        if (--st->left == 0 && reach(self, facts, u, st->cost + st->base) < 0) return -1;
     }
     return 0;
 }
@@ -366,8 +376,10 @@ static int settle_with(Core *self, const unsigned char *facts, const int *goals,
         self->cost[f] = INFINITY;
         self->best[f] = -1;
     }
-    memcpy(self->left, self->n_pre, (size_t)nu * sizeof(int));
-    for (int u = 0; u < nu; u++) self->unit_cost[u] = 0.0;
+    for (int u = 0; u < nu; u++) {
+        self->unit[u].cost = 0.0;
+        self->unit[u].left = self->n_pre[u];
+    }
     memset(self->done, 0, (size_t)nf);
     memset(self->wanted, 0, (size_t)nf);
     self->heap_len = 0;
@@ -378,7 +390,7 @@ static int settle_with(Core *self, const unsigned char *facts, const int *goals,
         if (!facts[f]) continue;
         for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
             int u = self->cons[k];
-            if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + self->base[u]) < 0) return -1;
+            if (--self->unit[u].left == 0 && reach(self, facts, u, self->unit[u].cost + self->unit[u].base) < 0) return -1;
         }
     }
     Py_ssize_t remaining = 0;
