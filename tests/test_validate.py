@@ -11,67 +11,59 @@ from sinergy import Domain, Object, World
 from sinergy.check.validate import ReferenceWorld, validate_plan
 from sinergy.compile import compile_task
 from sinergy.model.formulas import And, Atom
-from sinergy.model.problem import Fact, Problem
+from sinergy.model.problem import Problem
 from sinergy.solving.load import load
 
 from .conftest import shared_path
+from .test_binding import _hooked_domain, _tokens_problem
 
 
-def _tokens(behaviour: str) -> Domain:
-    """Tokens on slots; ``place`` fails after changing the world (``dirty``), after an add and a
-    delete that cancel out (``undone``), or cleanly (``clean``) when the slot is not free."""
-    d = Domain("tokens")
+def _lamps(behaviour: str) -> tuple[Domain, Problem]:
+    """Three lamps, ``light`` turns one on; lit already, it fails after changing the world
+    (``dirty``: the next lamp lit), after an add and a delete that cancel out (``undone``), or
+    cleanly (``clean``)."""
+    d = Domain("lamps")
 
     @d.concept
-    class Slot(Object): ...
+    class Lamp(Object): ...
 
-    @d.concept
-    class Token(Object): ...
+    lit = d.predicate("lit", Lamp)
 
-    on = d.predicate("on", Token, Slot)
-    free = d.predicate("free", Slot)
-
-    @d.operator("place")
-    def place(w: World, t: Token, s: Slot) -> bool:
-        if not w.is_fact(free, s) or w.value(on, t) is not None:
-            if behaviour == "dirty":
-                w.add_fact(free, s)
-            elif behaviour == "undone":
-                w.add_fact(on, t, s)
-                w.delete_fact(on, t, s)
+    @d.operator("light")
+    def light(w: World, lamp: Lamp) -> bool:
+        if w.is_fact(lit, lamp):
+            others = [x for x in w.objects(Lamp) if not w.is_fact(lit, x)]
+            if behaviour == "dirty" and others:
+                w.add_fact(lit, others[0])
+            elif behaviour == "undone" and others:
+                w.add_fact(lit, others[0])
+                w.delete_fact(lit, others[0])
             return False
-        w.delete_fact(free, s)
-        w.add_fact(on, t, s)
+        w.add_fact(lit, lamp)
         return True
 
-    return d
-
-
-def _problem() -> Problem:
-    objects = tuple((f"t{i}", "token") for i in range(3)) + tuple((f"s{i}", "slot") for i in range(5))
-    init = tuple(Fact("free", (f"s{i}",)) for i in (1, 3, 4))
-    goal = And(tuple(Atom("on", (f"t{i}", f"s{j}")) for i, j in ((0, 1), (1, 3), (2, 4))))
-    return Problem("p", "tokens", objects, init, goal)
+    goal = And(tuple(Atom("lit", (f"l{i}",)) for i in range(3)))
+    return d, Problem("p", "lamps", tuple((f"l{i}", "lamp") for i in range(3)), (), goal)
 
 
 def test_a_step_that_changes_the_world_and_fails_is_caught_one_that_undoes_its_changes_is_refused():
-    good = [("place", ("t0", "s1")), ("place", ("t1", "s3")), ("place", ("t2", "s4"))]
+    good = [("light", (f"l{i}",)) for i in range(3)]
     for behaviour in ("clean", "dirty", "undone"):
-        task = compile_task(_tokens(behaviour), _problem())
+        task = compile_task(*_lamps(behaviour))
         assert validate_plan(task, good).valid
-        check = validate_plan(task, [good[0], ("place", ("t1", "s1"))])  # s1 is taken: refused
+        check = validate_plan(task, [good[0], good[0]])  # l0 is lit: refused
         assert not check.valid and check.failed_step == 2
         if behaviour == "dirty":
-            assert check.reason == "step 2 (place t1 s1): operator changed the world but reported failure"
+            assert check.reason == "step 2 (light l0): operator changed the world but reported failure"
         else:  # no change in the end: the refusal itself
-            assert check.reason == "step 2 (place t1 s1): preconditions do not hold"
+            assert check.reason == "step 2 (light l0): preconditions do not hold"
 
 
 def test_the_look_up_tables_answer_as_a_scan_of_the_facts_whenever_first_read():
     """values()/subjects() of each predicate, read before, between and after random adds and
     deletes (a predicate's table is built at its first read, from the facts then), equal a scan
     of the facts."""
-    task = compile_task(_tokens("clean"), _problem())
+    task = compile_task(_hooked_domain(False), _tokens_problem())  # tokens on slots
     on, free = task.domain.predicates["on"], task.domain.predicates["free"]
     tokens, slots = list(task.objects("token")), list(task.objects("slot"))
     rng = random.Random(5)
