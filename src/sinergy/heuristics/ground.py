@@ -1077,7 +1077,10 @@ class _Flat:
                 table, key, allowed = producer
                 namespace[f"P{i}"], namespace[f"A{i}"] = table, allowed
                 k = "".join((f"v{s}" if s >= 0 else str(c)) + ", " for s, c in key)
-                lines.append(f"{pad}vals{i} = [o for o in P{i}.get(({k}), ()) if o in A{i}]")
+                if _within(table, allowed):  # every value the table gives is allowed: its lists as they are
+                    lines.append(f"{pad}vals{i} = P{i}.get(({k}), ())")
+                else:
+                    lines.append(f"{pad}vals{i} = [o for o in P{i}.get(({k}), ()) if o in A{i}]")
             lines += [
                 f"{pad}bindings += len(vals{i})",
                 f"{pad}if bindings > MAX_BINDINGS:",
@@ -1161,6 +1164,13 @@ def _sorted(exprs: Sequence[str], order: list[int] | None) -> str:
     if order is None:
         return "tuple(sorted({" + "".join(e + ", " for e in exprs) + "}))"
     return "(" + "".join(e + ", " for _, e in sorted(zip(order, exprs), key=lambda pair: pair[0])) + ")"
+
+
+def _within(table: dict[tuple[int, ...], list[int]], allowed: set[int]) -> bool:
+    """Whether every value of a static index's ``table`` is in ``allowed`` (a parameter's
+    objects): then a binding loop reads the table's lists without filtering each (rnp's
+    neighbour tables, read 20,000 times per push schema)."""
+    return all(allowed.issuperset(values) for values in table.values())
 
 
 def _arg(slot: int, constant: int) -> str:
