@@ -344,8 +344,8 @@ def test_the_time_limit_counts_reading_the_problem(run_cli, tmp_path):
 
 def _tower(tmp_path: Path, blocks: int) -> Path:
     """A blocksworld problem of ``blocks`` blocks on the table to stack into one tower: its
-    relaxed task (2 * blocks^2 stack and unstack actions, within the ground cap) takes a second
-    and more to build."""
+    relaxed task (2 * blocks^2 stack and unstack actions, within the ground cap) takes most of a
+    second to build."""
     names = [f"b{i}" for i in range(blocks)]
     init = " ".join(f"(clear {b}) (ontable {b})" for b in names)
     goal = " ".join(f"(on {a} {b})" for a, b in zip(names, names[1:]))
@@ -372,10 +372,11 @@ itself is measured by ``benchmarks/time_limit_wall.py``)."""
 )
 def test_a_command_whose_set_up_is_slow_ends_within_a_second_of_its_time_limit(tmp_path, slow, flags):
     """The whole command, as a process, from its start to its exit: the time limit counts the
-    set-up (reading the domain, building the islands' relaxed task: 1.3 s for the 500-block
-    tower on an idle machine, after the interpreter's start), and the deadline cuts it short
-    there, with 1 worker or 2, and the process ends at once (no teardown of the task)."""
-    limit = 1.0
+    set-up (reading the domain, building the islands' relaxed task: the 500-block tower's set-up
+    ends some 0.8 s after the interpreter's start at a load of 4-5, since its pruning and layout
+    are compiled, hence a limit of 0.4 s there), and the deadline cuts it short there, with 1
+    worker or 2, and the process ends at once (no teardown of the task)."""
+    limit = 1.0 if slow == "reading" else 0.4
     if slow == "reading":
         domain, problem = _slow_domain(tmp_path, 30), GRIPPER_4
     else:
@@ -387,7 +388,7 @@ def test_a_command_whose_set_up_is_slow_ends_within_a_second_of_its_time_limit(t
         out, err = proc.communicate(timeout=120)
     wall = time.monotonic() - start
     assert proc.returncode == 1 and out == "" and not plan.exists(), err
-    assert err.endswith("sinergy: not solved: the time limit (1 s) passed before the run began\n"), err
+    assert err.endswith(f"sinergy: not solved: the time limit ({limit:g} s) passed before the run began\n"), err
     assert wall < limit + 1 + SLACK, f"{wall:.2f} s at --time-limit {limit:g}"
 
 
