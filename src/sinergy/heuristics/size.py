@@ -132,7 +132,9 @@ def held_units(task: Task, limit: int | None) -> int | None:
     answers every limit, and one that stopped past its limit answers every smaller limit (its
     total is past those too). Each island's simulator and ``auto``'s choice of search ask it, at
     different limits, before the workers start (on rnp-8 each count took a quarter of the time
-    to the first plan)."""
+    to the first plan). Where :func:`bounded_units` (kept on the task too) is within ``limit``,
+    that bound is the answer and nothing is counted: the callers ask only whether the count
+    passes the limit, and it does not."""
     held: dict[int, tuple[int | None, int | None]] = vars(task).setdefault(_HELD, {})
     count = held.get(MAX_FACTOR)  # a count is one of that table bound
     if count is not None:
