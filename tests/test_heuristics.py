@@ -9,6 +9,7 @@ import random
 import sys
 import types
 import warnings
+from array import array
 from functools import cache
 from pathlib import Path
 
@@ -111,6 +112,35 @@ def test_the_compiled_core_gives_the_references_values_helpful_facts_and_relaxed
         goals = [rng.randrange(len(facts)) for _ in range(rng.randrange(1, 6))] + goals[: rng.randrange(len(goals) + 1)]
     for kind in (ADD, MAX, FF):
         assert _everything(relaxed.core, facts, goals, kind) == _everything(relaxed.reference, facts, goals, kind)
+
+
+@pytest.mark.parametrize("index", range(len(ALL)), ids=[p.rsplit("/", 1)[-1] for _, p in ALL])
+def test_the_compiled_build_prunes_and_lays_out_the_units_as_the_reference(index):
+    """The compiled core's build (reachability, relevance, the flat tables) gives the tables the
+    Python reference's _prune and _index give, array by array, and the same actions."""
+    _needs_core()
+    loaded, relaxed, _ = _loaded(index)
+    reference = RelaxedTask(loaded.task, compiled=False)
+    assert isinstance(reference.core, Reference) and not isinstance(relaxed.core, Reference)
+    assert relaxed.actions == reference.actions and relaxed.tables.n_facts == reference.tables.n_facts
+    for name in ground._Tables.LAID_OUT:
+        assert getattr(relaxed.tables, name) == getattr(reference.tables, name), name
+
+
+def test_the_compiled_build_refuses_bad_units():
+    _needs_core()
+    build = ground._compiled_build()
+    assert build is not None
+    assert build([(0, (0,), (1,))], 2, b"\1\0", [1])[0] == array("i", [0]).tobytes()
+    assert build([(0, (1,), (0,))], 2, b"\1\0", [0])[0] == b""  # not reachable: pruned
+    with pytest.raises(ValueError, match="fact 2 out of range"):
+        build([(0, (2,), (1,))], 2, b"\1\0", [1])
+    with pytest.raises(TypeError, match="a unit is"):
+        build([(0, [0], (1,))], 2, b"\1\0", [1])
+    with pytest.raises(ValueError, match="an initial state of 1 facts, 2 expected"):
+        build([], 2, b"\1", [])
+    with pytest.raises(IndexError, match="goal fact 5 out of range"):
+        build([], 2, b"\1\0", [5])
 
 
 @pytest.mark.parametrize("index", range(len(TASKS)), ids=[p.rsplit("/", 1)[-1] for _, p in TASKS])
@@ -428,10 +458,14 @@ def test_the_compiled_core_agrees_with_the_reference_on_random_tasks_with_rules(
         units.append((ground.RULE if rule else data.draw(st.integers(0, 7)), pre, adds))
     tables = _tables(n_facts, units, 8)
     core, reference = core_class(*tables.arguments()), Reference(tables)
+    actions = data.draw(st.lists(st.integers(0, 7), max_size=10))  # any order, repeats kept
     for state in itertools.product(b"\0\1", repeat=n_facts):
         for goals in [*([g] for g in range(n_facts)), list(range(n_facts))]:
             for kind in (ADD, MAX, FF):
                 assert _everything(core, bytes(state), goals, kind) == _everything(reference, bytes(state), goals, kind)
+        # the actions with a unit (a rule's is none) whose preconditions all hold, in the order given
+        expected = [a for a in actions if any(x == a and all(state[g] for g in pre) for x, pre, _ in units)]
+        assert core.applicable(bytes(state), actions) == reference.applicable(bytes(state), actions) == expected
 
 
 def test_the_core_accepts_rules_but_no_other_negative_action():
@@ -441,3 +475,9 @@ def test_the_core_accepts_rules_but_no_other_negative_action():
     core_class(*_tables(2, [(ground.RULE, (0,), (1,))], 0).arguments())  # a rule, no action at all
     with pytest.raises(ValueError, match="action: item 0 \\(-2\\) out of range"):
         core_class(*_tables(2, [(-2, (0,), (1,))], 1).arguments())
+    core = core_class(*_tables(2, [(0, (0,), (1,))], 1).arguments())
+    assert core.applicable(b"\1\0", [0, 0]) == [0, 0] and core.applicable(b"\0\0", iter([0])) == []
+    with pytest.raises(IndexError, match="action 1 out of range"):
+        core.applicable(b"\1\0", [1])
+    with pytest.raises(ValueError, match="a state of 1 facts, 2 expected"):
+        core.applicable(b"\1", [0])

@@ -39,14 +39,24 @@ typedef struct {
  * large) the evaluation is done again with the heap. */
 #define MAX_LEVEL 65536
 
+/* A unit's scratch while a state is evaluated, with its base cost: one cache line holds what
+ * reaching it reads (its preconditions' cost so far, how many are left), not two arrays' lines. */
+typedef struct {
+    double cost; /* the sum (h_max: the maximum) of its preconditions' costs settled so far */
+    int left;    /* its preconditions not settled yet */
+    int base;    /* its own cost: 1 for an action's, 0 for a rule's (action -1) */
+} UnitState;
+
 typedef struct {
     PyObject_HEAD
     int n_facts, n_units, n_actions, n_free, n_consumed;
     double *base; /* each unit's own cost: 1 for an action's, 0 for a rule's (action -1) */
     int *action, *pre_start, *pre, *add_start, *add, *cons_start, *cons, *free_units, *consumed, *n_pre;
+    int *act_start, *act_units; /* each action's units (CSR, in unit order): Core.applicable */
     /* scratch, one state at a time */
-    double *cost, *unit_cost;
-    int *best, *left, *stack;
+    double *cost;
+    UnitState *unit;
+    int *best, *stack;
     Py_ssize_t stack_cap;
     unsigned char *done, *wanted, *seen, *chosen;
     int *chosen_list;
@@ -63,8 +73,8 @@ static void Core_dealloc(Core *self) {
     PyMem_Free(self->action); PyMem_Free(self->pre_start); PyMem_Free(self->pre);
     PyMem_Free(self->add_start); PyMem_Free(self->add); PyMem_Free(self->cons_start);
     PyMem_Free(self->cons); PyMem_Free(self->free_units); PyMem_Free(self->consumed);
-    PyMem_Free(self->n_pre); PyMem_Free(self->base); PyMem_Free(self->late); PyMem_Free(self->cost); PyMem_Free(self->unit_cost);
-    PyMem_Free(self->best); PyMem_Free(self->left); PyMem_Free(self->stack);
+    PyMem_Free(self->n_pre); PyMem_Free(self->act_start); PyMem_Free(self->act_units); PyMem_Free(self->base); PyMem_Free(self->late); PyMem_Free(self->cost); PyMem_Free(self->unit);
+    PyMem_Free(self->best); PyMem_Free(self->stack);
     PyMem_Free(self->done); PyMem_Free(self->wanted); PyMem_Free(self->seen);
     PyMem_Free(self->chosen); PyMem_Free(self->chosen_list); PyMem_Free(self->heap);
     for (int i = 0; i < self->n_buckets; i++) PyMem_Free(self->buckets[i].items);
@@ -118,6 +128,27 @@ bad:
     return 0;
 }
 
+/* Each action's units (a counting sort of the units by action, rules left out). */
+static int index_actions(Core *self) {
+    int na = self->n_actions, nu = self->n_units;
+    self->act_start = PyMem_Calloc((size_t)na + 1, sizeof(int));
+    self->act_units = PyMem_Malloc((size_t)(nu ? nu : 1) * sizeof(int));
+    int *next = PyMem_Malloc((size_t)(na ? na : 1) * sizeof(int));
+    if (!self->act_start || !self->act_units || !next) {
+        PyMem_Free(next);
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (int u = 0; u < nu; u++)
+        if (self->action[u] >= 0) self->act_start[self->action[u] + 1]++;
+    for (int a = 0; a < na; a++) self->act_start[a + 1] += self->act_start[a];
+    memcpy(next, self->act_start, (size_t)na * sizeof(int));
+    for (int u = 0; u < nu; u++)
+        if (self->action[u] >= 0) self->act_units[next[self->action[u]]++] = u;
+    PyMem_Free(next);
+    return 0;
+}
+
 static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     (void)kwds;
     int n_facts, n_actions, n_pre_items, n_add_items, n_cons_items;
@@ -164,9 +195,8 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     self->late_cap = 64;
     self->late = PyMem_Malloc((size_t)self->late_cap * sizeof(int));
     self->cost = PyMem_Malloc(nf * sizeof(double));
-    self->unit_cost = PyMem_Malloc(nun * sizeof(double));
+    self->unit = PyMem_Malloc(nun * sizeof(UnitState));
     self->best = PyMem_Malloc(nf * sizeof(int));
-    self->left = PyMem_Malloc(nun * sizeof(int));
     self->done = PyMem_Malloc(nf);
     self->wanted = PyMem_Malloc(nf);
     self->seen = PyMem_Malloc(nf);
@@ -176,7 +206,7 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     self->heap = PyMem_Malloc((size_t)self->heap_cap * sizeof(Entry));
     self->stack_cap = 1024;
     self->stack = PyMem_Malloc((size_t)self->stack_cap * sizeof(int));
-    if (!self->n_pre || !self->base || !self->late || !self->cost || !self->unit_cost || !self->best || !self->left || !self->done ||
+    if (!self->n_pre || !self->base || !self->late || !self->cost || !self->unit || !self->best || !self->done ||
         !self->wanted || !self->seen || !self->chosen || !self->chosen_list || !self->heap || !self->stack) {
         PyErr_NoMemory();
         return -1;
@@ -184,8 +214,9 @@ static int Core_init(Core *self, PyObject *args, PyObject *kwds) {
     for (int u = 0; u < nu; u++) {
         self->n_pre[u] = self->pre_start[u + 1] - self->pre_start[u];
         self->base[u] = self->action[u] < 0 ? 0.0 : 1.0;
+        self->unit[u].base = self->action[u] < 0 ? 0 : 1;
     }
-    return 0;
+    return index_actions(self);
 }
 
 /* (cost, fact) ordering, lexicographic */
@@ -307,12 +338,13 @@ static inline int reach(Core *self, const unsigned char *facts, int u, double cu
 static inline int expand(Core *self, const unsigned char *facts, int f, double c, int maximum) {
     for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
         int u = self->cons[k];
+        UnitState *st = &self->unit[u];
         if (maximum) {
-            if (c > self->unit_cost[u]) self->unit_cost[u] = c;
+            if (c > st->cost) st->cost = c;
         } else {
-            self->unit_cost[u] += c;
+            st->cost += c;
         }
-        if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + self->base[u]) < 0) return -1;
+        if (--st->left == 0 && reach(self, facts, u, st->cost + st->base) < 0) return -1;
     }
     return 0;
 }
@@ -344,8 +376,10 @@ static int settle_with(Core *self, const unsigned char *facts, const int *goals,
         self->cost[f] = INFINITY;
         self->best[f] = -1;
     }
-    memcpy(self->left, self->n_pre, (size_t)nu * sizeof(int));
-    for (int u = 0; u < nu; u++) self->unit_cost[u] = 0.0;
+    for (int u = 0; u < nu; u++) {
+        self->unit[u].cost = 0.0;
+        self->unit[u].left = self->n_pre[u];
+    }
     memset(self->done, 0, (size_t)nf);
     memset(self->wanted, 0, (size_t)nf);
     self->heap_len = 0;
@@ -356,7 +390,7 @@ static int settle_with(Core *self, const unsigned char *facts, const int *goals,
         if (!facts[f]) continue;
         for (int k = self->cons_start[f]; k < self->cons_start[f + 1]; k++) {
             int u = self->cons[k];
-            if (--self->left[u] == 0 && reach(self, facts, u, self->unit_cost[u] + self->base[u]) < 0) return -1;
+            if (--self->unit[u].left == 0 && reach(self, facts, u, self->unit[u].cost + self->unit[u].base) < 0) return -1;
         }
     }
     Py_ssize_t remaining = 0;
@@ -530,10 +564,60 @@ done:
     return result;
 }
 
+/* Whether some unit of action `a` has every precondition in `facts`. */
+static int applies(Core *self, const unsigned char *facts, int a) {
+    for (int k = self->act_start[a]; k < self->act_start[a + 1]; k++) {
+        int u = self->act_units[k], all = 1;
+        for (int j = self->pre_start[u]; j < self->pre_start[u + 1]; j++)
+            if (!facts[self->pre[j]]) {
+                all = 0;
+                break;
+            }
+        if (all) return 1;
+    }
+    return 0;
+}
+
+static PyObject *Core_applicable(Core *self, PyObject *args) {
+    PyObject *facts_obj, *actions_obj;
+    if (!PyArg_ParseTuple(args, "OO", &facts_obj, &actions_obj)) return NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(facts_obj, &view, PyBUF_SIMPLE) < 0) return NULL;
+    PyObject *out = NULL, *it = NULL, *item;
+    if (view.len < self->n_facts) {
+        PyErr_Format(PyExc_ValueError, "a state of %zd facts, %d expected", view.len, self->n_facts);
+        goto done;
+    }
+    if (!(out = PyList_New(0)) || !(it = PyObject_GetIter(actions_obj))) goto fail;
+    while ((item = PyIter_Next(it)) != NULL) {
+        long a = PyLong_AsLong(item);
+        if (a == -1 && PyErr_Occurred()) {
+            Py_DECREF(item);
+            goto fail;
+        }
+        if (a < 0 || a >= self->n_actions) {
+            PyErr_Format(PyExc_IndexError, "action %ld out of range", a);
+            Py_DECREF(item);
+            goto fail;
+        }
+        int r = applies(self, view.buf, (int)a) ? PyList_Append(out, item) : 0;
+        Py_DECREF(item);
+        if (r < 0) goto fail;
+    }
+    if (PyErr_Occurred()) goto fail;
+    goto done;
+fail:
+    Py_CLEAR(out);
+done:
+    Py_XDECREF(it);
+    PyBuffer_Release(&view);
+    return out;
+}
+
 static PyObject *Core_nbytes(Core *self, PyObject *Py_UNUSED(ignored)) {
     size_t nu = (size_t)self->n_units, nf = (size_t)self->n_facts, na = (size_t)self->n_actions;
     size_t items = (size_t)self->pre_start[nu] + (size_t)self->add_start[nu] + (size_t)self->cons_start[nf];
-    size_t ints = items + nu * 4 + 2 + nf + 1 + (size_t)self->n_free + (size_t)self->n_consumed + na;
+    size_t ints = items + nu * 5 + 3 + nf + 1 + (size_t)self->n_free + (size_t)self->n_consumed + 2 * na;
     size_t bytes = ints * sizeof(int) + 2 * nu * sizeof(double) + (size_t)self->late_cap * sizeof(int) + nf * (sizeof(double) + sizeof(int) + 3) + na;
     bytes += (size_t)self->heap_cap * sizeof(Entry) + (size_t)self->stack_cap * sizeof(int);
     return PyLong_FromSize_t(bytes);
@@ -542,6 +626,9 @@ static PyObject *Core_nbytes(Core *self, PyObject *Py_UNUSED(ignored)) {
 static PyMethodDef Core_methods[] = {
     {"evaluate", (PyCFunction)Core_evaluate, METH_VARARGS,
      "evaluate(facts, goals, kind=0, helpful=None, plan=None) -> float: h_add (0), h_max (1) or h_FF (2)"},
+    {"applicable", (PyCFunction)Core_applicable, METH_VARARGS,
+     "applicable(facts, actions) -> list[int]: those of `actions` (in their order) with a unit whose"
+     " preconditions all hold in `facts`"},
     {"nbytes", (PyCFunction)Core_nbytes, METH_NOARGS, "the bytes the core holds (tables and scratch)"},
     {NULL, NULL, 0, NULL},
 };
@@ -557,8 +644,285 @@ static PyTypeObject CoreType = {
     .tp_methods = Core_methods,
 };
 
+
+/* ---- the build: pruning the ground units and laying them out (RelaxedTask._prune and _index) ---- */
+
+/* A new int array of n items (at least one), or NULL with MemoryError. */
+static int *ints(Py_ssize_t n) {
+    int *out = PyMem_Malloc((size_t)(n > 0 ? n : 1) * sizeof(int));
+    if (out == NULL) PyErr_NoMemory();
+    return out;
+}
+
+static PyObject *as_bytes(const int *xs, Py_ssize_t n) {
+    return PyBytes_FromStringAndSize((const char *)xs, n * (Py_ssize_t)sizeof(int));
+}
+
+/* The fact ids of a unit's tuple into xs[*k...], checked against n_facts. */
+static int unit_facts(PyObject *tuple, int n_facts, int *xs, Py_ssize_t *k) {
+    if (!PyTuple_Check(tuple)) {
+        PyErr_SetString(PyExc_TypeError, "a unit's facts must be a tuple");
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(tuple); i++) {
+        long f = PyLong_AsLong(PyTuple_GET_ITEM(tuple, i));
+        if (f == -1 && PyErr_Occurred()) return -1;
+        if (f < 0 || f >= n_facts) {
+            PyErr_Format(PyExc_ValueError, "fact %ld out of range", f);
+            return -1;
+        }
+        xs[(*k)++] = (int)f;
+    }
+    return 0;
+}
+
+typedef struct {
+    Py_ssize_t n; /* units */
+    int *action, *pre_start, *pre, *add_start, *add;
+} Units;
+
+static void units_free(Units *u) {
+    PyMem_Free(u->action); PyMem_Free(u->pre_start); PyMem_Free(u->pre);
+    PyMem_Free(u->add_start); PyMem_Free(u->add);
+}
+
+/* The list of (action, pre tuple, add tuple) as flat arrays. */
+static int units_read(PyObject *list, int n_facts, Units *u) {
+    Py_ssize_t n = PyList_GET_SIZE(list), n_pre = 0, n_add = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *t = PyList_GET_ITEM(list, i);
+        if (!PyTuple_Check(t) || PyTuple_GET_SIZE(t) != 3 || !PyTuple_Check(PyTuple_GET_ITEM(t, 1)) ||
+            !PyTuple_Check(PyTuple_GET_ITEM(t, 2))) {
+            PyErr_SetString(PyExc_TypeError, "a unit is (action, precondition tuple, add tuple)");
+            return -1;
+        }
+        n_pre += PyTuple_GET_SIZE(PyTuple_GET_ITEM(t, 1));
+        n_add += PyTuple_GET_SIZE(PyTuple_GET_ITEM(t, 2));
+    }
+    if (n > INT32_MAX || n_pre > INT32_MAX || n_add > INT32_MAX) {
+        PyErr_SetString(PyExc_OverflowError, "too many units");
+        return -1;
+    }
+    u->n = n;
+    if (!(u->action = ints(n)) || !(u->pre_start = ints(n + 1)) || !(u->pre = ints(n_pre)) ||
+        !(u->add_start = ints(n + 1)) || !(u->add = ints(n_add)))
+        return -1;
+    Py_ssize_t kp = 0, ka = 0;
+    u->pre_start[0] = u->add_start[0] = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *t = PyList_GET_ITEM(list, i);
+        long a = PyLong_AsLong(PyTuple_GET_ITEM(t, 0));
+        if (a == -1 && PyErr_Occurred()) return -1;
+        if (a < -1 || a > INT32_MAX) {
+            PyErr_Format(PyExc_ValueError, "action %ld out of range", a);
+            return -1;
+        }
+        u->action[i] = (int)a;
+        if (unit_facts(PyTuple_GET_ITEM(t, 1), n_facts, u->pre, &kp) < 0) return -1;
+        if (unit_facts(PyTuple_GET_ITEM(t, 2), n_facts, u->add, &ka) < 0) return -1;
+        u->pre_start[i + 1] = (int)kp;
+        u->add_start[i + 1] = (int)ka;
+    }
+    return 0;
+}
+
+/* CSR of fact -> the units (in unit order) whose `xs` (pre or add) hold it, among those with
+ * `only[u]` (NULL: all), and, with `unreached`, only facts it lacks. */
+static int by_fact(const Units *u, const int *start, const int *xs, int n_facts, const unsigned char *only,
+                   const unsigned char *unreached, int **out_start, int **out) {
+    int *st = PyMem_Calloc((size_t)n_facts + 1, sizeof(int));
+    if (st == NULL) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    for (Py_ssize_t v = 0; v < u->n; v++)
+        if (only == NULL || only[v])
+            for (int k = start[v]; k < start[v + 1]; k++)
+                if (unreached == NULL || !unreached[xs[k]]) st[xs[k] + 1]++;
+    for (int f = 0; f < n_facts; f++) st[f + 1] += st[f];
+    int *items = ints(st[n_facts]), *next = ints(n_facts);
+    if (items == NULL || next == NULL) {
+        PyMem_Free(st); PyMem_Free(items); PyMem_Free(next);
+        return -1;
+    }
+    memcpy(next, st, (size_t)n_facts * sizeof(int));
+    for (Py_ssize_t v = 0; v < u->n; v++)
+        if (only == NULL || only[v])
+            for (int k = start[v]; k < start[v + 1]; k++)
+                if (unreached == NULL || !unreached[xs[k]]) items[next[xs[k]]++] = (int)v;
+    PyMem_Free(next);
+    *out_start = st;
+    *out = items;
+    return 0;
+}
+
+/* The units reachable from `reached` (the initial facts; updated to every fact reached) under
+ * the delete relaxation: a flag per unit. */
+static unsigned char *reachable(const Units *u, int n_facts, unsigned char *reached) {
+    unsigned char *ok = PyMem_Calloc((size_t)(u->n ? u->n : 1), 1);
+    int *missing = ints(u->n), *queue = ints(u->n), *wst = NULL, *waiting = NULL;
+    /* waiting: each fact's units needing it, of the facts the initial state lacks */
+    if (ok == NULL || missing == NULL || queue == NULL ||
+        by_fact(u, u->pre_start, u->pre, n_facts, NULL, reached, &wst, &waiting) < 0) {
+        if (ok == NULL) PyErr_NoMemory();
+        PyMem_Free(ok); PyMem_Free(missing); PyMem_Free(queue);
+        return NULL;
+    }
+    Py_ssize_t top = 0;
+    for (Py_ssize_t v = 0; v < u->n; v++) {
+        int m = 0;
+        for (int k = u->pre_start[v]; k < u->pre_start[v + 1]; k++) m += !reached[u->pre[k]];
+        missing[v] = m;
+        if (!m) queue[top++] = (int)v;
+    }
+    while (top) {
+        int v = queue[--top];
+        ok[v] = 1;
+        for (int k = u->add_start[v]; k < u->add_start[v + 1]; k++) {
+            int f = u->add[k];
+            if (reached[f]) continue;
+            reached[f] = 1;
+            for (int j = wst[f]; j < wst[f + 1]; j++)
+                if (--missing[waiting[j]] == 0) queue[top++] = waiting[j];
+        }
+    }
+    PyMem_Free(missing); PyMem_Free(queue); PyMem_Free(wst); PyMem_Free(waiting);
+    return ok;
+}
+
+/* Of the reachable units (`keep`: their flags, narrowed in place), those relevant to `goals`:
+ * adding a goal fact or a precondition of a unit kept, to a fixpoint. */
+static int relevant(const Units *u, int n_facts, unsigned char *keep, const int *goals, Py_ssize_t n_goals) {
+    int *ast = NULL, *achievers = NULL;
+    if (by_fact(u, u->add_start, u->add, n_facts, keep, NULL, &ast, &achievers) < 0) return -1;
+    unsigned char *rel = PyMem_Calloc((size_t)(n_facts ? n_facts : 1), 1);
+    int *stack = ints((Py_ssize_t)n_facts + n_goals);
+    if (rel == NULL || stack == NULL) {
+        if (rel == NULL) PyErr_NoMemory();
+        PyMem_Free(rel); PyMem_Free(stack); PyMem_Free(ast); PyMem_Free(achievers);
+        return -1;
+    }
+    memset(keep, 0, (size_t)u->n);
+    Py_ssize_t top = 0;
+    for (Py_ssize_t i = 0; i < n_goals; i++)
+        if (!rel[goals[i]]) {
+            rel[goals[i]] = 1;
+            stack[top++] = goals[i];
+        }
+    while (top) {
+        int f = stack[--top];
+        for (int j = ast[f]; j < ast[f + 1]; j++) {
+            int v = achievers[j];
+            if (keep[v]) continue;
+            keep[v] = 1;
+            for (int k = u->pre_start[v]; k < u->pre_start[v + 1]; k++)
+                if (!rel[u->pre[k]]) {
+                    rel[u->pre[k]] = 1;
+                    stack[top++] = u->pre[k];
+                }
+        }
+    }
+    PyMem_Free(rel); PyMem_Free(stack); PyMem_Free(ast); PyMem_Free(achievers);
+    return 0;
+}
+
+/* The kept units laid out as RelaxedTask._index lays them out: a tuple of the int32 arrays'
+ * bytes (action, pre_start, pre, add_start, add, consumer_start, consumer, free, consumed). */
+static PyObject *layout(const Units *u, int n_facts, const unsigned char *keep) {
+    Units k = {0};
+    PyObject *result = NULL;
+    int *cst = NULL, *cons = NULL, *free_units = NULL, *consumed = NULL;
+    unsigned char *needed = NULL;
+    Py_ssize_t n = 0;
+    for (Py_ssize_t v = 0; v < u->n; v++) n += keep[v];
+    if (!(k.action = ints(n)) || !(k.pre_start = ints(n + 1)) || !(k.pre = ints(u->pre_start[u->n])) ||
+        !(k.add_start = ints(n + 1)) || !(k.add = ints(u->add_start[u->n])) || !(free_units = ints(n)) ||
+        !(consumed = ints(n_facts)) || !(needed = PyMem_Calloc((size_t)(n_facts ? n_facts : 1), 1)))
+        goto done;
+    k.n = n;
+    Py_ssize_t i = 0, kp = 0, ka = 0, n_free = 0, n_consumed = 0;
+    k.pre_start[0] = k.add_start[0] = 0;
+    for (Py_ssize_t v = 0; v < u->n; v++) {
+        if (!keep[v]) continue;
+        k.action[i] = u->action[v];
+        for (int j = u->pre_start[v]; j < u->pre_start[v + 1]; j++) {
+            int f = u->pre[j];
+            k.pre[kp++] = f;
+            if (!needed[f]) {
+                needed[f] = 1;
+                consumed[n_consumed++] = f;
+            }
+        }
+        for (int j = u->add_start[v]; j < u->add_start[v + 1]; j++) k.add[ka++] = u->add[j];
+        if (u->pre_start[v] == u->pre_start[v + 1]) free_units[n_free++] = (int)i;
+        k.pre_start[++i] = (int)kp;
+        k.add_start[i] = (int)ka;
+    }
+    if (by_fact(&k, k.pre_start, k.pre, n_facts, NULL, NULL, &cst, &cons) < 0) goto done;
+    result = Py_BuildValue("(NNNNNNNNN)", as_bytes(k.action, n), as_bytes(k.pre_start, n + 1), as_bytes(k.pre, kp),
+                           as_bytes(k.add_start, n + 1), as_bytes(k.add, ka), as_bytes(cst, (Py_ssize_t)n_facts + 1),
+                           as_bytes(cons, cst[n_facts]), as_bytes(free_units, n_free), as_bytes(consumed, n_consumed));
+done:
+    units_free(&k);
+    PyMem_Free(cst); PyMem_Free(cons); PyMem_Free(free_units); PyMem_Free(consumed); PyMem_Free(needed);
+    return result;
+}
+
+static PyObject *build(PyObject *module, PyObject *args) {
+    (void)module;
+    PyObject *list, *init_obj, *goals_obj;
+    int n_facts;
+    if (!PyArg_ParseTuple(args, "O!iOO", &PyList_Type, &list, &n_facts, &init_obj, &goals_obj)) return NULL;
+    if (n_facts < 0) return PyErr_Format(PyExc_ValueError, "negative sizes");
+    Units u = {0};
+    PyObject *result = NULL, *seq = NULL;
+    unsigned char *reached = NULL, *keep = NULL;
+    int *goals = NULL;
+    Py_buffer view;
+    if (PyObject_GetBuffer(init_obj, &view, PyBUF_SIMPLE) < 0) return NULL;
+    if (view.len != n_facts) {
+        PyErr_Format(PyExc_ValueError, "an initial state of %zd facts, %d expected", view.len, n_facts);
+        goto done;
+    }
+    if (!(seq = PySequence_Fast(goals_obj, "goals must be a sequence of fact ids"))) goto done;
+    Py_ssize_t n_goals = PySequence_Fast_GET_SIZE(seq);
+    if (!(goals = ints(n_goals))) goto done;
+    for (Py_ssize_t i = 0; i < n_goals; i++) {
+        long g = PyLong_AsLong(PySequence_Fast_GET_ITEM(seq, i));
+        if (g == -1 && PyErr_Occurred()) goto done;
+        if (g < 0 || g >= n_facts) {
+            PyErr_Format(PyExc_IndexError, "goal fact %ld out of range", g);
+            goto done;
+        }
+        goals[i] = (int)g;
+    }
+    if (units_read(list, n_facts, &u) < 0) goto done;
+    if (!(reached = PyMem_Malloc((size_t)(n_facts ? n_facts : 1)))) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    for (int f = 0; f < n_facts; f++) reached[f] = ((const unsigned char *)view.buf)[f] != 0;
+    if (!(keep = reachable(&u, n_facts, reached))) goto done;
+    if (relevant(&u, n_facts, keep, goals, n_goals) < 0) goto done;
+    result = layout(&u, n_facts, keep);
+done:
+    units_free(&u);
+    PyMem_Free(reached); PyMem_Free(keep); PyMem_Free(goals);
+    Py_XDECREF(seq);
+    PyBuffer_Release(&view);
+    return result;
+}
+
+static PyMethodDef module_methods[] = {
+    {"build", (PyCFunction)build, METH_VARARGS,
+     "build(units, n_facts, init, goals) -> tuple of 9 bytes: the units (action, pre tuple, add tuple)"
+     " reachable from `init` and relevant to `goals`, laid out as int32 arrays (action, pre_start, pre,"
+     " add_start, add, consumer_start, consumer, free, consumed)"},
+    {NULL, NULL, 0, NULL},
+};
+
 static struct PyModuleDef module = {
-    PyModuleDef_HEAD_INIT, "_relaxed", "The compiled core of sinergy.heuristics.ground.", -1, NULL,
+    PyModuleDef_HEAD_INIT, "_relaxed", "The compiled core of sinergy.heuristics.ground.", -1, module_methods,
 };
 
 PyMODINIT_FUNC PyInit__relaxed(void) {

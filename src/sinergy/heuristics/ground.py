@@ -32,7 +32,6 @@ estimate plan length.
 
 from __future__ import annotations
 
-import bisect
 import contextlib
 import dataclasses
 import functools
@@ -40,6 +39,7 @@ import gc
 import heapq
 import itertools
 import math
+import sys
 import warnings
 from array import array
 from collections.abc import Callable, Iterable, Iterator, Sequence
@@ -115,6 +115,13 @@ _ALWAYS: Alternatives = (frozenset(),)
 _NEVER: Alternatives = ()
 
 _core: list[Callable[..., Any] | None] = []  # the compiled core's class once looked for (None: not built)
+
+
+def _compiled_build() -> Callable[..., Any] | None:
+    """The compiled core's ``build`` (the pruning and layout of :meth:`RelaxedTask._prune` and
+    :meth:`RelaxedTask._index`), or None where the core is not built."""
+    core = compiled_core()
+    return None if core is None else getattr(sys.modules[core.__module__], "build", None)
 
 
 def compiled_core() -> Callable[..., Any] | None:
@@ -243,8 +250,19 @@ class RelaxedTask:
                 f" ({max_units * BYTES_PER_UNIT / 2**20:,.0f} MB)"
                 f" ({self._bindings:,} bindings enumerated); use --fitness goals"
             ) from None
-        self._prune(task)
-        self._index()
+        build = _compiled_build() if self._compiled else None
+        if build is None:  # the reference: in Python
+            self._prune(task)
+            self._index()
+            return
+        n_facts = len(task.init) + len(self._neg.facts)
+        goals = [*_goal_facts(task.goal), *self._negated_goals.values()]
+        tables = _Tables(n_facts, len(self.actions), empty=True)
+        parts = build(self._units, n_facts, self._neg.extend(task.init), goals)
+        for name, data in zip(_Tables.LAID_OUT, parts, strict=True):
+            getattr(tables, name).frombytes(data)
+        self._units = []
+        self._set_tables(tables)
 
     # -- grounding ------------------------------------------------------------------------
     def _derived(self, task: Task) -> None:
@@ -538,7 +556,9 @@ class RelaxedTask:
     # -- pruning ---------------------------------------------------------------------------------
     def _prune(self, task: Task) -> None:
         """Keep the units reachable from the initial state, then those relevant to the goal (facts
-        as flags and lists, not sets and dicts: a third of rnp-5's build went here)."""
+        as flags and lists, not sets and dicts: a third of rnp-5's build went here). With
+        :meth:`_index`, the reference of the compiled core's ``build`` (the same tables; on rnp-8
+        these two were 0.4 s, half the build)."""
         units = self._units
         reached = bytearray(self._neg.extend(task.init))
         waiting: list[list[int]] = [[] for _ in reached]
@@ -600,8 +620,11 @@ class RelaxedTask:
             tables.consumer_start.append(len(tables.consumer))
         tables.free.extend(u for u, (_, pre, _) in enumerate(self._units) if not pre)
         tables.consumed.extend(consumers)  # the facts some unit needs, in the order first needed
-        self.tables = tables
         self._units = []  # the tables hold them now (units reads them back)
+        self._set_tables(tables)
+
+    def _set_tables(self, tables: _Tables) -> None:
+        self.tables = tables
         core = compiled_core() if self._compiled else None
         self.core: Reference | Any = core(*tables.arguments()) if core is not None else self.reference
 
@@ -659,43 +682,10 @@ class RelaxedTask:
         whose relaxed precondition holds in ``facts`` (FD's preferred operators: the successors
         they lead to are a few of the state's, where the children holding a helpful fact can be
         a third of them or nearly all — blocksworld-large-simple p-500, agricola-large), each as
-        (index into the task's operators, object ids): the key a search matches its steps by."""
-        state = self._neg.extend(facts)
-        t = self.tables
-        pre, starts = t.pre, t.pre_start
-        out = []
-        for a in plan:
-            if any(all(state[g] for g in pre[starts[u] : starts[u + 1]]) for u in self._units_of(a)):
-                out.append(self._action_key(a))
-        return out
-
-    def _units_of(self, a: int) -> Iterable[int]:
-        """The units of action ``a``: a range of the tables, found by bisection (units are made
-        action by action, the derived predicates' rules after them; a dict of 500,000 units'
-        preconditions cost blocksworld-large-simple p-500 a second), or from a map where the
-        tables are not in that order."""
-        n, ordered = self._action_units
-        if ordered is None:
-            action = self.tables.action
-            lo = bisect.bisect_left(action, a, 0, n)
-            return range(lo, bisect.bisect_right(action, a, lo, n))
-        return ordered.get(a, ())
-
-    @functools.cached_property
-    def _action_units(self) -> tuple[int, dict[int, list[int]] | None]:
-        """The number of units before the first rule's, and None when the actions' units come in
-        action order up to there (else each action's units)."""
-        action = self.tables.action
-        n = len(action)
-        while n and action[n - 1] == RULE:
-            n -= 1
-        if all(action[u] <= action[u + 1] for u in range(n - 1)) and RULE not in action[:n]:
-            return n, None
-        ordered: dict[int, list[int]] = {}
-        for u, x in enumerate(action):
-            if x != RULE:
-                ordered.setdefault(x, []).append(u)
-        return len(action), ordered
+        (index into the task's operators, object ids): the key a search matches its steps by.
+        The test is the core's (:meth:`Reference.applicable`): on rnp-6 a relaxed plan has some 200
+        actions a state, and testing them in Python cost half as much as the h_FF that found them."""
+        return [self._action_key(a) for a in self.core.applicable(self._neg.extend(facts), plan)]
 
     def _action_key(self, a: int) -> tuple[int, tuple[int, ...]]:
         """Action ``a`` as (index into the task's operators, object ids), from its text (ground
@@ -764,13 +754,17 @@ class _Tables:
     index into the ``n_actions`` actions, or :data:`RULE` (-1) for a derived predicate's rule: a
     unit's base cost (:meth:`base`) is 1 for an action's, 0 for a rule's."""
 
-    def __init__(self, n_facts: int, n_actions: int) -> None:
+    LAID_OUT = ("action", "pre_start", "pre", "add_start", "add", "consumer_start", "consumer", "free", "consumed")
+    """The arrays, in the order the compiled core's ``build`` gives them."""
+
+    def __init__(self, n_facts: int, n_actions: int, *, empty: bool = False) -> None:
         self.n_facts = n_facts
         self.n_actions = n_actions
+        start = [] if empty else [0]  # empty: every array to be read in (the starts' 0 with them)
         self.action = array("i")
-        self.pre, self.pre_start = array("i"), array("i", [0])
-        self.add, self.add_start = array("i"), array("i", [0])
-        self.consumer, self.consumer_start = array("i"), array("i", [0])
+        self.pre, self.pre_start = array("i"), array("i", start)
+        self.add, self.add_start = array("i"), array("i", start)
+        self.consumer, self.consumer_start = array("i"), array("i", start)
         self.free = array("i")
         self.consumed = array("i")
 
@@ -808,6 +802,7 @@ class Reference:
 
     def __init__(self, tables: _Tables) -> None:
         self.n_facts = tables.n_facts
+        self.n_actions = tables.n_actions
         starts, pre, add = tables.pre_start, tables.pre, tables.add
         n_units = len(tables.action)
         self._pres = [tuple(pre[starts[u] : starts[u + 1]]) for u in range(n_units)]
@@ -819,6 +814,21 @@ class Reference:
         self._consumed = list(tables.consumed)
         self._action = list(tables.action)
         self._base = tables.base()
+
+    @functools.cached_property
+    def _units_of(self) -> list[list[int]]:
+        """Each action's units, in unit order (a rule's are no action's)."""
+        out: list[list[int]] = [[] for _ in range(self.n_actions)]
+        for u, a in enumerate(self._action):
+            if a != RULE:
+                out[a].append(u)
+        return out
+
+    def applicable(self, facts: bytearray | bytes, actions: Iterable[int]) -> list[int]:
+        """Those of ``actions`` (indexes into the actions, kept in their order) with a unit whose
+        preconditions all hold in ``facts``."""
+        pres, units_of = self._pres, self._units_of
+        return [a for a in actions if any(all(facts[g] for g in pres[u]) for u in units_of[a])]
 
     def evaluate(
         self,
@@ -991,6 +1001,7 @@ class _Flat:
     ) -> None:
         self.relaxed = relaxed
         self.schema = schema
+        self.orders: tuple[list[int] | None, list[int] | None] = (None, None)  # ground() sets them
         self.slot = {v: i for i, v in enumerate(variables)}
         self.domains = domains
         ids = relaxed.task.object_id
@@ -1036,11 +1047,14 @@ class _Flat:
         """The schema's actions and units (``effects``: literals only), by a function written for
         the schema (:meth:`source`)."""
         r = self.relaxed
-        codes = [self.code(a) for a, pos in conjuncts(precondition) if pos and not r._is_static(a)]
+        atoms = [a for a, pos in conjuncts(precondition) if pos and not r._is_static(a)]
+        codes = [self.code(a) for a in atoms]
         needs = [c for c in codes if c is not None]
         if len(needs) < len(codes):
             return  # a constant outside its type: no binding has the fact (as _instance returns)
-        adds = [(c, not e.positive) for e in effects if (c := self.code(e.atom)) is not None]
+        adding = [(e, c) for e in effects if (c := self.code(e.atom)) is not None]
+        adds = [(c, not e.positive) for e, c in adding]
+        self.orders = (_order(r, atoms), _order(r, [e.atom for e, _ in adding], [not e.positive for e, _ in adding]))
         namespace: dict[str, Any] = {"TooLarge": _TooLarge, "MAX_BINDINGS": MAX_BINDINGS}
         source = self.source(needs, adds, namespace)
         exec(compile(source, f"<relaxed grounding: {self.schema.name}>", "exec"), namespace)
@@ -1063,7 +1077,10 @@ class _Flat:
                 table, key, allowed = producer
                 namespace[f"P{i}"], namespace[f"A{i}"] = table, allowed
                 k = "".join((f"v{s}" if s >= 0 else str(c)) + ", " for s, c in key)
-                lines.append(f"{pad}vals{i} = [o for o in P{i}.get(({k}), ()) if o in A{i}]")
+                if _within(table, allowed):  # every value the table gives is allowed: its lists as they are
+                    lines.append(f"{pad}vals{i} = P{i}.get(({k}), ())")
+                else:
+                    lines.append(f"{pad}vals{i} = [o for o in P{i}.get(({k}), ()) if o in A{i}]")
             lines += [
                 f"{pad}bindings += len(vals{i})",
                 f"{pad}if bindings > MAX_BINDINGS:",
@@ -1094,12 +1111,14 @@ class _Flat:
         lines += [f"{pad}index = len(actions)", f"{pad}actions.append({head} + {text or repr('')} + ')')"]
         if not adds:
             return lines
+        pre_order, add_order = self.orders
         pre = "{" + "".join(_expr(c) + ", " for c in needs) + "}" if needs else "()"
+        pre_tuple = _sorted([_expr(c) for c in needs], pre_order) if needs else "()"
         if not any(_ranges(c) for c, _ in adds):  # every add a fact: no list to fill
-            values = "".join((f"neg_id({_expr(c)})" if negative else _expr(c)) + ", " for c, negative in adds)
+            values = [f"neg_id({_expr(c)})" if negative else _expr(c) for c, negative in adds]
             return [
                 *lines,
-                f"{pad}units.append((index, tuple(sorted({pre})), tuple(sorted({{{values}}}))))",
+                f"{pad}units.append((index, {pre_tuple}, {_sorted(values, add_order)}))",
                 f"{pad}if len(units) > max_units:",
                 f"{pad}    r._bindings = bindings",
                 f"{pad}    raise TooLarge",
@@ -1120,6 +1139,38 @@ class _Flat:
             f"{pad}        raise TooLarge",
         ]
         return lines
+
+
+def _order(r: RelaxedTask, atoms: Sequence[Atom], negative: Sequence[bool] = ()) -> list[int] | None:
+    """Where each of ``atoms``' fact ids falls in a sorted unit, known before any binding: their
+    predicates' first fact ids (a not- fact's after every fact: ``negative``), when each atom is
+    of another predicate (their ids then in disjoint ranges) and at most one is a not- fact;
+    else None (the unit's facts sorted as bound)."""
+    signs = list(negative) or [False] * len(atoms)
+    if sum(signs) > 1:
+        return None
+    domain, layouts = r.domain, r.task.layouts
+    keys = [
+        len(r.task.init) if neg else layouts[domain.predicates[a.predicate].index].offset
+        for a, neg in zip(atoms, signs, strict=True)
+    ]
+    names = [a.predicate for a, neg in zip(atoms, signs, strict=True) if not neg]
+    return keys if len(set(names)) == len(names) else None
+
+
+def _sorted(exprs: Sequence[str], order: list[int] | None) -> str:
+    """The expression of the sorted tuple of the distinct values of ``exprs``: written in
+    ``order`` (:func:`_order`) where that is known, the values then distinct; else sorted as bound."""
+    if order is None:
+        return "tuple(sorted({" + "".join(e + ", " for e in exprs) + "}))"
+    return "(" + "".join(e + ", " for _, e in sorted(zip(order, exprs), key=lambda pair: pair[0])) + ")"
+
+
+def _within(table: dict[tuple[int, ...], list[int]], allowed: set[int]) -> bool:
+    """Whether every value of a static index's ``table`` is in ``allowed`` (a parameter's
+    objects): then a binding loop reads the table's lists without filtering each (rnp's
+    neighbour tables, read 20,000 times per push schema)."""
+    return all(allowed.issuperset(values) for values in table.values())
 
 
 def _arg(slot: int, constant: int) -> str:
