@@ -63,7 +63,15 @@ MAX_GOAL_BINDINGS = 1 << 20
 that needs more is refused at compile time."""
 
 
-def _fid_function(base: int, strides: Sequence[int]) -> Callable[..., int]:
+def _fid_function(base: int, strides: Sequence[int], name: str) -> Callable[..., int]:
+    """The fact id of predicate ``name``'s arguments; named after it, so that a call with the wrong
+    number of them (``w.is_fact(at, t)`` for ``(at t loc)``) says which predicate it was."""
+    f = _fid_lambda(base, strides)
+    f.__name__ = f.__qualname__ = name
+    return f
+
+
+def _fid_lambda(base: int, strides: Sequence[int]) -> Callable[..., int]:
     k = len(strides)
     if k == 0:
         return lambda: base
@@ -338,7 +346,9 @@ class Task:
                 size *= n
             offset = static_next if p.static else dynamic_next
             base = offset - sum(lo * s for (lo, _), s in zip(ranges, strides))
-            self.layouts.append(Layout(p, base, tuple(strides), offset, size, ranges, _fid_function(base, strides)))
+            self.layouts.append(
+                Layout(p, base, tuple(strides), offset, size, ranges, _fid_function(base, strides, p.name))
+            )
             if p.static:
                 static_next += size
             else:

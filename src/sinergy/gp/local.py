@@ -243,7 +243,7 @@ class LocalSearch:
         # those whose body is the domain's own Python function (not compiled, no processes) skip
         # the instantiations their first read of the state shows refused (sinergy.search.probe)
         self._guards: dict[int, Guards] = {
-            code: Guards(task, body, self._fixed[code])
+            code: Guards(task, body, self._fixed[code], self._failed(code))
             for code, binding, body in self._ops
             if code in self._fixed and binding is not None and plain(encoding.operators[code], body)
         }
@@ -255,7 +255,8 @@ class LocalSearch:
         for code, binding, body in self._ops:
             if binding is not None and binding.hook is not None and plain(encoding.operators[code], body):
                 every = binding.enumerate(tuple(lo for lo, _ in binding.ranges))
-                self.relaxers[code] = Guards(task, body, list(itertools.islice(every, PROBE_CAP)))
+                instantiations = list(itertools.islice(every, PROBE_CAP))
+                self.relaxers[code] = Guards(task, body, instantiations, self._failed(code))
         # a width-based search (sinergy.search) in place of hill-climbing: ``search`` is the name
         # of a width search of the registry, or "ehc" (the searches below)
         self.width = Width(self, search) if search not in ("ehc", "auto", "ehc-lama", "ehc-preferred") else None
@@ -311,6 +312,10 @@ class LocalSearch:
             return None
         code_of = self._code_of
         return HelpfulActions((code_of[i], o) for i, o in actions if i in code_of)
+
+    def _failed(self, code: int) -> Callable[[tuple[int, ...], BaseException], None]:
+        """What a probe of operator ``code`` that raised does: as any call made outside a program."""
+        return lambda objects, error: self.simulator.call_failed(code, objects, error)
 
     def _applied(self, facts: bytes, cost: float, sizes: dict[int, int]) -> Iterator[Step]:
         """Each action applicable in state ``facts`` (after a plan costing ``cost``), in the

@@ -12,6 +12,8 @@ while it is probed (on a :class:`TracingWorld` copy of the state) and then lists
 only the instantiations that may apply — in their order, so a search sees the same successors
 in the same order as when every instantiation is tried (``tests/test_search.py`` checks that).
 Bodies compiled for the task (``compile=``) read the state directly and are not guarded.
+A call that raises is not applied: ``failed`` (the simulator's :meth:`call_failed`) hears of
+it, and says it once, or ends the run when the error is fatal.
 """
 
 from __future__ import annotations
@@ -34,11 +36,12 @@ class TracingWorld(FastWorld):
     """A :class:`FastWorld` that records the changeable facts read (:attr:`reads`: fact ids, or
     ``-2`` for a read of a row of facts)."""
 
-    __slots__ = ("reads",)
+    __slots__ = ("raised", "reads")
 
     def __init__(self, task: Task) -> None:
         super().__init__(task)
         self.reads: list[int] = []
+        self.raised = False  # the last call on it raised
 
     def is_fact(self, predicate: Predicate, *args: int) -> bool:
         i = predicate.index
@@ -65,10 +68,19 @@ class TracingWorld(FastWorld):
 class Guards:
     """The instantiations of one operator worth trying in a state (see the module's docstring).
 
-    ``instantiations``: every one, in the order to try them; ``body``: the operator's plain body."""
+    ``instantiations``: every one, in the order to try them; ``body``: the operator's plain body;
+    ``failed(objects, error)``: told of a call that raised (it returns, and the call is not
+    applied, or raises what ends the run); default: the error goes on up."""
 
-    def __init__(self, task: Task, body: Callable[..., Any], instantiations: Sequence[tuple[int, ...]]) -> None:
+    def __init__(
+        self,
+        task: Task,
+        body: Callable[..., Any],
+        instantiations: Sequence[tuple[int, ...]],
+        failed: Callable[[tuple[int, ...], BaseException], None] | None = None,
+    ) -> None:
         self.body = body
+        self.failed = failed
         self.all = list(instantiations)
         n = len(self.all)
         self.first = [-1] * n  # the first changeable fact each reads (-1: not known yet, -2: none usable)
@@ -114,15 +126,34 @@ class Guards:
         what it teaches is not known; True when it applied (``world`` is then in its state)."""
         f = self.first[index]
         if f == -2 or (f >= 0 and self.refused[world.facts[f]][index]):
-            return self.body(world, *objects) is True
+            return self._call(world, objects)
         tracer = self.tracer
         tracer.reset(world.facts, world.cost)
         tracer.reads = []
-        if self.body(tracer, *objects) is True:
+        if self._call(tracer, objects):
             self._learn(index, tracer.reads, world.facts, refused=False)
-            return self.body(world, *objects) is True
-        self._learn(index, tracer.reads, world.facts, refused=True)
+            return self._call(world, objects)
+        if tracer.raised:  # nothing learnt from a call that raised: tried again in every state
+            self.first[index] = -2
+            self._index = None
+        else:
+            self._learn(index, tracer.reads, world.facts, refused=True)
         return False
+
+    def _call(self, world: FastWorld, objects: tuple[int, ...]) -> bool:
+        """The body on ``world``: True when it applied; a call that raised did not (``failed``
+        hears of it; :attr:`TracingWorld.raised` says so on the tracer)."""
+        if isinstance(world, TracingWorld):
+            world.raised = False
+        try:
+            return self.body(world, *objects) is True
+        except BaseException as error:
+            if self.failed is None:
+                raise
+            self.failed(objects, error)
+            if isinstance(world, TracingWorld):
+                world.raised = True
+            return False
 
     def _learn(self, index: int, reads: list[int], facts: bytes | bytearray, refused: bool) -> None:
         first = reads[0] if reads else -1
@@ -158,10 +189,10 @@ class Guards:
     def relaxed(self, facts: bytes) -> Iterator[tuple[list[int], list[int]]]:
         """Each instantiation that applies in ``facts`` (a union of states: the delete
         relaxation's), run on the tracing world: the facts it read that hold, and those it added."""
-        tracer, body, everything = self.tracer, self.body, self.all
+        tracer, everything = self.tracer, self.all
         for i in self.candidates(facts):
             tracer.reset(facts)
             tracer.reads = []
-            if body(tracer, *everything[i]) is True:
+            if self._call(tracer, everything[i]):
                 now = tracer.facts
                 yield [f for f in tracer.reads if f >= 0 and facts[f]], [f for f in ones(now, 0) if not facts[f]]
