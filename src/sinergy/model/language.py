@@ -454,7 +454,8 @@ class Domain:
 
         def register(cls: C, name: str | None) -> C:
             if not (isinstance(cls, type) and issubclass(cls, Object)):
-                raise DomainError(f"concept {cls!r} must be a subclass of sinergy.Object")
+                what = cls.__name__ if isinstance(cls, type) else repr(cls)
+                raise DomainError(f"concept {what} must be a subclass of sinergy.Object: class {what}(Object)")
             type_name = name or _pddl_name(cls.__name__)
             base = cls.__mro__[1]
             parent = ROOT_TYPE if base is Object else self._classes.get(base)
@@ -483,15 +484,25 @@ class Domain:
         return t
 
     def type_name(self, concept: type[Object] | str) -> str:
-        """The type name of a concept class or name."""
+        """The type name of a concept class or name (:class:`Object` itself: the root, any object)."""
         if isinstance(concept, str):
             if concept not in self.types:
-                raise DomainError(f"unknown concept {concept}")
+                raise DomainError(f"unknown concept {concept} {self._concepts()}")
             return concept
+        if concept is Object:
+            return ROOT_TYPE
         try:
             return self._classes[concept]
-        except KeyError:
-            raise DomainError(f"{concept.__name__} is not a concept of domain {self.name}") from None
+        except (KeyError, TypeError):
+            what = concept.__name__ if isinstance(concept, type) else repr(concept)
+            raise DomainError(f"{what} is not a concept {self._concepts()}") from None
+
+    def _concepts(self) -> str:
+        """``of domain D (its concepts: …)``, for an error naming something that is not one."""
+        names = [t for t in self.types if t != ROOT_TYPE]
+        return (
+            f"of domain {self.name} (its concepts: {', '.join(names) or 'none yet'}; declare one with @domain.concept)"
+        )
 
     def is_subtype(self, name: str, ancestor: str) -> bool:
         """Whether type ``name`` is ``ancestor`` or descends from it."""
@@ -595,20 +606,23 @@ class Domain:
         """The concept an annotation names: a concept class, or its name as a string (also for
         classes defined inside a function, which ``from __future__ import annotations`` hides)."""
         if isinstance(annotation, str):
-            by_class_name = {cls.__name__: t for cls, t in self._classes.items()}
+            by_class_name = {"Object": ROOT_TYPE, **{cls.__name__: t for cls, t in self._classes.items()}}
             if annotation in by_class_name:
                 return by_class_name[annotation]
             found = function.__globals__.get(annotation)
             if found is None:
                 raise DomainError(
                     f"operator {op_name}: cannot read its parameter types: {param}: {annotation!r} is not a concept"
+                    f" {self._concepts()}"
                 )
             annotation = found
+        if annotation is Object:
+            return ROOT_TYPE
         if isinstance(annotation, type) and annotation in self._classes:
             return self._classes[annotation]
+        what = annotation.__name__ if isinstance(annotation, type) else repr(annotation)
         raise DomainError(
-            f"operator {op_name}: cannot read its parameter types: {param}: {annotation!r} is not a concept"
-            f" of domain {self.name}"
+            f"operator {op_name}: cannot read its parameter types: {param}: {what} is not a concept {self._concepts()}"
         )
 
     def add_operator(
