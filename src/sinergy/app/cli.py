@@ -947,19 +947,6 @@ def _internal_error(error: BaseException, debug: bool) -> int:
     return EXIT_INTERNAL_ERROR
 
 
-def process_age() -> float:
-    """Seconds since this process started (Linux: ``/proc``; elsewhere 0): Python's start-up
-    and sinergy's imports, which the command's time limit counts too."""
-    try:
-        with open("/proc/self/stat", "rb") as f:
-            fields = f.read().rpartition(b")")[2].split()
-        with open("/proc/uptime", "rb") as f:
-            uptime = float(f.read().split()[0])
-        return max(0.0, uptime - int(fields[19]) / os.sysconf("SC_CLK_TCK"))
-    except (OSError, ValueError, IndexError):
-        return 0.0
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """The command ``argv`` (None: this process's own, ``sys.argv``); its exit status. This
     process's own command ends it when it is over, even if a domain file left a thread running
@@ -988,7 +975,7 @@ def _end_now(status: int) -> NoReturn:
 def _main(argv: Sequence[str] | None) -> tuple[int, bool]:
     """The command's exit status, and whether it had a time limit."""
     own = argv is None
-    started = time.monotonic() - (process_age() if own else 0.0)  # the time limit counts from the start
+    started = time.monotonic() - (_startup.process_age() if own else 0.0)  # the time limit counts from the start
     saved = sys.stdout, sys.stderr
     signals = Signals()
     signals.install(own)
