@@ -17,7 +17,7 @@ DATA = Path(__file__).parent / "data"
 
 
 def test_a_limit_shorter_than_the_imports_ends_the_command_with_one_line():
-    # 0.3 s of CPU are imported before the command's own deadline exists: 0.05 s pass during them
+    # the imports before the command's own deadline exists take longer than 0.05 s
     args = [*SINERGY, "solve", str(DATA / "gripper_user.py"), str(DATA / "gripper-user-4.pddl")]
     done = run_process([*args, "--time-limit", "0.05", "--no-progress", "--json", "/dev/null"], timeout=120)
     assert done.returncode == 1 and done.stdout == "", done.stderr

@@ -2,8 +2,8 @@
 (a few hundred milliseconds, before the command's own handler, :mod:`sinergy.app.signals`, is
 installed) ends it with one line and exit status 130, not a traceback of the import under way;
 and ``sinergy solve --time-limit S`` whose imports are still under way S seconds after the
-process started (they take 0.3 s of CPU, and several seconds of wall clock on a loaded machine)
-ends then, as the command does when its limit passes during its set-up: one line, exit status 1.
+process started (on a loaded machine they take many times their CPU time) ends then, as the
+command does when its limit passes during its set-up: one line, exit status 1.
 
 Imported first by the package, and installed then only when the process is the command (``sys.argv[0]`` is the
 ``sinergy`` script, or ``-m`` while ``python -m sinergy`` imports the package), and taken back
