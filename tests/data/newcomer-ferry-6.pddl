@@ -1,0 +1,6 @@
+(define (problem newcomer-ferry-6)
+  (:domain ferry)
+  (:objects a b c - port car1 car2 car3 car4 car5 car6 - car)
+  (:init (at-ferry a) (empty-ferry)
+         (at car1 a) (at car2 a) (at car3 b) (at car4 b) (at car5 c) (at car6 c))
+  (:goal (and (empty-ferry) (forall (?x - car) (not (at ?x a))) (at car1 b) (at car3 c) (at car5 b))))
