@@ -16,7 +16,7 @@ holding = domain.predicate("holding", Block)
 handempty = domain.predicate("handempty")  # zero arguments: w.is_fact(handempty)
 
 
-@domain.operator("pick-up")  # the name plans use: (pick-up b1); default: the function's, _ as -
+@domain.operator("pick-up")  # the name in plans, (pick-up b1); without it: pick_up -> pick-up
 def pick_up(w: World, b: Block) -> bool:
     if not (w.is_fact(clear, b) and w.is_fact(ontable, b) and w.is_fact(handempty)):
         return False  # preconditions fail: change nothing, return False
