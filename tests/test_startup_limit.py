@@ -31,6 +31,14 @@ def test_the_watch_is_handed_over_to_the_command():
     assert done.returncode == 0 and "(stopped: first-solution)" in done.stderr, done.stderr
 
 
+@pytest.mark.parametrize("limit", ["1e308", "inf", "nan", "-1", "0", "5s"])
+def test_a_limit_the_command_line_refuses_is_left_to_it(limit):
+    assert _startup._time_limit(["solve", "d", "p", "--time-limit", limit]) == limit
+    done = run_process([*SINERGY, "solve", "briefcase", "fig3", "--time-limit", limit, "--generations", "1"])
+    assert "Traceback" not in done.stderr and done.returncode in (0, 2), done.stderr
+    assert done.returncode == 0 or done.stderr.startswith("sinergy: error: ") or "usage:" in done.stderr
+
+
 def test_a_program_importing_sinergy_keeps_its_timer():
     code = "import signal, sinergy; print(signal.getitimer(signal.ITIMER_REAL)[0])"
     done = run_process([sys.executable, "-c", code, "solve", "--time-limit", "5"], timeout=120)

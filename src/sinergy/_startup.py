@@ -64,7 +64,7 @@ def watch_time_limit() -> None:
         limit = float(given) if given is not None else -1.0
     except ValueError:
         return
-    if not 0 < limit < float("inf"):
+    if not 0 < limit <= 1e9:  # the command line's own range: others are its parser's to refuse
         return
     import signal
 
