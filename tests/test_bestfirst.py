@@ -230,3 +230,36 @@ def test_ehc_lama_keeps_its_lama_search_aside_when_growth_moves_the_start_and_go
     simulator.base = None  # growth backtracked: the search from before goes on
     local._persistent(lama, 50, None)
     assert lama.search is root and root.evaluations >= 350 and len(local.shelved) == 1
+
+
+def _fifo(search: BestFirstSearch) -> BestFirstSearch:
+    """``search`` with its goal count queues first in, first out under a one-atom goal too (the
+    order before the novelty rule)."""
+    search._novelty = None
+    return search
+
+
+def test_a_one_atom_goal_orders_the_goal_count_queues_by_novelty_then_h():
+    # assembly prob01's goal is one atom: the goal count tells no two states apart, so its queues
+    # were breadth-first; by novelty then h the search needs far fewer states
+    loaded = _ipc("assembly", "prob01")
+    local, search = _search(loaded)
+    assert search._novelty is not None
+    _, fifo = _search(loaded)
+    new, old = search.run(200_000), _fifo(fifo).run(200_000)
+    assert new.solved and old.solved
+    assert validate_plan(loaded.task, Simulator(loaded.encoding).actions(local.sequence(new.steps))).valid
+    assert new.evaluations * 2 < old.evaluations
+    # a goal of many atoms keeps the goal count's own order
+    assert _search(_ipc("gripper", "prob03"))[1]._novelty is None
+
+
+def test_rnp_6s_trap_below_the_goal_is_gone_round_without_breadth_first_restarts():
+    # the block below the goal: breadth-first goal count queues restarted the boosted preferred
+    # descent from near the start six times (some 4,000 evaluations); by novelty then h, once
+    loaded = load(str(shared_path("paper/domains/rnp.pddl")), str(shared_path("paper/rnp/rnp-6.pddl")))
+    local, search = _search(loaded)
+    found = search.run(200_000)
+    assert found.solved and len(found.steps) == 200
+    assert validate_plan(loaded.task, Simulator(loaded.encoding).actions(local.sequence(found.steps))).valid
+    assert found.evaluations < 1500

@@ -8,7 +8,11 @@ each call a budget more, its open lists as the last call left them.
   by ``h``, every successor by the goal count, the preferred ones only by the goal count. The
   goal count stands in for LAMA's landmark count (the goal atoms are landmarks; sinergy has no
   landmark generator): it is what a goal count search reaches first where the relaxation is
-  blind (the many-goal briefcase). A successor is preferred when the action to it is one of its
+  blind (the many-goal briefcase). With a goal of **one atom** the goal count is the same for
+  every state but the goal, so those queues would be plain breadth-first: there they are
+  ordered as BFWS(w, h) is (Lipovetzky & Geffner, AAAI 2017) — a successor that holds a fact no
+  state generated before held first (novelty 1), then by ``h``, then as before (see
+  :meth:`BestFirstSearch._push`). A successor is preferred when the action to it is one of its
   parent's relaxed plan's actions that apply there (FD's preferred operators), where the space
   names them (:class:`HelpfulActions`); else when it holds one of the helpful facts of that
   relaxed plan (an action that adds one of them: Hoffmann & Nebel's helpful actions). The
@@ -47,6 +51,7 @@ from typing import Protocol
 
 from xxhash import xxh64_intdigest
 
+from .novelty import Novelty, novelty_table
 from .width import MAX_NODES, Found, Space, Tree
 
 __all__ = ["BOOST", "BestFirstSearch", "HelpfulActions", "HeuristicSpace", "preferred"]
@@ -108,8 +113,14 @@ class BestFirstSearch(Tree):
         self.best, self.best_goals, self.solved = 0, g, solved
         self.counted[0] = g
         self.best_h = _INF
-        # (h, serial, node) by the estimate, all / preferred; (#g, rank, serial, node) by the goal count
-        self._queues: list[list[tuple[float, int, int] | tuple[float, int, int, int]]] = [[], [], [], []]
+        # (h, serial, node) by the estimate, all / preferred; (#g, novelty, h, rank, serial, node)
+        # by the goal count (novelty and h 0 but under a one-atom goal)
+        self._queues: list[list[tuple[float, int, int] | tuple[float, int, float, int, int, int]]] = [[], [], [], []]
+        # a one-atom goal: the facts of the states generated (novelty 1: one of them new)
+        self._novelty: Novelty | None = None
+        if len(space.goal_facts()) == 1:
+            self._novelty = novelty_table(len(facts), width=1)
+            self._novelty.state(0, facts)
         self._priority = [0, 0, 0, 0]
         self._serial = 0
         self._started = False
@@ -130,14 +141,20 @@ class BestFirstSearch(Tree):
         return child
 
     # -- the open lists ---------------------------------------------------------------------------
-    def _push(self, node: int, h: float, g: float, preferred: bool, rank: int = 0) -> None:
+    def _push(self, node: int, h: float, g: float, preferred: bool, rank: int = 0, novelty: int = 0) -> None:
+        """Queue ``node``. Under a one-atom goal the goal count queues' key is the novelty then
+        ``h``: the count alone is a constant there, so those queues were first in, first out,
+        and on rnp-6 (the block below the goal a trap h_FF's preferred way walks into) each pop
+        of the oldest state, near the start, led the boosted preferred queue down a whole new
+        descent into the same trap (``benchmarks/results/rnp-setup/onegoal.md``)."""
         self._serial += 1
         s, q = self._serial, self._queues
         heapq.heappush(q[0], (h, s, node))
-        heapq.heappush(q[2], (g, rank, s, node))
+        by_goals = (g, novelty, h if self._novelty is not None else 0.0, rank, s, node)
+        heapq.heappush(q[2], by_goals)
         if preferred:
             heapq.heappush(q[1], (h, s, node))
-            heapq.heappush(q[3], (g, rank, s, node))
+            heapq.heappush(q[3], by_goals)
 
     def _pop(self) -> int | None:
         """The next node to expand: from the queue of lowest priority (then the first), skipping
@@ -220,7 +237,8 @@ class BestFirstSearch(Tree):
             h, helpful = self._h.pop(node)
         self.expanded += 1
         seen, lazy = self.seen, self.lazy
-        made: list[tuple[int, float, bool, int]] = []
+        made: list[tuple[int, float, bool, int, int]] = []
+        novelty = self._novelty
         sizes: dict[int, int] = {}
         for step in space.children(state, cost):
             code = step[0]
@@ -237,8 +255,9 @@ class BestFirstSearch(Tree):
                 self.best, self.best_goals, self.best_h, self.solved = child, g, 0.0, True
                 return
             wanted = preferred(now, helpful, step)
+            new = 0 if novelty is None else novelty.state(0, now, state)
             if lazy:
-                made.append((child, g, wanted, code))
+                made.append((child, g, wanted, code, new))
                 continue
             hc, _, dead, helps = space.assess()
             self.evaluations += 1
@@ -248,12 +267,12 @@ class BestFirstSearch(Tree):
                 continue
             self._progress(child, hc, g)
             self._h[child] = (hc, helps)
-            self._push(child, hc, g, wanted, sizes[code])
+            self._push(child, hc, g, wanted, sizes[code], new)
         # the goal count's ties: the child of the operator with the fewest actions applicable in
         # the parent first (a take-out of a few rather than one of hundreds of moves, as
         # LocalSearch.best_first does)
-        for child, g, wanted, code in made:
-            self._push(child, h, g, wanted, sizes[code])
+        for child, g, wanted, code, new in made:
+            self._push(child, h, g, wanted, sizes[code], new)
 
     def counts(self) -> dict[str, int]:
         """What it did: states generated, expanded, pruned as dead ends."""
