@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Protocol, TypedDict, Unpack
 
 from ..deadline import Deadline
 from ..gp.programs import Program
-from ..gp.simulator import Evaluation
+from ..gp.run import BestHook
 
 if TYPE_CHECKING:
     from ..gp.encoding import Encoding
@@ -35,9 +35,6 @@ if TYPE_CHECKING:
     from .checkpointing import Checkpointing
 
 __all__ = ["BestHook", "Context", "ContextFields", "EncodingSource", "Interrupts", "SolvedHook"]
-
-BestHook = Callable[[Program, Evaluation, int], None]
-"""Told of a run's new best program: ``(program, evaluation, generation)``."""
 
 SolvedHook = Callable[[Program], bool | None]
 """Told of each solving program better than the ones told before, as islands' reports come in;
